@@ -1,0 +1,42 @@
+# lcm-gen code generation into the build tree (generated code is never committed).
+#   ${ADCS_LCMGEN_DIR}/c       C sources + headers       -> library adcs_lcmtypes_c
+#   ${ADCS_LCMGEN_DIR}/cpp     C++ headers (adcs/*.hpp)  -> interface adcs_lcmtypes_cpp
+#   ${ADCS_LCMGEN_DIR}/python  Python package adcs/      -> target adcs_lcmtypes_py (harness PYTHONPATH)
+set(ADCS_LCMGEN_DIR ${CMAKE_BINARY_DIR}/lcmgen)
+
+function(adcs_lcm_generate)
+  cmake_parse_arguments(G "" "" "FILES" ${ARGN})
+  set(c_srcs)
+  set(all_outputs)
+  foreach(lcm_file IN LISTS G_FILES)
+    get_filename_component(type ${lcm_file} NAME_WE)
+    set(c_src ${ADCS_LCMGEN_DIR}/c/adcs_${type}.c)
+    set(outs ${c_src} ${ADCS_LCMGEN_DIR}/c/adcs_${type}.h
+             ${ADCS_LCMGEN_DIR}/cpp/adcs/${type}.hpp ${ADCS_LCMGEN_DIR}/python/adcs/${type}.py)
+    add_custom_command(
+      OUTPUT ${outs}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${ADCS_LCMGEN_DIR}/c ${ADCS_LCMGEN_DIR}/cpp ${ADCS_LCMGEN_DIR}/python
+      COMMAND ${LCM_GEN} --c --c-cpath ${ADCS_LCMGEN_DIR}/c --c-hpath ${ADCS_LCMGEN_DIR}/c
+              --cpp --cpp-std c++11 --cpp-hpath ${ADCS_LCMGEN_DIR}/cpp
+              --python --ppath ${ADCS_LCMGEN_DIR}/python ${lcm_file}
+      DEPENDS ${lcm_file}
+      COMMENT "lcm-gen ${type}"
+      VERBATIM)
+    list(APPEND c_srcs ${c_src})
+    list(APPEND all_outputs ${outs})
+  endforeach()
+
+  add_custom_target(adcs_lcmtypes_gen DEPENDS ${all_outputs})
+
+  add_library(adcs_lcmtypes_c STATIC ${c_srcs})
+  target_include_directories(adcs_lcmtypes_c PUBLIC ${ADCS_LCMGEN_DIR}/c)
+  target_link_libraries(adcs_lcmtypes_c PUBLIC PkgConfig::LCM)
+  set_target_properties(adcs_lcmtypes_c PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+  add_library(adcs_lcmtypes_cpp INTERFACE)
+  target_include_directories(adcs_lcmtypes_cpp INTERFACE ${ADCS_LCMGEN_DIR}/cpp)
+  target_link_libraries(adcs_lcmtypes_cpp INTERFACE PkgConfig::LCM)
+  add_dependencies(adcs_lcmtypes_cpp adcs_lcmtypes_gen)
+
+  add_custom_target(adcs_lcmtypes_py ALL DEPENDS ${all_outputs})
+endfunction()

@@ -1,0 +1,15 @@
+# Flight core: the same sources compiled once per numeric variant into adcs_fsw_<variant>.
+# No heap, no I/O, no globals: the library must link without malloc/free (checked by tools/bench_fsw).
+file(GLOB ADCS_FSW_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c ${CMAKE_CURRENT_SOURCE_DIR}/cfg/*.c)
+
+foreach(variant IN LISTS ADCS_VARIANTS)
+  adcs_variant_define(${variant} def)
+  add_library(adcs_fsw_${variant} STATIC ${ADCS_FSW_SOURCES})
+  target_include_directories(adcs_fsw_${variant} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc ${CMAKE_CURRENT_SOURCE_DIR}/cfg)
+  target_compile_definitions(adcs_fsw_${variant} PUBLIC ${def})
+  # -ffp-contract=off: no fused multiply-add, so host and target builds round identically.
+  # -fstack-usage: per-function stack figures (.su files) for the benchmark report.
+  target_compile_options(adcs_fsw_${variant} PRIVATE -ffp-contract=off -fstack-usage)
+  target_link_libraries(adcs_fsw_${variant} PRIVATE adcs_fsw_warnings PUBLIC m)
+  set_target_properties(adcs_fsw_${variant} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endforeach()

@@ -1,0 +1,50 @@
+/**
+ * @file adcs_linalg.h
+ * @brief Fixed-size 3-vector, 3x3 and 4x4 matrix helpers (row-major, no heap, bounded loops).
+ */
+#ifndef ADCS_LINALG_H
+#define ADCS_LINALG_H
+
+#include "adcs/adcs_real.h"
+#include "adcs/adcs_status.h"
+
+typedef struct { adcs_real_t v[3]; } adcs_vec3_t;      /**< 3-vector, frame given by the variable name */
+typedef struct { adcs_real_t m[3][3]; } adcs_mat3_t;   /**< 3x3 matrix, m[row][col] */
+typedef struct { adcs_real_t m[4][4]; } adcs_mat4_t;   /**< 4x4 matrix, m[row][col] */
+
+adcs_vec3_t adcs_v3_zero(void);
+adcs_vec3_t adcs_v3_add(adcs_vec3_t a, adcs_vec3_t b);
+adcs_vec3_t adcs_v3_sub(adcs_vec3_t a, adcs_vec3_t b);
+adcs_vec3_t adcs_v3_scale(adcs_vec3_t a, adcs_real_t s);
+adcs_real_t adcs_v3_dot(adcs_vec3_t a, adcs_vec3_t b);
+adcs_vec3_t adcs_v3_cross(adcs_vec3_t a, adcs_vec3_t b);
+adcs_real_t adcs_v3_norm(adcs_vec3_t a);
+/** 1 when every component is finite. */
+int adcs_v3_isfinite(adcs_vec3_t a);
+
+/** S(a): the cross-product matrix of [001 2.22], S(a) b = a x b. */
+void adcs_m3_skew(adcs_vec3_t a, adcs_mat3_t *out);
+adcs_vec3_t adcs_m3_mul_v3(const adcs_mat3_t *a, adcs_vec3_t x);
+/** out = a^T x */
+adcs_vec3_t adcs_m3t_mul_v3(const adcs_mat3_t *a, adcs_vec3_t x);
+void adcs_m3_mul(const adcs_mat3_t *a, const adcs_mat3_t *b, adcs_mat3_t *out);
+
+void adcs_m4_identity(adcs_mat4_t *out);
+void adcs_m4_zero(adcs_mat4_t *out);
+/** out = a b (out may not alias a or b) */
+void adcs_m4_mul(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out);
+/** out = a b^T (out may not alias a or b) */
+void adcs_m4_mul_bt(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out);
+void adcs_m4_add(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out);
+void adcs_m4_sub(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out);
+/** Replace a by (a + a^T)/2: keeps a covariance exactly symmetric after rounding. */
+void adcs_m4_symmetrize(adcs_mat4_t *a);
+/** 1 when every entry is finite. */
+int adcs_m4_isfinite(const adcs_mat4_t *a);
+/**
+ * Inverse of a symmetric positive-definite 4x4 matrix by Cholesky factorisation.
+ * @return ADCS_E_NUMERIC (out untouched) when a pivot is not above min_pivot.
+ */
+adcs_status_t adcs_m4_spd_inverse(const adcs_mat4_t *a, adcs_real_t min_pivot, adcs_mat4_t *out);
+
+#endif /* ADCS_LINALG_H */

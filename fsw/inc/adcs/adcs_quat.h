@@ -1,0 +1,49 @@
+/**
+ * @file adcs_quat.h
+ * @brief Quaternions in the convention of SPEC §3 / [001 2.6-2.22]: q = [q1 q2 q3 q4], vector part first,
+ *        scalar last; A(q) maps reference (N) components to body (B) components, v_B = A(q_BN) v_N.
+ */
+#ifndef ADCS_QUAT_H
+#define ADCS_QUAT_H
+
+#include "adcs/adcs_linalg.h"
+#include "adcs/adcs_status.h"
+
+typedef struct { adcs_unit_t q[4]; } adcs_quat_t; /**< [-] vector part q[0..2], scalar q[3] */
+
+adcs_quat_t adcs_quat_identity(void);
+/**
+ * Composition q'' = q (x) q' [001 2.10, 2.12]: first rotate by q, then by q'; A(q'') = A(q') A(q).
+ */
+adcs_quat_t adcs_quat_mul(adcs_quat_t q, adcs_quat_t qp);
+/** Conjugate = inverse of a unit quaternion [001 2.13]. */
+adcs_quat_t adcs_quat_conj(adcs_quat_t q);
+adcs_real_t adcs_quat_norm(adcs_quat_t q);
+/** 1 when every element is finite. */
+int adcs_quat_isfinite(adcs_quat_t q);
+/**
+ * Normalise q in place. When the norm is below min_norm (or not finite) q is set to identity and
+ * ADCS_E_NUMERIC is returned so the caller can raise a fault instead of dividing by ~0.
+ */
+adcs_status_t adcs_quat_normalize(adcs_quat_t *q, adcs_real_t min_norm);
+/** Attitude matrix A(q) of [001 2.9] (q assumed unit). */
+void adcs_quat_to_dcm(adcs_quat_t q, adcs_mat3_t *a);
+/** Rotation of angle_rad about a unit axis, [001 2.8]. */
+adcs_quat_t adcs_quat_from_axis_angle(adcs_vec3_t axis, adcs_real_t angle_rad);
+/**
+ * Transition matrix Omega(w) of the exact discrete kinematics [001 2.19-2.21] for a rate w_BN_B [rad/s]
+ * held over dt_s [s]: q_{k+1} = Omega q_k. Uses sin(x)/x with a series below a small threshold.
+ */
+void adcs_quat_transition(adcs_vec3_t w_BN_B, adcs_real_t dt_s, adcs_mat4_t *omega);
+/** q_{k+1} = Omega(w) q_k, then normalised (the product rounds off the unit norm). */
+adcs_quat_t adcs_quat_propagate(adcs_quat_t q, adcs_vec3_t w_BN_B, adcs_real_t dt_s);
+/** y = m q for a 4x4 matrix m. */
+adcs_quat_t adcs_m4_mul_quat(const adcs_mat4_t *m, adcs_quat_t q);
+/** Error quaternion q_e = q_est^-1 (x) q_ref [001 3.9]. */
+adcs_quat_t adcs_quat_error(adcs_quat_t q_est, adcs_quat_t q_ref);
+/** Small-angle error vector Phi_e,i = 2 q_e,i q_e,4 [001 3.10] [rad]. */
+adcs_vec3_t adcs_quat_small_angle(adcs_quat_t q_e);
+/** Total rotation angle of q_e in [0, pi] [rad], 2 atan2(|q_v|, |q4|) (= 2 acos|q4|, accurate near 0). */
+adcs_real_t adcs_quat_angle(adcs_quat_t q_e);
+
+#endif /* ADCS_QUAT_H */

@@ -1,0 +1,71 @@
+/**
+ * @file adcs_real.h
+ * @brief The numeric layer: the scalar type of the flight core and the few operations the algorithms use.
+ *
+ * The variant is chosen at compile time (one library per variant, same sources):
+ *   ADCS_REAL_F64 -> double, ADCS_REAL_F32 -> float, ADCS_REAL_FIX -> integer fixed point (issue [8/11]).
+ * Algorithms never use a bare arithmetic operator on adcs_real_t values: they call the functions below, so
+ * the fixed-point variant can map each to saturating integer arithmetic without touching the algorithms.
+ * Signal-class aliases (unit-range, rate, torque, covariance) mark which format each value needs.
+ */
+#ifndef ADCS_REAL_H
+#define ADCS_REAL_H
+
+#include <math.h>
+
+#if defined(ADCS_REAL_F64)
+typedef double adcs_real_t;
+#define ADCS_VARIANT_NAME "f64"
+#elif defined(ADCS_REAL_F32)
+typedef float adcs_real_t;
+#define ADCS_VARIANT_NAME "f32"
+#elif defined(ADCS_REAL_FIX)
+#error "the fixed-point variant is not implemented yet (issue [8/11])"
+#else
+#error "define one of ADCS_REAL_F64, ADCS_REAL_F32, ADCS_REAL_FIX"
+#endif
+
+/* Signal classes. In the floating-point variants they are the same type; in the fixed-point variant each
+ * class may get its own Q format (docs/fixed-point.md). */
+typedef adcs_real_t adcs_unit_t;   /**< |x| <= ~2: quaternion elements, direction cosines [-] */
+typedef adcs_real_t adcs_rate_t;   /**< angular rate [rad/s] */
+typedef adcs_real_t adcs_torque_t; /**< torque [N m] and momentum [N m s] */
+typedef adcs_real_t adcs_cov_t;    /**< covariance entries [state unit^2] */
+
+/** Convert a literal or parameter (double) to the flight scalar; used at init and for constants. */
+static inline adcs_real_t adcs_r(double x) { return (adcs_real_t)x; }
+/** Convert a flight scalar to double for telemetry at the app boundary (never inside algorithms). */
+static inline double adcs_to_double(adcs_real_t x) { return (double)x; }
+
+static inline adcs_real_t adcs_add(adcs_real_t a, adcs_real_t b) { return a + b; }
+static inline adcs_real_t adcs_sub(adcs_real_t a, adcs_real_t b) { return a - b; }
+static inline adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b) { return a * b; }
+static inline adcs_real_t adcs_neg(adcs_real_t a) { return -a; }
+/** Division; callers guarantee |b| is bounded away from zero. */
+static inline adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b) { return a / b; }
+static inline adcs_real_t adcs_abs(adcs_real_t a) { return (a < (adcs_real_t)0) ? -a : a; }
+static inline adcs_real_t adcs_min(adcs_real_t a, adcs_real_t b) { return (a < b) ? a : b; }
+static inline adcs_real_t adcs_max(adcs_real_t a, adcs_real_t b) { return (a > b) ? a : b; }
+static inline adcs_real_t adcs_clamp(adcs_real_t x, adcs_real_t lo, adcs_real_t hi)
+{
+    return adcs_min(adcs_max(x, lo), hi);
+}
+/** a*b + c (not fused: results stay bit-comparable across host and target). */
+static inline adcs_real_t adcs_mac(adcs_real_t a, adcs_real_t b, adcs_real_t c) { return (a * b) + c; }
+
+/** 1 when x is neither NaN nor infinite. */
+static inline int adcs_isfinite(adcs_real_t x) { return isfinite(x) ? 1 : 0; }
+
+#if defined(ADCS_REAL_F64)
+static inline adcs_real_t adcs_sqrt(adcs_real_t x) { return sqrt(x); }
+static inline adcs_real_t adcs_sin(adcs_real_t x) { return sin(x); }
+static inline adcs_real_t adcs_cos(adcs_real_t x) { return cos(x); }
+static inline adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x) { return atan2(y, x); }
+#else
+static inline adcs_real_t adcs_sqrt(adcs_real_t x) { return sqrtf(x); }
+static inline adcs_real_t adcs_sin(adcs_real_t x) { return sinf(x); }
+static inline adcs_real_t adcs_cos(adcs_real_t x) { return cosf(x); }
+static inline adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x) { return atan2f(y, x); }
+#endif
+
+#endif /* ADCS_REAL_H */

@@ -1,0 +1,157 @@
+/**
+ * @file adcs_quat.c
+ * @brief Quaternion algebra, attitude matrix and exact discrete kinematics [001 2.9-2.22, 3.9-3.10].
+ */
+#include "adcs/adcs_quat.h"
+
+/* Below this |w| T / 2 the sinc series 1 - x^2/6 is exact to rounding in double and float. */
+#define ADCS_QUAT_SINC_SERIES_X 1.0e-4
+
+adcs_quat_t adcs_quat_identity(void)
+{
+    adcs_quat_t q = {{adcs_r(0.0), adcs_r(0.0), adcs_r(0.0), adcs_r(1.0)}};
+    return q;
+}
+
+adcs_quat_t adcs_quat_mul(adcs_quat_t q, adcs_quat_t qp)
+{
+    /* [001 2.12]: q'' = M(q') q with M(q') = [[q4' q3' -q2' q1'], [-q3' q4' q1' q2'],
+     *                                         [q2' -q1' q4' q3'], [-q1' -q2' -q3' q4']] */
+    const adcs_real_t *a = qp.q;
+    const adcs_real_t *b = q.q;
+    adcs_quat_t r;
+    r.q[0] = adcs_add(adcs_add(adcs_mul(a[3], b[0]), adcs_mul(a[2], b[1])),
+                      adcs_sub(adcs_mul(a[0], b[3]), adcs_mul(a[1], b[2])));
+    r.q[1] = adcs_add(adcs_sub(adcs_mul(a[3], b[1]), adcs_mul(a[2], b[0])),
+                      adcs_add(adcs_mul(a[0], b[2]), adcs_mul(a[1], b[3])));
+    r.q[2] = adcs_add(adcs_sub(adcs_mul(a[1], b[0]), adcs_mul(a[0], b[1])),
+                      adcs_add(adcs_mul(a[3], b[2]), adcs_mul(a[2], b[3])));
+    r.q[3] = adcs_sub(adcs_mul(a[3], b[3]),
+                      adcs_add(adcs_add(adcs_mul(a[0], b[0]), adcs_mul(a[1], b[1])), adcs_mul(a[2], b[2])));
+    return r;
+}
+
+adcs_quat_t adcs_quat_conj(adcs_quat_t q)
+{
+    adcs_quat_t r = {{adcs_neg(q.q[0]), adcs_neg(q.q[1]), adcs_neg(q.q[2]), q.q[3]}};
+    return r;
+}
+
+adcs_real_t adcs_quat_norm(adcs_quat_t q)
+{
+    adcs_real_t s = adcs_mul(q.q[0], q.q[0]);
+    for (int i = 1; i < 4; ++i) { s = adcs_mac(q.q[i], q.q[i], s); }
+    return adcs_sqrt(s);
+}
+
+int adcs_quat_isfinite(adcs_quat_t q)
+{
+    return adcs_isfinite(q.q[0]) & adcs_isfinite(q.q[1]) & adcs_isfinite(q.q[2]) & adcs_isfinite(q.q[3]);
+}
+
+adcs_status_t adcs_quat_normalize(adcs_quat_t *q, adcs_real_t min_norm)
+{
+    if (q == 0) {
+        return ADCS_E_NULL;
+    }
+    const adcs_real_t n = adcs_quat_norm(*q);
+    if (!(n > min_norm) || !adcs_isfinite(n)) {
+        *q = adcs_quat_identity();
+        return ADCS_E_NUMERIC;
+    }
+    const adcs_real_t inv = adcs_div(adcs_r(1.0), n);
+    /* Keep the scalar part non-negative: q and -q are the same attitude, this picks one. */
+    const adcs_real_t sgn = (q->q[3] < adcs_r(0.0)) ? adcs_neg(inv) : inv;
+    for (int i = 0; i < 4; ++i) { q->q[i] = adcs_mul(q->q[i], sgn); }
+    return ADCS_OK;
+}
+
+void adcs_quat_to_dcm(adcs_quat_t q, adcs_mat3_t *a)
+{
+    const adcs_real_t q1 = q.q[0], q2 = q.q[1], q3 = q.q[2], q4 = q.q[3];
+    const adcs_real_t two = adcs_r(2.0);
+    const adcs_real_t s11 = adcs_mul(q1, q1), s22 = adcs_mul(q2, q2);
+    const adcs_real_t s33 = adcs_mul(q3, q3), s44 = adcs_mul(q4, q4);
+    a->m[0][0] = adcs_add(adcs_sub(adcs_sub(s11, s22), s33), s44);
+    a->m[0][1] = adcs_mul(two, adcs_add(adcs_mul(q1, q2), adcs_mul(q3, q4)));
+    a->m[0][2] = adcs_mul(two, adcs_sub(adcs_mul(q1, q3), adcs_mul(q2, q4)));
+    a->m[1][0] = adcs_mul(two, adcs_sub(adcs_mul(q1, q2), adcs_mul(q3, q4)));
+    a->m[1][1] = adcs_add(adcs_sub(adcs_sub(s22, s11), s33), s44);
+    a->m[1][2] = adcs_mul(two, adcs_add(adcs_mul(q2, q3), adcs_mul(q1, q4)));
+    a->m[2][0] = adcs_mul(two, adcs_add(adcs_mul(q1, q3), adcs_mul(q2, q4)));
+    a->m[2][1] = adcs_mul(two, adcs_sub(adcs_mul(q2, q3), adcs_mul(q1, q4)));
+    a->m[2][2] = adcs_add(adcs_sub(adcs_sub(s33, s11), s22), s44);
+}
+
+adcs_quat_t adcs_quat_from_axis_angle(adcs_vec3_t axis, adcs_real_t angle_rad)
+{
+    const adcs_real_t h = adcs_mul(angle_rad, adcs_r(0.5));
+    const adcs_real_t s = adcs_sin(h);
+    adcs_quat_t q = {{adcs_mul(axis.v[0], s), adcs_mul(axis.v[1], s), adcs_mul(axis.v[2], s), adcs_cos(h)}};
+    return q;
+}
+
+void adcs_quat_transition(adcs_vec3_t w_BN_B, adcs_real_t dt_s, adcs_mat4_t *omega)
+{
+    const adcs_real_t wn = adcs_v3_norm(w_BN_B);
+    const adcs_real_t half_dt = adcs_mul(dt_s, adcs_r(0.5));
+    const adcs_real_t x = adcs_mul(wn, half_dt); /* rotation half-angle over the step [rad] */
+    const adcs_real_t c = adcs_cos(x);
+    adcs_real_t sinc; /* sin(x)/x */
+    if (x < adcs_r(ADCS_QUAT_SINC_SERIES_X)) {
+        sinc = adcs_sub(adcs_r(1.0), adcs_div(adcs_mul(x, x), adcs_r(6.0)));
+    } else {
+        sinc = adcs_div(adcs_sin(x), x);
+    }
+    /* Psi = sin(|w| T/2) w / |w| = (T/2) sinc(x) w  [001 2.21] */
+    const adcs_vec3_t psi = adcs_v3_scale(w_BN_B, adcs_mul(half_dt, sinc));
+    adcs_mat3_t s;
+    adcs_m3_skew(psi, &s);
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+            const adcs_real_t diag = (i == j) ? c : adcs_r(0.0);
+            omega->m[i][j] = adcs_sub(diag, s.m[i][j]); /* cos I - S(Psi) */
+        }
+        omega->m[i][3] = psi.v[i];
+        omega->m[3][i] = adcs_neg(psi.v[i]);
+    }
+    omega->m[3][3] = c;
+}
+
+adcs_quat_t adcs_m4_mul_quat(const adcs_mat4_t *m, adcs_quat_t q)
+{
+    adcs_quat_t r;
+    for (int i = 0; i < 4; ++i) {
+        adcs_real_t s = adcs_mul(m->m[i][0], q.q[0]);
+        for (int k = 1; k < 4; ++k) { s = adcs_mac(m->m[i][k], q.q[k], s); }
+        r.q[i] = s;
+    }
+    return r;
+}
+
+adcs_quat_t adcs_quat_propagate(adcs_quat_t q, adcs_vec3_t w_BN_B, adcs_real_t dt_s)
+{
+    adcs_mat4_t omega;
+    adcs_quat_transition(w_BN_B, dt_s, &omega);
+    adcs_quat_t r = adcs_m4_mul_quat(&omega, q);
+    (void)adcs_quat_normalize(&r, adcs_r(1.0e-3)); /* Omega is orthogonal: the norm only rounds */
+    return r;
+}
+
+adcs_quat_t adcs_quat_error(adcs_quat_t q_est, adcs_quat_t q_ref)
+{
+    return adcs_quat_mul(adcs_quat_conj(q_est), q_ref);
+}
+
+adcs_vec3_t adcs_quat_small_angle(adcs_quat_t q_e)
+{
+    const adcs_real_t two_q4 = adcs_mul(adcs_r(2.0), q_e.q[3]);
+    adcs_vec3_t r = {{adcs_mul(two_q4, q_e.q[0]), adcs_mul(two_q4, q_e.q[1]), adcs_mul(two_q4, q_e.q[2])}};
+    return r;
+}
+
+adcs_real_t adcs_quat_angle(adcs_quat_t q_e)
+{
+    adcs_vec3_t v = {{q_e.q[0], q_e.q[1], q_e.q[2]}};
+    return adcs_mul(adcs_r(2.0), adcs_atan2(adcs_v3_norm(v), adcs_abs(q_e.q[3])));
+}

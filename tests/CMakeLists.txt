@@ -1,0 +1,8 @@
+# Test tree mirrors the source tree: tests/fsw for the flight core (CMocka, every variant),
+# tests/sim for the simulator (GoogleTest), tests/lcm for the interface contract, tests/static for analysis.
+add_subdirectory(fsw)
+add_subdirectory(lcm)
+add_subdirectory(static)
+if(ADCS_BUILD_SIM)
+  add_subdirectory(sim)
+endif()

@@ -1,0 +1,6 @@
+# One CMocka runner per flight-core module, registered once per numeric variant (adcs_add_fsw_test).
+file(GLOB ADCS_FSW_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_adcs_*.c)
+foreach(src IN LISTS ADCS_FSW_TESTS)
+  get_filename_component(name ${src} NAME_WE)
+  adcs_add_fsw_test(NAME ${name} SOURCES ${src})
+endforeach()

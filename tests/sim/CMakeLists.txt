@@ -1,0 +1,1 @@
+# Simulator tests (GoogleTest) arrive with issue [3/11].
