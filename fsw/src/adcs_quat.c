@@ -4,6 +4,8 @@
  */
 #include "adcs/adcs_quat.h"
 
+#include <stddef.h>
+
 /* Below this |w| T / 2 the sinc series 1 - x^2/6 is exact to rounding in double and float. */
 #define ADCS_QUAT_SINC_SERIES_X 1.0e-4
 
@@ -51,7 +53,7 @@ int adcs_quat_isfinite(adcs_quat_t q)
 
 adcs_status_t adcs_quat_normalize(adcs_quat_t *q, adcs_real_t min_norm)
 {
-    if (q == 0) {
+    if (q == NULL) {
         return ADCS_E_NULL;
     }
     const adcs_real_t n = adcs_quat_norm(*q);
@@ -68,10 +70,15 @@ adcs_status_t adcs_quat_normalize(adcs_quat_t *q, adcs_real_t min_norm)
 
 void adcs_quat_to_dcm(adcs_quat_t q, adcs_mat3_t *a)
 {
-    const adcs_real_t q1 = q.q[0], q2 = q.q[1], q3 = q.q[2], q4 = q.q[3];
+    const adcs_real_t q1 = q.q[0];
+    const adcs_real_t q2 = q.q[1];
+    const adcs_real_t q3 = q.q[2];
+    const adcs_real_t q4 = q.q[3];
     const adcs_real_t two = adcs_r(2.0);
-    const adcs_real_t s11 = adcs_mul(q1, q1), s22 = adcs_mul(q2, q2);
-    const adcs_real_t s33 = adcs_mul(q3, q3), s44 = adcs_mul(q4, q4);
+    const adcs_real_t s11 = adcs_mul(q1, q1);
+    const adcs_real_t s22 = adcs_mul(q2, q2);
+    const adcs_real_t s33 = adcs_mul(q3, q3);
+    const adcs_real_t s44 = adcs_mul(q4, q4);
     a->m[0][0] = adcs_add(adcs_sub(adcs_sub(s11, s22), s33), s44);
     a->m[0][1] = adcs_mul(two, adcs_add(adcs_mul(q1, q2), adcs_mul(q3, q4)));
     a->m[0][2] = adcs_mul(two, adcs_sub(adcs_mul(q1, q3), adcs_mul(q2, q4)));
@@ -87,7 +94,11 @@ adcs_quat_t adcs_quat_from_axis_angle(adcs_vec3_t axis, adcs_real_t angle_rad)
 {
     const adcs_real_t h = adcs_mul(angle_rad, adcs_r(0.5));
     const adcs_real_t s = adcs_sin(h);
-    adcs_quat_t q = {{adcs_mul(axis.v[0], s), adcs_mul(axis.v[1], s), adcs_mul(axis.v[2], s), adcs_cos(h)}};
+    adcs_quat_t q;
+    q.q[0] = adcs_mul(axis.v[0], s);
+    q.q[1] = adcs_mul(axis.v[1], s);
+    q.q[2] = adcs_mul(axis.v[2], s);
+    q.q[3] = adcs_cos(h);
     return q;
 }
 
@@ -146,12 +157,18 @@ adcs_quat_t adcs_quat_error(adcs_quat_t q_est, adcs_quat_t q_ref)
 adcs_vec3_t adcs_quat_small_angle(adcs_quat_t q_e)
 {
     const adcs_real_t two_q4 = adcs_mul(adcs_r(2.0), q_e.q[3]);
-    adcs_vec3_t r = {{adcs_mul(two_q4, q_e.q[0]), adcs_mul(two_q4, q_e.q[1]), adcs_mul(two_q4, q_e.q[2])}};
+    adcs_vec3_t r;
+    r.v[0] = adcs_mul(two_q4, q_e.q[0]);
+    r.v[1] = adcs_mul(two_q4, q_e.q[1]);
+    r.v[2] = adcs_mul(two_q4, q_e.q[2]);
     return r;
 }
 
 adcs_real_t adcs_quat_angle(adcs_quat_t q_e)
 {
-    adcs_vec3_t v = {{q_e.q[0], q_e.q[1], q_e.q[2]}};
+    adcs_vec3_t v;
+    v.v[0] = q_e.q[0];
+    v.v[1] = q_e.q[1];
+    v.v[2] = q_e.q[2];
     return adcs_mul(adcs_r(2.0), adcs_atan2(adcs_v3_norm(v), adcs_abs(q_e.q[3])));
 }

@@ -1,0 +1,46 @@
+"""Access to the lcm-gen Python bindings of lcmtypes/ (package ``adcs`` in the build tree)."""
+
+from __future__ import annotations
+
+import importlib
+import sys
+from pathlib import Path
+from types import ModuleType
+
+from .paths import lcmgen_python_dir
+
+TYPE_NAMES = (
+    "fsw_telemetry_t",
+    "run_control_t",
+    "star_tracker_t",
+    "truth_t",
+    "wheel_cmd_t",
+    "wheel_tach_t",
+)
+
+# Channel names of the interface contract (docs/icd.md).
+CHANNELS = {
+    "ADCS_STAR_TRACKER": "star_tracker_t",
+    "ADCS_WHEEL_TACH": "wheel_tach_t",
+    "ADCS_WHEEL_CMD": "wheel_cmd_t",
+    "ADCS_FSW_TLM": "fsw_telemetry_t",
+    "ADCS_TRUTH": "truth_t",
+    "ADCS_RUN_CONTROL": "run_control_t",
+}
+
+
+def load(build: Path | None = None) -> ModuleType:
+    """Import and return the generated ``adcs`` package, with every type of TYPE_NAMES loaded."""
+    path = str(lcmgen_python_dir(build))
+    if path not in sys.path:
+        sys.path.insert(0, path)
+    pkg = importlib.import_module("adcs")
+    for name in TYPE_NAMES:
+        importlib.import_module(f"adcs.{name}")
+    return pkg
+
+
+def fingerprint(lcm_class: type) -> int:
+    """The 64-bit fingerprint lcm-gen computed for a type (the version of its contract)."""
+    raw = lcm_class._get_packed_fingerprint()  # 8 bytes, big endian
+    return int.from_bytes(raw, "big")

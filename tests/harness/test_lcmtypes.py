@@ -1,0 +1,35 @@
+"""The Python bindings keep the same contract as the C ones: identical fingerprints, bit-exact round trip."""
+
+from pathlib import Path
+
+import pytest
+
+from adcs_harness import lcmtypes
+from adcs_harness.paths import repo_root
+
+
+def _golden() -> dict[str, int]:
+    rows = (repo_root() / "tests" / "golden" / "lcm_fingerprints.txt").read_text().split("\n")
+    return {r.split()[0]: int(r.split()[1], 16) for r in rows if r.strip()}
+
+
+def test_python_fingerprints_match_golden() -> None:
+    adcs = lcmtypes.load()
+    golden = _golden()
+    assert set(golden) == {f"adcs.{n}" for n in lcmtypes.TYPE_NAMES}
+    for name in lcmtypes.TYPE_NAMES:
+        assert lcmtypes.fingerprint(getattr(adcs, name)) == golden[f"adcs.{name}"], name
+
+
+def test_star_tracker_roundtrip_is_bit_exact() -> None:
+    adcs = lcmtypes.load()
+    msg = adcs.star_tracker_t()
+    msg.utime, msg.step, msg.sample_utime = 1_000_000, 100, 990_000
+    msg.q_BN = [0.1, -0.2, 0.3, 0.9273618495495703]
+    msg.w_BN_B = [1e-3, -2e-3, 3.5e-2]
+    msg.status = adcs.star_tracker_t.STATUS_VALID
+    out = adcs.star_tracker_t.decode(msg.encode())
+    assert list(out.q_BN) == msg.q_BN and list(out.w_BN_B) == msg.w_BN_B
+    assert (out.utime, out.step, out.sample_utime) == (1_000_000, 100, 990_000)
+    with pytest.raises(ValueError):
+        adcs.wheel_cmd_t.decode(msg.encode())  # another type's fingerprint is refused
