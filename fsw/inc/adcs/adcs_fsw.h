@@ -1,0 +1,164 @@
+/**
+ * @file adcs_fsw.h
+ * @brief The fixed-step flight software: adcs_fsw_init(state, params) validates the parameter table,
+ *        adcs_fsw_step(state, in, out) runs one cycle (10 ms for UYS-1):
+ *        validate inputs -> estimate -> control -> wheel limits -> outputs and telemetry.
+ *
+ * Numeric enums mirror the constants of lcmtypes/fsw_telemetry_t.lcm, star_tracker_t.lcm and
+ * wheel_tach_t.lcm so the app copies them without translation.
+ */
+#ifndef ADCS_FSW_H
+#define ADCS_FSW_H
+
+#include <stdint.h>
+
+#include "adcs/adcs_ctrl_pd.h"
+#include "adcs/adcs_ekf.h"
+#include "adcs/adcs_quat.h"
+#include "adcs/adcs_status.h"
+#include "adcs/adcs_wheels.h"
+
+/* fsw_telemetry_t MODE_* */
+typedef enum {
+    ADCS_MODE_STANDBY = 0,
+    ADCS_MODE_RATE_DAMPING = 1,
+    ADCS_MODE_POINTING = 2,
+    ADCS_MODE_UNDERACTUATED = 3
+} adcs_mode_t;
+
+/* fsw_telemetry_t CTRL_* */
+typedef enum {
+    ADCS_CTRL_NONE = 0,
+    ADCS_CTRL_PD_EMPIRICAL = 1,
+    ADCS_CTRL_ROBUST_PD = 2,
+    ADCS_CTRL_ROBUST_PID = 3,
+    ADCS_CTRL_UNDERACTUATED = 4
+} adcs_ctrl_id_t;
+
+/* fsw_telemetry_t EST_* */
+typedef enum {
+    ADCS_EST_RAW = 0,
+    ADCS_EST_EKF = 1,
+    ADCS_EST_EKF_AS_PUBLISHED = 2,
+    ADCS_EST_MEKF = 3
+} adcs_est_id_t;
+
+/* fsw_telemetry_t FAULT_* (bit set) */
+typedef enum {
+    ADCS_FAULT_ST_INVALID = 1,
+    ADCS_FAULT_ST_OUTAGE = 2,
+    ADCS_FAULT_TACH_INVALID = 4,
+    ADCS_FAULT_WHEEL_FAILED = 8,
+    ADCS_FAULT_TORQUE_SAT = 16,
+    ADCS_FAULT_MOMENTUM_SAT = 32,
+    ADCS_FAULT_EST_DIVERGED = 64
+} adcs_fault_t;
+
+/* fsw_telemetry_t REJECT_* (index into input_reject_count) */
+typedef enum {
+    ADCS_REJECT_NONFINITE = 0,
+    ADCS_REJECT_NOT_UNIT = 1,
+    ADCS_REJECT_STALE = 2,
+    ADCS_REJECT_STATUS = 3,
+    ADCS_REJECT_RANGE = 4
+} adcs_reject_t;
+#define ADCS_REJECT_SLOTS 8 /**< size of input_reject_count (fsw_telemetry_t.input_reject_count[8]) */
+
+/* star_tracker_t STATUS_* and wheel_tach_t STATUS_* */
+#define ADCS_ST_STATUS_VALID 0
+#define ADCS_TACH_STATUS_OK 0
+
+#define ADCS_FSW_P_DIAG_MAX 9 /**< size of P_diag (fsw_telemetry_t.P_diag[9]) */
+
+/** Parameter table (filled by a configuration such as adcs_cfg_uys1_fill, checked by adcs_fsw_init). */
+typedef struct {
+    adcs_real_t dt_s;               /**< [s] FSW period, (0, 1] */
+    adcs_real_t J_B[3][3];          /**< [kg m^2] inertia in body axes, symmetric positive definite */
+    int32_t estimator;              /**< [-] adcs_est_id_t: RAW, EKF or EKF_AS_PUBLISHED */
+    int32_t controller;             /**< [-] adcs_ctrl_id_t: PD_EMPIRICAL */
+    adcs_real_t kp;                 /**< [1/s^2] PD proportional gain per unit inertia */
+    adcs_real_t kd;                 /**< [1/s] PD derivative gain per unit inertia */
+    adcs_quat_t q_BN_ref;           /**< [-] reference attitude, unit */
+    adcs_vec3_t w_BN_B_ref;         /**< [rad/s] reference rate */
+    adcs_ekf_params_t ekf;          /**< EKF table (dt_s and form are set by init from dt_s, estimator) */
+    adcs_wheels_params_t wheels;    /**< wheel geometry and limits (dt_s is set by init from dt_s) */
+    adcs_real_t q_unit_tol;         /**< [-] accept a measured q when ||q| - 1| <= this, (0, 0.1] */
+    adcs_rate_t w_meas_max_rad_s;   /**< [rad/s] plausibility limit per measured rate component */
+    adcs_torque_t h_meas_max_Nms;   /**< [N m s] plausibility limit of a tach momentum (>= h_max) */
+    int64_t st_outage_us;           /**< [us] no accepted sample for longer than this = FAULT_ST_OUTAGE */
+} adcs_fsw_params_t;
+
+/** Inputs of one step (converted to adcs_real_t by the app at the boundary). */
+typedef struct {
+    int64_t utime_us;                           /**< [us] time of this step */
+    int64_t st_sample_utime_us;                 /**< [us] time the star-tracker sample was taken */
+    adcs_quat_t st_q_BN;                        /**< [-] measured attitude, vector part first */
+    adcs_vec3_t st_w_BN_B;                      /**< [rad/s] measured body rate */
+    int32_t st_status;                          /**< [-] star_tracker_t STATUS_* */
+    adcs_torque_t tach_h_Nms[ADCS_WHEELS_MAX];  /**< [N m s] wheel momentum along each axis */
+    int32_t tach_status[ADCS_WHEELS_MAX];       /**< [-] wheel_tach_t STATUS_* */
+} adcs_fsw_in_t;
+
+/** Outputs and telemetry of one step (fields of fsw_telemetry_t and wheel_cmd_t). */
+typedef struct {
+    int64_t utime_us;                            /**< [us] time tag of the step (copied from the input) */
+    int64_t step;                                /**< [-] step counter k (0 for the first step) */
+    int32_t mode;                                /**< [-] adcs_mode_t */
+    int32_t controller;                          /**< [-] adcs_ctrl_id_t */
+    int32_t estimator;                           /**< [-] adcs_est_id_t */
+    int32_t est_initialized;                     /**< [-] 1 once the estimator took a valid sample */
+    adcs_quat_t q_BN_est;                        /**< [-] estimated attitude */
+    adcs_vec3_t w_BN_B_est;                      /**< [rad/s] rate used by the controller */
+    int32_t n_state;                             /**< [-] meaningful entries of P_diag (4 EKF, 0 raw) */
+    adcs_cov_t P_diag[ADCS_FSW_P_DIAG_MAX];      /**< [-^2] estimator covariance diagonal */
+    adcs_quat_t q_err;                           /**< [-] q_est^-1 (x) q_ref */
+    adcs_vec3_t err_B_deg;                       /**< [deg] 2 q_e,i q_e,4 in degrees */
+    adcs_real_t err_angle_deg;                   /**< [deg] 2 acos|q_e,4| */
+    adcs_vec3_t torque_body_Nm;                  /**< [N m] commanded body torque before wheel limits */
+    adcs_torque_t torque_wheel_Nm[ADCS_WHEELS_MAX]; /**< [N m] motor torque per wheel after limits */
+    int32_t wheel_enabled[ADCS_WHEELS_MAX];      /**< [-] 1 = commanded, 0 = excluded (torque 0) */
+    int32_t n_wheels;                            /**< [-] wheels installed */
+    int32_t fault_flags;                         /**< [-] adcs_fault_t bits of this step */
+    int32_t torque_clip_count;                   /**< [-] cumulative */
+    int32_t momentum_limit_count;                /**< [-] cumulative */
+    int32_t innov_reject_count;                  /**< [-] cumulative */
+    int32_t est_reinit_count;                    /**< [-] cumulative estimator re-initialisations */
+    int32_t input_reject_count[ADCS_REJECT_SLOTS]; /**< [-] cumulative, per adcs_reject_t */
+} adcs_fsw_out_t;
+
+/** Everything the FSW keeps between steps (statically allocated by the caller). */
+typedef struct {
+    adcs_fsw_params_t params;           /**< validated copy of the table */
+    adcs_ctrl_pd_params_t pd;           /**< derived: kp, kd, diag(J) */
+    int32_t initialized;                /**< [-] 1 after a successful adcs_fsw_init */
+    int32_t mode;                       /**< [-] adcs_mode_t */
+    int64_t step;                       /**< [-] steps run */
+    int64_t last_utime_us;              /**< [us] time of the last accepted step */
+    int32_t have_step;                  /**< [-] 1 after the first accepted step */
+    int64_t last_seen_sample_us;        /**< [us] tag of the newest star-tracker sample seen (any verdict) */
+    int64_t last_accepted_sample_us;    /**< [us] tag of the newest accepted sample */
+    int32_t have_sample;                /**< [-] 1 after the first sample seen */
+    int32_t have_accepted;              /**< [-] 1 after the first sample accepted */
+    adcs_quat_t q_BN_meas;              /**< [-] last accepted measured attitude (raw estimator) */
+    adcs_vec3_t w_BN_B_meas;            /**< [rad/s] last accepted measured rate (held) */
+    adcs_torque_t h_Nms[ADCS_WHEELS_MAX]; /**< [N m s] last accepted tach momentum per wheel */
+    adcs_ekf_state_t ekf;               /**< EKF state */
+    adcs_wheels_state_t wheels;         /**< wheel limit counters */
+    int32_t input_reject_count[ADCS_REJECT_SLOTS]; /**< [-] cumulative, per adcs_reject_t */
+} adcs_fsw_state_t;
+
+/**
+ * Validate params and initialise state (STANDBY, estimator waiting for its first sample).
+ * @return ADCS_OK, ADCS_E_NULL or ADCS_E_PARAM (state then marked not initialised: step refuses to run).
+ */
+adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *params);
+/** Validate the table alone (the checks adcs_fsw_init applies). */
+adcs_status_t adcs_fsw_params_validate(const adcs_fsw_params_t *params);
+/**
+ * One FSW cycle. Always writes a finite, safe out (zero torque when not initialised or in STANDBY).
+ * @return ADCS_OK; ADCS_E_INPUT when an input was rejected this step (out still valid);
+ *         ADCS_E_STATE when init did not succeed; ADCS_E_NULL for NULL pointers.
+ */
+adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, adcs_fsw_out_t *out);
+
+#endif /* ADCS_FSW_H */

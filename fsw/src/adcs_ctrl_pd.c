@@ -1,0 +1,59 @@
+/**
+ * @file adcs_ctrl_pd.c
+ * @brief PD-empirical controller [001 3.7-3.10].
+ *
+ * Sign: with q_e = q_est^-1 (x) q_ref, an estimate rotated by +theta about axis e from the reference gives
+ * q_e = (-e sin(theta/2), cos(theta/2)), so 2 k_p J q_e,v q_e,4 = -k_p J e sin(theta): restoring.
+ */
+#include "adcs/adcs_ctrl_pd.h"
+
+#include <stddef.h>
+
+static int in_range(adcs_real_t x, double lo, double hi)
+{
+    return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
+}
+
+void adcs_ctrl_pd_params_default(adcs_ctrl_pd_params_t *p, const double J_B[3])
+{
+    if ((p == NULL) || (J_B == NULL)) {
+        return;
+    }
+    p->kp = adcs_r(1.0);
+    p->kd = adcs_r(2.5);
+    for (int i = 0; i < 3; ++i) { p->J_B[i] = adcs_r(J_B[i]); }
+}
+
+adcs_status_t adcs_ctrl_pd_params_validate(const adcs_ctrl_pd_params_t *p)
+{
+    if (p == NULL) {
+        return ADCS_E_NULL;
+    }
+    if (!in_range(p->kp, 0.0, 1.0e3) || !in_range(p->kd, 0.0, 1.0e3)) {
+        return ADCS_E_PARAM;
+    }
+    for (int i = 0; i < 3; ++i) {
+        if (!in_range(p->J_B[i], 0.0, 1.0e6) || !(p->J_B[i] > adcs_r(0.0))) {
+            return ADCS_E_PARAM;
+        }
+    }
+    return ADCS_OK;
+}
+
+adcs_status_t adcs_ctrl_pd_step(const adcs_ctrl_pd_params_t *p, const adcs_ctrl_pd_in_t *in,
+                                adcs_ctrl_pd_out_t *out)
+{
+    if ((p == NULL) || (in == NULL) || (out == NULL)) {
+        return ADCS_E_NULL;
+    }
+    out->q_err = adcs_quat_error(in->q_BN_est, in->q_BN_ref);
+    out->err_B = adcs_quat_small_angle(out->q_err);
+    out->err_angle = adcs_quat_angle(out->q_err);
+    out->w_err_B = adcs_v3_sub(in->w_BN_B_ref, in->w_BN_B_est);
+    for (int i = 0; i < 3; ++i) {
+        /* 2 q_e,i q_e,4 = err_B[i] (3.10): tau_i = k_p J_i Phi_e,i + k_d J_i w_e,i (3.8) */
+        const adcs_real_t prop = adcs_mul(adcs_mul(p->kp, p->J_B[i]), out->err_B.v[i]);
+        out->torque_B.v[i] = adcs_mac(adcs_mul(p->kd, p->J_B[i]), out->w_err_B.v[i], prop);
+    }
+    return ADCS_OK;
+}
