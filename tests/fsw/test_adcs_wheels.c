@@ -1,0 +1,197 @@
+/**
+ * @file test_adcs_wheels.c
+ * @brief Wheel allocation (tau = -pinv(A) u), torque clip, momentum refusal, counters, exclusion.
+ */
+#include "adcs_test.h"
+#include "adcs/adcs_wheels.h"
+
+static adcs_wheels_in_t in_of(double ux, double uy, double uz)
+{
+    adcs_wheels_in_t in;
+    in.torque_B.v[0] = adcs_r(ux);
+    in.torque_B.v[1] = adcs_r(uy);
+    in.torque_B.v[2] = adcs_r(uz);
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        in.h_Nms[j] = adcs_r(0.0);
+        in.enabled[j] = 1;
+    }
+    return in;
+}
+
+/* Body-axis wheels: A = I, so tau = -u exactly, and the body gets u back. */
+static void test_body_axes_allocation(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-01");
+    adcs_wheels_params_t p;
+    adcs_wheels_state_t s;
+    adcs_wheels_out_t out;
+    adcs_wheels_params_default(&p, 0.01);
+    assert_int_equal(adcs_wheels_params_validate(&p), ADCS_OK);
+    adcs_wheels_init(&s);
+    const adcs_wheels_in_t in = in_of(1e-3, -0.5e-3, 0.2e-3);
+    assert_int_equal(adcs_wheels_step(&p, &s, &in, &out), ADCS_OK);
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], -1e-3, 1e-3 * ADCS_TEST_EPS);
+    ADCS_ASSERT_NEAR(out.torque_Nm[1], 0.5e-3, 1e-3 * ADCS_TEST_EPS);
+    ADCS_ASSERT_NEAR(out.torque_Nm[2], -0.2e-3, 1e-3 * ADCS_TEST_EPS);
+    assert_true(adcs_to_double(out.torque_Nm[3]) == 0.0);
+    assert_int_equal(out.enabled[3], 0);
+    for (int i = 0; i < 3; ++i) { ADCS_ASSERT_NEAR(out.torque_B_achieved.v[i], in.torque_B.v[i], 1e-3 * ADCS_TEST_EPS); }
+    assert_int_equal(out.clipped, 0);
+    assert_int_equal(s.torque_clip_count, 0);
+}
+
+/* Four wheels: x, y, z and a skew wheel along (1,1,1)/sqrt(3). A A^T = I + (1/3) 1 1^T, pinv gives the
+ * minimum-norm split; the achieved body torque equals the request (checked through -A tau = u). For
+ * u = (1,1,1) e-4: (A A^T)^-1 u = u / 2, so tau_xyz = -0.5e-4 and tau_skew = -sqrt(3)/2 e-4. */
+static void test_four_wheel_pinv(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-01");
+    adcs_wheels_params_t p;
+    adcs_wheels_state_t s;
+    adcs_wheels_out_t out;
+    adcs_wheels_params_default(&p, 0.01);
+    p.n_wheels = 4;
+    p.enabled[3] = 1;
+    const double k = 1.0 / sqrt(3.0);
+    p.axis_B[3].v[0] = adcs_r(k);
+    p.axis_B[3].v[1] = adcs_r(k);
+    p.axis_B[3].v[2] = adcs_r(k);
+    assert_int_equal(adcs_wheels_params_validate(&p), ADCS_OK);
+    adcs_wheels_init(&s);
+    const adcs_wheels_in_t in = in_of(1e-4, 1e-4, 1e-4);
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    for (int j = 0; j < 3; ++j) { ADCS_ASSERT_NEAR(out.torque_Nm[j], -0.5e-4, 1e-4 * 8.0 * ADCS_TEST_EPS); }
+    ADCS_ASSERT_NEAR(out.torque_Nm[3], -0.5e-4 * sqrt(3.0), 1e-4 * 8.0 * ADCS_TEST_EPS);
+    for (int i = 0; i < 3; ++i) { ADCS_ASSERT_NEAR(out.torque_B_achieved.v[i], 1e-4, 1e-4 * 8.0 * ADCS_TEST_EPS); }
+    assert_int_equal(out.rank_deficient, 0);
+}
+
+/* Per-wheel clip at 2 mNm, counted once per clipped wheel-step. */
+static void test_torque_clip_counted(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-02, FSW-WHL-04");
+    adcs_wheels_params_t p;
+    adcs_wheels_state_t s;
+    adcs_wheels_out_t out;
+    adcs_wheels_params_default(&p, 0.01);
+    adcs_wheels_init(&s);
+    const adcs_wheels_in_t in = in_of(5e-3, -3e-3, 1e-3);
+    for (int k = 0; k < 3; ++k) { (void)adcs_wheels_step(&p, &s, &in, &out); }
+    /* clipped values are the limit itself, exactly as stored in the variant */
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], -adcs_to_double(p.torque_max_Nm), 0.0);
+    ADCS_ASSERT_NEAR(out.torque_Nm[1], adcs_to_double(p.torque_max_Nm), 0.0);
+    ADCS_ASSERT_NEAR(out.torque_Nm[2], -1e-3, 1e-3 * ADCS_TEST_EPS);
+    assert_int_equal(out.clipped, 2);
+    assert_int_equal(s.torque_clip_count, 6);
+    assert_int_equal(s.momentum_limit_count, 0);
+}
+
+/* Momentum refusal: h = 29.99 mNms, a motor torque of +2 mNm over 10 ms would reach 30.01 mNms: only
+ * (30 - 29.99)/0.01 = 1 mNm is allowed. A wheel at +30 mNms may not be pushed further but may be
+ * commanded back. Negative direction symmetric. */
+static void test_momentum_refusal(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-03, FSW-WHL-04");
+    adcs_wheels_params_t p;
+    adcs_wheels_state_t s;
+    adcs_wheels_out_t out;
+    adcs_wheels_params_default(&p, 0.01);
+    adcs_wheels_init(&s);
+    adcs_wheels_in_t in = in_of(-2e-3, -2e-3, 2e-3); /* motor torques +2, +2, -2 mNm */
+    in.h_Nms[0] = adcs_r(29.99e-3);
+    in.h_Nms[1] = adcs_r(30.0e-3);
+    in.h_Nms[2] = adcs_r(-29.995e-3);
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    /* The room (h_max - h)/dt differences nearby numbers: each stored h is off by up to half an ulp of 0.03
+     * (f32: 9e-10, f64: 2e-18), divided by dt = 0.01 -> bound 2 ulp / dt (f32 4e-7, f64 1e-14). */
+    const double tol = (ADCS_TEST_EPS > 1e-9) ? 4e-7 : 1e-14;
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], 1e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_Nm[1], 0.0, tol);
+    ADCS_ASSERT_NEAR(out.torque_Nm[2], -0.5e-3, tol);
+    assert_int_equal(out.momentum_limited, 3);
+    assert_int_equal(s.momentum_limit_count, 3);
+    /* back toward zero is always allowed */
+    in = in_of(2e-3, 0.0, 0.0);
+    in.h_Nms[0] = adcs_r(30.5e-3);
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], -2e-3, 2e-3 * ADCS_TEST_EPS);
+    assert_int_equal(out.momentum_limited, 0);
+    /* beyond the limit, further out is refused entirely */
+    in = in_of(-1e-3, 0.0, 0.0);
+    in.h_Nms[0] = adcs_r(30.5e-3);
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    assert_true(adcs_to_double(out.torque_Nm[0]) == 0.0);
+    assert_int_equal(s.momentum_limit_count, 4);
+}
+
+/* Excluded wheel (z, by input and by configuration): its torque is exactly 0 and the rest is the least-
+ * squares allocation over x, y (rank 2: damped, 1e-6 relative shrink). */
+static void test_excluded_wheel_zero(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-05");
+    adcs_wheels_params_t p;
+    adcs_wheels_state_t s;
+    adcs_wheels_out_t out;
+    adcs_wheels_params_default(&p, 0.01);
+    adcs_wheels_init(&s);
+    adcs_wheels_in_t in = in_of(1e-3, 1e-3, 1e-3);
+    in.enabled[2] = 0;
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    assert_true(adcs_to_double(out.torque_Nm[2]) == 0.0);
+    assert_int_equal(out.enabled[2], 0);
+    assert_int_equal(out.rank_deficient, 1);
+    assert_int_equal(s.rank_deficient_count, 1);
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], -1e-3, 1e-3 * 2e-6);
+    ADCS_ASSERT_NEAR(out.torque_Nm[1], -1e-3, 1e-3 * 2e-6);
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[2], 0.0, 0.0);
+    p.enabled[0] = 0;
+    in.enabled[2] = 1;
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    assert_true(adcs_to_double(out.torque_Nm[0]) == 0.0);
+    /* all excluded: all zero */
+    p.enabled[1] = 0;
+    p.enabled[2] = 0;
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { assert_true(adcs_to_double(out.torque_Nm[j]) == 0.0); }
+}
+
+static void test_params_validation(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-PARAM-01");
+    adcs_wheels_params_t p;
+    adcs_wheels_params_default(&p, 0.01);
+    assert_int_equal(adcs_wheels_params_validate(NULL), ADCS_E_NULL);
+    p.n_wheels = 5;
+    assert_int_equal(adcs_wheels_params_validate(&p), ADCS_E_PARAM);
+    adcs_wheels_params_default(&p, 0.01);
+    p.axis_B[1].v[1] = adcs_r(1.1);
+    assert_int_equal(adcs_wheels_params_validate(&p), ADCS_E_PARAM);
+    adcs_wheels_params_default(&p, 0.01);
+    p.torque_max_Nm = adcs_r(0.0);
+    assert_int_equal(adcs_wheels_params_validate(&p), ADCS_E_PARAM);
+    adcs_wheels_params_default(&p, 0.01);
+    p.h_max_Nms = adcs_r(INFINITY);
+    assert_int_equal(adcs_wheels_params_validate(&p), ADCS_E_PARAM);
+    adcs_wheels_params_default(&p, 0.01);
+    p.enabled[0] = 2;
+    assert_int_equal(adcs_wheels_params_validate(&p), ADCS_E_PARAM);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_body_axes_allocation),
+        cmocka_unit_test(test_four_wheel_pinv),
+        cmocka_unit_test(test_torque_clip_counted),
+        cmocka_unit_test(test_momentum_refusal),
+        cmocka_unit_test(test_excluded_wheel_zero),
+        cmocka_unit_test(test_params_validation),
+    };
+    return cmocka_run_group_tests_name("adcs_wheels_" ADCS_VARIANT_NAME, tests, NULL, NULL);
+}
