@@ -1,0 +1,382 @@
+/**
+ * @file test_adcs_fsw.c
+ * @brief adcs_fsw_init parameter validation (one failure at a time), adcs_fsw_step modes, every input
+ *        rejection path, finite outputs. Uses the UYS-1 table (fsw/cfg/adcs_cfg_uys1).
+ */
+#include "adcs_test.h"
+#include "adcs/adcs_fsw.h"
+#include "adcs_cfg_uys1.h"
+
+static adcs_fsw_params_t uys1(void)
+{
+    adcs_fsw_params_t p;
+    adcs_cfg_uys1_fill(&p);
+    return p;
+}
+
+/* A valid input at step k (10 ms), star-tracker sample every 50 steps tagged at its step time. */
+static adcs_fsw_in_t good_in(int k, adcs_quat_t q)
+{
+    adcs_fsw_in_t in;
+    in.utime_us = (int64_t)k * 10000;
+    in.st_sample_utime_us = (int64_t)(k - (k % 50)) * 10000;
+    in.st_q_BN = q;
+    in.st_w_BN_B = adcs_v3_zero();
+    in.st_status = ADCS_ST_STATUS_VALID;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        in.tach_h_Nms[j] = adcs_r(0.0);
+        in.tach_status[j] = ADCS_TACH_STATUS_OK;
+    }
+    return in;
+}
+
+static adcs_quat_t small_rot_x(double deg)
+{
+    adcs_quat_t q;
+    const double h = 0.5 * deg * ADCS_TEST_PI / 180.0;
+    q.q[0] = adcs_r(sin(h));
+    q.q[1] = adcs_r(0.0);
+    q.q[2] = adcs_r(0.0);
+    q.q[3] = adcs_r(cos(h));
+    return q;
+}
+
+static void assert_out_finite(const adcs_fsw_out_t *o)
+{
+    for (int i = 0; i < 4; ++i) {
+        assert_true(isfinite(adcs_to_double(o->q_BN_est.q[i])));
+        assert_true(isfinite(adcs_to_double(o->q_err.q[i])));
+        assert_true(isfinite(adcs_to_double(o->torque_wheel_Nm[i])));
+    }
+    for (int i = 0; i < 3; ++i) {
+        assert_true(isfinite(adcs_to_double(o->w_BN_B_est.v[i])));
+        assert_true(isfinite(adcs_to_double(o->err_B_deg.v[i])));
+        assert_true(isfinite(adcs_to_double(o->torque_body_Nm.v[i])));
+    }
+    for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { assert_true(isfinite(adcs_to_double(o->P_diag[i]))); }
+    assert_true(isfinite(adcs_to_double(o->err_angle_deg)));
+}
+
+static void test_uys1_table_valid(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-PARAM-01, FSW-PARAM-02");
+    adcs_fsw_params_t p = uys1();
+    adcs_fsw_state_t s;
+    assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
+    ADCS_ASSERT_NEAR(s.params.J_B[0][0], 0.1521, ADCS_TEST_EPS);
+    ADCS_ASSERT_NEAR(s.params.J_B[2][2], 0.0375, ADCS_TEST_EPS);
+    ADCS_ASSERT_NEAR(s.params.wheels.torque_max_Nm, 2e-3, 2e-3 * ADCS_TEST_EPS);
+    ADCS_ASSERT_NEAR(s.params.wheels.h_max_Nms, 30e-3, 30e-3 * ADCS_TEST_EPS);
+    ADCS_ASSERT_NEAR(s.params.ekf.R_diag[3], 1.1458e-11, 1.1458e-11 * ADCS_TEST_EPS);
+    ADCS_ASSERT_NEAR(s.pd.kd, 2.5, 0.0);
+    assert_int_equal(s.params.ekf.form, ADCS_EKF_FORM_TANGENT);
+    p.estimator = ADCS_EST_EKF_AS_PUBLISHED;
+    assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
+    assert_int_equal(s.params.ekf.form, ADCS_EKF_FORM_AS_PUBLISHED);
+    assert_int_equal(adcs_fsw_init(NULL, &p), ADCS_E_NULL);
+    assert_int_equal(adcs_fsw_init(&s, NULL), ADCS_E_NULL);
+}
+
+/* One invalid entry at a time: init must refuse it and leave the FSW not runnable. */
+static void test_param_failures_one_by_one(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-PARAM-01");
+    enum { N_CASES = 26 };
+    for (int c = 0; c < N_CASES; ++c) {
+        adcs_fsw_params_t p = uys1();
+        switch (c) {
+        case 0: p.dt_s = adcs_r(0.0); break;
+        case 1: p.dt_s = adcs_r(NAN); break;
+        case 2: p.J_B[1][1] = adcs_r(-0.1); break;                          /* not positive definite */
+        case 3: p.J_B[0][1] = adcs_r(0.2); p.J_B[1][0] = adcs_r(0.2); break;  /* indefinite: 0.2 > 0.1521 */
+        case 4: p.J_B[0][2] = adcs_r(0.01); break;                           /* not symmetric */
+        case 5: p.J_B[2][2] = adcs_r(INFINITY); break;
+        case 6: p.estimator = 7; break;
+        case 7: p.controller = ADCS_CTRL_ROBUST_PD; break;                   /* not implemented yet */
+        case 8: p.kp = adcs_r(-1.0); break;
+        case 9: p.kd = adcs_r(NAN); break;
+        case 10: p.q_BN_ref.q[3] = adcs_r(0.9); break;                       /* not unit */
+        case 11: p.w_BN_B_ref.v[1] = adcs_r(1.0); break;                     /* beyond w_meas_max 0.5 */
+        case 12: p.ekf.R_diag[3] = adcs_r(0.0); break;
+        case 13: p.ekf.Q_diag[0] = adcs_r(-1e-12); break;
+        case 14: p.ekf.gate_nis = adcs_r(0.0); break;
+        case 15: p.ekf.max_consecutive_rejects = 0; break;
+        case 16: p.ekf.P0_diag[2] = adcs_r(NAN); break;
+        case 17: p.wheels.n_wheels = 0; break;
+        case 18: p.wheels.axis_B[0].v[1] = adcs_r(0.5); break;               /* not unit */
+        case 19: p.wheels.torque_max_Nm = adcs_r(-2e-3); break;
+        case 20: p.wheels.h_max_Nms = adcs_r(0.0); break;
+        case 21: p.wheels.enabled[0] = 0; p.wheels.enabled[1] = 0; p.wheels.enabled[2] = 0; break;
+        case 22: p.q_unit_tol = adcs_r(0.5); break;
+        case 23: p.w_meas_max_rad_s = adcs_r(0.0); break;
+        case 24: p.h_meas_max_Nms = adcs_r(10e-3); break;                    /* below h_max */
+        default: p.st_outage_us = 0; break;
+        }
+        adcs_fsw_state_t s;
+        adcs_fsw_out_t o;
+        if (adcs_fsw_init(&s, &p) != ADCS_E_PARAM) {
+            fail_msg("parameter case %d was accepted", c);
+        }
+        adcs_fsw_in_t in = good_in(0, adcs_quat_identity());
+        assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_E_STATE);
+        assert_true(adcs_to_double(o.torque_wheel_Nm[0]) == 0.0);
+    }
+}
+
+/* STANDBY with zero torque until the first valid sample initialises the estimator; then POINTING with a
+ * restoring command, for each estimator choice. */
+static void test_standby_then_pointing(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-MODE-01");
+    const int32_t est[3] = {ADCS_EST_RAW, ADCS_EST_EKF, ADCS_EST_EKF_AS_PUBLISHED};
+    for (int e = 0; e < 3; ++e) {
+        adcs_fsw_params_t p = uys1();
+        p.estimator = est[e];
+        adcs_fsw_state_t s;
+        adcs_fsw_out_t o;
+        assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
+        adcs_fsw_in_t in = good_in(1, small_rot_x(1.0));
+        in.st_status = 2; /* no solution yet */
+        assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_E_INPUT);
+        assert_int_equal(o.mode, ADCS_MODE_STANDBY);
+        assert_int_equal(o.est_initialized, 0);
+        for (int j = 0; j < 4; ++j) { assert_true(adcs_to_double(o.torque_wheel_Nm[j]) == 0.0); }
+        in = good_in(50, small_rot_x(1.0));
+        assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_OK);
+        assert_int_equal(o.mode, ADCS_MODE_POINTING);
+        assert_int_equal(o.est_initialized, 1);
+        assert_int_equal(o.estimator, est[e]);
+        assert_int_equal(o.controller, ADCS_CTRL_PD_EMPIRICAL);
+        assert_int_equal(o.n_state, (est[e] == ADCS_EST_RAW) ? 0 : 4);
+        /* +1 deg about x: restoring body torque -kp J1 sin(1 deg); wheel motor torque the opposite */
+        const double u = -0.1521 * sin(ADCS_TEST_PI / 180.0);
+        ADCS_ASSERT_NEAR(o.torque_body_Nm.v[0], u, 1e-4 * fabs(u));
+        ADCS_ASSERT_NEAR(o.torque_wheel_Nm[0], -u > 2e-3 ? 2e-3 : -u, 1e-4 * fabs(u));
+        ADCS_ASSERT_NEAR(o.err_B_deg.v[0], -1.0, 1e-3);
+        ADCS_ASSERT_NEAR(o.err_angle_deg, 1.0, 1e-3);
+        assert_int_equal(o.wheel_enabled[0], 1);
+        assert_int_equal(o.wheel_enabled[3], 0);
+        assert_int_equal(o.n_wheels, 3);
+        assert_out_finite(&o);
+    }
+}
+
+/* Runs one good initial step, then a bad input; checks the reason counter, fault bit and output. */
+static void check_rejection(adcs_fsw_in_t bad, adcs_reject_t why, int32_t fault, int same_tag_second)
+{
+    adcs_fsw_params_t p = uys1();
+    adcs_fsw_state_t s;
+    adcs_fsw_out_t o;
+    assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
+    adcs_fsw_in_t in = good_in(50, adcs_quat_identity());
+    assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_OK);
+    const int32_t before = o.input_reject_count[why];
+    assert_int_equal(adcs_fsw_step(&s, &bad, &o), ADCS_E_INPUT);
+    assert_int_equal(o.input_reject_count[why], before + 1);
+    assert_true((o.fault_flags & fault) != 0);
+    assert_out_finite(&o);
+    if (same_tag_second != 0) {
+        /* re-sent unchanged: counted once only (no new sample) */
+        bad.utime_us += 10000;
+        (void)adcs_fsw_step(&s, &bad, &o);
+        assert_int_equal(o.input_reject_count[why], before + 1);
+    }
+    int32_t total = 0;
+    for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { total += o.input_reject_count[i]; }
+    assert_int_equal(total, before + 1);
+}
+
+static void test_reject_star_tracker(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-IN-01, FSW-IN-02, FSW-IN-03, FSW-IN-04, FSW-IN-05");
+    adcs_fsw_in_t in = good_in(100, adcs_quat_identity());
+    in.st_q_BN.q[1] = adcs_r(NAN);
+    check_rejection(in, ADCS_REJECT_NONFINITE, ADCS_FAULT_ST_INVALID, 1);
+    in = good_in(100, adcs_quat_identity());
+    in.st_w_BN_B.v[2] = adcs_r(INFINITY);
+    check_rejection(in, ADCS_REJECT_NONFINITE, ADCS_FAULT_ST_INVALID, 1);
+    in = good_in(100, adcs_quat_identity());
+    in.st_q_BN.q[3] = adcs_r(1.01); /* |q| - 1 = 0.01 > 1e-3 */
+    check_rejection(in, ADCS_REJECT_NOT_UNIT, ADCS_FAULT_ST_INVALID, 1);
+    in = good_in(100, adcs_quat_identity());
+    in.st_status = 1; /* sun blind */
+    check_rejection(in, ADCS_REJECT_STATUS, ADCS_FAULT_ST_INVALID, 1);
+    in = good_in(100, adcs_quat_identity());
+    in.st_w_BN_B.v[0] = adcs_r(0.6); /* > 0.5 rad/s */
+    check_rejection(in, ADCS_REJECT_RANGE, ADCS_FAULT_ST_INVALID, 1);
+    in = good_in(100, adcs_quat_identity());
+    in.st_sample_utime_us = in.utime_us + 1; /* sample from the future */
+    check_rejection(in, ADCS_REJECT_RANGE, ADCS_FAULT_ST_INVALID, 0);
+    in = good_in(100, adcs_quat_identity());
+    in.st_sample_utime_us = 0; /* older than the accepted 500000 us sample: time going backwards */
+    check_rejection(in, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, 0);
+}
+
+static void test_reject_step_time_backwards(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-IN-03");
+    adcs_fsw_in_t in = good_in(40, adcs_quat_identity()); /* step time 400000 < 500000 */
+    in.st_sample_utime_us = 0;
+    check_rejection(in, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, 0);
+}
+
+/* An unchanged time tag is "no new sample": not a fault, nothing counted, the EKF only propagates. */
+static void test_unchanged_tag_is_not_a_fault(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-IN-03, FSW-EKF-03");
+    adcs_fsw_params_t p = uys1();
+    adcs_fsw_state_t s;
+    adcs_fsw_out_t o;
+    assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
+    adcs_fsw_in_t in = good_in(50, adcs_quat_identity());
+    (void)adcs_fsw_step(&s, &in, &o);
+    const double p0 = adcs_to_double(o.P_diag[0]);
+    for (int k = 51; k < 60; ++k) {
+        in = good_in(k, small_rot_x(3.0)); /* same tag 500000, different content: ignored */
+        assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_OK);
+        assert_int_equal(o.fault_flags, 0);
+    }
+    ADCS_ASSERT_NEAR(o.q_BN_est.q[0], 0.0, 0.0);
+    ADCS_ASSERT_NEAR(o.P_diag[0], p0 + 9.0 * 1.3538e-12, 1e-3 * 1.3538e-12 + p0 * ADCS_TEST_EPS * 10.0);
+    for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { assert_int_equal(o.input_reject_count[i], 0); }
+    assert_int_equal(o.step, 9);
+}
+
+static void test_reject_tach(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-IN-06");
+    adcs_fsw_in_t in = good_in(51, adcs_quat_identity());
+    in.tach_status[1] = 1; /* no data */
+    check_rejection(in, ADCS_REJECT_STATUS, ADCS_FAULT_TACH_INVALID, 0);
+    in = good_in(51, adcs_quat_identity());
+    in.tach_h_Nms[2] = adcs_r(NAN);
+    check_rejection(in, ADCS_REJECT_NONFINITE, ADCS_FAULT_TACH_INVALID, 0);
+    in = good_in(51, adcs_quat_identity());
+    in.tach_h_Nms[0] = adcs_r(-0.05); /* beyond 36 mNms plausibility */
+    check_rejection(in, ADCS_REJECT_RANGE, ADCS_FAULT_TACH_INVALID, 0);
+    /* the 4th tach slot is not installed on UYS-1: garbage there is ignored */
+    adcs_fsw_params_t p = uys1();
+    adcs_fsw_state_t s;
+    adcs_fsw_out_t o;
+    assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
+    in = good_in(50, adcs_quat_identity());
+    in.tach_h_Nms[3] = adcs_r(NAN);
+    in.tach_status[3] = 1;
+    assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_OK);
+    assert_int_equal(o.fault_flags, 0);
+}
+
+/* Momentum near the limit is refused by the step (tach held), saturation bits and counters propagate. */
+static void test_saturation_reported(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-04");
+    adcs_fsw_params_t p = uys1();
+    adcs_fsw_state_t s;
+    adcs_fsw_out_t o;
+    assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
+    adcs_fsw_in_t in = good_in(50, small_rot_x(10.0)); /* kp J1 sin 10 deg = 26 mNm: clipped to 2 */
+    in.tach_h_Nms[0] = adcs_r(29.995e-3);            /* wheel x: only 0.5 mNm of room */
+    (void)adcs_fsw_step(&s, &in, &o);
+    assert_true((o.fault_flags & ADCS_FAULT_TORQUE_SAT) != 0);
+    assert_true((o.fault_flags & ADCS_FAULT_MOMENTUM_SAT) != 0);
+    assert_int_equal(o.torque_clip_count, 1);
+    assert_int_equal(o.momentum_limit_count, 1);
+    ADCS_ASSERT_NEAR(o.torque_wheel_Nm[0], 0.5e-3, 1e-6);
+}
+
+/* Outage: no accepted sample for more than 2 s raises FAULT_ST_OUTAGE; the EKF keeps propagating. */
+static void test_outage_flag(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-IN-07");
+    adcs_fsw_params_t p = uys1();
+    adcs_fsw_state_t s;
+    adcs_fsw_out_t o;
+    assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
+    adcs_fsw_in_t in = good_in(50, adcs_quat_identity());
+    (void)adcs_fsw_step(&s, &in, &o);
+    for (int k = 51; k <= 251; ++k) {
+        in = good_in(50, adcs_quat_identity());
+        in.utime_us = (int64_t)k * 10000;
+        (void)adcs_fsw_step(&s, &in, &o);
+        assert_int_equal((o.fault_flags & ADCS_FAULT_ST_OUTAGE) != 0, (k > 250) ? 1 : 0);
+    }
+    assert_int_equal(o.mode, ADCS_MODE_POINTING);
+}
+
+/* Closed loop on a rigid body about x (J1 w' = u, exact per-step integration, truth fed back through a
+ * 2 Hz star tracker): from 2 deg the PD + EKF brings the error below 0.05 deg in 60 s, outputs finite. */
+static void test_closed_loop_single_axis(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-MODE-01, FSW-CTRL-02");
+    adcs_fsw_params_t p = uys1();
+    adcs_fsw_state_t s;
+    adcs_fsw_out_t o;
+    assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
+    double th = 2.0 * ADCS_TEST_PI / 180.0;
+    double w = 0.0;
+    double h = 0.0;
+    for (int k = 0; k < 6000; ++k) {
+        adcs_fsw_in_t in = good_in(k, small_rot_x(th * 180.0 / ADCS_TEST_PI));
+        if ((k % 50) == 0) {
+            in.st_q_BN = small_rot_x(th * 180.0 / ADCS_TEST_PI);
+            in.st_w_BN_B.v[0] = adcs_r(w);
+        } else {
+            in.st_q_BN = small_rot_x(0.0); /* content of a re-sent (same tag) sample is ignored */
+        }
+        in.tach_h_Nms[0] = adcs_r(h);
+        (void)adcs_fsw_step(&s, &in, &o);
+        assert_out_finite(&o);
+        const double tau = adcs_to_double(o.torque_wheel_Nm[0]);
+        const double u = -tau; /* body gets the opposite of the motor torque */
+        th += w * 0.01 + 0.5 * (u / 0.1521) * 1e-4;
+        w += (u / 0.1521) * 0.01;
+        h += tau * 0.01;
+    }
+    print_message("[record] %s closed loop x: final error %.3e deg, rate %.3e rad/s, h %.3e Nms\n",
+                  ADCS_VARIANT_NAME, th * 180.0 / ADCS_TEST_PI, w, h);
+    ADCS_ASSERT_NEAR(th * 180.0 / ADCS_TEST_PI, 0.0, 0.05);
+}
+
+static void test_null_and_uninitialised(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-IN-08");
+    adcs_fsw_state_t s;
+    adcs_fsw_out_t o;
+    adcs_fsw_in_t in = good_in(0, adcs_quat_identity());
+    assert_int_equal(adcs_fsw_step(&s, &in, NULL), ADCS_E_NULL);
+    assert_int_equal(adcs_fsw_step(NULL, &in, &o), ADCS_E_NULL);
+    assert_out_finite(&o);
+    assert_int_equal(adcs_fsw_step(&s, NULL, &o), ADCS_E_NULL);
+    s.initialized = 0;
+    assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_E_STATE);
+    assert_out_finite(&o);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_uys1_table_valid),
+        cmocka_unit_test(test_param_failures_one_by_one),
+        cmocka_unit_test(test_standby_then_pointing),
+        cmocka_unit_test(test_reject_star_tracker),
+        cmocka_unit_test(test_reject_step_time_backwards),
+        cmocka_unit_test(test_unchanged_tag_is_not_a_fault),
+        cmocka_unit_test(test_reject_tach),
+        cmocka_unit_test(test_saturation_reported),
+        cmocka_unit_test(test_outage_flag),
+        cmocka_unit_test(test_closed_loop_single_axis),
+        cmocka_unit_test(test_null_and_uninitialised),
+    };
+    return cmocka_run_group_tests_name("adcs_fsw_" ADCS_VARIANT_NAME, tests, NULL, NULL);
+}
