@@ -13,3 +13,21 @@ foreach(variant IN LISTS ADCS_VARIANTS)
   target_link_libraries(adcs_fsw_${variant} PRIVATE adcs_fsw_warnings PUBLIC m)
   set_target_properties(adcs_fsw_${variant} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endforeach()
+add_subdirectory(app)
+
+# Host benchmark (tools/bench_fsw.c) per variant, and a ctest entry labelled "bench" that prints
+# ns/step, sizeof(state), stack per function from the .su files and the no-heap nm check (tools/stack_report.py).
+foreach(variant IN LISTS ADCS_VARIANTS)
+  add_executable(adcs_bench_fsw_${variant} ${CMAKE_SOURCE_DIR}/tools/bench_fsw.c)
+  target_link_libraries(adcs_bench_fsw_${variant} PRIVATE adcs_fsw_${variant} adcs_host_warnings m)
+  if(ADCS_BUILD_TESTS)
+    find_package(Python3 COMPONENTS Interpreter REQUIRED)
+    add_test(NAME adcs_bench_fsw_${variant}
+      COMMAND Python3::Interpreter ${CMAKE_SOURCE_DIR}/tools/stack_report.py
+        --bench $<TARGET_FILE:adcs_bench_fsw_${variant}>
+        --lib $<TARGET_FILE:adcs_fsw_${variant}>
+        --su-dir ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/adcs_fsw_${variant}.dir
+        --variant ${variant})
+    set_tests_properties(adcs_bench_fsw_${variant} PROPERTIES LABELS "bench;${variant}")
+  endif()
+endforeach()
