@@ -1,1 +1,23 @@
-# Plant simulator (C++17, Eigen). Models and scenario loader arrive with issue [3/11].
+# Plant simulator (C++17, Eigen, toml++): models, scenario loader, open-loop driver and benchmark.
+# The closed-loop LCM node (app/sim_main.cpp) belongs to issue [4/11].
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(tomlplusplus 3.3 REQUIRED)
+
+add_library(adcs_sim STATIC
+  src/math.cpp
+  src/environment.cpp
+  src/plant.cpp
+  src/sensors.cpp
+  src/scenario.cpp
+  src/simulation.cpp
+  src/io.cpp)
+target_include_directories(adcs_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_features(adcs_sim PUBLIC cxx_std_17)
+target_link_libraries(adcs_sim PUBLIC Eigen3::Eigen PRIVATE tomlplusplus::tomlplusplus adcs_host_warnings)
+
+add_executable(adcs_sim_openloop app/openloop_main.cpp)
+target_link_libraries(adcs_sim_openloop PRIVATE adcs_sim adcs_host_warnings)
+
+add_executable(adcs_bench_sim app/bench_main.cpp)
+target_link_libraries(adcs_bench_sim PRIVATE adcs_sim adcs_host_warnings)
+include(app/node.cmake)

@@ -1,0 +1,373 @@
+// Closed-loop sim node: loads a scenario, runs the plant in lockstep with the FSW and records every message.
+//
+// Step k: publish truth, tachometer and star tracker tagged k; obtain the FSW's telemetry and wheel command
+// tagged k (over LCM, or by calling the flight core in-process through the same codec as the FSW node);
+// apply the command over the FSW period; integrate to k+1. Over LCM a missing answer is re-requested by
+// re-publishing the sensors of step k after a timeout, and the run aborts with kExitPeerDead after the
+// configured number of retries. Every message of a step is written to the event log in the same order for
+// both links, time-stamped with sim time, so an in-process log equals the LCM log byte for byte.
+//
+// usage: adcs_sim_node_<variant> SCENARIO [--link lcm|inproc] [--url URL] [--log FILE] [--summary FILE]
+//          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config]
+#include <lcm/lcm.h>
+#include <lcm/eventlog.h>
+
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern "C" {
+#include "adcs_app_codec.h"
+#include "adcs_cfg_uys1.h"
+#include "adcs_run_control_t.h"
+#include "adcs_truth_t.h"
+}
+
+#include "sim/scenario.hpp"
+#include "sim/simulation.hpp"
+
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitUsage = 2;
+constexpr int kExitLcm = 3;
+constexpr int kExitFswConfig = 4;
+constexpr int kExitPeerDead = 5;
+constexpr int kExitInterrupted = 6;
+
+volatile std::sig_atomic_t g_signalled = 0;
+void on_signal(int) { g_signalled = 1; }
+
+struct Options {
+  std::string scenario;
+  std::string link = "lcm";
+  std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  std::string log_path;
+  std::string summary_path;
+  int timeout_ms = 200;
+  int retries = 25;
+  double realtime = 0.0;  // 0: as fast as possible; X > 0: sim time runs X times wall time
+  bool print_fsw_config = false;
+};
+
+std::string fmt_double(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+// The scenario's [fsw] table as "key=value" entries of adcs_app_config_set (the FSW node gets the same
+// entries through --set, printed by --print-fsw-config, so both links configure the core identically).
+std::vector<std::string> fsw_entries(const adcs::sim::FswConfig& cfg) {
+  std::vector<std::string> out;
+  for (const auto& [key, value] : cfg.values) {
+    std::string v;
+    if (const auto* b = std::get_if<bool>(&value)) v = *b ? "1" : "0";
+    else if (const auto* i = std::get_if<std::int64_t>(&value)) v = std::to_string(*i);
+    else if (const auto* d = std::get_if<double>(&value)) v = fmt_double(*d);
+    else if (const auto* s = std::get_if<std::string>(&value)) v = *s;
+    else if (const auto* vec = std::get_if<std::vector<double>>(&value)) {
+      for (std::size_t j = 0; j < vec->size(); ++j) v += (j ? "," : "") + fmt_double((*vec)[j]);
+    }
+    out.push_back(key + "=" + v);
+  }
+  return out;
+}
+
+int64_t to_utime(double t) { return static_cast<int64_t>(std::llround(t * 1e6)); }
+
+struct Messages {
+  adcs_truth_t truth{};
+  adcs_star_tracker_t st{};
+  adcs_wheel_tach_t tach{};
+};
+
+Messages make_messages(const adcs::sim::SensorFrame& s, const adcs::sim::TruthState& tr) {
+  Messages m;
+  const int64_t utime = to_utime(s.t);
+  m.truth.utime = utime;
+  m.truth.step = s.step;
+  for (int i = 0; i < 4; ++i) m.truth.q_BN[i] = tr.q_BN(i);
+  for (int i = 0; i < 3; ++i) {
+    m.truth.w_BN_B[i] = tr.w_BN_B(i);
+    m.truth.tau_ext_B[i] = tr.tau_ext_B(i);
+    m.truth.H_N[i] = tr.H_N(i);
+  }
+  m.truth.n_wheels = static_cast<int8_t>(tr.n_wheels);
+  for (int i = 0; i < adcs::sim::kMaxWheels; ++i) m.truth.h_wheel_Nms[i] = tr.h_Nms[static_cast<size_t>(i)];
+
+  m.st.utime = utime;
+  m.st.step = s.step;
+  m.st.sample_utime = to_utime(s.star.sample_time_s);
+  for (int i = 0; i < 4; ++i) m.st.q_BN[i] = s.star.q_BN(i);
+  for (int i = 0; i < 3; ++i) m.st.w_BN_B[i] = s.star.w_BN_B(i);
+  m.st.status = static_cast<int8_t>(s.star.status);
+
+  m.tach.utime = utime;
+  m.tach.step = s.step;
+  m.tach.n_wheels = static_cast<int8_t>(s.tach.n_wheels);
+  for (int i = 0; i < adcs::sim::kMaxWheels; ++i) {
+    const auto j = static_cast<size_t>(i);
+    m.tach.speed_rad_s[i] = s.tach.speed_rad_s[j];
+    m.tach.h_Nms[i] = s.tach.h_Nms[j];
+    m.tach.status[i] = (i < s.tach.n_wheels && s.tach.valid[j]) ? ADCS_WHEEL_TACH_T_STATUS_OK
+                                                                 : ADCS_WHEEL_TACH_T_STATUS_NO_DATA;
+  }
+  return m;
+}
+
+// Event log writer; every event is stamped with sim time.
+class Log {
+ public:
+  explicit Log(const std::string& path) {
+    if (!path.empty()) log_ = lcm_eventlog_create(path.c_str(), "w");
+  }
+  ~Log() { if (log_) lcm_eventlog_destroy(log_); }
+  bool ok(const std::string& path) const { return path.empty() || log_ != nullptr; }
+  template <typename T, typename Enc, typename Size>
+  void write(const char* channel, int64_t utime, const T& msg, Enc encode, Size size) {
+    if (!log_) return;
+    const int n = size(&msg);
+    buf_.resize(static_cast<size_t>(n));
+    encode(buf_.data(), 0, n, &msg);
+    lcm_eventlog_event_t ev{};
+    ev.timestamp = utime;
+    ev.channellen = static_cast<int32_t>(std::strlen(channel));
+    ev.datalen = n;
+    ev.channel = const_cast<char*>(channel);
+    ev.data = buf_.data();
+    lcm_eventlog_write_event(log_, &ev);
+  }
+
+ private:
+  lcm_eventlog_t* log_ = nullptr;
+  std::vector<uint8_t> buf_;
+};
+
+// Receiving side of the LCM link.
+struct Rx {
+  int64_t want_step = -1;
+  bool have_cmd = false, have_tlm = false;
+  adcs_wheel_cmd_t cmd{};
+  adcs_fsw_telemetry_t tlm{};
+  int32_t drops[ADCS_APP_DROP_SLOTS] = {};
+  void count(adcs_app_drop_t r) { if (r >= 0 && r < ADCS_APP_DROP_SLOTS) drops[r]++; }
+};
+
+void on_cmd(const lcm_recv_buf_t* rbuf, const char*, void* user) {
+  auto* rx = static_cast<Rx*>(user);
+  adcs_wheel_cmd_t m;
+  const adcs_app_drop_t r = adcs_app_decode_wheel_cmd(rbuf->data, rbuf->data_size, &m);
+  if (r != ADCS_APP_DROP_NONE) { rx->count(r); return; }
+  if (m.step != rx->want_step) { if (m.step < rx->want_step) rx->count(ADCS_APP_DROP_STALE_STEP); return; }
+  rx->cmd = m;
+  rx->have_cmd = true;
+}
+
+void on_tlm(const lcm_recv_buf_t* rbuf, const char*, void* user) {
+  auto* rx = static_cast<Rx*>(user);
+  adcs_fsw_telemetry_t m;
+  const int n = adcs_fsw_telemetry_t_decode(rbuf->data, 0, static_cast<int>(rbuf->data_size), &m);
+  if (n < 0 || static_cast<size_t>(n) != rbuf->data_size) { rx->count(ADCS_APP_DROP_FINGERPRINT); return; }
+  if (m.step != rx->want_step) { if (m.step < rx->want_step) rx->count(ADCS_APP_DROP_STALE_STEP); return; }
+  rx->tlm = m;
+  rx->have_tlm = true;
+}
+
+void publish_control(lcm_t* lcm, int8_t command, int64_t step, int64_t utime, int64_t run_id) {
+  adcs_run_control_t rc{};
+  rc.utime = utime;
+  rc.step = step;
+  rc.run_id = run_id;
+  rc.command = command;
+  adcs_run_control_t_publish(lcm, "ADCS_RUN_CONTROL", &rc);
+}
+
+int parse_args(int argc, char** argv, Options& o) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto next = [&](const char* what) -> std::string {
+      if (i + 1 >= argc) throw std::runtime_error(std::string("missing value after ") + what);
+      return argv[++i];
+    };
+    if (a == "--link") o.link = next("--link");
+    else if (a == "--url") o.url = next("--url");
+    else if (a == "--log") o.log_path = next("--log");
+    else if (a == "--summary") o.summary_path = next("--summary");
+    else if (a == "--timeout-ms") o.timeout_ms = std::stoi(next("--timeout-ms"));
+    else if (a == "--retries") o.retries = std::stoi(next("--retries"));
+    else if (a == "--realtime") o.realtime = std::stod(next("--realtime"));
+    else if (a == "--print-fsw-config") o.print_fsw_config = true;
+    else if (!a.empty() && a[0] == '-') throw std::runtime_error("unknown option " + a);
+    else if (o.scenario.empty()) o.scenario = a;
+    else throw std::runtime_error("more than one scenario given: " + a);
+  }
+  if (o.scenario.empty()) throw std::runtime_error("no scenario given");
+  if (o.link != "lcm" && o.link != "inproc") throw std::runtime_error("--link must be lcm or inproc");
+  if (o.timeout_ms <= 0 || o.retries < 0 || !(o.realtime >= 0.0))
+    throw std::runtime_error("--timeout-ms must be > 0, --retries >= 0, --realtime >= 0");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options opt;
+  adcs::sim::Scenario sc;
+  try {
+    parse_args(argc, argv, opt);
+    sc = adcs::sim::load_scenario(opt.scenario);
+  } catch (const std::exception& e) {
+    std::cerr << "adcs_sim_node: " << e.what() << "\n"
+              << "usage: adcs_sim_node SCENARIO [--link lcm|inproc] [--url URL] [--log FILE] [--summary FILE]"
+                 " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config]\n";
+    return kExitUsage;
+  }
+  const std::vector<std::string> entries = fsw_entries(sc.fsw);
+  if (opt.print_fsw_config) {
+    for (const auto& e : entries) std::cout << e << "\n";
+    return kExitOk;
+  }
+
+  // In-process flight core, configured from the same entries the FSW node receives.
+  static adcs_fsw_params_t params;
+  static adcs_fsw_state_t fsw;
+  adcs_cfg_uys1_fill(&params);
+  for (const auto& e : entries) {
+    char err[160];
+    if (adcs_app_config_set(&params, e.c_str(), err, sizeof err) != ADCS_OK) {
+      std::cerr << "adcs_sim_node: " << sc.file << ": " << err << "\n";
+      return kExitFswConfig;
+    }
+  }
+  if (adcs_fsw_init(&fsw, &params) != ADCS_OK) {
+    std::cerr << "adcs_sim_node: " << sc.file << ": [fsw] table rejected by adcs_fsw_init\n";
+    return kExitFswConfig;
+  }
+  const bool inproc = (opt.link == "inproc");
+
+  lcm_t* lcm = nullptr;
+  Rx rx;
+  if (!inproc) {
+    lcm = lcm_create(opt.url.c_str());
+    if (!lcm) { std::cerr << "adcs_sim_node: cannot open LCM URL " << opt.url << "\n"; return kExitLcm; }
+    lcm_subscribe(lcm, "ADCS_WHEEL_CMD", on_cmd, &rx);
+    lcm_subscribe(lcm, "ADCS_FSW_TLM", on_tlm, &rx);
+  }
+  Log log(opt.log_path);
+  if (!log.ok(opt.log_path)) { std::cerr << "adcs_sim_node: cannot write log " << opt.log_path << "\n"; return kExitUsage; }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+
+  adcs::sim::Simulation sim(sc);
+  const int64_t run_id = static_cast<int64_t>(sc.seed & 0x7fffffffffffffffULL);
+  if (lcm) publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_START, 0, 0, run_id);
+
+  const auto wall0 = std::chrono::steady_clock::now();
+  int rc = kExitOk;
+  long retries_total = 0;
+  const int32_t no_drops[ADCS_APP_DROP_SLOTS] = {};
+  double max_err_deg_tail = 0.0;
+  while (!sim.done()) {
+    if (g_signalled) { rc = kExitInterrupted; break; }
+    const adcs::sim::SensorFrame& s = sim.sensors();
+    const adcs::sim::TruthState tr = sim.truth();
+    const Messages m = make_messages(s, tr);
+    const int64_t k = s.step;
+    adcs_wheel_cmd_t cmd{};
+    adcs_fsw_telemetry_t tlm{};
+    if (inproc) {
+      adcs_fsw_in_t in;
+      adcs_fsw_out_t out;
+      adcs_app_sensors_to_in(&m.st, &m.tach, &in);
+      adcs_fsw_step(&fsw, &in, &out);
+      adcs_app_out_to_tlm(&out, k, m.st.utime, no_drops, &tlm);
+      adcs_app_out_to_cmd(&out, k, m.st.utime, &cmd);
+    } else {
+      rx.want_step = k;
+      rx.have_cmd = rx.have_tlm = false;
+      int tries = 0;
+      bool dead = false;
+      while (!(rx.have_cmd && rx.have_tlm)) {
+        if (tries == 0 || !(rx.have_cmd && rx.have_tlm)) {
+          adcs_truth_t_publish(lcm, "ADCS_TRUTH", &m.truth);
+          adcs_wheel_tach_t_publish(lcm, "ADCS_WHEEL_TACH", &m.tach);
+          adcs_star_tracker_t_publish(lcm, "ADCS_STAR_TRACKER", &m.st);
+        }
+        // Wait for both answers; a timeout without them means a re-publish.
+        bool timed_out = false;
+        while (!(rx.have_cmd && rx.have_tlm) && !timed_out && !g_signalled) {
+          const int r = lcm_handle_timeout(lcm, opt.timeout_ms);
+          if (r < 0) { rc = kExitLcm; dead = true; break; }
+          timed_out = (r == 0);
+        }
+        if (dead || g_signalled) break;
+        if (timed_out) {
+          ++retries_total;
+          if (++tries > opt.retries) {
+            std::cerr << "adcs_sim_node: FSW peer dead: no answer to step " << k << " after " << opt.retries
+                      << " re-publications of " << opt.timeout_ms << " ms\n";
+            rc = kExitPeerDead;
+            dead = true;
+            break;
+          }
+        }
+      }
+      if (dead) break;
+      if (g_signalled) { rc = kExitInterrupted; break; }
+      cmd = rx.cmd;
+      tlm = rx.tlm;
+    }
+    log.write("ADCS_TRUTH", m.truth.utime, m.truth, adcs_truth_t_encode, adcs_truth_t_encoded_size);
+    log.write("ADCS_WHEEL_TACH", m.tach.utime, m.tach, adcs_wheel_tach_t_encode, adcs_wheel_tach_t_encoded_size);
+    log.write("ADCS_STAR_TRACKER", m.st.utime, m.st, adcs_star_tracker_t_encode, adcs_star_tracker_t_encoded_size);
+    log.write("ADCS_FSW_TLM", tlm.utime, tlm, adcs_fsw_telemetry_t_encode, adcs_fsw_telemetry_t_encoded_size);
+    log.write("ADCS_WHEEL_CMD", cmd.utime, cmd, adcs_wheel_cmd_t_encode, adcs_wheel_cmd_t_encoded_size);
+
+    adcs::sim::WheelCommand wc;
+    for (int i = 0; i < adcs::sim::kMaxWheels; ++i) {
+      const auto j = static_cast<size_t>(i);
+      wc.torque_Nm[j] = (i < cmd.n_wheels) ? cmd.torque_Nm[i] : 0.0;
+      wc.enabled[j] = (i < cmd.n_wheels) && cmd.enabled[i] != 0;
+    }
+    sim.apply_command(wc);
+    sim.advance();
+    if (opt.realtime > 0.0) {
+      const auto due = wall0 + std::chrono::duration<double>(sim.time() / opt.realtime);
+      std::this_thread::sleep_until(due);
+    }
+  }
+  const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (lcm) {
+    publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_STOP, sim.step(), to_utime(sim.time()), run_id);
+    lcm_destroy(lcm);
+  }
+  (void)max_err_deg_tail;
+
+  const long steps = static_cast<long>(sim.step());
+  if (!opt.summary_path.empty()) {
+    std::ofstream f(opt.summary_path);
+    f << "{\n  \"scenario\": \"" << sc.name << "\",\n  \"scenario_file\": \"" << sc.file << "\",\n"
+      << "  \"link\": \"" << opt.link << "\",\n  \"variant\": \"" << ADCS_VARIANT_NAME << "\",\n"
+      << "  \"steps\": " << steps << ",\n  \"steps_planned\": " << sim.total_steps() << ",\n"
+      << "  \"wall_s\": " << fmt_double(wall_s) << ",\n"
+      << "  \"steps_per_s\": " << fmt_double(wall_s > 0 ? steps / wall_s : 0.0) << ",\n"
+      << "  \"retries\": " << retries_total << ",\n  \"exit_code\": " << rc << ",\n"
+      << "  \"link_drops\": [";
+    for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) f << (i ? ", " : "") << rx.drops[i];
+    f << "]\n}\n";
+  }
+  std::cerr << "adcs_sim_node[" << opt.link << "]: " << steps << " of " << sim.total_steps() << " steps in "
+            << wall_s << " s (" << (wall_s > 0 ? steps / wall_s : 0.0) << " steps/s), " << retries_total
+            << " retries, exit " << rc << "\n";
+  return rc;
+}

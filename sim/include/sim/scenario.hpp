@@ -1,0 +1,108 @@
+// Scenario files (TOML, toml++): every key, its type, unit and range are documented in docs/sim.md.
+// Unknown keys, wrong types, out-of-range values and missing files are ScenarioError exceptions that
+// name the file and the dotted key.
+#pragma once
+
+#include "sim/plant.hpp"
+#include "sim/sensors.hpp"
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace adcs::sim {
+
+class ScenarioError : public std::runtime_error {
+ public:
+  enum class Kind { file_not_found, parse, unknown_key, wrong_type, out_of_range, missing_key, invalid };
+  ScenarioError(Kind kind, std::string file, std::string key, const std::string& detail);
+  Kind kind() const { return kind_; }
+  const std::string& file() const { return file_; }
+  const std::string& key() const { return key_; }
+
+ private:
+  Kind kind_;
+  std::string file_;
+  std::string key_;
+};
+
+const char* to_string(ScenarioError::Kind k);
+
+struct WheelFaultEvent {
+  int wheel = 0;
+  double time_s = 0.0;
+  WheelFailure failure = WheelFailure::none;
+};
+
+struct WheelBiasEvent {
+  int wheel = 0;
+  double time_s = 0.0;
+  double bias_Nm = 0.0;
+};
+
+/// [fsw] table: passed through to the flight side untouched, but validated (keys in docs/sim.md).
+using FswValue = std::variant<bool, std::int64_t, double, std::string, std::vector<double>>;
+
+struct FswConfig {
+  std::map<std::string, FswValue> values;
+  bool has(const std::string& k) const { return values.count(k) != 0; }
+  std::string get_string(const std::string& k, const std::string& def) const;
+  double get_double(const std::string& k, double def) const;
+  std::vector<double> get_vector(const std::string& k) const;
+};
+
+struct Scenario {
+  std::string file;         //!< path it was loaded from ("" for programmatic scenarios)
+  std::string name;
+  std::string description;
+
+  // [simulation]
+  double duration_s = 10.0;     //!< [s]
+  double fsw_period_s = 0.01;   //!< [s]
+  double sim_dt_s = 0.001;      //!< [s] RK4 step, divides fsw_period_s
+  std::uint64_t seed = 1;
+
+  // [spacecraft]
+  std::string spacecraft;
+  double mass_kg = 0.0;
+  Mat3 inertia_nominal = Mat3::Identity();  //!< [kg m^2] what the FSW is told
+
+  // plant truth (spacecraft inertia, or faults.true_inertia_kg_m2), wheels, environment
+  PlantParams plant;
+
+  // [sensors]
+  StarTrackerParams star_tracker;
+  TachometerParams tachometer;
+
+  // [initial]
+  Quat q0_BN = quat_identity();
+  Vec3 w0_BN_B = Vec3::Zero();  //!< [rad/s]
+
+  // [faults]
+  std::vector<WheelFaultEvent> wheel_faults;
+  std::vector<WheelBiasEvent> wheel_biases;
+
+  // [openloop]
+  std::string torque_csv;  //!< resolved path ("" when absent)
+
+  FswConfig fsw;
+
+  /// Number of FSW steps in the run and sim sub-steps per FSW step.
+  std::int64_t fsw_steps() const;
+  int substeps() const;
+};
+
+/// Load and validate a scenario file. Throws ScenarioError.
+Scenario load_scenario(const std::string& path);
+
+/// Parse scenario text; `file` is used in messages and to resolve relative paths.
+Scenario parse_scenario(const std::string& text, const std::string& file);
+
+/// Parallel-axis shift: inertia about a point displaced by d (from the centre of mass) of a body of mass m.
+Mat3 parallel_axis(const Mat3& J_cm, double mass, const Vec3& d);
+
+}  // namespace adcs::sim

@@ -1,0 +1,676 @@
+#include "sim/scenario.hpp"
+
+#include <toml++/toml.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace adcs::sim {
+
+const char* to_string(ScenarioError::Kind k) {
+  switch (k) {
+    case ScenarioError::Kind::file_not_found: return "file not found";
+    case ScenarioError::Kind::parse: return "TOML parse error";
+    case ScenarioError::Kind::unknown_key: return "unknown key";
+    case ScenarioError::Kind::wrong_type: return "wrong type";
+    case ScenarioError::Kind::out_of_range: return "out of range";
+    case ScenarioError::Kind::missing_key: return "missing key";
+    case ScenarioError::Kind::invalid: return "invalid value";
+  }
+  return "error";
+}
+
+namespace {
+
+std::string format_error(ScenarioError::Kind kind, const std::string& file, const std::string& key,
+                         const std::string& detail) {
+  std::string s = file.empty() ? std::string("<scenario>") : file;
+  s += ": ";
+  s += to_string(kind);
+  if (!key.empty()) {
+    s += " '" + key + "'";
+  }
+  if (!detail.empty()) {
+    s += ": " + detail;
+  }
+  return s;
+}
+
+}  // namespace
+
+ScenarioError::ScenarioError(Kind kind, std::string file, std::string key, const std::string& detail)
+    : std::runtime_error(format_error(kind, file, key, detail)), kind_(kind), file_(std::move(file)),
+      key_(std::move(key)) {}
+
+std::string FswConfig::get_string(const std::string& k, const std::string& def) const {
+  const auto it = values.find(k);
+  if (it == values.end() || !std::holds_alternative<std::string>(it->second)) {
+    return def;
+  }
+  return std::get<std::string>(it->second);
+}
+
+double FswConfig::get_double(const std::string& k, double def) const {
+  const auto it = values.find(k);
+  if (it == values.end() || !std::holds_alternative<double>(it->second)) {
+    return def;
+  }
+  return std::get<double>(it->second);
+}
+
+std::vector<double> FswConfig::get_vector(const std::string& k) const {
+  const auto it = values.find(k);
+  if (it == values.end() || !std::holds_alternative<std::vector<double>>(it->second)) {
+    return {};
+  }
+  return std::get<std::vector<double>>(it->second);
+}
+
+std::int64_t Scenario::fsw_steps() const { return static_cast<std::int64_t>(std::llround(duration_s / fsw_period_s)); }
+
+int Scenario::substeps() const { return static_cast<int>(std::llround(fsw_period_s / sim_dt_s)); }
+
+Mat3 parallel_axis(const Mat3& J_cm, double mass, const Vec3& d) {
+  return J_cm + mass * (d.squaredNorm() * Mat3::Identity() - d * d.transpose());
+}
+
+namespace {
+
+using Kind = ScenarioError::Kind;
+
+struct Range {
+  double lo;
+  double hi;
+  bool lo_open = false;
+  static Range closed(double a, double b) { return Range{a, b, false}; }
+  static Range positive(double b) { return Range{0.0, b, true}; }
+  bool contains(double v) const { return std::isfinite(v) && (lo_open ? v > lo : v >= lo) && v <= hi; }
+  std::string str() const {
+    std::ostringstream o;
+    o << (lo_open ? "(" : "[") << lo << ", " << hi << "]";
+    return o.str();
+  }
+};
+
+std::string line_of(const toml::node* n) {
+  if (n == nullptr || !n->source().begin) {
+    return "";
+  }
+  return " (line " + std::to_string(n->source().begin.line) + ")";
+}
+
+/// A view of one TOML table that records the keys read, so that unread keys are reported as unknown.
+class Table {
+ public:
+  Table(const toml::table* t, std::string path, const std::string* file) : t_(t), path_(std::move(path)), file_(file) {}
+
+  bool present() const { return t_ != nullptr; }
+  bool has(const std::string& k) const { return t_ != nullptr && t_->contains(k); }
+  std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
+
+  [[noreturn]] void fail(Kind kind, const std::string& k, const std::string& detail, const toml::node* n) const {
+    throw ScenarioError(kind, *file_, key(k), detail + line_of(n));
+  }
+
+  const toml::node* take(const std::string& k) {
+    used_.insert(k);
+    return (t_ == nullptr) ? nullptr : t_->get(k);
+  }
+
+  double to_number(const toml::node* n, const std::string& k, Range r) const {
+    double v = 0.0;
+    if (const auto* f = n->as_floating_point()) {
+      v = f->get();
+    } else if (const auto* i = n->as_integer()) {
+      v = static_cast<double>(i->get());
+    } else {
+      fail(Kind::wrong_type, k, "expected a number", n);
+    }
+    if (!r.contains(v)) {
+      std::ostringstream o;
+      o << "value " << v << " not in " << r.str();
+      fail(Kind::out_of_range, k, o.str(), n);
+    }
+    return v;
+  }
+
+  double number(const std::string& k, double def, Range r) {
+    const toml::node* n = take(k);
+    return (n == nullptr) ? def : to_number(n, k, r);
+  }
+
+  double number_req(const std::string& k, Range r) {
+    const toml::node* n = take(k);
+    if (n == nullptr) {
+      fail(Kind::missing_key, k, "required number " + r.str(), nullptr);
+    }
+    return to_number(n, k, r);
+  }
+
+  std::int64_t integer(const std::string& k, std::int64_t def, std::int64_t lo, std::int64_t hi) {
+    const toml::node* n = take(k);
+    if (n == nullptr) {
+      return def;
+    }
+    const auto* i = n->as_integer();
+    if (i == nullptr) {
+      fail(Kind::wrong_type, k, "expected an integer", n);
+    }
+    if (i->get() < lo || i->get() > hi) {
+      fail(Kind::out_of_range, k,
+           "value " + std::to_string(i->get()) + " not in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]", n);
+    }
+    return i->get();
+  }
+
+  bool boolean(const std::string& k, bool def) {
+    const toml::node* n = take(k);
+    if (n == nullptr) {
+      return def;
+    }
+    const auto* b = n->as_boolean();
+    if (b == nullptr) {
+      fail(Kind::wrong_type, k, "expected a boolean", n);
+    }
+    return b->get();
+  }
+
+  std::string string(const std::string& k, const std::string& def, const std::vector<std::string>& allowed = {}) {
+    const toml::node* n = take(k);
+    if (n == nullptr) {
+      return def;
+    }
+    const auto* s = n->as_string();
+    if (s == nullptr) {
+      fail(Kind::wrong_type, k, "expected a string", n);
+    }
+    const std::string v = s->get();
+    if (!allowed.empty()) {
+      bool ok = false;
+      std::string list;
+      for (const std::string& a : allowed) {
+        ok = ok || (a == v);
+        list += (list.empty() ? "" : ", ") + a;
+      }
+      if (!ok) {
+        fail(Kind::out_of_range, k, "'" + v + "' is not one of {" + list + "}", n);
+      }
+    }
+    return v;
+  }
+
+  std::vector<double> numbers(const toml::node* n, const std::string& k, std::size_t count, Range r) const {
+    const auto* a = n->as_array();
+    if (a == nullptr || (count != 0 && a->size() != count)) {
+      fail(Kind::wrong_type, k, "expected an array of " + std::to_string(count) + " numbers", n);
+    }
+    std::vector<double> out;
+    for (const toml::node& e : *a) {
+      out.push_back(to_number(&e, k, r));
+    }
+    return out;
+  }
+
+  Vec3 vec3(const std::string& k, const Vec3& def, Range r) {
+    const toml::node* n = take(k);
+    if (n == nullptr) {
+      return def;
+    }
+    const std::vector<double> v = numbers(n, k, 3, r);
+    return Vec3(v[0], v[1], v[2]);
+  }
+
+  Vec3 unit3(const std::string& k, const Vec3& def) {
+    const toml::node* n = t_ ? t_->get(k) : nullptr;
+    const Vec3 v = vec3(k, def, Range::closed(-1e6, 1e6));
+    if (v.norm() < 1e-12) {
+      fail(Kind::out_of_range, k, "direction must be non-zero", n);
+    }
+    return v.normalized();
+  }
+
+  Quat quat(const std::string& k, const Quat& def) {
+    const toml::node* n = take(k);
+    if (n == nullptr) {
+      return def;
+    }
+    const std::vector<double> v = numbers(n, k, 4, Range::closed(-1.0 - 1e-6, 1.0 + 1e-6));
+    const Quat q(v[0], v[1], v[2], v[3]);
+    if (std::fabs(q.norm() - 1.0) > 1e-6) {
+      std::ostringstream o;
+      o << "quaternion norm " << q.norm() << " differs from 1 by more than 1e-6";
+      fail(Kind::out_of_range, k, o.str(), n);
+    }
+    return q.normalized();
+  }
+
+  /// 3x3 nested array, or 3 numbers for a diagonal matrix; must be a physical inertia.
+  Mat3 inertia(const std::string& k, const Mat3& def, bool required) {
+    const toml::node* n = take(k);
+    if (n == nullptr) {
+      if (required) {
+        fail(Kind::missing_key, k, "required inertia matrix [kg m^2]", nullptr);
+      }
+      return def;
+    }
+    const auto* a = n->as_array();
+    if (a == nullptr || a->size() != 3) {
+      fail(Kind::wrong_type, k, "expected 3 numbers (diagonal) or a 3x3 array of arrays", n);
+    }
+    Mat3 J = Mat3::Zero();
+    if ((*a)[0].is_array()) {
+      for (std::size_t i = 0; i < 3; ++i) {
+        const std::vector<double> row = numbers(&(*a)[i], k, 3, Range::closed(-1e9, 1e9));
+        for (std::size_t j = 0; j < 3; ++j) {
+          J(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = row[j];
+        }
+      }
+    } else {
+      const std::vector<double> d = numbers(n, k, 3, Range::closed(-1e9, 1e9));
+      J.diagonal() = Vec3(d[0], d[1], d[2]);
+    }
+    if ((J - J.transpose()).cwiseAbs().maxCoeff() > 1e-9 * J.cwiseAbs().maxCoeff()) {
+      fail(Kind::invalid, k, "inertia matrix is not symmetric", n);
+    }
+    const Eigen::SelfAdjointEigenSolver<Mat3> es(J);
+    const Vec3 l = es.eigenvalues();
+    if (l(0) <= 0.0) {
+      fail(Kind::invalid, k, "inertia matrix is not positive definite", n);
+    }
+    if (l(2) > l(0) + l(1) + 1e-9 * l(2)) {
+      fail(Kind::invalid, k, "principal moments violate the triangle inequality", n);
+    }
+    return J;
+  }
+
+  Table sub(const std::string& k) {
+    const toml::node* n = take(k);
+    if (n == nullptr) {
+      return Table(nullptr, key(k), file_);
+    }
+    const auto* t = n->as_table();
+    if (t == nullptr) {
+      fail(Kind::wrong_type, k, "expected a table", n);
+    }
+    return Table(t, key(k), file_);
+  }
+
+  std::vector<Table> tables(const std::string& k) {
+    const toml::node* n = take(k);
+    std::vector<Table> out;
+    if (n == nullptr) {
+      return out;
+    }
+    const auto* a = n->as_array();
+    if (a == nullptr) {
+      fail(Kind::wrong_type, k, "expected an array of tables [[" + key(k) + "]]", n);
+    }
+    std::size_t idx = 0;
+    for (const toml::node& e : *a) {
+      const auto* t = e.as_table();
+      if (t == nullptr) {
+        fail(Kind::wrong_type, k, "expected an array of tables [[" + key(k) + "]]", &e);
+      }
+      out.emplace_back(t, key(k) + "[" + std::to_string(idx) + "]", file_);
+      ++idx;
+    }
+    return out;
+  }
+
+  std::vector<std::int64_t> integers(const std::string& k, std::int64_t lo, std::int64_t hi) {
+    const toml::node* n = take(k);
+    if (n == nullptr) {
+      fail(Kind::missing_key, k, "required array of integers", nullptr);
+    }
+    const auto* a = n->as_array();
+    if (a == nullptr || a->empty()) {
+      fail(Kind::wrong_type, k, "expected a non-empty array of integers", n);
+    }
+    std::vector<std::int64_t> out;
+    for (const toml::node& e : *a) {
+      const auto* i = e.as_integer();
+      if (i == nullptr) {
+        fail(Kind::wrong_type, k, "expected a non-empty array of integers", &e);
+      }
+      if (i->get() < lo || i->get() > hi) {
+        fail(Kind::out_of_range, k,
+             "index " + std::to_string(i->get()) + " not in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]",
+             &e);
+      }
+      out.push_back(i->get());
+    }
+    return out;
+  }
+
+  /// Every key of the table must have been read.
+  void finish() const {
+    if (t_ == nullptr) {
+      return;
+    }
+    for (const auto& kv : *t_) {
+      const std::string k(kv.first.str());
+      if (used_.count(k) == 0) {
+        fail(Kind::unknown_key, k, "not a recognised key here (see docs/sim.md)", &kv.second);
+      }
+    }
+  }
+
+ private:
+  const toml::table* t_;
+  std::string path_;
+  const std::string* file_;
+  std::set<std::string> used_;
+};
+
+void check_multiple(Table& t, const std::string& k, double value, double base, bool allow_zero) {
+  if (allow_zero && value == 0.0) {
+    return;
+  }
+  const double n = std::round(value / base);
+  if (n < 1.0 || std::fabs(n * base - value) > 1e-9 * std::max(value, base)) {
+    std::ostringstream o;
+    o << "value " << value << " must be a positive integer multiple of " << base;
+    t.fail(Kind::out_of_range, k, o.str(), nullptr);
+  }
+}
+
+void parse_fsw(Table t, FswConfig& cfg) {
+  // Keys accepted in [fsw] (read by the FSW side, issue [4/11]); extend this list there.
+  if (!t.present()) {
+    return;
+  }
+  if (t.has("estimator")) {
+    cfg.values["estimator"] = t.string("estimator", "", {"none", "ekf", "ekf_as_published", "mekf"});
+  }
+  if (t.has("controller")) {
+    cfg.values["controller"] = t.string(
+        "controller", "", {"none", "pd", "robust_pd", "robust_pid", "horri_palmer", "proposed", "hybrid"});
+  }
+  if (t.has("variant")) {
+    cfg.values["variant"] = t.string("variant", "", {"f64", "f32", "fix"});
+  }
+  for (const char* k : {"kp", "kd", "ki"}) {
+    if (t.has(k)) {
+      cfg.values[k] = t.number(k, 0.0, Range::closed(0.0, 1e12));
+    }
+  }
+  if (t.has("q_ref")) {
+    const Quat q = t.quat("q_ref", quat_identity());
+    cfg.values["q_ref"] = std::vector<double>{q(0), q(1), q(2), q(3)};
+  }
+  if (t.has("w_ref_deg_s")) {
+    const Vec3 w = t.vec3("w_ref_deg_s", Vec3::Zero(), Range::closed(-1e3, 1e3));
+    cfg.values["w_ref_deg_s"] = std::vector<double>{w(0), w(1), w(2)};
+  }
+  t.finish();
+}
+
+Scenario parse_root(const toml::table& root, const std::string& file) {
+  Scenario sc;
+  sc.file = file;
+  Table top(&root, "", &sc.file);
+
+  {
+    Table t = top.sub("meta");
+    sc.name = t.string("name", "");
+    sc.description = t.string("description", "");
+    t.finish();
+  }
+  {
+    Table t = top.sub("simulation");
+    sc.duration_s = t.number_req("duration_s", Range::positive(1e8));
+    sc.fsw_period_s = t.number("fsw_period_s", 0.01, Range::positive(10.0));
+    sc.sim_dt_s = t.number("sim_dt_s", 0.001, Range::positive(sc.fsw_period_s));
+    check_multiple(t, "sim_dt_s", sc.fsw_period_s, sc.sim_dt_s, false);
+    sc.seed = static_cast<std::uint64_t>(t.integer("seed", 1, 0, INT64_MAX));
+    t.finish();
+  }
+  {
+    Table t = top.sub("spacecraft");
+    sc.spacecraft = t.string("name", "");
+    sc.mass_kg = t.number("mass_kg", 0.0, Range::closed(0.0, 1e7));
+    sc.inertia_nominal = t.inertia("inertia_kg_m2", Mat3::Identity(), true);
+    t.finish();
+  }
+  sc.plant.inertia = sc.inertia_nominal;
+
+  {
+    Table t = top.sub("actuators");
+    std::vector<Table> wheels = t.tables("wheel");
+    if (wheels.size() > static_cast<std::size_t>(kMaxWheels)) {
+      t.fail(Kind::out_of_range, "wheel", "at most 4 wheels", nullptr);
+    }
+    sc.plant.n_wheels = static_cast<int>(wheels.size());
+    for (std::size_t i = 0; i < wheels.size(); ++i) {
+      Table& w = wheels[i];
+      WheelParams& p = sc.plant.wheels[i];
+      if (!w.has("axis_B")) {
+        w.fail(Kind::missing_key, "axis_B", "required spin axis", nullptr);
+      }
+      p.axis_B = w.unit3("axis_B", Vec3::Zero());
+      p.spin_inertia = w.number_req("spin_inertia_kg_m2", Range::positive(1e3));
+      p.torque_max = w.number_req("torque_max_Nm", Range::positive(1e5));
+      p.momentum_max = w.number_req("momentum_max_Nms", Range::positive(1e6));
+      p.coulomb_Nm = w.number("coulomb_Nm", 0.0, Range::closed(0.0, 1e3));
+      p.viscous_Nms = w.number("viscous_Nms", 0.0, Range::closed(0.0, 1e3));
+      p.motor_tau_s = w.number("motor_time_constant_s", 0.0, Range::closed(0.0, 100.0));
+      p.h0_Nms = w.number("h0_Nms", 0.0, Range::closed(-p.momentum_max, p.momentum_max));
+      w.finish();
+    }
+    t.finish();
+  }
+  const std::int64_t last_wheel = sc.plant.n_wheels - 1;
+
+  {
+    Table s = top.sub("sensors");
+    {
+      Table t = s.sub("star_tracker");
+      StarTrackerParams& p = sc.star_tracker;
+      p.enabled = t.boolean("enabled", true);
+      p.rate_hz = t.number("rate_hz", 2.0, Range::positive(1.0 / sc.fsw_period_s + 1e-9));
+      check_multiple(t, "rate_hz", 1.0 / p.rate_hz, sc.fsw_period_s, false);
+      p.latency_s = t.number("latency_s", 0.0, Range::closed(0.0, 10.0));
+      check_multiple(t, "latency_s", p.latency_s, sc.fsw_period_s, true);
+      p.noise_enabled = t.boolean("noise_enabled", true);
+      p.attitude_noise_rad = t.vec3("attitude_noise_deg", Vec3(0.002, 0.002, 0.02), Range::closed(0.0, 10.0)) * kDeg;
+      p.rate_noise_rad_s = t.vec3("rate_noise_deg_s", Vec3(0.03, 0.03, 0.3), Range::closed(0.0, 100.0)) * kDeg;
+      p.datasheet_sigma = t.number("datasheet_sigma", 1.0, Range::closed(1.0, 6.0));
+      p.q_SB = t.quat("q_SB", quat_identity());
+      p.misalignment_rad = t.vec3("misalignment_deg", Vec3::Zero(), Range::closed(-10.0, 10.0)) * kDeg;
+      p.sun_exclusion_half_angle_rad = t.number("sun_exclusion_half_angle_deg", 0.0, Range::closed(0.0, 90.0)) * kDeg;
+      {
+        Table b = t.sub("exclusion_box");
+        p.box.enabled = b.boolean("enabled", b.present());
+        if (b.has("axes")) {
+          const toml::node* n = b.take("axes");
+          const auto* a = n->as_array();
+          if (a == nullptr || a->empty()) {
+            b.fail(Kind::wrong_type, "axes", "expected an array of \"x\", \"y\", \"z\"", n);
+          }
+          p.box.axes = {{false, false, false}};
+          for (const toml::node& e : *a) {
+            const auto* str = e.as_string();
+            if (str == nullptr) {
+              b.fail(Kind::wrong_type, "axes", "expected an array of \"x\", \"y\", \"z\"", &e);
+            }
+            const std::string v = str->get();
+            if (v != "x" && v != "y" && v != "z") {
+              b.fail(Kind::out_of_range, "axes", "'" + v + "' is not one of {x, y, z}", &e);
+            }
+            p.box.axes[static_cast<std::size_t>(v[0] - 'x')] = true;
+          }
+        }
+        p.box.lo_deg = b.number("lo_deg", 0.5, Range::closed(-180.0, 180.0));
+        p.box.hi_deg = b.number("hi_deg", 3.0, Range::closed(p.box.lo_deg, 180.0));
+        p.box.use_abs = b.boolean("use_abs", false);
+        b.finish();
+      }
+      t.finish();
+    }
+    {
+      Table t = s.sub("tachometer");
+      sc.tachometer.enabled = t.boolean("enabled", true);
+      sc.tachometer.noise_rad_s = t.number("noise_rad_s", 0.0, Range::closed(0.0, 1e3));
+      sc.tachometer.quantum_rad_s = t.number("quantum_rad_s", 0.0, Range::closed(0.0, 1e3));
+      t.finish();
+    }
+    s.finish();
+  }
+
+  {
+    Table t = top.sub("environment");
+    EnvironmentParams& e = sc.plant.environment;
+    e.sun_N = t.unit3("sun_N", Vec3::UnitX());
+    {
+      Table o = t.sub("orbit");
+      e.orbit.altitude_m = o.number("altitude_m", 700e3, Range::closed(100e3, 1e8));
+      e.orbit.inclination_rad = o.number("inclination_deg", 98.0, Range::closed(0.0, 180.0)) * kDeg;
+      e.orbit.raan_rad = o.number("raan_deg", 0.0, Range::closed(-360.0, 360.0)) * kDeg;
+      e.orbit.arg_lat0_rad = o.number("arg_lat0_deg", 0.0, Range::closed(-360.0, 360.0)) * kDeg;
+      o.finish();
+    }
+    {
+      Table g = t.sub("gravity_gradient");
+      e.gravity_gradient = g.boolean("enabled", false);
+      g.finish();
+    }
+    {
+      Table g = t.sub("srp");
+      e.srp.enabled = g.boolean("enabled", false);
+      e.srp.area_m2 = g.number("area_m2", e.srp.area_m2, Range::closed(0.0, 1e4));
+      e.srp.reflectance = g.number("reflectance", e.srp.reflectance, Range::closed(0.0, 1.0));
+      e.srp.normal_B = g.unit3("normal_B", e.srp.normal_B);
+      e.srp.cp_minus_cg_B = g.vec3("cp_minus_cg_B_m", e.srp.cp_minus_cg_B, Range::closed(-100.0, 100.0));
+      e.srp.solar_constant = g.number("solar_constant_W_m2", kSolarConstant, Range::closed(0.0, 1e5));
+      g.finish();
+    }
+    {
+      Table g = t.sub("magnetic");
+      e.magnetic.enabled = g.boolean("enabled", false);
+      e.magnetic.dipole_B = g.vec3("dipole_B_Am2", e.magnetic.dipole_B, Range::closed(-1e4, 1e4));
+      e.magnetic.earth_moment = g.number("earth_moment_Tm3", kEarthDipole, Range::positive(1e18));
+      e.magnetic.tilt_rad = g.number("tilt_deg", 0.0, Range::closed(0.0, 180.0)) * kDeg;
+      g.finish();
+    }
+    {
+      Table g = t.sub("drag");
+      e.drag.enabled = g.boolean("enabled", false);
+      e.drag.cd = g.number("cd", e.drag.cd, Range::closed(0.0, 10.0));
+      e.drag.area_m2 = g.number("area_m2", e.drag.area_m2, Range::closed(0.0, 1e4));
+      e.drag.cp_minus_cg_B = g.vec3("cp_minus_cg_B_m", e.drag.cp_minus_cg_B, Range::closed(-100.0, 100.0));
+      e.drag.rho0_kg_m3 = g.number("rho0_kg_m3", e.drag.rho0_kg_m3, Range::closed(0.0, 10.0));
+      e.drag.h0_m = g.number("h0_m", e.drag.h0_m, Range::closed(0.0, 1e8));
+      e.drag.scale_height_m = g.number("scale_height_m", e.drag.scale_height_m, Range::positive(1e8));
+      g.finish();
+    }
+    for (Table& pt : t.tables("profile")) {
+      Profile pr;
+      const std::string kind = pt.string("kind", "", {"constant", "sinusoid", "orbital_sinusoid"});
+      if (kind.empty()) {
+        pt.fail(Kind::missing_key, "kind", "required: constant | sinusoid | orbital_sinusoid", nullptr);
+      }
+      pr.kind = (kind == "constant") ? ProfileKind::constant
+                                     : ((kind == "sinusoid") ? ProfileKind::sinusoid : ProfileKind::orbital_sinusoid);
+      pr.amplitude_Nm = pt.vec3("torque_Nm", Vec3::Zero(), Range::closed(-1e5, 1e5));
+      if (pr.kind == ProfileKind::sinusoid) {
+        pr.period_s = pt.number_req("period_s", Range::positive(1e9));
+      } else if (pr.kind == ProfileKind::orbital_sinusoid) {
+        pr.period_s = pt.number("period_s", 0.0, Range::closed(0.0, 1e9));
+      }
+      pr.phase_rad = pt.number("phase_deg", 0.0, Range::closed(-360.0, 360.0)) * kDeg;
+      pr.start_s = pt.number("start_s", 0.0, Range::closed(0.0, 1e9));
+      pr.end_s = pt.number("end_s", 1e300, Range::closed(pr.start_s, 1e300));
+      pt.finish();
+      e.profiles.push_back(pr);
+    }
+    t.finish();
+  }
+
+  {
+    Table t = top.sub("faults");
+    sc.plant.inertia = t.inertia("true_inertia_kg_m2", sc.inertia_nominal, false);
+    for (Table& w : t.tables("wheel")) {
+      const std::vector<std::int64_t> idx = w.integers("wheels", 0, last_wheel);
+      const std::string mode = w.string("mode", "", {"none", "no_torque", "stuck"});
+      if (mode.empty()) {
+        w.fail(Kind::missing_key, "mode", "required: none | no_torque | stuck", nullptr);
+      }
+      const double time = w.number_req("time_s", Range::closed(0.0, 1e9));
+      w.finish();
+      for (std::int64_t i : idx) {
+        WheelFaultEvent ev;
+        ev.wheel = static_cast<int>(i);
+        ev.time_s = time;
+        ev.failure = (mode == "none") ? WheelFailure::none
+                                      : ((mode == "stuck") ? WheelFailure::stuck : WheelFailure::no_torque);
+        sc.wheel_faults.push_back(ev);
+      }
+    }
+    for (Table& w : t.tables("wheel_bias")) {
+      const std::vector<std::int64_t> idx = w.integers("wheels", 0, last_wheel);
+      const double bias = w.number_req("bias_Nm", Range::closed(-1e4, 1e4));
+      const double time = w.number("time_s", 0.0, Range::closed(0.0, 1e9));
+      w.finish();
+      for (std::int64_t i : idx) {
+        sc.wheel_biases.push_back(WheelBiasEvent{static_cast<int>(i), time, bias});
+      }
+    }
+    for (Table& w : t.tables("star_tracker_outage")) {
+      TimeWindow win;
+      win.start_s = w.number_req("start_s", Range::closed(0.0, 1e9));
+      win.end_s = w.number_req("end_s", Range::closed(win.start_s, 1e9));
+      w.finish();
+      sc.star_tracker.outages.push_back(win);
+    }
+    t.finish();
+  }
+
+  {
+    Table t = top.sub("initial");
+    sc.q0_BN = t.quat("q_BN", quat_identity());
+    sc.w0_BN_B = t.vec3("w_BN_B_deg_s", Vec3::Zero(), Range::closed(-1e4, 1e4)) * kDeg;
+    t.finish();
+  }
+
+  {
+    Table t = top.sub("openloop");
+    const std::string csv = t.string("torque_csv", "");
+    if (!csv.empty()) {
+      const std::filesystem::path p(csv);
+      sc.torque_csv = p.is_absolute() ? csv : (std::filesystem::path(file).parent_path() / p).string();
+    }
+    t.finish();
+  }
+
+  parse_fsw(top.sub("fsw"), sc.fsw);
+  top.finish();
+  return sc;
+}
+
+}  // namespace
+
+Scenario parse_scenario(const std::string& text, const std::string& file) {
+  toml::table root;
+  try {
+    root = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    throw ScenarioError(Kind::parse, file, "",
+                        std::string(e.description()) + " (line " + std::to_string(e.source().begin.line) + ")");
+  }
+  return parse_root(root, file);
+}
+
+Scenario load_scenario(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw ScenarioError(Kind::file_not_found, path, "", "cannot open scenario file");
+  }
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return parse_scenario(ss.str(), path);
+}
+
+}  // namespace adcs::sim
