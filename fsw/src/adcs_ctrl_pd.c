@@ -9,7 +9,7 @@
 
 #include <stddef.h>
 
-static int in_range(adcs_real_t x, double lo, double hi)
+static int pd_in_range(adcs_real_t x, double lo, double hi)
 {
     return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
 }
@@ -29,11 +29,11 @@ adcs_status_t adcs_ctrl_pd_params_validate(const adcs_ctrl_pd_params_t *p)
     if (p == NULL) {
         return ADCS_E_NULL;
     }
-    if (!in_range(p->kp, 0.0, 1.0e3) || !in_range(p->kd, 0.0, 1.0e3)) {
+    if (!pd_in_range(p->kp, 0.0, 1.0e3) || !pd_in_range(p->kd, 0.0, 1.0e3)) {
         return ADCS_E_PARAM;
     }
     for (int i = 0; i < 3; ++i) {
-        if (!in_range(p->J_B[i], 0.0, 1.0e6) || !(p->J_B[i] > adcs_r(0.0))) {
+        if (!pd_in_range(p->J_B[i], 0.0, 1.0e6) || !(p->J_B[i] > adcs_r(0.0))) {
             return ADCS_E_PARAM;
         }
     }

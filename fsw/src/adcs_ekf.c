@@ -26,7 +26,7 @@
 /* Cholesky pivots of S = P + R must exceed this fraction of min(R): S >= R in exact arithmetic. */
 #define ADCS_EKF_PIVOT_FRACTION 1.0e-2
 
-static void count_inc(int32_t *c)
+static void ekf_count_inc(int32_t *c)
 {
     if (*c < INT32_MAX) {
         *c = *c + 1;
@@ -53,7 +53,7 @@ void adcs_ekf_params_default(adcs_ekf_params_t *p, double dt_s)
     p->form = (int32_t)ADCS_EKF_FORM_TANGENT;
 }
 
-static int in_range(adcs_real_t x, double lo, double hi)
+static int ekf_in_range(adcs_real_t x, double lo, double hi)
 {
     return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
 }
@@ -64,13 +64,13 @@ adcs_status_t adcs_ekf_params_validate(const adcs_ekf_params_t *p)
         return ADCS_E_NULL;
     }
     for (int i = 0; i < 4; ++i) {
-        if (!in_range(p->Q_diag[i], 0.0, 1.0) || !in_range(p->R_diag[i], 1.0e-30, 1.0) ||
-            !in_range(p->P0_diag[i], 1.0e-30, 1.0) || !(p->R_diag[i] > adcs_r(0.0)) ||
+        if (!ekf_in_range(p->Q_diag[i], 0.0, 1.0) || !ekf_in_range(p->R_diag[i], 1.0e-30, 1.0) ||
+            !ekf_in_range(p->P0_diag[i], 1.0e-30, 1.0) || !(p->R_diag[i] > adcs_r(0.0)) ||
             !(p->P0_diag[i] > adcs_r(0.0))) {
             return ADCS_E_PARAM;
         }
     }
-    if (!in_range(p->dt_s, 1.0e-6, 10.0) || !in_range(p->gate_nis, 1.0e-3, 1.0e12)) {
+    if (!ekf_in_range(p->dt_s, 1.0e-6, 10.0) || !ekf_in_range(p->gate_nis, 1.0e-3, 1.0e12)) {
         return ADCS_E_PARAM;
     }
     if ((p->max_consecutive_rejects < 1) || (p->max_consecutive_rejects > 100000)) {
@@ -310,22 +310,22 @@ static void ekf_measure(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, adcs_qu
     const ekf_fuse_t r = ekf_fuse(p, s, y, &out->nis);
     if (r == EKF_FUSED) {
         s->consecutive_rejects = 0;
-        count_inc(&s->update_count);
+        ekf_count_inc(&s->update_count);
         out->updated = 1;
     } else if (r == EKF_GATED) {
         out->rejected = 1;
-        count_inc(&s->reject_count);
-        count_inc(&s->consecutive_rejects);
+        ekf_count_inc(&s->reject_count);
+        ekf_count_inc(&s->consecutive_rejects);
         if (s->consecutive_rejects >= p->max_consecutive_rejects) {
             /* A wrong estimate must not lock out good data forever: restart from the measurement. */
             ekf_init_from(p, s, y);
-            count_inc(&s->reinit_count);
+            ekf_count_inc(&s->reinit_count);
             out->reinitialized = 1;
         }
     } else {
         /* Numeric guard (S not positive definite or degenerate norm): the sample is valid, restart on it. */
         ekf_init_from(p, s, y);
-        count_inc(&s->reinit_count);
+        ekf_count_inc(&s->reinit_count);
         out->reinitialized = 1;
         out->diverged = 1;
     }
@@ -370,7 +370,7 @@ adcs_status_t adcs_ekf_step(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, con
     if ((bad != 0) || (ekf_state_valid(s) == 0)) {
         out->diverged = 1;
         adcs_ekf_reset(s);
-        count_inc(&s->reinit_count);
+        ekf_count_inc(&s->reinit_count);
     }
     ekf_fill_out(s, out);
     return (out->diverged != 0) ? ADCS_E_NUMERIC : ADCS_OK;

@@ -27,14 +27,14 @@
 #define ADCS_FSW_J_SYM_TOL 1.0e-9   /* [kg m^2] inertia symmetry */
 #define ADCS_FSW_J_MIN_PIVOT 1.0e-9 /* [kg m^2] inertia Cholesky pivots */
 
-static void count_inc(int32_t *c)
+static void fsw_count_inc(int32_t *c)
 {
     if (*c < INT32_MAX) {
         *c = *c + 1;
     }
 }
 
-static int in_range(adcs_real_t x, double lo, double hi)
+static int fsw_in_range(adcs_real_t x, double lo, double hi)
 {
     return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
 }
@@ -59,7 +59,7 @@ static adcs_status_t validate_inertia(const adcs_fsw_params_t *p)
     adcs_mat3_t j;
     for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) {
-            if (!in_range(p->J_B[r][c], -1.0e6, 1.0e6)) {
+            if (!fsw_in_range(p->J_B[r][c], -1.0e6, 1.0e6)) {
                 return ADCS_E_PARAM;
             }
             j.m[r][c] = p->J_B[r][c];
@@ -77,7 +77,7 @@ adcs_status_t adcs_fsw_params_validate(const adcs_fsw_params_t *p)
     adcs_ekf_params_t ekf;
     adcs_wheels_params_t wh;
     adcs_ctrl_pd_params_t pd;
-    if (!in_range(p->dt_s, 1.0e-4, 1.0)) {
+    if (!fsw_in_range(p->dt_s, 1.0e-4, 1.0)) {
         return ADCS_E_PARAM;
     }
     if (validate_inertia(p) != ADCS_OK) {
@@ -100,8 +100,8 @@ adcs_status_t adcs_fsw_params_validate(const adcs_fsw_params_t *p)
     if (n_en < 1) {
         return ADCS_E_PARAM;
     }
-    if (!in_range(p->q_unit_tol, 1.0e-9, 0.1) || !in_range(p->w_meas_max_rad_s, 1.0e-6, 10.0) ||
-        !in_range(p->h_meas_max_Nms, 0.0, 1.0e3) || (p->h_meas_max_Nms < wh.h_max_Nms)) {
+    if (!fsw_in_range(p->q_unit_tol, 1.0e-9, 0.1) || !fsw_in_range(p->w_meas_max_rad_s, 1.0e-6, 10.0) ||
+        !fsw_in_range(p->h_meas_max_Nms, 0.0, 1.0e3) || (p->h_meas_max_Nms < wh.h_max_Nms)) {
         return ADCS_E_PARAM;
     }
     if ((p->st_outage_us <= 0) || (p->st_outage_us > (int64_t)1000000000)) {
@@ -114,7 +114,7 @@ adcs_status_t adcs_fsw_params_validate(const adcs_fsw_params_t *p)
         return ADCS_E_PARAM;
     }
     for (int i = 0; i < 3; ++i) {
-        if (!in_range(p->w_BN_B_ref.v[i], -1.0e3, 1.0e3) ||
+        if (!fsw_in_range(p->w_BN_B_ref.v[i], -1.0e3, 1.0e3) ||
             (adcs_abs(p->w_BN_B_ref.v[i]) > p->w_meas_max_rad_s)) {
             return ADCS_E_PARAM;
         }
@@ -155,10 +155,10 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
     return ADCS_OK;
 }
 
-static void reject(adcs_fsw_state_t *s, adcs_reject_t why, int32_t fault, int32_t *faults)
+static void reject(adcs_fsw_state_t *s, adcs_reject_t why, adcs_fault_t fault, int32_t *faults)
 {
-    count_inc(&s->input_reject_count[(int)why]);
-    *faults = (int32_t)(*faults | fault);
+    fsw_count_inc(&s->input_reject_count[(int)why]);
+    *faults = (int32_t)(*faults | (int32_t)fault);
 }
 
 /* Star-tracker sample: 1 when a new sample was accepted this step (stored in the state). */
@@ -170,7 +170,7 @@ static int32_t check_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, 
         return 0; /* no new sample */
     }
     if ((s->have_sample != 0) && (tag < s->last_seen_sample_us)) {
-        reject(s, ADCS_REJECT_STALE, (int32_t)ADCS_FAULT_ST_INVALID, faults);
+        reject(s, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, faults);
         return 0;
     }
     s->have_sample = 1;
@@ -197,7 +197,7 @@ static int32_t check_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, 
         }
     }
     if (ok == 0) {
-        reject(s, why, (int32_t)ADCS_FAULT_ST_INVALID, faults);
+        reject(s, why, ADCS_FAULT_ST_INVALID, faults);
         return 0;
     }
     adcs_quat_t q = in->st_q_BN;
@@ -217,11 +217,11 @@ static void check_tach(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, int32_t *fa
         }
         const adcs_torque_t h = in->tach_h_Nms[j];
         if (in->tach_status[j] != ADCS_TACH_STATUS_OK) {
-            reject(s, ADCS_REJECT_STATUS, (int32_t)ADCS_FAULT_TACH_INVALID, faults);
+            reject(s, ADCS_REJECT_STATUS, ADCS_FAULT_TACH_INVALID, faults);
         } else if (adcs_isfinite(h) == 0) {
-            reject(s, ADCS_REJECT_NONFINITE, (int32_t)ADCS_FAULT_TACH_INVALID, faults);
+            reject(s, ADCS_REJECT_NONFINITE, ADCS_FAULT_TACH_INVALID, faults);
         } else if (adcs_abs(h) > s->params.h_meas_max_Nms) {
-            reject(s, ADCS_REJECT_RANGE, (int32_t)ADCS_FAULT_TACH_INVALID, faults);
+            reject(s, ADCS_REJECT_RANGE, ADCS_FAULT_TACH_INVALID, faults);
         } else {
             s->h_Nms[j] = h;
         }
@@ -358,7 +358,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     out->step = state->step;
     out_counters(state, out);
     if ((state->have_step != 0) && (in->utime_us <= state->last_utime_us)) {
-        reject(state, ADCS_REJECT_STALE, (int32_t)ADCS_FAULT_ST_INVALID, &faults);
+        reject(state, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, &faults);
         out_counters(state, out);
         out->mode = state->mode;
         out->fault_flags = faults;

@@ -20,14 +20,14 @@
 #define ADCS_WHEELS_GRAM_MIN_PIVOT 1.0e-6
 #define ADCS_WHEELS_DAMPING 1.0e-6
 
-static void count_inc(int32_t *c)
+static void wheels_count_inc(int32_t *c)
 {
     if (*c < INT32_MAX) {
         *c = *c + 1;
     }
 }
 
-static int in_range(adcs_real_t x, double lo, double hi)
+static int wheels_in_range(adcs_real_t x, double lo, double hi)
 {
     return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
 }
@@ -43,7 +43,7 @@ void adcs_wheels_params_default(adcs_wheels_params_t *p, double dt_s)
         if (j < 3) {
             p->axis_B[j].v[j] = adcs_r(1.0);
         }
-        p->enabled[j] = (j < 3) ? 1 : 0;
+        p->enabled[j] = (j < 3) ? (int32_t)1 : (int32_t)0;
     }
     p->torque_max_Nm = adcs_r(2.0e-3);
     p->h_max_Nms = adcs_r(30.0e-3);
@@ -72,8 +72,8 @@ adcs_status_t adcs_wheels_params_validate(const adcs_wheels_params_t *p)
             }
         }
     }
-    if (!in_range(p->torque_max_Nm, 1.0e-9, 10.0) || !in_range(p->h_max_Nms, 1.0e-9, 1000.0) ||
-        !in_range(p->dt_s, 1.0e-6, 10.0)) {
+    if (!wheels_in_range(p->torque_max_Nm, 1.0e-9, 10.0) || !wheels_in_range(p->h_max_Nms, 1.0e-9, 1000.0) ||
+        !wheels_in_range(p->dt_s, 1.0e-6, 10.0)) {
         return ADCS_E_PARAM;
     }
     return ADCS_OK;
@@ -169,7 +169,7 @@ adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_
     }
     int32_t n_en = 0;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        const int32_t en = ((j < p->n_wheels) && (p->enabled[j] != 0) && (in->enabled[j] != 0)) ? 1 : 0;
+        const int32_t en = ((j < p->n_wheels) && (p->enabled[j] != 0) && (in->enabled[j] != 0)) ? (int32_t)1 : (int32_t)0;
         out->enabled[j] = en;
         out->torque_Nm[j] = adcs_r(0.0);
         n_en = n_en + en;
@@ -184,7 +184,7 @@ adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_
     adcs_torque_t tau[ADCS_WHEELS_MAX];
     if (alloc_exact(p, out->enabled, in->torque_B, tau) != ADCS_OK) {
         out->rank_deficient = 1;
-        count_inc(&s->rank_deficient_count);
+        wheels_count_inc(&s->rank_deficient_count);
         alloc_damped(p, out->enabled, in->torque_B, tau);
     }
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
@@ -197,12 +197,12 @@ adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_
         }
         if (t != tau[j]) {
             out->clipped = out->clipped + 1;
-            count_inc(&s->torque_clip_count);
+            wheels_count_inc(&s->torque_clip_count);
         }
         const adcs_torque_t tl = adcs_isfinite(in->h_Nms[j]) ? limit_momentum(t, in->h_Nms[j], p) : adcs_r(0.0);
         if (tl != t) {
             out->momentum_limited = out->momentum_limited + 1;
-            count_inc(&s->momentum_limit_count);
+            wheels_count_inc(&s->momentum_limit_count);
         }
         out->torque_Nm[j] = tl;
         /* u = -A tau */
