@@ -1,0 +1,10 @@
+# FSW host app per variant: the codec library (shared with the sim's in-process link) and the LCM node.
+foreach(variant IN LISTS ADCS_VARIANTS)
+  add_library(adcs_fsw_app_${variant} STATIC adcs_app_codec.c)
+  target_include_directories(adcs_fsw_app_${variant} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(adcs_fsw_app_${variant} PUBLIC adcs_fsw_${variant} adcs_lcmtypes_c PRIVATE adcs_fsw_warnings)
+  target_compile_options(adcs_fsw_app_${variant} PRIVATE -ffp-contract=off)
+
+  add_executable(adcs_fsw_node_${variant} adcs_fsw_node.c)
+  target_link_libraries(adcs_fsw_node_${variant} PRIVATE adcs_fsw_app_${variant} adcs_fsw_warnings)
+endforeach()

@@ -1,0 +1,224 @@
+/**
+ * @file adcs_fsw_node.c
+ * @brief FSW host node: the only place where the flight core meets LCM.
+ *
+ * Subscribes to the sensor channels, runs adcs_fsw_step once per new step k (when both the star-tracker
+ * and the tachometer messages of k are in), publishes telemetry and the wheel command tagged k. A repeated
+ * step k is answered from the cache (the core is not stepped twice); older steps are dropped and counted.
+ * Lockstep protocol: docs/icd.md.
+ *
+ * usage: adcs_fsw_node_<variant> --url LCM_URL [--set key=value]... [--idle-timeout-s S]
+ * exit:  0 stopped by run control or signal, 2 usage/config error, 3 LCM error, 4 idle timeout
+ */
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <lcm/lcm.h>
+
+#include "adcs_app_codec.h"
+#include "adcs_cfg_uys1.h"
+#include "adcs_run_control_t.h"
+
+#define EXIT_USAGE 2
+#define EXIT_LCM 3
+#define EXIT_IDLE 4
+
+static volatile sig_atomic_t g_signalled = 0;
+
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_signalled = 1;
+}
+
+typedef struct {
+    lcm_t *lcm;
+    adcs_fsw_params_t params;
+    adcs_fsw_state_t fsw;
+    int64_t last_step; /* last step run, -1 before the first */
+    int have_st, have_tach;
+    adcs_star_tracker_t st;
+    adcs_wheel_tach_t tach;
+    int have_cache;
+    adcs_wheel_cmd_t cmd;
+    adcs_fsw_telemetry_t tlm;
+    int32_t drops[ADCS_APP_DROP_SLOTS];
+    int stop;
+    int activity; /* messages seen since the last idle check */
+    long steps_run;
+    long repeats;
+} node_t;
+
+static void count_drop(node_t *n, adcs_app_drop_t r)
+{
+    if (r >= 0 && r < ADCS_APP_DROP_SLOTS && n->drops[r] < INT32_MAX) { n->drops[r]++; }
+}
+
+static void publish_cache(node_t *n)
+{
+    /* Telemetry first: the sim logs it and then waits for the command of the same step. */
+    (void)adcs_fsw_telemetry_t_publish(n->lcm, "ADCS_FSW_TLM", &n->tlm);
+    (void)adcs_wheel_cmd_t_publish(n->lcm, "ADCS_WHEEL_CMD", &n->cmd);
+}
+
+static void try_run(node_t *n)
+{
+    if (!n->have_st || !n->have_tach || n->st.step != n->tach.step) { return; }
+    const int64_t k = n->st.step;
+    adcs_fsw_in_t in;
+    adcs_fsw_out_t out;
+    adcs_app_sensors_to_in(&n->st, &n->tach, &in);
+    (void)adcs_fsw_step(&n->fsw, &in, &out); /* rejected inputs are in out's flags and counters */
+    adcs_app_out_to_tlm(&out, k, n->st.utime, n->drops, &n->tlm);
+    adcs_app_out_to_cmd(&out, k, n->st.utime, &n->cmd);
+    n->have_cache = 1;
+    n->last_step = k;
+    n->have_st = 0;
+    n->have_tach = 0;
+    n->steps_run++;
+    publish_cache(n);
+}
+
+/* Common step bookkeeping of a sensor message: 1 = store it as pending, 0 = handled (repeat or stale). */
+static int accept_step(node_t *n, int64_t step)
+{
+    if (step == n->last_step && n->have_cache) {
+        n->repeats++;
+        publish_cache(n); /* the sim re-published: our answer was lost */
+        return 0;
+    }
+    if (step <= n->last_step) {
+        count_drop(n, ADCS_APP_DROP_STALE_STEP);
+        return 0;
+    }
+    return 1;
+}
+
+static void on_star_tracker(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    node_t *n = (node_t *)user;
+    adcs_star_tracker_t msg;
+    n->activity = 1;
+    const adcs_app_drop_t r = adcs_app_decode_star_tracker(rbuf->data, rbuf->data_size, &msg);
+    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r); return; }
+    if (!accept_step(n, msg.step)) { return; }
+    n->st = msg;
+    n->have_st = 1;
+    if (n->have_tach && n->tach.step < msg.step) { n->have_tach = 0; } /* older half of a lost pair */
+    try_run(n);
+}
+
+static void on_wheel_tach(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    node_t *n = (node_t *)user;
+    adcs_wheel_tach_t msg;
+    n->activity = 1;
+    const adcs_app_drop_t r = adcs_app_decode_wheel_tach(rbuf->data, rbuf->data_size, &msg);
+    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r); return; }
+    if (!accept_step(n, msg.step)) { return; }
+    n->tach = msg;
+    n->have_tach = 1;
+    if (n->have_st && n->st.step < msg.step) { n->have_st = 0; }
+    try_run(n);
+}
+
+static int reinit(node_t *n)
+{
+    const adcs_status_t s = adcs_fsw_init(&n->fsw, &n->params);
+    n->last_step = -1;
+    n->have_st = n->have_tach = n->have_cache = 0;
+    memset(n->drops, 0, sizeof n->drops);
+    return (s == ADCS_OK) ? 0 : -1;
+}
+
+static void on_run_control(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    node_t *n = (node_t *)user;
+    adcs_run_control_t msg;
+    n->activity = 1;
+    if (adcs_run_control_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) {
+        count_drop(n, ADCS_APP_DROP_TRUNCATED);
+        return;
+    }
+    if (msg.command == ADCS_RUN_CONTROL_T_CMD_START) {
+        (void)reinit(n);
+    } else if (msg.command == ADCS_RUN_CONTROL_T_CMD_STOP) {
+        n->stop = 1;
+    }
+}
+
+static void usage(const char *argv0)
+{
+    fprintf(stderr, "usage: %s --url LCM_URL [--set key=value]... [--idle-timeout-s S]\n", argv0);
+}
+
+int main(int argc, char **argv)
+{
+    static node_t n; /* static: the node state is large; one per process */
+    const char *url = NULL;
+    double idle_timeout_s = 30.0;
+    adcs_cfg_uys1_fill(&n.params);
+    for (int i = 1; i < argc; ++i) {
+        if (strcmp(argv[i], "--url") == 0 && i + 1 < argc) {
+            url = argv[++i];
+        } else if (strcmp(argv[i], "--set") == 0 && i + 1 < argc) {
+            char err[160];
+            if (adcs_app_config_set(&n.params, argv[++i], err, sizeof err) != ADCS_OK) {
+                fprintf(stderr, "adcs_fsw_node: %s\n", err);
+                return EXIT_USAGE;
+            }
+        } else if (strcmp(argv[i], "--idle-timeout-s") == 0 && i + 1 < argc) {
+            idle_timeout_s = atof(argv[++i]);
+        } else {
+            usage(argv[0]);
+            return EXIT_USAGE;
+        }
+    }
+    if (url == NULL || !(idle_timeout_s > 0.0)) {
+        usage(argv[0]);
+        return EXIT_USAGE;
+    }
+    if (reinit(&n) != 0) {
+        fprintf(stderr, "adcs_fsw_node: parameter table rejected by adcs_fsw_init (check --set values)\n");
+        return EXIT_USAGE;
+    }
+    n.lcm = lcm_create(url);
+    if (n.lcm == NULL) {
+        fprintf(stderr, "adcs_fsw_node: cannot open LCM URL %s\n", url);
+        return EXIT_LCM;
+    }
+    (void)lcm_subscribe(n.lcm, "ADCS_STAR_TRACKER", on_star_tracker, &n);
+    (void)lcm_subscribe(n.lcm, "ADCS_WHEEL_TACH", on_wheel_tach, &n);
+    (void)lcm_subscribe(n.lcm, "ADCS_RUN_CONTROL", on_run_control, &n);
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+
+    int rc = 0;
+    double idle_s = 0.0;
+    while (!n.stop && !g_signalled) {
+        const int r = lcm_handle_timeout(n.lcm, 100);
+        if (r < 0) { rc = EXIT_LCM; fprintf(stderr, "adcs_fsw_node: LCM error\n"); break; }
+        if (r == 0) {
+            idle_s = n.activity ? 0.0 : idle_s + 0.1;
+            n.activity = 0;
+            if (idle_s >= idle_timeout_s) {
+                fprintf(stderr, "adcs_fsw_node: no traffic for %.1f s, exiting\n", idle_timeout_s);
+                rc = EXIT_IDLE;
+                break;
+            }
+        } else {
+            idle_s = 0.0;
+        }
+    }
+    fprintf(stderr, "adcs_fsw_node[%s]: %ld steps run, %ld repeats answered, drops:", ADCS_VARIANT_NAME,
+            n.steps_run, n.repeats);
+    for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) { fprintf(stderr, " %d", (int)n.drops[i]); }
+    fprintf(stderr, "\n");
+    lcm_destroy(n.lcm);
+    return rc;
+}

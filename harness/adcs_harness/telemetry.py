@@ -1,0 +1,100 @@
+"""Decode an LCM event log of a run into per-channel tables of numpy arrays, aligned by FSW step."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import lcm
+import numpy as np
+from numpy.typing import NDArray
+
+from . import lcmtypes
+
+# Fields kept per type (all numeric; arrays become 2-D columns).
+_FIELDS = {
+    "fsw_telemetry_t": (
+        "utime", "step", "mode", "controller", "estimator", "est_initialized", "q_BN_est", "w_BN_B_est",
+        "n_state", "P_diag", "q_err", "err_B_deg", "err_angle_deg", "torque_body_Nm", "torque_wheel_Nm",
+        "fault_flags", "torque_clip_count", "momentum_limit_count", "innov_reject_count",
+        "input_reject_count", "link_drop_count",
+    ),
+    "truth_t": ("utime", "step", "q_BN", "w_BN_B", "n_wheels", "h_wheel_Nms", "tau_ext_B", "H_N"),
+    "star_tracker_t": ("utime", "step", "sample_utime", "q_BN", "w_BN_B", "status"),
+    "wheel_tach_t": ("utime", "step", "n_wheels", "speed_rad_s", "h_Nms", "status"),
+    "wheel_cmd_t": ("utime", "step", "n_wheels", "torque_Nm", "enabled"),
+    "run_control_t": ("utime", "step", "run_id", "command"),
+}
+
+
+class LogError(RuntimeError):
+    """The log is missing, unreadable, or holds a message that does not decode as its channel's type."""
+
+
+@dataclass
+class Table:
+    """Messages of one channel: ``columns[name]`` is an array with one row per message, in log order."""
+
+    channel: str
+    columns: dict[str, NDArray[np.float64]] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return 0 if not self.columns else int(next(iter(self.columns.values())).shape[0])
+
+    def __getitem__(self, name: str) -> NDArray[np.float64]:
+        return self.columns[name]
+
+    def last_per_step(self) -> "Table":
+        """Keep the last message of each step (re-published steps appear more than once), sorted by step."""
+        if len(self) == 0:
+            return self
+        steps = self.columns["step"]
+        # index of the last occurrence of each step value
+        _, rev_idx = np.unique(steps[::-1], return_index=True)
+        idx = np.sort(len(steps) - 1 - rev_idx)
+        idx = idx[np.argsort(steps[idx], kind="stable")]
+        return Table(self.channel, {k: v[idx] for k, v in self.columns.items()})
+
+
+def read_log(path: Path) -> dict[str, Table]:
+    """Read every message of an LCM event log, decoded with the contract's types, keyed by channel."""
+    if not Path(path).is_file():
+        raise LogError(f"log {path} does not exist")
+    adcs = lcmtypes.load()
+    rows: dict[str, dict[str, list]] = {}
+    log = lcm.EventLog(str(path), "r")
+    try:
+        for ev in log:
+            type_name = lcmtypes.CHANNELS.get(ev.channel)
+            if type_name is None:
+                continue  # foreign channel: not part of the contract
+            try:
+                msg = getattr(adcs, type_name).decode(ev.data)
+            except ValueError as exc:
+                raise LogError(f"{path}: event {ev.eventnum} on {ev.channel} does not decode: {exc}") from exc
+            cols = rows.setdefault(ev.channel, {f: [] for f in _FIELDS[type_name]})
+            for f in _FIELDS[type_name]:
+                cols[f].append(getattr(msg, f))
+    finally:
+        log.close()
+    return {ch: Table(ch, {f: np.asarray(v) for f, v in cols.items()}) for ch, cols in rows.items()}
+
+
+def write_csv(table: Table, path: Path) -> None:
+    """Write a table as CSV; array fields are expanded into name[0], name[1], ..."""
+    names: list[str] = []
+    cols: list[NDArray[np.float64]] = []
+    for name, arr in table.columns.items():
+        if arr.ndim == 1:
+            names.append(name)
+            cols.append(arr[:, None])
+        else:
+            names.extend(f"{name}[{i}]" for i in range(arr.shape[1]))
+            cols.append(arr)
+    data = np.hstack(cols) if cols else np.zeros((0, 0))
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(names)
+        for row in data:
+            w.writerow([repr(float(x)) if not float(x).is_integer() else int(x) for x in row])
