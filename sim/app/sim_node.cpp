@@ -8,10 +8,13 @@
 // both links, time-stamped with sim time, so an in-process log equals the LCM log byte for byte.
 //
 // usage: adcs_sim_node_<variant> SCENARIO [--link lcm|inproc] [--url URL] [--log FILE] [--summary FILE]
-//          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config]
+//          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config] [--progress]
+// exit:  0 done, 2 usage or scenario error, 3 LCM error, 4 [fsw] table rejected, 5 FSW peer dead,
+//        6 interrupted (SIGINT/SIGTERM); the log and the summary are complete up to the last step run.
 #include <lcm/lcm.h>
 #include <lcm/eventlog.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
@@ -57,6 +60,8 @@ struct Options {
   int retries = 25;
   double realtime = 0.0;  // 0: as fast as possible; X > 0: sim time runs X times wall time
   bool print_fsw_config = false;
+  bool publish_truth = true;  // --no-truth-bus: truth only in the log (saves two deliveries per step)
+  bool progress = false;  // print "progress K N" lines on stdout (about 100 per run) for progress bars
 };
 
 std::string fmt_double(double v) {
@@ -207,6 +212,8 @@ int parse_args(int argc, char** argv, Options& o) {
     else if (a == "--retries") o.retries = std::stoi(next("--retries"));
     else if (a == "--realtime") o.realtime = std::stod(next("--realtime"));
     else if (a == "--print-fsw-config") o.print_fsw_config = true;
+    else if (a == "--progress") o.progress = true;
+    else if (a == "--no-truth-bus") o.publish_truth = false;
     else if (!a.empty() && a[0] == '-') throw std::runtime_error("unknown option " + a);
     else if (o.scenario.empty()) o.scenario = a;
     else throw std::runtime_error("more than one scenario given: " + a);
@@ -272,11 +279,11 @@ int main(int argc, char** argv) {
   const int64_t run_id = static_cast<int64_t>(sc.seed & 0x7fffffffffffffffULL);
   if (lcm) publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_START, 0, 0, run_id);
 
+  const int64_t progress_every = std::max<int64_t>(1, sim.total_steps() / 100);
   const auto wall0 = std::chrono::steady_clock::now();
   int rc = kExitOk;
   long retries_total = 0;
   const int32_t no_drops[ADCS_APP_DROP_SLOTS] = {};
-  double max_err_deg_tail = 0.0;
   while (!sim.done()) {
     if (g_signalled) { rc = kExitInterrupted; break; }
     const adcs::sim::SensorFrame& s = sim.sensors();
@@ -299,7 +306,7 @@ int main(int argc, char** argv) {
       bool dead = false;
       while (!(rx.have_cmd && rx.have_tlm)) {
         if (tries == 0 || !(rx.have_cmd && rx.have_tlm)) {
-          adcs_truth_t_publish(lcm, "ADCS_TRUTH", &m.truth);
+          if (opt.publish_truth) adcs_truth_t_publish(lcm, "ADCS_TRUTH", &m.truth);
           adcs_wheel_tach_t_publish(lcm, "ADCS_WHEEL_TACH", &m.tach);
           adcs_star_tracker_t_publish(lcm, "ADCS_STAR_TRACKER", &m.st);
         }
@@ -341,6 +348,11 @@ int main(int argc, char** argv) {
     }
     sim.apply_command(wc);
     sim.advance();
+    if (opt.progress && (sim.step() % progress_every == 0 || sim.done())) {
+      std::printf("progress %lld %lld\n", static_cast<long long>(sim.step()),
+                  static_cast<long long>(sim.total_steps()));
+      std::fflush(stdout);
+    }
     if (opt.realtime > 0.0) {
       const auto due = wall0 + std::chrono::duration<double>(sim.time() / opt.realtime);
       std::this_thread::sleep_until(due);
@@ -351,7 +363,6 @@ int main(int argc, char** argv) {
     publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_STOP, sim.step(), to_utime(sim.time()), run_id);
     lcm_destroy(lcm);
   }
-  (void)max_err_deg_tail;
 
   const long steps = static_cast<long>(sim.step());
   if (!opt.summary_path.empty()) {

@@ -30,18 +30,6 @@ Vec3 gravity_gradient_torque(const Mat3& J, const Vec3& r_B, double mu) {
   return (3.0 * mu / (r * r * r)) * rh.cross(J * rh);
 }
 
-Vec3 srp_torque(const SrpParams& p, const Vec3& s_B, bool is_sunlit) {
-  if (!is_sunlit) {
-    return Vec3::Zero();
-  }
-  const double cos_alpha = p.normal_B.dot(s_B);
-  if (cos_alpha <= 0.0) {
-    return Vec3::Zero();
-  }
-  const Vec3 F = -(p.solar_constant / kSpeedOfLight) * p.area_m2 * (1.0 + p.reflectance) * cos_alpha * s_B;
-  return p.cp_minus_cg_B.cross(F);
-}
-
 bool sunlit(const Vec3& r_N, const Vec3& s_N) {
   const double along = r_N.dot(s_N);
   if (along >= 0.0) {
@@ -69,11 +57,6 @@ double exponential_density(const DragParams& p, double altitude_m) {
   return p.rho0_kg_m3 * std::exp(-(altitude_m - p.h0_m) / p.scale_height_m);
 }
 
-Vec3 drag_torque(const DragParams& p, double rho, const Vec3& v_B) {
-  const Vec3 F = -0.5 * rho * p.cd * p.area_m2 * v_B.norm() * v_B;
-  return p.cp_minus_cg_B.cross(F);
-}
-
 Vec3 profile_torque(const Profile& p, double t) {
   if (t < p.start_s || t >= p.end_s) {
     return Vec3::Zero();
@@ -90,6 +73,8 @@ Vec3 profile_torque(const Profile& p, double t) {
 
 Environment::Environment(const EnvironmentParams& p) : p_(p), orbit_(p.orbit), rho_(0.0), profiles_(p.profiles) {
   rho_ = exponential_density(p_.drag, p_.orbit.altitude_m);
+  srp_gain_ = -(p_.srp.solar_constant / kSpeedOfLight) * p_.srp.area_m2 * (1.0 + p_.srp.reflectance);
+  drag_gain_ = -0.5 * rho_ * p_.drag.cd * p_.drag.area_m2 * orbit_.speed();
   for (Profile& pr : profiles_) {
     if (pr.kind == ProfileKind::orbital_sinusoid && pr.period_s <= 0.0) {
       pr.period_s = orbit_.period();
@@ -120,32 +105,6 @@ EnvironmentAtTime Environment::at(double t) const {
     e.profiles_B += profile_torque(pr, t);
   }
   return e;
-}
-
-TorqueBreakdown Environment::torque(const EnvironmentAtTime& e, const Mat3& A_BN, const Mat3& J) const {
-  TorqueBreakdown tb;
-  // One product maps every inertial direction used below to the body frame.
-  Eigen::Matrix<double, 3, 4> in_N;
-  in_N.col(0) = e.r_hat_N;
-  in_N.col(1) = p_.sun_N;
-  in_N.col(2) = e.B_N;
-  in_N.col(3) = e.orbit.v_N;
-  const Eigen::Matrix<double, 3, 4> in_B = A_BN * in_N;
-  if (p_.gravity_gradient) {
-    const Vec3 rh = in_B.col(0);
-    tb.gravity_gradient = e.gg_gain * rh.cross(J * rh);
-  }
-  if (p_.srp.enabled) {
-    tb.srp = srp_torque(p_.srp, in_B.col(1), e.sunlit);
-  }
-  if (p_.magnetic.enabled) {
-    tb.magnetic = p_.magnetic.dipole_B.cross(in_B.col(2));
-  }
-  if (p_.drag.enabled) {
-    tb.drag = drag_torque(p_.drag, rho_, in_B.col(3));
-  }
-  tb.profiles = e.profiles_B;
-  return tb;
 }
 
 TorqueBreakdown Environment::torque(double t, const Mat3& A_BN, const Mat3& J, const OrbitState& o) const {

@@ -131,7 +131,10 @@ State Plant::derivative(const State& x, const EnvironmentAtTime& e) const {
   }
   const Vec3 wdot = J_mode_inv_ * (u + tau_ext - w.cross(H));
   dx.segment<3>(4) = wdot;
-  dx.head<4>() = 0.5 * (omega_matrix(w) * q);
+  // 0.5 Omega(w) q of [001 2.17-2.18], written out: [q4 w + e x w; -w . e] / 2.
+  const Vec3 qv = q.head<3>();
+  dx.head<3>() = 0.5 * (q(3) * w + qv.cross(w));
+  dx(3) = -0.5 * w.dot(qv);
   for (int i = 0; i < p_.n_wheels; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     if (cond_[k].failure == WheelFailure::stuck) {

@@ -248,7 +248,7 @@ class Table {
   }
 
   /// 3x3 nested array, or 3 numbers for a diagonal matrix; must be a physical inertia.
-  Mat3 inertia(const std::string& k, const Mat3& def, bool required) {
+  Mat3 inertia(const std::string& k, const Mat3& def, bool required, bool check_triangle = true) {
     const toml::node* n = take(k);
     if (n == nullptr) {
       if (required) {
@@ -280,8 +280,11 @@ class Table {
     if (l(0) <= 0.0) {
       fail(Kind::invalid, k, "inertia matrix is not positive definite", n);
     }
-    if (l(2) > l(0) + l(1) + 1e-9 * l(2)) {
-      fail(Kind::invalid, k, "principal moments violate the triangle inequality", n);
+    if (check_triangle && l(2) > l(0) + l(1) + 1e-9 * l(2)) {
+      std::ostringstream o;
+      o << "principal moments " << l(0) << ", " << l(1) << ", " << l(2)
+        << " violate the triangle inequality (not a rigid body)";
+      fail(Kind::invalid, k, o.str(), n);
     }
     return J;
   }
@@ -591,7 +594,8 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
 
   {
     Table t = top.sub("faults");
-    sc.plant.inertia = t.inertia("true_inertia_kg_m2", sc.inertia_nominal, false);
+    const bool allow_nonphysical = t.boolean("allow_nonphysical_inertia", false);
+    sc.plant.inertia = t.inertia("true_inertia_kg_m2", sc.inertia_nominal, false, !allow_nonphysical);
     for (Table& w : t.tables("wheel")) {
       const std::vector<std::int64_t> idx = w.integers("wheels", 0, last_wheel);
       const std::string mode = w.string("mode", "", {"none", "no_torque", "stuck"});

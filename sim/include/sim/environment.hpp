@@ -61,7 +61,7 @@ struct SrpParams {
 
 /// SRP torque on a single flat surface: F = -(Fs/c) A (1+r) cos(alpha) s_B, tau = (c_ps - c_g) x F,
 /// cos(alpha) = max(0, n . s). s_B: unit vector spacecraft->Sun in body components. Zero if !sunlit.
-Vec3 srp_torque(const SrpParams& p, const Vec3& s_B, bool sunlit);
+Vec3 srp_torque(const SrpParams& p, const Vec3& s_B, bool is_sunlit);
 
 /// Cylindrical Earth shadow: false when the spacecraft is behind the Earth w.r.t. the Sun direction s_N.
 bool sunlit(const Vec3& r_N, const Vec3& s_N);
@@ -159,7 +159,59 @@ class Environment {
   EnvironmentParams p_;
   CircularOrbit orbit_;
   double rho_;  //!< [kg/m^3] density at the (constant) orbit altitude
+  double srp_gain_ = 0.0;   //!< [N] -(Fs/c) A (1+r)
+  double drag_gain_ = 0.0;  //!< [kg/s] -0.5 rho Cd A |v| (|v| constant on a circular orbit)
   std::vector<Profile> profiles_;  //!< with orbital periods resolved
 };
+
+
+// ---- inline definitions (hot path of the RK4 stages) ----
+
+inline Vec3 srp_torque(const SrpParams& p, const Vec3& s_B, bool is_sunlit) {
+  if (!is_sunlit) {
+    return Vec3::Zero();
+  }
+  const double cos_alpha = p.normal_B.dot(s_B);
+  if (cos_alpha <= 0.0) {
+    return Vec3::Zero();
+  }
+  const Vec3 F = -(p.solar_constant / kSpeedOfLight) * p.area_m2 * (1.0 + p.reflectance) * cos_alpha * s_B;
+  return p.cp_minus_cg_B.cross(F);
+}
+
+inline Vec3 drag_torque(const DragParams& p, double rho, const Vec3& v_B) {
+  const Vec3 F = -0.5 * rho * p.cd * p.area_m2 * v_B.norm() * v_B;
+  return p.cp_minus_cg_B.cross(F);
+}
+
+inline TorqueBreakdown Environment::torque(const EnvironmentAtTime& e, const Mat3& A_BN, const Mat3& J) const {
+  TorqueBreakdown tb;
+  // One product maps every inertial direction used below to the body frame.
+  Eigen::Matrix<double, 3, 4> in_N;
+  in_N.col(0) = e.r_hat_N;
+  in_N.col(1) = p_.sun_N;
+  in_N.col(2) = e.B_N;
+  in_N.col(3) = e.orbit.v_N;
+  const Eigen::Matrix<double, 3, 4> in_B = A_BN * in_N;
+  if (p_.gravity_gradient) {
+    const Vec3 rh = in_B.col(0);
+    tb.gravity_gradient = e.gg_gain * rh.cross(J * rh);
+  }
+  if (p_.srp.enabled && e.sunlit) {
+    const Vec3 s_B = in_B.col(1);
+    const double cos_alpha = p_.srp.normal_B.dot(s_B);
+    if (cos_alpha > 0.0) {
+      tb.srp = p_.srp.cp_minus_cg_B.cross((srp_gain_ * cos_alpha) * s_B);
+    }
+  }
+  if (p_.magnetic.enabled) {
+    tb.magnetic = p_.magnetic.dipole_B.cross(in_B.col(2));
+  }
+  if (p_.drag.enabled) {
+    tb.drag = p_.drag.cp_minus_cg_B.cross(drag_gain_ * in_B.col(3));
+  }
+  tb.profiles = e.profiles_B;
+  return tb;
+}
 
 }  // namespace adcs::sim

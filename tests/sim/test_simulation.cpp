@@ -1,0 +1,141 @@
+// Simulation driver: lockstep timing, command hold, fault timing, star-tracker sampling and latency,
+// bit-reproducibility from the seed.
+#include "sim/scenario.hpp"
+#include "sim/simulation.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <vector>
+
+using namespace adcs::sim;
+
+namespace {
+
+const std::string kData = ADCS_SIM_TEST_DATA;
+const std::string kScen = ADCS_SCENARIO_DIR;
+
+std::vector<double> record(Scenario sc, int steps) {
+  Simulation sim(sc);
+  std::vector<double> out;
+  WheelCommand cmd;
+  for (int k = 0; k < steps; ++k) {
+    const SensorFrame& s = sim.sensors();
+    for (int i = 0; i < 4; ++i) {
+      out.push_back(s.star.q_BN(i));
+    }
+    for (int i = 0; i < 3; ++i) {
+      out.push_back(s.star.w_BN_B(i));
+    }
+    // A simple rate-damping loop on the measurements so that the truth depends on the noise.
+    for (std::size_t i = 0; i < 3; ++i) {
+      cmd.torque_Nm[i] = 0.05 * s.star.w_BN_B(static_cast<int>(i));
+    }
+    sim.apply_command(cmd);
+    sim.advance();
+    const TruthState t = sim.truth();
+    for (int i = 0; i < 4; ++i) {
+      out.push_back(t.q_BN(i));
+    }
+    for (int i = 0; i < 3; ++i) {
+      out.push_back(t.w_BN_B(i));
+      out.push_back(t.h_Nms[static_cast<std::size_t>(i)]);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+// REQ: same seed -> bit-identical trajectory.
+TEST(Simulation, SameSeedBitIdenticalDifferentSeedDiffers) {
+  const Scenario sc = load_scenario(kScen + "/uys1_bench_env.toml");
+  const std::vector<double> a = record(sc, 500);
+  const std::vector<double> b = record(sc, 500);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(double)), 0);
+  Scenario other = sc;
+  other.seed = sc.seed + 1;
+  const std::vector<double> c = record(other, 500);
+  EXPECT_NE(std::memcmp(a.data(), c.data(), a.size() * sizeof(double)), 0);
+}
+
+TEST(Simulation, CommandHeldOverFswPeriodAndFaultAtTime) {
+  Scenario sc = load_scenario(kData + "/minimal.toml");
+  sc.wheel_faults.push_back(WheelFaultEvent{0, 0.055, WheelFailure::no_torque});
+  Simulation sim(sc);
+  WheelCommand cmd;
+  cmd.torque_Nm[0] = 1e-3;
+  for (int k = 0; k < 5; ++k) {
+    sim.apply_command(cmd);
+    sim.advance();
+  }
+  EXPECT_EQ(sim.step(), 5);
+  EXPECT_DOUBLE_EQ(sim.time(), 0.05);
+  EXPECT_NEAR(sim.truth().h_Nms[0], 1e-3 * 0.05, 1e-17);
+  sim.apply_command(cmd);
+  sim.advance();  // the failure at 0.055 s cuts the torque after 5 of the 10 sub-steps
+  EXPECT_NEAR(sim.truth().h_Nms[0], 1e-3 * 0.055, 1e-17);
+  sim.apply_command(cmd);
+  sim.advance();
+  EXPECT_NEAR(sim.truth().h_Nms[0], 1e-3 * 0.055, 1e-17);
+  cmd.enabled[0] = false;
+  EXPECT_NO_THROW(sim.apply_command(cmd));
+}
+
+TEST(Simulation, StarTrackerRateAndLatency) {
+  Scenario sc = load_scenario(kData + "/minimal.toml");
+  sc.duration_s = 2.0;
+  sc.star_tracker.rate_hz = 2.0;
+  sc.star_tracker.noise_enabled = false;
+  sc.star_tracker.latency_s = 0.03;
+  sc.w0_BN_B = Vec3(0.0, 0.0, 0.1);
+  Simulation sim(sc);
+  std::vector<Quat> truth;
+  int samples = 0;
+  while (!sim.done()) {
+    truth.push_back(sim.truth().q_BN);
+    const SensorFrame& s = sim.sensors();
+    const SensorFrame& again = sim.sensors();  // idempotent
+    EXPECT_EQ(&s, &again);
+    const std::int64_t k = sim.step();
+    EXPECT_EQ(s.new_star_sample, k % 50 == 0);
+    if (s.new_star_sample) {
+      ++samples;
+      const std::int64_t lag = std::min<std::int64_t>(3, k);
+      EXPECT_NEAR(s.star.sample_time_s, (k - lag) * 0.01, 1e-12);
+      EXPECT_LT((s.star.q_BN - truth[static_cast<std::size_t>(k - lag)]).norm(), 1e-14);
+    } else {
+      EXPECT_EQ(s.star.sample_step, (k / 50) * 50);
+    }
+    sim.advance();
+  }
+  EXPECT_EQ(samples, 4);
+}
+
+TEST(Simulation, ScriptedOutageReportsSunBlind) {
+  Scenario sc = load_scenario(kData + "/minimal.toml");
+  sc.star_tracker.rate_hz = 100.0;
+  sc.star_tracker.outages.push_back(TimeWindow{0.2, 0.3});
+  Simulation sim(sc);
+  while (!sim.done()) {
+    const SensorFrame& s = sim.sensors();
+    const bool in = sim.time() >= 0.2 - 1e-12 && sim.time() < 0.3 - 1e-12;
+    EXPECT_EQ(s.star.status == StarTrackerStatus::sun_blind, in) << sim.time();
+    sim.advance();
+  }
+}
+
+TEST(Simulation, CbersOpenLoopConservesInertialMomentum) {
+  const Scenario sc = load_scenario(kScen + "/cbers4_open_loop.toml");
+  Simulation sim(sc);
+  const Vec3 H0 = sim.truth().H_N;
+  WheelCommand cmd;
+  cmd.torque_Nm = {{12.0, 12.0, 12.0, 0.0}};
+  while (!sim.done()) {
+    sim.apply_command(cmd);
+    sim.advance();
+  }
+  EXPECT_LT((sim.truth().H_N - H0).norm() / H0.norm(), 1e-12);
+  EXPECT_NEAR(sim.truth().h_Nms[0], 10.0 + 12.0 * 2.0, 1e-9);
+}
