@@ -48,18 +48,6 @@ def band_max(t: ArrayLike, err: ArrayLike, t_start: float, t_end: float | None =
     return np.max(np.abs(e[sel]), axis=0)
 
 
-def error_angle_deg(q_err: ArrayLike) -> NDArray[np.float64]:
-    """Total rotation angle 2 atan2(|q_v|, |q4|) of error quaternions [N, 4] (vector first), degrees."""
-    q = np.asarray(q_err, dtype=float)
-    return np.degrees(2.0 * np.arctan2(np.linalg.norm(q[:, :3], axis=1), np.abs(q[:, 3])))
-
-
-def small_angle_deg(q_err: ArrayLike) -> NDArray[np.float64]:
-    """Per-axis error vector 2 q_e,i q_e,4 [001 3.10] of error quaternions [N, 4], degrees."""
-    q = np.asarray(q_err, dtype=float)
-    return np.degrees(2.0 * q[:, :3] * q[:, 3:4])
-
-
 def time_fraction(mask: ArrayLike) -> float:
     """Fraction of samples where mask is true (e.g. time in torque saturation)."""
     m = np.asarray(mask, dtype=bool)

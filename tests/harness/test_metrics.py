@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from adcs_harness import metrics
+from adcs_harness import metrics, quat
 
 
 def test_settling_of_exponential_decay_matches_closed_form() -> None:
@@ -51,9 +51,9 @@ def test_band_of_sinusoid_is_its_amplitude() -> None:
 def test_error_angles_of_known_rotation() -> None:
     ang = np.radians(10.0)
     q = np.array([[math.sin(ang / 2), 0.0, 0.0, math.cos(ang / 2)], [0.0, 0.0, 0.0, -1.0]])
-    assert metrics.error_angle_deg(q) == pytest.approx([10.0, 0.0], abs=1e-12)
+    assert quat.angle_deg(q) == pytest.approx([10.0, 0.0], abs=1e-12)
     # 2 q1 q4 = sin(angle): the small-angle vector of [001 3.10]
-    assert metrics.small_angle_deg(q)[0, 0] == pytest.approx(math.degrees(math.sin(ang)), rel=1e-12)
+    assert quat.small_angle_deg(q)[0, 0] == pytest.approx(math.degrees(math.sin(ang)), rel=1e-12)
 
 
 def test_wheel_power_and_time_fraction() -> None:
@@ -61,3 +61,17 @@ def test_wheel_power_and_time_fraction() -> None:
     w = np.array([[100.0, 50.0, 10.0], [1.0, 1.0, 1.0]])
     assert metrics.wheel_power_W(tau, w) == pytest.approx([0.2, 0.0])
     assert metrics.time_fraction([True, False, False, True]) == 0.5
+
+
+def test_composition_convention_matches_dcm_product() -> None:
+    # A(q (x) q') = A(q') A(q) [001 2.11], with A of [001 2.9].
+    def dcm(q: np.ndarray) -> np.ndarray:
+        q1, q2, q3, q4 = q
+        return np.array([
+            [q1**2 - q2**2 - q3**2 + q4**2, 2 * (q1 * q2 + q3 * q4), 2 * (q1 * q3 - q2 * q4)],
+            [2 * (q1 * q2 - q3 * q4), -q1**2 + q2**2 - q3**2 + q4**2, 2 * (q2 * q3 + q1 * q4)],
+            [2 * (q1 * q3 + q2 * q4), 2 * (q2 * q3 - q1 * q4), -q1**2 - q2**2 + q3**2 + q4**2]])
+    q = np.array([0.1, -0.5, 0.3, 0.8]); q /= np.linalg.norm(q)
+    qp = np.array([-0.7, 0.2, 0.4, 0.5]); qp /= np.linalg.norm(qp)
+    assert np.allclose(dcm(quat.mul(q, qp)), dcm(qp) @ dcm(q), atol=1e-14)
+    assert np.allclose(quat.error(q, q), [0, 0, 0, 1], atol=1e-15)

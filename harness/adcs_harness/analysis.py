@@ -1,0 +1,183 @@
+"""Closed-loop metrics and plots of one recorded run (tables decoded from its LCM log)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import metrics, quat
+from .telemetry import Table
+
+REQUIREMENT_DEG = 0.5  # pointing requirement of UYS-1 [001 1.3]
+TORQUE_SAT_FLAG = 16   # fsw_telemetry_t FAULT_TORQUE_SAT
+
+
+@dataclass
+class RunSeries:
+    """Aligned per-step series of a run (one row per FSW step, truth at the start of the step)."""
+
+    t_s: NDArray[np.float64]
+    q_true: NDArray[np.float64]
+    w_true: NDArray[np.float64]
+    h_wheel: NDArray[np.float64]
+    q_est: NDArray[np.float64]
+    P_diag: NDArray[np.float64]
+    n_state: int
+    torque_wheel: NDArray[np.float64]
+    wheel_speed: NDArray[np.float64]
+    fault_flags: NDArray[np.int64]
+    mode: NDArray[np.int64]
+    q_ref: NDArray[np.float64]
+
+    @property
+    def err_true(self) -> NDArray[np.float64]:
+        """True pointing error quaternion q_true^-1 (x) q_ref."""
+        return quat.error(self.q_true, self.q_ref)
+
+    @property
+    def err_est(self) -> NDArray[np.float64]:
+        """Estimation error quaternion q_true^-1 (x) q_est."""
+        return quat.error(self.q_true, self.q_est)
+
+
+def q_ref_from_config(entries: list[str]) -> NDArray[np.float64]:
+    """Reference attitude from the FSW configuration entries (identity unless q_ref is set)."""
+    for e in entries:
+        if e.startswith("q_ref="):
+            q = np.array([float(x) for x in e.split("=", 1)[1].split(",")])
+            return q / np.linalg.norm(q)
+    return np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def series(tables: dict[str, Table], config_entries: list[str]) -> RunSeries:
+    """Align truth, telemetry, command and tachometer by step."""
+    missing = [c for c in ("ADCS_TRUTH", "ADCS_FSW_TLM", "ADCS_WHEEL_CMD", "ADCS_WHEEL_TACH") if c not in tables]
+    if missing:
+        raise ValueError(f"log lacks channels {missing}: not a complete closed-loop run")
+    tr = tables["ADCS_TRUTH"].last_per_step()
+    tl = tables["ADCS_FSW_TLM"].last_per_step()
+    cmd = tables["ADCS_WHEEL_CMD"].last_per_step()
+    tach = tables["ADCS_WHEEL_TACH"].last_per_step()
+    n = min(len(tr), len(tl), len(cmd), len(tach))
+    if n == 0:
+        raise ValueError("log holds no complete step")
+    if not (np.array_equal(tr["step"][:n], tl["step"][:n]) and np.array_equal(tr["step"][:n], cmd["step"][:n])):
+        raise ValueError("truth, telemetry and command steps do not line up")
+    nw = int(tr["n_wheels"][0])
+    return RunSeries(
+        t_s=tr["utime"][:n] / 1e6,
+        q_true=tr["q_BN"][:n],
+        w_true=tr["w_BN_B"][:n],
+        h_wheel=tr["h_wheel_Nms"][:n, :nw],
+        q_est=tl["q_BN_est"][:n],
+        P_diag=tl["P_diag"][:n],
+        n_state=int(tl["n_state"][n - 1]),
+        torque_wheel=cmd["torque_Nm"][:n, :nw],
+        wheel_speed=tach["speed_rad_s"][:n, :nw],
+        fault_flags=tl["fault_flags"][:n].astype(np.int64),
+        mode=tl["mode"][:n].astype(np.int64),
+        q_ref=q_ref_from_config(config_entries),
+    )
+
+
+def steady_window(t_s: NDArray[np.float64]) -> tuple[float, float]:
+    """Steady-state window: the last third of the run, at most its last 100 s."""
+    t_end = float(t_s[-1])
+    span = min(100.0, (t_end - float(t_s[0])) / 3.0)
+    return t_end - span, t_end
+
+
+def compute(s: RunSeries) -> dict[str, Any]:
+    """Closed-loop metrics of a run (keys documented in docs/harness.md)."""
+    ang = quat.angle_deg(s.err_true)
+    err_axes = quat.small_angle_deg(s.err_true)
+    t0, t1 = steady_window(s.t_s)
+    band = metrics.band_max(s.t_s, err_axes, t0, t1)
+    band_angle = float(metrics.band_max(s.t_s, ang, t0, t1)[0])
+    settle = metrics.settling_time(s.t_s, ang, REQUIREMENT_DEG)
+    est_ang = quat.angle_deg(s.err_est)
+    sel = (s.t_s >= t0) & (s.t_s <= t1)
+    power = metrics.wheel_power_W(s.torque_wheel, s.wheel_speed)
+    out: dict[str, Any] = {
+        "settling_time_s": settle,
+        "settling_criterion": f"last exit of the true error angle from {REQUIREMENT_DEG} deg",
+        "steady_state_window_s": [t0, t1],
+        "steady_state_band_deg": [float(x) for x in band],
+        "steady_state_angle_deg": band_angle,
+        "final_error_deg": float(ang[-1]),
+        "peak_wheel_momentum_Nms": float(np.max(np.abs(s.h_wheel))) if s.h_wheel.size else 0.0,
+        "torque_saturation_fraction": metrics.time_fraction((s.fault_flags & TORQUE_SAT_FLAG) != 0),
+        "estimate_error_rms_deg": float(np.sqrt(np.mean(est_ang[sel] ** 2))),
+        "estimate_error_max_deg": float(np.max(est_ang[sel])),
+        "wheel_power_mean_W": float(np.mean(power)),
+        "wheel_power_max_W": float(np.max(power)),
+        "requirement_deg": REQUIREMENT_DEG,
+        "requirement_met": bool(math.isfinite(settle) and band_angle < REQUIREMENT_DEG),
+    }
+    return out
+
+
+def plot(s: RunSeries, out_dir: Path) -> list[str]:
+    """PNG figures a GNC engineer expects; returns their file names."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names: list[str] = []
+
+    def save(fig: Any, name: str) -> None:
+        fig.tight_layout()
+        fig.savefig(out_dir / name, dpi=90)
+        plt.close(fig)
+        names.append(name)
+
+    t = s.t_s
+    ang = quat.angle_deg(s.err_true)
+    axes = quat.small_angle_deg(s.err_true)
+    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    ax[0].semilogy(t, np.maximum(ang, 1e-6), label="true error angle")
+    ax[0].axhline(REQUIREMENT_DEG, color="r", ls="--", label=f"requirement {REQUIREMENT_DEG} deg")
+    ax[0].set_ylabel("deg")
+    ax[0].legend()
+    for i, lab in enumerate(("x (yaw)", "y (pitch)", "z (roll)")):
+        ax[1].plot(t, axes[:, i], label=lab)
+    ax[1].set_ylabel("error 2 q_e,i q_e,4 [deg]")
+    ax[1].set_xlabel("t [s]")
+    ax[1].legend()
+    save(fig, "attitude_error.png")
+
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    ax.plot(t, np.degrees(s.w_true))
+    ax.set_ylabel("w_BN_B [deg/s]")
+    ax.set_xlabel("t [s]")
+    ax.legend(["x", "y", "z"])
+    save(fig, "body_rate.png")
+
+    fig, ax = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    ax[0].plot(t, s.h_wheel * 1e3)
+    ax[0].set_ylabel("wheel momentum [mN m s]")
+    ax[1].plot(t, s.torque_wheel * 1e3)
+    ax[1].set_ylabel("wheel torque cmd [mN m]")
+    ax[1].set_xlabel("t [s]")
+    save(fig, "wheels.png")
+
+    est = quat.small_angle_deg(s.err_est)
+    fig, ax = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    for i in range(3):
+        ax[i].plot(t, est[:, i], lw=0.6, label="estimate error")
+        if s.n_state >= 3:
+            # For the quaternion EKF a small attitude error is 2 dq_i: sigma_angle ~ 2 sqrt(P_ii).
+            sig = np.degrees(2.0 * np.sqrt(np.maximum(s.P_diag[:, i], 0.0)))
+            ax[i].plot(t, 3 * sig, "r--", lw=0.6, label="+-3 sigma")
+            ax[i].plot(t, -3 * sig, "r--", lw=0.6)
+        ax[i].set_ylabel(f"axis {'xyz'[i]} [deg]")
+    ax[0].legend()
+    ax[2].set_xlabel("t [s]")
+    save(fig, "estimate_error.png")
+    return names

@@ -1,0 +1,95 @@
+"""The ``adcs`` command: a thin layer over the importable functions of the harness."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .paths import BuildNotFoundError
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from . import runner
+
+    out = Path(args.out) if args.out else Path("out") / Path(args.scenario).stem
+    bar = None
+    if not args.no_progress and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=100, unit="%", desc=f"{Path(args.scenario).stem} [{args.variant}, {args.link}]")
+
+    def progress(k: int, n: int) -> None:
+        if bar is not None:
+            bar.n = int(100 * k / max(n, 1))
+            bar.refresh()
+
+    try:
+        res = runner.run_scenario(Path(args.scenario), out, args.variant, args.link,
+                                  Path(args.build) if args.build else None, progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    m = res.metrics
+    print(f"scenario {m['scenario']} [{m['variant']}, {m['link']}]: {m['steps']} steps, "
+          f"{m['steps_per_s']:.0f} steps/s")
+    print(f"  settling (< {m['requirement_deg']} deg) {m['settling_time_s']:.2f} s, steady-state band "
+          f"{', '.join(f'{b:.4f}' for b in m['steady_state_band_deg'])} deg, final error "
+          f"{m['final_error_deg']:.4f} deg, requirement met: {m['requirement_met']}")
+    print(f"report: {res.report}")
+    return 0
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from . import runner
+    from .reference import compare
+
+    out = Path(args.dir)
+    res = compare.compare_run(out)
+    if (out / "metrics.json").is_file():
+        runner.analyse(out)  # re-write the report with the comparison table
+    print(f"compare {out}: {res['verdict']}")
+    for name, o in res["outputs"].items():
+        flag = "" if o["first_exceed_step"] is None else f"  FIRST EXCEED at step {o['first_exceed_step']}"
+        print(f"  {name:18s} max_abs {o['max_abs']:.3e}  tol {o['tolerance']:.1e}{flag}")
+    return 0 if res["verdict"] == "pass" else 1
+
+
+def _cmd_report(args: argparse.Namespace) -> int:
+    from . import runner
+
+    res = runner.analyse(Path(args.dir))
+    print(f"report: {res.report}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="adcs", description="ADCS prototype harness (docs/harness.md)")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    r = sub.add_parser("run", help="run a scenario closed loop, record it, write metrics and a report")
+    r.add_argument("scenario")
+    r.add_argument("--variant", default="f64", choices=["f64", "f32"])
+    r.add_argument("--link", default="lcm", choices=["lcm", "inproc"])
+    r.add_argument("--out", help="output folder (default out/<scenario name>)")
+    r.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
+    r.add_argument("--no-progress", action="store_true")
+    r.set_defaults(func=_cmd_run)
+    c = sub.add_parser("compare", help="replay a run's FSW inputs through the reference model")
+    c.add_argument("dir")
+    c.set_defaults(func=_cmd_compare)
+    p = sub.add_parser("report", help="re-compute metrics and the report of a run folder")
+    p.add_argument("dir")
+    p.set_defaults(func=_cmd_report)
+    args = ap.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except (BuildNotFoundError, FileNotFoundError, ValueError, RuntimeError) as exc:
+        print(f"adcs {args.cmd}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"adcs {args.cmd}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

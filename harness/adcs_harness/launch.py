@@ -1,0 +1,63 @@
+"""Start the FSW node and the sim node on one LCM URL, wait for the sim, stop the FSW cleanly.
+
+Run inside the private network namespace of tools/netns-run (the runner does that), as
+``python -m adcs_harness.launch --url URL --fsw FSW_BIN --sim SIM_BIN --scenario S --out DIR``.
+Exit status: the sim node's. SIGINT/SIGTERM stop both children; no process outlives this one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from types import FrameType
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="adcs_harness.launch")
+    ap.add_argument("--url", required=True)
+    ap.add_argument("--fsw", required=True, type=Path)
+    ap.add_argument("--sim", required=True, type=Path)
+    ap.add_argument("--scenario", required=True, type=Path)
+    ap.add_argument("--out", required=True, type=Path)
+    ap.add_argument("--config", required=True, type=Path, help="fsw_config.txt (key=value per line)")
+    ap.add_argument("--sim-arg", action="append", default=[], help="extra argument for the sim node")
+    args = ap.parse_args(argv)
+
+    entries = [ln.strip() for ln in args.config.read_text().splitlines() if ln.strip()]
+    fsw_cmd = [str(args.fsw), "--url", args.url, "--idle-timeout-s", "20"]
+    for e in entries:
+        fsw_cmd += ["--set", e]
+    sim_cmd = [str(args.sim), str(args.scenario), "--link", "lcm", "--url", args.url,
+               "--log", str(args.out / "run.lcmlog"), "--summary", str(args.out / "sim_summary.json"),
+               "--progress", *args.sim_arg]
+
+    children: list[subprocess.Popen[bytes]] = []
+
+    def stop(signum: int, frame: FrameType | None) -> None:
+        for c in children:
+            if c.poll() is None:
+                c.terminate()
+
+    signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
+    with open(args.out / "fsw_node.log", "wb") as fsw_log:
+        fsw = subprocess.Popen(fsw_cmd, stdout=fsw_log, stderr=subprocess.STDOUT)
+        children.append(fsw)
+        time.sleep(0.05)  # let it subscribe; the sim re-publishes anyway if the first step is missed
+        sim = subprocess.Popen(sim_cmd, stdout=sys.stdout, stderr=sys.stderr)
+        children.append(sim)
+        rc = sim.wait()
+        try:
+            fsw.wait(timeout=5)  # it exits on the sim's CMD_STOP
+        except subprocess.TimeoutExpired:
+            fsw.terminate()
+            fsw.wait(timeout=5)
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,175 @@
+"""Run a scenario closed loop (over LCM or in-process), record it, compute metrics, write the report."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+from . import analysis, report, telemetry
+from .paths import BuildNotFoundError, build_dir, repo_root
+
+VARIANTS = ("f64", "f32")
+LINKS = ("lcm", "inproc")
+
+# Exit codes of adcs_sim_node (sim/app/sim_node.cpp).
+SIM_EXIT = {2: "usage or scenario error", 3: "LCM error", 4: "[fsw] table rejected by the flight core",
+            5: "FSW peer dead (no answer after the configured retries)", 6: "interrupted"}
+
+
+class RunError(RuntimeError):
+    """A run could not complete; the message says why and what to do."""
+
+
+@dataclass
+class RunResult:
+    out_dir: Path
+    metrics: dict[str, Any]
+    report: Path
+
+
+def binaries(variant: str, build: Path | None = None) -> tuple[Path, Path]:
+    """(sim node, FSW node) executables of a variant; BuildNotFoundError names the missing target."""
+    if variant not in VARIANTS:
+        raise ValueError(f"unknown variant {variant!r}: expected one of {', '.join(VARIANTS)}")
+    b = build or build_dir()
+    sim = b / "sim" / f"adcs_sim_node_{variant}"
+    fsw = b / "fsw" / "app" / f"adcs_fsw_node_{variant}"
+    for exe in (sim, fsw):
+        if not os.access(exe, os.X_OK):
+            raise BuildNotFoundError(f"{exe} missing: build it with 'cmake --build {b} --target {exe.name}'")
+    return sim, fsw
+
+
+def fsw_config(sim_exe: Path, scenario: Path) -> list[str]:
+    """The FSW configuration entries of a scenario (validates the scenario file)."""
+    p = subprocess.run([str(sim_exe), str(scenario), "--print-fsw-config"], capture_output=True, text=True)
+    if p.returncode != 0:
+        raise RunError(p.stderr.strip().splitlines()[0] if p.stderr.strip() else f"{scenario}: invalid scenario")
+    return [ln for ln in p.stdout.splitlines() if ln.strip()]
+
+
+def _follow(proc: subprocess.Popen[str], on_progress: Callable[[int, int], None] | None) -> None:
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        parts = line.split()
+        if len(parts) == 3 and parts[0] == "progress" and on_progress is not None:
+            on_progress(int(parts[1]), int(parts[2]))
+
+
+def _run_processes(cmd: list[str], out_dir: Path, on_progress: Callable[[int, int], None] | None) -> int:
+    """Run cmd in its own session; Ctrl-C or an error kills the whole group (no orphan processes)."""
+    with open(out_dir / "sim_node.log", "w") as err:
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True, start_new_session=True)
+        try:
+            _follow(proc, on_progress)
+            return proc.wait()
+        except BaseException:
+            os.killpg(proc.pid, signal.SIGTERM)
+            try:
+                proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+            raise
+
+
+def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lcm",
+            build: Path | None = None, on_progress: Callable[[int, int], None] | None = None,
+            sim_args: list[str] | None = None) -> Path:
+    """Run the closed loop and leave run.lcmlog, sim_summary.json and fsw_config.txt in out_dir."""
+    if link not in LINKS:
+        raise ValueError(f"unknown link {link!r}: expected one of {', '.join(LINKS)}")
+    scenario = Path(scenario).resolve()
+    if not scenario.is_file():
+        raise RunError(f"scenario {scenario} does not exist")
+    sim_exe, fsw_exe = binaries(variant, build)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for stale in ("run.lcmlog", "sim_summary.json", "compare.json"):
+        (out_dir / stale).unlink(missing_ok=True)
+    entries = fsw_config(sim_exe, scenario)
+    (out_dir / "fsw_config.txt").write_text("".join(e + "\n" for e in entries))
+    extra = sim_args or []
+    if link == "inproc":
+        cmd = [str(sim_exe), str(scenario), "--link", "inproc", "--log", str(out_dir / "run.lcmlog"),
+               "--summary", str(out_dir / "sim_summary.json"), "--progress", *extra]
+    else:
+        # A private URL: own port, ttl=0, inside a private network namespace (tools/netns-run).
+        url = f"udpm://239.255.76.67:{7800 + os.getpid() % 1000}?ttl=0"
+        cmd = [str(repo_root() / "tools" / "netns-run"), sys.executable, "-m", "adcs_harness.launch",
+               "--url", url, "--fsw", str(fsw_exe), "--sim", str(sim_exe), "--scenario", str(scenario),
+               "--out", str(out_dir), "--config", str(out_dir / "fsw_config.txt")]
+        for a in extra:
+            cmd += ["--sim-arg", a]
+    rc = _run_processes(cmd, out_dir, on_progress)
+    if rc != 0:
+        tail = (out_dir / "sim_node.log").read_text().strip().splitlines()[-3:]
+        raise RunError(f"sim node exited {rc} ({SIM_EXIT.get(rc, 'unexpected')}): {' | '.join(tail)}")
+    return out_dir / "run.lcmlog"
+
+
+def analyse(out_dir: Path) -> RunResult:
+    """Decode a run directory's log, write telemetry tables, metrics.json, plots and report.html."""
+    summary = json.loads((out_dir / "sim_summary.json").read_text())
+    entries = [ln.strip() for ln in (out_dir / "fsw_config.txt").read_text().splitlines() if ln.strip()]
+    tables = telemetry.read_log(out_dir / "run.lcmlog")
+    for ch, name in (("ADCS_FSW_TLM", "telemetry.csv"), ("ADCS_TRUTH", "truth.csv")):
+        telemetry.write_csv(tables[ch].last_per_step(), out_dir / name)
+    s = analysis.series(tables, entries)
+    m: dict[str, Any] = {
+        "scenario": summary["scenario"],
+        "scenario_file": summary["scenario_file"],
+        "variant": summary["variant"],
+        "link": summary["link"],
+        "steps": summary["steps"],
+        "wall_s": summary["wall_s"],
+        "steps_per_s": summary["steps_per_s"],
+        "retries": summary["retries"],
+        "link_drops": summary["link_drops"],
+    }
+    m.update(analysis.compute(s))
+    (out_dir / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
+    figs = analysis.plot(s, out_dir)
+    rep = write_report(out_dir, m, entries, figs)
+    return RunResult(out_dir, m, rep)
+
+
+def write_report(out_dir: Path, m: dict[str, Any], entries: list[str], figs: list[str]) -> Path:
+    compare_path = out_dir / "compare.json"
+    sections = [
+        report.Section("Run", rows=[(k, m[k]) for k in ("scenario", "scenario_file", "variant", "link", "steps",
+                                                         "wall_s", "steps_per_s", "retries", "link_drops")]),
+        report.Section("Pointing", text=m["settling_criterion"] + "; steady state over the window shown.",
+                       rows=[(k, m[k]) for k in ("requirement_met", "settling_time_s", "steady_state_window_s",
+                                                  "steady_state_band_deg", "steady_state_angle_deg",
+                                                  "final_error_deg", "estimate_error_rms_deg",
+                                                  "estimate_error_max_deg")],
+                       figures=[f for f in figs if f in ("attitude_error.png", "estimate_error.png")]),
+        report.Section("Actuators", rows=[(k, m[k]) for k in ("peak_wheel_momentum_Nms", "torque_saturation_fraction",
+                                                               "wheel_power_mean_W", "wheel_power_max_W")],
+                       figures=[f for f in figs if f in ("wheels.png", "body_rate.png")]),
+        report.Section("FSW configuration", text=", ".join(entries) or "defaults (UYS-1 table)"),
+    ]
+    if compare_path.is_file():
+        c = json.loads(compare_path.read_text())
+        rows = [(name, o["max_abs"], o["max_rel"], o["tolerance"], o["first_exceed_step"])
+                for name, o in c["outputs"].items()]
+        sections.append(report.Section(f"Reference-model comparison: {c['verdict']}",
+                                       table=(("output", "max abs", "max rel", "tolerance", "first exceed"), rows)))
+    return report.write_html(out_dir / "report.html", f"ADCS run: {m['scenario']} ({m['variant']}, {m['link']})",
+                             sections)
+
+
+def run_scenario(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lcm",
+                 build: Path | None = None, on_progress: Callable[[int, int], None] | None = None) -> RunResult:
+    """execute() then analyse(): the whole `adcs run`."""
+    t0 = time.monotonic()
+    execute(scenario, out_dir, variant, link, build, on_progress)
+    res = analyse(out_dir)
+    res.metrics["harness_wall_s"] = time.monotonic() - t0
+    return res

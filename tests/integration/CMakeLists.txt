@@ -1,0 +1,7 @@
+# End-to-end tests over LCM (pytest), inside a private network namespace (tools/netns-run): each test
+# also has its own port, so they are parallel-safe and need no default route.
+add_test(NAME integration_lockstep
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider
+          ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(integration_lockstep PROPERTIES LABELS "integration" TIMEOUT 600
+  ENVIRONMENT "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR}")

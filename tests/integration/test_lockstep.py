@@ -1,0 +1,181 @@
+"""End-to-end closed loop over LCM: bit-identical to in-process, peer death, restart, malformed traffic."""
+
+from __future__ import annotations
+
+import json
+import math
+import struct
+import subprocess
+import time
+from pathlib import Path
+
+import lcm
+import numpy as np
+import pytest
+
+from adcs_harness import lcmtypes, telemetry
+
+from conftest import DATA, Fsw, exe
+
+
+def run_sim(build: Path, variant: str, scenario: Path, out: Path, link: str, url: str = "",
+            extra: list[str] | None = None) -> subprocess.CompletedProcess[str]:
+    cmd = [str(exe(build, "sim", variant)), str(scenario), "--link", link, "--log", str(out / "run.lcmlog"),
+           "--summary", str(out / "summary.json"), *(extra or [])]
+    if url:
+        cmd += ["--url", url]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize("variant", ["f64", "f32"])
+def test_lcm_run_equals_inproc_bit_for_bit(build: Path, url: str, tmp_path: Path, fsw_factory: list[Fsw],
+                                            variant: str) -> None:
+    """REQ LINK-01: same scenario, seed and variant give byte-identical logs over LCM and in-process."""
+    scenario = DATA / "short_pd_ekf.toml"
+    (tmp_path / "lcm").mkdir()
+    (tmp_path / "inproc").mkdir()
+    fsw_factory.append(Fsw(build, variant, url, scenario))
+    r = run_sim(build, variant, scenario, tmp_path / "lcm", "lcm", url)
+    assert r.returncode == 0, r.stderr
+    r = run_sim(build, variant, scenario, tmp_path / "inproc", "inproc")
+    assert r.returncode == 0, r.stderr
+    a = (tmp_path / "lcm" / "run.lcmlog").read_bytes()
+    b = (tmp_path / "inproc" / "run.lcmlog").read_bytes()
+    assert len(a) > 0 and a == b
+    s = json.loads((tmp_path / "lcm" / "summary.json").read_text())
+    assert s["steps"] == 500 and s["exit_code"] == 0
+
+
+def _progress_reached(proc: subprocess.Popen[str], steps: int) -> None:
+    assert proc.stdout is not None
+    for line in proc.stdout:
+        parts = line.split()
+        if parts[:1] == ["progress"] and int(parts[1]) >= steps:
+            return
+    raise AssertionError("sim ended before the expected progress")
+
+
+def test_killed_fsw_gives_peer_dead_and_complete_log(build: Path, url: str, tmp_path: Path,
+                                                     fsw_factory: list[Fsw]) -> None:
+    """REQ LINK-02: a dead FSW stops the sim with exit code 5 and a log complete up to the last step."""
+    scenario = DATA / "long_pd_ekf.toml"
+    fsw = Fsw(build, "f64", url, scenario)
+    fsw_factory.append(fsw)
+    sim = subprocess.Popen([str(exe(build, "sim", "f64")), str(scenario), "--link", "lcm", "--url", url,
+                            "--log", str(tmp_path / "run.lcmlog"), "--summary", str(tmp_path / "summary.json"),
+                            "--timeout-ms", "20", "--retries", "5", "--progress"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _progress_reached(sim, 1200)
+    fsw.kill()
+    _, err = sim.communicate(timeout=60)
+    assert sim.returncode == 5, err
+    assert "peer dead" in err
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    k = summary["steps"]
+    assert 1200 <= k < summary["steps_planned"]
+    tables = telemetry.read_log(tmp_path / "run.lcmlog")
+    for ch in ("ADCS_TRUTH", "ADCS_WHEEL_TACH", "ADCS_STAR_TRACKER", "ADCS_FSW_TLM", "ADCS_WHEEL_CMD"):
+        assert np.array_equal(tables[ch]["step"], np.arange(k)), ch
+
+
+def test_restarted_fsw_resumes(build: Path, url: str, tmp_path: Path, fsw_factory: list[Fsw]) -> None:
+    """REQ LINK-03: a restarted FSW node picks up the run; the sim re-publishes until it answers."""
+    scenario = DATA / "long_pd_ekf.toml"
+    fsw = Fsw(build, "f64", url, scenario)
+    fsw_factory.append(fsw)
+    sim = subprocess.Popen([str(exe(build, "sim", "f64")), str(scenario), "--link", "lcm", "--url", url,
+                            "--log", str(tmp_path / "run.lcmlog"), "--summary", str(tmp_path / "summary.json"),
+                            "--timeout-ms", "50", "--retries", "100", "--progress"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    _progress_reached(sim, 1200)
+    fsw.kill()
+    time.sleep(0.3)
+    fsw_factory.append(Fsw(build, "f64", url, scenario))
+    _, err = sim.communicate(timeout=120)
+    assert sim.returncode == 0, err
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["steps"] == summary["steps_planned"] and summary["retries"] >= 1
+
+
+class Peer:
+    """A hand-driven LCM peer that feeds the FSW node and collects its telemetry."""
+
+    def __init__(self, url: str) -> None:
+        self.adcs = lcmtypes.load()
+        self.lc = lcm.LCM(url)
+        self.tlm: list = []
+        self.lc.subscribe("ADCS_FSW_TLM", lambda ch, data: self.tlm.append(self.adcs.fsw_telemetry_t.decode(data)))
+
+    def sensors(self, step: int) -> tuple[bytes, bytes]:
+        st = self.adcs.star_tracker_t()
+        st.utime = st.sample_utime = 10_000 * step
+        st.step = step
+        st.q_BN = [0.0, 0.0, 0.0, 1.0]
+        st.w_BN_B = [0.0, 0.0, 0.0]
+        st.status = 0
+        tach = self.adcs.wheel_tach_t()
+        tach.utime, tach.step, tach.n_wheels = 10_000 * step, step, 3
+        tach.speed_rad_s = [0.0] * 4
+        tach.h_Nms = [0.0] * 4
+        tach.status = [0] * 4
+        return st.encode(), tach.encode()
+
+    def send(self, channel: str, data: bytes) -> None:
+        self.lc.publish(channel, data)
+
+    def step(self, step: int) -> object:
+        """Send a valid pair for step and wait for the telemetry answering it."""
+        st, tach = self.sensors(step)
+        for _ in range(20):
+            self.send("ADCS_STAR_TRACKER", st)
+            self.send("ADCS_WHEEL_TACH", tach)
+            deadline = time.monotonic() + 0.2
+            while time.monotonic() < deadline:
+                self.lc.handle_timeout(20)
+                if self.tlm and self.tlm[-1].step == step:
+                    return self.tlm[-1]
+        raise AssertionError(f"no telemetry for step {step}")
+
+    def drain(self, ms: int = 100) -> None:
+        deadline = time.monotonic() + ms / 1000
+        while time.monotonic() < deadline:
+            self.lc.handle_timeout(10)
+
+
+def test_every_malformed_kind_is_counted_and_dropped(build: Path, url: str, fsw_factory: list[Fsw]) -> None:
+    """REQ LINK-04: wrong fingerprint, truncated, NaN, wrong array size, oversize, stale: counted per reason."""
+    fsw_factory.append(Fsw(build, "f64", url, DATA / "short_pd_ekf.toml"))
+    peer = Peer(url)
+    adcs = peer.adcs
+    peer.step(0)
+    peer.step(1)
+    peer.step(2)
+    st, tach = peer.sensors(3)
+    truth = adcs.truth_t()
+    truth.q_BN, truth.w_BN_B, truth.h_wheel_Nms = [0, 0, 0, 1], [0, 0, 0], [0] * 4
+    truth.tau_ext_B, truth.H_N = [0, 0, 0], [0, 0, 0]
+    peer.send("ADCS_STAR_TRACKER", truth.encode())          # wrong fingerprint
+    peer.send("ADCS_STAR_TRACKER", st[:-5])                  # truncated
+    peer.send("ADCS_STAR_TRACKER", st[:4])                   # shorter than a fingerprint
+    bad = adcs.star_tracker_t.decode(st)
+    bad.q_BN = [math.nan, 0.0, 0.0, 1.0]
+    peer.send("ADCS_STAR_TRACKER", bad.encode())             # NaN field
+    wide = adcs.wheel_tach_t.decode(tach)
+    wide.n_wheels = 9
+    peer.send("ADCS_WHEEL_TACH", wide.encode())              # array count out of range
+    peer.send("ADCS_WHEEL_TACH", tach + b"\0\0")             # bytes past the struct
+    old_st, old_tach = peer.sensors(1)
+    peer.send("ADCS_STAR_TRACKER", old_st)                   # stale step (two messages)
+    peer.send("ADCS_WHEEL_TACH", old_tach)
+    peer.drain(200)
+    tlm = peer.step(3)
+    drops = list(tlm.link_drop_count)
+    assert drops[adcs.fsw_telemetry_t.DROP_FINGERPRINT] == 1
+    assert drops[adcs.fsw_telemetry_t.DROP_TRUNCATED] == 2
+    assert drops[adcs.fsw_telemetry_t.DROP_NONFINITE] == 1
+    assert drops[adcs.fsw_telemetry_t.DROP_SIZE] == 2
+    assert drops[adcs.fsw_telemetry_t.DROP_STALE_STEP] == 2
+    assert all(math.isfinite(x) for x in tlm.torque_wheel_Nm)
+    # A repeated step is answered from the cache: same command, the core is not stepped again.
+    again = peer.step(3)
+    assert again.step == 3 and list(again.q_BN_est) == list(tlm.q_BN_est)
