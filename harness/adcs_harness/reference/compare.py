@@ -1,0 +1,266 @@
+"""Step-by-step comparison of a recorded run against the reference model (`adcs compare DIR`).
+
+The recorded FSW inputs of every step (ADCS_STAR_TRACKER, ADCS_WHEEL_TACH) are replayed through
+ReferenceFsw (configured from fsw_config.txt) and every output is compared with the recorded
+ADCS_FSW_TLM / ADCS_WHEEL_CMD of the same step. The replay is open loop on the recorded inputs, so the
+differences measured are those of one FSW implementation against another on identical data, never the
+closed-loop divergence of two trajectories.
+
+Error measure (continuous outputs, per element, per step): d = |recorded - reference| (quaternions:
+sign-invariant, d = min(|a - b|, |a + b|) with the sign chosen per step by the dot product);
+a step exceeds when d > abs + rel * |reference|. `max_abs` = max d, `max_rel` = max d / max(|reference|,
+scale), with `scale` the physical size of the signal given in the table below (so the relative figure of
+a quantity that passes through zero is not divided by ~0).
+
+Tolerances (docs/reference-model.md gives the derivations):
+
+f64 (eps = 2.2e-16). The core and this model evaluate the same equations in a different order, so each
+step differs by a few eps. The EKF error dynamics are a contraction with factor (1 - k) per step
+(k ~ 1.5e-3 to 2e-3 at the steady-state Riccati gain of [001 4.1, 4.2]), so per-step rounding c eps sums
+to at most c eps / k ~ 1e-12 in q (c ~ 4). The covariance recursion contracts with (1 - k)^2 and each
+Joseph update has conditioning ~ R/P ~ 500, so P is good to ~ 500 eps / (2k) ~ 3e-11 relative; we allow
+1e-9 relative. Torques are linear in q_err (gain 2 kp J_max = 0.30 N m) and in the held rate (exact):
+abs 1e-12 * torque scale. Angles in degrees: the q tolerance times 2 * 57.3.
+
+f32 (u = 6.0e-8 unit roundoff). Inputs are rounded to float (relative u). In the EKF an update K nu
+smaller than half an ulp of q (u ~ 6e-8) is lost (docs/ekf.md), so the float estimate can sit up to
+u / k ~ 4e-5 away from the exact one on the same data; with accumulation of the per-step rounding
+(4 u / k ~ 1.6e-4) we allow 2e-4 in q. P: conditioning 500 and accumulation 1/(2k) give 500 u / (2k)
+~ 1e-2 relative; docs/ekf.md measures the f32 fixed point within 1e-2: we allow 3e-2 relative plus an
+absolute floor of u * max(R) for the near-zero radial entry. Torques: 2 kp J_max * tol_q = 1e-4 N m;
+angles: 2 * 57.3 * tol_q deg.
+
+Discrete outputs (mode, fault_flags, est_initialized, wheel enabled, counters) must match exactly,
+except a fault bit whose deciding continuous quantity was, at that step, within the variant's
+threshold tolerance of its threshold (the reference reports these margins): torque clip and momentum
+limit (relative margin < torque tolerance / torque_max), innovation gate and input checks (relative
+margin < 1e-9 f64 / 1e-4 f32). Such steps are listed in `excused` and cumulative counters may then
+differ by the number of excused events so far.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .. import telemetry
+from . import fsw as ref
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Tol:
+    """|d| <= abs + rel * |reference|; scale is the physical size of the signal (for max_rel)."""
+
+    abs: float
+    rel: float
+    scale: float
+
+    def as_dict(self) -> dict[str, float]:
+        return {"abs": self.abs, "rel": self.rel, "scale": self.scale}
+
+
+_TORQUE_SCALE = 2.0e-3  # [N m] RW-0.03 torque limit
+_P_SCALE = 1.0154e-5    # [-^2] largest R entry = largest P at initialisation
+
+
+def tolerances(variant: str) -> dict[str, Tol]:
+    """Per-output tolerances of a variant (see the module docstring for the derivation)."""
+    if variant == "f64":
+        tq = 2e-12
+        tp = 1e-9
+        ttorque = 2.0 * 0.1521 * tq + 1e-15
+        thr = 1e-9
+    elif variant == "f32":
+        tq = 2e-4
+        tp = 3e-2
+        ttorque = 2.0 * 0.1521 * tq
+        thr = 1e-4
+    else:
+        raise ValueError(f"no tolerances for variant {variant!r} (known: f64, f32)")
+    tdeg = 2.0 * ref.RAD2DEG * tq
+    return {
+        "q_BN_est": Tol(tq, 0.0, 1.0),
+        "w_BN_B_est": Tol(0.0, (1e-15 if variant == "f64" else 1.2e-7), 0.5),
+        "P_diag": Tol(tp * 1e-7 * _P_SCALE if variant == "f64" else 6e-8 * _P_SCALE, tp, _P_SCALE),
+        "q_err": Tol(tq, 0.0, 1.0),
+        "err_B_deg": Tol(tdeg, 0.0, 180.0),
+        "err_angle_deg": Tol(tdeg, 0.0, 180.0),
+        "torque_body_Nm": Tol(ttorque, 0.0, _TORQUE_SCALE),
+        "torque_wheel_Nm": Tol(ttorque, (0.0 if variant == "f64" else 6e-8), _TORQUE_SCALE),
+        "wheel_cmd_torque_Nm": Tol(ttorque, (0.0 if variant == "f64" else 6e-8), _TORQUE_SCALE),
+        "_threshold": Tol(thr, thr, 1.0),
+    }
+
+
+# Discrete outputs: recorded column (channel, field) -> reference key
+_DISCRETE = {
+    "mode": ("ADCS_FSW_TLM", "mode"),
+    "fault_flags": ("ADCS_FSW_TLM", "fault_flags"),
+    "est_initialized": ("ADCS_FSW_TLM", "est_initialized"),
+    "wheel_enabled": ("ADCS_WHEEL_CMD", "enabled"),
+    "torque_clip_count": ("ADCS_FSW_TLM", "torque_clip_count"),
+    "momentum_limit_count": ("ADCS_FSW_TLM", "momentum_limit_count"),
+    "innov_reject_count": ("ADCS_FSW_TLM", "innov_reject_count"),
+    "input_reject_count": ("ADCS_FSW_TLM", "input_reject_count"),
+}
+_CONTINUOUS = {
+    "q_BN_est": ("ADCS_FSW_TLM", "q_BN_est"),
+    "w_BN_B_est": ("ADCS_FSW_TLM", "w_BN_B_est"),
+    "P_diag": ("ADCS_FSW_TLM", "P_diag"),
+    "q_err": ("ADCS_FSW_TLM", "q_err"),
+    "err_B_deg": ("ADCS_FSW_TLM", "err_B_deg"),
+    "err_angle_deg": ("ADCS_FSW_TLM", "err_angle_deg"),
+    "torque_body_Nm": ("ADCS_FSW_TLM", "torque_body_Nm"),
+    "torque_wheel_Nm": ("ADCS_FSW_TLM", "torque_wheel_Nm"),
+    "wheel_cmd_torque_Nm": ("ADCS_WHEEL_CMD", "torque_Nm"),
+}
+_QUATS = ("q_BN_est", "q_err")
+# fault bit -> margin names that can flip it
+_BIT_MARGINS = {
+    ref.FAULT_TORQUE_SAT: ("torque_clip",),
+    ref.FAULT_MOMENTUM_SAT: ("momentum",),
+    ref.FAULT_ST_INVALID: ("q_unit", "w_range"),
+    ref.FAULT_TACH_INVALID: ("h_range",),
+}
+
+
+def read_config(path: Path) -> list[str]:
+    """fsw_config.txt: one key=value per line (the --print-fsw-config output)."""
+    return [ln.strip() for ln in Path(path).read_text().splitlines() if ln.strip()]
+
+
+def replay(tables: dict[str, telemetry.Table], config: list[str]) -> list[dict[str, Any]]:
+    """Run the reference over the recorded inputs of every step; one output dict per step."""
+    st = tables["ADCS_STAR_TRACKER"].last_per_step()
+    tach = tables["ADCS_WHEEL_TACH"].last_per_step()
+    if len(st) != len(tach) or not np.array_equal(st["step"], tach["step"]):
+        raise ValueError("star-tracker and tach messages do not cover the same steps")
+    model = ref.ReferenceFsw(config)
+    outs = []
+    for k in range(len(st)):
+        st_k = {f: st[f][k] for f in ("utime", "sample_utime", "q_BN", "w_BN_B", "status")}
+        tach_k = {f: tach[f][k] for f in ("n_wheels", "h_Nms", "status")}
+        outs.append(model.step(st_k, tach_k))
+    return outs
+
+
+def _stack(outs: list[dict[str, Any]], key: str) -> Array:
+    return np.asarray([np.atleast_1d(np.asarray(o[key], dtype=np.float64)) for o in outs])
+
+
+def _continuous(name: str, rec: Array, refv: Array, tol: Tol, steps: NDArray[np.int64]) -> dict[str, Any]:
+    rec = rec.reshape(refv.shape)
+    if name in _QUATS:
+        sgn = np.where(np.sum(rec * refv, axis=1) < 0.0, -1.0, 1.0)[:, None]
+        d = np.abs(rec * sgn - refv)
+    else:
+        d = np.abs(rec - refv)
+    d = np.where(np.isfinite(d), d, np.inf)
+    limit = tol.abs + tol.rel * np.abs(refv)
+    bad = np.any(d > limit, axis=1)
+    first = int(steps[int(np.argmax(bad))]) if bool(np.any(bad)) else None
+    rel = d / np.maximum(np.abs(refv), tol.scale)
+    return {
+        "max_abs": float(np.max(d)) if d.size else 0.0,
+        "max_rel": float(np.max(rel)) if rel.size else 0.0,
+        "tolerance": tol.as_dict(),
+        "first_exceed_step": first,
+        "n_exceed": int(np.sum(bad)),
+    }
+
+
+def compare_tables(tables: dict[str, telemetry.Table], config: list[str], variant: str) -> dict[str, Any]:
+    """Compare recorded outputs with the reference replay; the compare.json dictionary."""
+    tol = tolerances(variant)
+    outs = replay(tables, config)
+    tlm = tables["ADCS_FSW_TLM"].last_per_step()
+    cmd = tables["ADCS_WHEEL_CMD"].last_per_step()
+    steps = np.asarray(tlm["step"], dtype=np.int64)
+    n = len(outs)
+    if len(tlm) != n or len(cmd) != n:
+        raise ValueError(f"{n} input steps but {len(tlm)} telemetry and {len(cmd)} command messages")
+    recorded = {"ADCS_FSW_TLM": tlm, "ADCS_WHEEL_CMD": cmd}
+    ref_keys = {"wheel_cmd_torque_Nm": "torque_wheel_Nm"}
+    result: dict[str, Any] = {}
+    for name, (ch, fld) in _CONTINUOUS.items():
+        refv = _stack(outs, ref_keys.get(name, name))
+        recv = np.asarray(recorded[ch][fld], dtype=np.float64)
+        result[name] = _continuous(name, recv, refv, tol[name], steps)
+
+    # Discrete outputs, with threshold excuses.
+    thr_tol = tol["_threshold"].rel
+    torque_thr = tol["torque_wheel_Nm"].abs / _TORQUE_SCALE
+    excused: list[dict[str, Any]] = []
+    flags_ok = np.ones(n, dtype=bool)
+    rec_flags = np.asarray(tlm["fault_flags"], dtype=np.int64)
+    for k, o in enumerate(outs):
+        diff = int(rec_flags[k]) ^ int(o["fault_flags"])
+        for bit, names in _BIT_MARGINS.items():
+            if diff & bit:
+                lim = torque_thr if bit in (ref.FAULT_TORQUE_SAT, ref.FAULT_MOMENTUM_SAT) else thr_tol
+                if any(o["margins"].get(m, math.inf) < lim for m in names):
+                    diff &= ~bit
+                    excused.append({"step": int(steps[k]), "bit": bit})
+        flags_ok[k] = diff == 0
+    n_exc = {b: np.cumsum([1 if any(e["step"] == int(s) and e["bit"] == b for e in excused) else 0
+                           for s in steps]) for b in (ref.FAULT_TORQUE_SAT, ref.FAULT_MOMENTUM_SAT)}
+    counter_allow = {
+        "torque_clip_count": 3 * n_exc[ref.FAULT_TORQUE_SAT],
+        "momentum_limit_count": 3 * n_exc[ref.FAULT_MOMENTUM_SAT],
+    }
+    for name, (ch, fld) in _DISCRETE.items():
+        ref_key = "wheel_enabled" if name == "wheel_enabled" else name
+        refv = _stack(outs, ref_key)
+        recv = np.asarray(recorded[ch][fld], dtype=np.float64).reshape(refv.shape)
+        d = np.abs(recv - refv)
+        if name == "fault_flags":
+            bad = ~flags_ok
+        else:
+            allow = counter_allow.get(name)
+            bad = np.any(d > (0 if allow is None else allow[:, None]), axis=1)
+        first = int(steps[int(np.argmax(bad))]) if bool(np.any(bad)) else None
+        result[name] = {
+            "max_abs": float(np.max(d)) if d.size else 0.0,
+            "max_rel": float(np.max(d / np.maximum(np.abs(refv), 1.0))) if d.size else 0.0,
+            "tolerance": "exact (threshold-margin excuses listed in 'excused')",
+            "first_exceed_step": first,
+            "n_exceed": int(np.sum(bad)),
+        }
+    verdict = "pass" if all(v["first_exceed_step"] is None for v in result.values()) else "fail"
+    return {
+        "verdict": verdict,
+        "variant": variant,
+        "steps": n,
+        "reference": "harness/adcs_harness/reference (numpy float64, docs/reference-model.md)",
+        "criterion": "per element: |recorded - reference| <= abs + rel * |reference| (quaternions sign-invariant)",
+        "outputs": result,
+        "excused": excused,
+    }
+
+
+def compare_run(run_dir: Path, log_name: str = "run.lcmlog") -> dict[str, Any]:
+    """Compare the run in run_dir (run.lcmlog, fsw_config.txt, sim_summary.json) and write compare.json."""
+    run_dir = Path(run_dir)
+    summary_path = run_dir / "sim_summary.json"
+    if not summary_path.is_file():
+        raise FileNotFoundError(f"{summary_path} missing: not a run directory written by 'adcs run'")
+    summary = json.loads(summary_path.read_text())
+    variant = str(summary.get("variant", ""))
+    cfg_path = run_dir / "fsw_config.txt"
+    if not cfg_path.is_file():
+        raise FileNotFoundError(f"{cfg_path} missing: write it from 'adcs_sim_node_<variant> SCENARIO --print-fsw-config'")
+    tables = telemetry.read_log(run_dir / log_name)
+    res = compare_tables(tables, read_config(cfg_path), variant)
+    res["run_dir"] = str(run_dir)
+    res["scenario_file"] = summary.get("scenario_file")
+    res["link"] = summary.get("link")
+    (run_dir / "compare.json").write_text(json.dumps(res, indent=2) + "\n")
+    return res

@@ -1,0 +1,518 @@
+"""Reference model of one FSW step (SPEC §5) in float64 numpy, written from the equations.
+
+Sources: [001 2.9-2.22] (quaternions, discrete kinematics), [001 2.31-2.41, 3.2.1] (EKF), [001 3.7-3.10]
+(PD-empirical), and the behaviour documented in fsw/inc/adcs/*.h, docs/ekf.md and the input rules at the
+top of fsw/src/adcs_fsw.c (validation order, gating, re-initialisation, sign alignment, mode logic, wheel
+allocation and limits). The structure is ours: a parameter dataclass, an EKF class, pure functions for
+the controller and the wheels, and ReferenceFsw.step() that chains them.
+
+Besides the outputs, every step reports `margins`: how close (relative) each discrete decision came to
+its threshold (torque clip, momentum limit, innovation gate, input checks). compare.py uses them to tell a
+genuine discrete mismatch from a threshold that rounding can flip.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import quat
+
+Array = NDArray[np.float64]
+
+RAD2DEG = 180.0 / math.pi
+
+# fsw_telemetry_t constants (lcmtypes/fsw_telemetry_t.lcm)
+MODE_STANDBY = 0
+MODE_POINTING = 2
+CTRL_NONE = 0
+CTRL_PD_EMPIRICAL = 1
+EST_RAW = 0
+EST_EKF = 1
+EST_EKF_AS_PUBLISHED = 2
+FAULT_ST_INVALID = 1
+FAULT_ST_OUTAGE = 2
+FAULT_TACH_INVALID = 4
+FAULT_TORQUE_SAT = 16
+FAULT_MOMENTUM_SAT = 32
+FAULT_EST_DIVERGED = 64
+REJECT_NONFINITE = 0
+REJECT_NOT_UNIT = 1
+REJECT_STALE = 2
+REJECT_STATUS = 3
+REJECT_RANGE = 4
+REJECT_SLOTS = 8
+ST_STATUS_VALID = 0
+TACH_STATUS_OK = 0
+WHEELS_MAX = 4
+P_DIAG_MAX = 9
+
+_EST_NAMES = {"raw": EST_RAW, "ekf": EST_EKF, "ekf_as_published": EST_EKF_AS_PUBLISHED}
+_CTRL_NAMES = {"pd": CTRL_PD_EMPIRICAL}
+
+EKF_MIN_NORM = 0.5          # normalising a q shorter than this is a numeric fault (docs/ekf.md guard)
+EKF_PIVOT_FRACTION = 1e-2   # S = P + R must stay positive definite by this fraction of min(R)
+WHEELS_GRAM_MIN = 1e-6      # enabled axes span 3-D when the Gram matrix A A^T is above this
+WHEELS_DAMPING = 1e-6       # damped least squares for rank-deficient geometries (adcs_wheels.h)
+
+
+@dataclass
+class FswParams:
+    """The parameter table; defaults = adcs_cfg_uys1 (UYS-1 [001]) with the RW-0.03 wheels on x, y, z."""
+
+    dt_s: float = 0.01
+    J_diag: Array = field(default_factory=lambda: np.array([0.1521, 0.1521, 0.0375]))
+    estimator: int = EST_EKF
+    controller: int = CTRL_PD_EMPIRICAL
+    kp: float = 1.0
+    kd: float = 2.5
+    q_ref: Array = field(default_factory=quat.identity)
+    w_ref: Array = field(default_factory=lambda: np.zeros(3))
+    Q_diag: Array = field(default_factory=lambda: np.array([1.3538e-12, 1.3538e-12, 2.1662e-11, 0.0]))
+    R_diag: Array = field(default_factory=lambda: np.array([3.3847e-7, 3.3847e-7, 1.0154e-5, 1.1458e-11]))
+    P0_diag: Array | None = None  # None: P0 = R (initialised from one measurement)
+    gate_nis: float = 18.47
+    max_consecutive_rejects: int = 10
+    n_wheels: int = 3
+    axes_B: Array = field(default_factory=lambda: np.vstack([np.eye(3), np.zeros((1, 3))]))
+    wheel_enabled: Array = field(default_factory=lambda: np.array([1, 1, 1, 0]))
+    torque_max_Nm: float = 2.0e-3
+    h_max_Nms: float = 30.0e-3
+    q_unit_tol: float = 1.0e-3
+    w_meas_max_rad_s: float = 0.5
+    h_meas_max_Nms: float = 36.0e-3
+    st_outage_us: int = 2_000_000
+
+    @property
+    def P0(self) -> Array:
+        return self.R_diag.copy() if self.P0_diag is None else self.P0_diag
+
+    @property
+    def tangent(self) -> bool:
+        return self.estimator != EST_EKF_AS_PUBLISHED
+
+
+class ConfigError(ValueError):
+    """A configuration entry the FSW app would refuse."""
+
+
+def _floats(key: str, val: str, n: int) -> list[float]:
+    parts = val.split(",")
+    try:
+        out = [float(p) for p in parts]
+    except ValueError as exc:
+        raise ConfigError(f"fsw config '{key}': not a number list: {val!r}") from exc
+    if len(out) != n or not all(math.isfinite(x) for x in out):
+        raise ConfigError(f"fsw config '{key}': expected {n} finite value(s), got {val!r}")
+    return out
+
+
+def apply_config(params: FswParams, entries: list[str]) -> FswParams:
+    """Apply "key=value" entries (the keys of adcs_app_config_set) to a copy of params."""
+    p = copy.deepcopy(params)
+    for raw in entries:
+        entry = raw.strip()
+        if not entry or entry.startswith("#"):
+            continue
+        key, sep, val = entry.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"fsw config '{entry}': expected key=value")
+        if key == "estimator":
+            if val not in _EST_NAMES:
+                raise ConfigError(f"fsw config 'estimator': expected raw, ekf or ekf_as_published, got {val!r}")
+            p.estimator = _EST_NAMES[val]
+        elif key == "controller":
+            if val not in _CTRL_NAMES:
+                raise ConfigError(f"fsw config 'controller': expected pd, got {val!r}")
+            p.controller = _CTRL_NAMES[val]
+        elif key == "J_diag":
+            p.J_diag = np.array(_floats(key, val, 3))
+        elif key == "q_ref":
+            p.q_ref = np.array(_floats(key, val, 4))
+        elif key == "w_ref":
+            p.w_ref = np.array(_floats(key, val, 3))
+        else:
+            (v,) = _floats(key, val, 1)
+            if key == "kp":
+                p.kp = v
+            elif key == "kd":
+                p.kd = v
+            elif key == "dt_s":
+                p.dt_s = v
+            elif key == "ekf_gate_nis":
+                p.gate_nis = v
+            elif key == "ekf_max_rejects":
+                p.max_consecutive_rejects = int(v)
+            elif key == "st_outage_s":
+                p.st_outage_us = int(v * 1e6)
+            elif key == "torque_max_Nm":
+                p.torque_max_Nm = v
+            elif key == "h_max_Nms":
+                p.h_max_Nms = v
+            else:
+                raise ConfigError(f"fsw config '{key}': unknown key")
+    return p
+
+
+# ----------------------------------------------------------------------------------------------------
+# EKF [001 2.31-2.41]
+
+
+def _spd_ok(s: Array, min_pivot: float) -> bool:
+    """True when the symmetric s is positive definite with every Cholesky pivot (L_ii^2) above min_pivot."""
+    try:
+        low = np.linalg.cholesky(s)
+    except np.linalg.LinAlgError:
+        return False
+    return bool(np.all(np.diag(low) ** 2 > min_pivot))
+
+
+@dataclass
+class EkfResult:
+    q: Array
+    P_diag: Array
+    nis: float = 0.0
+    updated: bool = False
+    rejected: bool = False
+    reinitialized: bool = False
+    diverged: bool = False
+
+
+class ReferenceEkf:
+    """The thesis EKF, state q_BN (4), in the tangent (default) or the literal form (docs/ekf.md)."""
+
+    def __init__(self, p: FswParams) -> None:
+        self.p = p
+        self.q = quat.identity()
+        self.P = np.zeros((4, 4))
+        self.initialized = False
+        self.consecutive_rejects = 0
+        self.reject_count = 0
+        self.reinit_count = 0
+        self.update_count = 0
+
+    def reset(self) -> None:
+        """Back to "waiting for a sample"; cumulative counters are kept."""
+        self.q = quat.identity()
+        self.P = np.zeros((4, 4))
+        self.initialized = False
+        self.consecutive_rejects = 0
+
+    def _normalize(self, q: Array) -> bool:
+        """q <- q/|q|; tangent form: P <- N P N^T with N = (I - q' q'^T)/|q| (Jacobian of q/|q|)."""
+        n = float(np.linalg.norm(q))
+        if not math.isfinite(n) or n < EKF_MIN_NORM:
+            return False
+        qn = q / n
+        self.q = qn
+        if self.p.tangent:
+            jac = (np.eye(4) - np.outer(qn, qn)) / n
+            self.P = jac @ self.P @ jac.T
+        self.P = 0.5 * (self.P + self.P.T)
+        return True
+
+    def _init_from(self, y: Array) -> None:
+        self.P = np.diag(self.p.P0)
+        self.consecutive_rejects = 0
+        if self._normalize(y):
+            self.initialized = True
+        else:
+            self.reset()
+
+    def _fuse(self, y: Array) -> tuple[str, float]:
+        """Gate, then K = P (P + R)^-1, q += K nu, Joseph P = (I-K) P (I-K)^T + K R K^T [2.39-2.41]."""
+        R = np.diag(self.p.R_diag)
+        min_pivot = float(np.min(self.p.R_diag)) * EKF_PIVOT_FRACTION
+        nu = y - self.q
+        S = self.P + R
+        if not _spd_ok(S, min_pivot):
+            return "numeric", 0.0
+        if self.p.tangent:
+            T = quat.xi(self.q)
+            St = T.T @ S @ T
+            if not _spd_ok(St, min_pivot):
+                return "numeric", 0.0
+            nut = T.T @ nu
+            nis = float(nut @ np.linalg.solve(St, nut))
+        else:
+            nis = float(nu @ np.linalg.solve(S, nu))
+        if not math.isfinite(nis) or nis > self.p.gate_nis:
+            return "gated", nis
+        K = np.linalg.solve(S, self.P).T  # P S^-1 (S, P symmetric)
+        q = self.q + K @ nu
+        IK = np.eye(4) - K
+        self.P = IK @ self.P @ IK.T + K @ R @ K.T
+        return ("fused" if self._normalize(q) else "numeric"), nis
+
+    def step(self, w: Array, y: Array, meas_new: bool) -> EkfResult:
+        res = EkfResult(q=self.q, P_diag=np.diag(self.P).copy())
+        if meas_new and float(np.dot(y, self.q)) < 0.0:
+            y = -y  # q and -q are the same attitude: take the one closest to the estimate
+        if not self.initialized:
+            if meas_new:
+                self._init_from(y)
+                res.reinitialized = self.initialized
+        else:
+            F = quat.transition(w, self.p.dt_s)
+            ok = True
+            q_pred = F @ self.q
+            self.P = F @ self.P @ F.T + np.diag(self.p.Q_diag)
+            if not self._normalize(q_pred):
+                ok = False
+            elif meas_new:
+                verdict, res.nis = self._fuse(y)
+                if verdict == "fused":
+                    self.consecutive_rejects = 0
+                    self.update_count += 1
+                    res.updated = True
+                elif verdict == "gated":
+                    res.rejected = True
+                    self.reject_count += 1
+                    self.consecutive_rejects += 1
+                    if self.consecutive_rejects >= self.p.max_consecutive_rejects:
+                        self._init_from(y)
+                        self.reinit_count += 1
+                        res.reinitialized = True
+                else:
+                    self._init_from(y)
+                    self.reinit_count += 1
+                    res.reinitialized = True
+                    res.diverged = True
+            valid = bool(np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.P)) and np.all(np.diag(self.P) >= 0))
+            if not ok or not valid:
+                res.diverged = True
+                self.reset()
+                self.reinit_count += 1
+        res.q = self.q.copy()
+        res.P_diag = np.diag(self.P).copy()
+        return res
+
+
+# ----------------------------------------------------------------------------------------------------
+# PD-empirical [001 3.7-3.10] and wheels (adcs_wheels.h)
+
+
+def pd_torque(p: FswParams, q_est: Array, w_est: Array) -> dict[str, Any]:
+    """tau_i = 2 kp J_i q_e,i q_e,4 + kd J_i w_e,i with q_e = q_est^-1 (x) q_ref, w_e = w_ref - w_est."""
+    q_e = quat.error(q_est, p.q_ref)
+    w_e = p.w_ref - w_est
+    tau = p.kp * p.J_diag * quat.small_angle(q_e) + p.kd * p.J_diag * w_e
+    return {"q_err": q_e, "err_B": quat.small_angle(q_e), "err_angle": quat.angle(q_e), "torque_B": tau}
+
+
+def wheel_torques(p: FswParams, u: Array, h: Array) -> dict[str, Any]:
+    """Body torque u -> motor torques: tau = -pinv(A) u (u = -A tau), clip to torque_max, then refuse
+    what would take |h + tau dt| past h_max (a wheel beyond may only move back). Excluded wheels: 0."""
+    en = np.array([1 if (j < p.n_wheels and p.wheel_enabled[j]) else 0 for j in range(WHEELS_MAX)])
+    tau_out = np.zeros(WHEELS_MAX)
+    out: dict[str, Any] = {"enabled": en, "clipped": 0, "momentum_limited": 0, "rank_deficient": False,
+                           "clip_margin": math.inf, "momentum_margin": math.inf}
+    idx = np.flatnonzero(en)
+    if idx.size == 0:
+        out["torque"] = tau_out
+        return out
+    A = p.axes_B[idx].T  # 3 x n_enabled
+    gram = A @ A.T
+    if float(np.min(np.linalg.eigvalsh(gram))) > WHEELS_GRAM_MIN:
+        tau = -(np.linalg.pinv(A) @ u)
+    else:
+        out["rank_deficient"] = True
+        n = idx.size
+        tau = -np.linalg.solve(A.T @ A + WHEELS_DAMPING * np.eye(n), A.T @ u)
+    tmax, hmax, dt = p.torque_max_Nm, p.h_max_Nms, p.dt_s
+    for t_raw, j in zip(tau, idx):
+        t = float(np.clip(t_raw, -tmax, tmax)) if math.isfinite(t_raw) else 0.0
+        out["clip_margin"] = min(out["clip_margin"], abs(abs(t_raw) - tmax) / tmax)
+        if t != t_raw:
+            out["clipped"] += 1
+        hj = float(h[j])
+        if t > 0.0:
+            room = max((hmax - hj) / dt, 0.0)
+            tl = min(t, room)
+        elif t < 0.0:
+            room = min((-hmax - hj) / dt, 0.0)
+            tl = max(t, room)
+        else:
+            room, tl = math.inf, t
+        if t != 0.0:
+            out["momentum_margin"] = min(out["momentum_margin"], abs(abs(t) - abs(room)) / tmax)
+        if tl != t:
+            out["momentum_limited"] += 1
+        tau_out[j] = tl
+    out["torque"] = tau_out
+    return out
+
+
+# ----------------------------------------------------------------------------------------------------
+# The step
+
+
+class ReferenceFsw:
+    """One FSW cycle at a time: validate inputs -> estimate -> control -> wheel limits -> outputs.
+
+    `config_entries` are the "key=value" lines of --print-fsw-config (fsw_config.txt), applied on top of
+    the UYS-1 defaults exactly as the app's adcs_app_config_set does.
+    """
+
+    def __init__(self, config_entries: list[str] | None = None, params: FswParams | None = None) -> None:
+        self.p = apply_config(params or FswParams(), list(config_entries or []))
+        self.ekf = ReferenceEkf(self.p)
+        self.mode = MODE_STANDBY
+        self.step_count = 0
+        self.last_utime: int | None = None
+        self.last_seen_sample: int | None = None
+        self.last_accepted_sample: int | None = None
+        self.q_meas = quat.identity()
+        self.w_meas = np.zeros(3)
+        self.h = np.zeros(WHEELS_MAX)
+        self.input_reject = np.zeros(REJECT_SLOTS, dtype=np.int64)
+        self.torque_clip_count = 0
+        self.momentum_limit_count = 0
+
+    # -- inputs ---------------------------------------------------------------------------------------
+    def _reject(self, why: int, fault: int, faults: list[int]) -> None:
+        self.input_reject[why] += 1
+        faults[0] |= fault
+
+    def _star_tracker(self, st: dict[str, Any], utime: int, faults: list[int], margins: dict[str, float]) -> bool:
+        tag = int(st["sample_utime"])
+        if self.last_seen_sample is not None and tag == self.last_seen_sample:
+            return False
+        if self.last_seen_sample is not None and tag < self.last_seen_sample:
+            self._reject(REJECT_STALE, FAULT_ST_INVALID, faults)
+            return False
+        self.last_seen_sample = tag
+        q = np.asarray(st["q_BN"], dtype=np.float64)
+        w = np.asarray(st["w_BN_B"], dtype=np.float64)
+        why: int | None = None
+        if int(st["status"]) != ST_STATUS_VALID:
+            why = REJECT_STATUS
+        elif not (np.all(np.isfinite(q)) and np.all(np.isfinite(w))):
+            why = REJECT_NONFINITE
+        else:
+            dev = abs(float(np.linalg.norm(q)) - 1.0)
+            margins["q_unit"] = abs(dev - self.p.q_unit_tol) / self.p.q_unit_tol
+            margins["w_range"] = float(np.min(np.abs(np.abs(w) - self.p.w_meas_max_rad_s))) / self.p.w_meas_max_rad_s
+            if dev > self.p.q_unit_tol:
+                why = REJECT_NOT_UNIT
+            elif tag > utime or bool(np.any(np.abs(w) > self.p.w_meas_max_rad_s)):
+                why = REJECT_RANGE
+        if why is not None:
+            self._reject(why, FAULT_ST_INVALID, faults)
+            return False
+        self.q_meas = q / np.linalg.norm(q)
+        self.w_meas = w.copy()
+        self.last_accepted_sample = tag
+        return True
+
+    def _tach(self, tach: dict[str, Any], faults: list[int], margins: dict[str, float]) -> None:
+        n_msg = int(tach.get("n_wheels", WHEELS_MAX))
+        for j in range(self.p.n_wheels):
+            present = j < n_msg
+            status = int(tach["status"][j]) if present else 1
+            h = float(tach["h_Nms"][j]) if present else 0.0
+            if status != TACH_STATUS_OK:
+                self._reject(REJECT_STATUS, FAULT_TACH_INVALID, faults)
+            elif not math.isfinite(h):
+                self._reject(REJECT_NONFINITE, FAULT_TACH_INVALID, faults)
+            else:
+                margins["h_range"] = min(margins.get("h_range", math.inf),
+                                         abs(abs(h) - self.p.h_meas_max_Nms) / self.p.h_meas_max_Nms)
+                if abs(h) > self.p.h_meas_max_Nms:
+                    self._reject(REJECT_RANGE, FAULT_TACH_INVALID, faults)
+                else:
+                    self.h[j] = h
+
+    # -- outputs --------------------------------------------------------------------------------------
+    def _blank(self, utime: int) -> dict[str, Any]:
+        return {
+            "utime": utime, "step": self.step_count, "mode": MODE_STANDBY,
+            "controller": self.p.controller, "estimator": self.p.estimator, "est_initialized": 0,
+            "q_BN_est": quat.identity(), "w_BN_B_est": np.zeros(3), "n_state": 0,
+            "P_diag": np.zeros(P_DIAG_MAX), "q_err": quat.identity(), "err_B_deg": np.zeros(3),
+            "err_angle_deg": 0.0, "torque_body_Nm": np.zeros(3), "torque_wheel_Nm": np.zeros(WHEELS_MAX),
+            "wheel_enabled": np.zeros(WHEELS_MAX, dtype=np.int64), "n_wheels": self.p.n_wheels,
+            "fault_flags": 0, "margins": {},
+        }
+
+    def _counters(self, out: dict[str, Any]) -> None:
+        out["torque_clip_count"] = self.torque_clip_count
+        out["momentum_limit_count"] = self.momentum_limit_count
+        out["innov_reject_count"] = self.ekf.reject_count
+        out["est_reinit_count"] = self.ekf.reinit_count
+        out["input_reject_count"] = self.input_reject.copy()
+
+    def step(self, st: dict[str, Any], tach: dict[str, Any]) -> dict[str, Any]:
+        """One step from the star_tracker_t fields (utime, sample_utime, q_BN, w_BN_B, status) and the
+        wheel_tach_t fields (n_wheels, h_Nms, status). Returns the fsw_telemetry_t / wheel_cmd_t outputs."""
+        utime = int(st["utime"])
+        out = self._blank(utime)
+        faults = [0]
+        margins: dict[str, float] = {}
+        if self.last_utime is not None and utime <= self.last_utime:
+            self._reject(REJECT_STALE, FAULT_ST_INVALID, faults)
+            out["mode"] = self.mode
+            out["fault_flags"] = faults[0]
+            self._counters(out)
+            return out  # step not run, state unchanged, step counter not advanced
+        self.last_utime = utime
+
+        meas_new = self._star_tracker(st, utime, faults, margins)
+        self._tach(tach, faults, margins)
+        if self.last_accepted_sample is not None and utime - self.last_accepted_sample > self.p.st_outage_us:
+            faults[0] |= FAULT_ST_OUTAGE
+
+        out["w_BN_B_est"] = self.w_meas.copy()
+        if self.p.estimator == EST_RAW:
+            out["q_BN_est"] = self.q_meas.copy()
+            initialized = self.last_accepted_sample is not None
+        else:
+            r = self.ekf.step(self.w_meas, self.q_meas, meas_new)
+            if r.diverged:
+                faults[0] |= FAULT_EST_DIVERGED
+            if r.nis > 0.0:
+                margins["gate"] = abs(r.nis - self.p.gate_nis) / self.p.gate_nis
+            out["q_BN_est"] = r.q
+            out["n_state"] = 4
+            out["P_diag"][:4] = r.P_diag
+            initialized = self.ekf.initialized
+        out["est_initialized"] = int(initialized)
+        self.mode = MODE_POINTING if initialized else MODE_STANDBY
+
+        c = pd_torque(self.p, out["q_BN_est"], out["w_BN_B_est"])
+        out["q_err"] = c["q_err"]
+        out["err_B_deg"] = c["err_B"] * RAD2DEG
+        out["err_angle_deg"] = c["err_angle"] * RAD2DEG
+        if self.mode == MODE_POINTING:
+            out["torque_body_Nm"] = c["torque_B"]
+            wh = wheel_torques(self.p, c["torque_B"], self.h)
+            out["torque_wheel_Nm"] = wh["torque"]
+            out["wheel_enabled"] = wh["enabled"]
+            self.torque_clip_count += wh["clipped"]
+            self.momentum_limit_count += wh["momentum_limited"]
+            margins["torque_clip"] = wh["clip_margin"]
+            margins["momentum"] = wh["momentum_margin"]
+            if wh["clipped"]:
+                faults[0] |= FAULT_TORQUE_SAT
+            if wh["momentum_limited"]:
+                faults[0] |= FAULT_MOMENTUM_SAT
+
+        finite = all(bool(np.all(np.isfinite(np.asarray(out[k], dtype=np.float64)))) for k in (
+            "q_BN_est", "w_BN_B_est", "q_err", "err_B_deg", "err_angle_deg", "torque_body_Nm", "P_diag",
+            "torque_wheel_Nm"))
+        if not finite:  # never emit NaN/Inf: safe output, estimator reset
+            self.ekf.reset()
+            self.mode = MODE_STANDBY
+            out = self._blank(utime)
+            faults[0] |= FAULT_EST_DIVERGED
+        out["mode"] = self.mode
+        out["fault_flags"] = faults[0]
+        out["margins"] = margins
+        self._counters(out)
+        self.step_count += 1
+        return out

@@ -1,0 +1,98 @@
+"""Quaternion algebra of SPEC §3 / [001 2.6-2.22] in numpy (float64).
+
+q = [q1, q2, q3, q4]: vector part first, scalar last; A(q) maps N components to B components [001 2.9].
+Composition q'' = q (x) q' means "first q, then q'": A(q'') = A(q') A(q), computed as M(q') q with the
+4x4 matrix of [001 2.12].
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+
+def identity() -> Array:
+    """The identity rotation [0, 0, 0, 1]."""
+    return np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def skew(v: Array) -> Array:
+    """S(v) of [001 2.22]: S(v) x = v x x (the ordinary cross-product matrix)."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def comp_matrix(qp: Array) -> Array:
+    """The 4x4 matrix of q' in [001 2.12]: q (x) q' = comp_matrix(q') @ q."""
+    a, b, c, d = qp
+    return np.array([[d, c, -b, a], [-c, d, a, b], [b, -a, d, c], [-a, -b, -c, d]])
+
+
+def mul(q: Array, qp: Array) -> Array:
+    """q (x) q' [001 2.10-2.12]: first q, then q'."""
+    return comp_matrix(qp) @ q
+
+
+def conj(q: Array) -> Array:
+    """Conjugate = inverse of a unit quaternion [001 2.13]."""
+    return np.array([-q[0], -q[1], -q[2], q[3]])
+
+
+def dcm(q: Array) -> Array:
+    """Attitude matrix A(q) of [001 2.9] (q unit)."""
+    q1, q2, q3, q4 = q
+    return np.array(
+        [
+            [q1 * q1 - q2 * q2 - q3 * q3 + q4 * q4, 2 * (q1 * q2 + q3 * q4), 2 * (q1 * q3 - q2 * q4)],
+            [2 * (q1 * q2 - q3 * q4), -q1 * q1 + q2 * q2 - q3 * q3 + q4 * q4, 2 * (q2 * q3 + q1 * q4)],
+            [2 * (q1 * q3 + q2 * q4), 2 * (q2 * q3 - q1 * q4), -q1 * q1 - q2 * q2 + q3 * q3 + q4 * q4],
+        ]
+    )
+
+
+def omega_rate(w: Array) -> Array:
+    """Omega(w) of [001 2.17]: qdot = 0.5 Omega(w) q."""
+    wx, wy, wz = w
+    return np.array([[0.0, wz, -wy, wx], [-wz, 0.0, wx, wy], [wy, -wx, 0.0, wz], [-wx, -wy, -wz, 0.0]])
+
+
+def transition(w: Array, dt: float) -> Array:
+    """Exact discrete transition Omega(w_k) of [001 2.19-2.21] for w held over dt.
+
+    Psi = sin(|w| T / 2) w / |w| (-> w T / 2 as |w| -> 0, evaluated with np.sinc, which is exact at 0).
+    """
+    wn = float(np.linalg.norm(w))
+    half = 0.5 * wn * dt
+    c = np.cos(half)
+    # sin(x)/x with x = half; np.sinc(y) = sin(pi y)/(pi y)
+    psi = (0.5 * dt * np.sinc(half / np.pi)) * np.asarray(w, dtype=np.float64)
+    out = np.empty((4, 4))
+    out[:3, :3] = c * np.eye(3) - skew(psi)
+    out[:3, 3] = psi
+    out[3, :3] = -psi
+    out[3, 3] = c
+    return out
+
+
+def error(q_est: Array, q_ref: Array) -> Array:
+    """Error quaternion q_e = q_est^-1 (x) q_ref [001 3.9]."""
+    return mul(conj(q_est), q_ref)
+
+
+def small_angle(q_e: Array) -> Array:
+    """Phi_e,i = 2 q_e,i q_e,4 [001 3.10] [rad]."""
+    return 2.0 * q_e[3] * q_e[:3]
+
+
+def angle(q_e: Array) -> float:
+    """Total rotation angle 2 acos|q4| in [0, pi], written as 2 atan2(|q_v|, |q4|) (accurate near 0)."""
+    return float(2.0 * np.arctan2(np.linalg.norm(q_e[:3]), abs(q_e[3])))
+
+
+def xi(q: Array) -> Array:
+    """Xi(q) (4x3): orthonormal columns spanning the tangent space at the unit q (orthogonal to q)."""
+    out = np.empty((4, 3))
+    out[:3, :] = q[3] * np.eye(3) + skew(q[:3])
+    out[3, :] = -q[:3]
+    return out
