@@ -8,3 +8,9 @@ foreach(variant IN LISTS ADCS_VARIANTS)
   add_executable(adcs_fsw_node_${variant} adcs_fsw_node.c)
   target_link_libraries(adcs_fsw_node_${variant} PRIVATE adcs_fsw_app_${variant} adcs_fsw_warnings)
 endforeach()
+
+# Replay of a recorded log through the in-process core, diffed against the recorded outputs.
+foreach(variant IN LISTS ADCS_VARIANTS)
+  add_executable(adcs_replay_${variant} adcs_replay.c)
+  target_link_libraries(adcs_replay_${variant} PRIVATE adcs_fsw_app_${variant} adcs_fsw_warnings)
+endforeach()

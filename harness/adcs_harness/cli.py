@@ -55,6 +55,20 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     return 0 if res["verdict"] == "pass" else 1
 
 
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from . import runner
+
+    res = runner.replay(Path(args.dir), args.variant)
+    if res["identical"]:
+        print(f"replay [{res['variant']}] of {args.dir}: {res['steps']} steps, bit-identical")
+        return 0
+    print(f"replay [{res['variant']}] of {args.dir}: {res['steps']} steps, first difference at step "
+          f"{res['first_diff_step']}")
+    for k, v in res["max_abs"].items():
+        print(f"  {k:16s} max |diff| {v:.3e}")
+    return 1
+
+
 def _cmd_report(args: argparse.Namespace) -> int:
     from . import runner
 
@@ -77,6 +91,10 @@ def main(argv: list[str] | None = None) -> int:
     c = sub.add_parser("compare", help="replay a run's FSW inputs through the reference model")
     c.add_argument("dir")
     c.set_defaults(func=_cmd_compare)
+    rp = sub.add_parser("replay", help="re-run a recorded log's FSW inputs and diff the outputs")
+    rp.add_argument("dir")
+    rp.add_argument("--variant", choices=["f64", "f32"], help="core to replay with (default: the run's)")
+    rp.set_defaults(func=_cmd_replay)
     p = sub.add_parser("report", help="re-compute metrics and the report of a run folder")
     p.add_argument("dir")
     p.set_defaults(func=_cmd_report)

@@ -173,3 +173,27 @@ def run_scenario(scenario: Path, out_dir: Path, variant: str = "f64", link: str 
     res = analyse(out_dir)
     res.metrics["harness_wall_s"] = time.monotonic() - t0
     return res
+
+
+def replay(out_dir: Path, variant: str | None = None, build: Path | None = None) -> dict[str, Any]:
+    """Feed a run's recorded sensor channels into the in-process core of a variant (default: the run's)
+    and diff its outputs against the recorded ones; writes out_dir/replay_<variant>.json."""
+    summary = json.loads((out_dir / "sim_summary.json").read_text())
+    v = variant or summary["variant"]
+    if v not in VARIANTS:
+        raise ValueError(f"unknown variant {v!r}: expected one of {', '.join(VARIANTS)}")
+    b = build or build_dir()
+    exe = b / "fsw" / "app" / f"adcs_replay_{v}"
+    if not os.access(exe, os.X_OK):
+        raise BuildNotFoundError(f"{exe} missing: build it with 'cmake --build {b} --target {exe.name}'")
+    entries = [ln.strip() for ln in (out_dir / "fsw_config.txt").read_text().splitlines() if ln.strip()]
+    cmd = [str(exe), str(out_dir / "run.lcmlog")]
+    for e in entries:
+        cmd += ["--set", e]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode not in (0, 1):
+        raise RunError(f"replay failed: {p.stderr.strip()}")
+    res: dict[str, Any] = json.loads(p.stdout)
+    res["recorded_variant"] = summary["variant"]
+    (out_dir / f"replay_{v}.json").write_text(json.dumps(res, indent=2) + "\n")
+    return res

@@ -5,3 +5,7 @@ add_test(NAME integration_lockstep
           ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(integration_lockstep PROPERTIES LABELS "integration" TIMEOUT 600
   ENVIRONMENT "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR}")
+
+# Closed-loop throughput figures (printed, not asserted): in-process and over LCM.
+add_test(NAME bench_closed_loop COMMAND ${CMAKE_SOURCE_DIR}/tools/bench_loop ${CMAKE_BINARY_DIR})
+set_tests_properties(bench_closed_loop PROPERTIES LABELS "bench" TIMEOUT 300)

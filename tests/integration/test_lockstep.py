@@ -179,3 +179,18 @@ def test_every_malformed_kind_is_counted_and_dropped(build: Path, url: str, fsw_
     # A repeated step is answered from the cache: same command, the core is not stepped again.
     again = peer.step(3)
     assert again.step == 3 and list(again.q_BN_est) == list(tlm.q_BN_est)
+
+
+def test_replay_is_bit_exact_for_same_build_and_reports_other_variant(build: Path, tmp_path: Path) -> None:
+    """REQ LINK-05: replaying a log through the same core is bit-exact; another variant's first difference
+    and magnitude are reported (f32 vs f64: float rounding, far below the 0.5 deg requirement)."""
+    from adcs_harness import runner
+
+    out = tmp_path / "run"
+    runner.execute(DATA / "short_pd_ekf.toml", out, "f64", "inproc", build)
+    same = runner.replay(out, "f64", build)
+    assert same["identical"] and same["steps"] == 500 and same["first_diff_step"] is None
+    other = runner.replay(out, "f32", build)
+    assert not other["identical"] and other["first_diff_step"] == 0
+    assert 0 < other["max_abs"]["q_BN_est"] < 1e-4
+    assert other["max_abs"]["mode"] == 0
