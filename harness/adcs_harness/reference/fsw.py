@@ -172,6 +172,11 @@ def _spd_ok(s: Array, min_pivot: float) -> bool:
     return bool(np.all(np.diag(low) ** 2 > min_pivot))
 
 
+def _aligned(y: Array, q: Array) -> Array:
+    """q and -q are the same attitude: the sign of y closest to q."""
+    return -y if float(np.dot(y, q)) < 0.0 else y
+
+
 @dataclass
 class EkfResult:
     q: Array
@@ -209,6 +214,8 @@ class ReferenceEkf:
         if not math.isfinite(n) or n < EKF_MIN_NORM:
             return False
         qn = q / n
+        if qn[3] < 0.0:
+            qn = -qn  # the state keeps q4 >= 0 (adcs_ekf.h); P is unchanged (it depends on q q^T only)
         self.q = qn
         if self.p.tangent:
             jac = (np.eye(4) - np.outer(qn, qn)) / n
@@ -228,6 +235,7 @@ class ReferenceEkf:
         """Gate, then K = P (P + R)^-1, q += K nu, Joseph P = (I-K) P (I-K)^T + K R K^T [2.39-2.41]."""
         R = np.diag(self.p.R_diag)
         min_pivot = float(np.min(self.p.R_diag)) * EKF_PIVOT_FRACTION
+        y = _aligned(y, self.q)  # against the estimate being updated (the prediction)
         nu = y - self.q
         S = self.P + R
         if not _spd_ok(S, min_pivot):
@@ -251,11 +259,9 @@ class ReferenceEkf:
 
     def step(self, w: Array, y: Array, meas_new: bool) -> EkfResult:
         res = EkfResult(q=self.q, P_diag=np.diag(self.P).copy())
-        if meas_new and float(np.dot(y, self.q)) < 0.0:
-            y = -y  # q and -q are the same attitude: take the one closest to the estimate
         if not self.initialized:
             if meas_new:
-                self._init_from(y)
+                self._init_from(_aligned(y, self.q))  # to identity: the first estimate has q4 >= 0
                 res.reinitialized = self.initialized
         else:
             F = quat.transition(w, self.p.dt_s)
@@ -275,11 +281,11 @@ class ReferenceEkf:
                     self.reject_count += 1
                     self.consecutive_rejects += 1
                     if self.consecutive_rejects >= self.p.max_consecutive_rejects:
-                        self._init_from(y)
+                        self._init_from(_aligned(y, self.q))
                         self.reinit_count += 1
                         res.reinitialized = True
                 else:
-                    self._init_from(y)
+                    self._init_from(_aligned(y, self.q))
                     self.reinit_count += 1
                     res.reinitialized = True
                     res.diverged = True
