@@ -1,0 +1,116 @@
+"""End to end: record a short closed-loop run (sim node, inproc) per variant, replay it through the
+reference model, check the verdict; a perturbed recorded output must make the comparison fail."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from adcs_harness import telemetry
+from adcs_harness.reference import compare
+from adcs_harness.reference.runs import record_inproc_run
+
+DATA = Path(__file__).parent / "data"
+SHORT = DATA / "short_pd_ekf.toml"              # scenarios/uys1_pd_ekf.toml, 8 s (180 deg pitch error)
+SHORT_20 = DATA / "short_pd_ekf_20deg.toml"     # the same with a 20 deg pitch error
+REQUIRED = ("q_BN_est", "P_diag", "q_err", "torque_wheel_Nm", "torque_body_Nm", "mode", "fault_flags")
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str], Path]:
+    out = {}
+    for name, scen in (("20deg", SHORT_20), ("180deg", SHORT)):
+        for variant in ("f64", "f32"):
+            out[(name, variant)] = record_inproc_run(scen, variant, tmp_path_factory.mktemp(f"{name}_{variant}"))
+    return out
+
+
+@pytest.mark.parametrize("variant", ["f64", "f32"])
+def test_compare_passes_on_short_run(runs: dict, variant: str) -> None:
+    run_dir = runs[("20deg", variant)]
+    res = compare.compare_run(run_dir)
+    on_disk = json.loads((run_dir / "compare.json").read_text())
+    assert on_disk["verdict"] == res["verdict"] and on_disk["variant"] == variant
+    assert on_disk["steps"] == 800
+    for name in REQUIRED:
+        o = on_disk["outputs"][name]
+        assert set(("max_abs", "max_rel", "tolerance", "first_exceed_step")) <= set(o), name
+    summary = {k: (v["max_abs"], v["first_exceed_step"]) for k, v in res["outputs"].items()}
+    print(f"[record] {variant} compare on {SHORT_20.name}: {summary}")
+    assert res["verdict"] == "pass", summary
+    # the run exercised the torque clip (20 deg error + 2 deg/s saturates the pitch wheel)
+    tlm = telemetry.read_log(run_dir / "run.lcmlog")["ADCS_FSW_TLM"]
+    assert int(tlm["torque_clip_count"][-1]) > 0
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "C core bug: adcs_ekf_step aligns the measurement sign to the estimate BEFORE the prediction, and "
+    "adcs_quat_normalize then flips the predicted q to q4 >= 0; near 180 deg (q4 ~ 0) the misaligned "
+    "sample's 2-unit radial innovation is projected out of the tangent gate (NIS ~ 0.35, accepted) and "
+    "the gain maps it into q1..q3 (0.05 deg jump at step 1). Remove this mark when the core is fixed."))
+@pytest.mark.parametrize("variant", ["f64", "f32"])
+def test_compare_passes_on_short_180deg_run(runs: dict, variant: str) -> None:
+    res = compare.compare_run(runs[("180deg", variant)])
+    assert res["verdict"] == "pass", {k: v["first_exceed_step"] for k, v in res["outputs"].items()}
+
+
+def test_reference_tracks_truth_on_the_180deg_run(runs: dict) -> None:
+    # The reference itself stays on the truth where the core and it disagree (see the xfail above).
+    tables = telemetry.read_log(runs[("180deg", "f64")] / "run.lcmlog")
+    outs = compare.replay(tables, compare.read_config(runs[("180deg", "f64")] / "fsw_config.txt"))
+    truth = tables["ADCS_TRUTH"]["q_BN"]
+    est = np.array([o["q_BN_est"] for o in outs])
+    dots = np.abs(np.sum(est * truth, axis=1))
+    err_deg = np.degrees(2.0 * np.arccos(np.clip(dots, 0.0, 1.0)))
+    assert err_deg[1:].max() < 0.1  # star-tracker noise 0.002/0.002/0.02 deg
+
+
+@pytest.mark.parametrize("variant", ["f64", "f32"])
+def test_perturbed_output_fails_at_the_right_step(runs: dict, variant: str) -> None:
+    run_dir = runs[("20deg", variant)]
+    cfg = compare.read_config(run_dir / "fsw_config.txt")
+    tol = compare.tolerances(variant)
+    tables = telemetry.read_log(run_dir / "run.lcmlog")
+    assert compare.compare_tables(tables, cfg, variant)["verdict"] == "pass"
+
+    tlm = tables["ADCS_FSW_TLM"]
+    k = 417
+    tlm.columns["q_BN_est"] = tlm["q_BN_est"].copy()
+    tlm.columns["q_BN_est"][k, 2] += 3.0 * tol["q_BN_est"].abs
+    res = compare.compare_tables(tables, cfg, variant)
+    assert res["verdict"] == "fail"
+    assert res["outputs"]["q_BN_est"]["first_exceed_step"] == int(tlm["step"][k]) == k
+    assert res["outputs"]["q_err"]["first_exceed_step"] is None  # only the perturbed output
+
+    tables = telemetry.read_log(run_dir / "run.lcmlog")
+    cmd = tables["ADCS_WHEEL_CMD"]
+    cmd.columns["torque_Nm"] = cmd["torque_Nm"].copy()
+    cmd.columns["torque_Nm"][600, 1] += 3.0 * tol["wheel_cmd_torque_Nm"].abs
+    tlm = tables["ADCS_FSW_TLM"]
+    tlm.columns["fault_flags"] = tlm["fault_flags"].copy()
+    tlm.columns["fault_flags"][123] |= 64  # FAULT_EST_DIVERGED never set in this run
+    res = compare.compare_tables(tables, cfg, variant)
+    assert res["outputs"]["wheel_cmd_torque_Nm"]["first_exceed_step"] == 600
+    assert res["outputs"]["torque_wheel_Nm"]["first_exceed_step"] is None
+    assert res["outputs"]["fault_flags"]["first_exceed_step"] == 123
+    assert res["verdict"] == "fail"
+
+
+def test_quaternions_compare_sign_invariantly(runs: dict) -> None:
+    run_dir = runs[("20deg", "f64")]
+    tables = telemetry.read_log(run_dir / "run.lcmlog")
+    tlm = tables["ADCS_FSW_TLM"]
+    tlm.columns["q_BN_est"] = tlm["q_BN_est"].copy()
+    tlm.columns["q_BN_est"][100:200] *= -1.0
+    res = compare.compare_tables(tables, compare.read_config(run_dir / "fsw_config.txt"), "f64")
+    assert res["outputs"]["q_BN_est"]["first_exceed_step"] is None
+
+
+def test_unknown_variant_and_missing_files_say_what_to_do(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="f64, f32"):
+        compare.tolerances("fix")
+    with pytest.raises(FileNotFoundError, match="sim_summary.json"):
+        compare.compare_run(tmp_path)
