@@ -7,7 +7,9 @@
  * step k is answered from the cache (the core is not stepped twice); older steps are dropped and counted.
  * Lockstep protocol: docs/icd.md.
  *
- * usage: adcs_fsw_node_<variant> --url LCM_URL [--set key=value]... [--idle-timeout-s S]
+ * usage: adcs_fsw_node_<variant> --url LCM_URL [--reply-url LCM_URL] [--set key=value]... [--idle-timeout-s S]
+ * --reply-url: publish telemetry and commands on a second URL (the sim listens there). Each process then
+ *              receives only its peer's traffic, not its own multicast echoes: about half the packets.
  * exit:  0 stopped by run control or signal, 2 usage/config error, 3 LCM error, 4 idle timeout
  */
 #include <signal.h>
@@ -34,7 +36,8 @@ static void on_signal(int sig)
 }
 
 typedef struct {
-    lcm_t *lcm;
+    lcm_t *lcm;     /* sensors and run control in */
+    lcm_t *lcm_tx;  /* telemetry and commands out (== lcm without --reply-url) */
     adcs_fsw_params_t params;
     adcs_fsw_state_t fsw;
     int64_t last_step; /* last step run, -1 before the first */
@@ -59,8 +62,8 @@ static void count_drop(node_t *n, adcs_app_drop_t r)
 static void publish_cache(node_t *n)
 {
     /* Telemetry first: the sim logs it and then waits for the command of the same step. */
-    (void)adcs_fsw_telemetry_t_publish(n->lcm, "ADCS_FSW_TLM", &n->tlm);
-    (void)adcs_wheel_cmd_t_publish(n->lcm, "ADCS_WHEEL_CMD", &n->cmd);
+    (void)adcs_fsw_telemetry_t_publish(n->lcm_tx, "ADCS_FSW_TLM", &n->tlm);
+    (void)adcs_wheel_cmd_t_publish(n->lcm_tx, "ADCS_WHEEL_CMD", &n->cmd);
 }
 
 static void try_run(node_t *n)
@@ -154,18 +157,22 @@ static void on_run_control(const lcm_recv_buf_t *rbuf, const char *channel, void
 
 static void usage(const char *argv0)
 {
-    fprintf(stderr, "usage: %s --url LCM_URL [--set key=value]... [--idle-timeout-s S]\n", argv0);
+    fprintf(stderr, "usage: %s --url LCM_URL [--reply-url LCM_URL] [--set key=value]... [--idle-timeout-s S]\n",
+            argv0);
 }
 
 int main(int argc, char **argv)
 {
     static node_t n; /* static: the node state is large; one per process */
     const char *url = NULL;
+    const char *reply_url = NULL;
     double idle_timeout_s = 30.0;
     adcs_cfg_uys1_fill(&n.params);
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--url") == 0 && i + 1 < argc) {
             url = argv[++i];
+        } else if (strcmp(argv[i], "--reply-url") == 0 && i + 1 < argc) {
+            reply_url = argv[++i];
         } else if (strcmp(argv[i], "--set") == 0 && i + 1 < argc) {
             char err[160];
             if (adcs_app_config_set(&n.params, argv[++i], err, sizeof err) != ADCS_OK) {
@@ -190,6 +197,12 @@ int main(int argc, char **argv)
     n.lcm = lcm_create(url);
     if (n.lcm == NULL) {
         fprintf(stderr, "adcs_fsw_node: cannot open LCM URL %s\n", url);
+        return EXIT_LCM;
+    }
+    n.lcm_tx = (reply_url != NULL) ? lcm_create(reply_url) : n.lcm;
+    if (n.lcm_tx == NULL) {
+        fprintf(stderr, "adcs_fsw_node: cannot open LCM URL %s\n", reply_url);
+        lcm_destroy(n.lcm);
         return EXIT_LCM;
     }
     (void)lcm_subscribe(n.lcm, "ADCS_STAR_TRACKER", on_star_tracker, &n);
@@ -219,6 +232,7 @@ int main(int argc, char **argv)
             n.steps_run, n.repeats);
     for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) { fprintf(stderr, " %d", (int)n.drops[i]); }
     fprintf(stderr, "\n");
+    if (n.lcm_tx != n.lcm) { lcm_destroy(n.lcm_tx); }
     lcm_destroy(n.lcm);
     return rc;
 }

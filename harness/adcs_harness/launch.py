@@ -18,7 +18,8 @@ from types import FrameType
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="adcs_harness.launch")
-    ap.add_argument("--url", required=True)
+    ap.add_argument("--url", required=True, help="sensors and run control (sim -> FSW)")
+    ap.add_argument("--reply-url", help="telemetry and commands (FSW -> sim); default: --url")
     ap.add_argument("--fsw", required=True, type=Path)
     ap.add_argument("--sim", required=True, type=Path)
     ap.add_argument("--scenario", required=True, type=Path)
@@ -28,10 +29,11 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     entries = [ln.strip() for ln in args.config.read_text().splitlines() if ln.strip()]
-    fsw_cmd = [str(args.fsw), "--url", args.url, "--idle-timeout-s", "20"]
+    reply = ["--reply-url", args.reply_url] if args.reply_url else []
+    fsw_cmd = [str(args.fsw), "--url", args.url, *reply, "--idle-timeout-s", "20"]
     for e in entries:
         fsw_cmd += ["--set", e]
-    sim_cmd = [str(args.sim), str(args.scenario), "--link", "lcm", "--url", args.url,
+    sim_cmd = [str(args.sim), str(args.scenario), "--link", "lcm", "--url", args.url, *reply,
                "--log", str(args.out / "run.lcmlog"), "--summary", str(args.out / "sim_summary.json"),
                "--progress", *args.sim_arg]
 

@@ -99,10 +99,13 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
         cmd = [str(sim_exe), str(scenario), "--link", "inproc", "--log", str(out_dir / "run.lcmlog"),
                "--summary", str(out_dir / "sim_summary.json"), "--progress", *extra]
     else:
-        # A private URL: own port, ttl=0, inside a private network namespace (tools/netns-run).
-        url = f"udpm://239.255.76.67:{7800 + os.getpid() % 1000}?ttl=0"
+        # Private URLs: own ports, ttl=0, inside a private network namespace (tools/netns-run). The FSW
+        # answers on a second URL so neither process receives its own multicast echoes (docs/icd.md).
+        port = 7800 + 2 * (os.getpid() % 500)
+        url = f"udpm://239.255.76.67:{port}?ttl=0"
+        reply_url = f"udpm://239.255.76.67:{port + 1}?ttl=0"
         cmd = [str(repo_root() / "tools" / "netns-run"), sys.executable, "-m", "adcs_harness.launch",
-               "--url", url, "--fsw", str(fsw_exe), "--sim", str(sim_exe), "--scenario", str(scenario),
+               "--url", url, "--reply-url", reply_url, "--fsw", str(fsw_exe), "--sim", str(sim_exe), "--scenario", str(scenario),
                "--out", str(out_dir), "--config", str(out_dir / "fsw_config.txt")]
         for a in extra:
             cmd += ["--sim-arg", a]

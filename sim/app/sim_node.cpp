@@ -7,7 +7,8 @@
 // configured number of retries. Every message of a step is written to the event log in the same order for
 // both links, time-stamped with sim time, so an in-process log equals the LCM log byte for byte.
 //
-// usage: adcs_sim_node_<variant> SCENARIO [--link lcm|inproc] [--url URL] [--log FILE] [--summary FILE]
+// usage: adcs_sim_node_<variant> SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]
+//          [--summary FILE]
 //          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config] [--progress]
 // exit:  0 done, 2 usage or scenario error, 3 LCM error, 4 [fsw] table rejected, 5 FSW peer dead,
 //        6 interrupted (SIGINT/SIGTERM); the log and the summary are complete up to the last step run.
@@ -54,6 +55,7 @@ struct Options {
   std::string scenario;
   std::string link = "lcm";
   std::string url = "udpm://239.255.76.67:7667?ttl=0";
+  std::string reply_url;  // FSW answers on this URL when set (see adcs_fsw_node --reply-url)
   std::string log_path;
   std::string summary_path;
   int timeout_ms = 200;
@@ -206,6 +208,7 @@ int parse_args(int argc, char** argv, Options& o) {
     };
     if (a == "--link") o.link = next("--link");
     else if (a == "--url") o.url = next("--url");
+    else if (a == "--reply-url") o.reply_url = next("--reply-url");
     else if (a == "--log") o.log_path = next("--log");
     else if (a == "--summary") o.summary_path = next("--summary");
     else if (a == "--timeout-ms") o.timeout_ms = std::stoi(next("--timeout-ms"));
@@ -235,7 +238,8 @@ int main(int argc, char** argv) {
     sc = adcs::sim::load_scenario(opt.scenario);
   } catch (const std::exception& e) {
     std::cerr << "adcs_sim_node: " << e.what() << "\n"
-              << "usage: adcs_sim_node SCENARIO [--link lcm|inproc] [--url URL] [--log FILE] [--summary FILE]"
+              << "usage: adcs_sim_node SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]"
+                 " [--summary FILE] [--no-truth-bus] [--progress]"
                  " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config]\n";
     return kExitUsage;
   }
@@ -262,13 +266,18 @@ int main(int argc, char** argv) {
   }
   const bool inproc = (opt.link == "inproc");
 
-  lcm_t* lcm = nullptr;
+  lcm_t* lcm = nullptr;     // sensors and run control out
+  lcm_t* lcm_rx = nullptr;  // commands and telemetry in (== lcm without --reply-url)
   Rx rx;
   if (!inproc) {
     lcm = lcm_create(opt.url.c_str());
-    if (!lcm) { std::cerr << "adcs_sim_node: cannot open LCM URL " << opt.url << "\n"; return kExitLcm; }
-    lcm_subscribe(lcm, "ADCS_WHEEL_CMD", on_cmd, &rx);
-    lcm_subscribe(lcm, "ADCS_FSW_TLM", on_tlm, &rx);
+    lcm_rx = opt.reply_url.empty() ? lcm : lcm_create(opt.reply_url.c_str());
+    if (!lcm || !lcm_rx) {
+      std::cerr << "adcs_sim_node: cannot open LCM URL " << (lcm ? opt.reply_url : opt.url) << "\n";
+      return kExitLcm;
+    }
+    lcm_subscribe(lcm_rx, "ADCS_WHEEL_CMD", on_cmd, &rx);
+    lcm_subscribe(lcm_rx, "ADCS_FSW_TLM", on_tlm, &rx);
   }
   Log log(opt.log_path);
   if (!log.ok(opt.log_path)) { std::cerr << "adcs_sim_node: cannot write log " << opt.log_path << "\n"; return kExitUsage; }
@@ -313,7 +322,7 @@ int main(int argc, char** argv) {
         // Wait for both answers; a timeout without them means a re-publish.
         bool timed_out = false;
         while (!(rx.have_cmd && rx.have_tlm) && !timed_out && !g_signalled) {
-          const int r = lcm_handle_timeout(lcm, opt.timeout_ms);
+          const int r = lcm_handle_timeout(lcm_rx, opt.timeout_ms);
           if (r < 0) { rc = kExitLcm; dead = true; break; }
           timed_out = (r == 0);
         }
@@ -361,6 +370,7 @@ int main(int argc, char** argv) {
   const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   if (lcm) {
     publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_STOP, sim.step(), to_utime(sim.time()), run_id);
+    if (lcm_rx != lcm) lcm_destroy(lcm_rx);
     lcm_destroy(lcm);
   }
 

@@ -46,8 +46,9 @@ def fsw_args(build: Path, variant: str, scenario: Path) -> list[str]:
 class Fsw:
     """An FSW node process on a URL; stopped (and reaped) by the fixture."""
 
-    def __init__(self, build: Path, variant: str, url: str, scenario: Path) -> None:
+    def __init__(self, build: Path, variant: str, url: str, scenario: Path, extra: list[str] | None = None) -> None:
         self.proc = subprocess.Popen([str(exe(build, "fsw", variant)), "--url", url, "--idle-timeout-s", "10",
+                                      *(extra or []),
                                       *fsw_args(build, variant, scenario)],
                                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         time.sleep(0.1)

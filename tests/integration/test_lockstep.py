@@ -27,15 +27,19 @@ def run_sim(build: Path, variant: str, scenario: Path, out: Path, link: str, url
     return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
 
 
-@pytest.mark.parametrize("variant", ["f64", "f32"])
+@pytest.mark.parametrize("variant,split", [("f64", False), ("f32", False), ("f64", True)])
 def test_lcm_run_equals_inproc_bit_for_bit(build: Path, url: str, tmp_path: Path, fsw_factory: list[Fsw],
-                                            variant: str) -> None:
-    """REQ LINK-01: same scenario, seed and variant give byte-identical logs over LCM and in-process."""
+                                            variant: str, split: bool) -> None:
+    """REQ LINK-01: same scenario, seed and variant give byte-identical logs over LCM (one URL, or a split
+    reply URL) and in-process."""
     scenario = DATA / "short_pd_ekf.toml"
     (tmp_path / "lcm").mkdir()
     (tmp_path / "inproc").mkdir()
-    fsw_factory.append(Fsw(build, variant, url, scenario))
-    r = run_sim(build, variant, scenario, tmp_path / "lcm", "lcm", url)
+    port = int(url.rsplit(":", 1)[1].split("?")[0])
+    reply = f"udpm://239.255.76.67:{port + 10000}?ttl=0" if split else ""  # distinct private port
+    fsw_factory.append(Fsw(build, variant, url, scenario, ["--reply-url", reply] if split else []))
+    r = run_sim(build, variant, scenario, tmp_path / "lcm", "lcm", url,
+                ["--reply-url", reply] if split else [])
     assert r.returncode == 0, r.stderr
     r = run_sim(build, variant, scenario, tmp_path / "inproc", "inproc")
     assert r.returncode == 0, r.stderr
