@@ -29,4 +29,15 @@ void adcs_cfg_uys1_fill(adcs_fsw_params_t *p)
     p->w_meas_max_rad_s = adcs_r(0.5);     /* assumed: ~29 deg/s, beyond any UYS-1 manoeuvre */
     p->h_meas_max_Nms = adcs_r(36.0e-3);   /* assumed: 1.2 x the 30 mNms wheel limit */
     p->st_outage_us = (int64_t)2000000;    /* assumed: 2 s = 4 missed samples at 2 Hz */
+    adcs_ctrl_robust_params_default_pd(&p->robust_pd, dt_s);   /* gains [001 4.3] */
+    adcs_ctrl_robust_params_default_pid(&p->robust_pid, dt_s); /* gains [001 4.4] */
+    adcs_ctrl_ua_params_default(&p->ua, j_diag, dt_s);         /* [001 4.4]: CNBQ, a = 0.04, k = 0.4, g = 1.2 */
+    p->ua_axis = 2;                        /* [001 3.3.3]: the thesis fails the z (third) wheel */
+    adcs_fdir_params_default(&p->fdir, dt_s); /* assumed: 1 mNm, 0.1 s filter, 0.5 s persistence */
+    p->rd_enter_rad_s = adcs_r(0.1);       /* assumed: 5.7 deg/s, a third of the 30 mNms / J1 = 0.2 rad/s */
+    p->rd_exit_rad_s = adcs_r(0.02);       /* assumed: 1.1 deg/s, hysteresis factor 5 */
+    p->rd_dwell_us = (int64_t)5000000;     /* assumed: 5 s below rd_exit before pointing */
+    p->rd_gain = adcs_r(0.5);              /* assumed: 2 s time constant when unsaturated */
+    p->st_fallback_us = (int64_t)30000000; /* assumed: 30 s of outage before giving up pointing */
+    p->mode_min_dwell_us = (int64_t)5000000; /* assumed: 5 s minimum in the outage fallback */
 }

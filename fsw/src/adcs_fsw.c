@@ -54,6 +54,49 @@ static void derive(const adcs_fsw_params_t *p, adcs_ekf_params_t *ekf, adcs_whee
     for (int i = 0; i < 3; ++i) { pd->J_B[i] = p->J_B[i][i]; }
 }
 
+/* Derived controller / FDIR entries: period, torque limit and inertia come from the FSW table. */
+static void derive_ctrl(adcs_fsw_params_t *p)
+{
+    p->robust_pd.dt_s = p->dt_s;
+    p->robust_pd.u_max_Nm = p->wheels.torque_max_Nm;
+    p->robust_pid.dt_s = p->dt_s;
+    p->robust_pid.u_max_Nm = p->wheels.torque_max_Nm;
+    p->ua.dt_s = p->dt_s;
+    p->ua.u_max_Nm = p->wheels.torque_max_Nm;
+    for (int i = 0; i < 3; ++i) { p->ua.J_B[i] = p->J_B[i][i]; }
+    p->fdir.dt_s = p->dt_s;
+}
+
+static int valid_controller(int32_t c)
+{
+    return (c == (int32_t)ADCS_CTRL_PD_EMPIRICAL) || (c == (int32_t)ADCS_CTRL_ROBUST_PD) ||
+           (c == (int32_t)ADCS_CTRL_ROBUST_PID) || (c == (int32_t)ADCS_CTRL_UNDERACTUATED);
+}
+
+static adcs_status_t validate_modes(const adcs_fsw_params_t *p)
+{
+    adcs_fsw_params_t d = *p;
+    derive_ctrl(&d);
+    if ((adcs_ctrl_robust_params_validate(&d.robust_pd) != ADCS_OK) || (d.robust_pd.integral != 0) ||
+        (adcs_ctrl_robust_params_validate(&d.robust_pid) != ADCS_OK) || (d.robust_pid.integral != 1) ||
+        (adcs_ctrl_ua_params_validate(&d.ua) != ADCS_OK) || (adcs_fdir_params_validate(&d.fdir) != ADCS_OK)) {
+        return ADCS_E_PARAM;
+    }
+    if ((p->ua_axis < 0) || (p->ua_axis > 2)) {
+        return ADCS_E_PARAM;
+    }
+    if (!fsw_in_range(p->rd_exit_rad_s, 1.0e-6, 10.0) || !fsw_in_range(p->rd_enter_rad_s, 1.0e-6, 10.0) ||
+        !(p->rd_enter_rad_s > p->rd_exit_rad_s) || !fsw_in_range(p->rd_gain, 1.0e-6, 100.0)) {
+        return ADCS_E_PARAM;
+    }
+    if ((p->rd_dwell_us < 0) || (p->rd_dwell_us > (int64_t)1000000000) || (p->st_fallback_us < p->st_outage_us) ||
+        (p->st_fallback_us > (int64_t)100000000000) || (p->mode_min_dwell_us < 0) ||
+        (p->mode_min_dwell_us > (int64_t)1000000000)) {
+        return ADCS_E_PARAM;
+    }
+    return ADCS_OK;
+}
+
 static adcs_status_t validate_inertia(const adcs_fsw_params_t *p)
 {
     adcs_mat3_t j;
@@ -87,7 +130,7 @@ adcs_status_t adcs_fsw_params_validate(const adcs_fsw_params_t *p)
         (p->estimator != (int32_t)ADCS_EST_EKF_AS_PUBLISHED)) {
         return ADCS_E_PARAM;
     }
-    if (p->controller != (int32_t)ADCS_CTRL_PD_EMPIRICAL) {
+    if ((valid_controller(p->controller) == 0) || (validate_modes(p) != ADCS_OK)) {
         return ADCS_E_PARAM;
     }
     derive(p, &ekf, &wh, &pd);
@@ -122,6 +165,58 @@ adcs_status_t adcs_fsw_params_validate(const adcs_fsw_params_t *p)
     return ADCS_OK;
 }
 
+/*
+ * Axis the usable wheels (configured enabled and not failed) cannot torque: -1 when they span 3-D,
+ * 0..2 when they span a plane whose normal is within 8 deg of that body axis (|n_f| >= 0.99), -2 otherwise
+ * (fewer than two independent axes, or a plane the underactuated law of [001 3.3.3] does not cover).
+ */
+static int32_t fsw_unactuated_axis(const adcs_wheels_params_t *wp, const int32_t failed[ADCS_WHEELS_MAX])
+{
+    adcs_mat3_t g;
+    int32_t use[ADCS_WHEELS_MAX];
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        use[j] = ((j < wp->n_wheels) && (wp->enabled[j] != 0) && (failed[j] == 0)) ? (int32_t)1 : (int32_t)0;
+    }
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) {
+            adcs_real_t acc = adcs_r(0.0);
+            for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+                if (use[j] != 0) {
+                    acc = adcs_mac(wp->axis_B[j].v[r], wp->axis_B[j].v[c], acc);
+                }
+            }
+            g.m[r][c] = acc;
+        }
+    }
+    if (adcs_m3_is_spd(&g, adcs_r(1.0e-6), adcs_r(1.0e-6)) != 0) {
+        return -1;
+    }
+    adcs_vec3_t best = adcs_v3_zero();
+    adcs_real_t best_n = adcs_r(0.0);
+    for (int a = 0; a < ADCS_WHEELS_MAX; ++a) {
+        for (int b = a + 1; b < ADCS_WHEELS_MAX; ++b) {
+            if ((use[a] != 0) && (use[b] != 0)) {
+                const adcs_vec3_t c = adcs_v3_cross(wp->axis_B[a], wp->axis_B[b]);
+                const adcs_real_t n = adcs_v3_norm(c);
+                if (n > best_n) {
+                    best_n = n;
+                    best = c;
+                }
+            }
+        }
+    }
+    if (!(best_n > adcs_r(0.1))) {
+        return -2;
+    }
+    int32_t f = 0;
+    for (int i = 1; i < 3; ++i) {
+        if (adcs_abs(best.v[i]) > adcs_abs(best.v[f])) {
+            f = (int32_t)i;
+        }
+    }
+    return (adcs_abs(best.v[f]) >= adcs_mul(adcs_r(0.99), best_n)) ? f : -2;
+}
+
 adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *params)
 {
     if (state == NULL) {
@@ -137,6 +232,7 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
     }
     state->params = *params;
     derive(params, &state->params.ekf, &state->params.wheels, &state->pd);
+    derive_ctrl(&state->params);
     state->mode = (int32_t)ADCS_MODE_STANDBY;
     state->step = 0;
     state->last_utime_us = 0;
@@ -151,6 +247,24 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
     adcs_ekf_init(&state->ekf);
     adcs_wheels_init(&state->wheels);
     for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { state->input_reject_count[i] = 0; }
+    adcs_ctrl_robust_init(&state->robust);
+    adcs_ctrl_ua_init(&state->ua);
+    adcs_fdir_init(&state->fdir);
+    state->active_ctrl = (int32_t)ADCS_CTRL_NONE;
+    state->mode_reason = (int32_t)ADCS_REASON_INIT;
+    state->mode_since_us = 0;
+    state->mode_transitions = 0;
+    state->rd_sat_count = 0;
+    state->rd_low = 0;
+    state->rd_low_since_us = 0;
+    state->w_dr = adcs_v3_zero();
+    state->u_prev_B = adcs_v3_zero();
+    adcs_mat3_t j;
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) { j.m[r][c] = params->J_B[r][c]; }
+    }
+    (void)adcs_m3_spd_inverse(&j, adcs_r(ADCS_FSW_J_MIN_PIVOT), &state->J_inv); /* SPD checked above */
+    state->ua_axis = fsw_unactuated_axis(&state->params.wheels, state->fdir.failed);
     state->initialized = 1;
     return ADCS_OK;
 }
@@ -209,9 +323,11 @@ static int32_t check_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, 
     return 1;
 }
 
-static void check_tach(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, int32_t *faults)
+static void check_tach(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, int32_t *faults,
+                       int32_t valid[ADCS_WHEELS_MAX])
 {
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        valid[j] = 0;
         if (j >= s->params.wheels.n_wheels) {
             continue;
         }
@@ -224,6 +340,7 @@ static void check_tach(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, int32_t *fa
             reject(s, ADCS_REJECT_RANGE, ADCS_FAULT_TACH_INVALID, faults);
         } else {
             s->h_Nms[j] = h;
+            valid[j] = 1;
         }
     }
 }
@@ -256,6 +373,13 @@ static void out_clear(adcs_fsw_out_t *out)
     out->innov_reject_count = 0;
     out->est_reinit_count = 0;
     for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { out->input_reject_count[i] = 0; }
+    out->mode_reason = (int32_t)ADCS_REASON_INIT;
+    out->mode_since_utime_us = 0;
+    out->mode_transition_count = 0;
+    out->ctrl_sat_count = 0;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { out->wheel_failed[j] = 0; }
+    out->ua_axis = -1;
+    out->ua_kD = adcs_r(0.0);
 }
 
 static void out_counters(const adcs_fsw_state_t *s, adcs_fsw_out_t *out)
@@ -268,6 +392,13 @@ static void out_counters(const adcs_fsw_state_t *s, adcs_fsw_out_t *out)
     out->innov_reject_count = s->ekf.reject_count;
     out->est_reinit_count = s->ekf.reinit_count;
     for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { out->input_reject_count[i] = s->input_reject_count[i]; }
+    out->mode_reason = s->mode_reason;
+    out->mode_since_utime_us = s->mode_since_us;
+    out->mode_transition_count = s->mode_transitions;
+    int64_t sat = (int64_t)s->robust.sat_count + (int64_t)s->ua.sat_count + (int64_t)s->rd_sat_count;
+    out->ctrl_sat_count = (sat > (int64_t)INT32_MAX) ? INT32_MAX : (int32_t)sat;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { out->wheel_failed[j] = s->fdir.failed[j]; }
+    out->ua_axis = (s->mode == (int32_t)ADCS_MODE_UNDERACTUATED) ? s->ua_axis : -1;
 }
 
 /* Estimation. Returns 1 when the estimate is initialised. */
@@ -294,7 +425,180 @@ static int32_t estimate(adcs_fsw_state_t *s, int32_t meas_new, adcs_fsw_out_t *o
     return s->ekf.initialized;
 }
 
-/* Control and wheel limits (POINTING only; STANDBY leaves the zero commands of out_clear). */
+/* Log a transition (mode change, or forced: an event inside a mode such as a wheel lost with 3-D
+ * actuation left). Resets the rate-damping dwell timer. */
+static void set_mode(adcs_fsw_state_t *s, int32_t mode, adcs_reason_t why, int64_t t_us, int force)
+{
+    if ((mode == s->mode) && (force == 0)) {
+        return;
+    }
+    s->mode = mode;
+    s->mode_reason = (int32_t)why;
+    s->mode_since_us = t_us;
+    fsw_count_inc(&s->mode_transitions);
+    s->rd_low = 0;
+    s->rd_low_since_us = t_us;
+}
+
+/* Mode the actuation allows: POINTING (3-D), UNDERACTUATED (one body axis lost), RATE_DAMPING (else). */
+static int32_t base_mode(const adcs_fsw_state_t *s)
+{
+    int32_t m;
+    if (s->ua_axis == -1) {
+        m = (int32_t)ADCS_MODE_POINTING;
+    } else if (s->ua_axis >= 0) {
+        m = (int32_t)ADCS_MODE_UNDERACTUATED;
+    } else {
+        m = (int32_t)ADCS_MODE_RATE_DAMPING;
+    }
+    return m;
+}
+
+/* |w| over the axes the wheels can still torque [rad/s]. */
+static adcs_real_t rate_metric(const adcs_fsw_state_t *s, adcs_vec3_t w)
+{
+    adcs_real_t acc = adcs_r(0.0);
+    for (int i = 0; i < 3; ++i) {
+        if ((int32_t)i != s->ua_axis) {
+            acc = adcs_mac(w.v[i], w.v[i], acc);
+        }
+    }
+    return adcs_sqrt(acc);
+}
+
+/* The mode manager (docs/controllers.md, "Mode transitions"). */
+static void mode_update(adcs_fsw_state_t *s, int64_t t, int32_t est_ok, int32_t newly_failed, adcs_vec3_t w)
+{
+    const adcs_fsw_params_t *p = &s->params;
+    const int32_t outage_long =
+        ((s->have_accepted != 0) && ((t - s->last_accepted_sample_us) > p->st_fallback_us)) ? (int32_t)1 : (int32_t)0;
+    const adcs_real_t r = rate_metric(s, w);
+    const int32_t base = base_mode(s);
+    if (est_ok == 0) {
+        if (s->mode != (int32_t)ADCS_MODE_STANDBY) {
+            set_mode(s, (int32_t)ADCS_MODE_STANDBY, ADCS_REASON_EST_LOST, t, 0);
+        }
+        return;
+    }
+    if (s->mode == (int32_t)ADCS_MODE_STANDBY) {
+        if (r > p->rd_enter_rad_s) {
+            set_mode(s, (int32_t)ADCS_MODE_RATE_DAMPING, ADCS_REASON_RATE_HIGH, t, 1);
+        } else {
+            set_mode(s, base, (base == (int32_t)ADCS_MODE_POINTING) ? ADCS_REASON_EST_READY
+                                                                     : ADCS_REASON_WHEEL_FAILED, t, 1);
+        }
+    } else if (s->mode != (int32_t)ADCS_MODE_RATE_DAMPING) {
+        if (newly_failed > 0) {
+            set_mode(s, base, ADCS_REASON_WHEEL_FAILED, t, 1);
+        } else if (outage_long != 0) {
+            set_mode(s, (int32_t)ADCS_MODE_RATE_DAMPING, ADCS_REASON_ST_OUTAGE, t, 1);
+        } else if (r > p->rd_enter_rad_s) {
+            set_mode(s, (int32_t)ADCS_MODE_RATE_DAMPING, ADCS_REASON_RATE_HIGH, t, 1);
+        } else {
+            /* stay */
+        }
+    } else if (outage_long != 0) {
+        if (s->mode_reason != (int32_t)ADCS_REASON_ST_OUTAGE) {
+            set_mode(s, (int32_t)ADCS_MODE_RATE_DAMPING, ADCS_REASON_ST_OUTAGE, t, 1);
+        }
+    } else if (s->mode_reason == (int32_t)ADCS_REASON_ST_OUTAGE) {
+        if ((t - s->mode_since_us) >= p->mode_min_dwell_us) {
+            set_mode(s, base, ADCS_REASON_ST_RECOVERED, t, 1);
+        }
+    } else {
+        if (newly_failed > 0) {
+            set_mode(s, (int32_t)ADCS_MODE_RATE_DAMPING, ADCS_REASON_WHEEL_FAILED, t, 1);
+        }
+        if (!(r < p->rd_exit_rad_s)) {
+            s->rd_low = 0;
+        } else if (s->rd_low == 0) {
+            s->rd_low = 1;
+            s->rd_low_since_us = t;
+        } else if (((t - s->rd_low_since_us) >= p->rd_dwell_us) && (base != (int32_t)ADCS_MODE_RATE_DAMPING)) {
+            set_mode(s, base, ADCS_REASON_RATE_LOW, t, 1);
+        } else {
+            /* keep damping */
+        }
+    }
+}
+
+/* Rate damping u = -rd_gain J w, clamped per axis, zero on an axis without torque. */
+static adcs_vec3_t rate_damping(adcs_fsw_state_t *s, adcs_vec3_t w)
+{
+    adcs_mat3_t j;
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) { j.m[r][c] = s->params.J_B[r][c]; }
+    }
+    const adcs_vec3_t h = adcs_m3_mul_v3(&j, w);
+    const adcs_torque_t umax = s->params.wheels.torque_max_Nm;
+    adcs_vec3_t u;
+    int32_t sat = 0;
+    for (int i = 0; i < 3; ++i) {
+        const adcs_torque_t ui = adcs_neg(adcs_mul(s->params.rd_gain, h.v[i]));
+        u.v[i] = adcs_clamp(ui, adcs_neg(umax), umax);
+        if (u.v[i] != ui) {
+            sat = 1;
+        }
+        if ((int32_t)i == s->ua_axis) {
+            u.v[i] = adcs_r(0.0);
+        }
+    }
+    if (sat != 0) {
+        fsw_count_inc(&s->rd_sat_count);
+    }
+    return u;
+}
+
+/* The control law of the current mode; resets a law's memory when it is (re)selected. */
+static adcs_vec3_t run_law(adcs_fsw_state_t *s, const adcs_ctrl_pd_in_t *cin, const adcs_ctrl_pd_out_t *pd,
+                           adcs_fsw_out_t *out)
+{
+    int32_t law;
+    int32_t axis = s->ua_axis;
+    if (s->mode == (int32_t)ADCS_MODE_POINTING) {
+        law = s->params.controller;
+        axis = s->params.ua_axis;
+    } else if (s->mode == (int32_t)ADCS_MODE_UNDERACTUATED) {
+        law = (int32_t)ADCS_CTRL_UNDERACTUATED;
+    } else if (s->mode == (int32_t)ADCS_MODE_RATE_DAMPING) {
+        law = (int32_t)ADCS_CTRL_RATE_DAMPING;
+    } else {
+        law = (int32_t)ADCS_CTRL_NONE;
+    }
+    if (law != s->active_ctrl) {
+        adcs_ctrl_robust_reset(&s->robust);
+        adcs_ctrl_ua_reset(&s->ua);
+        s->active_ctrl = law;
+    }
+    adcs_vec3_t u;
+    if (law == (int32_t)ADCS_CTRL_PD_EMPIRICAL) {
+        u = pd->torque_B;
+    } else if ((law == (int32_t)ADCS_CTRL_ROBUST_PD) || (law == (int32_t)ADCS_CTRL_ROBUST_PID)) {
+        adcs_ctrl_robust_out_t ro;
+        const adcs_ctrl_robust_params_t *rp =
+            (law == (int32_t)ADCS_CTRL_ROBUST_PD) ? &s->params.robust_pd : &s->params.robust_pid;
+        (void)adcs_ctrl_robust_step(rp, &s->robust, cin, &ro);
+        u = ro.torque_B;
+    } else if (law == (int32_t)ADCS_CTRL_UNDERACTUATED) {
+        adcs_ctrl_ua_in_t ui;
+        adcs_ctrl_ua_out_t uo;
+        ui.q_BN_est = cin->q_BN_est;
+        ui.w_BN_B_est = cin->w_BN_B_est;
+        ui.q_BN_ref = cin->q_BN_ref;
+        ui.w_BN_B_ref = cin->w_BN_B_ref;
+        ui.failed_axis = (axis >= 0) ? axis : 2;
+        (void)adcs_ctrl_ua_step(&s->params.ua, &s->ua, &ui, &uo);
+        u = uo.torque_B;
+        out->ua_kD = uo.kD;
+    } else if (law == (int32_t)ADCS_CTRL_RATE_DAMPING) {
+        u = rate_damping(s, cin->w_BN_B_est);
+    } else {
+        u = adcs_v3_zero();
+    }
+    return u;
+}
+
+/* Control and wheel limits (STANDBY leaves the zero commands of out_clear). */
 static void control(adcs_fsw_state_t *s, adcs_fsw_out_t *out, int32_t *faults)
 {
     adcs_ctrl_pd_in_t cin;
@@ -307,22 +611,25 @@ static void control(adcs_fsw_state_t *s, adcs_fsw_out_t *out, int32_t *faults)
     out->q_err = cout.q_err;
     out->err_B_deg = adcs_v3_scale(cout.err_B, adcs_r(ADCS_FSW_RAD2DEG));
     out->err_angle_deg = adcs_mul(cout.err_angle, adcs_r(ADCS_FSW_RAD2DEG));
-    if (s->mode != (int32_t)ADCS_MODE_POINTING) {
+    const adcs_vec3_t u = run_law(s, &cin, &cout, out);
+    out->controller = s->active_ctrl;
+    if (s->mode == (int32_t)ADCS_MODE_STANDBY) {
         return;
     }
-    out->torque_body_Nm = cout.torque_B;
+    out->torque_body_Nm = u;
     adcs_wheels_in_t win;
     adcs_wheels_out_t wout;
-    win.torque_B = cout.torque_B;
+    win.torque_B = u;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         win.h_Nms[j] = s->h_Nms[j];
-        win.enabled[j] = 1;
+        win.enabled[j] = (s->fdir.failed[j] == 0) ? (int32_t)1 : (int32_t)0; /* never command a failed wheel */
     }
     (void)adcs_wheels_step(&s->params.wheels, &s->wheels, &win, &wout);
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         out->torque_wheel_Nm[j] = wout.torque_Nm[j];
         out->wheel_enabled[j] = wout.enabled[j];
     }
+    s->u_prev_B = wout.torque_B_achieved;
     if (wout.clipped > 0) {
         *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_TORQUE_SAT);
     }
@@ -368,29 +675,62 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     state->last_utime_us = in->utime_us;
 
     const int32_t meas_new = check_star_tracker(state, in, &faults);
-    check_tach(state, in, &faults);
+    int32_t tach_ok[ADCS_WHEELS_MAX];
+    check_tach(state, in, &faults, tach_ok);
     if ((state->have_accepted != 0) &&
         ((in->utime_us - state->last_accepted_sample_us) > state->params.st_outage_us)) {
         faults = (int32_t)(faults | (int32_t)ADCS_FAULT_ST_OUTAGE);
     }
+    /* FDIR: residual of the command held over the last period against the measured momentum rate */
+    adcs_fdir_in_t fin;
+    adcs_fdir_out_t fout;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        fin.h_Nms[j] = state->h_Nms[j];
+        fin.h_valid[j] = tach_ok[j];
+    }
+    (void)adcs_fdir_step(&state->params.fdir, &state->fdir, state->params.wheels.n_wheels, &fin, &fout);
+    if (fout.newly_failed > 0) {
+        state->ua_axis = fsw_unactuated_axis(&state->params.wheels, state->fdir.failed);
+    }
+    /* Rate dead-reckoned from the last accepted sample with the torques the wheels were told to give */
+    if (meas_new != 0) {
+        state->w_dr = state->w_BN_B_meas;
+    } else {
+        state->w_dr = adcs_v3_add(state->w_dr, adcs_v3_scale(adcs_m3_mul_v3(&state->J_inv, state->u_prev_B),
+                                                             state->params.dt_s));
+    }
+    state->u_prev_B = adcs_v3_zero();
 
     out->w_BN_B_est = state->w_BN_B_meas;
     out->est_initialized = estimate(state, meas_new, out, &faults);
-    state->mode = (out->est_initialized != 0) ? (int32_t)ADCS_MODE_POINTING : (int32_t)ADCS_MODE_STANDBY;
+    mode_update(state, in->utime_us, out->est_initialized, fout.newly_failed, state->w_BN_B_meas);
+    if ((state->mode == (int32_t)ADCS_MODE_RATE_DAMPING) &&
+        (state->mode_reason == (int32_t)ADCS_REASON_ST_OUTAGE)) {
+        out->w_BN_B_est = state->w_dr; /* fallback: the last good rate, propagated with our own torques */
+    }
     control(state, out, &faults);
 
     if (out_finite(out) == 0) {
         /* Last line of defence: never emit NaN/Inf. */
         adcs_ekf_reset(&state->ekf);
-        state->mode = (int32_t)ADCS_MODE_STANDBY;
+        set_mode(state, (int32_t)ADCS_MODE_STANDBY, ADCS_REASON_NUMERIC, in->utime_us, 0);
+        state->u_prev_B = adcs_v3_zero();
+        state->w_dr = adcs_v3_zero();
         const int64_t utime = out->utime_us;
         out_clear(out);
         out->utime_us = utime;
         out->step = state->step;
         faults = (int32_t)(faults | (int32_t)ADCS_FAULT_EST_DIVERGED);
     }
+    adcs_fdir_command(&state->fdir, out->torque_wheel_Nm);
     out->mode = state->mode;
     out_counters(state, out);
+    out->controller = state->active_ctrl;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        if (state->fdir.failed[j] != 0) {
+            faults = (int32_t)(faults | (int32_t)ADCS_FAULT_WHEEL_FAILED);
+        }
+    }
     out->fault_flags = faults;
     if (state->step < INT64_MAX) {
         state->step = state->step + 1;

@@ -83,7 +83,7 @@ static void test_param_failures_one_by_one(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-01");
-    enum { N_CASES = 26 };
+    enum { N_CASES = 36 };
     for (int c = 0; c < N_CASES; ++c) {
         adcs_fsw_params_t p = uys1();
         switch (c) {
@@ -94,7 +94,7 @@ static void test_param_failures_one_by_one(void **state)
         case 4: p.J_B[0][2] = adcs_r(0.01); break;                           /* not symmetric */
         case 5: p.J_B[2][2] = adcs_r(INFINITY); break;
         case 6: p.estimator = 7; break;
-        case 7: p.controller = ADCS_CTRL_ROBUST_PD; break;                   /* not implemented yet */
+        case 7: p.controller = ADCS_CTRL_RATE_DAMPING; break;                /* a mode law, not selectable */
         case 8: p.kp = adcs_r(-1.0); break;
         case 9: p.kd = adcs_r(NAN); break;
         case 10: p.q_BN_ref.q[3] = adcs_r(0.9); break;                       /* not unit */
@@ -112,7 +112,17 @@ static void test_param_failures_one_by_one(void **state)
         case 22: p.q_unit_tol = adcs_r(0.5); break;
         case 23: p.w_meas_max_rad_s = adcs_r(0.0); break;
         case 24: p.h_meas_max_Nms = adcs_r(10e-3); break;                    /* below h_max */
-        default: p.st_outage_us = 0; break;
+        case 25: p.st_outage_us = 0; break;
+        case 26: p.robust_pd.Kp1[0][1] = adcs_r(5.0e6); p.robust_pd.Kp1[1][0] = adcs_r(5.0e6); break; /* indefinite */
+        case 27: p.robust_pid.ki = adcs_r(0.0); break;                       /* (3.21) k_i > 0 */
+        case 28: p.robust_pd.b2 = adcs_r(0.0); break;
+        case 29: p.ua.law = 3; break;
+        case 30: p.ua.g = adcs_r(NAN); break;
+        case 31: p.ua_axis = 3; break;
+        case 32: p.rd_exit_rad_s = p.rd_enter_rad_s; break;                  /* no hysteresis */
+        case 33: p.fdir.n_persist = 0; break;
+        case 34: p.st_fallback_us = p.st_outage_us - 1; break;
+        default: p.robust_pid.integral = 0; break;                           /* PID table must integrate */
         }
         adcs_fsw_state_t s;
         adcs_fsw_out_t o;

@@ -13,7 +13,10 @@
 #include <stdint.h>
 
 #include "adcs/adcs_ctrl_pd.h"
+#include "adcs/adcs_ctrl_robust.h"
+#include "adcs/adcs_ctrl_ua.h"
 #include "adcs/adcs_ekf.h"
+#include "adcs/adcs_fdir.h"
 #include "adcs/adcs_quat.h"
 #include "adcs/adcs_status.h"
 #include "adcs/adcs_wheels.h"
@@ -32,8 +35,22 @@ typedef enum {
     ADCS_CTRL_PD_EMPIRICAL = 1,
     ADCS_CTRL_ROBUST_PD = 2,
     ADCS_CTRL_ROBUST_PID = 3,
-    ADCS_CTRL_UNDERACTUATED = 4
+    ADCS_CTRL_UNDERACTUATED = 4,
+    ADCS_CTRL_RATE_DAMPING = 5
 } adcs_ctrl_id_t;
+
+/* fsw_telemetry_t REASON_*: why the FSW is in its current mode (set at each transition) */
+typedef enum {
+    ADCS_REASON_INIT = 0,         /**< initial STANDBY */
+    ADCS_REASON_EST_READY = 1,    /**< estimator initialised */
+    ADCS_REASON_EST_LOST = 2,     /**< estimator not initialised any more (reset) */
+    ADCS_REASON_RATE_HIGH = 3,    /**< rate above rd_enter */
+    ADCS_REASON_RATE_LOW = 4,     /**< rate below rd_exit for rd_dwell */
+    ADCS_REASON_WHEEL_FAILED = 5, /**< a wheel was declared failed (FDIR or configuration) */
+    ADCS_REASON_ST_OUTAGE = 6,    /**< no accepted star-tracker sample for st_fallback */
+    ADCS_REASON_ST_RECOVERED = 7, /**< samples accepted again after an outage fallback */
+    ADCS_REASON_NUMERIC = 8       /**< non-finite output caught, estimator reset */
+} adcs_reason_t;
 
 /* fsw_telemetry_t EST_* */
 typedef enum {
@@ -75,7 +92,8 @@ typedef struct {
     adcs_real_t dt_s;               /**< [s] FSW period, (0, 1] */
     adcs_real_t J_B[3][3];          /**< [kg m^2] inertia in body axes, symmetric positive definite */
     int32_t estimator;              /**< [-] adcs_est_id_t: RAW, EKF or EKF_AS_PUBLISHED */
-    int32_t controller;             /**< [-] adcs_ctrl_id_t: PD_EMPIRICAL */
+    int32_t controller;             /**< [-] adcs_ctrl_id_t used in POINTING: PD_EMPIRICAL, ROBUST_PD,
+                                         ROBUST_PID or UNDERACTUATED (then about ua_axis) */
     adcs_real_t kp;                 /**< [1/s^2] PD proportional gain per unit inertia */
     adcs_real_t kd;                 /**< [1/s] PD derivative gain per unit inertia */
     adcs_quat_t q_BN_ref;           /**< [-] reference attitude, unit */
@@ -86,6 +104,18 @@ typedef struct {
     adcs_rate_t w_meas_max_rad_s;   /**< [rad/s] plausibility limit per measured rate component */
     adcs_torque_t h_meas_max_Nms;   /**< [N m s] plausibility limit of a tach momentum (>= h_max) */
     int64_t st_outage_us;           /**< [us] no accepted sample for longer than this = FAULT_ST_OUTAGE */
+    adcs_ctrl_robust_params_t robust_pd;  /**< PD-type gains [001 4.3] (u_max, dt set by init) */
+    adcs_ctrl_robust_params_t robust_pid; /**< PID-type gains [001 4.4] (u_max, dt set by init) */
+    adcs_ctrl_ua_params_t ua;       /**< underactuated law [001 4.4] (J, u_max, dt set by init) */
+    int32_t ua_axis;                /**< [-] axis without torque when controller = UNDERACTUATED is selected
+                                         with every wheel healthy, 0..2 */
+    adcs_fdir_params_t fdir;        /**< wheel failure detection (dt set by init) */
+    adcs_rate_t rd_enter_rad_s;     /**< [rad/s] enter RATE_DAMPING when |w| (actuated axes) exceeds this */
+    adcs_rate_t rd_exit_rad_s;      /**< [rad/s] leave RATE_DAMPING once |w| stays below this ... */
+    int64_t rd_dwell_us;            /**< [us] ... for this long (hysteresis + dwell) */
+    adcs_real_t rd_gain;            /**< [1/s] rate damping u = -rd_gain J w, clamped to the wheel limit */
+    int64_t st_fallback_us;         /**< [us] outage longer than this: RATE_DAMPING on the dead-reckoned rate */
+    int64_t mode_min_dwell_us;      /**< [us] minimum time in RATE_DAMPING(ST_OUTAGE) before recovery */
 } adcs_fsw_params_t;
 
 /** Inputs of one step (converted to adcs_real_t by the app at the boundary). */
@@ -124,6 +154,13 @@ typedef struct {
     int32_t innov_reject_count;                  /**< [-] cumulative */
     int32_t est_reinit_count;                    /**< [-] cumulative estimator re-initialisations */
     int32_t input_reject_count[ADCS_REJECT_SLOTS]; /**< [-] cumulative, per adcs_reject_t */
+    int32_t mode_reason;                         /**< [-] adcs_reason_t of the last transition */
+    int64_t mode_since_utime_us;                 /**< [us] step time of the last transition */
+    int32_t mode_transition_count;               /**< [-] transitions since init, cumulative */
+    int32_t ctrl_sat_count;                      /**< [-] steps the control law clamped its torque, cumulative */
+    int32_t wheel_failed[ADCS_WHEELS_MAX];       /**< [-] 1 = declared failed (never commanded) */
+    int32_t ua_axis;                             /**< [-] axis without torque in UNDERACTUATED, -1 otherwise */
+    adcs_real_t ua_kD;                           /**< [-] k_D of the underactuated law this step */
 } adcs_fsw_out_t;
 
 /** Everything the FSW keeps between steps (statically allocated by the caller). */
@@ -145,6 +182,21 @@ typedef struct {
     adcs_ekf_state_t ekf;               /**< EKF state */
     adcs_wheels_state_t wheels;         /**< wheel limit counters */
     int32_t input_reject_count[ADCS_REJECT_SLOTS]; /**< [-] cumulative, per adcs_reject_t */
+    adcs_ctrl_robust_state_t robust;    /**< robust PD/PID integrator and counters */
+    adcs_ctrl_ua_state_t ua;            /**< underactuated law memory and counters */
+    adcs_fdir_state_t fdir;             /**< wheel failure detection */
+    int32_t active_ctrl;                /**< [-] adcs_ctrl_id_t that ran at the last step */
+    int32_t mode_reason;                /**< [-] adcs_reason_t of the last transition */
+    int64_t mode_since_us;              /**< [us] time of the last transition */
+    int32_t mode_transitions;           /**< [-] transitions since init */
+    int32_t rd_sat_count;               /**< [-] rate-damping steps with the torque clamped */
+    int32_t rd_low;                     /**< [-] 1 while |w| < rd_exit in RATE_DAMPING */
+    int64_t rd_low_since_us;            /**< [us] start of the current |w| < rd_exit stretch */
+    int32_t ua_axis;                    /**< [-] axis the remaining wheels cannot torque, -1 = full, -2 = none
+                                             usable (fewer than 2 independent or skewed wheels) */
+    adcs_vec3_t w_dr;                   /**< [rad/s] rate dead-reckoned from the last sample and the torques */
+    adcs_vec3_t u_prev_B;               /**< [N m] body torque achieved by the last command */
+    adcs_mat3_t J_inv;                  /**< [1/(kg m^2)] inverse inertia (derived at init) */
 } adcs_fsw_state_t;
 
 /**
