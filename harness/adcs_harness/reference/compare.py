@@ -33,9 +33,11 @@ angles: 2 * 57.3 * tol_q deg.
 Discrete outputs (mode, fault_flags, est_initialized, wheel enabled, counters) must match exactly,
 except a fault bit whose deciding continuous quantity was, at that step, within the variant's
 threshold tolerance of its threshold (the reference reports these margins): torque clip and momentum
-limit (relative margin < torque tolerance / torque_max), innovation gate and input checks (relative
-margin < 1e-9 f64 / 1e-4 f32). Such steps are listed in `excused` and cumulative counters may then
-differ by the number of excused events so far.
+limit (relative margin < torque tolerance / torque_max), input plausibility checks (relative margin
+< 1e-9 f64 / 1e-4 f32). Such steps are listed in `excused`; the clip/momentum counters may then differ
+by the number of wheels (3) times the excused events so far. An innovation-gate decision is not
+excused: a flipped gate changes the estimate, which the continuous comparison then reports; the
+smallest gate margin of the run is reported in `min_margins` so such a case can be recognised.
 """
 
 from __future__ import annotations
@@ -235,6 +237,11 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
             "n_exceed": int(np.sum(bad)),
         }
     verdict = "pass" if all(v["first_exceed_step"] is None for v in result.values()) else "fail"
+    min_margins: dict[str, Any] = {}
+    for o, s in zip(outs, steps):
+        for m, v in o["margins"].items():
+            if m not in min_margins or v < min_margins[m]["margin"]:
+                min_margins[m] = {"margin": float(v), "step": int(s)}
     return {
         "verdict": verdict,
         "variant": variant,
@@ -243,6 +250,7 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
         "criterion": "per element: |recorded - reference| <= abs + rel * |reference| (quaternions sign-invariant)",
         "outputs": result,
         "excused": excused,
+        "min_margins": min_margins,
     }
 
 
