@@ -304,6 +304,18 @@ static void ekf_fill_out(const adcs_ekf_state_t *s, adcs_ekf_out_t *out)
     for (int i = 0; i < 4; ++i) { out->P_diag[i] = s->P.m[i][i]; }
 }
 
+/* y or -y, whichever is closer to q (the same attitude either way). */
+static adcs_quat_t ekf_align(adcs_quat_t y, adcs_quat_t q)
+{
+    adcs_real_t d = adcs_mul(y.q[0], q.q[0]);
+    for (int i = 1; i < 4; ++i) { d = adcs_mac(y.q[i], q.q[i], d); }
+    adcs_quat_t r = y;
+    if (d < adcs_r(0.0)) {
+        for (int i = 0; i < 4; ++i) { r.q[i] = adcs_neg(y.q[i]); }
+    }
+    return r;
+}
+
 /* A new sample on an initialised filter: gate, update, or re-initialise after too many rejects. */
 static void ekf_measure(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, adcs_quat_t y, adcs_ekf_out_t *out)
 {
@@ -342,15 +354,7 @@ adcs_status_t adcs_ekf_step(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, con
     out->rejected = 0;
     out->reinitialized = 0;
     out->diverged = 0;
-    adcs_quat_t y = in->q_BN_meas;
-    if (in->meas_new != 0) {
-        /* Sign alignment: q and -q are the same attitude; take the one closest to the estimate. */
-        adcs_real_t d = adcs_mul(y.q[0], s->q_BN.q[0]);
-        for (int i = 1; i < 4; ++i) { d = adcs_mac(y.q[i], s->q_BN.q[i], d); }
-        if (d < adcs_r(0.0)) {
-            for (int i = 0; i < 4; ++i) { y.q[i] = adcs_neg(y.q[i]); }
-        }
-    }
+    const adcs_quat_t y = in->q_BN_meas;
     if (s->initialized == 0) {
         if (in->meas_new != 0) {
             ekf_init_from(p, s, y);
@@ -363,7 +367,9 @@ adcs_status_t adcs_ekf_step(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, con
     if (ekf_predict(p, s, in->w_BN_B) != ADCS_OK) {
         bad = 1;
     } else if (in->meas_new != 0) {
-        ekf_measure(p, s, y, out);
+        /* Align the sample with the *predicted* estimate (q and -q are the same attitude). Aligning before
+         * the prediction is wrong near 180 deg: the prediction's normalisation (q4 >= 0) may flip q. */
+        ekf_measure(p, s, ekf_align(y, s->q_BN), out);
     } else {
         /* propagation only */
     }

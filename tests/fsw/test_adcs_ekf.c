@@ -177,6 +177,34 @@ static void test_sign_alignment(void **state)
     for (int i = 0; i < 4; ++i) { ADCS_ASSERT_NEAR(out.q_BN.q[i], q0.q[i], 10.0 * ADCS_TEST_EPS); }
 }
 
+/* Rotation through 180 deg with exact samples whose q4 changes sign: the sample is aligned with the
+ * *predicted* estimate, so crossing q4 = 0 (where the prediction's normalisation flips q) is seamless.
+ * Found by the reference model: aligning before the prediction jumped 0.05 deg at the crossing.
+ * Bound: f64 exact-data error stays at rounding level (1e-9 deg); f32 a few float ulps of 1 rad. */
+static void test_crossing_180_deg_is_seamless(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-EKF-05");
+    const adcs_ekf_params_t p = params_of(ADCS_EKF_FORM_TANGENT);
+    adcs_ekf_state_t s;
+    adcs_ekf_out_t out;
+    adcs_ekf_init(&s);
+    const double w = 0.1;            /* [rad/s] about y */
+    const double th0 = 3.14159265358979323846 - 0.0005; /* [rad] crosses 180 deg after 5 ms */
+    double worst = 0.0;
+    for (int k = 0; k < 20; ++k) {
+        const adcs_quat_t truth = quat_axis(0.0, 1.0, 0.0, th0 + w * 0.01 * k);
+        adcs_ekf_in_t in = input_of(truth, 1);
+        in.w_BN_B.v[1] = adcs_r(w);
+        (void)adcs_ekf_step(&p, &s, &in, &out);
+        assert_int_equal(out.rejected, 0);
+        const double e = err_angle_deg(out.q_BN, truth);
+        if (e > worst) { worst = e; }
+    }
+    print_message("180 deg crossing: worst estimate error %.3g deg\n", worst);
+    assert_true(worst < ((ADCS_TEST_EPS > 1e-9) ? 1e-3 : 1e-9));
+}
+
 /* An outlier (5 deg about x, tangent NIS ~ 2e2 against the 18.47 gate) is rejected and counted, the
  * estimate is untouched; the next good sample is fused; N consecutive outliers re-initialise. */
 static void run_outlier(adcs_ekf_form_t form)
@@ -315,6 +343,7 @@ int main(void)
         cmocka_unit_test(test_outage_grows_by_q),
         cmocka_unit_test(test_init_from_first_sample),
         cmocka_unit_test(test_sign_alignment),
+        cmocka_unit_test(test_crossing_180_deg_is_seamless),
         cmocka_unit_test(test_outlier_rejected_and_counted),
         cmocka_unit_test(test_rotation_default_converges_literal_recorded),
     };

@@ -46,11 +46,6 @@ def test_compare_passes_on_short_run(runs: dict, variant: str) -> None:
     assert int(tlm["torque_clip_count"][-1]) > 0
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "C core bug: adcs_ekf_step aligns the measurement sign to the estimate BEFORE the prediction, and "
-    "adcs_quat_normalize then flips the predicted q to q4 >= 0; near 180 deg (q4 ~ 0) the misaligned "
-    "sample's 2-unit radial innovation is projected out of the tangent gate (NIS ~ 0.35, accepted) and "
-    "the gain maps it into q1..q3 (0.05 deg jump at step 1). Remove this mark when the core is fixed."))
 @pytest.mark.parametrize("variant", ["f64", "f32"])
 def test_compare_passes_on_short_180deg_run(runs: dict, variant: str) -> None:
     res = compare.compare_run(runs[("180deg", variant)])
@@ -58,7 +53,7 @@ def test_compare_passes_on_short_180deg_run(runs: dict, variant: str) -> None:
 
 
 def test_reference_tracks_truth_on_the_180deg_run(runs: dict) -> None:
-    # The reference itself stays on the truth where the core and it disagree (see the xfail above).
+    # The reference itself stays on the truth through the 180 deg start (q4 ~ 0).
     tables = telemetry.read_log(runs[("180deg", "f64")] / "run.lcmlog")
     outs = compare.replay(tables, compare.read_config(runs[("180deg", "f64")] / "fsw_config.txt"))
     truth = tables["ADCS_TRUTH"]["q_BN"]
