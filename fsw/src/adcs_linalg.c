@@ -170,14 +170,13 @@ int adcs_m4_isfinite(const adcs_mat4_t *a)
 
 adcs_status_t adcs_m4_spd_inverse(const adcs_mat4_t *a, adcs_real_t min_pivot, adcs_mat4_t *out)
 {
-    adcs_mat4_t l;    /* lower Cholesky factor, a = l l^T */
-    adcs_mat4_t linv; /* inverse of l (lower triangular) */
+    adcs_mat4_t l; /* lower Cholesky factor, a = l l^T */
     adcs_m4_zero(&l);
     for (int j = 0; j < 4; ++j) {
         adcs_real_t d = a->m[j][j];
         for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(l.m[j][k], l.m[j][k])); }
         if (!(d > min_pivot)) {
-            return ADCS_E_NUMERIC; /* also catches NaN */
+            return ADCS_E_NUMERIC; /* also catches NaN; out untouched */
         }
         l.m[j][j] = adcs_sqrt(d);
         for (int i = j + 1; i < 4; ++i) {
@@ -186,22 +185,26 @@ adcs_status_t adcs_m4_spd_inverse(const adcs_mat4_t *a, adcs_real_t min_pivot, a
             l.m[i][j] = adcs_div(s, l.m[j][j]);
         }
     }
-    /* Forward substitution for each column of l^-1. */
-    adcs_m4_zero(&linv);
+    /* out <- l^-1 (lower triangular), column by column by forward substitution. */
+    adcs_m4_zero(out);
     for (int c = 0; c < 4; ++c) {
         for (int i = c; i < 4; ++i) {
             adcs_real_t s = (i == c) ? adcs_r(1.0) : adcs_r(0.0);
-            for (int k = c; k < i; ++k) { s = adcs_sub(s, adcs_mul(l.m[i][k], linv.m[k][c])); }
-            linv.m[i][c] = adcs_div(s, l.m[i][i]);
+            for (int k = c; k < i; ++k) { s = adcs_sub(s, adcs_mul(l.m[i][k], out->m[k][c])); }
+            out->m[i][c] = adcs_div(s, l.m[i][i]);
         }
     }
-    /* a^-1 = l^-T l^-1 */
-    for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) {
+    /* a^-1 = l^-T l^-1, in place: entry (i, j), i <= j, needs l^-1 at rows >= j of columns i and j, which
+     * later entries of this order never overwrite (they go to the upper triangle or to a finished diagonal). */
+    for (int j = 0; j < 4; ++j) {
+        for (int i = 0; i <= j; ++i) {
             adcs_real_t s = adcs_r(0.0);
-            for (int k = 0; k < 4; ++k) { s = adcs_mac(linv.m[k][i], linv.m[k][j], s); }
+            for (int k = j; k < 4; ++k) { s = adcs_mac(out->m[k][i], out->m[k][j], s); }
             out->m[i][j] = s;
         }
+    }
+    for (int i = 1; i < 4; ++i) {
+        for (int j = 0; j < i; ++j) { out->m[i][j] = out->m[j][i]; }
     }
     return ADCS_OK;
 }
