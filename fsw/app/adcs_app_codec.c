@@ -122,6 +122,13 @@ void adcs_app_out_to_tlm(const adcs_fsw_out_t *out, int64_t step, int64_t utime,
     tlm->innov_reject_count = out->innov_reject_count;
     for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { tlm->input_reject_count[i] = out->input_reject_count[i]; }
     for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) { tlm->link_drop_count[i] = drops[i]; }
+    tlm->mode_reason = (int8_t)out->mode_reason;
+    tlm->mode_since_utime = out->mode_since_utime_us;
+    tlm->mode_transition_count = out->mode_transition_count;
+    tlm->ctrl_sat_count = out->ctrl_sat_count;
+    for (int i = 0; i < 4; ++i) { tlm->wheel_failed[i] = (int8_t)out->wheel_failed[i]; }
+    tlm->ua_axis = (int8_t)out->ua_axis;
+    tlm->ua_kD = adcs_to_double(out->ua_kD);
 }
 
 /* Parse up to n comma-separated finite doubles; returns the count parsed or -1 on a syntax error. */
@@ -169,8 +176,57 @@ adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char 
         return ADCS_OK;
     }
     if (strcmp(key, "controller") == 0) {
+        /* horri_palmer / proposed (= cnbq) / hybrid select the underactuated controller with that law */
         if (strcmp(val, "pd") == 0) { p->controller = ADCS_CTRL_PD_EMPIRICAL; }
-        else { return fail(err, err_size, key, "expected pd"); }
+        else if (strcmp(val, "robust_pd") == 0) { p->controller = ADCS_CTRL_ROBUST_PD; }
+        else if (strcmp(val, "robust_pid") == 0) { p->controller = ADCS_CTRL_ROBUST_PID; }
+        else if (strcmp(val, "underactuated") == 0) { p->controller = ADCS_CTRL_UNDERACTUATED; }
+        else if (strcmp(val, "horri_palmer") == 0) {
+            p->controller = ADCS_CTRL_UNDERACTUATED;
+            p->ua.law = ADCS_UA_LAW_HORRI_PALMER;
+        } else if (strcmp(val, "proposed") == 0 || strcmp(val, "cnbq") == 0) {
+            p->controller = ADCS_CTRL_UNDERACTUATED;
+            p->ua.law = ADCS_UA_LAW_CNBQ;
+        } else if (strcmp(val, "hybrid") == 0) {
+            p->controller = ADCS_CTRL_UNDERACTUATED;
+            p->ua.law = ADCS_UA_LAW_HYBRID;
+        } else {
+            return fail(err, err_size, key,
+                        "expected pd, robust_pd, robust_pid, underactuated, horri_palmer, proposed, cnbq or hybrid");
+        }
+        return ADCS_OK;
+    }
+    if (strcmp(key, "ua_law") == 0) {
+        if (strcmp(val, "horri_palmer") == 0) { p->ua.law = ADCS_UA_LAW_HORRI_PALMER; }
+        else if (strcmp(val, "cnbq") == 0 || strcmp(val, "proposed") == 0) { p->ua.law = ADCS_UA_LAW_CNBQ; }
+        else if (strcmp(val, "hybrid") == 0) { p->ua.law = ADCS_UA_LAW_HYBRID; }
+        else { return fail(err, err_size, key, "expected horri_palmer, cnbq (proposed) or hybrid"); }
+        return ADCS_OK;
+    }
+    if (strcmp(key, "ua_axis") == 0) {
+        if (strcmp(val, "x") == 0 || strcmp(val, "0") == 0) { p->ua_axis = 0; }
+        else if (strcmp(val, "y") == 0 || strcmp(val, "1") == 0) { p->ua_axis = 1; }
+        else if (strcmp(val, "z") == 0 || strcmp(val, "2") == 0) { p->ua_axis = 2; }
+        else { return fail(err, err_size, key, "expected x, y or z"); }
+        return ADCS_OK;
+    }
+    if (strcmp(key, "ua_a") == 0) {
+        if (parse_list(val, v, 4) != 4) { return fail(err, err_size, key, "expected a1,a2,a3,a4"); }
+        for (int i = 0; i < 4; ++i) { p->ua.a[i] = adcs_r(v[i]); }
+        return ADCS_OK;
+    }
+    if (strcmp(key, "robust_pd_Kp1") == 0 || strcmp(key, "robust_pd_Kd1") == 0 ||
+        strcmp(key, "robust_pid_Kp1") == 0 || strcmp(key, "robust_pid_Kd1") == 0) {
+        /* symmetric 3x3 given as "diagonal,off_diagonal" (the structure of [001 4.3, 4.4]) */
+        if (parse_list(val, v, 2) != 2) { return fail(err, err_size, key, "expected diagonal,off_diagonal"); }
+        adcs_ctrl_robust_params_t *rp = (strncmp(key, "robust_pid", 10) == 0) ? &p->robust_pid : &p->robust_pd;
+        const int is_kp = (strstr(key, "Kp1") != NULL) ? 1 : 0;
+        for (int i = 0; i < 3; ++i) {
+            for (int j = 0; j < 3; ++j) {
+                const adcs_real_t e = adcs_r((i == j) ? v[0] : v[1]);
+                if (is_kp) { rp->Kp1[i][j] = e; } else { rp->Kd1[i][j] = e; }
+            }
+        }
         return ADCS_OK;
     }
     if (strcmp(key, "J_diag") == 0 || strcmp(key, "q_ref") == 0 || strcmp(key, "w_ref") == 0) {
@@ -196,6 +252,35 @@ adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char 
     else if (strcmp(key, "st_outage_s") == 0) { p->st_outage_us = (int64_t)(v[0] * 1e6); }
     else if (strcmp(key, "torque_max_Nm") == 0) { p->wheels.torque_max_Nm = adcs_r(v[0]); }
     else if (strcmp(key, "h_max_Nms") == 0) { p->wheels.h_max_Nms = adcs_r(v[0]); }
+    else if (strcmp(key, "robust_pd_kp2") == 0) { p->robust_pd.kp2 = adcs_r(v[0]); }
+    else if (strcmp(key, "robust_pd_b2") == 0) { p->robust_pd.b2 = adcs_r(v[0]); }
+    else if (strcmp(key, "robust_pid_kp2") == 0) { p->robust_pid.kp2 = adcs_r(v[0]); }
+    else if (strcmp(key, "robust_pid_b1") == 0) { p->robust_pid.b1 = adcs_r(v[0]); }
+    else if (strcmp(key, "robust_pid_b2") == 0) { p->robust_pid.b2 = adcs_r(v[0]); }
+    else if (strcmp(key, "robust_pid_ki") == 0 || strcmp(key, "ki") == 0) { p->robust_pid.ki = adcs_r(v[0]); }
+    else if (strcmp(key, "ua_k") == 0) { p->ua.k = adcs_r(v[0]); }
+    else if (strcmp(key, "ua_g") == 0) { p->ua.g = adcs_r(v[0]); }
+    else if (strcmp(key, "ua_kD") == 0) { p->ua.kD_prime = adcs_r(v[0]); }
+    else if (strcmp(key, "ua_K") == 0) { p->ua.K_rate[0] = adcs_r(v[0]); p->ua.K_rate[1] = adcs_r(v[0]); }
+    else if (strcmp(key, "ua_hybrid_eps") == 0) { p->ua.hybrid_eps = adcs_r(v[0]); }
+    else if (strcmp(key, "ua_saturate") == 0) { p->ua.saturate = (int32_t)v[0]; }
+    else if (strcmp(key, "fdir_enabled") == 0) { p->fdir.enabled = (int32_t)v[0]; }
+    else if (strcmp(key, "fdir_threshold_Nm") == 0) { p->fdir.r_thr_Nm = adcs_r(v[0]); }
+    else if (strcmp(key, "fdir_filter_s") == 0) { p->fdir.tau_f_s = adcs_r(v[0]); }
+    else if (strcmp(key, "fdir_persist_s") == 0) {
+        p->fdir.n_persist = (int32_t)lround(v[0] / adcs_to_double(p->dt_s));
+    }
+    else if (strcmp(key, "wheel_disabled") == 0) {
+        const int j = (int)v[0];
+        if (j < 0 || j >= ADCS_WHEELS_MAX || (double)j != v[0]) { return fail(err, err_size, key, "wheel index 0..3"); }
+        p->wheels.enabled[j] = 0;
+    }
+    else if (strcmp(key, "rd_enter_deg_s") == 0) { p->rd_enter_rad_s = adcs_r(v[0] * 0.017453292519943295); }
+    else if (strcmp(key, "rd_exit_deg_s") == 0) { p->rd_exit_rad_s = adcs_r(v[0] * 0.017453292519943295); }
+    else if (strcmp(key, "rd_dwell_s") == 0) { p->rd_dwell_us = (int64_t)(v[0] * 1e6); }
+    else if (strcmp(key, "rd_gain") == 0) { p->rd_gain = adcs_r(v[0]); }
+    else if (strcmp(key, "st_fallback_s") == 0) { p->st_fallback_us = (int64_t)(v[0] * 1e6); }
+    else if (strcmp(key, "mode_min_dwell_s") == 0) { p->mode_min_dwell_us = (int64_t)(v[0] * 1e6); }
     else { return fail(err, err_size, key, "unknown key"); }
     return ADCS_OK;
 }

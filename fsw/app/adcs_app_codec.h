@@ -49,9 +49,17 @@ void adcs_app_out_to_tlm(const adcs_fsw_out_t *out, int64_t step, int64_t utime,
 
 /**
  * Apply one configuration entry "key=value" to a parameter table (after adcs_cfg_uys1_fill).
- * Keys (docs/icd.md, "FSW configuration"): estimator raw|ekf|ekf_as_published, controller pd, kp, kd,
- * J_diag "Jx,Jy,Jz", q_ref "x,y,z,w", w_ref "x,y,z", ekf_gate_nis, ekf_max_rejects, st_outage_s,
- * torque_max_Nm, h_max_Nms, dt_s.
+ * Keys (docs/icd.md, "FSW configuration"; laws and values: docs/controllers.md):
+ *   estimator raw|ekf|ekf_as_published; controller pd|robust_pd|robust_pid|underactuated|horri_palmer|
+ *   proposed|cnbq|hybrid (the last four: underactuated with that law); kp, kd (PD-empirical);
+ *   J_diag "Jx,Jy,Jz", q_ref "x,y,z,w", w_ref "x,y,z", ekf_gate_nis, ekf_max_rejects, st_outage_s,
+ *   torque_max_Nm, h_max_Nms, dt_s;
+ *   robust_pd_Kp1 / robust_pd_Kd1 / robust_pid_Kp1 / robust_pid_Kd1 "diagonal,off_diagonal",
+ *   robust_pd_kp2, robust_pd_b2, robust_pid_kp2, robust_pid_b1, robust_pid_b2, robust_pid_ki (alias ki);
+ *   ua_law horri_palmer|cnbq|proposed|hybrid, ua_axis x|y|z, ua_k, ua_g, ua_kD (k'_D), ua_K (rate-loop
+ *   gain of both actuated axes), ua_a "a1,a2,a3,a4", ua_hybrid_eps, ua_saturate 0|1;
+ *   fdir_enabled 0|1, fdir_threshold_Nm, fdir_filter_s, fdir_persist_s, wheel_disabled <index>;
+ *   rd_enter_deg_s, rd_exit_deg_s, rd_dwell_s, rd_gain, st_fallback_s, mode_min_dwell_s.
  * @return ADCS_OK or ADCS_E_PARAM with a message in err (size err_size).
  */
 adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char *err, size_t err_size);

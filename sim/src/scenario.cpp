@@ -389,8 +389,40 @@ void parse_fsw(Table t, FswConfig& cfg) {
     cfg.values["estimator"] = t.string("estimator", "", {"none", "ekf", "ekf_as_published", "mekf"});
   }
   if (t.has("controller")) {
-    cfg.values["controller"] = t.string(
-        "controller", "", {"none", "pd", "robust_pd", "robust_pid", "horri_palmer", "proposed", "hybrid"});
+    cfg.values["controller"] = t.string("controller", "",
+                                        {"none", "pd", "robust_pd", "robust_pid", "underactuated", "horri_palmer",
+                                         "proposed", "cnbq", "hybrid"});
+  }
+  // Controller suite and FDIR (issue [6/11]; meaning and defaults: docs/controllers.md).
+  if (t.has("ua_law")) {
+    cfg.values["ua_law"] = t.string("ua_law", "", {"horri_palmer", "proposed", "cnbq", "hybrid"});
+  }
+  if (t.has("ua_axis")) {
+    cfg.values["ua_axis"] = t.string("ua_axis", "", {"x", "y", "z"});
+  }
+  if (t.has("ua_a")) {
+    cfg.values["ua_a"] = t.numbers(t.take("ua_a"), "ua_a", 4, Range::closed(1e-9, 1e6));
+  }
+  for (const char* k : {"robust_pd_Kp1", "robust_pd_Kd1", "robust_pid_Kp1", "robust_pid_Kd1"}) {
+    if (t.has(k)) {
+      cfg.values[k] = t.numbers(t.take(k), k, 2, Range::closed(-1e12, 1e12));
+    }
+  }
+  for (const char* k : {"robust_pd_kp2", "robust_pd_b2", "robust_pid_kp2", "robust_pid_b1", "robust_pid_b2",
+                        "robust_pid_ki", "ua_k", "ua_g", "ua_kD", "ua_K", "ua_hybrid_eps", "fdir_threshold_Nm",
+                        "fdir_filter_s", "fdir_persist_s", "rd_enter_deg_s", "rd_exit_deg_s", "rd_dwell_s",
+                        "rd_gain", "st_fallback_s", "mode_min_dwell_s"}) {
+    if (t.has(k)) {
+      cfg.values[k] = t.number(k, 0.0, Range::closed(0.0, 1e12));
+    }
+  }
+  for (const char* k : {"ua_saturate", "fdir_enabled"}) {
+    if (t.has(k)) {
+      cfg.values[k] = t.boolean(k, true);
+    }
+  }
+  if (t.has("wheel_disabled")) {
+    cfg.values["wheel_disabled"] = t.integer("wheel_disabled", 0, 0, 3);
   }
   if (t.has("variant")) {
     cfg.values["variant"] = t.string("variant", "", {"f64", "f32", "fix"});
