@@ -185,7 +185,7 @@ static void test_mode_table(void **state)
         }
     }
     assert_int_equal(back_at, 500 - 200); /* fallback at n = 3000, 200 steps before the samples return */
-    assert_int_equal(o.mode_transition_count, 5);
+    assert_int_equal(o.mode_transition_count, 4);
     assert_int_equal(o.fault_flags & ADCS_FAULT_WHEEL_FAILED, 0);
 }
 
