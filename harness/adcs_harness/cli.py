@@ -77,6 +77,19 @@ def _cmd_report(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    from .cbers4 import run_analysis
+
+    out = Path(args.out) if args.out else Path("out") / "cbers4"
+    doc = run_analysis(out, with_sim=not args.no_sim, build=Path(args.build) if args.build else None,
+                       progress=lambda m: print(f"  {m}", file=sys.stderr))
+    for k, m in doc["models"].items():
+        poles = ", ".join(f"{re:.4g}{im:+.4g}j" for re, im in m["poles"] if (re, im) != (0.0, 0.0))
+        print(f"{k}: non-zero poles {poles}")
+    print(f"discrepancies: {len(doc['discrepancies'])}; report: {out / 'report.html'}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="adcs", description="ADCS prototype harness (docs/harness.md)")
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -98,6 +111,12 @@ def main(argv: list[str] | None = None) -> int:
     p = sub.add_parser("report", help="re-compute metrics and the report of a run folder")
     p.add_argument("dir")
     p.set_defaults(func=_cmd_report)
+    an = sub.add_parser("analyze", help="reproduce a thesis analysis (cbers4: [000], docs/cbers4.md)")
+    an.add_argument("case", choices=["cbers4"])
+    an.add_argument("--out", help="output folder (default out/cbers4)")
+    an.add_argument("--build", help="build tree with adcs_sim_openloop (default: paths.build_dir())")
+    an.add_argument("--no-sim", action="store_true", help="skip the C++ sim comparison")
+    an.set_defaults(func=_cmd_analyze)
     args = ap.parse_args(argv)
     try:
         return int(args.func(args))
