@@ -61,7 +61,8 @@ def poles_from_charpoly(c: Sequence[float]) -> np.ndarray:
         cs.pop()
         nz += 1
     roots = np.roots(cs) if len(cs) > 1 else np.array([])
-    return np.concatenate([roots, np.zeros(nz)]).astype(complex)
+    z = np.concatenate([roots, np.zeros(nz)]).astype(complex)
+    return z.real + 0.0 + 1j * (z.imag + 0.0)  # no negative zeros
 
 
 def transfer_numerators(lev: Leverrier, B: Sequence[Sequence[object]], C: np.ndarray) -> np.ndarray:
