@@ -14,6 +14,7 @@ foreach(variant IN LISTS ADCS_VARIANTS)
   set_target_properties(adcs_fsw_${variant} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endforeach()
 add_subdirectory(app)
+add_subdirectory(target) # PIL: framing, bridge, Cortex-M4F image (docs/pil.md)
 
 # Host benchmark (tools/bench_fsw.c) per variant, and a ctest entry labelled "bench" that prints
 # ns/step, sizeof(state), stack per function from the .su files and the no-heap nm check (tools/stack_report.py).

@@ -3,6 +3,7 @@
 add_subdirectory(fsw)
 add_subdirectory(lcm)
 add_subdirectory(static)
+add_subdirectory(target) # PIL: framing, Cortex-M4F image under QEMU, closed loop (docs/pil.md)
 if(ADCS_BUILD_SIM)
   add_subdirectory(sim)
   add_subdirectory(integration)

@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     r = sub.add_parser("run", help="run a scenario closed loop, record it, write metrics and a report")
     r.add_argument("scenario")
     r.add_argument("--variant", default="f64", choices=["f64", "f32"])
-    r.add_argument("--link", default="lcm", choices=["lcm", "inproc"])
+    r.add_argument("--link", default="lcm", choices=["lcm", "inproc", "pil"])
     r.add_argument("--out", help="output folder (default out/<scenario name>)")
     r.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
     r.add_argument("--no-progress", action="store_true")

@@ -26,11 +26,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True, type=Path)
     ap.add_argument("--config", required=True, type=Path, help="fsw_config.txt (key=value per line)")
     ap.add_argument("--sim-arg", action="append", default=[], help="extra argument for the sim node")
+    ap.add_argument("--fsw-arg", action="append", default=[], help="extra argument for the FSW node (PIL bridge)")
     args = ap.parse_args(argv)
 
     entries = [ln.strip() for ln in args.config.read_text().splitlines() if ln.strip()]
     reply = ["--reply-url", args.reply_url] if args.reply_url else []
-    fsw_cmd = [str(args.fsw), "--url", args.url, *reply, "--idle-timeout-s", "20"]
+    fsw_cmd = [str(args.fsw), "--url", args.url, *reply, "--idle-timeout-s", "20", *args.fsw_arg]
     for e in entries:
         fsw_cmd += ["--set", e]
     sim_cmd = [str(args.sim), str(args.scenario), "--link", "lcm", "--url", args.url, *reply,

@@ -12,11 +12,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from . import analysis, report, telemetry
+from . import analysis, pil, report, telemetry
 from .paths import BuildNotFoundError, build_dir, repo_root
 
 VARIANTS = ("f64", "f32")
-LINKS = ("lcm", "inproc")
+LINKS = ("lcm", "inproc", "pil")  # pil: the bridge to the Cortex-M4F image takes the FSW node's place
 
 # Exit codes of adcs_sim_node (sim/app/sim_node.cpp).
 SIM_EXIT = {2: "usage or scenario error", 3: "LCM error", 4: "[fsw] table rejected by the flight core",
@@ -90,6 +90,9 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
         raise RunError(f"scenario {scenario} does not exist")
     sim_exe, fsw_exe = binaries(variant, build)
     out_dir.mkdir(parents=True, exist_ok=True)
+    fsw_extra: list[str] = []
+    if link == "pil":  # processor in the loop (docs/pil.md): same LCM launch, the bridge as the FSW node
+        fsw_exe, fsw_extra = pil.bridge_command(variant, build or build_dir(), out_dir)
     for stale in ("run.lcmlog", "sim_summary.json", "compare.json"):
         (out_dir / stale).unlink(missing_ok=True)
     entries = fsw_config(sim_exe, scenario)
@@ -109,7 +112,10 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
                "--out", str(out_dir), "--config", str(out_dir / "fsw_config.txt")]
         for a in extra:
             cmd += ["--sim-arg", a]
+        cmd += [f"--fsw-arg={a}" for a in fsw_extra]
     rc = _run_processes(cmd, out_dir, on_progress)
+    if link == "pil":
+        pil.add_size(out_dir, build or build_dir())
     if rc != 0:
         tail = (out_dir / "sim_node.log").read_text().strip().splitlines()[-3:]
         raise RunError(f"sim node exited {rc} ({SIM_EXIT.get(rc, 'unexpected')}): {' | '.join(tail)}")
@@ -136,6 +142,7 @@ def analyse(out_dir: Path) -> RunResult:
         "link_drops": summary["link_drops"],
     }
     m.update(analysis.compute(s))
+    m.update(pil.metrics(out_dir))  # PIL runs only: instructions per step, stack (pil_stats.json)
     (out_dir / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
     figs = analysis.plot(s, out_dir)
     rep = write_report(out_dir, m, entries, figs)
@@ -158,6 +165,7 @@ def write_report(out_dir: Path, m: dict[str, Any], entries: list[str], figs: lis
                        figures=[f for f in figs if f in ("wheels.png", "body_rate.png")]),
         report.Section("FSW configuration", text=", ".join(entries) or "defaults (UYS-1 table)"),
     ]
+    sections += pil.report_sections(out_dir)
     if compare_path.is_file():
         c = json.loads(compare_path.read_text())
         rows = [(name, o["max_abs"], o["max_rel"], o["tolerance"], o["first_exceed_step"])

@@ -1,0 +1,557 @@
+/**
+ * @file adcs_pil_bridge.c
+ * @brief PIL bridge: takes the FSW node's place on LCM and runs the flight core on the emulated Cortex-M4F.
+ *
+ * Starts QEMU (mps2-an386, -icount for deterministic instruction counts) with the PIL image, its
+ * semihosting stdin/stdout piped to this process, and moves frames (fsw/target/adcs_frame.h) between the
+ * emulator and LCM. The lockstep bookkeeping is the host node's (fsw/app/adcs_fsw_node.c): one STEP frame
+ * per new step k once both sensor messages of k are in, a repeated step is answered from the cache, older
+ * steps and malformed messages are counted and dropped. The telemetry and command bytes the target returns
+ * are published as they are. When the emulator exits or stops answering, the bridge says so (status and log
+ * file), keeps its statistics and its log, stays on LCM without answering until the run ends (run control
+ * STOP or idle timeout) and then exits with EXIT_EMULATOR.
+ *
+ * usage: adcs_pil_bridge --url LCM_URL [--reply-url LCM_URL] --image ELF [--set key=value]... [--idle-timeout-s S]
+ *        [--qemu PROGRAM] [--icount-shift N] [--emulator-log FILE] [--stats FILE] [--reply-timeout-s S]
+ * exit:  0 stopped by run control or signal, 2 usage/config error, 3 LCM error, 4 idle timeout,
+ *        5 emulator exited or stopped answering during the run
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <lcm/lcm.h>
+
+#include "adcs_app_codec.h"
+#include "adcs_frame.h"
+#include "adcs_run_control_t.h"
+
+#define EXIT_USAGE 2
+#define EXIT_LCM 3
+#define EXIT_IDLE 4
+#define EXIT_EMULATOR 5
+
+static volatile sig_atomic_t g_signalled = 0;
+static void on_signal(int sig)
+{
+    (void)sig;
+    g_signalled = 1;
+}
+
+typedef struct {
+    const char *qemu, *image, *emu_log, *stats;
+    int icount_shift;
+    double reply_timeout_s;
+    char config[ADCS_FRAME_MAX_PAYLOAD]; /* "key=value\n"... */
+    size_t config_len;
+} opts_t;
+
+typedef struct {
+    opts_t o;
+    lcm_t *lcm;    /* sensors and run control in */
+    lcm_t *lcm_tx; /* telemetry and commands out (== lcm without --reply-url) */
+    pid_t pid;
+    int to_emu, from_emu; /* pipe ends */
+    int emu_alive;
+    int emu_status;       /* waitpid status once exited */
+    char emu_error[256];  /* first error about the emulator, "" while healthy */
+    adcs_frame_rx_t rx;
+    uint32_t seq;
+    /* lockstep, as the host node */
+    int64_t last_step;
+    int have_st, have_tach, have_cache;
+    uint8_t st[512], tach[512];
+    size_t n_st, n_tach;
+    int64_t st_step, tach_step;
+    uint8_t tlm[1024], cmd[512];
+    size_t n_tlm, n_cmd;
+    int32_t drops[ADCS_APP_DROP_SLOTS];
+    int stop, activity;
+    long steps_run, repeats, unanswered, error_frames;
+    /* measurements */
+    uint32_t *instr;
+    size_t n_instr, cap_instr;
+    uint32_t stack_worst;
+    uint32_t tstats[14];
+    int have_tstats;
+    double t_start, wall_in_target;
+} bridge_t;
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static void emu_failed(bridge_t *b, const char *what)
+{
+    if (b->emu_error[0] == '\0') {
+        snprintf(b->emu_error, sizeof b->emu_error, "%s at step %lld", what, (long long)b->last_step + 1);
+        fprintf(stderr, "pil_bridge: ERROR: %s; emulator log kept in %s; no further steps will be answered\n",
+                b->emu_error, b->o.emu_log);
+    }
+}
+
+/* Reap the emulator if it has exited; describe its status. */
+static void reap(bridge_t *b, int block)
+{
+    if (b->pid <= 0 || !b->emu_alive) { return; }
+    int st = 0;
+    const pid_t r = waitpid(b->pid, &st, block ? 0 : WNOHANG);
+    if (r != b->pid) { return; }
+    b->emu_alive = 0;
+    b->emu_status = st;
+    char what[160];
+    if (WIFEXITED(st)) {
+        const int c = WEXITSTATUS(st);
+        const char *m = c == 0 ? "clean exit" : c == 10 ? "target channel error" : c == 11 ? "target fault"
+                      : c == 12 ? "unexpected interrupt" : c == 13 ? "heap used after init" : "emulator error";
+        snprintf(what, sizeof what, "emulator exited with status %d (%s)", c, m);
+    } else if (WIFSIGNALED(st)) {
+        snprintf(what, sizeof what, "emulator killed by signal %d", WTERMSIG(st));
+    } else {
+        snprintf(what, sizeof what, "emulator stopped (status 0x%x)", st);
+    }
+    if (!b->stop && !g_signalled) { emu_failed(b, what); }
+    else { fprintf(stderr, "pil_bridge: %s\n", what); }
+}
+
+static int launch(bridge_t *b)
+{
+    int in_p[2], out_p[2];
+    if (pipe(in_p) != 0 || pipe(out_p) != 0) { perror("pil_bridge: pipe"); return -1; }
+    const int log_fd = open(b->o.emu_log, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (log_fd < 0) { fprintf(stderr, "pil_bridge: cannot write %s: %s\n", b->o.emu_log, strerror(errno)); return -1; }
+    char icount[64];
+    snprintf(icount, sizeof icount, "shift=%d,align=off,sleep=off", b->o.icount_shift);
+    char *const argv[] = {(char *)b->o.qemu, "-M", "mps2-an386", "-cpu", "cortex-m4", "-nodefaults",
+                          "-display", "none", "-monitor", "none", "-serial", "none", "-net", "none",
+                          "-semihosting-config", "enable=on,target=native", "-icount", icount,
+                          "-kernel", (char *)b->o.image, NULL};
+    const pid_t pid = fork();
+    if (pid < 0) { perror("pil_bridge: fork"); return -1; }
+    if (pid == 0) {
+        dup2(in_p[0], 0);
+        dup2(out_p[1], 1);
+        dup2(log_fd, 2);
+        close(in_p[0]); close(in_p[1]); close(out_p[0]); close(out_p[1]); close(log_fd);
+        execvp(argv[0], argv);
+        fprintf(stderr, "pil_bridge: cannot run %s: %s\n", argv[0], strerror(errno));
+        _exit(127);
+    }
+    close(in_p[0]);
+    close(out_p[1]);
+    close(log_fd);
+    b->pid = pid;
+    b->to_emu = in_p[1];
+    b->from_emu = out_p[0];
+    b->emu_alive = 1;
+    fprintf(stderr, "pil_bridge: emulator pid %d: %s -M mps2-an386 -icount %s -kernel %s\n", (int)pid, b->o.qemu,
+            icount, b->o.image);
+    return 0;
+}
+
+static int write_all(int fd, const uint8_t *p, size_t n)
+{
+    while (n > 0U) {
+        const ssize_t w = write(fd, p, n);
+        if (w < 0 && errno == EINTR) { continue; }
+        if (w <= 0) { return -1; }
+        p += w;
+        n -= (size_t)w;
+    }
+    return 0;
+}
+
+/* Send one request and wait for the frame answering it. 0: *f is the reply; -1: the emulator is gone. */
+static int transact(bridge_t *b, uint8_t type, const uint8_t *payload, size_t n, adcs_frame_t *f)
+{
+    static uint8_t frame[ADCS_FRAME_MAX];
+    if (b->emu_error[0] != '\0') { return -1; }
+    const uint32_t seq = ++b->seq;
+    const size_t len = adcs_frame_encode(type, seq, payload, n, frame, sizeof frame);
+    if (len == 0U) { fprintf(stderr, "pil_bridge: request of %zu bytes does not fit a frame\n", n); return -1; }
+    const double t0 = now_s();
+    if (write_all(b->to_emu, frame, len) != 0) {
+        reap(b, 1);
+        emu_failed(b, "emulator input closed");
+        return -1;
+    }
+    for (;;) {
+        const adcs_frame_status_t s = adcs_frame_rx_poll(&b->rx, f);
+        if (s == ADCS_FRAME_OK) {
+            if (f->seq != seq) { continue; } /* a late answer to an earlier request */
+            b->wall_in_target += now_s() - t0;
+            return 0;
+        }
+        if (s != ADCS_FRAME_NEED_MORE) {
+            fprintf(stderr, "pil_bridge: bad frame from the target (%d)\n", (int)s);
+            continue;
+        }
+        const double left = b->o.reply_timeout_s - (now_s() - t0);
+        struct pollfd pfd = {b->from_emu, POLLIN, 0};
+        const int pr = (left > 0.0) ? poll(&pfd, 1, (int)(left * 1000.0) + 1) : 0;
+        if (pr < 0 && errno == EINTR) {
+            if (g_signalled) { return -1; }
+            continue;
+        }
+        if (pr == 0) {
+            char what[96];
+            snprintf(what, sizeof what, "emulator did not answer within %.1f s", b->o.reply_timeout_s);
+            emu_failed(b, what);
+            kill(b->pid, SIGKILL);
+            reap(b, 1);
+            return -1;
+        }
+        size_t space = 0U;
+        uint8_t *tail = adcs_frame_rx_tail(&b->rx, &space);
+        const ssize_t r = read(b->from_emu, tail, space);
+        if (r < 0 && errno == EINTR) { continue; }
+        if (r <= 0) {
+            reap(b, 1);
+            emu_failed(b, "emulator output closed");
+            return -1;
+        }
+        adcs_frame_rx_commit(&b->rx, (size_t)r);
+    }
+}
+
+static int send_config(bridge_t *b)
+{
+    adcs_frame_t f;
+    if (transact(b, ADCS_FRAME_T_CONFIG, (const uint8_t *)b->o.config, b->o.config_len, &f) != 0) { return -1; }
+    if (f.type != ADCS_FRAME_T_CONFIG_ACK || f.len < 1U || f.payload[0] != 0U) {
+        fprintf(stderr, "pil_bridge: target rejected the configuration: %.*s\n", (int)(f.len > 0 ? f.len - 1 : 0),
+                (const char *)f.payload + 1);
+        return -2;
+    }
+    return 0;
+}
+
+static void publish_cache(bridge_t *b)
+{
+    (void)lcm_publish(b->lcm_tx, "ADCS_FSW_TLM", b->tlm, (unsigned int)b->n_tlm);
+    (void)lcm_publish(b->lcm_tx, "ADCS_WHEEL_CMD", b->cmd, (unsigned int)b->n_cmd);
+}
+
+static void record_instr(bridge_t *b, uint32_t v)
+{
+    if (b->n_instr == b->cap_instr) {
+        const size_t cap = b->cap_instr ? 2U * b->cap_instr : 4096U;
+        uint32_t *p = realloc(b->instr, cap * sizeof *p);
+        if (p == NULL) { return; }
+        b->instr = p;
+        b->cap_instr = cap;
+    }
+    b->instr[b->n_instr++] = v;
+}
+
+static void try_run(bridge_t *b)
+{
+    static uint8_t pl[ADCS_FRAME_MAX_PAYLOAD];
+    if (!b->have_st || !b->have_tach || b->st_step != b->tach_step) { return; }
+    const int64_t k = b->st_step;
+    b->have_st = b->have_tach = 0;
+    if (b->emu_error[0] != '\0') { b->unanswered++; return; }
+    size_t at = 0U;
+    for (size_t i = 0U; i < ADCS_APP_DROP_SLOTS; ++i) { adcs_frame_put_u32(&pl[4U * i], (uint32_t)b->drops[i]); }
+    at = 4U * ADCS_APP_DROP_SLOTS;
+    adcs_frame_put_u16(&pl[at], (uint16_t)b->n_st);
+    memcpy(&pl[at + 2U], b->st, b->n_st);
+    at += 2U + b->n_st;
+    adcs_frame_put_u16(&pl[at], (uint16_t)b->n_tach);
+    memcpy(&pl[at + 2U], b->tach, b->n_tach);
+    at += 2U + b->n_tach;
+    adcs_frame_t f;
+    if (transact(b, ADCS_FRAME_T_STEP, pl, at, &f) != 0) { b->unanswered++; return; }
+    if (f.type != ADCS_FRAME_T_STEP_REPLY || f.len < 12U) {
+        b->error_frames++;
+        fprintf(stderr, "pil_bridge: step %lld answered with frame type 0x%02x reason %d\n", (long long)k, f.type,
+                f.len > 0 ? f.payload[0] : -1);
+        return;
+    }
+    const size_t n_tlm = adcs_frame_get_u16(&f.payload[8]);
+    const size_t n_cmd = (12U + n_tlm <= f.len) ? adcs_frame_get_u16(&f.payload[10U + n_tlm]) : 0U;
+    if (12U + n_tlm + n_cmd != f.len || n_tlm > sizeof b->tlm || n_cmd > sizeof b->cmd) {
+        b->error_frames++;
+        fprintf(stderr, "pil_bridge: step %lld: malformed STEP_REPLY\n", (long long)k);
+        return;
+    }
+    record_instr(b, adcs_frame_get_u32(&f.payload[0]));
+    const uint32_t stack = adcs_frame_get_u32(&f.payload[4]);
+    if (stack > b->stack_worst) { b->stack_worst = stack; }
+    memcpy(b->tlm, &f.payload[10], n_tlm);
+    memcpy(b->cmd, &f.payload[12U + n_tlm], n_cmd);
+    b->n_tlm = n_tlm;
+    b->n_cmd = n_cmd;
+    b->have_cache = 1;
+    b->last_step = k;
+    b->steps_run++;
+    publish_cache(b);
+}
+
+static void count_drop(bridge_t *b, adcs_app_drop_t r)
+{
+    if (r >= 0 && r < ADCS_APP_DROP_SLOTS && b->drops[r] < INT32_MAX) { b->drops[r]++; }
+}
+
+static int accept_step(bridge_t *b, int64_t step)
+{
+    if (step == b->last_step && b->have_cache) {
+        b->repeats++;
+        publish_cache(b);
+        return 0;
+    }
+    if (step <= b->last_step) {
+        count_drop(b, ADCS_APP_DROP_STALE_STEP);
+        return 0;
+    }
+    return 1;
+}
+
+static void on_star_tracker(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    bridge_t *b = (bridge_t *)user;
+    adcs_star_tracker_t msg;
+    b->activity = 1;
+    const adcs_app_drop_t r = adcs_app_decode_star_tracker(rbuf->data, rbuf->data_size, &msg);
+    if (r != ADCS_APP_DROP_NONE) { count_drop(b, r); return; }
+    if (rbuf->data_size > sizeof b->st) { count_drop(b, ADCS_APP_DROP_SIZE); return; }
+    if (!accept_step(b, msg.step)) { return; }
+    memcpy(b->st, rbuf->data, rbuf->data_size);
+    b->n_st = rbuf->data_size;
+    b->st_step = msg.step;
+    b->have_st = 1;
+    if (b->have_tach && b->tach_step < msg.step) { b->have_tach = 0; }
+    try_run(b);
+}
+
+static void on_wheel_tach(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    bridge_t *b = (bridge_t *)user;
+    adcs_wheel_tach_t msg;
+    b->activity = 1;
+    const adcs_app_drop_t r = adcs_app_decode_wheel_tach(rbuf->data, rbuf->data_size, &msg);
+    if (r != ADCS_APP_DROP_NONE) { count_drop(b, r); return; }
+    if (rbuf->data_size > sizeof b->tach) { count_drop(b, ADCS_APP_DROP_SIZE); return; }
+    if (!accept_step(b, msg.step)) { return; }
+    memcpy(b->tach, rbuf->data, rbuf->data_size);
+    b->n_tach = rbuf->data_size;
+    b->tach_step = msg.step;
+    b->have_tach = 1;
+    if (b->have_st && b->st_step < msg.step) { b->have_st = 0; }
+    try_run(b);
+}
+
+static void on_run_control(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    bridge_t *b = (bridge_t *)user;
+    adcs_run_control_t msg;
+    b->activity = 1;
+    if (adcs_run_control_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) {
+        count_drop(b, ADCS_APP_DROP_TRUNCATED);
+        return;
+    }
+    if (msg.command == ADCS_RUN_CONTROL_T_CMD_START) {
+        /* The host node re-initialises the core: the target does the same on a CONFIG frame. */
+        (void)send_config(b);
+        b->last_step = -1;
+        b->have_st = b->have_tach = b->have_cache = 0;
+        memset(b->drops, 0, sizeof b->drops);
+    } else if (msg.command == ADCS_RUN_CONTROL_T_CMD_STOP) {
+        b->stop = 1;
+    }
+}
+
+static int cmp_u32(const void *a, const void *c)
+{
+    const uint32_t x = *(const uint32_t *)a, y = *(const uint32_t *)c;
+    return (x > y) - (x < y);
+}
+
+static void query_stats(bridge_t *b)
+{
+    adcs_frame_t f;
+    if (!b->emu_alive || transact(b, ADCS_FRAME_T_STATS, NULL, 0U, &f) != 0) { return; }
+    if (f.type != ADCS_FRAME_T_STATS_REPLY || f.len != 4U * 14U) { return; }
+    for (size_t i = 0U; i < 14U; ++i) { b->tstats[i] = adcs_frame_get_u32(&f.payload[4U * i]); }
+    b->have_tstats = 1;
+}
+
+static void write_stats(bridge_t *b)
+{
+    FILE *fp = fopen(b->o.stats, "w");
+    if (fp == NULL) { fprintf(stderr, "pil_bridge: cannot write %s\n", b->o.stats); return; }
+    uint32_t mn = 0, med = 0, mx = 0;
+    double mean = 0.0;
+    uint32_t *sorted = b->n_instr ? malloc(b->n_instr * sizeof *sorted) : NULL;
+    if (sorted != NULL) {
+        memcpy(sorted, b->instr, b->n_instr * sizeof *sorted);
+        qsort(sorted, b->n_instr, sizeof *sorted, cmp_u32);
+        mn = sorted[0];
+        med = sorted[b->n_instr / 2U];
+        mx = sorted[b->n_instr - 1U];
+        for (size_t i = 0; i < b->n_instr; ++i) { mean += (double)sorted[i]; }
+        mean /= (double)b->n_instr;
+        free(sorted);
+    }
+    const double wall = now_s() - b->t_start;
+    fprintf(fp, "{\n  \"image\": \"%s\",\n  \"emulator\": \"%s\",\n  \"machine\": \"mps2-an386\",\n", b->o.image,
+            b->o.qemu);
+    fprintf(fp, "  \"icount_shift\": %d,\n  \"steps_run\": %ld,\n  \"repeats_answered\": %ld,\n", b->o.icount_shift,
+            b->steps_run, b->repeats);
+    fprintf(fp, "  \"steps_unanswered\": %ld,\n  \"error_frames\": %ld,\n", b->unanswered, b->error_frames);
+    fprintf(fp, "  \"instructions_per_step\": {\"min\": %u, \"median\": %u, \"max\": %u, \"mean\": %.1f},\n", mn, med,
+            mx, mean);
+    fprintf(fp, "  \"stack_worst_bytes\": %u,\n", b->stack_worst);
+    if (b->have_tstats) {
+        static const char *names[14] = {"frames_ok", "bad_crc", "oversize", "sync_skipped", "bad_type",
+                                        "bad_payload", "steps", "instr_min", "instr_max", "stack_used_bytes",
+                                        "stack_size_bytes", "init_arena_bytes", "calib_overhead_ticks",
+                                        "calib_ticks_per_1000_instr"};
+        fprintf(fp, "  \"target\": {");
+        for (size_t i = 0; i < 14U; ++i) { fprintf(fp, "%s\"%s\": %u", i ? ", " : "", names[i], b->tstats[i]); }
+        fprintf(fp, "},\n");
+    } else {
+        fprintf(fp, "  \"target\": null,\n");
+    }
+    fprintf(fp, "  \"wall_s\": %.3f,\n  \"wall_in_target_s\": %.3f,\n", wall, b->wall_in_target);
+    fprintf(fp, "  \"round_trips_per_s\": %.1f,\n", b->wall_in_target > 0 ? (double)b->steps_run / b->wall_in_target : 0.0);
+    fprintf(fp, "  \"emulator_error\": ");
+    if (b->emu_error[0] != '\0') { fprintf(fp, "\"%s\",\n", b->emu_error); } else { fprintf(fp, "null,\n"); }
+    fprintf(fp, "  \"emulator_log\": \"%s\",\n  \"per_step\": [", b->o.emu_log);
+    for (size_t i = 0; i < b->n_instr; ++i) { fprintf(fp, "%s%u", i ? ", " : "", b->instr[i]); }
+    fprintf(fp, "]\n}\n");
+    fclose(fp);
+}
+
+static void usage(const char *argv0)
+{
+    fprintf(stderr,
+            "usage: %s --url LCM_URL [--reply-url LCM_URL] --image ELF [--set key=value]... [--idle-timeout-s S] [--qemu PROGRAM]\n"
+            "       [--icount-shift N] [--emulator-log FILE] [--stats FILE] [--reply-timeout-s S]\n",
+            argv0);
+}
+
+int main(int argc, char **argv)
+{
+    static bridge_t b;
+    const char *url = NULL;
+    const char *reply_url = NULL;
+    double idle_timeout_s = 30.0;
+    b.o.qemu = "qemu-system-arm";
+    b.o.emu_log = "emulator.log";
+    b.o.stats = "pil_stats.json";
+    b.o.icount_shift = 8;
+    b.o.reply_timeout_s = 10.0;
+    b.last_step = -1;
+    static adcs_fsw_params_t check; /* entries are validated on the host too, for a clear usage error */
+    for (int i = 1; i < argc; ++i) {
+        const int more = i + 1 < argc;
+        if (strcmp(argv[i], "--url") == 0 && more) { url = argv[++i]; }
+        else if (strcmp(argv[i], "--reply-url") == 0 && more) { reply_url = argv[++i]; }
+        else if (strcmp(argv[i], "--image") == 0 && more) { b.o.image = argv[++i]; }
+        else if (strcmp(argv[i], "--qemu") == 0 && more) { b.o.qemu = argv[++i]; }
+        else if (strcmp(argv[i], "--emulator-log") == 0 && more) { b.o.emu_log = argv[++i]; }
+        else if (strcmp(argv[i], "--stats") == 0 && more) { b.o.stats = argv[++i]; }
+        else if (strcmp(argv[i], "--icount-shift") == 0 && more) { b.o.icount_shift = atoi(argv[++i]); }
+        else if (strcmp(argv[i], "--reply-timeout-s") == 0 && more) { b.o.reply_timeout_s = atof(argv[++i]); }
+        else if (strcmp(argv[i], "--idle-timeout-s") == 0 && more) { idle_timeout_s = atof(argv[++i]); }
+        else if (strcmp(argv[i], "--set") == 0 && more) {
+            const char *e = argv[++i];
+            char err[160];
+            if (adcs_app_config_set(&check, e, err, sizeof err) != ADCS_OK) {
+                fprintf(stderr, "pil_bridge: %s\n", err);
+                return EXIT_USAGE;
+            }
+            const size_t n = strlen(e);
+            if (b.o.config_len + n + 1U > sizeof b.o.config) { fprintf(stderr, "pil_bridge: config too long\n"); return EXIT_USAGE; }
+            memcpy(&b.o.config[b.o.config_len], e, n);
+            b.o.config[b.o.config_len + n] = '\n';
+            b.o.config_len += n + 1U;
+        } else {
+            usage(argv[0]);
+            return EXIT_USAGE;
+        }
+    }
+    if (url == NULL || b.o.image == NULL || !(idle_timeout_s > 0.0) || !(b.o.reply_timeout_s > 0.0) ||
+        b.o.icount_shift < 0 || b.o.icount_shift > 10) {
+        usage(argv[0]);
+        return EXIT_USAGE;
+    }
+    signal(SIGPIPE, SIG_IGN); /* a dead emulator shows up as EPIPE on write */
+    signal(SIGINT, on_signal);
+    signal(SIGTERM, on_signal);
+    b.t_start = now_s();
+    adcs_frame_rx_init(&b.rx);
+    if (launch(&b) != 0) { return EXIT_EMULATOR; }
+    const int c = send_config(&b);
+    if (c == -2) {
+        kill(b.pid, SIGKILL);
+        reap(&b, 1);
+        return EXIT_USAGE;
+    }
+    b.lcm = lcm_create(url);
+    b.lcm_tx = (b.lcm != NULL && reply_url != NULL) ? lcm_create(reply_url) : b.lcm;
+    if (b.lcm == NULL || b.lcm_tx == NULL) {
+        fprintf(stderr, "pil_bridge: cannot open LCM URL %s\n", b.lcm == NULL ? url : reply_url);
+        kill(b.pid, SIGKILL);
+        reap(&b, 1);
+        return EXIT_LCM;
+    }
+    (void)lcm_subscribe(b.lcm, "ADCS_STAR_TRACKER", on_star_tracker, &b);
+    (void)lcm_subscribe(b.lcm, "ADCS_WHEEL_TACH", on_wheel_tach, &b);
+    (void)lcm_subscribe(b.lcm, "ADCS_RUN_CONTROL", on_run_control, &b);
+
+    int rc = 0;
+    double idle_s = 0.0;
+    while (!b.stop && !g_signalled) {
+        reap(&b, 0);
+        const int r = lcm_handle_timeout(b.lcm, 100);
+        if (r < 0) { rc = EXIT_LCM; fprintf(stderr, "pil_bridge: LCM error\n"); break; }
+        if (r == 0) {
+            idle_s = b.activity ? 0.0 : idle_s + 0.1;
+            b.activity = 0;
+            if (idle_s >= idle_timeout_s) {
+                fprintf(stderr, "pil_bridge: no traffic for %.1f s, exiting\n", idle_timeout_s);
+                rc = EXIT_IDLE;
+                break;
+            }
+        } else {
+            idle_s = 0.0;
+        }
+    }
+    query_stats(&b);
+    if (b.emu_alive) {
+        adcs_frame_t f;
+        static uint8_t halt[ADCS_FRAME_MAX];
+        const size_t n = adcs_frame_encode(ADCS_FRAME_T_HALT, ++b.seq, NULL, 0U, halt, sizeof halt);
+        (void)f;
+        (void)write_all(b.to_emu, halt, n);
+        close(b.to_emu);
+        for (int i = 0; i < 50 && b.emu_alive; ++i) { reap(&b, 0); if (b.emu_alive) { const struct timespec ts = {0, 20000000L}; nanosleep(&ts, NULL); } }
+        if (b.emu_alive) { kill(b.pid, SIGKILL); reap(&b, 1); }
+    }
+    if (b.emu_error[0] != '\0') { rc = EXIT_EMULATOR; }
+    write_stats(&b);
+    fprintf(stderr, "pil_bridge: %ld steps run on the target, %ld repeats answered, %ld unanswered, drops:",
+            b.steps_run, b.repeats, b.unanswered);
+    for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) { fprintf(stderr, " %d", (int)b.drops[i]); }
+    fprintf(stderr, "; stats in %s%s%s\n", b.o.stats, b.emu_error[0] ? "; ERROR: " : "", b.emu_error);
+    if (b.lcm_tx != b.lcm) { lcm_destroy(b.lcm_tx); }
+    lcm_destroy(b.lcm);
+    free(b.instr);
+    return rc;
+}

@@ -1,0 +1,201 @@
+/**
+ * @file adcs_target_main.c
+ * @brief PIL image main loop: read a frame, run adcs_fsw_step, write a frame, forever (docs/pil.md).
+ *
+ * The same codec as the host FSW node (fsw/app/adcs_app_codec.c) turns the LCM-encoded sensor messages
+ * into the core's inputs and its outputs into LCM-encoded telemetry and wheel command, so the bytes the
+ * bridge publishes are those the host node would publish. Bad frames are counted and answered with an
+ * ERROR frame. Each adcs_fsw_step is timed with SysTick; under QEMU -icount the tick count is a fixed
+ * multiple of the instructions executed, calibrated at start-up on a block of 1000 NOPs.
+ *
+ * Memory: everything static. newlib's strtod (used only while applying a CONFIG frame) allocates from a
+ * small arena (adcs_target_syscalls.c); it is locked at the first STEP and any later use exits the emulator.
+ */
+#include <stdint.h>
+#include <string.h>
+
+#include "adcs_app_codec.h"
+#include "adcs_cfg_uys1.h"
+#include "adcs_frame.h"
+#include "adcs_target.h"
+
+/* ---- instruction counting ---- */
+typedef struct {
+    uint32_t overhead_ticks; /* two back-to-back SysTick reads */
+    uint32_t ticks_1000;     /* 1000 NOPs, overhead removed */
+} adcs_calib_t;
+
+static adcs_calib_t adcs_calibrate(void)
+{
+    adcs_calib_t c;
+    uint32_t t0 = adcs_systick_now();
+    c.overhead_ticks = adcs_systick_since(t0);
+    t0 = adcs_systick_now();
+    __asm__ volatile(".rept 1000\n\tnop\n\t.endr" ::: "memory");
+    const uint32_t t = adcs_systick_since(t0);
+    c.ticks_1000 = (t > c.overhead_ticks) ? (t - c.overhead_ticks) : 1U;
+    return c;
+}
+
+static uint32_t adcs_ticks_to_instr(const adcs_calib_t *c, uint32_t ticks)
+{
+    const uint32_t net = (ticks > c->overhead_ticks) ? (ticks - c->overhead_ticks) : 0U;
+    return (uint32_t)((((uint64_t)net * 1000U) + (c->ticks_1000 / 2U)) / c->ticks_1000);
+}
+
+/* ---- state (static: no heap, nothing large on the stack) ---- */
+typedef struct {
+    adcs_fsw_params_t params;
+    adcs_fsw_state_t fsw;
+    int initialised;
+    adcs_calib_t calib;
+    uint32_t steps;
+    uint32_t bad_type;
+    uint32_t bad_payload;
+    uint32_t instr_min, instr_max;
+} adcs_target_t;
+
+static adcs_target_t adcs_t;
+static adcs_frame_rx_t adcs_rx;
+static uint8_t adcs_tx[ADCS_FRAME_MAX];
+static uint8_t adcs_pl[ADCS_FRAME_MAX_PAYLOAD];
+
+static int adcs_send(uint8_t type, uint32_t seq, const uint8_t *payload, size_t n)
+{
+    const size_t len = adcs_frame_encode(type, seq, payload, n, adcs_tx, sizeof adcs_tx);
+    return (len > 0U) ? adcs_chan_write(adcs_tx, len) : -1;
+}
+
+static int adcs_send_error(uint32_t seq, adcs_frame_status_t reason)
+{
+    uint8_t p[5];
+    p[0] = (uint8_t)reason;
+    adcs_frame_put_u32(&p[1], adcs_rx.bad_crc + adcs_rx.oversize + adcs_t.bad_type + adcs_t.bad_payload);
+    return adcs_send((uint8_t)ADCS_FRAME_T_ERROR, seq, p, sizeof p);
+}
+
+/* CONFIG: "key=value" entries separated by '\n' on top of the UYS-1 table, then adcs_fsw_init. */
+static int adcs_on_config(const adcs_frame_t *f)
+{
+    static char text[ADCS_FRAME_MAX_PAYLOAD + 1U];
+    char err[120];
+    (void)memcpy(text, f->payload, f->len);
+    text[f->len] = '\0';
+    adcs_cfg_uys1_fill(&adcs_t.params);
+    uint8_t status = 0U;
+    err[0] = '\0';
+    char *entry = text;
+    while (status == 0U && *entry != '\0') {
+        char *nl = strchr(entry, '\n');
+        if (nl != NULL) { *nl = '\0'; }
+        if (*entry != '\0' && adcs_app_config_set(&adcs_t.params, entry, err, sizeof err) != ADCS_OK) { status = 1U; }
+        entry = (nl != NULL) ? (nl + 1) : (entry + strlen(entry));
+    }
+    if (status == 0U && adcs_fsw_init(&adcs_t.fsw, &adcs_t.params) != ADCS_OK) {
+        status = 2U;
+        (void)strcpy(err, "parameter table rejected by adcs_fsw_init");
+    }
+    adcs_t.initialised = (status == 0U) ? 1 : 0;
+    const size_t n = strlen(err);
+    adcs_pl[0] = status;
+    (void)memcpy(&adcs_pl[1], err, n);
+    return adcs_send((uint8_t)ADCS_FRAME_T_CONFIG_ACK, f->seq, adcs_pl, 1U + n);
+}
+
+/* STEP payload: i32 link_drop_count[8], u16 n_st, star_tracker_t, u16 n_tach, wheel_tach_t.
+ * Reply: u32 instructions of adcs_fsw_step, u32 worst stack bytes, u16 n_tlm, telemetry, u16 n_cmd, cmd. */
+static int adcs_on_step(const adcs_frame_t *f)
+{
+    static adcs_star_tracker_t st;
+    static adcs_wheel_tach_t tach;
+    static adcs_fsw_telemetry_t tlm;
+    static adcs_wheel_cmd_t cmd;
+    static adcs_fsw_in_t in;
+    static adcs_fsw_out_t out;
+    int32_t drops[ADCS_APP_DROP_SLOTS];
+    const size_t head = 4U * ADCS_APP_DROP_SLOTS;
+    if (!adcs_t.initialised || f->len < head + 2U) { return 1; }
+    for (size_t i = 0U; i < ADCS_APP_DROP_SLOTS; ++i) { drops[i] = (int32_t)adcs_frame_get_u32(&f->payload[4U * i]); }
+    const size_t n_st = adcs_frame_get_u16(&f->payload[head]);
+    if (f->len < head + 2U + n_st + 2U) { return 1; }
+    const uint8_t *p_tach = &f->payload[head + 2U + n_st + 2U];
+    const size_t n_tach = adcs_frame_get_u16(&f->payload[head + 2U + n_st]);
+    if (f->len != head + 2U + n_st + 2U + n_tach) { return 1; }
+    if (adcs_app_decode_star_tracker(&f->payload[head + 2U], n_st, &st) != ADCS_APP_DROP_NONE ||
+        adcs_app_decode_wheel_tach(p_tach, n_tach, &tach) != ADCS_APP_DROP_NONE || st.step != tach.step) {
+        return 1;
+    }
+    adcs_target_arena_lock();
+
+    adcs_app_sensors_to_in(&st, &tach, &in);
+    const uint32_t t0 = adcs_systick_now();
+    (void)adcs_fsw_step(&adcs_t.fsw, &in, &out); /* rejected inputs are in out's flags and counters */
+    const uint32_t ticks = adcs_systick_since(t0);
+    const uint32_t instr = adcs_ticks_to_instr(&adcs_t.calib, ticks);
+    adcs_app_out_to_tlm(&out, st.step, st.utime, drops, &tlm);
+    adcs_app_out_to_cmd(&out, st.step, st.utime, &cmd);
+    adcs_t.steps++;
+    if (adcs_t.steps == 1U || instr < adcs_t.instr_min) { adcs_t.instr_min = instr; }
+    if (instr > adcs_t.instr_max) { adcs_t.instr_max = instr; }
+
+    adcs_frame_put_u32(&adcs_pl[0], instr);
+    adcs_frame_put_u32(&adcs_pl[4], adcs_target_stack_used());
+    const int n_tlm = adcs_fsw_telemetry_t_encode(&adcs_pl[10], 0, (int)(sizeof adcs_pl - 12U), &tlm);
+    if (n_tlm < 0) { return 1; }
+    adcs_frame_put_u16(&adcs_pl[8], (uint16_t)n_tlm);
+    const size_t at = 10U + (size_t)n_tlm;
+    const int n_cmd = adcs_wheel_cmd_t_encode(&adcs_pl[at + 2U], 0, (int)(sizeof adcs_pl - at - 2U), &cmd);
+    if (n_cmd < 0) { return 1; }
+    adcs_frame_put_u16(&adcs_pl[at], (uint16_t)n_cmd);
+    return (adcs_send((uint8_t)ADCS_FRAME_T_STEP_REPLY, f->seq, adcs_pl, at + 2U + (size_t)n_cmd) == 0) ? 0 : -1;
+}
+
+/* STATS reply: 14 u32 counters, in this order (docs/pil.md). */
+static int adcs_on_stats(const adcs_frame_t *f)
+{
+    const uint32_t v[14] = {adcs_rx.frames_ok, adcs_rx.bad_crc, adcs_rx.oversize, adcs_rx.sync_skipped,
+                            adcs_t.bad_type, adcs_t.bad_payload, adcs_t.steps, adcs_t.instr_min, adcs_t.instr_max,
+                            adcs_target_stack_used(), adcs_target_stack_size(), adcs_target_arena_used(),
+                            adcs_t.calib.overhead_ticks, adcs_t.calib.ticks_1000};
+    for (size_t i = 0U; i < 14U; ++i) { adcs_frame_put_u32(&adcs_pl[4U * i], v[i]); }
+    return adcs_send((uint8_t)ADCS_FRAME_T_STATS_REPLY, f->seq, adcs_pl, sizeof v);
+}
+
+int main(void)
+{
+    if (adcs_chan_open() != 0) { return ADCS_TARGET_EXIT_CHANNEL; }
+    adcs_systick_start();
+    adcs_t.calib = adcs_calibrate();
+    adcs_frame_rx_init(&adcs_rx);
+    for (;;) {
+        adcs_frame_t f;
+        const adcs_frame_status_t s = adcs_frame_rx_poll(&adcs_rx, &f);
+        int rc = 0;
+        if (s == ADCS_FRAME_NEED_MORE) {
+            size_t space = 0U;
+            uint8_t *tail = adcs_frame_rx_tail(&adcs_rx, &space);
+            const long n = adcs_chan_read(tail, space);
+            if (n == 0) { return ADCS_TARGET_EXIT_OK; } /* the bridge closed the channel */
+            if (n < 0) { return ADCS_TARGET_EXIT_CHANNEL; }
+            adcs_frame_rx_commit(&adcs_rx, (size_t)n);
+        } else if (s != ADCS_FRAME_OK) {
+            rc = adcs_send_error(0U, s); /* bad CRC or oversized: counted by the receiver */
+        } else if (f.type == ADCS_FRAME_T_CONFIG) {
+            rc = adcs_on_config(&f);
+        } else if (f.type == ADCS_FRAME_T_STEP) {
+            rc = adcs_on_step(&f);
+            if (rc > 0) {
+                adcs_t.bad_payload++;
+                rc = adcs_send_error(f.seq, ADCS_FRAME_E_PAYLOAD);
+            }
+        } else if (f.type == ADCS_FRAME_T_STATS) {
+            rc = adcs_on_stats(&f);
+        } else if (f.type == ADCS_FRAME_T_HALT) {
+            return ADCS_TARGET_EXIT_OK;
+        } else {
+            adcs_t.bad_type++;
+            rc = adcs_send_error(f.seq, ADCS_FRAME_E_TYPE);
+        }
+        if (rc < 0) { return ADCS_TARGET_EXIT_CHANNEL; }
+    }
+}

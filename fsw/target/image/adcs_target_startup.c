@@ -1,0 +1,84 @@
+/**
+ * @file adcs_target_startup.c
+ * @brief Reset and fault handling of the PIL image (Cortex-M4F on QEMU mps2-an386), the project's own.
+ *
+ * Reset: enable the FPU (before any floating-point instruction), copy .data from its load address, zero
+ * .bss, paint the unused stack with a pattern (worst stack use = painted words overwritten), call main().
+ * Faults exit the emulator through semihosting with a distinct status so the bridge reports them.
+ */
+#include <stdint.h>
+
+#include "adcs_target.h"
+
+/* Symbols of mps2_an386.ld. */
+extern uint32_t __data_start[], __data_end[], __data_load[], __bss_start[], __bss_end[];
+extern uint32_t __stack_bottom[], __stack_top[];
+
+int main(void);
+void adcs_reset_handler(void);
+void adcs_fault_handler(void);
+void adcs_default_handler(void);
+
+#define ADCS_SCB_CPACR (*(volatile uint32_t *)0xE000ED88UL) /* coprocessor access control */
+
+void adcs_reset_handler(void)
+{
+    /* CP10 and CP11 (the FPv4-SP unit): full access. Nothing before this line may touch s0..s31. */
+    ADCS_SCB_CPACR |= (0xFUL << 20);
+    __asm__ volatile("dsb\n\tisb" ::: "memory");
+
+    const uint32_t *src = __data_load;
+    for (uint32_t *dst = __data_start; dst < __data_end; ++dst) { *dst = *src++; }
+    for (uint32_t *dst = __bss_start; dst < __bss_end; ++dst) { *dst = 0U; }
+
+    /* Paint from the bottom of the stack up to 64 bytes below the current stack pointer. */
+    uint32_t sp;
+    __asm__ volatile("mov %0, sp" : "=r"(sp));
+    for (uint32_t *p = __stack_bottom; (uintptr_t)p < (uintptr_t)(sp - 64U); ++p) { *p = ADCS_STACK_PAINT; }
+
+    adcs_semihost_exit(main());
+    for (;;) { }
+}
+
+uint32_t adcs_target_stack_used(void)
+{
+    const uint32_t *p = __stack_bottom;
+    while (p < __stack_top && *p == ADCS_STACK_PAINT) { ++p; }
+    return (uint32_t)((uintptr_t)__stack_top - (uintptr_t)p);
+}
+
+uint32_t adcs_target_stack_size(void)
+{
+    return (uint32_t)((uintptr_t)__stack_top - (uintptr_t)__stack_bottom);
+}
+
+void adcs_fault_handler(void)
+{
+    adcs_semihost_exit(ADCS_TARGET_EXIT_FAULT);
+    for (;;) { }
+}
+
+void adcs_default_handler(void)
+{
+    adcs_semihost_exit(ADCS_TARGET_EXIT_UNEXPECTED_IRQ);
+    for (;;) { }
+}
+
+/* Vector table: initial SP, reset, then the system exceptions (NMI .. SysTick). No device interrupts are
+ * enabled, so the table stops at SysTick (16 words). */
+typedef void (*adcs_vector_t)(void);
+__attribute__((section(".vectors"), used)) static const adcs_vector_t adcs_vectors[16] = {
+    (adcs_vector_t)(uintptr_t)__stack_top, /* 0: initial main stack pointer */
+    adcs_reset_handler,                    /* 1: reset */
+    adcs_fault_handler,                    /* 2: NMI */
+    adcs_fault_handler,                    /* 3: HardFault */
+    adcs_fault_handler,                    /* 4: MemManage */
+    adcs_fault_handler,                    /* 5: BusFault */
+    adcs_fault_handler,                    /* 6: UsageFault */
+    0, 0, 0, 0,                            /* 7-10: reserved */
+    adcs_default_handler,                  /* 11: SVCall */
+    adcs_default_handler,                  /* 12: DebugMonitor */
+    0,                                     /* 13: reserved */
+    adcs_default_handler,                  /* 14: PendSV */
+    adcs_default_handler,                  /* 15: SysTick (its interrupt is never enabled) */
+};

@@ -1,0 +1,103 @@
+"""Processor-in-the-loop link (`adcs run --link pil`, docs/pil.md).
+
+The PIL bridge (fsw/target/bridge) takes the FSW node's place on LCM and runs the flight core on the
+Cortex-M4F image under QEMU; to the sim it looks exactly like the host FSW node. The bridge writes
+``pil_stats.json`` (instructions per step, stack, target counters) into the run directory; this module
+adds those figures to metrics.json and the report.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+from . import report
+from .paths import BuildNotFoundError
+
+PIL_VARIANTS = ("f32",)
+STATS = "pil_stats.json"
+
+
+class PilError(RuntimeError):
+    """The PIL link cannot run (variant not ported, toolchain or emulator missing)."""
+
+
+def image(build: Path, variant: str = "f32") -> Path:
+    return build / "fsw" / "target" / "image" / f"adcs_pil_{variant}.elf"
+
+
+def bridge_command(variant: str, build: Path, out_dir: Path) -> tuple[Path, list[str]]:
+    """(bridge executable, its extra arguments) for a run in out_dir; removes a stale pil_stats.json."""
+    if variant not in PIL_VARIANTS:
+        raise PilError(f"--link pil runs the {', '.join(PIL_VARIANTS)} core only (got {variant})")
+    bridge = build / "fsw" / "target" / "adcs_pil_bridge"
+    img = image(build, variant)
+    if not os.access(bridge, os.X_OK):
+        raise BuildNotFoundError(f"{bridge} missing: build it with 'cmake --build {build} --target adcs_pil_bridge'")
+    if not img.is_file():
+        raise BuildNotFoundError(f"{img} missing: install the toolchain (tools/bootstrap --pil), re-run cmake and "
+                                 f"build target adcs_pil_image")
+    qemu = shutil.which("qemu-system-arm")
+    if qemu is None:
+        raise PilError("qemu-system-arm not found: tools/bootstrap --pil")
+    (out_dir / STATS).unlink(missing_ok=True)
+    args = ["--image", str(img), "--qemu", qemu, "--stats", str(out_dir / STATS),
+            "--emulator-log", str(out_dir / "emulator.log")]
+    return bridge, args
+
+
+def size(build: Path, variant: str = "f32") -> dict[str, int] | None:
+    """text/data/bss of the image (arm-none-eabi-size output written by the image build)."""
+    p = image(build, variant).with_suffix(".size")
+    if not p.is_file():
+        return None
+    lines = p.read_text().split("\n")
+    text, data, bss = (int(x) for x in lines[1].split()[:3])
+    return {"text": text, "data": data, "bss": bss, "flash": text + data, "static_ram": data + bss}
+
+
+def metrics(out_dir: Path) -> dict[str, Any]:
+    """Keys added to metrics.json for a PIL run (empty for other links)."""
+    p = out_dir / STATS
+    if not p.is_file():
+        return {}
+    s = json.loads(p.read_text())
+    return {"link": "pil", "pil_instructions_per_step": s["instructions_per_step"],
+            "pil_stack_worst_bytes": s["stack_worst_bytes"], "pil_steps_run": s["steps_run"],
+            "pil_round_trips_per_s": s["round_trips_per_s"], "pil_emulator_error": s["emulator_error"]}
+
+
+def report_sections(out_dir: Path) -> list[report.Section]:
+    p = out_dir / STATS
+    if not p.is_file():
+        return []
+    s = json.loads(p.read_text())
+    ins = s["instructions_per_step"]
+    rows: list[tuple[str, Any]] = [
+        ("instructions per step min / median / max", f"{ins['min']} / {ins['median']} / {ins['max']}"),
+        ("instructions per step mean", ins["mean"]),
+        ("budget (EKF + PD f32, 10 ms step)", "3000 instructions"),
+        ("worst stack use [bytes]", s["stack_worst_bytes"]),
+        ("steps run on the target", s["steps_run"]),
+        ("round trips per second", s["round_trips_per_s"]),
+        ("QEMU -icount shift", s["icount_shift"]),
+        ("emulator error", s["emulator_error"] or "none"),
+    ]
+    if s.get("size"):
+        rows += [(f"image {k} [bytes]", v) for k, v in s["size"].items()]
+    return [report.Section("Processor in the loop (Cortex-M4F, QEMU mps2-an386)",
+                           text="Instruction counts of adcs_fsw_step from SysTick under deterministic -icount "
+                                "(docs/pil.md); the per-step list is in pil_stats.json.", rows=rows)]
+
+
+def add_size(out_dir: Path, build: Path) -> None:
+    """Record the image's code size and static RAM in pil_stats.json (after the run)."""
+    p = out_dir / STATS
+    sz = size(build)
+    if p.is_file() and sz is not None:
+        s = json.loads(p.read_text())
+        s["size"] = sz
+        p.write_text(json.dumps(s, indent=2) + "\n")

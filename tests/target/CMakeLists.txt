@@ -1,0 +1,23 @@
+# PIL tests (docs/pil.md). The framing test is host-only and always runs. The emulator tests need the
+# arm-none-eabi image and qemu-system-arm; without them they are registered anyway and exit 77, which
+# ctest reports as "Skipped" (not run), never as passed.
+add_executable(test_adcs_frame test_adcs_frame.c)
+target_link_libraries(test_adcs_frame PRIVATE adcs_frame PkgConfig::CMOCKA adcs_host_warnings)
+add_test(NAME test_adcs_frame COMMAND test_adcs_frame)
+set_tests_properties(test_adcs_frame PROPERTIES LABELS "pil;frame" ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+
+if(ADCS_PIL_IMAGE AND ADCS_QEMU_ARM AND ADCS_BUILD_SIM)
+  set(pil_env "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR};ADCS_PIL_IMAGE=${ADCS_PIL_IMAGE};ADCS_QEMU=${ADCS_QEMU_ARM}")
+else()
+  set(pil_env "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR};ADCS_PIL_SKIP=arm-none-eabi-gcc, qemu-system-arm or the sim not available (tools/bootstrap --pil)")
+endif()
+# Target image alone: bad frames answered with error frames, counters, clean exit.
+add_test(NAME pil_target_frames
+  COMMAND ${CMAKE_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_target.py)
+# Closed loop over LCM with the bridge (private network namespace): equality with the host f32 core and
+# the bridge surviving the emulator's exit.
+add_test(NAME pil_closed_loop
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider
+          ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_loop.py)
+set_tests_properties(pil_target_frames pil_closed_loop PROPERTIES LABELS "pil" TIMEOUT 600 SKIP_RETURN_CODE 77
+  ENVIRONMENT "${pil_env}")

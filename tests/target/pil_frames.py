@@ -1,0 +1,35 @@
+"""Python side of the PIL frame format (fsw/target/adcs_frame.h), for tests that talk to the image directly."""
+
+from __future__ import annotations
+
+import struct
+import zlib
+
+SYNC = b"\xad\xc5"
+VERSION = 1
+T_CONFIG, T_STEP, T_STATS, T_HALT = 0x01, 0x02, 0x03, 0x04
+T_CONFIG_ACK, T_STEP_REPLY, T_STATS_REPLY, T_ERROR = 0x81, 0x82, 0x83, 0xFF
+E_CRC, E_OVERSIZE, E_TYPE, E_PAYLOAD = 3, 4, 6, 7
+
+
+def encode(ftype: int, seq: int, payload: bytes = b"") -> bytes:
+    head = SYNC + struct.pack(">BBIH", ftype, VERSION, seq, len(payload))
+    body = head + payload
+    return body + struct.pack(">I", zlib.crc32(body))
+
+
+def read_frame(stream) -> tuple[int, int, bytes]:
+    """(type, seq, payload) of the next frame on a binary stream; EOFError at its end."""
+    def exact(n: int) -> bytes:
+        b = stream.read(n)
+        if len(b) != n:
+            raise EOFError("stream ended")
+        return b
+    while exact(1) != SYNC[:1] or exact(1) != SYNC[1:]:
+        pass
+    ftype, _ver, seq, n = struct.unpack(">BBIH", exact(8))
+    payload = exact(n)
+    crc, = struct.unpack(">I", exact(4))
+    if zlib.crc32(SYNC + struct.pack(">BBIH", ftype, _ver, seq, n) + payload) != crc:
+        raise ValueError("bad CRC from the target")
+    return ftype, seq, payload
