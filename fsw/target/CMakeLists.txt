@@ -17,8 +17,9 @@ endif()
 find_program(ADCS_ARM_GCC arm-none-eabi-gcc)
 find_program(ADCS_ARM_SIZE arm-none-eabi-size)
 find_program(ADCS_QEMU_ARM qemu-system-arm)
+option(ADCS_PIL "Build the PIL image when arm-none-eabi-gcc is installed" ON)
 set(ADCS_PIL_IMAGE "")
-if(ADCS_ARM_GCC AND ADCS_ARM_SIZE AND "f32" IN_LIST ADCS_VARIANTS)
+if(ADCS_PIL AND ADCS_ARM_GCC AND ADCS_ARM_SIZE AND "f32" IN_LIST ADCS_VARIANTS)
   # lcm-gen C without pub/sub (encode/decode only) plus LCM's header-only core types, for the target.
   set(nopubsub ${ADCS_LCMGEN_DIR}/c-nopubsub)
   find_file(ADCS_LCM_CORETYPES lcm/lcm_coretypes.h HINTS ${LCM_INCLUDE_DIRS} REQUIRED)
@@ -46,12 +47,13 @@ if(ADCS_ARM_GCC AND ADCS_ARM_SIZE AND "f32" IN_LIST ADCS_VARIANTS)
                -DCMAKE_BUILD_TYPE=Release -DADCS_ROOT=${CMAKE_SOURCE_DIR} -DADCS_LCMGEN_NOPUBSUB=${nopubsub}
                -DADCS_PIL_VARIANT=f32
     BUILD_ALWAYS ON # the sub-build's own dependency scan decides what to rebuild
+    BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR> --parallel 2 # shared CI cores
     INSTALL_COMMAND ""
     DEPENDS adcs_lcmgen_nopubsub
     BUILD_BYPRODUCTS ${img_bin}/adcs_pil_f32.elf)
   set(ADCS_PIL_IMAGE ${img_bin}/adcs_pil_f32.elf)
   message(STATUS "PIL: Cortex-M4F image enabled (${ADCS_ARM_GCC})")
 else()
-  message(STATUS "PIL: arm-none-eabi-gcc not found, Cortex-M4F image skipped (tools/bootstrap --pil)")
+  message(STATUS "PIL: arm-none-eabi-gcc not found or ADCS_PIL=OFF, Cortex-M4F image skipped (tools/bootstrap --pil)")
 endif()
 set(ADCS_PIL_IMAGE "${ADCS_PIL_IMAGE}" CACHE INTERNAL "PIL image (empty: toolchain absent)")
