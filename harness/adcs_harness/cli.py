@@ -26,7 +26,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     try:
         res = runner.run_scenario(Path(args.scenario), out, args.variant, args.link,
-                                  Path(args.build) if args.build else None, progress)
+                                  Path(args.build) if args.build else None, progress,
+                                  ["--realtime", str(args.realtime)] if args.realtime else None)
     finally:
         if bar is not None:
             bar.close()
@@ -51,7 +52,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     print(f"compare {out}: {res['verdict']}")
     for name, o in res["outputs"].items():
         flag = "" if o["first_exceed_step"] is None else f"  FIRST EXCEED at step {o['first_exceed_step']}"
-        print(f"  {name:18s} max_abs {o['max_abs']:.3e}  tol {o['tolerance']:.1e}{flag}")
+        tol = o["tolerance"]
+        tol_s = tol if isinstance(tol, str) else f"abs {tol['abs']:.1e} + rel {tol['rel']:.1e}"
+        print(f"  {name:22s} max_abs {o['max_abs']:.3e}  tolerance {tol_s}{flag}")
     return 0 if res["verdict"] == "pass" else 1
 
 
@@ -100,6 +103,8 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--out", help="output folder (default out/<scenario name>)")
     r.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
     r.add_argument("--no-progress", action="store_true")
+    r.add_argument("--realtime", type=float, default=0.0, metavar="X",
+                   help="free-running: pace sim time at X times wall-clock time (default: lockstep, max speed)")
     r.set_defaults(func=_cmd_run)
     c = sub.add_parser("compare", help="replay a run's FSW inputs through the reference model")
     c.add_argument("dir")

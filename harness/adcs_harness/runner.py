@@ -66,17 +66,17 @@ def _follow(proc: subprocess.Popen[str], on_progress: Callable[[int, int], None]
 def _run_processes(cmd: list[str], out_dir: Path, on_progress: Callable[[int, int], None] | None) -> int:
     """Run cmd in its own session; Ctrl-C or an error kills the whole group (no orphan processes)."""
     with open(out_dir / "sim_node.log", "w") as err:
-        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True, start_new_session=True)
-        try:
-            _follow(proc, on_progress)
-            return proc.wait()
-        except BaseException:
-            os.killpg(proc.pid, signal.SIGTERM)
+        with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True, start_new_session=True) as proc:
             try:
-                proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
-            raise
+                _follow(proc, on_progress)
+                return proc.wait()
+            except BaseException:
+                os.killpg(proc.pid, signal.SIGTERM)
+                try:
+                    proc.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                raise
 
 
 def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lcm",
@@ -168,7 +168,10 @@ def write_report(out_dir: Path, m: dict[str, Any], entries: list[str], figs: lis
     sections += pil.report_sections(out_dir)
     if compare_path.is_file():
         c = json.loads(compare_path.read_text())
-        rows = [(name, o["max_abs"], o["max_rel"], o["tolerance"], o["first_exceed_step"])
+        def tol(t: Any) -> str:
+            return t if isinstance(t, str) else f"{t['abs']:.1e} + {t['rel']:.1e} |ref|"
+
+        rows = [(name, o["max_abs"], o["max_rel"], tol(o["tolerance"]), o["first_exceed_step"])
                 for name, o in c["outputs"].items()]
         sections.append(report.Section(f"Reference-model comparison: {c['verdict']}",
                                        table=(("output", "max abs", "max rel", "tolerance", "first exceed"), rows)))
@@ -177,10 +180,11 @@ def write_report(out_dir: Path, m: dict[str, Any], entries: list[str], figs: lis
 
 
 def run_scenario(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lcm",
-                 build: Path | None = None, on_progress: Callable[[int, int], None] | None = None) -> RunResult:
+                 build: Path | None = None, on_progress: Callable[[int, int], None] | None = None,
+                 sim_args: list[str] | None = None) -> RunResult:
     """execute() then analyse(): the whole `adcs run`."""
     t0 = time.monotonic()
-    execute(scenario, out_dir, variant, link, build, on_progress)
+    execute(scenario, out_dir, variant, link, build, on_progress, sim_args)
     res = analyse(out_dir)
     res.metrics["harness_wall_s"] = time.monotonic() - t0
     return res

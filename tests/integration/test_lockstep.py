@@ -198,3 +198,25 @@ def test_replay_is_bit_exact_for_same_build_and_reports_other_variant(build: Pat
     assert not other["identical"] and other["first_diff_step"] == 0
     assert 0 < other["max_abs"]["q_BN_est"] < 1e-4
     assert other["max_abs"]["mode"] == 0
+
+
+@pytest.mark.parametrize("variant", ["f64", "f32"])
+def test_cli_run_over_lcm_then_compare_passes(build: Path, tmp_path: Path, variant: str,
+                                              monkeypatch: pytest.MonkeyPatch) -> None:
+    """REQ HAR-01: `adcs run --link lcm` + `adcs compare` end to end: metrics, report, passing verdict."""
+    from adcs_harness import cli
+
+    monkeypatch.setenv("ADCS_BUILD_DIR", str(build))
+    out = tmp_path / variant
+    assert cli.main(["run", str(DATA / "short_pd_ekf.toml"), "--variant", variant, "--link", "lcm",
+                     "--out", str(out), "--no-progress"]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    for key in ("scenario", "variant", "link", "steps", "wall_s", "steps_per_s", "settling_time_s",
+                "steady_state_band_deg", "final_error_deg", "peak_wheel_momentum_Nms", "requirement_met"):
+        assert key in m, key
+    assert m["variant"] == variant and m["link"] == "lcm" and m["steps"] == 500
+    assert cli.main(["compare", str(out)]) == 0
+    c = json.loads((out / "compare.json").read_text())
+    assert c["verdict"] == "pass"
+    assert "Reference-model comparison: pass" in (out / "report.html").read_text()
+    assert (out / "attitude_error.png").stat().st_size > 10_000
