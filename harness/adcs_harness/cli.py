@@ -93,6 +93,18 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_seeds(args: argparse.Namespace) -> int:
+    from .seeds.core import run as run_seeds
+
+    doc = run_seeds(Path(args.out), jobs=args.jobs, reduced=args.reduced,
+                    build=Path(args.build) if args.build else None, progress=not args.no_progress)
+    n = len(doc["rows"])
+    agree = sum(1 for r in doc["rows"] if r["agrees"])
+    print(f"seeds [001]: {n} rows ({agree} agree), {doc['runs']['ran']} runs + {doc['runs']['reused']} reused, "
+          f"{doc['runtime_s']['total']:.0f} s; report: {Path(args.out) / 'report.html'}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="adcs", description="ADCS prototype harness (docs/harness.md)")
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -122,6 +134,13 @@ def main(argv: list[str] | None = None) -> int:
     an.add_argument("--build", help="build tree with adcs_sim_openloop (default: paths.build_dir())")
     an.add_argument("--no-sim", action="store_true", help="skip the C++ sim comparison")
     an.set_defaults(func=_cmd_analyze)
+    sd = sub.add_parser("seeds", help="reproduce [001] chapter 4 side by side (docs/seeds.md)")
+    sd.add_argument("--out", required=True, help="output folder: seeds.json, report.html, cache/")
+    sd.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
+    sd.add_argument("--reduced", action="store_true", help="small subset and a 4-iteration synthesis (tests)")
+    sd.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
+    sd.add_argument("--no-progress", action="store_true")
+    sd.set_defaults(func=_cmd_seeds)
     args = ap.parse_args(argv)
     try:
         return int(args.func(args))
