@@ -112,7 +112,20 @@ _DISCRETE = {
     "momentum_limit_count": ("ADCS_FSW_TLM", "momentum_limit_count"),
     "innov_reject_count": ("ADCS_FSW_TLM", "innov_reject_count"),
     "input_reject_count": ("ADCS_FSW_TLM", "input_reject_count"),
+    "controller": ("ADCS_FSW_TLM", "controller"),
+    "mode_reason": ("ADCS_FSW_TLM", "mode_reason"),
+    "mode_since_utime": ("ADCS_FSW_TLM", "mode_since_utime"),
+    "mode_transition_count": ("ADCS_FSW_TLM", "mode_transition_count"),
+    "ctrl_sat_count": ("ADCS_FSW_TLM", "ctrl_sat_count"),
+    "wheel_failed": ("ADCS_FSW_TLM", "wheel_failed"),
+    "ua_axis": ("ADCS_FSW_TLM", "ua_axis"),
+    "ua_kD": ("ADCS_FSW_TLM", "ua_kD"),
 }
+# mode-manager outputs: a mismatch is excused at a step where one of its deciding quantities (rate vs
+# rd_enter / rd_exit, FDIR |rf| vs its threshold, hybrid |1 - q4| vs eps) was within the threshold tolerance
+_MODE_GROUP = ("mode", "controller", "mode_reason", "mode_since_utime", "mode_transition_count", "ua_axis",
+               "wheel_failed", "ua_kD", "wheel_enabled")
+_MODE_MARGINS = ("rate", "fdir", "hybrid")
 _CONTINUOUS = {
     "q_BN_est": ("ADCS_FSW_TLM", "q_BN_est"),
     "w_BN_B_est": ("ADCS_FSW_TLM", "w_BN_B_est"),
@@ -131,7 +144,46 @@ _BIT_MARGINS = {
     ref.FAULT_MOMENTUM_SAT: ("momentum",),
     ref.FAULT_ST_INVALID: ("q_unit", "w_range"),
     ref.FAULT_TACH_INVALID: ("h_range",),
+    ref.FAULT_WHEEL_FAILED: ("fdir",),
 }
+# rounding band of a control law evaluated twice on the same input: c unit roundoffs times the sum of the
+# magnitudes of its terms (c = 8: the longest chain of the laws is ~8 operations per term)
+_LAW_ROUND = {"f64": 8 * 2.2e-16, "f32": 8 * 6.0e-8}
+_LAW_FLOOR = {"f64": 1e-18, "f32": 1e-12}
+
+
+# fsw_telemetry_t fields of the [6/11] contract that telemetry.read_log does not keep (yet)
+_EXTRA_TLM_FIELDS = ("mode_reason", "mode_since_utime", "mode_transition_count", "ctrl_sat_count",
+                     "wheel_failed", "ua_axis", "ua_kD")
+
+
+def read_tables(path: Path) -> dict[str, telemetry.Table]:
+    """telemetry.read_log, plus the fsw_telemetry_t fields of _EXTRA_TLM_FIELDS it does not decode
+    (a second pass over ADCS_FSW_TLM, in log order, so the rows line up with the first pass)."""
+    tables = telemetry.read_log(path)
+    tlm = tables.get("ADCS_FSW_TLM")
+    missing = [f for f in _EXTRA_TLM_FIELDS if tlm is not None and f not in tlm.columns]
+    if not missing or tlm is None:
+        return tables
+    import lcm  # the harness' LCM binding (already a dependency of telemetry)
+
+    from .. import lcmtypes
+
+    adcs = lcmtypes.load()
+    type_name = lcmtypes.CHANNELS["ADCS_FSW_TLM"]
+    cols: dict[str, list[Any]] = {f: [] for f in missing}
+    log = lcm.EventLog(str(path), "r")
+    try:
+        for ev in log:
+            if ev.channel == "ADCS_FSW_TLM":
+                msg = getattr(adcs, type_name).decode(ev.data)
+                for f in missing:
+                    cols[f].append(getattr(msg, f))
+    finally:
+        log.close()
+    for f in missing:
+        tlm.columns[f] = np.asarray(cols[f])
+    return tables
 
 
 def read_config(path: Path) -> list[str]:
@@ -139,18 +191,34 @@ def read_config(path: Path) -> list[str]:
     return [ln.strip() for ln in Path(path).read_text().splitlines() if ln.strip()]
 
 
-def replay(tables: dict[str, telemetry.Table], config: list[str]) -> list[dict[str, Any]]:
-    """Run the reference over the recorded inputs of every step; one output dict per step."""
+def replay(tables: dict[str, telemetry.Table], config: list[str], forced: bool = True) -> list[dict[str, Any]]:
+    """Run the reference over the recorded inputs of every step; one output dict per step.
+
+    forced: drive each block with the recorded output of the block upstream (the control law with the
+    recorded q_err and w_BN_B_est, the wheel allocation with the recorded torque_body_Nm, FDIR and the
+    dead-reckoned rate with the recorded command of the previous step), so that a law that amplifies its
+    input by 1e5 (the robust gains) or near-singular ratios (the underactuated laws) is compared on the
+    same input and not on an estimate that differs by rounding. The estimator, the error quaternion and
+    every other output are still the model's own."""
     st = tables["ADCS_STAR_TRACKER"].last_per_step()
     tach = tables["ADCS_WHEEL_TACH"].last_per_step()
     if len(st) != len(tach) or not np.array_equal(st["step"], tach["step"]):
         raise ValueError("star-tracker and tach messages do not cover the same steps")
+    tlm = tables["ADCS_FSW_TLM"].last_per_step() if forced else None
+    cmd = tables["ADCS_WHEEL_CMD"].last_per_step() if forced else None
+    if tlm is not None and cmd is not None and (len(tlm) != len(st) or len(cmd) != len(st)):
+        raise ValueError(f"{len(st)} input steps but {len(tlm)} telemetry and {len(cmd)} command messages")
     model = ref.ReferenceFsw(config)
     outs = []
     for k in range(len(st)):
         st_k = {f: st[f][k] for f in ("utime", "sample_utime", "q_BN", "w_BN_B", "status")}
         tach_k = {f: tach[f][k] for f in ("n_wheels", "h_Nms", "status")}
-        outs.append(model.step(st_k, tach_k))
+        frc: dict[str, Any] | None = None
+        if tlm is not None and cmd is not None:
+            frc = {"q_err": tlm["q_err"][k], "w_est": tlm["w_BN_B_est"][k], "torque_body": tlm["torque_body_Nm"][k]}
+            if k > 0:
+                frc["wheel_cmd_prev"] = cmd["torque_Nm"][k - 1]
+        outs.append(model.step(st_k, tach_k, frc))
     return outs
 
 
@@ -179,6 +247,43 @@ def _continuous(name: str, rec: Array, refv: Array, tol: Tol, steps: NDArray[np.
     }
 
 
+def _law_torque(outs: list[dict[str, Any]], rec: Array, variant: str,
+                steps: NDArray[np.int64]) -> tuple[dict[str, Any], NDArray[np.int64]]:
+    """torque_body_Nm: the law's output on the recorded law input. Allowed per axis: the interval
+    [clamp(u - b), clamp(u + b)] (no clamp for the PD-empirical law) widened by a floor, with
+    b = c eps u_mag + u_doubt the rounding band of the unclamped torque u (laws.py). Away from the clamp
+    and from 0 this is |d| <= b; near them, either side of the decision is accepted. Returns the summary
+    and, per step, 1 when a clamp decision was inside the band (ctrl_sat_count may then differ by one)."""
+    eps, floor = _LAW_ROUND[variant], _LAW_FLOOR[variant]
+    u = _stack(outs, "law_u_unsat")
+    band = eps * _stack(outs, "law_u_mag") + _stack(outs, "law_u_doubt")
+    refv = _stack(outs, "torque_body_Nm")
+    umax = np.asarray([o["law_u_max"] for o in outs])[:, None]
+    clamps = np.asarray([bool(o["law_clamps"]) for o in outs])[:, None]
+    lo = np.where(clamps, np.clip(u - band, -umax, umax), u - band)
+    hi = np.where(clamps, np.clip(u + band, -umax, umax), u + band)
+    exact_zero = (u == 0.0) & (band == 0.0)  # an axis without torque: exactly 0
+    lo = np.where(exact_zero, refv, lo)
+    hi = np.where(exact_zero, refv, hi)
+    rec = rec.reshape(refv.shape)
+    outside = np.maximum(lo - floor - rec, rec - hi - floor)
+    outside = np.where(np.isfinite(rec), outside, np.inf)
+    bad = np.any(outside > 0.0, axis=1)
+    amb = np.any(clamps & (np.abs(np.abs(u) - umax) <= band), axis=1).astype(np.int64)
+    d = np.abs(rec - refv)
+    first = int(steps[int(np.argmax(bad))]) if bool(np.any(bad)) else None
+    return {
+        "max_abs": float(np.max(d)) if d.size else 0.0,
+        "max_rel": float(np.max(d / np.maximum(np.abs(refv), _TORQUE_SCALE))) if d.size else 0.0,
+        "max_band": float(np.max(band)) if band.size else 0.0,
+        "tolerance": {"rel_round": eps, "abs": floor, "scale": _TORQUE_SCALE,
+                      "rule": "within [clamp(u - b), clamp(u + b)] + abs, b = rel_round * u_mag + k_i * eta_doubt"},
+        "first_exceed_step": first,
+        "n_exceed": int(np.sum(bad)),
+        "n_ambiguous_clamp": int(np.sum(amb)),
+    }, amb
+
+
 def compare_tables(tables: dict[str, telemetry.Table], config: list[str], variant: str) -> dict[str, Any]:
     """Compare recorded outputs with the reference replay; the compare.json dictionary."""
     tol = tolerances(variant)
@@ -195,7 +300,10 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
     for name, (ch, fld) in _CONTINUOUS.items():
         refv = _stack(outs, ref_keys.get(name, name))
         recv = np.asarray(recorded[ch][fld], dtype=np.float64)
-        result[name] = _continuous(name, recv, refv, tol[name], steps)
+        if name == "torque_body_Nm":
+            result[name], amb = _law_torque(outs, recv, variant, steps)
+        else:
+            result[name] = _continuous(name, recv, refv, tol[name], steps)
 
     # Discrete outputs, with threshold excuses.
     thr_tol = tol["_threshold"].rel
@@ -217,7 +325,11 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
     counter_allow = {
         "torque_clip_count": 3 * n_exc[ref.FAULT_TORQUE_SAT],
         "momentum_limit_count": 3 * n_exc[ref.FAULT_MOMENTUM_SAT],
+        "ctrl_sat_count": np.cumsum(amb),
     }
+    mode_excused = np.array([any(o["margins"].get(m, math.inf) < thr_tol for m in _MODE_MARGINS) for o in outs])
+    for k in np.flatnonzero(mode_excused):
+        excused.append({"step": int(steps[k]), "bit": "mode-group"})
     for name, (ch, fld) in _DISCRETE.items():
         ref_key = "wheel_enabled" if name == "wheel_enabled" else name
         refv = _stack(outs, ref_key)
@@ -228,6 +340,8 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
         else:
             allow = counter_allow.get(name)
             bad = np.any(d > (0 if allow is None else allow[:, None]), axis=1)
+            if name in _MODE_GROUP:
+                bad &= ~mode_excused
         first = int(steps[int(np.argmax(bad))]) if bool(np.any(bad)) else None
         result[name] = {
             "max_abs": float(np.max(d)) if d.size else 0.0,
@@ -244,6 +358,7 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
                 min_margins[m] = {"margin": float(v), "step": int(s)}
     return {
         "verdict": verdict,
+        "law_ambiguous_steps": int(np.sum(amb)),
         "variant": variant,
         "steps": n,
         "reference": "harness/adcs_harness/reference (numpy float64, docs/reference-model.md)",
@@ -265,7 +380,7 @@ def compare_run(run_dir: Path, log_name: str = "run.lcmlog") -> dict[str, Any]:
     cfg_path = run_dir / "fsw_config.txt"
     if not cfg_path.is_file():
         raise FileNotFoundError(f"{cfg_path} missing: write it from 'adcs_sim_node_<variant> SCENARIO --print-fsw-config'")
-    tables = telemetry.read_log(run_dir / log_name)
+    tables = read_tables(run_dir / log_name)
     res = compare_tables(tables, read_config(cfg_path), variant)
     res["run_dir"] = str(run_dir)
     res["scenario_file"] = summary.get("scenario_file")

@@ -21,6 +21,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from . import fdir as fd
+from . import laws
 from . import quat
 
 Array = NDArray[np.float64]
@@ -29,15 +31,31 @@ RAD2DEG = 180.0 / math.pi
 
 # fsw_telemetry_t constants (lcmtypes/fsw_telemetry_t.lcm)
 MODE_STANDBY = 0
+MODE_RATE_DAMPING = 1
 MODE_POINTING = 2
+MODE_UNDERACTUATED = 3
 CTRL_NONE = 0
 CTRL_PD_EMPIRICAL = 1
+CTRL_ROBUST_PD = 2
+CTRL_ROBUST_PID = 3
+CTRL_UNDERACTUATED = 4
+CTRL_RATE_DAMPING = 5
+REASON_INIT = 0
+REASON_EST_READY = 1
+REASON_EST_LOST = 2
+REASON_RATE_HIGH = 3
+REASON_RATE_LOW = 4
+REASON_WHEEL_FAILED = 5
+REASON_ST_OUTAGE = 6
+REASON_ST_RECOVERED = 7
+REASON_NUMERIC = 8
 EST_RAW = 0
 EST_EKF = 1
 EST_EKF_AS_PUBLISHED = 2
 FAULT_ST_INVALID = 1
 FAULT_ST_OUTAGE = 2
 FAULT_TACH_INVALID = 4
+FAULT_WHEEL_FAILED = 8
 FAULT_TORQUE_SAT = 16
 FAULT_MOMENTUM_SAT = 32
 FAULT_EST_DIVERGED = 64
@@ -53,7 +71,14 @@ WHEELS_MAX = 4
 P_DIAG_MAX = 9
 
 _EST_NAMES = {"raw": EST_RAW, "ekf": EST_EKF, "ekf_as_published": EST_EKF_AS_PUBLISHED}
-_CTRL_NAMES = {"pd": CTRL_PD_EMPIRICAL}
+_CTRL_NAMES = {"pd": CTRL_PD_EMPIRICAL, "robust_pd": CTRL_ROBUST_PD, "robust_pid": CTRL_ROBUST_PID,
+               "underactuated": CTRL_UNDERACTUATED}
+_UA_LAW_NAMES = {"horri_palmer": laws.UA_HORRI_PALMER, "proposed": laws.UA_CNBQ, "cnbq": laws.UA_CNBQ,
+                 "hybrid": laws.UA_HYBRID}
+_AXIS_NAMES = {"x": 0, "y": 1, "z": 2, "0": 0, "1": 1, "2": 2}
+DEG2RAD = 0.017453292519943295
+# relative rounding band used by the integrator's doubt bound (f32 level, a few unit roundoffs)
+AMBIGUOUS_REL = 1.0e-6
 
 EKF_MIN_NORM = 0.5          # normalising a q shorter than this is a numeric fault (docs/ekf.md guard)
 EKF_PIVOT_FRACTION = 1e-2   # S = P + R must stay positive definite by this fraction of min(R)
@@ -87,6 +112,17 @@ class FswParams:
     w_meas_max_rad_s: float = 0.5
     h_meas_max_Nms: float = 36.0e-3
     st_outage_us: int = 2_000_000
+    robust_pd: laws.RobustGains = field(default_factory=laws.RobustGains)
+    robust_pid: laws.RobustGains = field(default_factory=laws.robust_pid_gains)
+    ua: laws.UaParams = field(default_factory=laws.UaParams)
+    ua_axis: int = 2
+    fdir: fd.FdirParams = field(default_factory=fd.FdirParams)
+    rd_enter_rad_s: float = 0.349
+    rd_exit_rad_s: float = 0.0349
+    rd_dwell_us: int = 5_000_000
+    rd_gain: float = 0.5
+    st_fallback_us: int = 30_000_000
+    mode_min_dwell_us: int = 5_000_000
 
     @property
     def P0(self) -> Array:
@@ -112,6 +148,39 @@ def _floats(key: str, val: str, n: int) -> list[float]:
     return out
 
 
+def _set(path: str, conv: Any = float) -> Any:
+    obj_name, _, attr = path.rpartition(".")
+
+    def setter(p: FswParams, v: float) -> None:
+        obj: Any = getattr(p, obj_name) if obj_name else p
+        setattr(obj, attr, conv(v))
+    return setter
+
+
+def _set_K(p: FswParams, v: float) -> None:
+    p.ua.K_rate = np.array([v, v])
+
+
+def _set_persist(p: FswParams, v: float) -> None:
+    p.fdir.n_persist = int(round(v / p.dt_s))  # in steps of the period known when the key is read
+
+
+_SCALAR_KEYS: dict[str, Any] = {
+    "robust_pd_kp2": _set("robust_pd.kp2"), "robust_pd_b2": _set("robust_pd.b2"),
+    "robust_pid_kp2": _set("robust_pid.kp2"), "robust_pid_b1": _set("robust_pid.b1"),
+    "robust_pid_b2": _set("robust_pid.b2"), "robust_pid_ki": _set("robust_pid.ki"), "ki": _set("robust_pid.ki"),
+    "ua_k": _set("ua.k"), "ua_g": _set("ua.g"), "ua_kD": _set("ua.kD_prime"), "ua_K": _set_K,
+    "ua_hybrid_eps": _set("ua.hybrid_eps"), "ua_saturate": _set("ua.saturate", lambda v: int(v) != 0),
+    "fdir_enabled": _set("fdir.enabled", lambda v: int(v) != 0), "fdir_threshold_Nm": _set("fdir.r_thr_Nm"),
+    "fdir_filter_s": _set("fdir.tau_f_s"), "fdir_persist_s": _set_persist,
+    "rd_enter_deg_s": _set("rd_enter_rad_s", lambda v: v * DEG2RAD),
+    "rd_exit_deg_s": _set("rd_exit_rad_s", lambda v: v * DEG2RAD),
+    "rd_dwell_s": _set("rd_dwell_us", lambda v: int(v * 1e6)), "rd_gain": _set("rd_gain"),
+    "st_fallback_s": _set("st_fallback_us", lambda v: int(v * 1e6)),
+    "mode_min_dwell_s": _set("mode_min_dwell_us", lambda v: int(v * 1e6)),
+}
+
+
 def apply_config(params: FswParams, entries: list[str]) -> FswParams:
     """Apply "key=value" entries (the keys of adcs_app_config_set) to a copy of params."""
     p = copy.deepcopy(params)
@@ -127,9 +196,30 @@ def apply_config(params: FswParams, entries: list[str]) -> FswParams:
                 raise ConfigError(f"fsw config 'estimator': expected raw, ekf or ekf_as_published, got {val!r}")
             p.estimator = _EST_NAMES[val]
         elif key == "controller":
-            if val not in _CTRL_NAMES:
-                raise ConfigError(f"fsw config 'controller': expected pd, got {val!r}")
-            p.controller = _CTRL_NAMES[val]
+            if val in _CTRL_NAMES:
+                p.controller = _CTRL_NAMES[val]
+            elif val in _UA_LAW_NAMES:  # an underactuated law name selects the underactuated controller
+                p.controller = CTRL_UNDERACTUATED
+                p.ua.law = _UA_LAW_NAMES[val]
+            else:
+                raise ConfigError(f"fsw config 'controller': unknown controller {val!r}")
+        elif key == "ua_law":
+            if val not in _UA_LAW_NAMES:
+                raise ConfigError(f"fsw config 'ua_law': expected horri_palmer, cnbq (proposed) or hybrid, got {val!r}")
+            p.ua.law = _UA_LAW_NAMES[val]
+        elif key == "ua_axis":
+            if val not in _AXIS_NAMES:
+                raise ConfigError(f"fsw config 'ua_axis': expected x, y or z, got {val!r}")
+            p.ua_axis = _AXIS_NAMES[val]
+        elif key == "ua_a":
+            p.ua.a = np.array(_floats(key, val, 4))
+        elif key in ("robust_pd_Kp1", "robust_pd_Kd1", "robust_pid_Kp1", "robust_pid_Kd1"):
+            d, o = _floats(key, val, 2)
+            gains = p.robust_pid if key.startswith("robust_pid") else p.robust_pd
+            if key.endswith("Kp1"):
+                gains.Kp1 = laws._sym(d, o)
+            else:
+                gains.Kd1 = laws._sym(d, o)
         elif key == "J_diag":
             p.J_diag = np.array(_floats(key, val, 3))
         elif key == "q_ref":
@@ -154,6 +244,12 @@ def apply_config(params: FswParams, entries: list[str]) -> FswParams:
                 p.torque_max_Nm = v
             elif key == "h_max_Nms":
                 p.h_max_Nms = v
+            elif key in _SCALAR_KEYS:
+                _SCALAR_KEYS[key](p, v)
+            elif key == "wheel_disabled":
+                if v != int(v) or not 0 <= v < WHEELS_MAX:
+                    raise ConfigError(f"fsw config 'wheel_disabled': wheel index 0..3, got {val!r}")
+                p.wheel_enabled[int(v)] = 0
             else:
                 raise ConfigError(f"fsw config '{key}': unknown key")
     return p
@@ -311,16 +407,19 @@ def pd_torque(p: FswParams, q_est: Array, w_est: Array) -> dict[str, Any]:
     return {"q_err": q_e, "err_B": quat.small_angle(q_e), "err_angle": quat.angle(q_e), "torque_B": tau}
 
 
-def wheel_torques(p: FswParams, u: Array, h: Array) -> dict[str, Any]:
+def wheel_torques(p: FswParams, u: Array, h: Array, failed: NDArray[np.bool_] | None = None) -> dict[str, Any]:
     """Body torque u -> motor torques: tau = -pinv(A) u (u = -A tau), clip to torque_max, then refuse
-    what would take |h + tau dt| past h_max (a wheel beyond may only move back). Excluded wheels: 0."""
-    en = np.array([1 if (j < p.n_wheels and p.wheel_enabled[j]) else 0 for j in range(WHEELS_MAX)])
+    what would take |h + tau dt| past h_max (a wheel beyond may only move back). Excluded wheels
+    (configuration, or declared failed by FDIR: never commanded): 0."""
+    en = np.array([1 if (j < p.n_wheels and p.wheel_enabled[j] and (failed is None or not failed[j])) else 0
+                   for j in range(WHEELS_MAX)])
     tau_out = np.zeros(WHEELS_MAX)
     out: dict[str, Any] = {"enabled": en, "clipped": 0, "momentum_limited": 0, "rank_deficient": False,
                            "clip_margin": math.inf, "momentum_margin": math.inf}
     idx = np.flatnonzero(en)
     if idx.size == 0:
         out["torque"] = tau_out
+        out["achieved_B"] = np.zeros(3)
         return out
     A = p.axes_B[idx].T  # 3 x n_enabled
     gram = A @ A.T
@@ -351,6 +450,7 @@ def wheel_torques(p: FswParams, u: Array, h: Array) -> dict[str, Any]:
             out["momentum_limited"] += 1
         tau_out[j] = tl
     out["torque"] = tau_out
+    out["achieved_B"] = -(p.axes_B.T @ tau_out)
     return out
 
 
@@ -359,16 +459,29 @@ def wheel_torques(p: FswParams, u: Array, h: Array) -> dict[str, Any]:
 
 
 class ReferenceFsw:
-    """One FSW cycle at a time: validate inputs -> estimate -> control -> wheel limits -> outputs.
+    """One FSW cycle at a time: validate inputs -> FDIR -> estimate -> mode -> control -> wheel limits.
 
     `config_entries` are the "key=value" lines of --print-fsw-config (fsw_config.txt), applied on top of
     the UYS-1 defaults exactly as the app's adcs_app_config_set does.
+
+    step(st, tach, forced=None): with `forced`, each block is driven by the recorded output of the block
+    upstream of it instead of the model's own (compare.py): "q_err", "w_est" -> the control law,
+    "torque_body" -> the wheel allocation, "wheel_cmd_prev" (the recorded command of the previous step) ->
+    the FDIR residual and the dead-reckoned rate. The model's own q_err / w_est / torques are still what
+    it reports, so every block is compared on identical inputs and the chain as a whole is still checked.
     """
 
     def __init__(self, config_entries: list[str] | None = None, params: FswParams | None = None) -> None:
         self.p = apply_config(params or FswParams(), list(config_entries or []))
-        self.ekf = ReferenceEkf(self.p)
+        p = self.p
+        self.ekf = ReferenceEkf(p)
         self.mode = MODE_STANDBY
+        self.mode_reason = REASON_INIT
+        self.mode_since_us = 0
+        self.mode_transitions = 0
+        self.rd_low = False
+        self.rd_low_since_us = 0
+        self.active_ctrl = CTRL_NONE
         self.step_count = 0
         self.last_utime: int | None = None
         self.last_seen_sample: int | None = None
@@ -379,6 +492,20 @@ class ReferenceFsw:
         self.input_reject = np.zeros(REJECT_SLOTS, dtype=np.int64)
         self.torque_clip_count = 0
         self.momentum_limit_count = 0
+        self.J = np.diag(p.J_diag)
+        self.J_inv = np.linalg.inv(self.J)
+        self.robust = laws.RobustLaw(p.torque_max_Nm, p.dt_s)
+        self.ua = laws.UaLaw(p.ua, p.J_diag, p.torque_max_Nm, p.dt_s)
+        self.rd_sat_count = 0
+        self.fdir = fd.Fdir(p.fdir, p.dt_s, WHEELS_MAX)
+        self.ua_axis = self._geometry_axis()
+        self.w_dr = np.zeros(3)
+        self.u_prev = np.zeros(3)
+
+    def _geometry_axis(self) -> int:
+        usable = np.array([j < self.p.n_wheels and bool(self.p.wheel_enabled[j]) and not self.fdir.failed[j]
+                           for j in range(WHEELS_MAX)])
+        return fd.unactuated_axis(self.p.axes_B, usable)
 
     # -- inputs ---------------------------------------------------------------------------------------
     def _reject(self, why: int, fault: int, faults: list[int]) -> None:
@@ -416,8 +543,9 @@ class ReferenceFsw:
         self.last_accepted_sample = tag
         return True
 
-    def _tach(self, tach: dict[str, Any], faults: list[int], margins: dict[str, float]) -> None:
+    def _tach(self, tach: dict[str, Any], faults: list[int], margins: dict[str, float]) -> NDArray[np.bool_]:
         n_msg = int(tach.get("n_wheels", WHEELS_MAX))
+        valid = np.zeros(WHEELS_MAX, dtype=bool)
         for j in range(self.p.n_wheels):
             present = j < n_msg
             status = int(tach["status"][j]) if present else 1
@@ -433,17 +561,115 @@ class ReferenceFsw:
                     self._reject(REJECT_RANGE, FAULT_TACH_INVALID, faults)
                 else:
                     self.h[j] = h
+                    valid[j] = True
+        return valid
+
+    # -- mode manager (docs/controllers.md "Mode transitions") ---------------------------------------
+    def _set_mode(self, mode: int, why: int, t: int, force: bool) -> None:
+        if mode == self.mode and not force:
+            return
+        self.mode, self.mode_reason, self.mode_since_us = mode, why, t
+        self.mode_transitions += 1
+        self.rd_low, self.rd_low_since_us = False, t
+
+    def _base_mode(self) -> int:
+        if self.ua_axis == fd.AXIS_FULL:
+            return MODE_POINTING
+        return MODE_UNDERACTUATED if self.ua_axis >= 0 else MODE_RATE_DAMPING
+
+    def _rate(self, w: Array) -> float:
+        """|w| over the axes the wheels can still torque."""
+        return float(np.sqrt(sum(float(w[i]) ** 2 for i in range(3) if i != self.ua_axis)))
+
+    def _mode_update(self, t: int, est_ok: bool, newly_failed: int, w: Array, margins: dict[str, float]) -> None:
+        p = self.p
+        outage = self.last_accepted_sample is not None and t - self.last_accepted_sample > p.st_fallback_us
+        r = self._rate(w)
+        margins["rate"] = min(abs(r - p.rd_enter_rad_s) / p.rd_enter_rad_s, abs(r - p.rd_exit_rad_s) / p.rd_exit_rad_s)
+        base = self._base_mode()
+        if not est_ok:
+            self._set_mode(MODE_STANDBY, REASON_EST_LOST, t, False)
+        elif self.mode == MODE_STANDBY:
+            if r > p.rd_enter_rad_s:
+                self._set_mode(MODE_RATE_DAMPING, REASON_RATE_HIGH, t, True)
+            else:
+                self._set_mode(base, REASON_EST_READY if base == MODE_POINTING else REASON_WHEEL_FAILED, t, True)
+        elif self.mode != MODE_RATE_DAMPING:
+            if newly_failed:
+                self._set_mode(base, REASON_WHEEL_FAILED, t, True)
+            elif outage:
+                self._set_mode(MODE_RATE_DAMPING, REASON_ST_OUTAGE, t, True)
+            elif r > p.rd_enter_rad_s:
+                self._set_mode(MODE_RATE_DAMPING, REASON_RATE_HIGH, t, True)
+        elif outage:
+            if self.mode_reason != REASON_ST_OUTAGE:
+                self._set_mode(MODE_RATE_DAMPING, REASON_ST_OUTAGE, t, True)
+        elif self.mode_reason == REASON_ST_OUTAGE:
+            if t - self.mode_since_us >= p.mode_min_dwell_us:
+                self._set_mode(base, REASON_ST_RECOVERED, t, True)
+        else:
+            if newly_failed:
+                self._set_mode(MODE_RATE_DAMPING, REASON_WHEEL_FAILED, t, True)
+            if not r < p.rd_exit_rad_s:
+                self.rd_low = False
+            elif not self.rd_low:
+                self.rd_low, self.rd_low_since_us = True, t
+            elif t - self.rd_low_since_us >= p.rd_dwell_us and base != MODE_RATE_DAMPING:
+                self._set_mode(base, REASON_RATE_LOW, t, True)
+
+    # -- control --------------------------------------------------------------------------------------
+    def _law(self, q_err: Array, w_est: Array, margins: dict[str, float]) -> tuple[int, laws.LawOut]:
+        p = self.p
+        axis = self.ua_axis
+        if self.mode == MODE_POINTING:
+            law, axis = p.controller, p.ua_axis
+        elif self.mode == MODE_UNDERACTUATED:
+            law = CTRL_UNDERACTUATED
+        elif self.mode == MODE_RATE_DAMPING:
+            law = CTRL_RATE_DAMPING
+        else:
+            law = CTRL_NONE
+        if law != self.active_ctrl:  # (re)selection: integrator, derivative memory and hybrid latch cleared
+            self.robust.reset()
+            self.ua.reset()
+            self.active_ctrl = law
+        w_e = w_est - p.w_ref
+        if law == CTRL_PD_EMPIRICAL:
+            out = laws.pd_empirical(p.kp, p.kd, p.J_diag, q_err, w_e)
+        elif law in (CTRL_ROBUST_PD, CTRL_ROBUST_PID):
+            gains = p.robust_pd if law == CTRL_ROBUST_PD else p.robust_pid
+            out = self.robust.step(gains, q_err, w_e, AMBIGUOUS_REL)
+        elif law == CTRL_UNDERACTUATED:
+            out = self.ua.step(q_err, w_e, axis if axis >= 0 else 2)
+            if p.ua.law == laws.UA_HYBRID and not self.ua.switched:
+                margins["hybrid"] = laws.hybrid_margin(float(out.q_BR[3]), p.ua.hybrid_eps)
+        elif law == CTRL_RATE_DAMPING:
+            out = laws.rate_damping(p.rd_gain, self.J, w_est, p.torque_max_Nm, self.ua_axis)
+            if out.clamped:
+                self.rd_sat_count += 1
+        else:
+            z = np.zeros(3)
+            out = laws.LawOut(torque=z, u_unsat=z.copy(), u_mag=z.copy(), clamps=False)
+        if out.clamps:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                m = np.abs(np.abs(out.u_unsat) - p.torque_max_Nm) / out.u_mag
+            m = m[np.isfinite(m)]
+            margins["ctrl_clamp"] = float(np.min(m)) if m.size else math.inf
+        return law, out
 
     # -- outputs --------------------------------------------------------------------------------------
     def _blank(self, utime: int) -> dict[str, Any]:
+        z3 = np.zeros(3)
         return {
             "utime": utime, "step": self.step_count, "mode": MODE_STANDBY,
-            "controller": self.p.controller, "estimator": self.p.estimator, "est_initialized": 0,
-            "q_BN_est": quat.identity(), "w_BN_B_est": np.zeros(3), "n_state": 0,
-            "P_diag": np.zeros(P_DIAG_MAX), "q_err": quat.identity(), "err_B_deg": np.zeros(3),
-            "err_angle_deg": 0.0, "torque_body_Nm": np.zeros(3), "torque_wheel_Nm": np.zeros(WHEELS_MAX),
+            "controller": self.active_ctrl, "estimator": self.p.estimator, "est_initialized": 0,
+            "q_BN_est": quat.identity(), "w_BN_B_est": z3.copy(), "n_state": 0,
+            "P_diag": np.zeros(P_DIAG_MAX), "q_err": quat.identity(), "err_B_deg": z3.copy(),
+            "err_angle_deg": 0.0, "torque_body_Nm": z3.copy(), "torque_wheel_Nm": np.zeros(WHEELS_MAX),
             "wheel_enabled": np.zeros(WHEELS_MAX, dtype=np.int64), "n_wheels": self.p.n_wheels,
-            "fault_flags": 0, "margins": {},
+            "fault_flags": 0, "margins": {}, "ua_kD": 0.0,
+            "law_u_unsat": z3.copy(), "law_u_mag": z3.copy(), "law_u_doubt": z3.copy(), "law_clamps": False,
+            "law_u_max": self.p.torque_max_Nm,
         }
 
     def _counters(self, out: dict[str, Any]) -> None:
@@ -452,10 +678,19 @@ class ReferenceFsw:
         out["innov_reject_count"] = self.ekf.reject_count
         out["est_reinit_count"] = self.ekf.reinit_count
         out["input_reject_count"] = self.input_reject.copy()
+        out["mode_reason"] = self.mode_reason
+        out["mode_since_utime"] = self.mode_since_us
+        out["mode_transition_count"] = self.mode_transitions
+        out["ctrl_sat_count"] = self.robust.sat_count + self.ua.sat_count + self.rd_sat_count
+        out["wheel_failed"] = self.fdir.failed.astype(np.int64)
+        out["ua_axis"] = self.ua_axis if self.mode == MODE_UNDERACTUATED else -1
+        out["controller"] = self.active_ctrl
 
-    def step(self, st: dict[str, Any], tach: dict[str, Any]) -> dict[str, Any]:
+    def step(self, st: dict[str, Any], tach: dict[str, Any], forced: dict[str, Any] | None = None) -> dict[str, Any]:
         """One step from the star_tracker_t fields (utime, sample_utime, q_BN, w_BN_B, status) and the
         wheel_tach_t fields (n_wheels, h_Nms, status). Returns the fsw_telemetry_t / wheel_cmd_t outputs."""
+        p = self.p
+        forced = forced or {}
         utime = int(st["utime"])
         out = self._blank(utime)
         faults = [0]
@@ -469,12 +704,24 @@ class ReferenceFsw:
         self.last_utime = utime
 
         meas_new = self._star_tracker(st, utime, faults, margins)
-        self._tach(tach, faults, margins)
-        if self.last_accepted_sample is not None and utime - self.last_accepted_sample > self.p.st_outage_us:
+        tach_ok = self._tach(tach, faults, margins)
+        if self.last_accepted_sample is not None and utime - self.last_accepted_sample > p.st_outage_us:
             faults[0] |= FAULT_ST_OUTAGE
 
+        if "wheel_cmd_prev" in forced:  # the command the core really sent over the last period
+            cmd = np.asarray(forced["wheel_cmd_prev"], dtype=np.float64)
+            self.fdir.command(cmd)
+            self.u_prev = -(p.axes_B.T @ cmd)
+        newly, fmargin = self.fdir.step(p.n_wheels, self.h, tach_ok)
+        margins["fdir"] = fmargin
+        if newly:
+            self.ua_axis = self._geometry_axis()
+        # rate dead-reckoned from the last accepted sample with the torques the wheels were told to give
+        self.w_dr = self.w_meas.copy() if meas_new else self.w_dr + p.dt_s * (self.J_inv @ self.u_prev)
+        self.u_prev = np.zeros(3)
+
         out["w_BN_B_est"] = self.w_meas.copy()
-        if self.p.estimator == EST_RAW:
+        if p.estimator == EST_RAW:
             out["q_BN_est"] = self.q_meas.copy()
             initialized = self.last_accepted_sample is not None
         else:
@@ -482,27 +729,38 @@ class ReferenceFsw:
             if r.diverged:
                 faults[0] |= FAULT_EST_DIVERGED
             if r.nis > 0.0:
-                margins["gate"] = abs(r.nis - self.p.gate_nis) / self.p.gate_nis
+                margins["gate"] = abs(r.nis - p.gate_nis) / p.gate_nis
             out["q_BN_est"] = r.q
             out["n_state"] = 4
             out["P_diag"][:4] = r.P_diag
             initialized = self.ekf.initialized
         out["est_initialized"] = int(initialized)
-        self.mode = MODE_POINTING if initialized else MODE_STANDBY
+        self._mode_update(utime, bool(initialized), newly, self.w_meas, margins)
+        if self.mode == MODE_RATE_DAMPING and self.mode_reason == REASON_ST_OUTAGE:
+            out["w_BN_B_est"] = self.w_dr.copy()  # fallback: the last good rate, propagated with our torques
 
-        c = pd_torque(self.p, out["q_BN_est"], out["w_BN_B_est"])
-        out["q_err"] = c["q_err"]
-        out["err_B_deg"] = c["err_B"] * RAD2DEG
-        out["err_angle_deg"] = c["err_angle"] * RAD2DEG
-        if self.mode == MODE_POINTING:
-            out["torque_body_Nm"] = c["torque_B"]
-            wh = wheel_torques(self.p, c["torque_B"], self.h)
+        q_err = quat.error(out["q_BN_est"], p.q_ref)
+        out["q_err"] = q_err
+        out["err_B_deg"] = quat.small_angle(q_err) * RAD2DEG
+        out["err_angle_deg"] = quat.angle(q_err) * RAD2DEG
+        q_in = np.asarray(forced.get("q_err", q_err), dtype=np.float64)
+        w_in = np.asarray(forced.get("w_est", out["w_BN_B_est"]), dtype=np.float64)
+        law, lo = self._law(q_in, w_in, margins)
+        if law == CTRL_UNDERACTUATED:
+            out["ua_kD"] = lo.kD
+        if self.mode != MODE_STANDBY:
+            out["torque_body_Nm"] = lo.torque
+            out["law_u_unsat"], out["law_u_mag"], out["law_u_doubt"] = lo.u_unsat, lo.u_mag, lo.u_doubt
+            out["law_clamps"] = lo.clamps
+            u_w = np.asarray(forced.get("torque_body", lo.torque), dtype=np.float64)
+            wh = wheel_torques(p, u_w, self.h, self.fdir.failed)
             out["torque_wheel_Nm"] = wh["torque"]
             out["wheel_enabled"] = wh["enabled"]
             self.torque_clip_count += wh["clipped"]
             self.momentum_limit_count += wh["momentum_limited"]
             margins["torque_clip"] = wh["clip_margin"]
             margins["momentum"] = wh["momentum_margin"]
+            self.u_prev = wh["achieved_B"]
             if wh["clipped"]:
                 faults[0] |= FAULT_TORQUE_SAT
             if wh["momentum_limited"]:
@@ -513,10 +771,15 @@ class ReferenceFsw:
             "torque_wheel_Nm"))
         if not finite:  # never emit NaN/Inf: safe output, estimator reset
             self.ekf.reset()
-            self.mode = MODE_STANDBY
+            self._set_mode(MODE_STANDBY, REASON_NUMERIC, utime, False)
+            self.u_prev = np.zeros(3)
+            self.w_dr = np.zeros(3)
             out = self._blank(utime)
             faults[0] |= FAULT_EST_DIVERGED
+        self.fdir.command(out["torque_wheel_Nm"])
         out["mode"] = self.mode
+        if bool(np.any(self.fdir.failed)):
+            faults[0] |= FAULT_WHEEL_FAILED
         out["fault_flags"] = faults[0]
         out["margins"] = margins
         self._counters(out)
