@@ -16,8 +16,10 @@ CircularOrbit::CircularOrbit(const OrbitParams& p)
 
 OrbitState CircularOrbit::at(double t) const {
   const double u = p_.arg_lat0_rad + n_ * t;
-  const double cu = std::cos(u);
-  const double su = std::sin(u);
+  return at_cos_sin(std::cos(u), std::sin(u));
+}
+
+OrbitState CircularOrbit::at_cos_sin(double cu, double su) const {
   OrbitState o;
   o.r_N = radius_ * (cu * p_hat_ + su * q_hat_);
   o.v_N = (radius_ * n_) * (-su * p_hat_ + cu * q_hat_);
@@ -71,7 +73,44 @@ Vec3 profile_torque(const Profile& p, double t) {
   return Vec3::Zero();
 }
 
+void AngleTracker::eval(double theta0, double rate, double t, double& c, double& s) {
+  const double d = rate * (t - t_ref_);
+  if (!valid_ || !(std::fabs(d) <= kMaxDelta)) {
+    const double th = theta0 + rate * t;
+    c_ref_ = std::cos(th);
+    s_ref_ = std::sin(th);
+    t_ref_ = t;
+    valid_ = true;
+    ++resyncs_;
+    c = c_ref_;
+    s = s_ref_;
+    return;
+  }
+  const double d2 = d * d;
+  // Taylor series in Horner form, coefficients 1/k! as constants; |d| <= 2^-4: the first omitted terms are
+  // d^11/11! < 2e-21 (sin) and d^12/12! < 1e-23 (cos), far below the rounding of the result (1.1e-16).
+  constexpr double s3 = -1.0 / 6.0;
+  constexpr double s5 = 1.0 / 120.0;
+  constexpr double s7 = -1.0 / 5040.0;
+  constexpr double s9 = 1.0 / 362880.0;
+  constexpr double c2 = -1.0 / 2.0;
+  constexpr double c4 = 1.0 / 24.0;
+  constexpr double c6 = -1.0 / 720.0;
+  constexpr double c8 = 1.0 / 40320.0;
+  constexpr double c10 = -1.0 / 3628800.0;
+  const double sd = d + d * d2 * (s3 + d2 * (s5 + d2 * (s7 + d2 * s9)));
+  const double cm1 = d2 * (c2 + d2 * (c4 + d2 * (c6 + d2 * (c8 + d2 * c10))));  // cos d - 1
+  // cos(a + d) = cos a + (cos a (cos d - 1) - sin a sin d); sin(a + d) = sin a + (sin a (cos d - 1) + cos a sin d).
+  c = c_ref_ + (c_ref_ * cm1 - s_ref_ * sd);
+  s = s_ref_ + (s_ref_ * cm1 + c_ref_ * sd);
+}
+
 Environment::Environment(const EnvironmentParams& p) : p_(p), orbit_(p.orbit), rho_(0.0), profiles_(p.profiles) {
+  tilt_sin_ = std::sin(p_.magnetic.tilt_rad);
+  tilt_cos_ = std::cos(p_.magnetic.tilt_rad);
+  const double R = orbit_.radius();
+  gg_gain_ = 3.0 * p_.orbit.mu / (R * R * R);
+  field_gain_ = p_.magnetic.earth_moment / (R * R * R);
   rho_ = exponential_density(p_.drag, p_.orbit.altitude_m);
   srp_gain_ = -(p_.srp.solar_constant / kSpeedOfLight) * p_.srp.area_m2 * (1.0 + p_.srp.reflectance);
   drag_gain_ = -0.5 * rho_ * p_.drag.cd * p_.drag.area_m2 * orbit_.speed();
@@ -103,6 +142,67 @@ EnvironmentAtTime Environment::at(double t) const {
   }
   for (const Profile& pr : profiles_) {
     e.profiles_B += profile_torque(pr, t);
+  }
+  return e;
+}
+
+EnvironmentTracker Environment::tracker() const {
+  EnvironmentTracker trk;
+  trk.profiles.resize(profiles_.size());
+  return trk;
+}
+
+EnvironmentAtTime Environment::at(double t, EnvironmentTracker& trk) const {
+  EnvironmentAtTime e;
+  e.t = t;
+  if (any_attitude_dependent()) {
+    double cu = 1.0;
+    double su = 0.0;
+    trk.orbit.eval(p_.orbit.arg_lat0_rad, orbit_.mean_motion(), t, cu, su);
+    // Circular orbit: |r| = R, so r_hat, 3 mu / r^3 and M / r^3 need no norm (equal to at(t) up to rounding).
+    const Vec3& P = orbit_.p_hat();
+    const Vec3& Q = orbit_.q_hat();
+    e.r_hat_N = Vec3(cu * P(0) + su * Q(0), cu * P(1) + su * Q(1), cu * P(2) + su * Q(2));
+    e.orbit.r_N = orbit_.radius() * e.r_hat_N;
+    const double v = orbit_.speed();
+    e.orbit.v_N = Vec3(v * (cu * Q(0) - su * P(0)), v * (cu * Q(1) - su * P(1)), v * (cu * Q(2) - su * P(2)));
+    e.gg_gain = gg_gain_;
+  }
+  if (p_.srp.enabled) {
+    // sunlit(): lit unless behind the Earth (r.s < 0) within the shadow cylinder |r - (r.s) s| <= R_E.
+    const Vec3& sN = p_.sun_N;
+    const double along = e.orbit.r_N.dot(sN);
+    e.sunlit = (along >= 0.0) || ((e.orbit.r_N - along * sN).squaredNorm() > kEarthRadius * kEarthRadius);
+  }
+  if (p_.magnetic.enabled) {
+    Vec3 m_hat(0.0, 0.0, -1.0);
+    if (p_.magnetic.tilt_rad != 0.0) {
+      double ct = 1.0;
+      double st = 0.0;
+      trk.earth.eval(0.0, kEarthRate, t, ct, st);
+      m_hat = Vec3(tilt_sin_ * ct, tilt_sin_ * st, -tilt_cos_);
+    }
+    // dipole_field() with |r| = R: M / R^3 (3 (m.r_hat) r_hat - m).
+    const double mr3 = 3.0 * m_hat.dot(e.r_hat_N);
+    e.B_N = field_gain_ * Vec3(mr3 * e.r_hat_N(0) - m_hat(0), mr3 * e.r_hat_N(1) - m_hat(1),
+                               mr3 * e.r_hat_N(2) - m_hat(2));
+  }
+  if (trk.profiles.size() < profiles_.size()) {
+    trk.profiles.resize(profiles_.size());  // only if the tracker was not made by tracker()
+  }
+  for (std::size_t i = 0; i < profiles_.size(); ++i) {
+    const Profile& pr = profiles_[i];
+    if (t < pr.start_s || t >= pr.end_s) {
+      continue;
+    }
+    if (pr.kind == ProfileKind::constant) {
+      e.profiles_B += pr.amplitude_Nm;
+      continue;
+    }
+    double c = 1.0;
+    double s = 0.0;
+    trk.profiles[i].eval(pr.phase_rad, 2.0 * kPi / pr.period_s, t, c, s);
+    e.profiles_B += s * pr.amplitude_Nm;
   }
   return e;
 }

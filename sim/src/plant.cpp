@@ -23,9 +23,11 @@ Plant::Plant(const PlantParams& p) : p_(p), env_(p.environment) {
     w.axis_B.normalize();
     J_w_ -= w.spin_inertia * w.axis_B * w.axis_B.transpose();
     x_(7 + i) = w.h0_Nms;
+    friction_ = friction_ || (w.coulomb_Nm != 0.0) || (w.viscous_Nms != 0.0);
   }
   x_.head<4>() = quat_identity();
   env_active_ = env_.any_attitude_dependent() || !p_.environment.profiles.empty();
+  env_trk_ = env_.tracker();
   update_mode_inertia();
 }
 
@@ -98,15 +100,37 @@ void Plant::set_condition(int i, const WheelCondition& c) {
 State Plant::derivative(double t, const State& x) const { return derivative(x, env_.at(t)); }
 
 State Plant::derivative(const State& x, const EnvironmentAtTime& e) const {
-  State dx = State::Zero();
-  const Quat q = x.head<4>();
-  const Vec3 w = x.segment<3>(4);
-  Vec3 tau_ext = Vec3::Zero();
+  State dx;
+  derivative_into(x, e, dx);
+  return dx;
+}
+
+void Plant::derivative_into(const State& x, const EnvironmentAtTime& e, State& dx) const {
+  // Written with scalars: the 3-vectors of this hot path cost more in SSE2 shuffles than in arithmetic.
+  const double q1 = x(0);
+  const double q2 = x(1);
+  const double q3 = x(2);
+  const double q4 = x(3);
+  const double wx = x(4);
+  const double wy = x(5);
+  const double wz = x(6);
+  const Mat3& Jm = J_mode_;
+  // H = J_mode w + sum_free a_i h_i;  r = u + tau_ext, u = -sum_free a_i hdot_i.
+  double Hx = Jm(0, 0) * wx + Jm(0, 1) * wy + Jm(0, 2) * wz;
+  double Hy = Jm(1, 0) * wx + Jm(1, 1) * wy + Jm(1, 2) * wz;
+  double Hz = Jm(2, 0) * wx + Jm(2, 1) * wy + Jm(2, 2) * wz;
+  double rx = 0.0;
+  double ry = 0.0;
+  double rz = 0.0;
   if (env_active_) {
-    tau_ext = env_.torque(e, attitude_matrix(q), p_.inertia).total();
+    const Vec3 tau = env_.torque_total(e, attitude_matrix(x.head<4>()), p_.inertia);
+    rx = tau(0);
+    ry = tau(1);
+    rz = tau(2);
   }
-  Vec3 H = J_mode_ * w;
-  Vec3 u = Vec3::Zero();
+  for (int i = 7; i < kStateSize; ++i) {
+    dx(i) = 0.0;
+  }
   for (int i = 0; i < p_.n_wheels; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     const WheelParams& wp = p_.wheels[k];
@@ -118,30 +142,48 @@ State Plant::derivative(const State& x, const EnvironmentAtTime& e) const {
       dx(11 + i) = 0.0;
       continue;
     }
+    const Vec3& a = wp.axis_B;
     const double h = x(7 + i);
     double drive = (c.failure == WheelFailure::none) ? (x(11 + i) + c.bias_Nm) : 0.0;
     if ((h >= wp.momentum_max && drive > 0.0) || (h <= -wp.momentum_max && drive < 0.0)) {
       drive = 0.0;
     }
-    const double rel = h / wp.spin_inertia - wp.axis_B.dot(w);
-    const double hdot = drive - (wp.coulomb_Nm * sgn(rel) + wp.viscous_Nms * rel);
+    double hdot = drive;
+    if (friction_) {  // with zero coefficients the friction term is exactly 0: skipped
+      const double rel = h / wp.spin_inertia - (a(0) * wx + a(1) * wy + a(2) * wz);
+      hdot = drive - (wp.coulomb_Nm * sgn(rel) + wp.viscous_Nms * rel);
+    }
     dx(7 + i) = hdot;
-    H += wp.axis_B * h;
-    u -= wp.axis_B * hdot;
+    Hx += a(0) * h;
+    Hy += a(1) * h;
+    Hz += a(2) * h;
+    rx -= a(0) * hdot;
+    ry -= a(1) * hdot;
+    rz -= a(2) * hdot;
   }
-  const Vec3 wdot = J_mode_inv_ * (u + tau_ext - w.cross(H));
-  dx.segment<3>(4) = wdot;
+  // J_mode wdot = u + tau_ext - w x H
+  rx -= wy * Hz - wz * Hy;
+  ry -= wz * Hx - wx * Hz;
+  rz -= wx * Hy - wy * Hx;
+  const Mat3& Ji = J_mode_inv_;
+  const double ax = Ji(0, 0) * rx + Ji(0, 1) * ry + Ji(0, 2) * rz;
+  const double ay = Ji(1, 0) * rx + Ji(1, 1) * ry + Ji(1, 2) * rz;
+  const double az = Ji(2, 0) * rx + Ji(2, 1) * ry + Ji(2, 2) * rz;
+  dx(4) = ax;
+  dx(5) = ay;
+  dx(6) = az;
   // 0.5 Omega(w) q of [001 2.17-2.18], written out: [q4 w + e x w; -w . e] / 2.
-  const Vec3 qv = q.head<3>();
-  dx.head<3>() = 0.5 * (q(3) * w + qv.cross(w));
-  dx(3) = -0.5 * w.dot(qv);
+  dx(0) = 0.5 * (q4 * wx + (q2 * wz - q3 * wy));
+  dx(1) = 0.5 * (q4 * wy + (q3 * wx - q1 * wz));
+  dx(2) = 0.5 * (q4 * wz + (q1 * wy - q2 * wx));
+  dx(3) = -0.5 * (wx * q1 + wy * q2 + wz * q3);
   for (int i = 0; i < p_.n_wheels; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     if (cond_[k].failure == WheelFailure::stuck) {
-      dx(7 + i) = p_.wheels[k].spin_inertia * p_.wheels[k].axis_B.dot(wdot);
+      const Vec3& a = p_.wheels[k].axis_B;
+      dx(7 + i) = p_.wheels[k].spin_inertia * (a(0) * ax + a(1) * ay + a(2) * az);
     }
   }
-  return dx;
 }
 
 void Plant::step(double t, double dt) {
@@ -149,16 +191,23 @@ void Plant::step(double t, double dt) {
   EnvironmentAtTime eh;
   EnvironmentAtTime e1;
   if (env_active_) {
-    e0 = (env_cache_valid_ && env_cache_.t == t) ? env_cache_ : env_.at(t);
-    eh = env_.at(t + 0.5 * dt);
-    e1 = env_.at(t + dt);
+    // The previous step's end time t' = t_prev + dt can differ from t by the rounding of the caller's time
+    // arithmetic (a few ulp): the environment at t' is then used for t (a time offset < 1e-12 s).
+    const bool same_t = env_cache_valid_ && std::fabs(env_cache_.t - t) <= 1e-15 * std::max(1.0, std::fabs(t));
+    e0 = same_t ? env_cache_ : env_.at(t, env_trk_);
+    eh = env_.at(t + 0.5 * dt, env_trk_);
+    e1 = env_.at(t + dt, env_trk_);
     env_cache_ = e1;
     env_cache_valid_ = true;
   }
-  const State k1 = derivative(x_, e0);
-  const State k2 = derivative(x_ + (0.5 * dt) * k1, eh);
-  const State k3 = derivative(x_ + (0.5 * dt) * k2, eh);
-  const State k4 = derivative(x_ + dt * k3, e1);
+  State k1;
+  State k2;
+  State k3;
+  State k4;
+  derivative_into(x_, e0, k1);
+  derivative_into(x_ + (0.5 * dt) * k1, eh, k2);
+  derivative_into(x_ + (0.5 * dt) * k2, eh, k3);
+  derivative_into(x_ + dt * k3, e1, k4);
   x_ += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
   x_.head<4>().normalize();
   for (int i = 0; i < p_.n_wheels; ++i) {

@@ -5,6 +5,7 @@
 
 #include "sim/math.hpp"
 
+#include <cstdint>
 #include <vector>
 
 namespace adcs::sim {
@@ -34,10 +35,14 @@ class CircularOrbit {
  public:
   explicit CircularOrbit(const OrbitParams& p = OrbitParams{});
   OrbitState at(double t) const;
+  /// State at the argument of latitude u given by (cos u, sin u).
+  OrbitState at_cos_sin(double cu, double su) const;
   double radius() const { return radius_; }          //!< [m]
   double mean_motion() const { return n_; }          //!< [rad/s]
   double period() const { return 2.0 * kPi / n_; }   //!< [s]
   double speed() const { return radius_ * n_; }      //!< [m/s]
+  const Vec3& p_hat() const { return p_hat_; }        //!< ascending-node direction (N)
+  const Vec3& q_hat() const { return q_hat_; }        //!< in-plane, 90 deg ahead of p_hat (N)
 
  private:
   OrbitParams p_;
@@ -140,6 +145,40 @@ struct EnvironmentAtTime {
   Vec3 profiles_B = Vec3::Zero();  //!< [N m] scripted torques, body frame
 };
 
+/// cos and sin of theta(t) = theta0 + rate t, evaluated incrementally for the RK4 stage times: from the
+/// last exact evaluation at t_ref (std::cos/std::sin of theta(t_ref)),
+///   (cos, sin)(theta(t)) = rotation of (cos, sin)(theta(t_ref)) by delta = rate (t - t_ref),
+/// cos/sin(delta) by their Taylor series to delta^10 / delta^9 (truncation < 1e-20 for |delta| <= kMaxDelta).
+/// When |delta| > kMaxDelta (or on the first call) it re-synchronises exactly at t. Nothing accumulates from
+/// call to call: each value is one rotation of an exact reference, so it differs from the exact evaluation
+/// by rounding only (a few 1e-16 plus the rounding of theta itself; test EnvironmentTracker.*), for any
+/// sequence of times (forward, backward, irregular). The result depends on the reference, hence on the
+/// history of calls; the history is deterministic, so runs stay bit-reproducible.
+class AngleTracker {
+ public:
+  static constexpr double kMaxDelta = 0.0625;  //!< [rad] re-sync threshold (2^-4)
+
+  void eval(double theta0, double rate, double t, double& c, double& s);
+  void reset() { valid_ = false; }
+  std::int64_t resyncs() const { return resyncs_; }
+
+ private:
+  bool valid_ = false;
+  double t_ref_ = 0.0;
+  double c_ref_ = 1.0;
+  double s_ref_ = 0.0;
+  std::int64_t resyncs_ = 0;
+};
+
+/// State of the incremental evaluation Environment::at(t, tracker): one AngleTracker per angle (argument of
+/// latitude, Earth rotation, each sinusoid profile). Owned by the caller (the Plant), sized once by
+/// Environment::tracker() so that at(t, tracker) does not allocate.
+struct EnvironmentTracker {
+  AngleTracker orbit;
+  AngleTracker earth;
+  std::vector<AngleTracker> profiles;
+};
+
 class Environment {
  public:
   explicit Environment(const EnvironmentParams& p = EnvironmentParams{});
@@ -154,6 +193,14 @@ class Environment {
   /// Time-only part at t; torque(at, ...) then adds the attitude-dependent part (same result as above).
   EnvironmentAtTime at(double t) const;
   TorqueBreakdown torque(const EnvironmentAtTime& e, const Mat3& A_BN, const Mat3& J) const;
+  /// torque(e, A_BN, J).total() without the breakdown (hot path of the RK4 stages; same terms, summed).
+  Vec3 torque_total(const EnvironmentAtTime& e, const Mat3& A_BN, const Mat3& J) const;
+
+  /// at(t) with the sin/cos of the orbit, Earth-rotation and profile angles from `trk` (AngleTracker): equal
+  /// to at(t) up to rounding (bound and test: EnvironmentTracker.*). Every other term is computed as in at(t).
+  EnvironmentAtTime at(double t, EnvironmentTracker& trk) const;
+  /// A tracker sized for this environment.
+  EnvironmentTracker tracker() const;
 
  private:
   EnvironmentParams p_;
@@ -162,6 +209,10 @@ class Environment {
   double srp_gain_ = 0.0;   //!< [N] -(Fs/c) A (1+r)
   double drag_gain_ = 0.0;  //!< [kg/s] -0.5 rho Cd A |v| (|v| constant on a circular orbit)
   std::vector<Profile> profiles_;  //!< with orbital periods resolved
+  double tilt_sin_ = 0.0;   //!< sin(tilt) of the dipole axis
+  double tilt_cos_ = 1.0;   //!< cos(tilt)
+  double gg_gain_ = 0.0;    //!< [1/s^2] 3 mu / R^3 of the circular orbit
+  double field_gain_ = 0.0; //!< [T] M / R^3
 };
 
 
@@ -212,6 +263,57 @@ inline TorqueBreakdown Environment::torque(const EnvironmentAtTime& e, const Mat
   }
   tb.profiles = e.profiles_B;
   return tb;
+}
+
+namespace detail {
+// Scalar 3-vector helpers of the stage hot path (SSE2 Eigen code spends more instructions on shuffles).
+inline void rotate(const Mat3& A, const Vec3& v, double& x, double& y, double& z) {
+  x = A(0, 0) * v(0) + A(0, 1) * v(1) + A(0, 2) * v(2);
+  y = A(1, 0) * v(0) + A(1, 1) * v(1) + A(1, 2) * v(2);
+  z = A(2, 0) * v(0) + A(2, 1) * v(1) + A(2, 2) * v(2);
+}
+/// t += k (c x b)
+inline void add_cross(const Vec3& c, double k, double bx, double by, double bz, double& tx, double& ty,
+                      double& tz) {
+  tx += k * (c(1) * bz - c(2) * by);
+  ty += k * (c(2) * bx - c(0) * bz);
+  tz += k * (c(0) * by - c(1) * bx);
+}
+}  // namespace detail
+
+inline Vec3 Environment::torque_total(const EnvironmentAtTime& e, const Mat3& A_BN, const Mat3& J) const {
+  double tx = e.profiles_B(0);
+  double ty = e.profiles_B(1);
+  double tz = e.profiles_B(2);
+  double bx = 0.0;
+  double by = 0.0;
+  double bz = 0.0;
+  if (p_.gravity_gradient) {
+    detail::rotate(A_BN, e.r_hat_N, bx, by, bz);
+    const double jx = J(0, 0) * bx + J(0, 1) * by + J(0, 2) * bz;
+    const double jy = J(1, 0) * bx + J(1, 1) * by + J(1, 2) * bz;
+    const double jz = J(2, 0) * bx + J(2, 1) * by + J(2, 2) * bz;
+    tx += e.gg_gain * (by * jz - bz * jy);
+    ty += e.gg_gain * (bz * jx - bx * jz);
+    tz += e.gg_gain * (bx * jy - by * jx);
+  }
+  if (p_.srp.enabled && e.sunlit) {
+    detail::rotate(A_BN, p_.sun_N, bx, by, bz);
+    const Vec3& n = p_.srp.normal_B;
+    const double cos_alpha = n(0) * bx + n(1) * by + n(2) * bz;
+    if (cos_alpha > 0.0) {
+      detail::add_cross(p_.srp.cp_minus_cg_B, srp_gain_ * cos_alpha, bx, by, bz, tx, ty, tz);
+    }
+  }
+  if (p_.magnetic.enabled) {
+    detail::rotate(A_BN, e.B_N, bx, by, bz);
+    detail::add_cross(p_.magnetic.dipole_B, 1.0, bx, by, bz, tx, ty, tz);
+  }
+  if (p_.drag.enabled) {
+    detail::rotate(A_BN, e.orbit.v_N, bx, by, bz);
+    detail::add_cross(p_.drag.cp_minus_cg_B, drag_gain_, bx, by, bz, tx, ty, tz);
+  }
+  return Vec3(tx, ty, tz);
 }
 
 }  // namespace adcs::sim

@@ -47,10 +47,22 @@ inline Quat quat_mul(const Quat& q, const Quat& qp) {
 }
 
 /// Attitude matrix A(q) [001 2.9]: maps components in the reference frame to the rotated frame.
+/// (q4^2 - |e|^2) I + 2 e e^T - 2 q4 S(e), written out element by element (hot path of the RK4 stages).
 inline Mat3 attitude_matrix(const Quat& q) {
-  const Vec3 e = q.head<3>();
+  const double q1 = q(0);
+  const double q2 = q(1);
+  const double q3 = q(2);
   const double q4 = q(3);
-  return (q4 * q4 - e.squaredNorm()) * Mat3::Identity() + 2.0 * e * e.transpose() - 2.0 * q4 * skew(e);
+  const double d = q4 * q4 - (q1 * q1 + q2 * q2 + q3 * q3);
+  const double x1 = 2.0 * q1;
+  const double x2 = 2.0 * q2;
+  const double x3 = 2.0 * q3;
+  const double x4 = 2.0 * q4;
+  Mat3 a;
+  a << d + x1 * q1, x1 * q2 + x4 * q3, x1 * q3 - x4 * q2,
+      x1 * q2 - x4 * q3, d + x2 * q2, x2 * q3 + x4 * q1,
+      x1 * q3 + x4 * q2, x2 * q3 - x4 * q1, d + x3 * q3;
+  return a;
 }
 
 /// Omega(w) of [001 2.17]; kinematics qdot = 0.5 Omega(w) q [001 2.18].

@@ -86,6 +86,8 @@ class Plant {
   const WheelCondition& condition(int i) const { return cond_[static_cast<std::size_t>(i)]; }
 
   /// One RK4 step of dt from time t (external torques evaluated at every stage); renormalizes q.
+  /// The time-only environment of the stages comes from Environment::at(t, tracker) (equal to at(t) up to
+  /// rounding, see AngleTracker).
   void step(double t, double dt);
 
   /// State derivative (exposed for tests).
@@ -100,6 +102,8 @@ class Plant {
 
  private:
   void update_mode_inertia();
+  /// dx = f(x) for the time-only environment e (no allocation; the hot path of step()).
+  void derivative_into(const State& x, const EnvironmentAtTime& e, State& dx) const;
 
   PlantParams p_;
   Environment env_;
@@ -110,8 +114,10 @@ class Plant {
   Mat3 J_mode_;     //!< J_w + sum over stuck wheels Js a a^T
   Mat3 J_mode_inv_;
   bool env_active_ = false;
+  bool friction_ = false;  //!< any wheel with Coulomb or viscous friction
   EnvironmentAtTime env_cache_;  //!< time-only environment at the end of the last step
   bool env_cache_valid_ = false;
+  EnvironmentTracker env_trk_;   //!< incremental sin/cos of the environment angles for step()
 };
 
 }  // namespace adcs::sim
