@@ -3,6 +3,7 @@
  * @brief LCM message <-> flight-core conversion and validation (see adcs_app_codec.h).
  */
 #include "adcs_app_codec.h"
+#include "adcs_cfg_uys1.h"
 
 #include <errno.h>
 #include <math.h>
@@ -229,6 +230,11 @@ adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char 
         }
         return ADCS_OK;
     }
+    if (strcmp(key, "w_ref_deg_s") == 0) { /* the scenario's unit; w_ref is the same in rad/s */
+        if (parse_list(val, v, 3) != 3) { return fail(err, err_size, key, "wrong number of values"); }
+        for (int i = 0; i < 3; ++i) { p->w_BN_B_ref.v[i] = adcs_r(v[i] * 0.017453292519943295); }
+        return ADCS_OK;
+    }
     if (strcmp(key, "J_diag") == 0 || strcmp(key, "q_ref") == 0 || strcmp(key, "w_ref") == 0) {
         const int want = (strcmp(key, "q_ref") == 0) ? 4 : 3;
         if (parse_list(val, v, want) != want) { return fail(err, err_size, key, "wrong number of values"); }
@@ -283,4 +289,26 @@ adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char 
     else if (strcmp(key, "mode_min_dwell_s") == 0) { p->mode_min_dwell_us = (int64_t)(v[0] * 1e6); }
     else { return fail(err, err_size, key, "unknown key"); }
     return ADCS_OK;
+}
+
+adcs_status_t adcs_app_config_build(adcs_fsw_params_t *p, const char *const *entries, size_t n, char *err,
+                                    size_t err_size)
+{
+    adcs_cfg_uys1_fill(p);
+    for (size_t i = 0; i < n; ++i) {
+        if (adcs_app_config_set(p, entries[i], err, err_size) != ADCS_OK) { return ADCS_E_PARAM; }
+    }
+    if (adcs_fsw_params_validate(p) == ADCS_OK) { return ADCS_OK; }
+    /* Diagnose: the first entry after which the table no longer validates. */
+    adcs_cfg_uys1_fill(p);
+    for (size_t i = 0; i < n; ++i) {
+        (void)adcs_app_config_set(p, entries[i], err, err_size);
+        if (adcs_fsw_params_validate(p) != ADCS_OK) {
+            (void)snprintf(err, err_size, "fsw config '%s': the parameter table is out of range after this entry "
+                           "(ranges: docs/controllers.md, fsw/inc/adcs/*.h)", entries[i]);
+            return ADCS_E_PARAM;
+        }
+    }
+    (void)snprintf(err, err_size, "fsw config: the parameter table is out of range (a combination of entries)");
+    return ADCS_E_PARAM;
 }

@@ -52,7 +52,7 @@ void adcs_app_out_to_tlm(const adcs_fsw_out_t *out, int64_t step, int64_t utime,
  * Keys (docs/icd.md, "FSW configuration"; laws and values: docs/controllers.md):
  *   estimator raw|ekf|ekf_as_published; controller pd|robust_pd|robust_pid|underactuated|horri_palmer|
  *   proposed|cnbq|hybrid (the last four: underactuated with that law); kp, kd (PD-empirical);
- *   J_diag "Jx,Jy,Jz", q_ref "x,y,z,w", w_ref "x,y,z", ekf_gate_nis, ekf_max_rejects, st_outage_s,
+ *   J_diag "Jx,Jy,Jz", q_ref "x,y,z,w", w_ref "x,y,z" [rad/s] or w_ref_deg_s [deg/s], ekf_gate_nis, ekf_max_rejects, st_outage_s,
  *   torque_max_Nm, h_max_Nms, dt_s;
  *   robust_pd_Kp1 / robust_pd_Kd1 / robust_pid_Kp1 / robust_pid_Kd1 "diagonal,off_diagonal",
  *   robust_pd_kp2, robust_pd_b2, robust_pid_kp2, robust_pid_b1, robust_pid_b2, robust_pid_ki (alias ki);
@@ -63,6 +63,15 @@ void adcs_app_out_to_tlm(const adcs_fsw_out_t *out, int64_t step, int64_t utime,
  * @return ADCS_OK or ADCS_E_PARAM with a message in err (size err_size).
  */
 adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char *err, size_t err_size);
+
+/**
+ * The whole FSW configuration: the UYS-1 table, then each entry, then adcs_fsw_params_validate. When the
+ * final table is rejected, the entries are re-applied one by one to name the first one after which the
+ * table is out of range (the message says so; ranges are in docs/controllers.md and the headers).
+ * @return ADCS_OK or ADCS_E_PARAM with a message in err.
+ */
+adcs_status_t adcs_app_config_build(adcs_fsw_params_t *p, const char *const *entries, size_t n, char *err,
+                                    size_t err_size);
 
 #ifdef __cplusplus
 }

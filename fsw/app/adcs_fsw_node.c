@@ -20,7 +20,6 @@
 #include <lcm/lcm.h>
 
 #include "adcs_app_codec.h"
-#include "adcs_cfg_uys1.h"
 #include "adcs_run_control_t.h"
 
 #define EXIT_USAGE 2
@@ -167,18 +166,15 @@ int main(int argc, char **argv)
     const char *url = NULL;
     const char *reply_url = NULL;
     double idle_timeout_s = 30.0;
-    adcs_cfg_uys1_fill(&n.params);
+    static const char *entries[256];
+    size_t n_entries = 0;
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--url") == 0 && i + 1 < argc) {
             url = argv[++i];
         } else if (strcmp(argv[i], "--reply-url") == 0 && i + 1 < argc) {
             reply_url = argv[++i];
-        } else if (strcmp(argv[i], "--set") == 0 && i + 1 < argc) {
-            char err[160];
-            if (adcs_app_config_set(&n.params, argv[++i], err, sizeof err) != ADCS_OK) {
-                fprintf(stderr, "adcs_fsw_node: %s\n", err);
-                return EXIT_USAGE;
-            }
+        } else if (strcmp(argv[i], "--set") == 0 && i + 1 < argc && n_entries < 256U) {
+            entries[n_entries++] = argv[++i];
         } else if (strcmp(argv[i], "--idle-timeout-s") == 0 && i + 1 < argc) {
             idle_timeout_s = atof(argv[++i]);
         } else {
@@ -190,8 +186,9 @@ int main(int argc, char **argv)
         usage(argv[0]);
         return EXIT_USAGE;
     }
-    if (reinit(&n) != 0) {
-        fprintf(stderr, "adcs_fsw_node: parameter table rejected by adcs_fsw_init (check --set values)\n");
+    char err[256];
+    if (adcs_app_config_build(&n.params, entries, n_entries, err, sizeof err) != ADCS_OK || reinit(&n) != 0) {
+        fprintf(stderr, "adcs_fsw_node: %s\n", err);
         return EXIT_USAGE;
     }
     n.lcm = lcm_create(url);

@@ -16,7 +16,6 @@
 #include <lcm/eventlog.h>
 
 #include "adcs_app_codec.h"
-#include "adcs_cfg_uys1.h"
 
 typedef struct {
     const char *name;
@@ -47,20 +46,19 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: %s LOG [--set key=value]...\n", argv[0]);
         return 2;
     }
-    adcs_cfg_uys1_fill(&params);
+    static const char *entries[256];
+    size_t n_entries = 0;
     for (int i = 2; i < argc; ++i) {
-        char err[160];
-        if (strcmp(argv[i], "--set") != 0 || i + 1 >= argc) {
+        if (strcmp(argv[i], "--set") != 0 || i + 1 >= argc || n_entries >= 256U) {
             fprintf(stderr, "adcs_replay: unexpected argument %s\n", argv[i]);
             return 2;
         }
-        if (adcs_app_config_set(&params, argv[++i], err, sizeof err) != ADCS_OK) {
-            fprintf(stderr, "adcs_replay: %s\n", err);
-            return 2;
-        }
+        entries[n_entries++] = argv[++i];
     }
-    if (adcs_fsw_init(&fsw, &params) != ADCS_OK) {
-        fprintf(stderr, "adcs_replay: parameter table rejected by adcs_fsw_init\n");
+    char err[256];
+    if (adcs_app_config_build(&params, entries, n_entries, err, sizeof err) != ADCS_OK ||
+        adcs_fsw_init(&fsw, &params) != ADCS_OK) {
+        fprintf(stderr, "adcs_replay: %s\n", err);
         return 2;
     }
     lcm_eventlog_t *log = lcm_eventlog_create(argv[1], "r");

@@ -53,7 +53,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     for name, o in res["outputs"].items():
         flag = "" if o["first_exceed_step"] is None else f"  FIRST EXCEED at step {o['first_exceed_step']}"
         tol = o["tolerance"]
-        tol_s = tol if isinstance(tol, str) else f"abs {tol['abs']:.1e} + rel {tol['rel']:.1e}"
+        tol_s = tol if isinstance(tol, str) else ", ".join(
+            f"{k} {v:.1e}" for k, v in tol.items() if isinstance(v, (int, float)))
         print(f"  {name:22s} max_abs {o['max_abs']:.3e}  tolerance {tol_s}{flag}")
     return 0 if res["verdict"] == "pass" else 1
 

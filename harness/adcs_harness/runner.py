@@ -169,7 +169,8 @@ def write_report(out_dir: Path, m: dict[str, Any], entries: list[str], figs: lis
     if compare_path.is_file():
         c = json.loads(compare_path.read_text())
         def tol(t: Any) -> str:
-            return t if isinstance(t, str) else f"{t['abs']:.1e} + {t['rel']:.1e} |ref|"
+            return t if isinstance(t, str) else ", ".join(
+                f"{k} {v:.1e}" for k, v in t.items() if isinstance(v, (int, float)))
 
         rows = [(name, o["max_abs"], o["max_rel"], tol(o["tolerance"]), o["first_exceed_step"])
                 for name, o in c["outputs"].items()]

@@ -12,22 +12,6 @@ from numpy.typing import NDArray
 
 from . import lcmtypes
 
-# Fields kept per type (all numeric; arrays become 2-D columns).
-_FIELDS = {
-    "fsw_telemetry_t": (
-        "utime", "step", "mode", "controller", "estimator", "est_initialized", "q_BN_est", "w_BN_B_est",
-        "n_state", "P_diag", "q_err", "err_B_deg", "err_angle_deg", "torque_body_Nm", "torque_wheel_Nm",
-        "fault_flags", "torque_clip_count", "momentum_limit_count", "innov_reject_count",
-        "input_reject_count", "link_drop_count",
-    ),
-    "truth_t": ("utime", "step", "q_BN", "w_BN_B", "n_wheels", "h_wheel_Nms", "tau_ext_B", "H_N"),
-    "star_tracker_t": ("utime", "step", "sample_utime", "q_BN", "w_BN_B", "status"),
-    "wheel_tach_t": ("utime", "step", "n_wheels", "speed_rad_s", "h_Nms", "status"),
-    "wheel_cmd_t": ("utime", "step", "n_wheels", "torque_Nm", "enabled"),
-    "run_control_t": ("utime", "step", "run_id", "command"),
-}
-
-
 class LogError(RuntimeError):
     """The log is missing, unreadable, or holds a message that does not decode as its channel's type."""
 
@@ -73,8 +57,10 @@ def read_log(path: Path) -> dict[str, Table]:
                 msg = getattr(adcs, type_name).decode(ev.data)
             except ValueError as exc:
                 raise LogError(f"{path}: event {ev.eventnum} on {ev.channel} does not decode: {exc}") from exc
-            cols = rows.setdefault(ev.channel, {f: [] for f in _FIELDS[type_name]})
-            for f in _FIELDS[type_name]:
+            # Every field of the contract (lcm-gen lists them in __slots__): a new field needs no change here.
+            fields = type(msg).__slots__
+            cols = rows.setdefault(ev.channel, {f: [] for f in fields})
+            for f in fields:
                 cols[f].append(getattr(msg, f))
     finally:
         log.close()

@@ -31,7 +31,6 @@
 
 extern "C" {
 #include "adcs_app_codec.h"
-#include "adcs_cfg_uys1.h"
 #include "adcs_run_control_t.h"
 #include "adcs_truth_t.h"
 }
@@ -74,8 +73,10 @@ std::string fmt_double(double v) {
 
 // The scenario's [fsw] table as "key=value" entries of adcs_app_config_set (the FSW node gets the same
 // entries through --set, printed by --print-fsw-config, so both links configure the core identically).
-std::vector<std::string> fsw_entries(const adcs::sim::FswConfig& cfg) {
-  std::vector<std::string> out;
+std::vector<std::string> fsw_entries(const adcs::sim::Scenario& sc) {
+  const adcs::sim::FswConfig& cfg = sc.fsw;
+  // The FSW period is the scenario's, never a separate FSW setting that could disagree with it.
+  std::vector<std::string> out{"dt_s=" + fmt_double(sc.fsw_period_s)};
   for (const auto& [key, value] : cfg.values) {
     std::string v;
     if (const auto* b = std::get_if<bool>(&value)) v = *b ? "1" : "0";
@@ -243,7 +244,7 @@ int main(int argc, char** argv) {
                  " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config]\n";
     return kExitUsage;
   }
-  const std::vector<std::string> entries = fsw_entries(sc.fsw);
+  const std::vector<std::string> entries = fsw_entries(sc);
   if (opt.print_fsw_config) {
     for (const auto& e : entries) std::cout << e << "\n";
     return kExitOk;
@@ -252,17 +253,15 @@ int main(int argc, char** argv) {
   // In-process flight core, configured from the same entries the FSW node receives.
   static adcs_fsw_params_t params;
   static adcs_fsw_state_t fsw;
-  adcs_cfg_uys1_fill(&params);
-  for (const auto& e : entries) {
-    char err[160];
-    if (adcs_app_config_set(&params, e.c_str(), err, sizeof err) != ADCS_OK) {
-      std::cerr << "adcs_sim_node: " << sc.file << ": " << err << "\n";
+  {
+    std::vector<const char*> argv_entries;
+    for (const auto& e : entries) argv_entries.push_back(e.c_str());
+    char err[256];
+    if (adcs_app_config_build(&params, argv_entries.data(), argv_entries.size(), err, sizeof err) != ADCS_OK ||
+        adcs_fsw_init(&fsw, &params) != ADCS_OK) {
+      std::cerr << "adcs_sim_node: " << sc.file << ": [fsw] " << err << "\n";
       return kExitFswConfig;
     }
-  }
-  if (adcs_fsw_init(&fsw, &params) != ADCS_OK) {
-    std::cerr << "adcs_sim_node: " << sc.file << ": [fsw] table rejected by adcs_fsw_init\n";
-    return kExitFswConfig;
   }
   const bool inproc = (opt.link == "inproc");
 

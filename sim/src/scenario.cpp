@@ -381,16 +381,18 @@ void check_multiple(Table& t, const std::string& k, double value, double base, b
 }
 
 void parse_fsw(Table t, FswConfig& cfg) {
-  // Keys accepted in [fsw] (read by the FSW side, issue [4/11]); extend this list there.
+  // Keys accepted in [fsw]: exactly the FSW configuration keys of adcs_app_config_set (fsw/app), with
+  // the same value sets, so a scenario that loads here is also accepted by the flight core
+  // (tests/integration/test_fsw_keys.py runs one with every key).
   if (!t.present()) {
     return;
   }
   if (t.has("estimator")) {
-    cfg.values["estimator"] = t.string("estimator", "", {"none", "ekf", "ekf_as_published", "mekf"});
+    cfg.values["estimator"] = t.string("estimator", "", {"raw", "ekf", "ekf_as_published"});
   }
   if (t.has("controller")) {
     cfg.values["controller"] = t.string("controller", "",
-                                        {"none", "pd", "robust_pd", "robust_pid", "underactuated", "horri_palmer",
+                                        {"pd", "robust_pd", "robust_pid", "underactuated", "horri_palmer",
                                          "proposed", "cnbq", "hybrid"});
   }
   // Controller suite and FDIR (issue [6/11]; meaning and defaults: docs/controllers.md).
@@ -424,9 +426,6 @@ void parse_fsw(Table t, FswConfig& cfg) {
   if (t.has("wheel_disabled")) {
     cfg.values["wheel_disabled"] = t.integer("wheel_disabled", 0, 0, 3);
   }
-  if (t.has("variant")) {
-    cfg.values["variant"] = t.string("variant", "", {"f64", "f32", "fix"});
-  }
   for (const char* k : {"kp", "kd", "ki"}) {
     if (t.has(k)) {
       cfg.values[k] = t.number(k, 0.0, Range::closed(0.0, 1e12));
@@ -439,6 +438,20 @@ void parse_fsw(Table t, FswConfig& cfg) {
   if (t.has("w_ref_deg_s")) {
     const Vec3 w = t.vec3("w_ref_deg_s", Vec3::Zero(), Range::closed(-1e3, 1e3));
     cfg.values["w_ref_deg_s"] = std::vector<double>{w(0), w(1), w(2)};
+  }
+  // The FSW's own knowledge of the spacecraft and its estimator/limit settings (the FSW period is not
+  // here: the sim node passes simulation.fsw_period_s as dt_s).
+  if (t.has("J_diag")) {
+    const Vec3 j = t.vec3("J_diag", Vec3::Ones(), Range::positive(1e6));
+    cfg.values["J_diag"] = std::vector<double>{j(0), j(1), j(2)};
+  }
+  for (const char* k : {"ekf_gate_nis", "st_outage_s", "torque_max_Nm", "h_max_Nms"}) {
+    if (t.has(k)) {
+      cfg.values[k] = t.number(k, 0.0, Range::closed(0.0, 1e12));
+    }
+  }
+  if (t.has("ekf_max_rejects")) {
+    cfg.values["ekf_max_rejects"] = t.integer("ekf_max_rejects", 10, 1, 1000000);
   }
   t.finish();
 }
