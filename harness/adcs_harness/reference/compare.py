@@ -149,7 +149,8 @@ _BIT_MARGINS = {
 # rounding band of a control law evaluated twice on the same input: c unit roundoffs times the sum of the
 # magnitudes of its terms (c = 8: the longest chain of the laws is ~8 operations per term)
 _LAW_ROUND = {"f64": 8 * 2.2e-16, "f32": 8 * 6.0e-8}
-_LAW_FLOOR = {"f64": 1e-18, "f32": 1e-12}
+# floor: the clamp value itself is u_max rounded to the variant (f32: 2e-3 * 6e-8 = 1.2e-10), x2
+_LAW_FLOOR = {"f64": 1e-18, "f32": 2.4e-10}
 
 
 # fsw_telemetry_t fields of the [6/11] contract that telemetry.read_log does not keep (yet)
@@ -320,8 +321,9 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
                     diff &= ~bit
                     excused.append({"step": int(steps[k]), "bit": bit})
         flags_ok[k] = diff == 0
-    n_exc = {b: np.cumsum([1 if any(e["step"] == int(s) and e["bit"] == b for e in excused) else 0
-                           for s in steps]) for b in (ref.FAULT_TORQUE_SAT, ref.FAULT_MOMENTUM_SAT)}
+    exc_set = {(e["step"], e["bit"]) for e in excused}
+    n_exc = {b: np.cumsum([1 if (int(s), b) in exc_set else 0 for s in steps])
+             for b in (ref.FAULT_TORQUE_SAT, ref.FAULT_MOMENTUM_SAT)}
     counter_allow = {
         "torque_clip_count": 3 * n_exc[ref.FAULT_TORQUE_SAT],
         "momentum_limit_count": 3 * n_exc[ref.FAULT_MOMENTUM_SAT],
