@@ -134,6 +134,7 @@ def synthesise(law: str, lam: Params, J: NDArray[np.float64] = J_UYS1, eps: floa
                pid_budget: float = 2.0, solver: str = "CLARABEL") -> SynthesisResult:
     """Solve the LMI problem of ``law`` (robust_pd: 3.13 + 3.15; robust_pid: 3.13 + 3.21 + 3.22) for lam."""
     import time
+    import warnings
 
     import cvxpy as cp
 
@@ -164,6 +165,8 @@ def synthesise(law: str, lam: Params, J: NDArray[np.float64] = J_UYS1, eps: floa
         cons.append(ki >= eps)                                                       # (3.21)
     size = 3 * pd_ + 3 * kp2 + 3 * dd
     prob = cp.Problem(cp.Minimize(size), cons)
+    # "optimal_inaccurate" is accepted only if the numeric re-check below passes: silence cvxpy's warning.
+    warnings.filterwarnings("ignore", message="Solution may be inaccurate", category=UserWarning)
     try:
         prob.solve(solver=solver)
     except cp.error.SolverError as exc:
@@ -184,7 +187,7 @@ def synthesise(law: str, lam: Params, J: NDArray[np.float64] = J_UYS1, eps: floa
               b1=lam.b1, b2=lam.b2, ki=float(ki.value) if law == "robust_pid" else 0.0)  # type: ignore[union-attr]
     chk = check(law, g, lam, J)
     info["check"] = chk
-    ok = chk["all"] or prob.status == "optimal"
+    ok = chk["all"]
     return SynthesisResult(bool(ok), str(prob.status), g, time.perf_counter() - t0, info)
 
 

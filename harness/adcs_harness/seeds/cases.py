@@ -102,8 +102,7 @@ def pd_tuning_cases(raw_estimator: str, reduced: bool = False) -> list[Case]:
 def ekf_cases(raw_estimator: str) -> list[Case]:
     """[001 4.2]: the PD-empirical with the EKF and with the raw star-tracker measurements."""
     out = []
-    for est in ("ekf", raw_estimator):
-        key = "ekf" if est == "ekf" else "raw"
+    for key, est in (("ekf", "ekf"), ("raw", raw_estimator)):
         name = f"S4.2:{key}"
         sc = _pd_raw(est, S42_DURATION_S, Q_327, [2.0, 2.0, 2.0], 1.0, 2.5, name.replace(":", "_"))
         out.append(Case(name, "S4.2", sc, {"kp": 1.0, "kd": 2.5, "estimator": est, "duration_s": S42_DURATION_S,
@@ -112,7 +111,10 @@ def ekf_cases(raw_estimator: str) -> list[Case]:
                          "initial condition not printed: the fourth simulation's (Fig 4.1 settles in < 40 s, "
                          "as Table 4.4 does at kd = 2.5)",
                          "EKF Q, R of [001 4.1, 4.2] in the constraint-respecting form (docs/ekf.md)",
-                         "settling: last exit of the true error angle from 0.5 deg; steady band over [200, 1000] s"]))
+                         "settling: last exit of the true error angle from 0.5 deg; steady band over [200, 1000] s"]
+                        + ([] if key == "ekf" or est != "ekf" else
+                           ["the raw arm runs the EKF too (raw mode unavailable with this build): the comparison "
+                            "is void until the sim accepts a raw estimator"])))
     return out
 
 
