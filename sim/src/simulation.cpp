@@ -81,9 +81,12 @@ const SensorFrame& Simulation::sensors() {
   for (int i = 0; i < kMaxWheels; ++i) {
     const std::size_t u = static_cast<std::size_t>(i);
     if (i < plant_.n_wheels()) {
-      const double v = tach_[u].measure(plant_.wheel_speed(i));
+      const double speed = plant_.wheel_speed(i);
+      const double v = tach_[u].measure(speed);
       frame_.tach.speed_rad_s[u] = v;
-      frame_.tach.h_Nms[u] = plant_.params().wheels[u].spin_inertia * v;
+      // Absolute axial momentum Js (Omega + a.w) (the truth's h, what the FSW limits), carrying the
+      // tachometer's speed error: h + Js (measured - true speed). Exactly the truth h without noise/quantum.
+      frame_.tach.h_Nms[u] = plant_.h(i) + plant_.params().wheels[u].spin_inertia * (v - speed);
       frame_.tach.valid[u] = sc_.tachometer.enabled;
     } else {
       frame_.tach.speed_rad_s[u] = 0.0;

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 using namespace adcs::sim;
 
@@ -138,4 +140,186 @@ TEST(Disturbance, ScriptedProfiles) {
   const Environment env(p);
   const double T = env.orbit().period();
   EXPECT_NEAR(env.at(0.25 * T).profiles_B(2), 5e-7, 1e-18);
+}
+
+// ---- Incremental evaluation (AngleTracker, Environment::at(t, tracker)) against the exact at(t) ----
+
+namespace {
+
+// Every environment model of scenarios/uys1_bench_env.toml plus a 10 s sinusoid (fast angle: re-syncs often)
+// and a non-zero RAAN / initial argument of latitude.
+EnvironmentParams all_models() {
+  EnvironmentParams p;
+  p.orbit.raan_rad = 0.7;
+  p.orbit.arg_lat0_rad = -1.1;
+  p.sun_N = Vec3(1.0, 0.0, 0.0);
+  p.gravity_gradient = true;
+  p.srp.enabled = true;
+  p.srp.cp_minus_cg_B = Vec3(0.0, 0.0, 0.2);
+  p.magnetic.enabled = true;
+  p.magnetic.dipole_B = Vec3(0.05, 0.0, 0.0);
+  p.magnetic.tilt_rad = 11.5 * kDeg;
+  p.drag.enabled = true;
+  p.drag.cp_minus_cg_B = Vec3(0.0, 0.0, 0.2);
+  Profile o;
+  o.kind = ProfileKind::orbital_sinusoid;
+  o.amplitude_Nm = Vec3(5e-7, 5e-7, 5e-7);
+  o.period_s = 0.0;
+  p.profiles.push_back(o);
+  Profile s;
+  s.kind = ProfileKind::sinusoid;
+  s.amplitude_Nm = Vec3(1e-5, -1e-5, 1e-5);
+  s.period_s = 10.0;
+  s.phase_rad = 0.3;
+  p.profiles.push_back(s);
+  Profile c;
+  c.amplitude_Nm = Vec3(1e-5, 1e-5, 1e-5);
+  c.start_s = 100.0;
+  p.profiles.push_back(c);
+  return p;
+}
+
+struct MaxErr {
+  double r_hat = 0.0, r = 0.0, v = 0.0, gg = 0.0, B = 0.0, prof = 0.0, tau = 0.0;
+  long sunlit_mismatch = 0;
+  long lit = 0;
+  long n = 0;
+};
+
+void compare(const Environment& env, const EnvironmentAtTime& a, const EnvironmentAtTime& x, const Mat3& A,
+             MaxErr& m) {
+  m.r_hat = std::max(m.r_hat, (a.r_hat_N - x.r_hat_N).norm());
+  m.r = std::max(m.r, (a.orbit.r_N - x.orbit.r_N).norm() / x.orbit.r_N.norm());
+  m.v = std::max(m.v, (a.orbit.v_N - x.orbit.v_N).norm() / x.orbit.v_N.norm());
+  m.gg = std::max(m.gg, std::fabs(a.gg_gain - x.gg_gain) / x.gg_gain);
+  m.B = std::max(m.B, (a.B_N - x.B_N).norm() / x.B_N.norm());
+  m.prof = std::max(m.prof, (a.profiles_B - x.profiles_B).norm());
+  // attitude-dependent part (the profiles are checked above)
+  const Vec3 tx = env.torque(x, A, kJ).total() - x.profiles_B;
+  m.tau = std::max(m.tau, (env.torque_total(a, A, kJ) - a.profiles_B - tx).norm() / tx.norm());
+  m.sunlit_mismatch += (a.sunlit != x.sunlit) ? 1 : 0;
+  m.lit += x.sunlit ? 1 : 0;
+  ++m.n;
+}
+
+// The RK4 stage-time sequence of Plant::step: t, t + dt/2, t + dt, with t = k dt.
+MaxErr run_stage_times(const Environment& env, double dt, double horizon, EnvironmentTracker& trk) {
+  MaxErr m;
+  const Mat3 A = attitude_matrix(quat_from_rotvec(Vec3(0.3, -0.2, 1.1)));
+  const long n = std::lround(horizon / dt);
+  for (long k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    for (double tt : {t, t + 0.5 * dt}) {
+      compare(env, env.at(tt, trk), env.at(tt), A, m);
+    }
+  }
+  return m;
+}
+
+// Stated bound of one AngleTracker value against std::cos/std::sin of the exactly evaluated angle theta:
+// 4e-16 (series truncation < 2e-21, rounding of the rotation) + 4 ulp-units of theta (the reference angle and
+// the exact evaluation each round theta0 + rate t differently; this term is the exact code's own rounding).
+double angle_bound(double theta_max) { return 4e-16 + 4.0 * std::ldexp(1.0, -52) * theta_max; }
+
+void expect_within_bounds(const Environment& env, const MaxErr& m, double horizon) {
+  const EnvironmentParams& p = env.params();
+  const double e_orb = angle_bound(std::fabs(p.orbit.arg_lat0_rad) + env.orbit().mean_motion() * horizon);
+  const double e_earth = angle_bound(kEarthRate * horizon);
+  double prof = 0.0;
+  for (const Profile& pr : p.profiles) {
+    if (pr.kind != ProfileKind::constant) {
+      const double period = pr.period_s > 0.0 ? pr.period_s : env.orbit().period();
+      prof += pr.amplitude_Nm.norm() * angle_bound(std::fabs(pr.phase_rad) + 2.0 * kPi * horizon / period);
+    }
+  }
+  EXPECT_LT(m.r_hat, 2.0 * e_orb + 1e-15);
+  EXPECT_LT(m.r, 2.0 * e_orb + 1e-15);
+  EXPECT_LT(m.v, 2.0 * e_orb + 1e-15);
+  EXPECT_LT(m.gg, 2e-15);  // 3 mu / R^3 vs 3 mu / |r|^3
+  EXPECT_LT(m.B, 4.0 * (e_orb + e_earth) + 2e-15);
+  EXPECT_LT(m.prof, prof + 1e-21);
+  EXPECT_LT(m.tau, 1e-13);
+  EXPECT_EQ(m.sunlit_mismatch, 0);
+  std::printf("%ld calls over %.0f s: max |d r_hat| %.2e, rel r %.2e v %.2e gg %.2e B %.2e (bound %.2e), "
+              "profiles %.2e N m (bound %.2e), attitude torques rel %.2e\n",
+              m.n, horizon, m.r_hat, m.r, m.v, m.gg, m.B, 4.0 * (e_orb + e_earth) + 2e-15, m.prof, prof + 1e-21,
+              m.tau);
+}
+
+}  // namespace
+
+// REQ (benchmark approximation bound): over one full orbit of RK4 stage times the incrementally evaluated
+// environment equals the exact closed forms to rounding (angle_bound above: ~1e-15 for the orbit angles,
+// 1e-12 of the amplitude for a 10 s sinusoid after 5900 s, which is the exact code's own argument rounding),
+// attitude-dependent torques within 1e-13 relative, the same eclipse flags. Stage spacing 50 ms keeps the
+// Debug run short; the bound does not depend on it (one rotation from an exact reference, |delta| <= 2^-4).
+TEST(EnvironmentTracker, MatchesExactOverOneOrbit) {
+  const Environment env(all_models());
+  EnvironmentTracker trk = env.tracker();
+  const double T = env.orbit().period();
+  const MaxErr m = run_stage_times(env, 0.1, T, trk);
+  expect_within_bounds(env, m, T);
+  EXPECT_GT(m.lit, 0);
+  EXPECT_LT(m.lit, m.n);  // the orbit crosses the shadow
+  // Re-syncs: the orbit angle every 2^-4 rad (~59 s), the 10 s sinusoid every 2^-4 / (2 pi / 10) ~ 0.1 s.
+  EXPECT_LT(trk.orbit.resyncs(), static_cast<std::int64_t>(T * env.orbit().mean_motion() / 0.0625) + 2);
+  EXPECT_LE(trk.profiles[1].resyncs(), static_cast<std::int64_t>(T / 0.05) + 2);
+  std::printf("resyncs over one orbit: orbit %lld, earth %lld, 10 s sinusoid %lld\n",
+              static_cast<long long>(trk.orbit.resyncs()), static_cast<long long>(trk.earth.resyncs()),
+              static_cast<long long>(trk.profiles[1].resyncs()));
+}
+
+// The 1 ms RK4 step of the shipped scenarios (stage spacing 0.5 ms).
+TEST(EnvironmentTracker, MatchesExactAtOneMillisecondSteps) {
+  const Environment env(all_models());
+  EnvironmentTracker trk = env.tracker();
+  const MaxErr m = run_stage_times(env, 0.001, 30.0, trk);
+  expect_within_bounds(env, m, 30.0);
+}
+
+// No error accumulates: the value depends on one rotation from an exact reference, so irregular, backward and
+// far-apart times are as accurate as the regular sequence; a long horizon (1e6 s) stays at rounding level
+// relative to the exact evaluation (whose own argument rounding, ulp(n t), then dominates).
+TEST(EnvironmentTracker, AngleTrackerAnySequenceOfTimes) {
+  AngleTracker a;
+  const double rate = 1.0e-3;
+  const double th0 = 0.4;
+  double c = 0.0;
+  double s = 0.0;
+  double worst = 0.0;
+  Rng rng(7);
+  double t = 0.0;
+  for (int i = 0; i < 200000; ++i) {
+    t += (rng.uniform() - 0.3) * 2.0;  // mostly forward, sometimes backward, irregular
+    a.eval(th0, rate, t, c, s);
+    worst = std::max(worst, std::hypot(c - std::cos(th0 + rate * t), s - std::sin(th0 + rate * t)));
+  }
+  EXPECT_LT(worst, 4e-16 + 4.0 * std::ldexp(1.0, -52) * std::fabs(th0 + rate * t));
+  // Far jumps re-sync exactly.
+  const std::int64_t before = a.resyncs();
+  a.eval(th0, rate, t + 1e6, c, s);
+  EXPECT_EQ(a.resyncs(), before + 1);
+  EXPECT_EQ(c, std::cos(th0 + rate * (t + 1e6)));
+  EXPECT_EQ(s, std::sin(th0 + rate * (t + 1e6)));
+  // A long regular run at a large angle: still one rotation from an exact reference.
+  AngleTracker b;
+  worst = 0.0;
+  for (long k = 0; k < 200000; ++k) {
+    const double tt = 1e6 + 0.0005 * static_cast<double>(k);
+    b.eval(th0, rate, tt, c, s);
+    worst = std::max(worst, std::hypot(c - std::cos(th0 + rate * tt), s - std::sin(th0 + rate * tt)));
+  }
+  EXPECT_LT(worst, 4e-16 + 4.0 * std::ldexp(1.0, -52) * (th0 + rate * 1.0001e6));
+}
+
+TEST(EnvironmentTracker, TorqueTotalEqualsBreakdownSum) {
+  const Environment env(all_models());
+  for (double t : {0.0, 1000.0, 2500.0, 4000.0}) {
+    const EnvironmentAtTime e = env.at(t);
+    for (const Vec3& phi : {Vec3(0.1, 0.2, -0.3), Vec3(2.0, -1.0, 0.5), Vec3(0.0, 3.0, 0.0)}) {
+      const Mat3 A = attitude_matrix(quat_from_rotvec(phi));
+      const Vec3 ref = env.torque(e, A, kJ).total();
+      EXPECT_LT((env.torque_total(e, A, kJ) - ref).norm(), 1e-15 * ref.norm()) << t;
+    }
+  }
 }

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <vector>
 
@@ -138,4 +139,45 @@ TEST(Simulation, CbersOpenLoopConservesInertialMomentum) {
   }
   EXPECT_LT((sim.truth().H_N - H0).norm() / H0.norm(), 1e-12);
   EXPECT_NEAR(sim.truth().h_Nms[0], 10.0 + 12.0 * 2.0, 1e-9);
+}
+
+// docs/icd.md wheel_tach_t.h_Nms: the absolute axial momentum Js (Omega + a.w) (the truth's h, which the FSW's
+// momentum limit needs), not Js * relative speed; carries the tachometer's speed error.
+TEST(Simulation, TachReportsAbsoluteAxialMomentum) {
+  Scenario sc = load_scenario(kScen + "/uys1_bench_env.toml");
+  sc.duration_s = 2.0;
+  sc.w0_BN_B = Vec3(0.03, 0.5, -0.2);  // a large body rate makes Js a.w visible
+  {
+    Simulation sim(sc);
+    WheelCommand cmd;
+    cmd.torque_Nm = {{1e-3, -1e-3, 5e-4, 0.0}};
+    while (!sim.done()) {
+      const SensorFrame& s = sim.sensors();
+      const TruthState t = sim.truth();
+      for (std::size_t i = 0; i < 3; ++i) {
+        const double js = sc.plant.wheels[i].spin_inertia;
+        EXPECT_EQ(s.tach.h_Nms[i], t.h_Nms[i]);  // no noise, no quantum: exactly the truth h
+        EXPECT_NEAR(s.tach.speed_rad_s[i], t.speed_rad_s[i], 0.0);
+        // and not Js * relative speed (the difference is Js a.w)
+        const double ajw = js * sc.plant.wheels[i].axis_B.dot(t.w_BN_B);
+        EXPECT_NEAR(s.tach.h_Nms[i] - js * s.tach.speed_rad_s[i], ajw, 1e-12 * std::fabs(t.h_Nms[i]) + 1e-20);
+      }
+      sim.apply_command(cmd);
+      sim.advance();
+    }
+  }
+  sc.tachometer.noise_rad_s = 0.5;
+  sc.tachometer.quantum_rad_s = 0.1;
+  Simulation sim(sc);
+  while (!sim.done()) {
+    const SensorFrame& s = sim.sensors();
+    const TruthState t = sim.truth();
+    for (std::size_t i = 0; i < 3; ++i) {
+      const double js = sc.plant.wheels[i].spin_inertia;
+      const double err = s.tach.speed_rad_s[i] - t.speed_rad_s[i];
+      EXPECT_NEAR(s.tach.h_Nms[i], t.h_Nms[i] + js * err, 1e-15);
+      EXPECT_NEAR(std::remainder(s.tach.speed_rad_s[i], 0.1), 0.0, 1e-12);
+    }
+    sim.advance();
+  }
 }

@@ -26,7 +26,7 @@ struct WheelCommand {
 struct TachSample {
   int n_wheels = 0;
   std::array<double, kMaxWheels> speed_rad_s{};  //!< measured rotor speed relative to the body
-  std::array<double, kMaxWheels> h_Nms{};        //!< Js * measured speed
+  std::array<double, kMaxWheels> h_Nms{};        //!< axial momentum Js (measured speed + a.w), as TruthState
   std::array<bool, kMaxWheels> valid{};
 };
 
