@@ -368,11 +368,12 @@ def test_scenarios_exercise_their_events(e2e: dict) -> None:
 
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_compare_fails_on_a_perturbed_law_output(e2e: dict, variant: str) -> None:
-    run_dir, _ = e2e[("uys1_ua_hybrid", variant)]
+    run_dir, _ = e2e[("uys1_wheel_fail_fdir", variant)]
     tables = compare.read_tables(run_dir / "run.lcmlog")
     cfg = compare.read_config(run_dir / "fsw_config.txt")
     tlm = tables["ADCS_FSW_TLM"]
-    k = 5000
+    k = 1200  # underactuated (hybrid, k_D = +-0.5) since step 1049
+    assert int(tlm["mode"][k]) == ref.MODE_UNDERACTUATED and tlm["ua_kD"][k + 1] != 0.0
     tlm.columns["torque_body_Nm"] = tlm["torque_body_Nm"].copy()
     tlm.columns["torque_body_Nm"][k, 0] += 1e-9  # well above the band, far below the clamp
     tlm.columns["ua_kD"] = tlm["ua_kD"].copy()
