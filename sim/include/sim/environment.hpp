@@ -163,6 +163,8 @@ class AngleTracker {
   std::int64_t resyncs() const { return resyncs_; }
 
  private:
+  void resync(double theta0, double rate, double t);  //!< exact std::cos/std::sin at t, new reference
+
   bool valid_ = false;
   double t_ref_ = 0.0;
   double c_ref_ = 1.0;
@@ -263,6 +265,33 @@ inline TorqueBreakdown Environment::torque(const EnvironmentAtTime& e, const Mat
   }
   tb.profiles = e.profiles_B;
   return tb;
+}
+
+inline void AngleTracker::eval(double theta0, double rate, double t, double& c, double& s) {
+  const double d = rate * (t - t_ref_);
+  if (!valid_ || !(std::fabs(d) <= kMaxDelta)) {
+    resync(theta0, rate, t);
+    c = c_ref_;
+    s = s_ref_;
+    return;
+  }
+  const double d2 = d * d;
+  // Taylor series in Horner form, coefficients 1/k! as constants; |d| <= 2^-4: the first omitted terms are
+  // d^11/11! < 2e-21 (sin) and d^12/12! < 1e-23 (cos), far below the rounding of the result (1.1e-16).
+  constexpr double s3 = -1.0 / 6.0;
+  constexpr double s5 = 1.0 / 120.0;
+  constexpr double s7 = -1.0 / 5040.0;
+  constexpr double s9 = 1.0 / 362880.0;
+  constexpr double c2 = -1.0 / 2.0;
+  constexpr double c4 = 1.0 / 24.0;
+  constexpr double c6 = -1.0 / 720.0;
+  constexpr double c8 = 1.0 / 40320.0;
+  constexpr double c10 = -1.0 / 3628800.0;
+  const double sd = d + d * d2 * (s3 + d2 * (s5 + d2 * (s7 + d2 * s9)));
+  const double cm1 = d2 * (c2 + d2 * (c4 + d2 * (c6 + d2 * (c8 + d2 * c10))));  // cos d - 1
+  // cos(a + d) = cos a + (cos a (cos d - 1) - sin a sin d); sin(a + d) = sin a + (sin a (cos d - 1) + cos a sin d).
+  c = c_ref_ + (c_ref_ * cm1 - s_ref_ * sd);
+  s = s_ref_ + (s_ref_ * cm1 + c_ref_ * sd);
 }
 
 namespace detail {
