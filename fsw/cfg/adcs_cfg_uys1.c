@@ -36,7 +36,7 @@ void adcs_cfg_uys1_fill(adcs_fsw_params_t *p)
     adcs_fdir_params_default(&p->fdir, dt_s); /* assumed: 1 mNm, 0.1 s filter, 0.5 s persistence */
     p->rd_enter_rad_s = adcs_r(0.349);     /* assumed: 20 deg/s, above the slew peaks of every pointing law on
                                               the UYS-1 scenarios (PD 180 deg slew ~12 deg/s), i.e. a tumble */
-    p->rd_exit_rad_s = adcs_r(0.0349);     /* assumed: 2 deg/s, hysteresis factor 5 */
+    p->rd_exit_rad_s = adcs_r(0.0349);     /* assumed: 2 deg/s, hysteresis factor 10 */
     p->rd_dwell_us = (int64_t)5000000;     /* assumed: 5 s below rd_exit before pointing */
     p->rd_gain = adcs_r(0.5);              /* assumed: 2 s time constant when unsaturated */
     p->st_fallback_us = (int64_t)30000000; /* assumed: 30 s of outage before giving up pointing */

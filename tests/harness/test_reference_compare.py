@@ -54,7 +54,7 @@ def test_compare_passes_on_short_180deg_run(runs: dict, variant: str) -> None:
 
 def test_reference_tracks_truth_on_the_180deg_run(runs: dict) -> None:
     # The reference itself stays on the truth through the 180 deg start (q4 ~ 0).
-    tables = compare.read_tables(runs[("180deg", "f64")] / "run.lcmlog")
+    tables = telemetry.read_log(runs[("180deg", "f64")] / "run.lcmlog")
     outs = compare.replay(tables, compare.read_config(runs[("180deg", "f64")] / "fsw_config.txt"))
     truth = tables["ADCS_TRUTH"]["q_BN"]
     est = np.array([o["q_BN_est"] for o in outs])
@@ -68,7 +68,7 @@ def test_perturbed_output_fails_at_the_right_step(runs: dict, variant: str) -> N
     run_dir = runs[("20deg", variant)]
     cfg = compare.read_config(run_dir / "fsw_config.txt")
     tol = compare.tolerances(variant)
-    tables = compare.read_tables(run_dir / "run.lcmlog")
+    tables = telemetry.read_log(run_dir / "run.lcmlog")
     assert compare.compare_tables(tables, cfg, variant)["verdict"] == "pass"
 
     tlm = tables["ADCS_FSW_TLM"]
@@ -80,7 +80,7 @@ def test_perturbed_output_fails_at_the_right_step(runs: dict, variant: str) -> N
     assert res["outputs"]["q_BN_est"]["first_exceed_step"] == int(tlm["step"][k]) == k
     assert res["outputs"]["q_err"]["first_exceed_step"] is None  # only the perturbed output
 
-    tables = compare.read_tables(run_dir / "run.lcmlog")
+    tables = telemetry.read_log(run_dir / "run.lcmlog")
     cmd = tables["ADCS_WHEEL_CMD"]
     cmd.columns["torque_Nm"] = cmd["torque_Nm"].copy()
     cmd.columns["torque_Nm"][600, 1] += 3.0 * tol["wheel_cmd_torque_Nm"].abs
@@ -96,7 +96,7 @@ def test_perturbed_output_fails_at_the_right_step(runs: dict, variant: str) -> N
 
 def test_quaternions_compare_sign_invariantly(runs: dict) -> None:
     run_dir = runs[("20deg", "f64")]
-    tables = compare.read_tables(run_dir / "run.lcmlog")
+    tables = telemetry.read_log(run_dir / "run.lcmlog")
     tlm = tables["ADCS_FSW_TLM"]
     tlm.columns["q_BN_est"] = tlm["q_BN_est"].copy()
     tlm.columns["q_BN_est"][100:200] *= -1.0

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from adcs_harness import telemetry
 from adcs_harness.reference import compare, fdir, laws, quat
 from adcs_harness.reference import fsw as ref
 from adcs_harness.reference.runs import record_inproc_run
@@ -352,7 +353,7 @@ def test_compare_passes(e2e: dict, name: str, variant: str) -> None:
 
 def test_scenarios_exercise_their_events(e2e: dict) -> None:
     def tlm(name: str) -> Any:
-        return compare.read_tables(e2e[(name, "f64")][0] / "run.lcmlog")["ADCS_FSW_TLM"].last_per_step()
+        return telemetry.read_log(e2e[(name, "f64")][0] / "run.lcmlog")["ADCS_FSW_TLM"].last_per_step()
 
     t = tlm("uys1_wheel_fail_fdir")
     k = int(np.argmax(t["mode"] == ref.MODE_UNDERACTUATED))
@@ -369,7 +370,7 @@ def test_scenarios_exercise_their_events(e2e: dict) -> None:
 @pytest.mark.parametrize("variant", VARIANTS)
 def test_compare_fails_on_a_perturbed_law_output(e2e: dict, variant: str) -> None:
     run_dir, _ = e2e[("uys1_wheel_fail_fdir", variant)]
-    tables = compare.read_tables(run_dir / "run.lcmlog")
+    tables = telemetry.read_log(run_dir / "run.lcmlog")
     cfg = compare.read_config(run_dir / "fsw_config.txt")
     tlm = tables["ADCS_FSW_TLM"]
     k = 1200  # underactuated (hybrid, k_D = +-0.5) since step 1049

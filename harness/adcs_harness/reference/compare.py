@@ -154,39 +154,6 @@ _LAW_FLOOR = {"f64": 1e-18, "f32": 2.4e-10}
 
 
 # fsw_telemetry_t fields of the [6/11] contract that telemetry.read_log does not keep (yet)
-_EXTRA_TLM_FIELDS = ("mode_reason", "mode_since_utime", "mode_transition_count", "ctrl_sat_count",
-                     "wheel_failed", "ua_axis", "ua_kD")
-
-
-def read_tables(path: Path) -> dict[str, telemetry.Table]:
-    """telemetry.read_log, plus the fsw_telemetry_t fields of _EXTRA_TLM_FIELDS it does not decode
-    (a second pass over ADCS_FSW_TLM, in log order, so the rows line up with the first pass)."""
-    tables = telemetry.read_log(path)
-    tlm = tables.get("ADCS_FSW_TLM")
-    missing = [f for f in _EXTRA_TLM_FIELDS if tlm is not None and f not in tlm.columns]
-    if not missing or tlm is None:
-        return tables
-    import lcm  # the harness' LCM binding (already a dependency of telemetry)
-
-    from .. import lcmtypes
-
-    adcs = lcmtypes.load()
-    type_name = lcmtypes.CHANNELS["ADCS_FSW_TLM"]
-    cols: dict[str, list[Any]] = {f: [] for f in missing}
-    log = lcm.EventLog(str(path), "r")
-    try:
-        for ev in log:
-            if ev.channel == "ADCS_FSW_TLM":
-                msg = getattr(adcs, type_name).decode(ev.data)
-                for f in missing:
-                    cols[f].append(getattr(msg, f))
-    finally:
-        log.close()
-    for f in missing:
-        tlm.columns[f] = np.asarray(cols[f])
-    return tables
-
-
 def read_config(path: Path) -> list[str]:
     """fsw_config.txt: one key=value per line (the --print-fsw-config output)."""
     return [ln.strip() for ln in Path(path).read_text().splitlines() if ln.strip()]
@@ -382,7 +349,7 @@ def compare_run(run_dir: Path, log_name: str = "run.lcmlog") -> dict[str, Any]:
     cfg_path = run_dir / "fsw_config.txt"
     if not cfg_path.is_file():
         raise FileNotFoundError(f"{cfg_path} missing: write it from 'adcs_sim_node_<variant> SCENARIO --print-fsw-config'")
-    tables = read_tables(run_dir / log_name)
+    tables = telemetry.read_log(run_dir / log_name)
     res = compare_tables(tables, read_config(cfg_path), variant)
     res["run_dir"] = str(run_dir)
     res["scenario_file"] = summary.get("scenario_file")
