@@ -314,6 +314,8 @@ SCENARIOS = {
     "uys1_ua_proposed": 20.0,
     "uys1_ua_hybrid": 83.0,            # hybrid switch (k_D -> 0) at 80.86 s
     "uys1_wheel_fail_fdir": 15.0,      # z wheel seizes at 10 s, detected at 10.49 s
+    "uys1_rate_damping": 20.0,         # starts in rate damping, leaves it for pointing at 16.14 s
+    "uys1_st_outage": 112.0,           # outage 60-110 s: fallback to rate damping at 90 s, pointing at 110 s
 }
 VARIANTS = ("f64", "f32")
 

@@ -90,7 +90,10 @@ def tolerances(variant: str) -> dict[str, Tol]:
     tdeg = 2.0 * ref.RAD2DEG * tq
     return {
         "q_BN_est": Tol(tq, 0.0, 1.0),
-        "w_BN_B_est": Tol(0.0, (1e-15 if variant == "f64" else 1.2e-7), 0.5),
+        # Exact copy of the measured rate in normal operation; during a star-tracker outage fallback the rate
+        # is dead-reckoned, integrating up to ~1e4 steps whose rounding is ulp(|w| ~ 0.01 rad/s): 1e4 x 1.7e-18
+        # (f64) and 1e4 x 9.3e-10 (f32) bound the abs floors.
+        "w_BN_B_est": Tol((2e-14 if variant == "f64" else 1e-5), (1e-15 if variant == "f64" else 1.2e-7), 0.5),
         "P_diag": Tol(tp * 1e-7 * _P_SCALE if variant == "f64" else 6e-8 * _P_SCALE, tp, _P_SCALE),
         "q_err": Tol(tq, 0.0, 1.0),
         "err_B_deg": Tol(tdeg, 0.0, 180.0),
