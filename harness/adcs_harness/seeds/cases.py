@@ -169,11 +169,29 @@ def ua_cases() -> list[Case]:
             sc = scenario_io.derive(base, {
                 "meta.name": name.replace(":", "_"), "simulation.duration_s": UA2_DURATION_S,
                 "sensors.star_tracker": noisy,
-                "environment.profile": [{"kind": "sinusoid", "torque_Nm": [5e-7, 5e-7, 5e-7], "period_s": 6000.0}],
+                "environment.profile": [{"kind": "sinusoid", "torque_Nm": [5e-7, 5e-7, 0.0], "period_s": 6000.0}],
             })
             out.append(Case(name, "S4.4", sc, {"law": law, "simulation": sim, "noise": True,
                                                "duration_s": UA2_DURATION_S},
-                            [settle, A_ST, A_NOISE, "orbital disturbance 5e-7 N m sinusoid, 6000 s period, on every "
-                             "body axis (the thesis does not say which axes)",
+                            [settle, A_ST, A_NOISE, "orbital disturbance 5e-7 N m sinusoid, 6000 s period, on the actuated "
+                             "x and y axes: the thesis does not say which axes; on z nothing can remove the momentum "
+                             "it builds (0.13 deg/s after 600 s, diagnostic row all_axes), which contradicts the "
+                             "printed ~80 s settling and bounded steady oscillation",
                              f"duration {UA2_DURATION_S:g} s (not a full 6000 s orbit)"]))
+    # Diagnostics (not in the thesis): the second simulation with the noise only, and with the disturbance on
+    # every axis (z included).
+    for variant in ("noise_only", "all_axes"):
+        for law in ("horri_palmer", "cnbq"):
+            base = scenario_io.load(tmpl[law])
+            name = f"S4.4:sim2_{variant}:{law}"
+            ch: dict[str, Any] = {"meta.name": name.replace(":", "_"), "simulation.duration_s": UA2_DURATION_S}
+            ch["sensors.star_tracker"] = scenario_io.load("uys1_pd_ekf")["sensors"]["star_tracker"]
+            if variant == "all_axes":
+                ch["environment.profile"] = [{"kind": "sinusoid", "torque_Nm": [5e-7, 5e-7, 5e-7],
+                                              "period_s": 6000.0}]
+            out.append(Case(name, "S4.4", scenario_io.derive(base, ch),
+                            {"law": law, "simulation": f"2, {variant.replace('_', ' ')} (diagnostic)",
+                             "duration_s": UA2_DURATION_S},
+                            [settle, A_ST, A_NOISE] + ([] if variant == "noise_only" else
+                             ["orbital disturbance 5e-7 N m, 6000 s, on every body axis including the unactuated z"])))
     return out

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -142,9 +141,13 @@ def _assume(c: C.Case, *more: str) -> str:
 
 def pd_rows(cs: dict[str, C.Case], S: dict[str, runs.Series], reduced: bool) -> list[Row]:
     rows: list[Row] = []
+    est = next(iter(cs.values())).settings.get("estimator", "raw")
     noise_expl = ("the steady band is set by the star-tracker noise through the loop; the thesis's noise "
                   "distribution and bounds are unstated (1-sigma Gaussian assumed, so band maxima over 100 s "
-                  "reach ~3-4 sigma)")
+                  "reach ~3-4 sigma)" +
+                  ("; and here the EKF filters the attitude noise the thesis's raw-measurement loop feeds to the "
+                   "controller (raw mode unavailable with this build), which narrows the bands, most on roll"
+                   if est == "ekf" else ""))
 
     def settle_expl(r: Row, what: str) -> str:
         if r.reproduced is None:
@@ -190,8 +193,8 @@ def pd_rows(cs: dict[str, C.Case], S: dict[str, runs.Series], reduced: bool) -> 
             r.explanation = settle_expl(r, "+-0.35 deg band")
             if kd == 6 and r.reproduced is not None and (r.ratio() or 0) < 0.5:
                 r.explanation = (f"{_pct(r)}: the thesis's kd = 6 run is at the edge of its instability (kd >= 7) "
-                                 "and settles only after 350 s; here the margin is larger (no sampling delay "
-                                 "between star tracker and controller assumed)")
+                                 "and settles only after 350 s; here the loop is far from unstable (see the "
+                                 "kd >= 7 rows), so kd = 6 continues the trend of kd = 1..5")
             rows.append(r)
         else:
             stable = bool(math.isfinite(st) and float(np.max(s.angle_deg[-1000:])) < 1.0)
@@ -199,8 +202,10 @@ def pd_rows(cs: dict[str, C.Case], S: dict[str, runs.Series], reduced: bool) -> 
                     "stable = settles into the band and the error angle stays < 1 deg over the last 10 s"),
                     kind="claim")
             r.explanation = ("agrees: unstable, as printed" if not stable else
-                             "differs: stable here; the thesis's instability for kd >= 7 points to a loop delay "
-                             "or a discrete implementation (e.g. a one-step-late measurement) it does not state")
+                             "differs: stable here, as a PD with K = k J is for every kd > 0 (per axis "
+                             "theta'' = -kp theta - kd theta', and kd dt = 0.07 << 2 at 10 ms); the thesis's "
+                             "instability for kd >= 7 must come from something in its implementation it does not "
+                             "state (a loop delay, a different rate signal)")
             rows.append(r)
     # Table 4.3 (+ kd = 2.7 in the text)
     for kd, (ts, py, ro) in list(TH.T43.items()) + [(TH.T43_KD27[0], (TH.T43_KD27[1], TH.T43_KD27[2], None))]:
@@ -245,8 +250,10 @@ def pd_rows(cs: dict[str, C.Case], S: dict[str, runs.Series], reduced: bool) -> 
     r = Row("001:S4.1.5:kp_band_growth_from", TH.S415_KP_GROWTH_FROM, grow, "-", {"kp": kps, "kd": "2.5 kp"},
             _assume(c, "growth = the pitch/yaw band exceeds 1.2 x the largest band for kp <= 1"))
     r.explanation = ("agrees: the band grows from kp = 1.5" if grow == 1.5 else
-                     f"the band first exceeds 1.2x the kp <= 1 value at kp = {grow}; the thesis's threshold "
-                     "depends on its unstated noise model and growth criterion")
+                     (f"the band first exceeds 1.2x the kp <= 1 value at kp = {grow}" if grow is not None else
+                      f"the band does not grow by 20 % up to kp = 3 here ({bb[0.5][0]:.3g} -> {bb[3.0][0]:.3g} deg)")
+                     + "; the thesis's threshold depends on its unstated noise model and growth criterion "
+                       "(and the raw-measurement loop, see the run section)")
     rows.append(r)
     # Table 4.5
     c = cs["T4.5:kd=2.5"]
@@ -325,9 +332,12 @@ def robust_rows(cs: dict[str, C.Case], S: dict[str, runs.Series]) -> list[Row]:
         for q, pv, rv in (("mean_power_W", TH.S43_MEAN_POWER_W[law], mean_p),
                           ("max_power_W", TH.S43_MAX_POWER_W[law], max_p)):
             r = Row(f"001:S4.3:{law}:{q}", pv, rv, "W", c.settings, _assume(c))
-            r.explanation = (f"{_pct(r)}: mechanical power |tau w| only; the thesis's figure is electrical, "
-                             "interpolated from the maker's tables (motor losses and the electronics' idle draw, "
-                             "~0.1-0.2 W per wheel, are not modelled)")
+            r.explanation = (f"{_pct(r)}: mechanical power |tau w| only, while the thesis interpolates the maker's "
+                             "electrical test tables (not given; losses and idle draw not modelled)" +
+                             ("; with the printed gains the robust law is bang-bang under the 2 mNm clamp "
+                              "(docs/controllers.md), so it commands full torque on practically every step and "
+                              "its |tau w| exceeds the PD-empirical's, the reverse of the printed ranking"
+                              if law != "pd_empirical" else ""))
             rows.append(r)
         b = float(metrics.band_max(s.t, s.axes_deg[:, 2], 200.0)[0])
         if law == "pd_empirical":
@@ -360,13 +370,26 @@ def ua_rows(cs: dict[str, C.Case], S: dict[str, runs.Series]) -> list[Row]:
                            "final_angle_deg": float(s.angle_deg[-1]),
                            "steady_angle_max_deg": float(np.max(s.angle_deg[s.t >= s.t[-1] - 50.0]))})
             if r.reproduced is None:
-                r.explanation = ("does not settle: with the S3S noise the ratios q_i q3/(q1^2+q2^2) are "
-                                 "near-singular at the reference and the backward-difference w_d' amplifies the "
-                                 "noise (docs/controllers.md); the thesis's noise/EKF settings are unstated")
+                r.explanation = ("does not settle into the 2 % q4 band: the S3S noise through the EKF makes "
+                                 "q_i q3/(q1^2+q2^2) near-singular at the reference and w_d' amplifies it "
+                                 "(docs/controllers.md); the thesis's noise/EKF settings are unstated")
             elif abs((r.ratio() or 0) - 1) <= AGREE_TOL:
                 r.explanation = f"agrees with the printed 'about {pv:g} s' ({_pct(r)}) under the 2 % q4 criterion"
             else:
                 r.explanation = f"{_pct(r)} against 'about {pv:g} s': the thesis reads its times off the q4 figure"
+            rows.append(r)
+    for variant in ("noise_only", "all_axes"):
+        for law in ("horri_palmer", "cnbq"):
+            c = cs[f"S4.4:sim2_{variant}:{law}"]
+            s = S[c.name]
+            st = q4_settling(s)
+            tail = float(np.max(s.angle_deg[s.t >= s.t[-1] - 50.0]))
+            r = Row(f"001:S4.4:sim2_{variant}:{law}:settling_s", None, _fin(st), "s", c.settings, _assume(c),
+                    kind="info", extra={"steady_angle_max_deg": tail, "final_w_z_deg_s": float(np.degrees(s.w[-1, 2]))})
+            r.explanation = (f"diagnostic, not printed: {'noise, no disturbance' if variant == 'noise_only' else 'noise + disturbance on x, y and z'}; "
+                             + ("settles" if math.isfinite(st) else "does not settle") +
+                             f", error angle over the last 50 s up to {tail:.2g} deg, final z rate "
+                             f"{float(np.degrees(s.w[-1, 2])):.2g} deg/s")
             rows.append(r)
     for sim in (1, 2):
         hp, cn = t[(sim, "horri_palmer")], t[(sim, "cnbq")]

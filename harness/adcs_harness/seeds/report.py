@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import Any
 
@@ -169,6 +168,3 @@ def write(out: Path, doc: dict[str, Any], cs: dict[str, C.Case], S: dict[str, ru
     path = report.write_html(out / "report.html", "adcs seeds: [001] chapter 4 reproduced", secs)
     return path
 
-
-def _isfinite(x: Any) -> bool:
-    return isinstance(x, (int, float)) and math.isfinite(float(x))
