@@ -56,7 +56,9 @@ def test_bridge_survives_emulator_exit(tmp_path: Path) -> None:
     log, stats = tmp_path / "emulator.log", tmp_path / "pil_stats.json"
     br = subprocess.Popen([str(bridge), "--url", url, "--image", os.environ["ADCS_PIL_IMAGE"],
                            "--qemu", str(fake), "--emulator-log", str(log), "--stats", str(stats),
-                           "--idle-timeout-s", "1"], stderr=subprocess.PIPE, text=True)
+                           # 5 s: long enough that a slow start of the sim on a loaded machine is not taken for
+                           # the end of the run (with 1 s the bridge could quit before step 0 and time out on HALT)
+                           "--idle-timeout-s", "5"], stderr=subprocess.PIPE, text=True)
     try:
         s = subprocess.run([str(sim), str(SCENARIO), "--link", "lcm", "--url", url, "--log", str(tmp_path / "r.lcmlog"),
                             "--summary", str(tmp_path / "s.json"), "--timeout-ms", "50", "--retries", "4"],
