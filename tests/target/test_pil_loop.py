@@ -52,7 +52,11 @@ def test_bridge_survives_emulator_exit(tmp_path: Path) -> None:
     bridge = b / "fsw" / "target" / "adcs_pil_bridge"
     sim = b / "sim" / "adcs_sim_node_f32"
     url = f"udpm://239.255.76.67:{7700 + os.getpid() % 50}?ttl=0"
-    fake = Path(__file__).parent / "fake_emulator.py"
+    # The fake emulator runs on this interpreter directly: a pyenv shim on PATH can take a second to start
+    # on a loaded machine.
+    fake = tmp_path / "fake_emulator"
+    fake.write_text(f'#!/bin/sh\nexec "{sys.executable}" "{Path(__file__).parent / "fake_emulator.py"}" "$@"\n')
+    fake.chmod(0o755)
     log, stats = tmp_path / "emulator.log", tmp_path / "pil_stats.json"
     br = subprocess.Popen([str(bridge), "--url", url, "--image", os.environ["ADCS_PIL_IMAGE"],
                            "--qemu", str(fake), "--emulator-log", str(log), "--stats", str(stats),
@@ -61,7 +65,7 @@ def test_bridge_survives_emulator_exit(tmp_path: Path) -> None:
                            "--idle-timeout-s", "5"], stderr=subprocess.PIPE, text=True)
     try:
         s = subprocess.run([str(sim), str(SCENARIO), "--link", "lcm", "--url", url, "--log", str(tmp_path / "r.lcmlog"),
-                            "--summary", str(tmp_path / "s.json"), "--timeout-ms", "50", "--retries", "4"],
+                            "--summary", str(tmp_path / "s.json"), "--timeout-ms", "50", "--retries", "60"],
                            capture_output=True, text=True, timeout=60)
         assert s.returncode == 5, s.stderr  # the sim sees a dead peer after its retries, with its own message
         assert br.poll() is None or br.returncode == 5  # the bridge did not crash with the emulator
