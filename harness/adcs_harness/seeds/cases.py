@@ -175,7 +175,7 @@ def ua_cases() -> list[Case]:
                                                "duration_s": UA2_DURATION_S},
                             [settle, A_ST, A_NOISE, "orbital disturbance 5e-7 N m sinusoid, 6000 s period, on the actuated "
                              "x and y axes: the thesis does not say which axes; on z nothing can remove the momentum "
-                             "it builds (0.13 deg/s after 600 s, diagnostic row all_axes), which contradicts the "
+                             "it builds (the z rate grows, diagnostic rows all_axes), which contradicts the "
                              "printed ~80 s settling and bounded steady oscillation",
                              f"duration {UA2_DURATION_S:g} s (not a full 6000 s orbit)"]))
     # Diagnostics (not in the thesis): the second simulation with the noise only, and with the disturbance on

@@ -377,6 +377,14 @@ def ua_rows(cs: dict[str, C.Case], S: dict[str, runs.Series]) -> list[Row]:
                 r.explanation = f"agrees with the printed 'about {pv:g} s' ({_pct(r)}) under the 2 % q4 criterion"
             else:
                 r.explanation = f"{_pct(r)} against 'about {pv:g} s': the thesis reads its times off the q4 figure"
+            if sim > 1 and r.extra is not None:
+                r.explanation += (f"; with the noise the steady error angle stays up to "
+                                  f"{r.extra['steady_angle_max_deg']:.2g} deg (near-singular q_i q3/(q1^2+q2^2) "
+                                  "and the differenced w_d', docs/controllers.md), larger than Fig 4.17 suggests")
+                eps_deg = math.degrees(2.0 * math.acos(1.0 - 1e-4))
+                if law == "hybrid" and r.extra["steady_angle_max_deg"] > eps_deg:
+                    r.explanation += (f"; the switch |1 - q4| <= 1e-4 ({eps_deg:.2f} deg) is not held in the steady "
+                                      "state with that residual, so the hybrid behaves as the CNBQ")
             rows.append(r)
     for variant in ("noise_only", "all_axes"):
         for law in ("horri_palmer", "cnbq"):
