@@ -42,6 +42,8 @@ static int run(int32_t estimator, const char *name)
         return 1;
     }
     adcs_fsw_in_t in;
+    in.gyro_w_B = adcs_v3_zero();
+    in.gyro_status = ADCS_GYRO_STATUS_VALID;
     adcs_fsw_out_t out;
     double checksum = 0.0;
     for (int k = 0; k < BENCH_STEPS; ++k) {
@@ -78,6 +80,7 @@ int main(void)
     int rc = 0;
     rc |= run(ADCS_EST_EKF, "ekf");
     rc |= run(ADCS_EST_EKF_AS_PUBLISHED, "as_published");
+    rc |= run(ADCS_EST_MEKF, "mekf");
     rc |= run(ADCS_EST_RAW, "raw");
     printf("[bench] %s sizeof(adcs_fsw_state_t) = %zu B (target <= 4096)\n", ADCS_VARIANT_NAME,
            sizeof(adcs_fsw_state_t));

@@ -57,6 +57,15 @@ adcs_app_drop_t adcs_app_decode_wheel_tach(const void *data, size_t size, adcs_w
     return ADCS_APP_DROP_NONE;
 }
 
+adcs_app_drop_t adcs_app_decode_gyro(const void *data, size_t size, adcs_gyro_t *msg)
+{
+    const int n = (size > 8U) ? adcs_gyro_t_decode(data, 0, (int)size, msg) : -1;
+    adcs_app_drop_t r = check_decode(data, size, __adcs_gyro_t_get_hash(), n);
+    if (r != ADCS_APP_DROP_NONE) { return r; }
+    if (!all_finite(msg->w_BN_B, 3)) { return ADCS_APP_DROP_NONFINITE; }
+    return ADCS_APP_DROP_NONE;
+}
+
 adcs_app_drop_t adcs_app_decode_wheel_cmd(const void *data, size_t size, adcs_wheel_cmd_t *msg)
 {
     const int n = (size > 8U) ? adcs_wheel_cmd_t_decode(data, 0, (int)size, msg) : -1;
@@ -80,6 +89,18 @@ void adcs_app_sensors_to_in(const adcs_star_tracker_t *st, const adcs_wheel_tach
         in->tach_h_Nms[i] = present ? adcs_r(tach->h_Nms[i]) : adcs_r(0.0);
         in->tach_status[i] = present ? tach->status[i] : ADCS_WHEEL_TACH_T_STATUS_NO_DATA;
     }
+    adcs_app_gyro_to_in(NULL, in);
+}
+
+void adcs_app_gyro_to_in(const adcs_gyro_t *gyro, adcs_fsw_in_t *in)
+{
+    if (gyro == NULL) {
+        in->gyro_w_B = adcs_v3_zero();
+        in->gyro_status = ADCS_GYRO_T_STATUS_NO_DATA;
+        return;
+    }
+    for (int i = 0; i < 3; ++i) { in->gyro_w_B.v[i] = adcs_r(gyro->w_BN_B[i]); }
+    in->gyro_status = gyro->status;
 }
 
 void adcs_app_out_to_cmd(const adcs_fsw_out_t *out, int64_t step, int64_t utime, adcs_wheel_cmd_t *cmd)
@@ -173,7 +194,8 @@ adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char 
         if (strcmp(val, "raw") == 0) { p->estimator = ADCS_EST_RAW; }
         else if (strcmp(val, "ekf") == 0) { p->estimator = ADCS_EST_EKF; }
         else if (strcmp(val, "ekf_as_published") == 0) { p->estimator = ADCS_EST_EKF_AS_PUBLISHED; }
-        else { return fail(err, err_size, key, "expected raw, ekf or ekf_as_published"); }
+        else if (strcmp(val, "mekf") == 0) { p->estimator = ADCS_EST_MEKF; }
+        else { return fail(err, err_size, key, "expected raw, ekf, ekf_as_published or mekf"); }
         return ADCS_OK;
     }
     if (strcmp(key, "controller") == 0) {
@@ -230,6 +252,16 @@ adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char 
         }
         return ADCS_OK;
     }
+    if (strcmp(key, "mekf_att_noise_deg") == 0 || strcmp(key, "mekf_rate_noise_deg_s") == 0) {
+        /* 1-sigma per body axis -> variance [rad^2], [(rad/s)^2] */
+        if (parse_list(val, v, 3) != 3) { return fail(err, err_size, key, "expected x,y,z"); }
+        const int att = (strcmp(key, "mekf_att_noise_deg") == 0) ? 1 : 0;
+        for (int i = 0; i < 3; ++i) {
+            const double r = (v[i] * 0.017453292519943295) * (v[i] * 0.017453292519943295);
+            if (att) { p->mekf.R_att[i] = adcs_r(r); } else { p->mekf.R_rate[i] = adcs_r(r); }
+        }
+        return ADCS_OK;
+    }
     if (strcmp(key, "w_ref_deg_s") == 0) { /* the scenario's unit; w_ref is the same in rad/s */
         if (parse_list(val, v, 3) != 3) { return fail(err, err_size, key, "wrong number of values"); }
         for (int i = 0; i < 3; ++i) { p->w_BN_B_ref.v[i] = adcs_r(v[i] * 0.017453292519943295); }
@@ -255,6 +287,22 @@ adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char 
     else if (strcmp(key, "dt_s") == 0) { p->dt_s = adcs_r(v[0]); }
     else if (strcmp(key, "ekf_gate_nis") == 0) { p->ekf.gate_nis = adcs_r(v[0]); }
     else if (strcmp(key, "ekf_max_rejects") == 0) { p->ekf.max_consecutive_rejects = (int32_t)v[0]; }
+    else if (strcmp(key, "gyro") == 0) {
+        if (v[0] != 0.0 && v[0] != 1.0) { return fail(err, err_size, key, "expected 0 or 1"); }
+        p->gyro = (int32_t)v[0];
+    }
+    else if (strcmp(key, "mekf_torque_noise_Nm") == 0) { p->mekf.sigma_torque = adcs_r(v[0]); }
+    else if (strcmp(key, "mekf_gate_nis") == 0) { p->mekf.gate_nis = adcs_r(v[0]); }
+    else if (strcmp(key, "mekf_max_rejects") == 0) { p->mekf.max_consecutive_rejects = (int32_t)v[0]; }
+    else if (strcmp(key, "mekf_gyro_arw_deg_rt_h") == 0) {
+        p->mekf.gyro_arw = adcs_r(v[0] * 0.017453292519943295 / 60.0); /* deg/sqrt(h) -> rad/sqrt(s) */
+    }
+    else if (strcmp(key, "mekf_gyro_rrw_deg_h_rt_h") == 0) {
+        p->mekf.gyro_rrw = adcs_r(v[0] * 0.017453292519943295 / 3600.0 / 60.0); /* deg/h/sqrt(h) -> rad/s^1.5 */
+    }
+    else if (strcmp(key, "mekf_gyro_bias_sigma_deg_h") == 0) {
+        p->mekf.gyro_bias0_sigma = adcs_r(v[0] * 0.017453292519943295 / 3600.0); /* deg/h -> rad/s */
+    }
     else if (strcmp(key, "st_outage_s") == 0) { p->st_outage_us = (int64_t)(v[0] * 1e6); }
     else if (strcmp(key, "torque_max_Nm") == 0) { p->wheels.torque_max_Nm = adcs_r(v[0]); }
     else if (strcmp(key, "h_max_Nms") == 0) { p->wheels.h_max_Nms = adcs_r(v[0]); }

@@ -12,6 +12,7 @@
 
 #include "adcs/adcs_fsw.h"
 #include "adcs_fsw_telemetry_t.h"
+#include "adcs_gyro_t.h"
 #include "adcs_star_tracker_t.h"
 #include "adcs_wheel_cmd_t.h"
 #include "adcs_wheel_tach_t.h"
@@ -36,11 +37,15 @@ typedef enum {
 adcs_app_drop_t adcs_app_decode_star_tracker(const void *data, size_t size, adcs_star_tracker_t *msg);
 /** Decode + validate a tachometer payload (n_wheels in 1..4, finite values). */
 adcs_app_drop_t adcs_app_decode_wheel_tach(const void *data, size_t size, adcs_wheel_tach_t *msg);
+/** Decode + validate a gyro payload (finite rate). */
+adcs_app_drop_t adcs_app_decode_gyro(const void *data, size_t size, adcs_gyro_t *msg);
 /** Decode + validate a wheel command payload (used by the sim side). */
 adcs_app_drop_t adcs_app_decode_wheel_cmd(const void *data, size_t size, adcs_wheel_cmd_t *msg);
 
-/** Sensor messages of one step -> core inputs (doubles converted with adcs_r). */
+/** Sensor messages of one step -> core inputs (doubles converted with adcs_r); gyro fields = NO_DATA. */
 void adcs_app_sensors_to_in(const adcs_star_tracker_t *st, const adcs_wheel_tach_t *tach, adcs_fsw_in_t *in);
+/** Gyro message of the step -> core inputs (call after adcs_app_sensors_to_in; NULL = no data). */
+void adcs_app_gyro_to_in(const adcs_gyro_t *gyro, adcs_fsw_in_t *in);
 /** Core outputs -> wheel command message tagged with the step answered. */
 void adcs_app_out_to_cmd(const adcs_fsw_out_t *out, int64_t step, int64_t utime, adcs_wheel_cmd_t *cmd);
 /** Core outputs + link drop counters -> telemetry message tagged with the step answered. */
@@ -50,7 +55,10 @@ void adcs_app_out_to_tlm(const adcs_fsw_out_t *out, int64_t step, int64_t utime,
 /**
  * Apply one configuration entry "key=value" to a parameter table (after adcs_cfg_uys1_fill).
  * Keys (docs/icd.md, "FSW configuration"; laws and values: docs/controllers.md):
- *   estimator raw|ekf|ekf_as_published; controller pd|robust_pd|robust_pid|underactuated|horri_palmer|
+ *   estimator raw|ekf|ekf_as_published|mekf; gyro 0|1 (a gyro is installed: each step needs ADCS_GYRO);
+ *   mekf_torque_noise_Nm [N m s^0.5], mekf_att_noise_deg "x,y,z", mekf_rate_noise_deg_s "x,y,z" (1-sigma),
+ *   mekf_gate_nis, mekf_max_rejects, mekf_gyro_arw_deg_rt_h, mekf_gyro_rrw_deg_h_rt_h,
+ *   mekf_gyro_bias_sigma_deg_h (docs/mekf.md); controller pd|robust_pd|robust_pid|underactuated|horri_palmer|
  *   proposed|cnbq|hybrid (the last four: underactuated with that law); kp, kd (PD-empirical);
  *   J_diag "Jx,Jy,Jz", q_ref "x,y,z,w", w_ref "x,y,z" [rad/s] or w_ref_deg_s [deg/s], ekf_gate_nis, ekf_max_rejects, st_outage_s,
  *   torque_max_Nm, h_max_Nms, dt_s;

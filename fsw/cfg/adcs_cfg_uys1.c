@@ -24,6 +24,8 @@ void adcs_cfg_uys1_fill(adcs_fsw_params_t *p)
     p->q_BN_ref = adcs_quat_identity();
     p->w_BN_B_ref = adcs_v3_zero();
     adcs_ekf_params_default(&p->ekf, dt_s); /* Q, R [001 4.1, 4.2]; P0 = R, gate, reject limit assumed */
+    p->gyro = 0;                              /* UYS-1 carries no gyro [001] (future work) */
+    adcs_mekf_params_default(&p->mekf, dt_s); /* S3S noise, 7e-6 N m s^0.5 disturbance (docs/mekf.md) */
     adcs_wheels_params_default(&p->wheels, dt_s); /* 3 wheels on x, y, z; 2 mNm, 30 mNms [001 Tab 3.2] */
     p->q_unit_tol = adcs_r(1.0e-3);        /* assumed: sensor quaternions are unit to ~1e-6 */
     p->w_meas_max_rad_s = adcs_r(0.5);     /* assumed: ~29 deg/s, beyond any UYS-1 manoeuvre */

@@ -54,6 +54,29 @@ static void derive(const adcs_fsw_params_t *p, adcs_ekf_params_t *ekf, adcs_whee
     for (int i = 0; i < 3; ++i) { pd->J_B[i] = p->J_B[i][i]; }
 }
 
+/* Derived MEKF entries: period, inertia (and its inverse) and the gyro flag come from the FSW table. */
+static adcs_status_t derive_mekf(const adcs_fsw_params_t *p, adcs_mekf_params_t *m)
+{
+    *m = p->mekf;
+    m->dt_s = p->dt_s;
+    m->use_gyro = p->gyro;
+    adcs_mat3_t j;
+    adcs_mat3_t ji;
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) {
+            j.m[r][c] = p->J_B[r][c];
+            m->J_B[r][c] = p->J_B[r][c];
+        }
+    }
+    if (adcs_m3_spd_inverse(&j, adcs_r(ADCS_FSW_J_MIN_PIVOT), &ji) != ADCS_OK) {
+        return ADCS_E_PARAM;
+    }
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) { m->J_inv[r][c] = ji.m[r][c]; }
+    }
+    return ADCS_OK;
+}
+
 /* Derived controller / FDIR entries: period, torque limit and inertia come from the FSW table. */
 static void derive_ctrl(adcs_fsw_params_t *p)
 {
@@ -127,8 +150,17 @@ adcs_status_t adcs_fsw_params_validate(const adcs_fsw_params_t *p)
         return ADCS_E_PARAM;
     }
     if ((p->estimator != (int32_t)ADCS_EST_RAW) && (p->estimator != (int32_t)ADCS_EST_EKF) &&
-        (p->estimator != (int32_t)ADCS_EST_EKF_AS_PUBLISHED)) {
+        (p->estimator != (int32_t)ADCS_EST_EKF_AS_PUBLISHED) && (p->estimator != (int32_t)ADCS_EST_MEKF)) {
         return ADCS_E_PARAM;
+    }
+    if ((p->gyro != 0) && (p->gyro != 1)) {
+        return ADCS_E_PARAM;
+    }
+    {
+        adcs_mekf_params_t mk;
+        if ((derive_mekf(p, &mk) != ADCS_OK) || (adcs_mekf_params_validate(&mk) != ADCS_OK)) {
+            return ADCS_E_PARAM;
+        }
     }
     if ((valid_controller(p->controller) == 0) || (validate_modes(p) != ADCS_OK)) {
         return ADCS_E_PARAM;
@@ -233,6 +265,7 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
     state->params = *params;
     derive(params, &state->params.ekf, &state->params.wheels, &state->pd);
     derive_ctrl(&state->params);
+    (void)derive_mekf(params, &state->params.mekf); /* validated above */
     state->mode = (int32_t)ADCS_MODE_STANDBY;
     state->step = 0;
     state->last_utime_us = 0;
@@ -245,6 +278,9 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
     state->w_BN_B_meas = adcs_v3_zero();
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { state->h_Nms[j] = adcs_r(0.0); }
     adcs_ekf_init(&state->ekf);
+    adcs_mekf_init(&state->mekf);
+    state->w_gyro = adcs_v3_zero();
+    state->gyro_ok = 0;
     adcs_wheels_init(&state->wheels);
     for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { state->input_reject_count[i] = 0; }
     adcs_ctrl_robust_init(&state->robust);
@@ -345,6 +381,43 @@ static void check_tach(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, int32_t *fa
     }
 }
 
+/* Gyro sample (when installed): status, finite, |w_i| <= w_meas_max; otherwise the last good rate is held. */
+static void check_gyro(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, int32_t *faults)
+{
+    s->gyro_ok = 0;
+    if (s->params.gyro == 0) {
+        return;
+    }
+    if (in->gyro_status != ADCS_GYRO_STATUS_VALID) {
+        reject(s, ADCS_REJECT_STATUS, ADCS_FAULT_GYRO_INVALID, faults);
+        return;
+    }
+    if (adcs_v3_isfinite(in->gyro_w_B) == 0) {
+        reject(s, ADCS_REJECT_NONFINITE, ADCS_FAULT_GYRO_INVALID, faults);
+        return;
+    }
+    for (int i = 0; i < 3; ++i) {
+        if (adcs_abs(in->gyro_w_B.v[i]) > s->params.w_meas_max_rad_s) {
+            reject(s, ADCS_REJECT_RANGE, ADCS_FAULT_GYRO_INVALID, faults);
+            return;
+        }
+    }
+    s->w_gyro = in->gyro_w_B;
+    s->gyro_ok = 1;
+}
+
+/* Wheel momentum in body axes, sum of a_j h_j over the installed wheels (last good tach values). */
+static adcs_vec3_t wheel_momentum_B(const adcs_fsw_state_t *s)
+{
+    adcs_vec3_t h = adcs_v3_zero();
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        if (j < s->params.wheels.n_wheels) {
+            h = adcs_v3_add(h, adcs_v3_scale(s->params.wheels.axis_B[j], s->h_Nms[j]));
+        }
+    }
+    return h;
+}
+
 /* Safe output: zero commands, identity attitudes, counters copied. */
 static void out_clear(adcs_fsw_out_t *out)
 {
@@ -389,8 +462,9 @@ static void out_counters(const adcs_fsw_state_t *s, adcs_fsw_out_t *out)
     out->n_wheels = s->params.wheels.n_wheels;
     out->torque_clip_count = s->wheels.torque_clip_count;
     out->momentum_limit_count = s->wheels.momentum_limit_count;
-    out->innov_reject_count = s->ekf.reject_count;
-    out->est_reinit_count = s->ekf.reinit_count;
+    const int32_t mekf = (s->params.estimator == (int32_t)ADCS_EST_MEKF) ? (int32_t)1 : (int32_t)0;
+    out->innov_reject_count = (mekf != 0) ? s->mekf.reject_count : s->ekf.reject_count;
+    out->est_reinit_count = (mekf != 0) ? s->mekf.reinit_count : s->ekf.reinit_count;
     for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { out->input_reject_count[i] = s->input_reject_count[i]; }
     out->mode_reason = s->mode_reason;
     out->mode_since_utime_us = s->mode_since_us;
@@ -401,9 +475,39 @@ static void out_counters(const adcs_fsw_state_t *s, adcs_fsw_out_t *out)
     out->ua_axis = (s->mode == (int32_t)ADCS_MODE_UNDERACTUATED) ? s->ua_axis : -1;
 }
 
-/* Estimation. Returns 1 when the estimate is initialised. */
-static int32_t estimate(adcs_fsw_state_t *s, int32_t meas_new, adcs_fsw_out_t *out, int32_t *faults)
+/* MEKF (docs/mekf.md): attitude and rate for the controller. */
+static int32_t estimate_mekf(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t u_applied, adcs_fsw_out_t *out,
+                             int32_t *faults)
 {
+    adcs_mekf_in_t min;
+    adcs_mekf_out_t mout;
+    min.u_B = u_applied;
+    min.h_B = wheel_momentum_B(s);
+    min.w_gyro = s->w_gyro;
+    min.gyro_valid = s->gyro_ok;
+    min.q_BN_meas = s->q_BN_meas;
+    min.w_BN_B_meas = s->w_BN_B_meas;
+    min.meas_new = meas_new;
+    (void)adcs_mekf_step(&s->params.mekf, &s->mekf, &min, &mout);
+    if (mout.diverged != 0) {
+        *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_EST_DIVERGED);
+    }
+    out->q_BN_est = mout.q_BN;
+    out->n_state = ADCS_MEKF_N;
+    for (int i = 0; i < ADCS_MEKF_N; ++i) { out->P_diag[i] = mout.P_diag[i]; }
+    if (s->mekf.initialized != 0) {
+        out->w_BN_B_est = mout.w_BN_B;
+    }
+    return s->mekf.initialized;
+}
+
+/* Estimation. Returns 1 when the estimate is initialised. */
+static int32_t estimate(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t u_applied, adcs_fsw_out_t *out,
+                        int32_t *faults)
+{
+    if (s->params.estimator == (int32_t)ADCS_EST_MEKF) {
+        return estimate_mekf(s, meas_new, u_applied, out, faults);
+    }
     if (s->params.estimator == (int32_t)ADCS_EST_RAW) {
         /* Raw sensor [001 4.1]: the last accepted measurement is the estimate, held between samples. */
         out->q_BN_est = s->q_BN_meas;
@@ -412,7 +516,7 @@ static int32_t estimate(adcs_fsw_state_t *s, int32_t meas_new, adcs_fsw_out_t *o
     }
     adcs_ekf_in_t ein;
     adcs_ekf_out_t eout;
-    ein.w_BN_B = s->w_BN_B_meas;
+    ein.w_BN_B = (s->params.gyro != 0) ? s->w_gyro : s->w_BN_B_meas; /* held sample, or the gyro */
     ein.q_BN_meas = s->q_BN_meas;
     ein.meas_new = meas_new;
     (void)adcs_ekf_step(&s->params.ekf, &s->ekf, &ein, &eout);
@@ -677,6 +781,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     const int32_t meas_new = check_star_tracker(state, in, &faults);
     int32_t tach_ok[ADCS_WHEELS_MAX];
     check_tach(state, in, &faults, tach_ok);
+    check_gyro(state, in, &faults);
     if ((state->have_accepted != 0) &&
         ((in->utime_us - state->last_accepted_sample_us) > state->params.st_outage_us)) {
         faults = (int32_t)(faults | (int32_t)ADCS_FAULT_ST_OUTAGE);
@@ -699,11 +804,12 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
         state->w_dr = adcs_v3_add(state->w_dr, adcs_v3_scale(adcs_m3_mul_v3(&state->J_inv, state->u_prev_B),
                                                              state->params.dt_s));
     }
+    const adcs_vec3_t u_applied = state->u_prev_B; /* body torque of the last command, after wheel limits */
     state->u_prev_B = adcs_v3_zero();
 
-    out->w_BN_B_est = state->w_BN_B_meas;
-    out->est_initialized = estimate(state, meas_new, out, &faults);
-    mode_update(state, in->utime_us, out->est_initialized, fout.newly_failed, state->w_BN_B_meas);
+    out->w_BN_B_est = (state->params.gyro != 0) ? state->w_gyro : state->w_BN_B_meas;
+    out->est_initialized = estimate(state, meas_new, u_applied, out, &faults);
+    mode_update(state, in->utime_us, out->est_initialized, fout.newly_failed, out->w_BN_B_est);
     if ((state->mode == (int32_t)ADCS_MODE_RATE_DAMPING) &&
         (state->mode_reason == (int32_t)ADCS_REASON_ST_OUTAGE)) {
         out->w_BN_B_est = state->w_dr; /* fallback: the last good rate, propagated with our own torques */
@@ -713,6 +819,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     if (out_finite(out) == 0) {
         /* Last line of defence: never emit NaN/Inf. */
         adcs_ekf_reset(&state->ekf);
+        adcs_mekf_reset(&state->mekf);
         set_mode(state, (int32_t)ADCS_MODE_STANDBY, ADCS_REASON_NUMERIC, in->utime_us, 0);
         state->u_prev_B = adcs_v3_zero();
         state->w_dr = adcs_v3_zero();
@@ -735,7 +842,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     if (state->step < INT64_MAX) {
         state->step = state->step + 1;
     }
-    const int32_t input_faults =
-        (int32_t)(faults & ((int32_t)ADCS_FAULT_ST_INVALID | (int32_t)ADCS_FAULT_TACH_INVALID));
+    const int32_t input_faults = (int32_t)(faults & ((int32_t)ADCS_FAULT_ST_INVALID | (int32_t)ADCS_FAULT_TACH_INVALID |
+                                                     (int32_t)ADCS_FAULT_GYRO_INVALID));
     return (input_faults != 0) ? ADCS_E_INPUT : ADCS_OK;
 }

@@ -388,7 +388,7 @@ void parse_fsw(Table t, FswConfig& cfg) {
     return;
   }
   if (t.has("estimator")) {
-    cfg.values["estimator"] = t.string("estimator", "", {"raw", "ekf", "ekf_as_published"});
+    cfg.values["estimator"] = t.string("estimator", "", {"raw", "ekf", "ekf_as_published", "mekf"});
   }
   if (t.has("controller")) {
     cfg.values["controller"] = t.string("controller", "",
@@ -449,6 +449,24 @@ void parse_fsw(Table t, FswConfig& cfg) {
     if (t.has(k)) {
       cfg.values[k] = t.number(k, 0.0, Range::closed(0.0, 1e12));
     }
+  }
+  // MEKF (docs/mekf.md) and the gyro flag (the FSW then needs ADCS_GYRO every step).
+  if (t.has("gyro")) {
+    cfg.values["gyro"] = t.boolean("gyro", false);
+  }
+  for (const char* k : {"mekf_att_noise_deg", "mekf_rate_noise_deg_s"}) {
+    if (t.has(k)) {
+      cfg.values[k] = t.numbers(t.take(k), k, 3, Range::closed(1e-9, 100.0));
+    }
+  }
+  for (const char* k : {"mekf_torque_noise_Nm", "mekf_gate_nis", "mekf_gyro_arw_deg_rt_h", "mekf_gyro_rrw_deg_h_rt_h",
+                        "mekf_gyro_bias_sigma_deg_h"}) {
+    if (t.has(k)) {
+      cfg.values[k] = t.number(k, 0.0, Range::closed(0.0, 1e12));
+    }
+  }
+  if (t.has("mekf_max_rejects")) {
+    cfg.values["mekf_max_rejects"] = t.integer("mekf_max_rejects", 10, 1, 100000);
   }
   if (t.has("ekf_max_rejects")) {
     cfg.values["ekf_max_rejects"] = t.integer("ekf_max_rejects", 10, 1, 1000000);

@@ -98,6 +98,8 @@ static void test_no_false_alarm_bias_and_chatter(void **state)
 static adcs_fsw_in_t in_at(int k, adcs_vec3_t w, int fresh, const double h[3])
 {
     adcs_fsw_in_t in;
+    in.gyro_w_B = adcs_v3_zero();
+    in.gyro_status = ADCS_GYRO_STATUS_VALID;
     in.utime_us = (int64_t)k * 10000;
     in.st_sample_utime_us = fresh ? in.utime_us : 0;
     in.st_q_BN = adcs_quat_identity();
@@ -212,6 +214,8 @@ static int closed_loop(double t_end, int fail_at_step, adcs_fsw_out_t *last, int
     const int n = (int)(t_end / 0.01);
     for (int k = 0; k < n; ++k) {
         adcs_fsw_in_t in;
+        in.gyro_w_B = adcs_v3_zero();
+        in.gyro_status = ADCS_GYRO_STATUS_VALID;
         in.utime_us = (int64_t)(k + 1) * 10000;
         in.st_sample_utime_us = in.utime_us;
         for (int i = 0; i < 4; ++i) { in.st_q_BN.q[i] = adcs_r(q[i]); }

@@ -18,6 +18,8 @@ static adcs_fsw_params_t uys1(void)
 static adcs_fsw_in_t good_in(int k, adcs_quat_t q)
 {
     adcs_fsw_in_t in;
+    in.gyro_w_B = adcs_v3_zero();
+    in.gyro_status = ADCS_GYRO_STATUS_VALID;
     in.utime_us = (int64_t)k * 10000;
     in.st_sample_utime_us = (int64_t)(k - (k % 50)) * 10000;
     in.st_q_BN = q;

@@ -17,6 +17,7 @@
 #include "adcs/adcs_ctrl_ua.h"
 #include "adcs/adcs_ekf.h"
 #include "adcs/adcs_fdir.h"
+#include "adcs/adcs_mekf.h"
 #include "adcs/adcs_quat.h"
 #include "adcs/adcs_status.h"
 #include "adcs/adcs_wheels.h"
@@ -68,7 +69,8 @@ typedef enum {
     ADCS_FAULT_WHEEL_FAILED = 8,
     ADCS_FAULT_TORQUE_SAT = 16,
     ADCS_FAULT_MOMENTUM_SAT = 32,
-    ADCS_FAULT_EST_DIVERGED = 64
+    ADCS_FAULT_EST_DIVERGED = 64,
+    ADCS_FAULT_GYRO_INVALID = 128
 } adcs_fault_t;
 
 /* fsw_telemetry_t REJECT_* (index into input_reject_count) */
@@ -84,6 +86,8 @@ typedef enum {
 /* star_tracker_t STATUS_* and wheel_tach_t STATUS_* */
 #define ADCS_ST_STATUS_VALID 0
 #define ADCS_TACH_STATUS_OK 0
+/* gyro_t STATUS_* */
+#define ADCS_GYRO_STATUS_VALID 0
 
 #define ADCS_FSW_P_DIAG_MAX 9 /**< size of P_diag (fsw_telemetry_t.P_diag[9]) */
 
@@ -91,7 +95,9 @@ typedef enum {
 typedef struct {
     adcs_real_t dt_s;               /**< [s] FSW period, (0, 1] */
     adcs_real_t J_B[3][3];          /**< [kg m^2] inertia in body axes, symmetric positive definite */
-    int32_t estimator;              /**< [-] adcs_est_id_t: RAW, EKF or EKF_AS_PUBLISHED */
+    int32_t estimator;              /**< [-] adcs_est_id_t: RAW, EKF, EKF_AS_PUBLISHED or MEKF */
+    int32_t gyro;                   /**< [-] 1 = a rate gyro is installed: every step needs its sample; the
+                                         estimators take their rate from it (MEKF: gyro form) */
     int32_t controller;             /**< [-] adcs_ctrl_id_t used in POINTING: PD_EMPIRICAL, ROBUST_PD,
                                          ROBUST_PID or UNDERACTUATED (then about ua_axis) */
     adcs_real_t kp;                 /**< [1/s^2] PD proportional gain per unit inertia */
@@ -99,6 +105,7 @@ typedef struct {
     adcs_quat_t q_BN_ref;           /**< [-] reference attitude, unit */
     adcs_vec3_t w_BN_B_ref;         /**< [rad/s] reference rate */
     adcs_ekf_params_t ekf;          /**< EKF table (dt_s and form are set by init from dt_s, estimator) */
+    adcs_mekf_params_t mekf;        /**< MEKF table (dt_s, J, use_gyro are set by init from dt_s, J_B, gyro) */
     adcs_wheels_params_t wheels;    /**< wheel geometry and limits (dt_s is set by init from dt_s) */
     adcs_real_t q_unit_tol;         /**< [-] accept a measured q when ||q| - 1| <= this, (0, 0.1] */
     adcs_rate_t w_meas_max_rad_s;   /**< [rad/s] plausibility limit per measured rate component */
@@ -127,6 +134,8 @@ typedef struct {
     int32_t st_status;                          /**< [-] star_tracker_t STATUS_* */
     adcs_torque_t tach_h_Nms[ADCS_WHEELS_MAX];  /**< [N m s] wheel momentum along each axis */
     int32_t tach_status[ADCS_WHEELS_MAX];       /**< [-] wheel_tach_t STATUS_* */
+    adcs_vec3_t gyro_w_B;                       /**< [rad/s] gyro rate (read only when params.gyro = 1) */
+    int32_t gyro_status;                        /**< [-] gyro_t STATUS_* */
 } adcs_fsw_in_t;
 
 /** Outputs and telemetry of one step (fields of fsw_telemetry_t and wheel_cmd_t). */
@@ -139,7 +148,7 @@ typedef struct {
     int32_t est_initialized;                     /**< [-] 1 once the estimator took a valid sample */
     adcs_quat_t q_BN_est;                        /**< [-] estimated attitude */
     adcs_vec3_t w_BN_B_est;                      /**< [rad/s] rate used by the controller */
-    int32_t n_state;                             /**< [-] meaningful entries of P_diag (4 EKF, 0 raw) */
+    int32_t n_state;                             /**< [-] meaningful entries of P_diag (4 EKF, 6 MEKF, 0 raw) */
     adcs_cov_t P_diag[ADCS_FSW_P_DIAG_MAX];      /**< [-^2] estimator covariance diagonal */
     adcs_quat_t q_err;                           /**< [-] q_est^-1 (x) q_ref */
     adcs_vec3_t err_B_deg;                       /**< [deg] 2 q_e,i q_e,4 in degrees */
@@ -180,6 +189,9 @@ typedef struct {
     adcs_vec3_t w_BN_B_meas;            /**< [rad/s] last accepted measured rate (held) */
     adcs_torque_t h_Nms[ADCS_WHEELS_MAX]; /**< [N m s] last accepted tach momentum per wheel */
     adcs_ekf_state_t ekf;               /**< EKF state */
+    adcs_mekf_state_t mekf;             /**< MEKF state */
+    adcs_vec3_t w_gyro;                 /**< [rad/s] last accepted gyro rate */
+    int32_t gyro_ok;                    /**< [-] 1 when this step's gyro sample was accepted */
     adcs_wheels_state_t wheels;         /**< wheel limit counters */
     int32_t input_reject_count[ADCS_REJECT_SLOTS]; /**< [-] cumulative, per adcs_reject_t */
     adcs_ctrl_robust_state_t robust;    /**< robust PD/PID integrator and counters */
