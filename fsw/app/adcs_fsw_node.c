@@ -3,7 +3,8 @@
  * @brief FSW host node: the only place where the flight core meets LCM.
  *
  * Subscribes to the sensor channels, runs adcs_fsw_step once per new step k (when both the star-tracker
- * and the tachometer messages of k are in), publishes telemetry and the wheel command tagged k. A repeated
+ * and the tachometer messages of k are in, and the ADCS_GYRO message of k when the configuration says a gyro
+ * is installed: gyro=1), publishes telemetry and the wheel command tagged k. A repeated
  * step k is answered from the cache (the core is not stepped twice); older steps are dropped and counted.
  * Lockstep protocol: docs/icd.md.
  *
@@ -40,9 +41,10 @@ typedef struct {
     adcs_fsw_params_t params;
     adcs_fsw_state_t fsw;
     int64_t last_step; /* last step run, -1 before the first */
-    int have_st, have_tach;
+    int have_st, have_tach, have_gyro;
     adcs_star_tracker_t st;
     adcs_wheel_tach_t tach;
+    adcs_gyro_t gyro;
     int have_cache;
     adcs_wheel_cmd_t cmd;
     adcs_fsw_telemetry_t tlm;
@@ -68,10 +70,13 @@ static void publish_cache(node_t *n)
 static void try_run(node_t *n)
 {
     if (!n->have_st || !n->have_tach || n->st.step != n->tach.step) { return; }
+    const int need_gyro = (n->params.gyro != 0);
+    if (need_gyro && (!n->have_gyro || n->gyro.step != n->st.step)) { return; }
     const int64_t k = n->st.step;
     adcs_fsw_in_t in;
     adcs_fsw_out_t out;
     adcs_app_sensors_to_in(&n->st, &n->tach, &in);
+    if (need_gyro) { adcs_app_gyro_to_in(&n->gyro, &in); }
     (void)adcs_fsw_step(&n->fsw, &in, &out); /* rejected inputs are in out's flags and counters */
     adcs_app_out_to_tlm(&out, k, n->st.utime, n->drops, &n->tlm);
     adcs_app_out_to_cmd(&out, k, n->st.utime, &n->cmd);
@@ -79,6 +84,7 @@ static void try_run(node_t *n)
     n->last_step = k;
     n->have_st = 0;
     n->have_tach = 0;
+    n->have_gyro = 0;
     n->steps_run++;
     publish_cache(n);
 }
@@ -110,6 +116,7 @@ static void on_star_tracker(const lcm_recv_buf_t *rbuf, const char *channel, voi
     n->st = msg;
     n->have_st = 1;
     if (n->have_tach && n->tach.step < msg.step) { n->have_tach = 0; } /* older half of a lost pair */
+    if (n->have_gyro && n->gyro.step < msg.step) { n->have_gyro = 0; }
     try_run(n);
 }
 
@@ -125,6 +132,24 @@ static void on_wheel_tach(const lcm_recv_buf_t *rbuf, const char *channel, void 
     n->tach = msg;
     n->have_tach = 1;
     if (n->have_st && n->st.step < msg.step) { n->have_st = 0; }
+    if (n->have_gyro && n->gyro.step < msg.step) { n->have_gyro = 0; }
+    try_run(n);
+}
+
+static void on_gyro(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    node_t *n = (node_t *)user;
+    adcs_gyro_t msg;
+    n->activity = 1;
+    if (n->params.gyro == 0) { return; } /* no gyro in this configuration: not an input */
+    const adcs_app_drop_t r = adcs_app_decode_gyro(rbuf->data, rbuf->data_size, &msg);
+    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r); return; }
+    if (!accept_step(n, msg.step)) { return; }
+    n->gyro = msg;
+    n->have_gyro = 1;
+    if (n->have_st && n->st.step < msg.step) { n->have_st = 0; }
+    if (n->have_tach && n->tach.step < msg.step) { n->have_tach = 0; }
     try_run(n);
 }
 
@@ -132,7 +157,7 @@ static int reinit(node_t *n)
 {
     const adcs_status_t s = adcs_fsw_init(&n->fsw, &n->params);
     n->last_step = -1;
-    n->have_st = n->have_tach = n->have_cache = 0;
+    n->have_st = n->have_tach = n->have_gyro = n->have_cache = 0;
     memset(n->drops, 0, sizeof n->drops);
     return (s == ADCS_OK) ? 0 : -1;
 }
@@ -204,6 +229,7 @@ int main(int argc, char **argv)
     }
     (void)lcm_subscribe(n.lcm, "ADCS_STAR_TRACKER", on_star_tracker, &n);
     (void)lcm_subscribe(n.lcm, "ADCS_WHEEL_TACH", on_wheel_tach, &n);
+    (void)lcm_subscribe(n.lcm, "ADCS_GYRO", on_gyro, &n);
     (void)lcm_subscribe(n.lcm, "ADCS_RUN_CONTROL", on_run_control, &n);
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);

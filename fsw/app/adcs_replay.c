@@ -71,6 +71,9 @@ int main(int argc, char **argv)
                      {"counters", 0}};
     adcs_star_tracker_t st;
     adcs_wheel_tach_t tach;
+    adcs_gyro_t gyro;
+    int have_gyro = 0;
+    const int need_gyro = (params.gyro != 0); /* gyro=1: each step also needs its ADCS_GYRO event */
     adcs_fsw_telemetry_t tlm_rec, tlm_new;
     adcs_wheel_cmd_t cmd_rec, cmd_new;
     int have_st = 0, have_tach = 0, have_new = 0;
@@ -83,6 +86,8 @@ int main(int argc, char **argv)
             have_st = adcs_app_decode_star_tracker(ev->data, n, &st) == ADCS_APP_DROP_NONE;
         } else if (strcmp(ev->channel, "ADCS_WHEEL_TACH") == 0) {
             have_tach = adcs_app_decode_wheel_tach(ev->data, n, &tach) == ADCS_APP_DROP_NONE;
+        } else if (strcmp(ev->channel, "ADCS_GYRO") == 0) {
+            have_gyro = adcs_app_decode_gyro(ev->data, n, &gyro) == ADCS_APP_DROP_NONE;
         } else if (strcmp(ev->channel, "ADCS_FSW_TLM") == 0 && have_new) {
             if (adcs_fsw_telemetry_t_decode(ev->data, 0, ev->datalen, &tlm_rec) < 0) { bad_events++; }
             else {
@@ -115,15 +120,17 @@ int main(int argc, char **argv)
             }
             have_new = 0;
         }
-        if (have_st && have_tach && st.step == tach.step) {
+        if (have_st && have_tach && st.step == tach.step &&
+            (!need_gyro || (have_gyro && gyro.step == st.step))) {
             adcs_fsw_in_t in;
             adcs_fsw_out_t out;
             static const int32_t no_drops[ADCS_APP_DROP_SLOTS] = {0};
             adcs_app_sensors_to_in(&st, &tach, &in);
+            if (need_gyro) { adcs_app_gyro_to_in(&gyro, &in); }
             (void)adcs_fsw_step(&fsw, &in, &out);
             adcs_app_out_to_tlm(&out, st.step, st.utime, no_drops, &tlm_new);
             adcs_app_out_to_cmd(&out, st.step, st.utime, &cmd_new);
-            have_st = have_tach = 0;
+            have_st = have_tach = have_gyro = 0;
             have_new = 1;
             steps++;
         }

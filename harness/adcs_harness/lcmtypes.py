@@ -11,6 +11,7 @@ from .paths import lcmgen_python_dir
 
 TYPE_NAMES = (
     "fsw_telemetry_t",
+    "gyro_t",
     "run_control_t",
     "star_tracker_t",
     "truth_t",
@@ -22,6 +23,7 @@ TYPE_NAMES = (
 CHANNELS = {
     "ADCS_STAR_TRACKER": "star_tracker_t",
     "ADCS_WHEEL_TACH": "wheel_tach_t",
+    "ADCS_GYRO": "gyro_t",
     "ADCS_WHEEL_CMD": "wheel_cmd_t",
     "ADCS_FSW_TLM": "fsw_telemetry_t",
     "ADCS_TRUTH": "truth_t",

@@ -6,6 +6,8 @@
 // re-publishing the sensors of step k after a timeout, and the run aborts with kExitPeerDead after the
 // configured number of retries. Every message of a step is written to the event log in the same order for
 // both links, time-stamped with sim time, so an in-process log equals the LCM log byte for byte.
+// With a gyro configured (sensors.gyro) ADCS_GYRO is published with the sensors of every step and logged
+// right after ADCS_STAR_TRACKER.
 //
 // usage: adcs_sim_node_<variant> SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]
 //          [--summary FILE]
@@ -97,6 +99,8 @@ struct Messages {
   adcs_truth_t truth{};
   adcs_star_tracker_t st{};
   adcs_wheel_tach_t tach{};
+  bool has_gyro = false;
+  adcs_gyro_t gyro{};
 };
 
 Messages make_messages(const adcs::sim::SensorFrame& s, const adcs::sim::TruthState& tr) {
@@ -130,6 +134,11 @@ Messages make_messages(const adcs::sim::SensorFrame& s, const adcs::sim::TruthSt
     m.tach.status[i] = (i < s.tach.n_wheels && s.tach.valid[j]) ? ADCS_WHEEL_TACH_T_STATUS_OK
                                                                  : ADCS_WHEEL_TACH_T_STATUS_NO_DATA;
   }
+  m.has_gyro = s.gyro_enabled;
+  m.gyro.utime = utime;
+  m.gyro.step = s.step;
+  for (int i = 0; i < 3; ++i) m.gyro.w_BN_B[i] = s.gyro_w_B(i);
+  m.gyro.status = ADCS_GYRO_T_STATUS_VALID;
   return m;
 }
 
@@ -304,6 +313,7 @@ int main(int argc, char** argv) {
       adcs_fsw_in_t in;
       adcs_fsw_out_t out;
       adcs_app_sensors_to_in(&m.st, &m.tach, &in);
+      if (m.has_gyro) adcs_app_gyro_to_in(&m.gyro, &in);
       adcs_fsw_step(&fsw, &in, &out);
       adcs_app_out_to_tlm(&out, k, m.st.utime, no_drops, &tlm);
       adcs_app_out_to_cmd(&out, k, m.st.utime, &cmd);
@@ -317,6 +327,7 @@ int main(int argc, char** argv) {
           if (opt.publish_truth) adcs_truth_t_publish(lcm, "ADCS_TRUTH", &m.truth);
           adcs_wheel_tach_t_publish(lcm, "ADCS_WHEEL_TACH", &m.tach);
           adcs_star_tracker_t_publish(lcm, "ADCS_STAR_TRACKER", &m.st);
+          if (m.has_gyro) adcs_gyro_t_publish(lcm, "ADCS_GYRO", &m.gyro);
         }
         // Wait for both answers; a timeout without them means a re-publish.
         bool timed_out = false;
@@ -345,6 +356,7 @@ int main(int argc, char** argv) {
     log.write("ADCS_TRUTH", m.truth.utime, m.truth, adcs_truth_t_encode, adcs_truth_t_encoded_size);
     log.write("ADCS_WHEEL_TACH", m.tach.utime, m.tach, adcs_wheel_tach_t_encode, adcs_wheel_tach_t_encoded_size);
     log.write("ADCS_STAR_TRACKER", m.st.utime, m.st, adcs_star_tracker_t_encode, adcs_star_tracker_t_encoded_size);
+    if (m.has_gyro) log.write("ADCS_GYRO", m.gyro.utime, m.gyro, adcs_gyro_t_encode, adcs_gyro_t_encoded_size);
     log.write("ADCS_FSW_TLM", tlm.utime, tlm, adcs_fsw_telemetry_t_encode, adcs_fsw_telemetry_t_encoded_size);
     log.write("ADCS_WHEEL_CMD", cmd.utime, cmd, adcs_wheel_cmd_t_encode, adcs_wheel_cmd_t_encoded_size);
 

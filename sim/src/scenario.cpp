@@ -577,6 +577,19 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
       t.finish();
     }
     {
+      Table t = s.sub("gyro");
+      GyroParams& g = sc.gyro;
+      g.enabled = t.boolean("enabled", false);
+      g.noise_enabled = t.boolean("noise_enabled", true);
+      g.arw_rad_rt_s = t.number("arw_deg_rt_h", 0.0, Range::closed(0.0, 100.0)) * kDeg / 60.0;
+      g.bias_instability_rad_s = t.number("bias_instability_deg_h", 0.0, Range::closed(0.0, 1e4)) * kDeg / 3600.0;
+      g.bias_instability_tau_s = t.number("bias_instability_tau_s", 300.0, Range::positive(1e6));
+      g.rrw_rad_s_rt_s = t.number("rrw_deg_h_rt_h", 0.0, Range::closed(0.0, 1e4)) * kDeg / 3600.0 / 60.0;
+      g.bias0_rad_s = t.vec3("bias_deg_h", Vec3::Zero(), Range::closed(-1e5, 1e5)) * (kDeg / 3600.0);
+      g.scale_factor = t.vec3("scale_factor_ppm", Vec3::Zero(), Range::closed(-1e5, 1e5)) * 1e-6;
+      t.finish();
+    }
+    {
       Table t = s.sub("tachometer");
       sc.tachometer.enabled = t.boolean("enabled", true);
       sc.tachometer.noise_rad_s = t.number("noise_rad_s", 0.0, Range::closed(0.0, 1e3));
@@ -713,6 +726,17 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
   }
 
   parse_fsw(top.sub("fsw"), sc.fsw);
+  {
+    // The FSW waits for ADCS_GYRO every step when told a gyro is installed: the sim must publish one.
+    const auto it = sc.fsw.values.find("gyro");
+    if (it != sc.fsw.values.end()) {
+      const bool* b = std::get_if<bool>(&it->second);
+      if (b != nullptr && *b && !sc.gyro.enabled) {
+        throw ScenarioError(Kind::invalid, sc.file, "fsw.gyro",
+                            "fsw.gyro = true needs a gyro: set sensors.gyro.enabled = true");
+      }
+    }
+  }
   top.finish();
   return sc;
 }

@@ -88,4 +88,22 @@ double Tachometer::measure(double true_speed_rad_s) {
   return v;
 }
 
+Gyro::Gyro(const GyroParams& p, std::uint64_t seed) : p_(p), rng_(seed) {}
+
+Vec3 Gyro::measure(const Vec3& w_BN_B, double period_s) {
+  Vec3 n_w, n_rw, n_gm;
+  for (int i = 0; i < 3; ++i) n_w(i) = rng_.normal();
+  for (int i = 0; i < 3; ++i) n_rw(i) = rng_.normal();
+  for (int i = 0; i < 3; ++i) n_gm(i) = rng_.normal();
+  const double k = p_.noise_enabled ? 1.0 : 0.0;
+  const double T = period_s;
+  b_rw_ += k * p_.rrw_rad_s_rt_s * std::sqrt(T) * n_rw;
+  if (p_.bias_instability_tau_s > 0.0) {
+    const double a = std::exp(-T / p_.bias_instability_tau_s);
+    b_gm_ = a * b_gm_ + k * p_.bias_instability_rad_s * std::sqrt(1.0 - a * a) * n_gm;
+  }
+  const Vec3 scaled = w_BN_B + p_.scale_factor.cwiseProduct(w_BN_B);
+  return scaled + bias() + k * (p_.arw_rad_rt_s / std::sqrt(T)) * n_w;
+}
+
 }  // namespace adcs::sim

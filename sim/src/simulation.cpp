@@ -14,12 +14,14 @@ Simulation::Simulation(const Scenario& sc)
       plant_(sc.plant),
       star_(sc.star_tracker, 0),
       tach_{{Tachometer(sc.tachometer, 0), Tachometer(sc.tachometer, 0), Tachometer(sc.tachometer, 0),
-             Tachometer(sc.tachometer, 0)}} {
+             Tachometer(sc.tachometer, 0)}},
+      gyro_(sc.gyro, 0) {
   std::uint64_t s = sc.seed;
   star_ = StarTracker(sc.star_tracker, next_seed(s));
   for (Tachometer& t : tach_) {
     t = Tachometer(sc.tachometer, next_seed(s));
   }
+  gyro_ = Gyro(sc.gyro, next_seed(s));  // drawn after the existing streams: they do not change
   n_steps_ = sc.fsw_steps();
   substeps_ = sc.substeps();
   star_decimation_ = std::max<std::int64_t>(
@@ -93,6 +95,10 @@ const SensorFrame& Simulation::sensors() {
       frame_.tach.h_Nms[u] = 0.0;
       frame_.tach.valid[u] = false;
     }
+  }
+  frame_.gyro_enabled = sc_.gyro.enabled;
+  if (sc_.gyro.enabled) {
+    frame_.gyro_w_B = gyro_.measure(plant_.w_BN_B(), sc_.fsw_period_s);
   }
   sensors_ready_ = true;
   return frame_;

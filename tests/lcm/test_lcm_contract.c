@@ -16,6 +16,7 @@
 #include <cmocka.h>
 
 #include "adcs_fsw_telemetry_t.h"
+#include "adcs_gyro_t.h"
 #include "adcs_run_control_t.h"
 #include "adcs_star_tracker_t.h"
 #include "adcs_truth_t.h"
@@ -31,6 +32,7 @@ typedef struct {
 
 static const type_hash_t k_types[] = {
     {"adcs.fsw_telemetry_t", __adcs_fsw_telemetry_t_get_hash},
+    {"adcs.gyro_t", __adcs_gyro_t_get_hash},
     {"adcs.run_control_t", __adcs_run_control_t_get_hash},
     {"adcs.star_tracker_t", __adcs_star_tracker_t_get_hash},
     {"adcs.truth_t", __adcs_truth_t_get_hash},
@@ -65,6 +67,27 @@ static void test_star_tracker_roundtrip(void **state)
     assert_int_equal(out.status, in.status);
     /* A truncated payload is refused, not read past its end. */
     assert_true(adcs_star_tracker_t_decode(buf, 0, n - 1, &out) < 0);
+}
+
+static void test_gyro_roundtrip(void **state)
+{
+    (void)state;
+    adcs_gyro_t in;
+    memset(&in, 0, sizeof in);
+    in.utime = 990000;
+    in.step = 99;
+    in.w_BN_B[0] = 1.25e-4; in.w_BN_B[1] = -3.5e-2; in.w_BN_B[2] = 7e-6;
+    in.status = ADCS_GYRO_T_STATUS_NO_DATA;
+    uint8_t buf[128];
+    const int n = adcs_gyro_t_encode(buf, 0, (int)sizeof buf, &in);
+    assert_int_equal(n, adcs_gyro_t_encoded_size(&in));
+    adcs_gyro_t out;
+    assert_int_equal(adcs_gyro_t_decode(buf, 0, n, &out), n);
+    assert_int_equal(out.utime, in.utime);
+    assert_int_equal(out.step, in.step);
+    assert_memory_equal(out.w_BN_B, in.w_BN_B, sizeof in.w_BN_B);
+    assert_int_equal(out.status, in.status);
+    assert_true(adcs_gyro_t_decode(buf, 0, n - 1, &out) < 0);
 }
 
 static void test_wheel_cmd_roundtrip_and_truncation(void **state)
@@ -143,6 +166,7 @@ int main(int argc, char **argv)
     g_golden_path = argv[1];
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_star_tracker_roundtrip),
+        cmocka_unit_test(test_gyro_roundtrip),
         cmocka_unit_test(test_wheel_cmd_roundtrip_and_truncation),
         cmocka_unit_test(test_telemetry_size_is_fixed),
         cmocka_unit_test(test_fingerprints_match_golden),

@@ -77,6 +77,7 @@ struct Scenario {
   // [sensors]
   StarTrackerParams star_tracker;
   TachometerParams tachometer;
+  GyroParams gyro;
 
   // [initial]
   Quat q0_BN = quat_identity();

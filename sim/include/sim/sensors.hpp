@@ -94,4 +94,36 @@ class Tachometer {
   Rng rng_;
 };
 
+/// Rate gyro (issue [11/11]): w_meas = (I + diag(sf)) w + b0 + b_rw + b_gm + n_arw, sampled once per FSW
+/// step. n_arw: white, sigma = arw / sqrt(T) (angle random walk arw over the period T); b_rw: bias random
+/// walk, increment sigma = rrw sqrt(T); b_gm: bias instability as a first-order Gauss-Markov process with
+/// stationary sigma bias_instability and correlation time tau (starts at 0); b0 a constant bias. Always
+/// draws 9 normal deviates per sample (fixed stream).
+struct GyroParams {
+  bool enabled = false;
+  bool noise_enabled = true;
+  double arw_rad_rt_s = 0.0;              //!< [rad/s^0.5] angle random walk
+  double bias_instability_rad_s = 0.0;    //!< [rad/s] Gauss-Markov stationary sigma
+  double bias_instability_tau_s = 300.0;  //!< [s] its correlation time
+  double rrw_rad_s_rt_s = 0.0;            //!< [rad/s^1.5] bias (rate) random walk
+  Vec3 bias0_rad_s = Vec3::Zero();        //!< [rad/s] constant bias
+  Vec3 scale_factor = Vec3::Zero();       //!< [-] scale-factor error per axis (ppm * 1e-6)
+};
+
+class Gyro {
+ public:
+  Gyro(const GyroParams& p, std::uint64_t seed);
+  const GyroParams& params() const { return p_; }
+  /// Measure the true body rate; period_s is the sample period T.
+  Vec3 measure(const Vec3& w_BN_B, double period_s);
+  /// Current total bias b0 + b_rw + b_gm [rad/s] (after the last sample).
+  Vec3 bias() const { return p_.bias0_rad_s + b_rw_ + b_gm_; }
+
+ private:
+  GyroParams p_;
+  Rng rng_;
+  Vec3 b_rw_ = Vec3::Zero();
+  Vec3 b_gm_ = Vec3::Zero();
+};
+
 }  // namespace adcs::sim

@@ -37,6 +37,8 @@ struct SensorFrame {
   bool new_star_sample = false;  //!< a new star-tracker sample was taken at this step
   StarTrackerSample star;        //!< latest sample (re-sent until a new one is taken)
   TachSample tach;
+  bool gyro_enabled = false;     //!< a gyro is configured: gyro_w_B is this step's sample
+  Vec3 gyro_w_B = Vec3::Zero();  //!< [rad/s] gyro sample of this step
 };
 
 struct TruthState {
@@ -76,6 +78,7 @@ class Simulation {
   Plant plant_;
   StarTracker star_;
   std::array<Tachometer, kMaxWheels> tach_;
+  Gyro gyro_;
   std::int64_t k_ = 0;
   std::int64_t n_steps_ = 0;
   int substeps_ = 1;
