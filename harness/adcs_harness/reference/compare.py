@@ -73,6 +73,18 @@ _TORQUE_SCALE = 2.0e-3  # [N m] RW-0.03 torque limit
 _P_SCALE = 1.0154e-5    # [-^2] largest R entry = largest P at initialisation
 
 
+def mekf_tolerances(variant: str) -> dict[str, Tol]:
+    """Overrides for the MEKF (docs/mekf.md, "Reference model"): its rate is a filter state, not a copy of
+    the input. Between two star-tracker samples (50 steps) the RK4 rate propagation accumulates rounding
+    without contraction: ~50 steps x a few operations x u x |w| (|w| <= 0.25 rad/s in the slews): f32
+    u = 6e-8 gives ~4e-6 (measured 3.7e-6 on the 30 s slew), f64 ~1e-14 (measured 2e-15); 10x / 500x
+    margins. The attitude and covariance tolerances of the EKF hold as they are (measured 1.3e-15 / 1.2e-6
+    in q, relative 1e-9 / 3e-2 in P)."""
+    if variant == "f64":
+        return {"w_BN_B_est": Tol(1e-12, 0.0, 0.5)}
+    return {"w_BN_B_est": Tol(4e-5, 0.0, 0.5)}
+
+
 def tolerances(variant: str) -> dict[str, Tol]:
     """Per-output tolerances of a variant (see the module docstring for the derivation)."""
     if variant == "f64":
@@ -180,6 +192,9 @@ def replay(tables: dict[str, telemetry.Table], config: list[str], forced: bool =
     if tlm is not None and cmd is not None and (len(tlm) != len(st) or len(cmd) != len(st)):
         raise ValueError(f"{len(st)} input steps but {len(tlm)} telemetry and {len(cmd)} command messages")
     model = ref.ReferenceFsw(config)
+    gy = tables["ADCS_GYRO"].last_per_step() if (model.p.gyro and "ADCS_GYRO" in tables) else None
+    if gy is not None and (len(gy) != len(st) or not np.array_equal(gy["step"], st["step"])):
+        raise ValueError("gyro and star-tracker messages do not cover the same steps")
     outs = []
     for k in range(len(st)):
         st_k = {f: st[f][k] for f in ("utime", "sample_utime", "q_BN", "w_BN_B", "status")}
@@ -189,7 +204,8 @@ def replay(tables: dict[str, telemetry.Table], config: list[str], forced: bool =
             frc = {"q_err": tlm["q_err"][k], "w_est": tlm["w_BN_B_est"][k], "torque_body": tlm["torque_body_Nm"][k]}
             if k > 0:
                 frc["wheel_cmd_prev"] = cmd["torque_Nm"][k - 1]
-        outs.append(model.step(st_k, tach_k, frc))
+        gy_k = {f: gy[f][k] for f in ("w_BN_B", "status")} if gy is not None else None
+        outs.append(model.step(st_k, tach_k, frc, gy_k))
     return outs
 
 
@@ -258,6 +274,8 @@ def _law_torque(outs: list[dict[str, Any]], rec: Array, variant: str,
 def compare_tables(tables: dict[str, telemetry.Table], config: list[str], variant: str) -> dict[str, Any]:
     """Compare recorded outputs with the reference replay; the compare.json dictionary."""
     tol = tolerances(variant)
+    if ref.apply_config(ref.FswParams(), config).estimator == ref.EST_MEKF:
+        tol.update(mekf_tolerances(variant))
     outs = replay(tables, config)
     tlm = tables["ADCS_FSW_TLM"].last_per_step()
     cmd = tables["ADCS_WHEEL_CMD"].last_per_step()

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from . import fdir as fd
 from . import laws
+from . import mekf as mk
 from . import quat
 
 Array = NDArray[np.float64]
@@ -52,6 +53,7 @@ REASON_NUMERIC = 8
 EST_RAW = 0
 EST_EKF = 1
 EST_EKF_AS_PUBLISHED = 2
+EST_MEKF = 3
 FAULT_ST_INVALID = 1
 FAULT_ST_OUTAGE = 2
 FAULT_TACH_INVALID = 4
@@ -59,6 +61,8 @@ FAULT_WHEEL_FAILED = 8
 FAULT_TORQUE_SAT = 16
 FAULT_MOMENTUM_SAT = 32
 FAULT_EST_DIVERGED = 64
+FAULT_GYRO_INVALID = 128
+GYRO_STATUS_VALID = 0
 REJECT_NONFINITE = 0
 REJECT_NOT_UNIT = 1
 REJECT_STALE = 2
@@ -70,7 +74,7 @@ TACH_STATUS_OK = 0
 WHEELS_MAX = 4
 P_DIAG_MAX = 9
 
-_EST_NAMES = {"raw": EST_RAW, "ekf": EST_EKF, "ekf_as_published": EST_EKF_AS_PUBLISHED}
+_EST_NAMES = {"raw": EST_RAW, "ekf": EST_EKF, "ekf_as_published": EST_EKF_AS_PUBLISHED, "mekf": EST_MEKF}
 _CTRL_NAMES = {"pd": CTRL_PD_EMPIRICAL, "robust_pd": CTRL_ROBUST_PD, "robust_pid": CTRL_ROBUST_PID,
                "underactuated": CTRL_UNDERACTUATED}
 _UA_LAW_NAMES = {"horri_palmer": laws.UA_HORRI_PALMER, "proposed": laws.UA_CNBQ, "cnbq": laws.UA_CNBQ,
@@ -123,6 +127,8 @@ class FswParams:
     rd_gain: float = 0.5
     st_fallback_us: int = 30_000_000
     mode_min_dwell_us: int = 5_000_000
+    gyro: bool = False
+    mekf: mk.MekfParams = field(default_factory=mk.MekfParams)
 
     @property
     def P0(self) -> Array:
@@ -193,7 +199,7 @@ def apply_config(params: FswParams, entries: list[str]) -> FswParams:
             raise ConfigError(f"fsw config '{entry}': expected key=value")
         if key == "estimator":
             if val not in _EST_NAMES:
-                raise ConfigError(f"fsw config 'estimator': expected raw, ekf or ekf_as_published, got {val!r}")
+                raise ConfigError(f"fsw config 'estimator': expected raw, ekf, ekf_as_published or mekf, got {val!r}")
             p.estimator = _EST_NAMES[val]
         elif key == "controller":
             if val in _CTRL_NAMES:
@@ -220,6 +226,12 @@ def apply_config(params: FswParams, entries: list[str]) -> FswParams:
                 gains.Kp1 = laws._sym(d, o)
             else:
                 gains.Kd1 = laws._sym(d, o)
+        elif key in ("mekf_att_noise_deg", "mekf_rate_noise_deg_s"):
+            var = (np.array(_floats(key, val, 3)) * (math.pi / 180.0)) ** 2
+            if key == "mekf_att_noise_deg":
+                p.mekf.R_att = var
+            else:
+                p.mekf.R_rate = var
         elif key == "J_diag":
             p.J_diag = np.array(_floats(key, val, 3))
         elif key == "q_ref":
@@ -236,6 +248,22 @@ def apply_config(params: FswParams, entries: list[str]) -> FswParams:
                 p.dt_s = v
             elif key == "ekf_gate_nis":
                 p.gate_nis = v
+            elif key == "gyro":
+                if v not in (0.0, 1.0):
+                    raise ConfigError("fsw config 'gyro': expected 0 or 1")
+                p.gyro = bool(v)
+            elif key == "mekf_torque_noise_Nm":
+                p.mekf.sigma_torque = v
+            elif key == "mekf_gate_nis":
+                p.mekf.gate_nis = v
+            elif key == "mekf_max_rejects":
+                p.mekf.max_consecutive_rejects = int(v)
+            elif key == "mekf_gyro_arw_deg_rt_h":
+                p.mekf.gyro_arw = v * (math.pi / 180.0) / 60.0
+            elif key == "mekf_gyro_rrw_deg_h_rt_h":
+                p.mekf.gyro_rrw = v * (math.pi / 180.0) / 3600.0 / 60.0
+            elif key == "mekf_gyro_bias_sigma_deg_h":
+                p.mekf.gyro_bias0_sigma = v * (math.pi / 180.0) / 3600.0
             elif key == "ekf_max_rejects":
                 p.max_consecutive_rejects = int(v)
             elif key == "st_outage_s":
@@ -501,6 +529,27 @@ class ReferenceFsw:
         self.ua_axis = self._geometry_axis()
         self.w_dr = np.zeros(3)
         self.u_prev = np.zeros(3)
+        self.mekf = mk.ReferenceMekf(p.mekf, self.J, p.dt_s, p.gyro)
+        self.w_gyro = np.zeros(3)
+
+    def _gyro(self, g: dict[str, Any] | None, faults: list[int]) -> bool:
+        """Gyro sample when installed: status, finite, |w_i| <= w_meas_max; else the last good rate is held."""
+        if not self.p.gyro:
+            return False
+        status = GYRO_STATUS_VALID if g is not None else 1
+        w = np.asarray(g["w_BN_B"], dtype=np.float64) if g is not None else np.zeros(3)
+        if g is not None:
+            status = int(g["status"])
+        if status != GYRO_STATUS_VALID:
+            self._reject(REJECT_STATUS, FAULT_GYRO_INVALID, faults)
+        elif not np.all(np.isfinite(w)):
+            self._reject(REJECT_NONFINITE, FAULT_GYRO_INVALID, faults)
+        elif np.any(np.abs(w) > self.p.w_meas_max_rad_s):
+            self._reject(REJECT_RANGE, FAULT_GYRO_INVALID, faults)
+        else:
+            self.w_gyro = w.copy()
+            return True
+        return False
 
     def _geometry_axis(self) -> int:
         usable = np.array([j < self.p.n_wheels and bool(self.p.wheel_enabled[j]) and not self.fdir.failed[j]
@@ -675,8 +724,9 @@ class ReferenceFsw:
     def _counters(self, out: dict[str, Any]) -> None:
         out["torque_clip_count"] = self.torque_clip_count
         out["momentum_limit_count"] = self.momentum_limit_count
-        out["innov_reject_count"] = self.ekf.reject_count
-        out["est_reinit_count"] = self.ekf.reinit_count
+        est = self.mekf if self.p.estimator == EST_MEKF else self.ekf
+        out["innov_reject_count"] = est.reject_count
+        out["est_reinit_count"] = est.reinit_count
         out["input_reject_count"] = self.input_reject.copy()
         out["mode_reason"] = self.mode_reason
         out["mode_since_utime"] = self.mode_since_us
@@ -686,9 +736,11 @@ class ReferenceFsw:
         out["ua_axis"] = self.ua_axis if self.mode == MODE_UNDERACTUATED else -1
         out["controller"] = self.active_ctrl
 
-    def step(self, st: dict[str, Any], tach: dict[str, Any], forced: dict[str, Any] | None = None) -> dict[str, Any]:
-        """One step from the star_tracker_t fields (utime, sample_utime, q_BN, w_BN_B, status) and the
-        wheel_tach_t fields (n_wheels, h_Nms, status). Returns the fsw_telemetry_t / wheel_cmd_t outputs."""
+    def step(self, st: dict[str, Any], tach: dict[str, Any], forced: dict[str, Any] | None = None,
+             gyro: dict[str, Any] | None = None) -> dict[str, Any]:
+        """One step from the star_tracker_t fields (utime, sample_utime, q_BN, w_BN_B, status), the
+        wheel_tach_t fields (n_wheels, h_Nms, status) and, with gyro=1, the gyro_t fields (w_BN_B, status).
+        Returns the fsw_telemetry_t / wheel_cmd_t outputs."""
         p = self.p
         forced = forced or {}
         utime = int(st["utime"])
@@ -705,6 +757,7 @@ class ReferenceFsw:
 
         meas_new = self._star_tracker(st, utime, faults, margins)
         tach_ok = self._tach(tach, faults, margins)
+        gyro_ok = self._gyro(gyro, faults)
         if self.last_accepted_sample is not None and utime - self.last_accepted_sample > p.st_outage_us:
             faults[0] |= FAULT_ST_OUTAGE
 
@@ -718,14 +771,30 @@ class ReferenceFsw:
             self.ua_axis = self._geometry_axis()
         # rate dead-reckoned from the last accepted sample with the torques the wheels were told to give
         self.w_dr = self.w_meas.copy() if meas_new else self.w_dr + p.dt_s * (self.J_inv @ self.u_prev)
+        u_applied = self.u_prev.copy()
         self.u_prev = np.zeros(3)
 
-        out["w_BN_B_est"] = self.w_meas.copy()
-        if p.estimator == EST_RAW:
+        w_rate = self.w_gyro if p.gyro else self.w_meas
+        out["w_BN_B_est"] = w_rate.copy()
+        if p.estimator == EST_MEKF:
+            h_B = p.axes_B[: p.n_wheels].T @ self.h[: p.n_wheels]
+            r = self.mekf.step(u_applied, h_B, self.w_gyro if gyro_ok else None, self.q_meas, self.w_meas,
+                               meas_new)
+            if r.diverged:
+                faults[0] |= FAULT_EST_DIVERGED
+            if r.nis > 0.0:
+                margins["gate"] = abs(r.nis - p.mekf.gate_nis) / p.mekf.gate_nis
+            out["q_BN_est"] = r.q
+            out["n_state"] = 6
+            out["P_diag"][:6] = r.P_diag
+            if self.mekf.initialized:
+                out["w_BN_B_est"] = r.w
+            initialized = self.mekf.initialized
+        elif p.estimator == EST_RAW:
             out["q_BN_est"] = self.q_meas.copy()
             initialized = self.last_accepted_sample is not None
         else:
-            r = self.ekf.step(self.w_meas, self.q_meas, meas_new)
+            r = self.ekf.step(w_rate, self.q_meas, meas_new)
             if r.diverged:
                 faults[0] |= FAULT_EST_DIVERGED
             if r.nis > 0.0:
@@ -735,7 +804,7 @@ class ReferenceFsw:
             out["P_diag"][:4] = r.P_diag
             initialized = self.ekf.initialized
         out["est_initialized"] = int(initialized)
-        self._mode_update(utime, bool(initialized), newly, self.w_meas, margins)
+        self._mode_update(utime, bool(initialized), newly, out["w_BN_B_est"], margins)
         if self.mode == MODE_RATE_DAMPING and self.mode_reason == REASON_ST_OUTAGE:
             out["w_BN_B_est"] = self.w_dr.copy()  # fallback: the last good rate, propagated with our torques
 
@@ -771,6 +840,7 @@ class ReferenceFsw:
             "torque_wheel_Nm"))
         if not finite:  # never emit NaN/Inf: safe output, estimator reset
             self.ekf.reset()
+            self.mekf.reset()
             self._set_mode(MODE_STANDBY, REASON_NUMERIC, utime, False)
             self.u_prev = np.zeros(3)
             self.w_dr = np.zeros(3)
