@@ -106,6 +106,17 @@ def _cmd_seeds(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_estimators(args: argparse.Namespace) -> int:
+    from . import estimators
+
+    doc = estimators.run(Path(args.out), seeds=args.seeds, variant=args.variant, jobs=args.jobs,
+                         build=Path(args.build) if args.build else None, progress=not args.no_progress)
+    print(estimators.table_markdown(doc), end="")
+    print(f"{doc['runs']['ran']} runs + {doc['runs']['reused']} reused, {doc['runtime_s']:.0f} s; "
+          f"{Path(args.out) / 'estimators.json'}")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="adcs", description="ADCS prototype harness (docs/harness.md)")
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -142,6 +153,14 @@ def main(argv: list[str] | None = None) -> int:
     sd.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
     sd.add_argument("--no-progress", action="store_true")
     sd.set_defaults(func=_cmd_seeds)
+    es = sub.add_parser("estimators", help="thesis EKF vs MEKF vs raw over noise seeds (docs/mekf.md)")
+    es.add_argument("--out", required=True, help="output folder: estimators.json, report.md, cache/")
+    es.add_argument("--seeds", type=int, default=20)
+    es.add_argument("--variant", default="f64", choices=["f64", "f32"])
+    es.add_argument("--jobs", type=int, default=2, help="parallel runs (default 2)")
+    es.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
+    es.add_argument("--no-progress", action="store_true")
+    es.set_defaults(func=_cmd_estimators)
     args = ap.parse_args(argv)
     try:
         return int(args.func(args))
