@@ -52,14 +52,26 @@ rd_dwell_s = 5.0
 rd_gain = 0.5
 st_fallback_s = 30.0
 mode_min_dwell_s = 5.0
+gyro = true
+mekf_torque_noise_Nm = 7.0e-6
+mekf_att_noise_deg = [0.002, 0.002, 0.02]
+mekf_rate_noise_deg_s = [0.03, 0.03, 0.3]
+mekf_gate_nis = 22.46
+mekf_max_rejects = 10
+mekf_gyro_arw_deg_rt_h = 0.15
+mekf_gyro_rrw_deg_h_rt_h = 0.5
+mekf_gyro_bias_sigma_deg_h = 20.0
 """
+
+GYRO = "[sensors.gyro]\nenabled = true\narw_deg_rt_h = 0.15\n\n"
 
 
 def _scenario(tmp_path: Path, fsw_table: str) -> Path:
     base = (DATA / "short_pd_ekf.toml").read_text()
     base = base[: base.index("[fsw]")].replace("duration_s = 5.0", "duration_s = 0.1")
     path = tmp_path / "s.toml"
-    path.write_text(base + fsw_table)
+    gyro = GYRO if "gyro = true" in fsw_table else ""  # the FSW then waits for ADCS_GYRO: the sim needs one
+    path.write_text(base + gyro + fsw_table)
     return path
 
 
@@ -93,3 +105,22 @@ def test_unknown_key_and_bad_value_name_the_key(build: Path, tmp_path: Path) -> 
                            capture_output=True, text=True)
         assert r.returncode == 2, table
         assert key in r.stderr and "s.toml" in r.stderr, r.stderr
+
+
+def test_mekf_estimator_and_gyro_flag(build: Path, tmp_path: Path) -> None:
+    """REQ LINK-06: estimator = "mekf" with the gyro runs (ADCS_GYRO in the log after ADCS_STAR_TRACKER);
+    fsw.gyro = true without a simulated gyro is refused by the loader, naming the key."""
+    sim = exe(build, "sim", "f64")
+    scen = _scenario(tmp_path, EVERY_KEY.replace('estimator = "ekf"', 'estimator = "mekf"'))
+    log = tmp_path / "run.lcmlog"
+    r = subprocess.run([str(sim), str(scen), "--link", "inproc", "--log", str(log)], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    import lcm  # noqa: PLC0415
+
+    channels = [ev.channel for ev in lcm.EventLog(str(log), "r")]
+    assert channels[:6] == ["ADCS_TRUTH", "ADCS_WHEEL_TACH", "ADCS_STAR_TRACKER", "ADCS_GYRO", "ADCS_FSW_TLM",
+                            "ADCS_WHEEL_CMD"]
+    bad = tmp_path / "bad.toml"
+    bad.write_text(scen.read_text().replace(GYRO, ""))
+    r = subprocess.run([str(sim), str(bad), "--print-fsw-config"], capture_output=True, text=True)
+    assert r.returncode == 2 and "fsw.gyro" in r.stderr, r.stderr

@@ -140,3 +140,58 @@ TEST(Tachometer, QuantizationAndNoise) {
   }
   EXPECT_NEAR(std::sqrt(s2 / n - (s / n) * (s / n)) / 0.5, 1.0, 0.03);
 }
+
+TEST(Gyro, ScaleFactorAndConstantBiasExactWithoutNoise) {
+  GyroParams p;
+  p.enabled = true;
+  p.noise_enabled = false;
+  p.arw_rad_rt_s = 1e-3;
+  p.bias0_rad_s = Vec3(1e-4, -2e-4, 3e-4);
+  p.scale_factor = Vec3(1e-3, 0.0, -1e-3);
+  Gyro g(p, 7);
+  const Vec3 w(0.1, -0.2, 0.3);
+  const Vec3 m = g.measure(w, 0.01);
+  EXPECT_DOUBLE_EQ(m(0), 0.1 * 1.001 + 1e-4);
+  EXPECT_DOUBLE_EQ(m(1), -0.2 - 2e-4);
+  EXPECT_DOUBLE_EQ(m(2), 0.3 * 0.999 + 3e-4);
+}
+
+TEST(Gyro, AngleRandomWalkAndBiasRandomWalkStatistics) {
+  GyroParams p;
+  p.enabled = true;
+  p.arw_rad_rt_s = 0.15 * kDeg / 60.0;  // 0.15 deg/sqrt(h)
+  const double T = 0.01;
+  Gyro g(p, 11);
+  double s2 = 0.0;
+  const int n = 100000;
+  for (int i = 0; i < n; ++i) {
+    const double e = g.measure(Vec3::Zero(), T)(0);
+    s2 += e * e;
+  }
+  EXPECT_NEAR(std::sqrt(s2 / n) / (p.arw_rad_rt_s / std::sqrt(T)), 1.0, 0.02);
+  // bias random walk: after N steps the bias spread is rrw sqrt(N T) (over many independent gyros)
+  GyroParams pr;
+  pr.enabled = true;
+  pr.rrw_rad_s_rt_s = 1e-6;
+  double b2 = 0.0;
+  const int m = 400;
+  for (int k = 0; k < m; ++k) {
+    Gyro gr(pr, 1000 + static_cast<std::uint64_t>(k));
+    for (int i = 0; i < 100; ++i) (void)gr.measure(Vec3::Zero(), T);
+    b2 += gr.bias()(1) * gr.bias()(1);
+  }
+  EXPECT_NEAR(std::sqrt(b2 / m) / (1e-6 * std::sqrt(100 * T)), 1.0, 0.1);
+}
+
+TEST(Gyro, SameSeedSameStream) {
+  GyroParams p;
+  p.enabled = true;
+  p.arw_rad_rt_s = 1e-4;
+  p.bias_instability_rad_s = 1e-5;
+  Gyro a(p, 5), b(p, 5), c(p, 6);
+  for (int i = 0; i < 10; ++i) {
+    const Vec3 x = a.measure(Vec3(0.01, 0.0, 0.0), 0.01);
+    EXPECT_EQ(x, b.measure(Vec3(0.01, 0.0, 0.0), 0.01));
+    EXPECT_NE(x, c.measure(Vec3(0.01, 0.0, 0.0), 0.01));
+  }
+}

@@ -1,0 +1,44 @@
+"""MEKF end to end (issue [11/11]): one seed of the 2 Hz MEKF scenario (and its gyro form) over LCM is
+byte-identical to the in-process run, and the reference model's comparison passes on it."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from adcs_harness.reference.compare import compare_run
+
+from conftest import DATA, Fsw, exe
+from test_lockstep import run_sim
+
+
+@pytest.mark.parametrize("variant,scenario", [("f64", "short_pd_mekf_2hz.toml"), ("f32", "short_pd_mekf_2hz.toml"),
+                                              ("f64", "short_pd_mekf_gyro_2hz.toml")])
+def test_mekf_lcm_equals_inproc_and_compare_passes(build: Path, url: str, tmp_path: Path,
+                                                   fsw_factory: list[Fsw], variant: str, scenario: str) -> None:
+    """REQ LINK-01, FSW-MEKF-06"""
+    scen = DATA / scenario
+    for d in ("lcm", "inproc"):
+        (tmp_path / d).mkdir()
+    fsw_factory.append(Fsw(build, variant, url, scen))
+    r = run_sim(build, variant, scen, tmp_path / "lcm", "lcm", url)
+    assert r.returncode == 0, r.stderr
+    r = run_sim(build, variant, scen, tmp_path / "inproc", "inproc")
+    assert r.returncode == 0, r.stderr
+    a = (tmp_path / "lcm" / "run.lcmlog").read_bytes()
+    b = (tmp_path / "inproc" / "run.lcmlog").read_bytes()
+    assert len(a) > 0 and a == b
+    # reference-model comparison on the LCM run (the run folder layout of adcs run)
+    run_dir = tmp_path / "lcm"
+    cfg = __import__("subprocess").run([str(exe(build, "sim", variant)), str(scen), "--print-fsw-config"],
+                                       capture_output=True, text=True, check=True).stdout
+    (run_dir / "fsw_config.txt").write_text(cfg)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    (run_dir / "sim_summary.json").write_text(json.dumps(summary))
+    res = compare_run(run_dir)
+    assert res["verdict"] == "pass", {k: v for k, v in res["outputs"].items() if v.get("n_exceed")}
+    assert res["steps"] == 2000
+    shutil.rmtree(tmp_path / "inproc")
