@@ -18,6 +18,10 @@ HEAP = ("malloc", "calloc", "realloc", "free", "aligned_alloc", "posix_memalign"
 CHAIN = ("adcs_fsw_step", "estimate", "adcs_ekf_step", "ekf_measure", "ekf_fuse")
 # ekf_fuse calls these leaves one after the other: the deepest one adds to the chain.
 LEAVES = (("adcs_m4_spd_inverse",), ("ekf_nis_tangent", "adcs_m3_spd_inverse"))
+# The MEKF path (docs/mekf.md): propagation (with the Jacobian) or the update (with the reset), deepest of both.
+CHAIN_MEKF = ("adcs_fsw_step", "estimate", "estimate_mekf", "adcs_mekf_step")
+LEAVES_MEKF = (("mekf_propagate", "adcs_quat_propagate"), ("mekf_propagate", "adcs_mekf_jacobian"),
+               ("mekf_fuse", "adcs_mekf_apply"), ("mekf_fuse", "adcs_mekf_residual"))
 
 
 def parse_su(su_dir: pathlib.Path) -> dict[str, tuple[int, str]]:
@@ -71,6 +75,12 @@ def main() -> int:
         chain += max(leaves, key=lambda lf: sum(s for _, s in lf))
         total = sum(s for _, s in chain)
         print(f"[stack] {args.variant} step chain bound {total} B = " + " + ".join(f"{f} {s}" for f, s in chain))
+        chain_m = [(f, su[f][0]) for f in CHAIN_MEKF if f in su]
+        leaves_m = [[(f, su[f][0]) for f in leaf if f in su] for leaf in LEAVES_MEKF]
+        chain_m += max(leaves_m, key=lambda lf: sum(s for _, s in lf))
+        total_m = sum(s for _, s in chain_m)
+        print(f"[stack] {args.variant} MEKF step chain bound {total_m} B = "
+              + " + ".join(f"{f} {s}" for f, s in chain_m))
         dynamic = [f for f, (_, q) in su.items() if "dynamic" in q]
         print(f"[stack] {args.variant} functions with dynamic stack: {dynamic if dynamic else 'none'}")
 
