@@ -8,8 +8,9 @@ foreach(variant IN LISTS ADCS_VARIANTS)
   target_include_directories(adcs_fsw_${variant} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc ${CMAKE_CURRENT_SOURCE_DIR}/cfg)
   target_compile_definitions(adcs_fsw_${variant} PUBLIC ${def})
   # -ffp-contract=off: no fused multiply-add, so host and target builds round identically.
+  # -fno-math-errno: sqrt compiles to the FPU instruction (no errno path); it is correctly rounded either way.
   # -fstack-usage: per-function stack figures (.su files) for the benchmark report.
-  target_compile_options(adcs_fsw_${variant} PRIVATE -ffp-contract=off -fstack-usage)
+  target_compile_options(adcs_fsw_${variant} PRIVATE -ffp-contract=off -fno-math-errno -fstack-usage)
   target_link_libraries(adcs_fsw_${variant} PRIVATE adcs_fsw_warnings PUBLIC m)
   set_target_properties(adcs_fsw_${variant} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endforeach()
