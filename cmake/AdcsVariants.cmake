@@ -23,6 +23,8 @@ function(adcs_add_fsw_test)
     add_executable(${exe} ${T_SOURCES})
     target_link_libraries(${exe} PRIVATE adcs_fsw_${variant} PkgConfig::CMOCKA adcs_fsw_warnings m)
     target_include_directories(${exe} PRIVATE ${CMAKE_SOURCE_DIR}/tests/common)
+    # Tests (not flight code) are C11: adcs_test.h uses _Generic to read fixed-point scalars.
+    set_target_properties(${exe} PROPERTIES C_STANDARD 11)
     add_test(NAME ${exe} COMMAND ${exe})
     set_tests_properties(${exe} PROPERTIES LABELS "fsw;${variant};${T_LABELS}"
       ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")

@@ -115,7 +115,7 @@ void adcs_app_out_to_tlm(const adcs_fsw_out_t *out, int64_t step, int64_t utime,
         tlm->torque_body_Nm[i] = adcs_to_double(out->torque_body_Nm.v[i]);
     }
     tlm->n_state = (int8_t)out->n_state;
-    for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { tlm->P_diag[i] = adcs_to_double(out->P_diag[i]); }
+    for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { tlm->P_diag[i] = adcs_cov_to_double(out->P_diag[i]); }
     tlm->err_angle_deg = adcs_to_double(out->err_angle_deg);
     tlm->fault_flags = out->fault_flags;
     tlm->torque_clip_count = out->torque_clip_count;
@@ -224,7 +224,7 @@ adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char 
         const int is_kp = (strstr(key, "Kp1") != NULL) ? 1 : 0;
         for (int i = 0; i < 3; ++i) {
             for (int j = 0; j < 3; ++j) {
-                const adcs_real_t e = adcs_r((i == j) ? v[0] : v[1]);
+                const adcs_real_t e = adcs_hgain_r((i == j) ? v[0] : v[1]);
                 if (is_kp) { rp->Kp1[i][j] = e; } else { rp->Kd1[i][j] = e; }
             }
         }
@@ -258,9 +258,9 @@ adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char 
     else if (strcmp(key, "st_outage_s") == 0) { p->st_outage_us = (int64_t)(v[0] * 1e6); }
     else if (strcmp(key, "torque_max_Nm") == 0) { p->wheels.torque_max_Nm = adcs_r(v[0]); }
     else if (strcmp(key, "h_max_Nms") == 0) { p->wheels.h_max_Nms = adcs_r(v[0]); }
-    else if (strcmp(key, "robust_pd_kp2") == 0) { p->robust_pd.kp2 = adcs_r(v[0]); }
+    else if (strcmp(key, "robust_pd_kp2") == 0) { p->robust_pd.kp2 = adcs_hgain_r(v[0]); }
     else if (strcmp(key, "robust_pd_b2") == 0) { p->robust_pd.b2 = adcs_r(v[0]); }
-    else if (strcmp(key, "robust_pid_kp2") == 0) { p->robust_pid.kp2 = adcs_r(v[0]); }
+    else if (strcmp(key, "robust_pid_kp2") == 0) { p->robust_pid.kp2 = adcs_hgain_r(v[0]); }
     else if (strcmp(key, "robust_pid_b1") == 0) { p->robust_pid.b1 = adcs_r(v[0]); }
     else if (strcmp(key, "robust_pid_b2") == 0) { p->robust_pid.b2 = adcs_r(v[0]); }
     else if (strcmp(key, "robust_pid_ki") == 0 || strcmp(key, "ki") == 0) { p->robust_pid.ki = adcs_r(v[0]); }

@@ -28,11 +28,11 @@ static void robust_fill(adcs_ctrl_robust_params_t *p, double dt_s, double kp_d, 
 {
     for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) {
-            p->Kp1[r][c] = adcs_r((r == c) ? kp_d : kp_o);
-            p->Kd1[r][c] = adcs_r((r == c) ? kd_d : kd_o);
+            p->Kp1[r][c] = adcs_hgain_r((r == c) ? kp_d : kp_o);
+            p->Kd1[r][c] = adcs_hgain_r((r == c) ? kd_d : kd_o);
         }
     }
-    p->kp2 = adcs_r(kp2);
+    p->kp2 = adcs_hgain_r(kp2);
     p->u_max_Nm = adcs_r(2.0e-3); /* RW-0.03 [001 Tab 3.2] */
     p->dt_s = adcs_r(dt_s);
 }
@@ -160,7 +160,8 @@ adcs_status_t adcs_ctrl_robust_step(const adcs_ctrl_robust_params_t *p, adcs_ctr
     const adcs_vec3_t kq = adcs_v3_add(robust_aI_minus_S(q4, qv, robust_mv(p->Kp1, qv)),
                                        adcs_v3_scale(qv, adcs_mul(p->kp2, adcs_sub(adcs_r(1.0), q4))));
     const adcs_vec3_t pd = adcs_v3_add(kq, robust_mv(p->Kd1, out->w_e_B));
-    adcs_vec3_t u = adcs_v3_scale(pd, adcs_neg(adcs_div(adcs_r(1.0), p->b2)));
+    /* K_p1, K_d1, k_p2 are high-gain class: the factor -1/b2 brings the sum back to a torque */
+    adcs_vec3_t u = adcs_v3_scale(pd, adcs_hgain_form(adcs_neg(adcs_div(adcs_r(1.0), p->b2))));
     if (p->integral != 0) {
         u = adcs_v3_sub(u, adcs_v3_scale(s->eta, p->ki)); /* - k_i eta (3.20) */
     }

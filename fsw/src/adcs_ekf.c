@@ -43,9 +43,9 @@ void adcs_ekf_params_default(adcs_ekf_params_t *p, double dt_s)
     /* [001 4.2] */
     const double r_diag[4] = {3.3847e-7, 3.3847e-7, 1.0154e-5, 1.1458e-11};
     for (int i = 0; i < 4; ++i) {
-        p->Q_diag[i] = adcs_r(q_diag[i]);
-        p->R_diag[i] = adcs_r(r_diag[i]);
-        p->P0_diag[i] = adcs_r(r_diag[i]); /* initialised from one measurement: its covariance */
+        p->Q_diag[i] = adcs_cov_r(q_diag[i]);
+        p->R_diag[i] = adcs_cov_r(r_diag[i]);
+        p->P0_diag[i] = adcs_cov_r(r_diag[i]); /* initialised from one measurement: its covariance */
     }
     p->dt_s = adcs_r(dt_s);
     p->gate_nis = adcs_r(18.47); /* chi-square, 4 degrees of freedom, 99.9 % */
@@ -58,15 +58,21 @@ static int ekf_in_range(adcs_real_t x, double lo, double hi)
     return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
 }
 
+/* The same for a covariance-class entry (bounds in [state unit^2]). */
+static int ekf_cov_in_range(adcs_cov_t x, double lo, double hi)
+{
+    return (adcs_isfinite(x) != 0) && !(x < adcs_cov_r(lo)) && !(x > adcs_cov_r(hi));
+}
+
 adcs_status_t adcs_ekf_params_validate(const adcs_ekf_params_t *p)
 {
     if (p == NULL) {
         return ADCS_E_NULL;
     }
     for (int i = 0; i < 4; ++i) {
-        if (!ekf_in_range(p->Q_diag[i], 0.0, 1.0) || !ekf_in_range(p->R_diag[i], 1.0e-30, 1.0) ||
-            !ekf_in_range(p->P0_diag[i], 1.0e-30, 1.0) || !(p->R_diag[i] > adcs_r(0.0)) ||
-            !(p->P0_diag[i] > adcs_r(0.0))) {
+        if (!ekf_cov_in_range(p->Q_diag[i], 0.0, 1.0) || !ekf_cov_in_range(p->R_diag[i], 1.0e-30, 1.0) ||
+            !ekf_cov_in_range(p->P0_diag[i], 1.0e-30, 1.0) || !(p->R_diag[i] > adcs_cov_r(0.0)) ||
+            !(p->P0_diag[i] > adcs_cov_r(0.0))) {
             return ADCS_E_PARAM;
         }
     }
@@ -216,7 +222,7 @@ static adcs_status_t ekf_nis_tangent(adcs_quat_t q, const adcs_real_t nu[4], con
     for (int a = 0; a < 3; ++a) {
         for (int b = 0; b < 3; ++b) { acc = adcs_mac(adcs_mul(nut[a], sti.m[a][b]), nut[b], acc); }
     }
-    *nis = acc;
+    *nis = adcs_icov_form(acc); /* S_t is covariance-class: its inverse carries the inverse scale */
     return ADCS_OK;
 }
 
@@ -226,7 +232,7 @@ static adcs_real_t ekf_nis_full(const adcs_real_t nu[4], const adcs_mat4_t *si)
     for (int i = 0; i < 4; ++i) {
         for (int j = 0; j < 4; ++j) { acc = adcs_mac(adcs_mul(nu[i], si->m[i][j]), nu[j], acc); }
     }
-    return acc;
+    return adcs_icov_form(acc);
 }
 
 typedef enum { EKF_FUSED = 0, EKF_GATED = 1, EKF_NUMERIC = 2 } ekf_fuse_t;

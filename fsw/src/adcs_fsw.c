@@ -230,6 +230,7 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
     if (st != ADCS_OK) {
         return st;
     }
+    adcs_num_sat_reset(); /* fix: the sticky arithmetic saturation counter starts with the run */
     state->params = *params;
     derive(params, &state->params.ekf, &state->params.wheels, &state->pd);
     derive_ctrl(&state->params);
@@ -380,6 +381,7 @@ static void out_clear(adcs_fsw_out_t *out)
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { out->wheel_failed[j] = 0; }
     out->ua_axis = -1;
     out->ua_kD = adcs_r(0.0);
+    out->num_sat_count = 0;
 }
 
 static void out_counters(const adcs_fsw_state_t *s, adcs_fsw_out_t *out)
@@ -390,6 +392,7 @@ static void out_counters(const adcs_fsw_state_t *s, adcs_fsw_out_t *out)
     out->torque_clip_count = s->wheels.torque_clip_count;
     out->momentum_limit_count = s->wheels.momentum_limit_count;
     out->innov_reject_count = s->ekf.reject_count;
+    out->num_sat_count = adcs_num_sat_count();
     out->est_reinit_count = s->ekf.reinit_count;
     for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { out->input_reject_count[i] = s->input_reject_count[i]; }
     out->mode_reason = s->mode_reason;

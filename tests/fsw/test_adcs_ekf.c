@@ -11,7 +11,8 @@
 /* Covariances of 1e-10..1e-5 through a few thousand Joseph updates: relative rounding ~1e-13 per step. */
 #define EKF_REL_TOL 1.0e-6
 #else
-/* float: each Joseph update of P ~ 7e-10 adds Q ~ 1.4e-12, i.e. 2e-3 of P, at 6e-8 relative rounding;
+/* fix (same bound): covariances are stored to 2^-64 = 5.4e-20 absolute, i.e. 24..42 significant bits here.
+ * float: each Joseph update of P ~ 7e-10 adds Q ~ 1.4e-12, i.e. 2e-3 of P, at 6e-8 relative rounding;
  * the fixed point is then reproduced to ~1e-3 relative (measured 1e-4..1e-3, bound 1e-2). */
 #define EKF_REL_TOL 1.0e-2
 #endif
@@ -68,19 +69,20 @@ static void run_steady_state(adcs_ekf_form_t form)
     const int n = 20000; /* time constant sqrt(r/q) <= 700 steps: 20000 steps converge to rounding */
     for (int k = 0; k < n; ++k) { assert_int_equal(adcs_ekf_step(&p, &s, &in, &out), ADCS_OK); }
     for (int i = 0; i < 3; ++i) {
-        const double expected = riccati_post(adcs_to_double(p.Q_diag[i]), adcs_to_double(p.R_diag[i]));
-        ADCS_ASSERT_NEAR(out.P_diag[i], expected, EKF_REL_TOL * expected);
+        const double expected = riccati_post(adcs_cov_to_double(p.Q_diag[i]), adcs_cov_to_double(p.R_diag[i]));
+        ADCS_ASSERT_NEAR(adcs_cov_to_double(out.P_diag[i]), expected, EKF_REL_TOL * expected);
     }
     if (form == ADCS_EKF_FORM_TANGENT) {
-        assert_true(adcs_to_double(out.P_diag[3]) == 0.0);
+        assert_true(adcs_cov_to_double(out.P_diag[3]) == 0.0);
     } else {
         /* k = n - 1 updates after the initialisation step */
-        const double expected = adcs_to_double(p.R_diag[3]) / (double)n;
-        ADCS_ASSERT_NEAR(out.P_diag[3], expected, EKF_REL_TOL * expected);
+        const double expected = adcs_cov_to_double(p.R_diag[3]) / (double)n;
+        /* fix: R4 / n = 5.7e-16 is only ~1e4 LSB of the covariance format (5.4e-20): 5 % */
+        ADCS_ASSERT_NEAR(adcs_cov_to_double(out.P_diag[3]), expected, ADCS_TEST_PICK(EKF_REL_TOL, EKF_REL_TOL, 5e-2) * expected);
     }
     /* symmetric */
     for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) { assert_true(adcs_to_double(s.P.m[i][j]) == adcs_to_double(s.P.m[j][i])); }
+        for (int j = 0; j < 4; ++j) { assert_true(adcs_cov_to_double(s.P.m[i][j]) == adcs_cov_to_double(s.P.m[j][i])); }
     }
 }
 
@@ -108,7 +110,7 @@ static void run_outage(adcs_ekf_form_t form)
     adcs_ekf_in_t in = input_of(adcs_quat_identity(), 1);
     (void)adcs_ekf_step(&p, &s, &in, &out); /* initialise: P = P0 (projected: P0_44 -> 0) */
     double p_start[4];
-    for (int i = 0; i < 4; ++i) { p_start[i] = adcs_to_double(out.P_diag[i]); }
+    for (int i = 0; i < 4; ++i) { p_start[i] = adcs_cov_to_double(out.P_diag[i]); }
     in.meas_new = 0;
     const int n = 1000;
     for (int k = 1; k <= n; ++k) {
@@ -116,10 +118,10 @@ static void run_outage(adcs_ekf_form_t form)
         assert_int_equal(out.updated, 0);
     }
     for (int i = 0; i < 4; ++i) {
-        const double expected = p_start[i] + (double)n * adcs_to_double(p.Q_diag[i]);
-        ADCS_ASSERT_NEAR(out.P_diag[i], expected, EKF_REL_TOL * expected + 1e-30);
+        const double expected = p_start[i] + (double)n * adcs_cov_to_double(p.Q_diag[i]);
+        ADCS_ASSERT_NEAR(adcs_cov_to_double(out.P_diag[i]), expected, EKF_REL_TOL * expected + 1e-30);
     }
-    assert_true(adcs_to_double(out.P_diag[2]) > p_start[2]);
+    assert_true(adcs_cov_to_double(out.P_diag[2]) > p_start[2]);
 }
 
 static void test_outage_grows_by_q(void **state)
@@ -153,7 +155,7 @@ static void test_init_from_first_sample(void **state)
     assert_int_equal(out.reinitialized, 1);
     for (int i = 0; i < 4; ++i) {
         ADCS_ASSERT_NEAR(out.q_BN.q[i], q0.q[i], 2.0 * ADCS_TEST_EPS);
-        ADCS_ASSERT_NEAR(out.P_diag[i], p.P0_diag[i], 0.0); /* literal form: P = diag(P0) */
+        ADCS_ASSERT_NEAR(adcs_cov_to_double(out.P_diag[i]), adcs_cov_to_double(p.P0_diag[i]), 0.0); /* literal form: P = diag(P0) */
     }
 }
 
@@ -296,7 +298,7 @@ static rotation_result_t run_rotation(adcs_ekf_form_t form, int period, double i
             r.t_over_1deg_s = dt * (double)k;
         }
     }
-    for (int i = 0; i < 4; ++i) { r.p_trace += adcs_to_double(out.P_diag[i]); }
+    for (int i = 0; i < 4; ++i) { r.p_trace += adcs_cov_to_double(out.P_diag[i]); }
     r.updates = s.update_count;
     print_message("[record] %s %s, sample every %2d steps, init error %.1f deg: final error %.3e deg, max %.3e "
                   "deg, first > 1 deg at %.2f s, trace P %.3e, %d updates\n",

@@ -53,7 +53,7 @@ static void assert_out_finite(const adcs_fsw_out_t *o)
         assert_true(isfinite(adcs_to_double(o->err_B_deg.v[i])));
         assert_true(isfinite(adcs_to_double(o->torque_body_Nm.v[i])));
     }
-    for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { assert_true(isfinite(adcs_to_double(o->P_diag[i]))); }
+    for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { assert_true(isfinite(adcs_cov_to_double(o->P_diag[i]))); }
     assert_true(isfinite(adcs_to_double(o->err_angle_deg)));
 }
 
@@ -68,7 +68,7 @@ static void test_uys1_table_valid(void **state)
     ADCS_ASSERT_NEAR(s.params.J_B[2][2], 0.0375, ADCS_TEST_EPS);
     ADCS_ASSERT_NEAR(s.params.wheels.torque_max_Nm, 2e-3, 2e-3 * ADCS_TEST_EPS);
     ADCS_ASSERT_NEAR(s.params.wheels.h_max_Nms, 30e-3, 30e-3 * ADCS_TEST_EPS);
-    ADCS_ASSERT_NEAR(s.params.ekf.R_diag[3], 1.1458e-11, 1.1458e-11 * ADCS_TEST_EPS);
+    ADCS_ASSERT_NEAR(adcs_cov_to_double(s.params.ekf.R_diag[3]), 1.1458e-11, ADCS_TEST_PICK(1.1458e-11 * ADCS_TEST_EPS, 1.1458e-11 * ADCS_TEST_EPS, 1e-19)); /* fix: 1 LSB of the cov format is 5.4e-20 */
     ADCS_ASSERT_NEAR(s.pd.kd, 2.5, 0.0);
     assert_int_equal(s.params.ekf.form, ADCS_EKF_FORM_TANGENT);
     p.estimator = ADCS_EST_EKF_AS_PUBLISHED;
@@ -99,11 +99,11 @@ static void test_param_failures_one_by_one(void **state)
         case 9: p.kd = adcs_r(NAN); break;
         case 10: p.q_BN_ref.q[3] = adcs_r(0.9); break;                       /* not unit */
         case 11: p.w_BN_B_ref.v[1] = adcs_r(1.0); break;                     /* beyond w_meas_max 0.5 */
-        case 12: p.ekf.R_diag[3] = adcs_r(0.0); break;
-        case 13: p.ekf.Q_diag[0] = adcs_r(-1e-12); break;
+        case 12: p.ekf.R_diag[3] = adcs_cov_r(0.0); break;
+        case 13: p.ekf.Q_diag[0] = adcs_cov_r(-1e-12); break;
         case 14: p.ekf.gate_nis = adcs_r(0.0); break;
         case 15: p.ekf.max_consecutive_rejects = 0; break;
-        case 16: p.ekf.P0_diag[2] = adcs_r(NAN); break;
+        case 16: p.ekf.P0_diag[2] = adcs_cov_r(NAN); break;
         case 17: p.wheels.n_wheels = 0; break;
         case 18: p.wheels.axis_B[0].v[1] = adcs_r(0.5); break;               /* not unit */
         case 19: p.wheels.torque_max_Nm = adcs_r(-2e-3); break;
@@ -113,7 +113,7 @@ static void test_param_failures_one_by_one(void **state)
         case 23: p.w_meas_max_rad_s = adcs_r(0.0); break;
         case 24: p.h_meas_max_Nms = adcs_r(10e-3); break;                    /* below h_max */
         case 25: p.st_outage_us = 0; break;
-        case 26: p.robust_pd.Kp1[0][1] = adcs_r(5.0e6); p.robust_pd.Kp1[1][0] = adcs_r(5.0e6); break; /* indefinite */
+        case 26: p.robust_pd.Kp1[0][1] = adcs_hgain_r(5.0e6); p.robust_pd.Kp1[1][0] = adcs_hgain_r(5.0e6); break; /* indefinite */
         case 27: p.robust_pid.ki = adcs_r(0.0); break;                       /* (3.21) k_i > 0 */
         case 28: p.robust_pd.b2 = adcs_r(0.0); break;
         case 29: p.ua.law = 3; break;
@@ -246,14 +246,14 @@ static void test_unchanged_tag_is_not_a_fault(void **state)
     assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
     adcs_fsw_in_t in = good_in(50, adcs_quat_identity());
     (void)adcs_fsw_step(&s, &in, &o);
-    const double p0 = adcs_to_double(o.P_diag[0]);
+    const double p0 = adcs_cov_to_double(o.P_diag[0]);
     for (int k = 51; k < 60; ++k) {
         in = good_in(k, small_rot_x(3.0)); /* same tag 500000, different content: ignored */
         assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_OK);
         assert_int_equal(o.fault_flags, 0);
     }
     ADCS_ASSERT_NEAR(o.q_BN_est.q[0], 0.0, 0.0);
-    ADCS_ASSERT_NEAR(o.P_diag[0], p0 + 9.0 * 1.3538e-12, 1e-3 * 1.3538e-12 + p0 * ADCS_TEST_EPS * 10.0);
+    ADCS_ASSERT_NEAR(adcs_cov_to_double(o.P_diag[0]), p0 + 9.0 * 1.3538e-12, 1e-3 * 1.3538e-12 + p0 * ADCS_TEST_EPS * 10.0);
     for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { assert_int_equal(o.input_reject_count[i], 0); }
     assert_int_equal(o.step, 9);
 }

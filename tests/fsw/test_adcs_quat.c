@@ -66,7 +66,8 @@ static void test_propagation_equals_fixed_axis_rotation(void **state)
     const int n = 1000;
     for (int k = 0; k < n; ++k) { q = adcs_quat_propagate(q, w, adcs_r(0.01)); }
     const double half = 0.5 * rate * 0.01 * n;
-    const double tol = (ADCS_TEST_EPS > 1e-9) ? 2e-4 : 1e-11;
+    /* fix: ~1 LSB (9e-13) of rounding per step over 1000 steps */
+    const double tol = ADCS_TEST_PICK(1e-11, 2e-4, 1e-9);
     for (int i = 0; i < 3; ++i) { ADCS_ASSERT_NEAR(q.q[i], e[i] * sin(half), tol); }
     ADCS_ASSERT_NEAR(q.q[3], cos(half), tol);
 }
@@ -102,7 +103,7 @@ static void test_error_of_identical_is_identity(void **state)
     ADCS_ASSERT_NEAR(qe.q[0], 0.0, ADCS_TEST_EPS);
     ADCS_ASSERT_NEAR(qe.q[1], 0.0, ADCS_TEST_EPS);
     ADCS_ASSERT_NEAR(qe.q[2], 0.0, ADCS_TEST_EPS);
-    ADCS_ASSERT_NEAR(fabs((double)qe.q[3]), 1.0, ADCS_TEST_EPS);
+    ADCS_ASSERT_NEAR(fabs(adcs_to_double(qe.q[3])), 1.0, ADCS_TEST_EPS);
     ADCS_ASSERT_NEAR(adcs_quat_angle(qe), 0.0, ADCS_TEST_EPS);
 }
 
@@ -119,7 +120,9 @@ static void test_error_vector_and_angle(void **state)
     ADCS_ASSERT_NEAR(adcs_quat_angle(qe), 0.1, 2.0 * ADCS_TEST_EPS);
     /* The angle of a tiny error (1e-4 deg) is resolved, which 2 acos(q4) cannot do in float. */
     const adcs_quat_t tiny = adcs_quat_from_axis_angle(vec_of(0, 1, 0), adcs_r(1.745329e-6));
-    ADCS_ASSERT_NEAR(adcs_quat_angle(tiny), 1.745329e-6, 1e-12);
+    /* fix: |q_v|^2 = 7.6e-13 is below 1 LSB of Q23.40, so the norm resolves only sqrt(LSB) = 9.5e-7
+     * (docs/fixed-point.md, limitations) */
+    ADCS_ASSERT_NEAR(adcs_quat_angle(tiny), 1.745329e-6, ADCS_TEST_PICK(1e-12, 1e-12, 4e-7));
 }
 
 /* Degenerate inputs to normalize: zero and NaN become identity with ADCS_E_NUMERIC; NULL is refused. */

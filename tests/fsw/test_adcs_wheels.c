@@ -108,7 +108,8 @@ static void test_momentum_refusal(void **state)
     (void)adcs_wheels_step(&p, &s, &in, &out);
     /* The room (h_max - h)/dt differences nearby numbers: each stored h is off by up to half an ulp of 0.03
      * (f32: 9e-10, f64: 2e-18), divided by dt = 0.01 -> bound 2 ulp / dt (f32 4e-7, f64 1e-14). */
-    const double tol = (ADCS_TEST_EPS > 1e-9) ? 4e-7 : 1e-14;
+    /* fix: 0.5 LSB (4.5e-13) per stored h, / dt -> 1e-10; 4e-10 allows the rounding of the division */
+    const double tol = ADCS_TEST_PICK(1e-14, 4e-7, 4e-10);
     ADCS_ASSERT_NEAR(out.torque_Nm[0], 1e-3, tol);
     ADCS_ASSERT_NEAR(out.torque_Nm[1], 0.0, tol);
     ADCS_ASSERT_NEAR(out.torque_Nm[2], -0.5e-3, tol);

@@ -161,6 +161,8 @@ typedef struct {
     int32_t wheel_failed[ADCS_WHEELS_MAX];       /**< [-] 1 = declared failed (never commanded) */
     int32_t ua_axis;                             /**< [-] axis without torque in UNDERACTUATED, -1 otherwise */
     adcs_real_t ua_kD;                           /**< [-] k_D of the underactuated law this step */
+    int32_t num_sat_count;                       /**< [-] arithmetic saturations since init (fix variant;
+                                                      always 0 in f64 / f32), cumulative */
 } adcs_fsw_out_t;
 
 /** Everything the FSW keeps between steps (statically allocated by the caller). */

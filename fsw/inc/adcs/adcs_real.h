@@ -12,18 +12,23 @@
 #define ADCS_REAL_H
 
 #include <math.h>
+#include <stdint.h>
 
-#if defined(ADCS_REAL_F64)
+#if defined(ADCS_REAL_FIX)
+/* Integer fixed point (docs/fixed-point.md): everything, including the signal-class aliases, the class
+ * operations and the trig / sqrt, is defined by adcs_real_fix.h. */
+#include "adcs/adcs_real_fix.h"
+#elif defined(ADCS_REAL_F64)
 typedef double adcs_real_t;
 #define ADCS_VARIANT_NAME "f64"
 #elif defined(ADCS_REAL_F32)
 typedef float adcs_real_t;
 #define ADCS_VARIANT_NAME "f32"
-#elif defined(ADCS_REAL_FIX)
-#error "the fixed-point variant is not implemented yet (issue [8/11])"
 #else
 #error "define one of ADCS_REAL_F64, ADCS_REAL_F32, ADCS_REAL_FIX"
 #endif
+
+#if !defined(ADCS_REAL_FIX)
 
 /* Signal classes. In the floating-point variants they are the same type; in the fixed-point variant each
  * class may get its own Q format (docs/fixed-point.md). */
@@ -67,5 +72,27 @@ static inline adcs_real_t adcs_sin(adcs_real_t x) { return sinf(x); }
 static inline adcs_real_t adcs_cos(adcs_real_t x) { return cosf(x); }
 static inline adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x) { return atan2f(y, x); }
 #endif
+
+/* Class-aware operations. The fixed-point variant stores covariance-class values scaled by a fixed power
+ * of two (docs/fixed-point.md); in the floating-point variants the scale is 1 and these are identities, so
+ * f64 / f32 results are bit-identical to code written without them. */
+/** Convert a covariance-class parameter or constant (double, [state unit^2]) to adcs_cov_t. */
+static inline adcs_cov_t adcs_cov_r(double x) { return (adcs_cov_t)x; }
+/** Covariance-class value to double at the app boundary. */
+static inline double adcs_cov_to_double(adcs_cov_t x) { return (double)x; }
+/** A quadratic form x^T S^-1 x with S^-1 the inverse of a covariance-class matrix, to a plain scalar. */
+static inline adcs_real_t adcs_icov_form(adcs_real_t x) { return x; }
+/** Convert a high-gain-class parameter (the H-infinity gains of [001 4.3, 4.4], up to ~1e9) to adcs_real_t. */
+static inline adcs_real_t adcs_hgain_r(double x) { return (adcs_real_t)x; }
+/** High-gain-class value to double. */
+static inline double adcs_hgain_to_double(adcs_real_t x) { return (double)x; }
+/** A factor that multiplies a high-gain-class product, so that the result is a plain scalar. */
+static inline adcs_real_t adcs_hgain_form(adcs_real_t x) { return x; }
+/** Arithmetic saturations since the last reset (always 0: IEEE arithmetic does not saturate). */
+static inline int32_t adcs_num_sat_count(void) { return 0; }
+/** Reset the saturation counter (no-op in the floating-point variants). */
+static inline void adcs_num_sat_reset(void) { }
+
+#endif /* !ADCS_REAL_FIX */
 
 #endif /* ADCS_REAL_H */

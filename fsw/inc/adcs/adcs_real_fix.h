@@ -1,0 +1,154 @@
+/**
+ * @file adcs_real_fix.h
+ * @brief Fixed-point numeric layer (ADCS_REAL_FIX), included by adcs_real.h. Formats in docs/fixed-point.md.
+ *
+ * adcs_real_t is int64_t in Q23.40 (1 sign, 23 integer, 40 fraction bits): range +-8388608 - 2^-40,
+ * resolution 2^-40 = 9.09e-13. Unit-range quantities, rates, torques, momenta, inertias, gains and angles
+ * all use it (their ranges and the resolution they need are tabulated in docs/fixed-point.md).
+ * Covariance-class values (adcs_cov_t) use the same int64 container with the value scaled by 2^24, i.e.
+ * Q(-1).64: range +-0.5, resolution 2^-64 = 5.4e-20; products cov x unit keep the class, cov x cov never
+ * occur without a square root in between (Cholesky), and the inverse of a cov-class matrix comes out
+ * scaled by 2^-24, which adcs_icov_form() removes from a quadratic form.
+ *
+ * Every operation saturates (never wraps) to [-ADCS_FIX_MAX, ADCS_FIX_MAX] and counts the event in one
+ * sticky counter (the analogue of the ARM Q flag, adcs_num_sat_count()). INT64_MIN is reserved as the
+ * "not a number" code: adcs_r(NaN or +-Inf) gives it, every operation propagates it (as IEEE NaN) and
+ * adcs_isfinite() reports it, so the input
+ * validation of the floating-point variants works unchanged. Products use 64-bit partial products only
+ * (no __int128: 32-bit ARM has none) and round to nearest, ties away from zero; division and sqrt round to
+ * nearest. The H-infinity gains of [001 4.4] (up to 1.3e9) are stored scaled by 2^-10 (adcs_hgain_r).
+ * sin/cos/atan2 are CORDIC in Q2.61 with a 62-entry integer table; error <= 1 LSB of Q23.40.
+ */
+#ifndef ADCS_REAL_FIX_H
+#define ADCS_REAL_FIX_H
+
+#include <math.h>
+#include <stdint.h>
+
+typedef int64_t adcs_real_t;
+#define ADCS_VARIANT_NAME "fix"
+
+typedef adcs_real_t adcs_unit_t;   /**< Q23.40 [-], |x| <= ~2 */
+typedef adcs_real_t adcs_rate_t;   /**< Q23.40 [rad/s] */
+typedef adcs_real_t adcs_torque_t; /**< Q23.40 [N m], [N m s] */
+typedef adcs_real_t adcs_cov_t;    /**< Q(-1).64 [state unit^2]: value * 2^24 stored in Q23.40 */
+
+#define ADCS_FIX_FRAC 40              /**< fraction bits of Q23.40 */
+#define ADCS_FIX_COV_SHIFT 24         /**< cov-class values are stored multiplied by 2^24 */
+#define ADCS_FIX_MAX INT64_MAX        /**< largest magnitude; -ADCS_FIX_MAX is the most negative value */
+#define ADCS_FIX_NAN INT64_MIN        /**< "not a number" code */
+#define ADCS_FIX_ONE ((int64_t)1 << ADCS_FIX_FRAC)
+
+/** Count one saturation (sticky, saturating counter). */
+void adcs_fix_sat_note(void);
+/** Saturations since the last reset. */
+int32_t adcs_num_sat_count(void);
+/** Reset the saturation counter (done by adcs_fsw_init). */
+void adcs_num_sat_reset(void);
+
+/** Q23.40 product, round to nearest (ties away from zero), saturating; 64-bit partial products. */
+adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b);
+/** Q23.40 quotient, round to nearest, saturating (b == 0 saturates with the sign of a, counted). */
+adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b);
+/** Q23.40 square root, round to nearest (error <= 0.5 LSB); x < 0 gives 0 (counted). */
+adcs_real_t adcs_sqrt(adcs_real_t x);
+/** Q23.40 sine / cosine over the whole input range, error <= 1 LSB (CORDIC, Q2.61 internally). */
+adcs_real_t adcs_sin(adcs_real_t x);
+adcs_real_t adcs_cos(adcs_real_t x);
+/** Q23.40 atan2 in [-pi, pi], error <= 1 LSB; atan2(0, 0) = 0. */
+adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x);
+/** Quadratic form with an inverse covariance (scaled 2^-24) to Q23.40: saturating shift left by 24. */
+adcs_real_t adcs_icov_form(adcs_real_t x);
+
+/** double -> Q23.40 (round to nearest, saturating, NaN/Inf -> ADCS_FIX_NAN). Init and app boundary only:
+ * a literal argument is folded by the compiler (checked by the no-float test of the step). */
+static inline adcs_real_t adcs_r(double x)
+{
+    adcs_real_t r;
+    if (isnan(x) || isinf(x)) {
+        r = ADCS_FIX_NAN;
+    } else {
+        const double y = x * 1099511627776.0; /* 2^40 */
+        if (y >= 9.2233720368547748e18) {
+            adcs_fix_sat_note();
+            r = ADCS_FIX_MAX;
+        } else if (y <= -9.2233720368547748e18) {
+            adcs_fix_sat_note();
+            r = -ADCS_FIX_MAX;
+        } else {
+            r = (adcs_real_t)((y < 0.0) ? (y - 0.5) : (y + 0.5));
+        }
+    }
+    return r;
+}
+/** Q23.40 -> double (app boundary, telemetry, tests). */
+static inline double adcs_to_double(adcs_real_t x)
+{
+    return (x == ADCS_FIX_NAN) ? (double)NAN : ((double)x / 1099511627776.0);
+}
+/** High-gain class ([001 4.3, 4.4] H-infinity gains up to 1.3e9): value * 2^-10 in Q23.40. */
+#define ADCS_FIX_HGAIN_SHIFT 10
+static inline adcs_real_t adcs_hgain_r(double x) { return adcs_r(x / 1024.0); }
+static inline double adcs_hgain_to_double(adcs_real_t x) { return adcs_to_double(x) * 1024.0; }
+/** Factor applied to a high-gain-class product: saturating multiplication by 2^10. */
+adcs_real_t adcs_hgain_form(adcs_real_t x);
+/** double -> cov class (value * 2^24 in Q23.40). */
+static inline adcs_cov_t adcs_cov_r(double x) { return adcs_r(x * 16777216.0); }
+/** cov class -> double. */
+static inline double adcs_cov_to_double(adcs_cov_t x) { return adcs_to_double(x) / 16777216.0; }
+
+static inline int adcs_isfinite(adcs_real_t x) { return (x != ADCS_FIX_NAN) ? 1 : 0; }
+
+static inline adcs_real_t adcs_add(adcs_real_t a, adcs_real_t b)
+{
+    adcs_real_t r;
+    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
+        r = ADCS_FIX_NAN;
+    } else if ((b > 0) && (a > (ADCS_FIX_MAX - b))) {
+        adcs_fix_sat_note();
+        r = ADCS_FIX_MAX;
+    } else if ((b < 0) && (a < (-ADCS_FIX_MAX - b))) {
+        adcs_fix_sat_note();
+        r = -ADCS_FIX_MAX;
+    } else {
+        r = a + b;
+    }
+    return r;
+}
+static inline adcs_real_t adcs_neg(adcs_real_t a)
+{
+    adcs_real_t r;
+    if (a == ADCS_FIX_NAN) {
+        r = ADCS_FIX_NAN;
+    } else {
+        r = -a;
+    }
+    return r;
+}
+static inline adcs_real_t adcs_sub(adcs_real_t a, adcs_real_t b)
+{
+    adcs_real_t r;
+    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
+        r = ADCS_FIX_NAN;
+    } else if ((b < 0) && (a > (ADCS_FIX_MAX + b))) {
+        adcs_fix_sat_note();
+        r = ADCS_FIX_MAX;
+    } else if ((b > 0) && (a < (-ADCS_FIX_MAX + b))) {
+        adcs_fix_sat_note();
+        r = -ADCS_FIX_MAX;
+    } else {
+        r = a - b;
+    }
+    return r;
+}
+static inline adcs_real_t adcs_abs(adcs_real_t a) { return (a < 0) ? adcs_neg(a) : a; }
+static inline adcs_real_t adcs_min(adcs_real_t a, adcs_real_t b) { return (a < b) ? a : b; }
+static inline adcs_real_t adcs_max(adcs_real_t a, adcs_real_t b) { return (a > b) ? a : b; }
+static inline adcs_real_t adcs_clamp(adcs_real_t x, adcs_real_t lo, adcs_real_t hi)
+{
+    return adcs_min(adcs_max(x, lo), hi);
+}
+/** a*b + c, each step rounded and saturating (the same two roundings as the floating-point variants). */
+static inline adcs_real_t adcs_mac(adcs_real_t a, adcs_real_t b, adcs_real_t c) { return adcs_add(adcs_mul(a, b), c); }
+
+#endif /* ADCS_REAL_FIX_H */
