@@ -15,7 +15,7 @@ from typing import Any, Callable
 from . import analysis, pil, report, telemetry
 from .paths import BuildNotFoundError, build_dir, repo_root
 
-VARIANTS = ("f64", "f32")
+VARIANTS = ("f64", "f32", "fix")
 LINKS = ("lcm", "inproc", "pil")  # pil: the bridge to the Cortex-M4F image takes the FSW node's place
 
 # Exit codes of adcs_sim_node (sim/app/sim_node.cpp).
