@@ -30,6 +30,16 @@ u / k ~ 4e-5 away from the exact one on the same data; with accumulation of the 
 absolute floor of u * max(R) for the near-zero radial entry. Torques: 2 kp J_max * tol_q = 1e-4 N m;
 angles: 2 * 57.3 * tol_q deg.
 
+fix (Q23.40: LSB = 2^-40 = 9.1e-13 absolute; covariance class LSB 2^-64 = 5.4e-20; docs/fixed-point.md).
+An error model, not a second implementation: every operation rounds to nearest (0.5 LSB absolute), the
+inputs are quantised to 0.5 LSB, trig/sqrt are within 1 LSB. Through the EKF contraction (1/k ~ 700
+steps) c LSB per step (c ~ 4) sums to ~3e-9 in q: we allow 8e-9 (~8800 LSB). P: the covariance class
+keeps 24..42 significant bits at 1e-12..1e-5, the recursion adds ~4 LSB(cov) per step over 1/(2k)
+steps: abs 1e4 LSB(cov) plus 1e-3 relative. The held rate is the quantised input: 1 LSB. Torques
+2 kp J_max * tol_q + 64 LSB; angles 2 * 57.3 * tol_q deg. Each continuous output of the fix build also
+reports `max_lsb` (the largest difference in LSBs of its format) and, for every variant, `snr_db`
+= 10 log10(sum ref^2 / sum d^2) (CMSIS-DSP style).
+
 Discrete outputs (mode, fault_flags, est_initialized, wheel enabled, counters) must match exactly,
 except a fault bit whose deciding continuous quantity was, at that step, within the variant's
 threshold tolerance of its threshold (the reference reports these margins): torque clip and momentum
@@ -70,6 +80,8 @@ class Tol:
 
 
 _TORQUE_SCALE = 2.0e-3  # [N m] RW-0.03 torque limit
+FIX_LSB = 2.0 ** -40     # Q23.40 resolution (fix variant)
+FIX_COV_LSB = 2.0 ** -64  # covariance-class resolution (fix variant: Q23.40 of P * 2^24)
 _P_SCALE = 1.0154e-5    # [-^2] largest R entry = largest P at initialisation
 
 
@@ -85,19 +97,29 @@ def tolerances(variant: str) -> dict[str, Tol]:
         tp = 3e-2
         ttorque = 2.0 * 0.1521 * tq
         thr = 1e-4
+    elif variant == "fix":
+        tq = 8e-9
+        tp = 1e-3
+        ttorque = 2.0 * 0.1521 * tq + 64 * FIX_LSB
+        thr = 1e-8
     else:
-        raise ValueError(f"no tolerances for variant {variant!r} (known: f64, f32)")
+        raise ValueError(f"no tolerances for variant {variant!r} (known: f64, f32, fix)")
     tdeg = 2.0 * ref.RAD2DEG * tq
     return {
         "q_BN_est": Tol(tq, 0.0, 1.0),
         # Exact copy of the measured rate in normal operation; during a star-tracker outage fallback the rate
         # is dead-reckoned, integrating up to ~1e4 steps whose rounding is ulp(|w| ~ 0.01 rad/s): 1e4 x 1.7e-18
-        # (f64) and 1e4 x 9.3e-10 (f32) bound the abs floors.
-        "w_BN_B_est": Tol((2e-14 if variant == "f64" else 1e-5), (1e-15 if variant == "f64" else 1.2e-7), 0.5),
-        "P_diag": Tol(tp * 1e-7 * _P_SCALE if variant == "f64" else 6e-8 * _P_SCALE, tp, _P_SCALE),
+        # (f64) and 1e4 x 9.3e-10 (f32) bound the abs floors; fix: 1e4 x 1 LSB (9.1e-13) = 1e-8.
+        "w_BN_B_est": (Tol(1e-8, 0.0, 0.5) if variant == "fix"
+                       else Tol((2e-14 if variant == "f64" else 1e-5), (1e-15 if variant == "f64" else 1.2e-7), 0.5)),
+        "P_diag": Tol({"f64": tp * 1e-7 * _P_SCALE, "f32": 6e-8 * _P_SCALE, "fix": 1e4 * FIX_COV_LSB}[variant],
+                      tp, _P_SCALE),
         "q_err": Tol(tq, 0.0, 1.0),
         "err_B_deg": Tol(tdeg, 0.0, 180.0),
-        "err_angle_deg": Tol(tdeg, 0.0, 180.0),
+        # fix: the norm of a small error vector is sqrt of a sum of squares rounded to 0.5 LSB each:
+        # |sqrt(s + e) - sqrt(s)| <= sqrt(|e|) <= sqrt(2 LSB), times 2 * 57.3 deg (docs/fixed-point.md)
+        "err_angle_deg": Tol(tdeg + (2.0 * ref.RAD2DEG * math.sqrt(2.0 * FIX_LSB) if variant == "fix" else 0.0),
+                             0.0, 180.0),
         "torque_body_Nm": Tol(ttorque, 0.0, _TORQUE_SCALE),
         "torque_wheel_Nm": Tol(ttorque, (0.0 if variant == "f64" else 6e-8), _TORQUE_SCALE),
         "wheel_cmd_torque_Nm": Tol(ttorque, (0.0 if variant == "f64" else 6e-8), _TORQUE_SCALE),
@@ -151,9 +173,10 @@ _BIT_MARGINS = {
 }
 # rounding band of a control law evaluated twice on the same input: c unit roundoffs times the sum of the
 # magnitudes of its terms (c = 8: the longest chain of the laws is ~8 operations per term)
-_LAW_ROUND = {"f64": 8 * 2.2e-16, "f32": 8 * 6.0e-8}
+_LAW_ROUND = {"f64": 8 * 2.2e-16, "f32": 8 * 6.0e-8, "fix": 8 * 2.2e-16}
 # floor: the clamp value itself is u_max rounded to the variant (f32: 2e-3 * 6e-8 = 1.2e-10), x2
-_LAW_FLOOR = {"f64": 1e-18, "f32": 2.4e-10}
+# fix: rounding is absolute: 64 LSB of Q23.40 (the law's inputs quantised to 0.5 LSB times gains <= 4)
+_LAW_FLOOR = {"f64": 1e-18, "f32": 2.4e-10, "fix": 64 * 2.0 ** -40}
 
 
 # fsw_telemetry_t fields of the [6/11] contract that telemetry.read_log does not keep (yet)
@@ -197,6 +220,20 @@ def _stack(outs: list[dict[str, Any]], key: str) -> Array:
     return np.asarray([np.atleast_1d(np.asarray(o[key], dtype=np.float64)) for o in outs])
 
 
+def _snr_db(refv: Array, d: Array) -> float:
+    """10 log10(sum ref^2 / sum d^2); inf when identical."""
+    num = float(np.sum(refv[np.isfinite(refv)] ** 2))
+    den = float(np.sum(np.where(np.isfinite(d), d, 0.0) ** 2))
+    if not np.all(np.isfinite(d)):
+        return float("-inf")
+    return float("inf") if den == 0.0 else 10.0 * math.log10(num / den) if num > 0.0 else float("-inf")
+
+
+def fix_lsb(name: str) -> float:
+    """LSB of an output of the fix build (P_diag is covariance class)."""
+    return FIX_COV_LSB if name == "P_diag" else FIX_LSB
+
+
 def _continuous(name: str, rec: Array, refv: Array, tol: Tol, steps: NDArray[np.int64]) -> dict[str, Any]:
     rec = rec.reshape(refv.shape)
     if name in _QUATS:
@@ -215,6 +252,7 @@ def _continuous(name: str, rec: Array, refv: Array, tol: Tol, steps: NDArray[np.
         "tolerance": tol.as_dict(),
         "first_exceed_step": first,
         "n_exceed": int(np.sum(bad)),
+        "snr_db": _snr_db(refv, d),
     }
 
 
@@ -275,6 +313,15 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
             result[name], amb = _law_torque(outs, recv, variant, steps)
         else:
             result[name] = _continuous(name, recv, refv, tol[name], steps)
+        if variant == "fix":
+            lsb = fix_lsb(name)
+            result[name]["lsb"] = lsb
+            result[name]["max_lsb"] = result[name]["max_abs"] / lsb
+            result[name]["tolerance_lsb"] = (tol[name].abs / lsb if name != "torque_body_Nm"
+                                             else _LAW_FLOOR["fix"] / lsb)
+        if "snr_db" not in result[name]:
+            rv = recv.reshape(refv.shape)
+            result[name]["snr_db"] = _snr_db(refv, np.abs(rv - refv))
 
     # Discrete outputs, with threshold excuses.
     thr_tol = tol["_threshold"].rel
