@@ -106,6 +106,12 @@ def _cmd_seeds(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_regress(args: argparse.Namespace) -> int:
+    from . import regress
+
+    return regress.main(Path(args.out) if args.out else None, args.update, Path(args.build) if args.build else None)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="adcs", description="ADCS prototype harness (docs/harness.md)")
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -135,6 +141,11 @@ def main(argv: list[str] | None = None) -> int:
     an.add_argument("--build", help="build tree with adcs_sim_openloop (default: paths.build_dir())")
     an.add_argument("--no-sim", action="store_true", help="skip the C++ sim comparison")
     an.set_defaults(func=_cmd_analyze)
+    rg = sub.add_parser("regress", help="closed-loop metrics of every variant in-process vs tests/golden/regress.json")
+    rg.add_argument("--out", help="write regress.json and regress.md here")
+    rg.add_argument("--update", action="store_true", help="rewrite the golden file on purpose")
+    rg.add_argument("--build", help="build directory (default: ADCS_BUILD_DIR or build/release)")
+    rg.set_defaults(func=_cmd_regress)
     sd = sub.add_parser("seeds", help="reproduce [001] chapter 4 side by side (docs/seeds.md)")
     sd.add_argument("--out", required=True, help="output folder: seeds.json, report.html, cache/")
     sd.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")

@@ -1,0 +1,43 @@
+"""Regress golden check (adcs regress): the default scenario for every variant vs tests/golden/regress.json.
+
+The full set (6 scenarios x 3 variants, ~3 min) runs with `adcs regress`; this test keeps CI short with
+the default scenario and checks that the check itself can fail.
+"""
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from adcs_harness import regress, runner
+
+
+def _build() -> Path | None:
+    b = os.environ.get("ADCS_BUILD_DIR")
+    return Path(b) if b else None
+
+
+@pytest.mark.skipif(not regress.golden_path().is_file(), reason="no golden")
+def test_default_scenario_matches_golden(tmp_path: Path) -> None:
+    try:
+        t = regress.table(("uys1_pd_ekf",), runner.VARIANTS, _build(), tmp_path)
+    except runner.BuildNotFoundError as e:  # type: ignore[attr-defined]
+        pytest.skip(str(e))
+    g = json.loads(regress.golden_path().read_text())
+    g = {**g, "scenarios": {"uys1_pd_ekf": g["scenarios"]["uys1_pd_ekf"]}}
+    assert regress.check(t, g) == []
+    fix = t["scenarios"]["uys1_pd_ekf"]["fix"]
+    assert fix["requirement_met"]
+    assert fix["band_ratio_f64"] <= 1.5  # issue [8/11]: fix band within 1.5x of f64
+
+
+def test_check_detects_a_moved_metric() -> None:
+    g = {"scenarios": {"s": {"fix": {"settling_time_s": 10.0, "steady_state_angle_deg": 0.1,
+                                     "final_error_deg": 0.05, "peak_wheel_momentum_Nms": 0.01,
+                                     "torque_clip_count": 100}}}}
+    n = json.loads(json.dumps(g))
+    assert regress.check(n, g) == []
+    n["scenarios"]["s"]["fix"]["steady_state_angle_deg"] = 0.1 + 2e-4
+    n["scenarios"]["s"]["fix"]["torque_clip_count"] = 103
+    assert len(regress.check(n, g)) == 2
