@@ -21,3 +21,19 @@ add_test(NAME pil_closed_loop
           ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_loop.py)
 set_tests_properties(pil_target_frames pil_closed_loop PROPERTIES LABELS "pil" TIMEOUT 600 SKIP_RETURN_CODE 77
   ENVIRONMENT "${pil_env}")
+
+# No floating-point operation in adcs_fsw_step of the fix build (issue [8/11], docs/fixed-point.md): the
+# core cross-built for Cortex-M3 soft-float with adcs_fsw_step as the only root links no __aeabi_f*/d*
+# helper at -O2 and -Os. Control: the f32 build linked the same way must pull them in (WILL_FAIL), which
+# shows the check can fail. Exit 2 (toolchain missing) is not mapped to skip: bootstrap --pil installs it.
+find_program(ADCS_ARM_GCC arm-none-eabi-gcc)
+if(ADCS_ARM_GCC)
+  foreach(opt O2 Os)
+    add_test(NAME nofloat_step_fix_${opt}
+      COMMAND ${CMAKE_SOURCE_DIR}/tools/check_nofloat fix ${CMAKE_CURRENT_BINARY_DIR}/nofloat_${opt} -${opt})
+    set_tests_properties(nofloat_step_fix_${opt} PROPERTIES LABELS "nofloat;fix")
+  endforeach()
+  add_test(NAME nofloat_control_f32
+    COMMAND ${CMAKE_SOURCE_DIR}/tools/check_nofloat f32 ${CMAKE_CURRENT_BINARY_DIR}/nofloat_f32 -O2)
+  set_tests_properties(nofloat_control_f32 PROPERTIES LABELS "nofloat;f32" WILL_FAIL TRUE)
+endif()
