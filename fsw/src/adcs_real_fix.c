@@ -65,11 +65,14 @@ static void fix_umul128(uint64_t a, uint64_t b, uint64_t *hi, uint64_t *lo)
 /* (hi, lo) >> s, rounded to nearest (half up on the magnitude); saturates when the result needs > 63 bits. */
 static uint64_t fix_shr128_round(uint64_t hi, uint64_t lo, unsigned s, int *ovf)
 {
-    const uint64_t half = (uint64_t)1 << (s - 1u);
+    const unsigned sm1 = s - 1u;
+    const unsigned cs = 64u - s;
+    const uint64_t half = (uint64_t)1 << sm1;
     uint64_t l = lo + half;
     uint64_t h = hi + ((l < lo) ? 1u : 0u);
-    *ovf = ((h >> (s - 1u)) != 0u) ? 1 : 0; /* result >= 2^63 */
-    return (h << (64u - s)) | (l >> s);
+    const uint64_t top = h >> sm1;
+    *ovf = (top != 0u) ? (int)1 : (int)0; /* result >= 2^63 */
+    return (h << cs) | (l >> s);
 }
 
 adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
@@ -80,7 +83,9 @@ adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
     if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
         return ADCS_FIX_NAN;
     }
-    const int neg = ((a < 0) != (b < 0)) ? 1 : 0;
+    const int sa = (a < 0) ? (int)1 : (int)0;
+    const int sb = (b < 0) ? (int)1 : (int)0;
+    const int neg = (sa != sb) ? (int)1 : (int)0;
     fix_umul128(fix_mag(a), fix_mag(b), &hi, &lo);
     const uint64_t m = fix_shr128_round(hi, lo, (unsigned)ADCS_FIX_FRAC, &ovf);
     return fix_signed((ovf != 0) ? (FIX_UMAX + 1u) : m, neg);
@@ -91,7 +96,9 @@ adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
     if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
         return ADCS_FIX_NAN;
     }
-    const int neg = ((a < 0) != (b < 0)) ? 1 : 0;
+    const int sa = (a < 0) ? (int)1 : (int)0;
+    const int sb = (b < 0) ? (int)1 : (int)0;
+    const int neg = (sa != sb) ? (int)1 : (int)0;
     const uint64_t d = fix_mag(b);
     if (d == 0u) {
         adcs_fix_sat_note();
@@ -106,7 +113,16 @@ adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
     uint64_t q = 0u;
     int ovf = 0;
     for (int i = 103; i >= 0; --i) {
-        const uint64_t bit = (i >= 64) ? ((nhi >> (unsigned)(i - 64)) & 1u) : ((nlo >> (unsigned)i) & 1u);
+        const unsigned pos = (unsigned)i;
+        const uint64_t one = 1u;
+        uint64_t word;
+        if (pos >= 64u) {
+            const unsigned hpos = pos - 64u;
+            word = nhi >> hpos;
+        } else {
+            word = nlo >> pos;
+        }
+        const uint64_t bit = word & one;
         const uint64_t carry = rem >> 63;
         rem = (rem << 1) | bit;
         if ((q >> 63) != 0u) {
@@ -165,7 +181,9 @@ adcs_real_t adcs_sqrt(adcs_real_t x)
 
 /* ---- CORDIC in Q2.61 ---------------------------------------------------------------------------------- */
 #define FIX_CORDIC_N 62
-#define FIX_Q61_SHIFT 21 /* Q61 = Q40 << 21 */
+#define FIX_Q61_SHIFT 21u /* Q61 = Q40 << 21 */
+#define FIX_Q61_PER_Q40 ((int64_t)2097152) /* 2^21 */
+#define FIX_Q61_HALF_Q40 ((uint64_t)1048576u) /* 2^20: half a Q40 LSB in Q61 */
 
 /* atan(2^-i) in Q2.61, round to nearest (computed offline at 200-bit precision, tools/fix_tables.py). */
 static const int64_t fix_atan_q61[FIX_CORDIC_N] = {
@@ -192,14 +210,16 @@ static const int64_t fix_atan_q61[FIX_CORDIC_N] = {
 /* v / 2^s rounded toward zero (defined for negative v, unlike >> on signed values). */
 static int64_t fix_asr(int64_t v, int s)
 {
-    return (v < 0) ? -(int64_t)(((uint64_t)0 - (uint64_t)v) >> (unsigned)s) : (int64_t)((uint64_t)v >> (unsigned)s);
+    const unsigned us = (unsigned)s;
+    const uint64_t m = fix_mag(v) >> us;
+    return (v < 0) ? -(int64_t)m : (int64_t)m;
 }
 
 /* Q61 -> Q40, round to nearest (ties away from zero). */
 static int64_t fix_q61_to_q40(int64_t v)
 {
     const uint64_t m = fix_mag(v);
-    const uint64_t r = (m + ((uint64_t)1 << (FIX_Q61_SHIFT - 1))) >> FIX_Q61_SHIFT;
+    const uint64_t r = (m + FIX_Q61_HALF_Q40) >> FIX_Q61_SHIFT;
     return (v < 0) ? -(int64_t)r : (int64_t)r;
 }
 
@@ -220,7 +240,7 @@ static int64_t fix_reduce(adcs_real_t x, int *flip)
         /* in range */
     }
     const int64_t k = k2 + k1;
-    int64_t r = (r40 * ((int64_t)1 << FIX_Q61_SHIFT)) - (k * FIX_TWO_PI_Q61_RESID);
+    int64_t r = (r40 * FIX_Q61_PER_Q40) - (k * FIX_TWO_PI_Q61_RESID);
     *flip = 0;
     if (r > FIX_HALF_PI_Q61) {
         r = r - FIX_PI_Q61;
@@ -337,7 +357,7 @@ adcs_real_t adcs_icov_form(adcs_real_t x)
     if (x == ADCS_FIX_NAN) {
         return ADCS_FIX_NAN;
     }
-    const int64_t lim = ADCS_FIX_MAX >> ADCS_FIX_COV_SHIFT;
+    const int64_t lim = (int64_t)549755813887; /* ADCS_FIX_MAX / 2^24 */
     adcs_real_t r;
     if (x > lim) {
         adcs_fix_sat_note();
@@ -346,7 +366,7 @@ adcs_real_t adcs_icov_form(adcs_real_t x)
         adcs_fix_sat_note();
         r = -ADCS_FIX_MAX;
     } else {
-        r = x * ((int64_t)1 << ADCS_FIX_COV_SHIFT);
+        r = x * (int64_t)16777216; /* 2^ADCS_FIX_COV_SHIFT */
     }
     return r;
 }
@@ -356,7 +376,7 @@ adcs_real_t adcs_hgain_form(adcs_real_t x)
     if (x == ADCS_FIX_NAN) {
         return ADCS_FIX_NAN;
     }
-    const int64_t lim = ADCS_FIX_MAX >> ADCS_FIX_HGAIN_SHIFT;
+    const int64_t lim = (int64_t)9007199254740991; /* ADCS_FIX_MAX / 2^10 */
     adcs_real_t r;
     if (x > lim) {
         adcs_fix_sat_note();
@@ -365,7 +385,7 @@ adcs_real_t adcs_hgain_form(adcs_real_t x)
         adcs_fix_sat_note();
         r = -ADCS_FIX_MAX;
     } else {
-        r = x * ((int64_t)1 << ADCS_FIX_HGAIN_SHIFT);
+        r = x * (int64_t)1024; /* 2^ADCS_FIX_HGAIN_SHIFT */
     }
     return r;
 }

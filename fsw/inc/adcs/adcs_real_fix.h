@@ -35,9 +35,9 @@ typedef adcs_real_t adcs_cov_t;    /**< Q(-1).64 [state unit^2]: value * 2^24 st
 
 #define ADCS_FIX_FRAC 40              /**< fraction bits of Q23.40 */
 #define ADCS_FIX_COV_SHIFT 24         /**< cov-class values are stored multiplied by 2^24 */
-#define ADCS_FIX_MAX INT64_MAX        /**< largest magnitude; -ADCS_FIX_MAX is the most negative value */
-#define ADCS_FIX_NAN INT64_MIN        /**< "not a number" code */
-#define ADCS_FIX_ONE ((int64_t)1 << ADCS_FIX_FRAC)
+#define ADCS_FIX_MAX ((int64_t)9223372036854775807) /**< largest magnitude; -ADCS_FIX_MAX the most negative */
+#define ADCS_FIX_NAN (-ADCS_FIX_MAX - 1) /**< "not a number" code (INT64_MIN) */
+#define ADCS_FIX_ONE ((int64_t)1099511627776) /**< 1.0 = 2^40 */
 
 /** Count one saturation (sticky, saturating counter). */
 void adcs_fix_sat_note(void);
@@ -76,7 +76,9 @@ static inline adcs_real_t adcs_r(double x)
             adcs_fix_sat_note();
             r = -ADCS_FIX_MAX;
         } else {
-            r = (adcs_real_t)((y < 0.0) ? (y - 0.5) : (y + 0.5));
+            const double h = (y < 0.0) ? -0.5 : 0.5;
+            const double yr = y + h;
+            r = (adcs_real_t)yr;
         }
     }
     return r;
