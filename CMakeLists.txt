@@ -13,7 +13,7 @@ option(ADCS_COVERAGE "Instrument for gcov coverage" OFF)
 set(ADCS_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined (empty: none)")
 
 # Numeric variants of the flight core; every fsw test is registered once per variant in this list.
-set(ADCS_VARIANTS f64 f32 CACHE STRING "Numeric variants of the flight core to build")
+set(ADCS_VARIANTS f64 f32 fix CACHE STRING "Numeric variants of the flight core to build")
 
 set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
