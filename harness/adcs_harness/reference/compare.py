@@ -175,8 +175,10 @@ _BIT_MARGINS = {
 # magnitudes of its terms (c = 8: the longest chain of the laws is ~8 operations per term)
 _LAW_ROUND = {"f64": 8 * 2.2e-16, "f32": 8 * 6.0e-8, "fix": 8 * 2.2e-16}
 # floor: the clamp value itself is u_max rounded to the variant (f32: 2e-3 * 6e-8 = 1.2e-10), x2
-# fix: rounding is absolute: 64 LSB of Q23.40 (the law's inputs quantised to 0.5 LSB times gains <= 4)
-_LAW_FLOOR = {"f64": 1e-18, "f32": 2.4e-10, "fix": 64 * 2.0 ** -40}
+# fix: rounding is absolute: 512 LSB of Q23.40 = the law's inputs quantised to 0.5 LSB times the largest
+# sensitivity of a law (underactuated: K = 10 and the 1/n terms of (3.43-3.49); measured 113 LSB on
+# uys1_ua_proposed), plus the law's own roundings
+_LAW_FLOOR = {"f64": 1e-18, "f32": 2.4e-10, "fix": 512 * 2.0 ** -40}
 
 
 # fsw_telemetry_t fields of the [6/11] contract that telemetry.read_log does not keep (yet)
