@@ -262,6 +262,7 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
     if (st != ADCS_OK) {
         return st;
     }
+    adcs_num_sat_reset(); /* fix: the sticky arithmetic saturation counter starts with the run */
     state->params = *params;
     derive(params, &state->params.ekf, &state->params.wheels, &state->pd);
     derive_ctrl(&state->params);
@@ -453,6 +454,7 @@ static void out_clear(adcs_fsw_out_t *out)
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { out->wheel_failed[j] = 0; }
     out->ua_axis = -1;
     out->ua_kD = adcs_r(0.0);
+    out->num_sat_count = 0;
 }
 
 static void out_counters(const adcs_fsw_state_t *s, adcs_fsw_out_t *out)
@@ -465,6 +467,7 @@ static void out_counters(const adcs_fsw_state_t *s, adcs_fsw_out_t *out)
     const int32_t mekf = (s->params.estimator == (int32_t)ADCS_EST_MEKF) ? (int32_t)1 : (int32_t)0;
     out->innov_reject_count = (mekf != 0) ? s->mekf.reject_count : s->ekf.reject_count;
     out->est_reinit_count = (mekf != 0) ? s->mekf.reinit_count : s->ekf.reinit_count;
+    out->num_sat_count = adcs_num_sat_count();
     for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { out->input_reject_count[i] = s->input_reject_count[i]; }
     out->mode_reason = s->mode_reason;
     out->mode_since_utime_us = s->mode_since_us;

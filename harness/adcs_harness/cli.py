@@ -117,12 +117,18 @@ def _cmd_estimators(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_regress(args: argparse.Namespace) -> int:
+    from . import regress
+
+    return regress.main(Path(args.out) if args.out else None, args.update, Path(args.build) if args.build else None)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="adcs", description="ADCS prototype harness (docs/harness.md)")
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="run a scenario closed loop, record it, write metrics and a report")
     r.add_argument("scenario")
-    r.add_argument("--variant", default="f64", choices=["f64", "f32"])
+    r.add_argument("--variant", default="f64", choices=["f64", "f32", "fix"])
     r.add_argument("--link", default="lcm", choices=["lcm", "inproc", "pil"])
     r.add_argument("--out", help="output folder (default out/<scenario name>)")
     r.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
@@ -135,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     c.set_defaults(func=_cmd_compare)
     rp = sub.add_parser("replay", help="re-run a recorded log's FSW inputs and diff the outputs")
     rp.add_argument("dir")
-    rp.add_argument("--variant", choices=["f64", "f32"], help="core to replay with (default: the run's)")
+    rp.add_argument("--variant", choices=["f64", "f32", "fix"], help="core to replay with (default: the run's)")
     rp.set_defaults(func=_cmd_replay)
     p = sub.add_parser("report", help="re-compute metrics and the report of a run folder")
     p.add_argument("dir")
@@ -146,6 +152,11 @@ def main(argv: list[str] | None = None) -> int:
     an.add_argument("--build", help="build tree with adcs_sim_openloop (default: paths.build_dir())")
     an.add_argument("--no-sim", action="store_true", help="skip the C++ sim comparison")
     an.set_defaults(func=_cmd_analyze)
+    rg = sub.add_parser("regress", help="closed-loop metrics of every variant in-process vs tests/golden/regress.json")
+    rg.add_argument("--out", help="write regress.json and regress.md here")
+    rg.add_argument("--update", action="store_true", help="rewrite the golden file on purpose")
+    rg.add_argument("--build", help="build directory (default: ADCS_BUILD_DIR or build/release)")
+    rg.set_defaults(func=_cmd_regress)
     sd = sub.add_parser("seeds", help="reproduce [001] chapter 4 side by side (docs/seeds.md)")
     sd.add_argument("--out", required=True, help="output folder: seeds.json, report.html, cache/")
     sd.add_argument("--jobs", type=int, help="parallel runs (default: the number of cores)")
