@@ -6,13 +6,9 @@
  * q_e = (-e sin(theta/2), cos(theta/2)), so 2 k_p J q_e,v q_e,4 = -k_p J e sin(theta): restoring.
  */
 #include "adcs/adcs_ctrl_pd.h"
+#include "adcs/adcs_check.h"
 
 #include <stddef.h>
-
-static int pd_in_range(adcs_real_t x, double lo, double hi)
-{
-    return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
-}
 
 void adcs_ctrl_pd_params_default(adcs_ctrl_pd_params_t *p, const double J_B[3])
 {
@@ -29,11 +25,11 @@ adcs_status_t adcs_ctrl_pd_params_validate(const adcs_ctrl_pd_params_t *p)
     if (p == NULL) {
         return ADCS_E_NULL;
     }
-    if (!pd_in_range(p->kp, 0.0, 1.0e3) || !pd_in_range(p->kd, 0.0, 1.0e3)) {
+    if (!adcs_in_range(p->kp, 0.0, 1.0e3) || !adcs_in_range(p->kd, 0.0, 1.0e3)) {
         return ADCS_E_PARAM;
     }
     for (int i = 0; i < 3; ++i) {
-        if (!pd_in_range(p->J_B[i], 0.0, 1.0e6) || !(p->J_B[i] > adcs_r(0.0))) {
+        if (!adcs_in_range(p->J_B[i], 0.0, 1.0e6) || !(p->J_B[i] > adcs_r(0.0))) {
             return ADCS_E_PARAM;
         }
     }

@@ -3,6 +3,7 @@
  * @brief Robust PD-type (3.11-3.12) and PID-type (3.20) laws [001 3.3.2], gains [001 4.3, 4.4].
  */
 #include "adcs/adcs_ctrl_robust.h"
+#include "adcs/adcs_check.h"
 
 #include <stddef.h>
 
@@ -10,18 +11,6 @@
 
 #define ADCS_ROBUST_SYM_TOL 1.0e-6   /* relative symmetry tolerance of K_p1, K_d1 */
 #define ADCS_ROBUST_MIN_PIVOT 1.0e-9 /* Cholesky pivots of K_p1, K_d1 [N m], [N m s] */
-
-static void robust_count_inc(int32_t *c)
-{
-    if (*c < INT32_MAX) {
-        *c = *c + 1;
-    }
-}
-
-static int robust_in_range(adcs_real_t x, double lo, double hi)
-{
-    return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
-}
 
 static void robust_fill(adcs_ctrl_robust_params_t *p, double dt_s, double kp_d, double kp_o, double kp2,
                         double kd_d, double kd_o)
@@ -69,7 +58,7 @@ static int robust_spd(const adcs_real_t m[3][3])
     adcs_real_t scale = adcs_r(0.0);
     for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) {
-            if (!robust_in_range(m[r][c], -1.0e12, 1.0e12)) {
+            if (!adcs_in_range(m[r][c], -1.0e12, 1.0e12)) {
                 return 0;
             }
             a.m[r][c] = m[r][c];
@@ -97,10 +86,10 @@ adcs_status_t adcs_ctrl_robust_params_validate(const adcs_ctrl_robust_params_t *
     if ((robust_spd(p->Kp1) == 0) || (robust_spd(p->Kd1) == 0)) {
         return ADCS_E_PARAM;
     }
-    if (!robust_in_range(p->kp2, 0.0, 1.0e12) || !(p->kp2 > adcs_r(0.0)) ||
-        !robust_in_range(p->b1, 1.0e-9, 1.0e9) || !robust_in_range(p->b2, 1.0e-9, 1.0e9) ||
-        !robust_in_range(p->ki, 0.0, 1.0e12) || !robust_in_range(p->u_max_Nm, 1.0e-9, 10.0) ||
-        !robust_in_range(p->dt_s, 1.0e-6, 1.0)) {
+    if (!adcs_in_range(p->kp2, 0.0, 1.0e12) || !(p->kp2 > adcs_r(0.0)) ||
+        !adcs_in_range(p->b1, 1.0e-9, 1.0e9) || !adcs_in_range(p->b2, 1.0e-9, 1.0e9) ||
+        !adcs_in_range(p->ki, 0.0, 1.0e12) || !adcs_in_range(p->u_max_Nm, 1.0e-9, 10.0) ||
+        !adcs_in_range(p->dt_s, 1.0e-6, 1.0)) {
         return ADCS_E_PARAM;
     }
     if ((p->integral == 1) && !(p->ki > adcs_r(0.0))) {
@@ -174,7 +163,7 @@ adcs_status_t adcs_ctrl_robust_step(const adcs_ctrl_robust_params_t *p, adcs_ctr
         }
     }
     if (out->saturated > 0) {
-        robust_count_inc(&s->sat_count);
+        adcs_count_inc(&s->sat_count);
     }
     if (p->integral != 0) {
         /* eta' = q + b2/(2 b1) [(2 - q4) I - S(q)] w_e   (3.20) */
@@ -187,7 +176,7 @@ adcs_status_t adcs_ctrl_robust_step(const adcs_ctrl_robust_params_t *p, adcs_ctr
             const int pushes_out = (((u.v[i] > p->u_max_Nm) && (d.v[i] < adcs_r(0.0))) ||
                                     ((u.v[i] < adcs_neg(p->u_max_Nm)) && (d.v[i] > adcs_r(0.0)))) ? (int)1 : (int)0;
             if (pushes_out != 0) {
-                robust_count_inc(&s->aw_hold_count);
+                adcs_count_inc(&s->aw_hold_count);
             } else {
                 const adcs_real_t e = adcs_mac(p->dt_s, d.v[i], s->eta.v[i]);
                 s->eta.v[i] = adcs_clamp(e, adcs_neg(eta_max), eta_max);

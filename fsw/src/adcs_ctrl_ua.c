@@ -3,20 +3,9 @@
  * @brief Underactuated control [001 3.3.3, 4.4]: Horri-Palmer, CNBQ, hybrid, rate loop (3.50).
  */
 #include "adcs/adcs_ctrl_ua.h"
+#include "adcs/adcs_check.h"
 
 #include <stddef.h>
-
-static void ua_count_inc(int32_t *c)
-{
-    if (*c < INT32_MAX) {
-        *c = *c + 1;
-    }
-}
-
-static int ua_in_range(adcs_real_t x, double lo, double hi)
-{
-    return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
-}
 
 static adcs_real_t ua_sign(adcs_real_t x)
 {
@@ -61,24 +50,24 @@ adcs_status_t adcs_ctrl_ua_params_validate(const adcs_ctrl_ua_params_t *p)
         ((p->saturate != 0) && (p->saturate != 1))) {
         return ADCS_E_PARAM;
     }
-    if (!ua_in_range(p->k, 1.0e-9, 1.0e3) || !ua_in_range(p->g, 1.0e-9, 1.0e3) ||
-        !ua_in_range(p->kD_prime, 0.0, 1.0e3) || !ua_in_range(p->hybrid_eps, 0.0, 1.0) ||
-        !ua_in_range(p->den_min, 1.0e-30, 1.0e-2) || !ua_in_range(p->u_max_Nm, 1.0e-9, 10.0) ||
-        !ua_in_range(p->dt_s, 1.0e-6, 1.0)) {
+    if (!adcs_in_range(p->k, 1.0e-9, 1.0e3) || !adcs_in_range(p->g, 1.0e-9, 1.0e3) ||
+        !adcs_in_range(p->kD_prime, 0.0, 1.0e3) || !adcs_in_range(p->hybrid_eps, 0.0, 1.0) ||
+        !adcs_in_range(p->den_min, 1.0e-30, 1.0e-2) || !adcs_in_range(p->u_max_Nm, 1.0e-9, 10.0) ||
+        !adcs_in_range(p->dt_s, 1.0e-6, 1.0)) {
         return ADCS_E_PARAM;
     }
     for (int i = 0; i < 4; ++i) {
-        if (!ua_in_range(p->a[i], 1.0e-9, 1.0e6)) {
+        if (!adcs_in_range(p->a[i], 1.0e-9, 1.0e6)) {
             return ADCS_E_PARAM;
         }
     }
     for (int i = 0; i < 2; ++i) {
-        if (!ua_in_range(p->K_rate[i], 1.0e-9, 1.0e4)) {
+        if (!adcs_in_range(p->K_rate[i], 1.0e-9, 1.0e4)) {
             return ADCS_E_PARAM;
         }
     }
     for (int i = 0; i < 3; ++i) {
-        if (!ua_in_range(p->J_B[i], 1.0e-9, 1.0e6)) {
+        if (!adcs_in_range(p->J_B[i], 1.0e-9, 1.0e6)) {
             return ADCS_E_PARAM;
         }
     }
@@ -192,7 +181,7 @@ adcs_status_t adcs_ctrl_ua_step(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_sta
         }
     }
     if (out->saturated > 0) {
-        ua_count_inc(&s->sat_count);
+        adcs_count_inc(&s->sat_count);
     }
     return ADCS_OK;
 }

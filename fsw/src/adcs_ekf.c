@@ -16,6 +16,7 @@
  * structure (4-element state, H = I4, Q, R, Joseph form) and only adds the missing Jacobian.
  */
 #include "adcs/adcs_ekf.h"
+#include "adcs/adcs_check.h"
 
 #include <stddef.h>
 
@@ -25,13 +26,6 @@
 #define ADCS_EKF_MIN_NORM 0.5
 /* Cholesky pivots of S = P + R must exceed this fraction of min(R): S >= R in exact arithmetic. */
 #define ADCS_EKF_PIVOT_FRACTION 1.0e-2
-
-static void ekf_count_inc(int32_t *c)
-{
-    if (*c < INT32_MAX) {
-        *c = *c + 1;
-    }
-}
 
 void adcs_ekf_params_default(adcs_ekf_params_t *p, double dt_s)
 {
@@ -53,30 +47,20 @@ void adcs_ekf_params_default(adcs_ekf_params_t *p, double dt_s)
     p->form = (int32_t)ADCS_EKF_FORM_TANGENT;
 }
 
-static int ekf_in_range(adcs_real_t x, double lo, double hi)
-{
-    return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
-}
-
 /* The same for a covariance-class entry (bounds in [state unit^2]). */
-static int ekf_cov_in_range(adcs_cov_t x, double lo, double hi)
-{
-    return (adcs_isfinite(x) != 0) && !(x < adcs_cov_r(lo)) && !(x > adcs_cov_r(hi));
-}
-
 adcs_status_t adcs_ekf_params_validate(const adcs_ekf_params_t *p)
 {
     if (p == NULL) {
         return ADCS_E_NULL;
     }
     for (int i = 0; i < 4; ++i) {
-        if (!ekf_cov_in_range(p->Q_diag[i], 0.0, 1.0) || !ekf_cov_in_range(p->R_diag[i], 1.0e-30, 1.0) ||
-            !ekf_cov_in_range(p->P0_diag[i], 1.0e-30, 1.0) || !(p->R_diag[i] > adcs_cov_r(0.0)) ||
+        if (!adcs_cov_in_range(p->Q_diag[i], 0.0, 1.0) || !adcs_cov_in_range(p->R_diag[i], 1.0e-30, 1.0) ||
+            !adcs_cov_in_range(p->P0_diag[i], 1.0e-30, 1.0) || !(p->R_diag[i] > adcs_cov_r(0.0)) ||
             !(p->P0_diag[i] > adcs_cov_r(0.0))) {
             return ADCS_E_PARAM;
         }
     }
-    if (!ekf_in_range(p->dt_s, 1.0e-6, 10.0) || !ekf_in_range(p->gate_nis, 1.0e-3, 1.0e12)) {
+    if (!adcs_in_range(p->dt_s, 1.0e-6, 10.0) || !adcs_in_range(p->gate_nis, 1.0e-3, 1.0e12)) {
         return ADCS_E_PARAM;
     }
     if ((p->max_consecutive_rejects < 1) || (p->max_consecutive_rejects > 100000)) {
@@ -328,22 +312,22 @@ static void ekf_measure(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, adcs_qu
     const ekf_fuse_t r = ekf_fuse(p, s, y, &out->nis);
     if (r == EKF_FUSED) {
         s->consecutive_rejects = 0;
-        ekf_count_inc(&s->update_count);
+        adcs_count_inc(&s->update_count);
         out->updated = 1;
     } else if (r == EKF_GATED) {
         out->rejected = 1;
-        ekf_count_inc(&s->reject_count);
-        ekf_count_inc(&s->consecutive_rejects);
+        adcs_count_inc(&s->reject_count);
+        adcs_count_inc(&s->consecutive_rejects);
         if (s->consecutive_rejects >= p->max_consecutive_rejects) {
             /* A wrong estimate must not lock out good data forever: restart from the measurement. */
             ekf_init_from(p, s, y);
-            ekf_count_inc(&s->reinit_count);
+            adcs_count_inc(&s->reinit_count);
             out->reinitialized = 1;
         }
     } else {
         /* Numeric guard (S not positive definite or degenerate norm): the sample is valid, restart on it. */
         ekf_init_from(p, s, y);
-        ekf_count_inc(&s->reinit_count);
+        adcs_count_inc(&s->reinit_count);
         out->reinitialized = 1;
         out->diverged = 1;
     }
@@ -382,7 +366,7 @@ adcs_status_t adcs_ekf_step(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, con
     if ((bad != 0) || (ekf_state_valid(s) == 0)) {
         out->diverged = 1;
         adcs_ekf_reset(s);
-        ekf_count_inc(&s->reinit_count);
+        adcs_count_inc(&s->reinit_count);
     }
     ekf_fill_out(s, out);
     return (out->diverged != 0) ? ADCS_E_NUMERIC : ADCS_OK;

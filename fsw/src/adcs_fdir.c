@@ -3,13 +3,9 @@
  * @brief Wheel failure detection by torque/momentum-rate residual with persistence (see adcs_fdir.h).
  */
 #include "adcs/adcs_fdir.h"
+#include "adcs/adcs_check.h"
 
 #include <stddef.h>
-
-static int fdir_in_range(adcs_real_t x, double lo, double hi)
-{
-    return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
-}
 
 void adcs_fdir_params_default(adcs_fdir_params_t *p, double dt_s)
 {
@@ -28,9 +24,9 @@ adcs_status_t adcs_fdir_params_validate(const adcs_fdir_params_t *p)
     if (p == NULL) {
         return ADCS_E_NULL;
     }
-    if (((p->enabled != 0) && (p->enabled != 1)) || !fdir_in_range(p->r_thr_Nm, 1.0e-9, 10.0) ||
-        !fdir_in_range(p->tau_f_s, 0.0, 100.0) || (p->n_persist < 1) || (p->n_persist > 1000000) ||
-        !fdir_in_range(p->dt_s, 1.0e-6, 1.0)) {
+    if (((p->enabled != 0) && (p->enabled != 1)) || !adcs_in_range(p->r_thr_Nm, 1.0e-9, 10.0) ||
+        !adcs_in_range(p->tau_f_s, 0.0, 100.0) || (p->n_persist < 1) || (p->n_persist > 1000000) ||
+        !adcs_in_range(p->dt_s, 1.0e-6, 1.0)) {
         return ADCS_E_PARAM;
     }
     return ADCS_OK;

@@ -17,6 +17,7 @@
  * FAULT_EST_DIVERGED, so the step never emits NaN/Inf.
  */
 #include "adcs/adcs_fsw.h"
+#include "adcs/adcs_check.h"
 
 #include <stddef.h>
 
@@ -26,18 +27,6 @@
 #define ADCS_FSW_Q_REF_TOL 1.0e-6   /* the reference attitude must be unit to this */
 #define ADCS_FSW_J_SYM_TOL 1.0e-9   /* [kg m^2] inertia symmetry */
 #define ADCS_FSW_J_MIN_PIVOT 1.0e-9 /* [kg m^2] inertia Cholesky pivots */
-
-static void fsw_count_inc(int32_t *c)
-{
-    if (*c < INT32_MAX) {
-        *c = *c + 1;
-    }
-}
-
-static int fsw_in_range(adcs_real_t x, double lo, double hi)
-{
-    return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
-}
 
 /* Derived module tables: the FSW period and the estimator choice are the single source of truth. */
 static void derive(const adcs_fsw_params_t *p, adcs_ekf_params_t *ekf, adcs_wheels_params_t *wh,
@@ -108,8 +97,8 @@ static adcs_status_t validate_modes(const adcs_fsw_params_t *p)
     if ((p->ua_axis < 0) || (p->ua_axis > 2)) {
         return ADCS_E_PARAM;
     }
-    if (!fsw_in_range(p->rd_exit_rad_s, 1.0e-6, 10.0) || !fsw_in_range(p->rd_enter_rad_s, 1.0e-6, 10.0) ||
-        !(p->rd_enter_rad_s > p->rd_exit_rad_s) || !fsw_in_range(p->rd_gain, 1.0e-6, 100.0)) {
+    if (!adcs_in_range(p->rd_exit_rad_s, 1.0e-6, 10.0) || !adcs_in_range(p->rd_enter_rad_s, 1.0e-6, 10.0) ||
+        !(p->rd_enter_rad_s > p->rd_exit_rad_s) || !adcs_in_range(p->rd_gain, 1.0e-6, 100.0)) {
         return ADCS_E_PARAM;
     }
     if ((p->rd_dwell_us < 0) || (p->rd_dwell_us > (int64_t)1000000000) || (p->st_fallback_us < p->st_outage_us) ||
@@ -125,7 +114,7 @@ static adcs_status_t validate_inertia(const adcs_fsw_params_t *p)
     adcs_mat3_t j;
     for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) {
-            if (!fsw_in_range(p->J_B[r][c], -1.0e6, 1.0e6)) {
+            if (!adcs_in_range(p->J_B[r][c], -1.0e6, 1.0e6)) {
                 return ADCS_E_PARAM;
             }
             j.m[r][c] = p->J_B[r][c];
@@ -143,7 +132,7 @@ adcs_status_t adcs_fsw_params_validate(const adcs_fsw_params_t *p)
     adcs_ekf_params_t ekf;
     adcs_wheels_params_t wh;
     adcs_ctrl_pd_params_t pd;
-    if (!fsw_in_range(p->dt_s, 1.0e-4, 1.0)) {
+    if (!adcs_in_range(p->dt_s, 1.0e-4, 1.0)) {
         return ADCS_E_PARAM;
     }
     if (validate_inertia(p) != ADCS_OK) {
@@ -175,8 +164,8 @@ adcs_status_t adcs_fsw_params_validate(const adcs_fsw_params_t *p)
     if (n_en < 1) {
         return ADCS_E_PARAM;
     }
-    if (!fsw_in_range(p->q_unit_tol, 1.0e-9, 0.1) || !fsw_in_range(p->w_meas_max_rad_s, 1.0e-6, 10.0) ||
-        !fsw_in_range(p->h_meas_max_Nms, 0.0, 1.0e3) || (p->h_meas_max_Nms < wh.h_max_Nms)) {
+    if (!adcs_in_range(p->q_unit_tol, 1.0e-9, 0.1) || !adcs_in_range(p->w_meas_max_rad_s, 1.0e-6, 10.0) ||
+        !adcs_in_range(p->h_meas_max_Nms, 0.0, 1.0e3) || (p->h_meas_max_Nms < wh.h_max_Nms)) {
         return ADCS_E_PARAM;
     }
     if ((p->st_outage_us <= 0) || (p->st_outage_us > (int64_t)1000000000)) {
@@ -189,7 +178,7 @@ adcs_status_t adcs_fsw_params_validate(const adcs_fsw_params_t *p)
         return ADCS_E_PARAM;
     }
     for (int i = 0; i < 3; ++i) {
-        if (!fsw_in_range(p->w_BN_B_ref.v[i], -1.0e3, 1.0e3) ||
+        if (!adcs_in_range(p->w_BN_B_ref.v[i], -1.0e3, 1.0e3) ||
             (adcs_abs(p->w_BN_B_ref.v[i]) > p->w_meas_max_rad_s)) {
             return ADCS_E_PARAM;
         }
@@ -308,7 +297,7 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
 
 static void reject(adcs_fsw_state_t *s, adcs_reject_t why, adcs_fault_t fault, int32_t *faults)
 {
-    fsw_count_inc(&s->input_reject_count[(int)why]);
+    adcs_count_inc(&s->input_reject_count[(int)why]);
     *faults = (int32_t)(*faults | (int32_t)fault);
 }
 
@@ -542,7 +531,7 @@ static void set_mode(adcs_fsw_state_t *s, int32_t mode, adcs_reason_t why, int64
     s->mode = mode;
     s->mode_reason = (int32_t)why;
     s->mode_since_us = t_us;
-    fsw_count_inc(&s->mode_transitions);
+    adcs_count_inc(&s->mode_transitions);
     s->rd_low = 0;
     s->rd_low_since_us = t_us;
 }
@@ -651,7 +640,7 @@ static adcs_vec3_t rate_damping(adcs_fsw_state_t *s, adcs_vec3_t w)
         }
     }
     if (sat != 0) {
-        fsw_count_inc(&s->rd_sat_count);
+        adcs_count_inc(&s->rd_sat_count);
     }
     return u;
 }

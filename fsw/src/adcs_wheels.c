@@ -11,6 +11,7 @@
  * the limit may only be commanded back toward it). Excluded wheels get exactly 0.
  */
 #include "adcs/adcs_wheels.h"
+#include "adcs/adcs_check.h"
 
 #include <stddef.h>
 
@@ -19,18 +20,6 @@
 #define ADCS_WHEELS_AXIS_TOL 1.0e-4
 #define ADCS_WHEELS_GRAM_MIN_PIVOT 1.0e-6
 #define ADCS_WHEELS_DAMPING 1.0e-6
-
-static void wheels_count_inc(int32_t *c)
-{
-    if (*c < INT32_MAX) {
-        *c = *c + 1;
-    }
-}
-
-static int wheels_in_range(adcs_real_t x, double lo, double hi)
-{
-    return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
-}
 
 void adcs_wheels_params_default(adcs_wheels_params_t *p, double dt_s)
 {
@@ -72,8 +61,8 @@ adcs_status_t adcs_wheels_params_validate(const adcs_wheels_params_t *p)
             }
         }
     }
-    if (!wheels_in_range(p->torque_max_Nm, 1.0e-9, 10.0) || !wheels_in_range(p->h_max_Nms, 1.0e-9, 1000.0) ||
-        !wheels_in_range(p->dt_s, 1.0e-6, 10.0)) {
+    if (!adcs_in_range(p->torque_max_Nm, 1.0e-9, 10.0) || !adcs_in_range(p->h_max_Nms, 1.0e-9, 1000.0) ||
+        !adcs_in_range(p->dt_s, 1.0e-6, 10.0)) {
         return ADCS_E_PARAM;
     }
     return ADCS_OK;
@@ -184,7 +173,7 @@ adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_
     adcs_torque_t tau[ADCS_WHEELS_MAX];
     if (alloc_exact(p, out->enabled, in->torque_B, tau) != ADCS_OK) {
         out->rank_deficient = 1;
-        wheels_count_inc(&s->rank_deficient_count);
+        adcs_count_inc(&s->rank_deficient_count);
         alloc_damped(p, out->enabled, in->torque_B, tau);
     }
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
@@ -197,12 +186,12 @@ adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_
         }
         if (t != tau[j]) {
             out->clipped = out->clipped + 1;
-            wheels_count_inc(&s->torque_clip_count);
+            adcs_count_inc(&s->torque_clip_count);
         }
         const adcs_torque_t tl = adcs_isfinite(in->h_Nms[j]) ? limit_momentum(t, in->h_Nms[j], p) : adcs_r(0.0);
         if (tl != t) {
             out->momentum_limited = out->momentum_limited + 1;
-            wheels_count_inc(&s->momentum_limit_count);
+            adcs_count_inc(&s->momentum_limit_count);
         }
         out->torque_Nm[j] = tl;
         /* u = -A tau */
