@@ -258,7 +258,7 @@ adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char 
         const int att = (strcmp(key, "mekf_att_noise_deg") == 0) ? 1 : 0;
         for (int i = 0; i < 3; ++i) {
             const double r = (v[i] * 0.017453292519943295) * (v[i] * 0.017453292519943295);
-            if (att) { p->mekf.R_att[i] = adcs_r(r); } else { p->mekf.R_rate[i] = adcs_r(r); }
+            if (att) { p->mekf.R_att[i] = adcs_cov_r(r); } else { p->mekf.R_rate[i] = adcs_cov_r(r); }
         }
         return ADCS_OK;
     }
@@ -291,17 +291,17 @@ adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char 
         if (v[0] != 0.0 && v[0] != 1.0) { return fail(err, err_size, key, "expected 0 or 1"); }
         p->gyro = (int32_t)v[0];
     }
-    else if (strcmp(key, "mekf_torque_noise_Nm") == 0) { p->mekf.sigma_torque = adcs_r(v[0]); }
+    else if (strcmp(key, "mekf_torque_noise_Nm") == 0) { p->mekf.sigma_torque_sq = adcs_mekf_noise_sq(v[0]); }
     else if (strcmp(key, "mekf_gate_nis") == 0) { p->mekf.gate_nis = adcs_r(v[0]); }
     else if (strcmp(key, "mekf_max_rejects") == 0) { p->mekf.max_consecutive_rejects = (int32_t)v[0]; }
     else if (strcmp(key, "mekf_gyro_arw_deg_rt_h") == 0) {
-        p->mekf.gyro_arw = adcs_r(v[0] * 0.017453292519943295 / 60.0); /* deg/sqrt(h) -> rad/sqrt(s) */
+        p->mekf.gyro_arw_sq = adcs_mekf_noise_sq(v[0] * 0.017453292519943295 / 60.0); /* deg/sqrt(h) -> rad/sqrt(s) */
     }
     else if (strcmp(key, "mekf_gyro_rrw_deg_h_rt_h") == 0) {
-        p->mekf.gyro_rrw = adcs_r(v[0] * 0.017453292519943295 / 3600.0 / 60.0); /* deg/h/sqrt(h) -> rad/s^1.5 */
+        p->mekf.gyro_rrw_sq = adcs_mekf_noise_sq(v[0] * 0.017453292519943295 / 3600.0 / 60.0); /* deg/h/sqrt(h) -> rad/s^1.5 */
     }
     else if (strcmp(key, "mekf_gyro_bias_sigma_deg_h") == 0) {
-        p->mekf.gyro_bias0_sigma = adcs_r(v[0] * 0.017453292519943295 / 3600.0); /* deg/h -> rad/s */
+        p->mekf.gyro_bias0_var = adcs_mekf_noise_sq(v[0] * 0.017453292519943295 / 3600.0); /* deg/h -> rad/s */
     }
     else if (strcmp(key, "st_outage_s") == 0) { p->st_outage_us = (int64_t)(v[0] * 1e6); }
     else if (strcmp(key, "torque_max_Nm") == 0) { p->wheels.torque_max_Nm = adcs_r(v[0]); }

@@ -10,26 +10,27 @@
  *  update     nu = [dtheta(q_est, q_meas); w_meas - w_pred], H = diag(I, +-I), S = H P H^T + R,
  *             gate on nu^T S^-1 nu, K = P H^T S^-1, dx = K nu, Joseph P = (I - K H) P (I - K H)^T + K R K^T,
  *             reset: q <- q (x) dq(dx_theta), w (or b) += dx_2, dx <- 0.
+ * Numeric classes (docs/fixed-point.md): P, Q_d, R, S, K R K^T, the squared noise densities and the pivot
+ * floor are covariance class (adcs_cov_t); F, Phi, I - K H, K = P S^-1, nu, dx and the states are unit /
+ * rate class; S^-1 carries the inverse scale, so the NIS goes through adcs_icov_form.
  */
 #include "adcs/adcs_mekf.h"
 
 #include <stddef.h>
+
+#include "adcs/adcs_check.h"
 
 #define MEKF_N ADCS_MEKF_N
 /* Cholesky pivots of S must exceed this fraction of min(R) (S >= R in exact arithmetic). */
 #define MEKF_PIVOT_FRACTION 1.0e-2
 #define MEKF_MIN_NORM 0.5
 
-static void mekf_count_inc(int32_t *c)
-{
-    if (*c < INT32_MAX) {
-        *c = *c + 1;
-    }
-}
 
-static int mekf_in_range(adcs_real_t x, double lo, double hi)
+adcs_cov_t adcs_mekf_noise_sq(double sigma)
 {
-    return (adcs_isfinite(x) != 0) && !(x < adcs_r(lo)) && !(x > adcs_r(hi));
+    /* square of the value adcs_r(sigma) holds (exact in double for f32), then one rounding to the class */
+    const double s = adcs_to_double(adcs_r(sigma));
+    return adcs_cov_r(s * s);
 }
 
 void adcs_mekf_params_default(adcs_mekf_params_t *p, double dt_s)
@@ -47,8 +48,8 @@ void adcs_mekf_params_default(adcs_mekf_params_t *p, double dt_s)
             p->J_B[r][c] = adcs_r(0.0);
             p->J_inv[r][c] = adcs_r(0.0);
         }
-        p->R_att[r] = adcs_r((att_deg[r] * deg) * (att_deg[r] * deg));
-        p->R_rate[r] = adcs_r((rate_deg_s[r] * deg) * (rate_deg_s[r] * deg));
+        p->R_att[r] = adcs_cov_r((att_deg[r] * deg) * (att_deg[r] * deg));
+        p->R_rate[r] = adcs_cov_r((rate_deg_s[r] * deg) * (rate_deg_s[r] * deg));
     }
     p->J_B[0][0] = adcs_r(0.1521); /* replaced by the FSW's inertia at init */
     p->J_B[1][1] = adcs_r(0.1521);
@@ -58,10 +59,10 @@ void adcs_mekf_params_default(adcs_mekf_params_t *p, double dt_s)
     p->J_inv[2][2] = adcs_r(1.0 / 0.0375);
     p->use_gyro = 0;
     /* 1e-5 N m over a 0.5 s star-tracker interval: 1e-5 * sqrt(0.5) = 7e-6 N m s^0.5 (docs/mekf.md) */
-    p->sigma_torque = adcs_r(7.0e-6);
-    p->gyro_arw = adcs_r(0.15 * deg / 60.0);              /* 0.15 deg/sqrt(h) */
-    p->gyro_rrw = adcs_r(0.5 * deg / 3600.0 / 60.0);      /* 0.5 deg/h/sqrt(h) */
-    p->gyro_bias0_sigma = adcs_r(20.0 * deg / 3600.0);    /* 20 deg/h */
+    p->sigma_torque_sq = adcs_mekf_noise_sq(7.0e-6);
+    p->gyro_arw_sq = adcs_mekf_noise_sq(0.15 * deg / 60.0);           /* 0.15 deg/sqrt(h) */
+    p->gyro_rrw_sq = adcs_mekf_noise_sq(0.5 * deg / 3600.0 / 60.0);   /* 0.5 deg/h/sqrt(h) */
+    p->gyro_bias0_var = adcs_mekf_noise_sq(20.0 * deg / 3600.0);      /* 20 deg/h */
     p->gate_nis = adcs_r(22.46); /* chi-square, 6 degrees of freedom, 99.9 % */
     p->max_consecutive_rejects = 10;
 }
@@ -71,22 +72,24 @@ adcs_status_t adcs_mekf_params_validate(const adcs_mekf_params_t *p)
     if (p == NULL) {
         return ADCS_E_NULL;
     }
-    if (!mekf_in_range(p->dt_s, 1.0e-6, 10.0) || !mekf_in_range(p->gate_nis, 1.0e-3, 1.0e12)) {
+    if (!adcs_in_range(p->dt_s, 1.0e-6, 10.0) || !adcs_in_range(p->gate_nis, 1.0e-3, 1.0e12)) {
         return ADCS_E_PARAM;
     }
     for (int i = 0; i < 3; ++i) {
-        if (!mekf_in_range(p->R_att[i], 1.0e-30, 1.0) || !mekf_in_range(p->R_rate[i], 1.0e-30, 1.0) ||
-            !(p->R_att[i] > adcs_r(0.0)) || !(p->R_rate[i] > adcs_r(0.0))) {
+        if (!adcs_cov_in_range(p->R_att[i], 1.0e-30, 1.0) || !adcs_cov_in_range(p->R_rate[i], 1.0e-30, 1.0) ||
+            !(p->R_att[i] > adcs_cov_r(0.0)) || !(p->R_rate[i] > adcs_cov_r(0.0))) {
             return ADCS_E_PARAM;
         }
         for (int j = 0; j < 3; ++j) {
-            if (!mekf_in_range(p->J_B[i][j], -1.0e6, 1.0e6) || !mekf_in_range(p->J_inv[i][j], -1.0e9, 1.0e9)) {
+            if (!adcs_in_range(p->J_B[i][j], -1.0e6, 1.0e6) || !adcs_in_range(p->J_inv[i][j], -1.0e9, 1.0e9)) {
                 return ADCS_E_PARAM;
             }
         }
     }
-    if (!mekf_in_range(p->sigma_torque, 0.0, 1.0) || !mekf_in_range(p->gyro_arw, 0.0, 1.0) ||
-        !mekf_in_range(p->gyro_rrw, 0.0, 1.0) || !mekf_in_range(p->gyro_bias0_sigma, 1.0e-12, 1.0)) {
+    /* squares of the former 1-sigma ranges [0, 1] and [1e-12, 1]; the bias variance must be > 0 */
+    if (!adcs_cov_in_range(p->sigma_torque_sq, 0.0, 1.0) || !adcs_cov_in_range(p->gyro_arw_sq, 0.0, 1.0) ||
+        !adcs_cov_in_range(p->gyro_rrw_sq, 0.0, 1.0) || !adcs_cov_in_range(p->gyro_bias0_var, 1.0e-24, 1.0) ||
+        !(p->gyro_bias0_var > adcs_cov_r(0.0))) {
         return ADCS_E_PARAM;
     }
     if ((p->use_gyro != 0) && (p->use_gyro != 1)) {
@@ -101,7 +104,7 @@ adcs_status_t adcs_mekf_params_validate(const adcs_mekf_params_t *p)
 static void m6_zero(adcs_mat6_t *a)
 {
     for (int i = 0; i < MEKF_N; ++i) {
-        for (int j = 0; j < MEKF_N; ++j) { a->m[i][j] = adcs_r(0.0); }
+        for (int j = 0; j < MEKF_N; ++j) { a->m[i][j] = adcs_cov_r(0.0); }
     }
 }
 
@@ -205,12 +208,12 @@ adcs_quat_t adcs_mekf_apply(adcs_quat_t q, adcs_vec3_t dtheta)
     return r;
 }
 
-/* out = a b (no aliasing) */
+/* out = a b (no aliasing); the class of the result is the product of the operands' (unit x cov = cov) */
 static void m6_mul(const adcs_mat6_t *a, const adcs_mat6_t *b, adcs_mat6_t *out)
 {
     for (int i = 0; i < MEKF_N; ++i) {
         for (int j = 0; j < MEKF_N; ++j) {
-            adcs_cov_t acc = adcs_r(0.0);
+            adcs_real_t acc = adcs_r(0.0);
             for (int m = 0; m < MEKF_N; ++m) { acc = adcs_mac(a->m[i][m], b->m[m][j], acc); }
             out->m[i][j] = acc;
         }
@@ -222,7 +225,7 @@ static void m6_mul_bt(const adcs_mat6_t *a, const adcs_mat6_t *b, adcs_mat6_t *o
 {
     for (int i = 0; i < MEKF_N; ++i) {
         for (int j = 0; j < MEKF_N; ++j) {
-            adcs_cov_t acc = adcs_r(0.0);
+            adcs_real_t acc = adcs_r(0.0);
             for (int m = 0; m < MEKF_N; ++m) { acc = adcs_mac(a->m[i][m], b->m[j][m], acc); }
             out->m[i][j] = acc;
         }
@@ -240,8 +243,9 @@ static void m6_symmetrize(adcs_mat6_t *a)
     }
 }
 
-/* Inverse of the SPD matrix a (destroyed: its lower triangle receives the Cholesky factor) into out. */
-static adcs_status_t m6_spd_inverse(adcs_mat6_t *a, adcs_real_t min_pivot, adcs_mat6_t *out)
+/* Inverse of the SPD matrix a (destroyed: its lower triangle receives the Cholesky factor) into out.
+ * a covariance class: the factor carries 2^12, the inverse 2^-24 (fix); min_pivot covariance class. */
+static adcs_status_t m6_spd_inverse(adcs_mat6_t *a, adcs_cov_t min_pivot, adcs_mat6_t *out)
 {
     for (int j = 0; j < MEKF_N; ++j) {
         adcs_cov_t d = a->m[j][j];
@@ -249,7 +253,7 @@ static adcs_status_t m6_spd_inverse(adcs_mat6_t *a, adcs_real_t min_pivot, adcs_
         if (!(d > min_pivot) || (adcs_isfinite(d) == 0)) {
             return ADCS_E_NUMERIC;
         }
-        const adcs_cov_t ljj = adcs_sqrt(d);
+        const adcs_real_t ljj = adcs_sqrt(d);
         a->m[j][j] = ljj;
         for (int i = j + 1; i < MEKF_N; ++i) {
             adcs_cov_t e = a->m[i][j];
@@ -259,14 +263,14 @@ static adcs_status_t m6_spd_inverse(adcs_mat6_t *a, adcs_real_t min_pivot, adcs_
     }
     /* column c of the inverse: L y = e_c, then L^T x = y */
     for (int c = 0; c < MEKF_N; ++c) {
-        adcs_cov_t y[MEKF_N];
+        adcs_real_t y[MEKF_N];
         for (int i = 0; i < MEKF_N; ++i) {
-            adcs_cov_t e = (i == c) ? adcs_r(1.0) : adcs_r(0.0);
+            adcs_real_t e = (i == c) ? adcs_r(1.0) : adcs_r(0.0);
             for (int k = 0; k < i; ++k) { e = adcs_sub(e, adcs_mul(a->m[i][k], y[k])); }
             y[i] = adcs_div(e, a->m[i][i]);
         }
         for (int i = MEKF_N - 1; i >= 0; --i) {
-            adcs_cov_t e = y[i];
+            adcs_real_t e = y[i];
             for (int k = i + 1; k < MEKF_N; ++k) { e = adcs_sub(e, adcs_mul(a->m[k][i], out->m[k][c])); }
             out->m[i][c] = adcs_div(e, a->m[i][i]);
         }
@@ -278,8 +282,7 @@ static adcs_status_t m6_spd_inverse(adcs_mat6_t *a, adcs_real_t min_pivot, adcs_
 /* Measurement noise per element: attitude, rate (+ the gyro sample's white noise in the gyro form). */
 static void mekf_r(const adcs_mekf_params_t *p, adcs_cov_t r[MEKF_N])
 {
-    const adcs_cov_t rg = (p->use_gyro != 0) ? adcs_div(adcs_mul(p->gyro_arw, p->gyro_arw), p->dt_s)
-                                             : adcs_r(0.0);
+    const adcs_cov_t rg = (p->use_gyro != 0) ? adcs_div(p->gyro_arw_sq, p->dt_s) : adcs_cov_r(0.0);
     for (int i = 0; i < 3; ++i) {
         r[i] = p->R_att[i];
         r[i + 3] = adcs_add(p->R_rate[i], rg);
@@ -304,8 +307,7 @@ static void mekf_init_from(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, co
         s->bias = adcs_v3_zero();
         s->w_gyro_prev = (in->gyro_valid != 0) ? in->w_gyro : in->w_BN_B_meas;
         s->w_BN_B = s->w_gyro_prev;
-        const adcs_cov_t b0 = adcs_mul(p->gyro_bias0_sigma, p->gyro_bias0_sigma);
-        for (int i = 3; i < MEKF_N; ++i) { s->P.m[i][i] = b0; }
+        for (int i = 3; i < MEKF_N; ++i) { s->P.m[i][i] = p->gyro_bias0_var; }
     } else {
         s->w_BN_B = in->w_BN_B_meas;
         for (int i = 3; i < MEKF_N; ++i) { s->P.m[i][i] = r[i]; }
@@ -322,8 +324,8 @@ static void mekf_q(const adcs_mekf_params_t *p, adcs_mat6_t *q)
     m6_zero(q);
     if (p->use_gyro != 0) {
         /* Farrenkopf: attitude sv^2 T + su^2 T^3/3, cross -su^2 T^2/2, bias su^2 T */
-        const adcs_real_t sv2 = adcs_mul(p->gyro_arw, p->gyro_arw);
-        const adcs_real_t su2 = adcs_mul(p->gyro_rrw, p->gyro_rrw);
+        const adcs_cov_t sv2 = p->gyro_arw_sq;
+        const adcs_cov_t su2 = p->gyro_rrw_sq;
         for (int i = 0; i < 3; ++i) {
             q->m[i][i] = adcs_add(adcs_mul(sv2, t), adcs_div(adcs_mul(su2, t3), adcs_r(3.0)));
             q->m[i][i + 3] = adcs_neg(adcs_div(adcs_mul(su2, t2), adcs_r(2.0)));
@@ -333,12 +335,12 @@ static void mekf_q(const adcs_mekf_params_t *p, adcs_mat6_t *q)
         return;
     }
     /* white disturbance torque: M = s^2 J^-1 J^-T; [M T^3/3, M T^2/2; M T^2/2, M T] */
-    const adcs_real_t s2 = adcs_mul(p->sigma_torque, p->sigma_torque);
+    const adcs_cov_t s2 = p->sigma_torque_sq;
     for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) {
             adcs_real_t m = adcs_r(0.0);
             for (int k = 0; k < 3; ++k) { m = adcs_mac(p->J_inv[i][k], p->J_inv[j][k], m); }
-            m = adcs_mul(m, s2);
+            m = adcs_mul(m, s2); /* unit x cov: from here covariance class */
             q->m[i][j] = adcs_div(adcs_mul(m, t3), adcs_r(3.0));
             q->m[i][j + 3] = adcs_div(adcs_mul(m, t2), adcs_r(2.0));
             q->m[i + 3][j] = q->m[i][j + 3];
@@ -422,21 +424,23 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
         for (int j = 0; j < MEKF_N; ++j) { s->work_c.m[i][j] = adcs_mul(adcs_mul(h[i], h[j]), s->P.m[i][j]); }
         s->work_c.m[i][i] = adcs_add(s->work_c.m[i][i], r[i]);
     }
-    if (m6_spd_inverse(&s->work_c, adcs_mul(rmin, adcs_r(MEKF_PIVOT_FRACTION)), &s->work_a) != ADCS_OK) {
+    const adcs_cov_t min_pivot = adcs_mul(rmin, adcs_r(MEKF_PIVOT_FRACTION));
+    if (m6_spd_inverse(&s->work_c, min_pivot, &s->work_a) != ADCS_OK) {
         return MEKF_NUMERIC;
     }
     adcs_real_t acc = adcs_r(0.0);
     for (int i = 0; i < MEKF_N; ++i) {
         for (int j = 0; j < MEKF_N; ++j) { acc = adcs_mac(adcs_mul(nu[i], s->work_a.m[i][j]), nu[j], acc); }
     }
+    acc = adcs_icov_form(acc); /* S is covariance class: its inverse carries the inverse scale */
     *nis = acc;
     if (!adcs_isfinite(acc) || (acc > p->gate_nis)) {
         return MEKF_GATED;
     }
-    /* K = P H^T S^-1 into work_b */
+    /* K = P H^T S^-1 into work_b (cov x inverse cov: unit class) */
     for (int i = 0; i < MEKF_N; ++i) {
         for (int j = 0; j < MEKF_N; ++j) {
-            adcs_cov_t k = adcs_r(0.0);
+            adcs_real_t k = adcs_r(0.0);
             for (int m = 0; m < MEKF_N; ++m) { k = adcs_mac(adcs_mul(s->P.m[i][m], h[m]), s->work_a.m[m][j], k); }
             s->work_b.m[i][j] = k;
         }
@@ -456,7 +460,7 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
     m6_mul(&s->work_a, &s->P, &s->work_c);
     for (int i = 0; i < MEKF_N; ++i) {
         for (int j = 0; j < MEKF_N; ++j) {
-            adcs_cov_t e = adcs_r(0.0);
+            adcs_cov_t e = adcs_cov_r(0.0);
             for (int m = 0; m < MEKF_N; ++m) {
                 e = adcs_mac(s->work_c.m[i][m], s->work_a.m[j][m], e);
                 e = adcs_mac(adcs_mul(s->work_b.m[i][m], r[m]), s->work_b.m[j][m], e);
@@ -487,7 +491,7 @@ static int mekf_state_valid(const adcs_mekf_state_t *s)
     int ok = adcs_quat_isfinite(s->q_BN) & adcs_v3_isfinite(s->w_BN_B) & adcs_v3_isfinite(s->bias);
     for (int i = 0; i < MEKF_N; ++i) {
         for (int j = 0; j < MEKF_N; ++j) { ok = ok & adcs_isfinite(s->P.m[i][j]); }
-        if (s->P.m[i][i] < adcs_r(0.0)) {
+        if (s->P.m[i][i] < adcs_cov_r(0.0)) {
             ok = 0;
         }
     }
@@ -528,20 +532,20 @@ adcs_status_t adcs_mekf_step(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
         const mekf_fuse_t r = mekf_fuse(p, s, in, &out->nis);
         if (r == MEKF_FUSED) {
             s->consecutive_rejects = 0;
-            mekf_count_inc(&s->update_count);
+            adcs_count_inc(&s->update_count);
             out->updated = 1;
         } else if (r == MEKF_GATED) {
             out->rejected = 1;
-            mekf_count_inc(&s->reject_count);
-            mekf_count_inc(&s->consecutive_rejects);
+            adcs_count_inc(&s->reject_count);
+            adcs_count_inc(&s->consecutive_rejects);
             if (s->consecutive_rejects >= p->max_consecutive_rejects) {
                 mekf_init_from(p, s, in); /* a wrong estimate must not lock out good data */
-                mekf_count_inc(&s->reinit_count);
+                adcs_count_inc(&s->reinit_count);
                 out->reinitialized = 1;
             }
         } else {
             mekf_init_from(p, s, in); /* numeric guard: the sample is valid, restart on it */
-            mekf_count_inc(&s->reinit_count);
+            adcs_count_inc(&s->reinit_count);
             out->reinitialized = 1;
             out->diverged = 1;
         }
@@ -551,7 +555,7 @@ adcs_status_t adcs_mekf_step(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
     if ((bad != 0) || (mekf_state_valid(s) == 0)) {
         out->diverged = 1;
         adcs_mekf_reset(s);
-        mekf_count_inc(&s->reinit_count);
+        adcs_count_inc(&s->reinit_count);
     }
     mekf_fill_out(s, out);
     return (out->diverged != 0) ? ADCS_E_NUMERIC : ADCS_OK;

@@ -279,8 +279,8 @@ static void test_torque_propagation_closed_form(void **state)
     double p_prev = 0.0;
     for (int k = 1; k <= 1000; ++k) {
         assert_int_equal(adcs_mekf_step(&p, &s, &in, &o), ADCS_OK);
-        assert_true(adcs_to_double(o.P_diag[1]) > p_prev); /* outage: the attitude variance only grows */
-        p_prev = adcs_to_double(o.P_diag[1]);
+        assert_true(adcs_cov_to_double(o.P_diag[1]) > p_prev); /* outage: the attitude variance only grows */
+        p_prev = adcs_cov_to_double(o.P_diag[1]);
     }
     const double t = 10.0;
     ADCS_ASSERT_NEAR(adcs_to_double(o.w_BN_B.v[1]), 1e-3 * t / jy, 1e-4 * 1e-3 * t / jy);
@@ -313,7 +313,7 @@ static void test_update_converges_joseph_symmetric(void **state)
         updates += o.updated;
         assert_int_equal(o.rejected, 0);
         for (int i = 0; i < ADCS_MEKF_N; ++i) {
-            assert_true(adcs_to_double(s.P.m[i][i]) > 0.0);
+            assert_true(adcs_cov_to_double(s.P.m[i][i]) > 0.0);
             for (int j = 0; j < ADCS_MEKF_N; ++j) { assert_true(s.P.m[i][j] == s.P.m[j][i]); }
         }
     }
@@ -323,7 +323,7 @@ static void test_update_converges_joseph_symmetric(void **state)
     assert_true(err < 1e-5); /* from 1e-4 rad: removed at the information rate */
     ADCS_ASSERT_NEAR(adcs_to_double(o.w_BN_B.v[2]), wz, 1e-5);
     /* after the update the attitude variance is below the measurement variance */
-    assert_true(adcs_to_double(o.P_diag[0]) < adcs_to_double(p.R_att[0]));
+    assert_true(adcs_cov_to_double(o.P_diag[0]) < adcs_cov_to_double(p.R_att[0]));
 }
 
 static void test_gate_rejects_counts_reinitialises(void **state)
@@ -391,13 +391,13 @@ static void test_params_validate(void **state)
     adcs_mekf_params_t p;
     adcs_mekf_params_default(&p, 0.01);
     assert_int_equal(adcs_mekf_params_validate(&p), ADCS_OK);
-    p.R_att[2] = adcs_r(0.0);
+    p.R_att[2] = adcs_cov_r(0.0);
     assert_int_equal(adcs_mekf_params_validate(&p), ADCS_E_PARAM);
     adcs_mekf_params_default(&p, 0.01);
     p.use_gyro = 2;
     assert_int_equal(adcs_mekf_params_validate(&p), ADCS_E_PARAM);
     adcs_mekf_params_default(&p, 0.01);
-    p.sigma_torque = adcs_r(-1.0);
+    p.sigma_torque_sq = adcs_cov_r(-1.0e-3);
     assert_int_equal(adcs_mekf_params_validate(&p), ADCS_E_PARAM);
     assert_int_equal(adcs_mekf_params_validate(NULL), ADCS_E_NULL);
 }

@@ -30,18 +30,20 @@
 
 typedef struct { adcs_cov_t m[ADCS_MEKF_N][ADCS_MEKF_N]; } adcs_mat6_t; /**< 6x6, m[row][col] */
 
-/** Parameters (validated by adcs_mekf_params_validate). dt_s, J_B and use_gyro are set by the FSW. */
+/** Parameters (validated by adcs_mekf_params_validate). dt_s, J_B and use_gyro are set by the FSW.
+ * R, the squared noise densities and the initial bias variance are covariance class (adcs_cov_t, stored
+ * scaled by 2^24 in the fix build; docs/fixed-point.md); set them with adcs_cov_r / adcs_mekf_noise_sq. */
 typedef struct {
     adcs_real_t dt_s;                 /**< [s] propagation step (the FSW period) */
     adcs_real_t J_B[3][3];            /**< [kg m^2] inertia used by Euler's equation (the FSW's) */
     adcs_real_t J_inv[3][3];          /**< [1/(kg m^2)] its inverse (derived by the FSW at init) */
     int32_t use_gyro;                 /**< [-] 0 = model form, 1 = gyro form */
-    adcs_real_t sigma_torque;         /**< [N m s^0.5] disturbance-torque noise density (model form) */
+    adcs_cov_t sigma_torque_sq;       /**< [N^2 m^2 s] disturbance-torque noise density squared (model form) */
     adcs_cov_t R_att[3];              /**< [rad^2] star-tracker attitude noise variance per body axis */
     adcs_cov_t R_rate[3];             /**< [(rad/s)^2] star-tracker rate noise variance per body axis */
-    adcs_real_t gyro_arw;             /**< [rad/s^0.5] gyro angle random walk (gyro form) */
-    adcs_real_t gyro_rrw;             /**< [rad/s^1.5] gyro bias (rate) random walk (gyro form) */
-    adcs_real_t gyro_bias0_sigma;     /**< [rad/s] initial bias uncertainty (gyro form) */
+    adcs_cov_t gyro_arw_sq;           /**< [rad^2/s] gyro angle random walk squared (gyro form) */
+    adcs_cov_t gyro_rrw_sq;           /**< [rad^2/s^3] gyro bias (rate) random walk squared (gyro form) */
+    adcs_cov_t gyro_bias0_var;        /**< [(rad/s)^2] initial bias variance (gyro form) */
     adcs_real_t gate_nis;             /**< [-] reject a sample when nu^T S^-1 nu exceeds this */
     int32_t max_consecutive_rejects;  /**< [-] re-initialise from the sample after this many rejects */
 } adcs_mekf_params_t;
@@ -91,6 +93,9 @@ typedef struct {
 /** Defaults (docs/mekf.md): S3S noise as 1-sigma, sigma_tau = 1e-5 N m s^0.5, gate 22.46 (chi2 6 dof 99.9 %). */
 void adcs_mekf_params_default(adcs_mekf_params_t *p, double dt_s);
 adcs_status_t adcs_mekf_params_validate(const adcs_mekf_params_t *p);
+/** Table entry for a noise density / 1-sigma given as a double: the square of sigma as adcs_real_t holds it,
+ * as a covariance-class constant (init / table time only; f64 and f32 give the bits of adcs_mul(s, s)). */
+adcs_cov_t adcs_mekf_noise_sq(double sigma);
 /** Back to "not initialised"; counters kept. */
 void adcs_mekf_reset(adcs_mekf_state_t *s);
 /** Zero the whole state including counters. */

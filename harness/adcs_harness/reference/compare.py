@@ -91,9 +91,14 @@ def mekf_tolerances(variant: str) -> dict[str, Tol]:
     without contraction: ~50 steps x a few operations x u x |w| (|w| <= 0.25 rad/s in the slews): f32
     u = 6e-8 gives ~4e-6 (measured 3.7e-6 on the 30 s slew), f64 ~1e-14 (measured 2e-15); 10x / 500x
     margins. The attitude and covariance tolerances of the EKF hold as they are (measured 1.3e-15 / 1.2e-6
-    in q, relative 1e-9 / 3e-2 in P)."""
+    in q, relative 1e-9 / 3e-2 in P). fix: every operation rounds to 0.5 LSB of Q23.40 (absolute, not
+    relative to |w|), so 50 steps x ~4 RK4 stages x a few operations give ~1e2 LSB between samples, and the
+    update (K = P S^-1 with P, S covariance class) adds the q-error of the EKF model (8800 LSB through the
+    contraction, see tolerances); 1e4 LSB = 9.1e-9 rad/s (measured 66 LSB = 6.0e-11 on uys1_pd_mekf_2hz)."""
     if variant == "f64":
         return {"w_BN_B_est": Tol(1e-12, 0.0, 0.5)}
+    if variant == "fix":
+        return {"w_BN_B_est": Tol(1e4 * FIX_LSB, 0.0, 0.5)}
     return {"w_BN_B_est": Tol(4e-5, 0.0, 0.5)}
 
 
