@@ -106,6 +106,6 @@ def test_quaternions_compare_sign_invariantly(runs: dict) -> None:
 
 def test_unknown_variant_and_missing_files_say_what_to_do(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="f64, f32"):
-        compare.tolerances("fix")
+        compare.tolerances("f16")
     with pytest.raises(FileNotFoundError, match="sim_summary.json"):
         compare.compare_run(tmp_path)
