@@ -27,7 +27,7 @@ from . import runner, telemetry
 from .paths import repo_root
 
 SCENARIOS = ("uys1_pd_ekf", "uys1_perturbed", "uys1_robust_pd", "uys1_robust_pid", "uys1_ua_hybrid",
-             "uys1_wheel_fail_fdir")
+             "uys1_wheel_fail_fdir", "uys1_pd_mekf_2hz")
 METRICS = ("settling_time_s", "steady_state_angle_deg", "final_error_deg", "peak_wheel_momentum_Nms",
            "torque_clip_count", "momentum_limit_count", "ctrl_sat_count", "num_sat_count")
 TOL_ABS = {"settling_time_s": 0.05, "steady_state_angle_deg": 1e-4, "final_error_deg": 1e-4,
