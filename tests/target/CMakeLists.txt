@@ -35,5 +35,7 @@ if(ADCS_ARM_GCC)
   endforeach()
   add_test(NAME nofloat_control_f32
     COMMAND ${CMAKE_SOURCE_DIR}/tools/check_nofloat f32 ${CMAKE_CURRENT_BINARY_DIR}/nofloat_f32 -O2)
-  set_tests_properties(nofloat_control_f32 PROPERTIES LABELS "nofloat;f32" WILL_FAIL TRUE)
+  # The control must fail for the right reason (helpers found), not because the check itself broke.
+  set_tests_properties(nofloat_control_f32 PROPERTIES LABELS "nofloat;f32"
+    PASS_REGULAR_EXPRESSION "[1-9][0-9]* floating-point helper\\(s\\) linked into adcs_fsw_step: __")
 endif()
