@@ -15,7 +15,7 @@ def test_sim_matches_first_principles_not_as_published(tmp_path: Path) -> None:
     try:
         simcompare.openloop_binary()
     except paths.BuildNotFoundError as exc:
-        pytest.skip(str(exc))
+        pytest.fail(f"{exc} (build target adcs_sim_openloop)")
     models = {k: analysis.analyse_model(k) for k in analysis.MODEL_TITLES}
     res = analysis.sim_comparison(models, tmp_path, horizon=0.3)
     for key, r in res["inputs"].items():

@@ -18,12 +18,10 @@ def _build() -> Path | None:
     return Path(b) if b else None
 
 
-@pytest.mark.skipif(not regress.golden_path().is_file(), reason="no golden")
 def test_default_scenario_matches_golden(tmp_path: Path) -> None:
-    try:
-        t = regress.table(("uys1_pd_ekf",), runner.VARIANTS, _build(), tmp_path)
-    except runner.BuildNotFoundError as e:  # type: ignore[attr-defined]
-        pytest.skip(str(e))
+    # A missing golden file or build is a failure with the message that says what to do, never a skip.
+    assert regress.golden_path().is_file(), f"{regress.golden_path()} missing: run 'adcs regress --update'"
+    t = regress.table(("uys1_pd_ekf",), runner.VARIANTS, _build(), tmp_path)
     g = json.loads(regress.golden_path().read_text())
     g = {**g, "scenarios": {"uys1_pd_ekf": g["scenarios"]["uys1_pd_ekf"]}}
     assert regress.check(t, g) == []

@@ -26,9 +26,9 @@ def _build() -> Path:
     try:
         b = build_dir()
     except BuildNotFoundError as exc:
-        pytest.skip(str(exc))
+        pytest.fail(str(exc))
     if not (b / "sim" / "adcs_sim_node_f64").is_file():
-        pytest.skip(f"no sim node in {b}")
+        pytest.fail(f"no sim node in {b}: build target adcs_sim_node_f64")
     return b
 
 
