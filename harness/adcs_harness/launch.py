@@ -8,6 +8,7 @@ Exit status: the sim node's. SIGINT/SIGTERM stop both children; no process outli
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import subprocess
 import sys
@@ -37,6 +38,12 @@ def main(argv: list[str] | None = None) -> int:
     sim_cmd = [str(args.sim), str(args.scenario), "--link", "lcm", "--url", args.url, *reply,
                "--log", str(args.out / "run.lcmlog"), "--summary", str(args.out / "sim_summary.json"),
                "--progress", *args.sim_arg]
+
+    # Lockstep: the two nodes never run at the same time (each waits for the other's answer), so they share
+    # one CPU; across two idle cores every hand-over pays a cross-core wake-up (measured: 11.7k vs 28k
+    # steps/s, tools/bench_loop). Children inherit the affinity.
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
 
     children: list[subprocess.Popen[bytes]] = []
 
