@@ -352,12 +352,15 @@ adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
     return (y < 0) ? -r : r;
 }
 
-adcs_real_t adcs_icov_form(adcs_real_t x)
+/* x * 2^shift, saturating (with the counter); NaN stays NaN. Shared by the class conversions below. */
+static adcs_real_t fix_scale_up(adcs_real_t x, uint32_t shift)
 {
     if (x == ADCS_FIX_NAN) {
         return ADCS_FIX_NAN;
     }
-    const int64_t lim = (int64_t)549755813887; /* ADCS_FIX_MAX / 2^24 */
+    const uint64_t ulim = (uint64_t)ADCS_FIX_MAX >> shift;
+    const uint64_t ufactor = (uint64_t)1U << shift;
+    const int64_t lim = (int64_t)ulim;
     adcs_real_t r;
     if (x > lim) {
         adcs_fix_sat_note();
@@ -366,28 +369,19 @@ adcs_real_t adcs_icov_form(adcs_real_t x)
         adcs_fix_sat_note();
         r = -ADCS_FIX_MAX;
     } else {
-        r = x * (int64_t)16777216; /* 2^ADCS_FIX_COV_SHIFT */
+        r = x * (int64_t)ufactor;
     }
     return r;
 }
 
+adcs_real_t adcs_icov_form(adcs_real_t x)
+{
+    return fix_scale_up(x, (uint32_t)ADCS_FIX_COV_SHIFT);
+}
+
 adcs_real_t adcs_hgain_form(adcs_real_t x)
 {
-    if (x == ADCS_FIX_NAN) {
-        return ADCS_FIX_NAN;
-    }
-    const int64_t lim = (int64_t)9007199254740991; /* ADCS_FIX_MAX / 2^10 */
-    adcs_real_t r;
-    if (x > lim) {
-        adcs_fix_sat_note();
-        r = ADCS_FIX_MAX;
-    } else if (x < -lim) {
-        adcs_fix_sat_note();
-        r = -ADCS_FIX_MAX;
-    } else {
-        r = x * (int64_t)1024; /* 2^ADCS_FIX_HGAIN_SHIFT */
-    }
-    return r;
+    return fix_scale_up(x, (uint32_t)ADCS_FIX_HGAIN_SHIFT);
 }
 
 #else
