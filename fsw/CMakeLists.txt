@@ -9,8 +9,12 @@ foreach(variant IN LISTS ADCS_VARIANTS)
   target_compile_definitions(adcs_fsw_${variant} PUBLIC ${def})
   # -ffp-contract=off: no fused multiply-add, so host and target builds round identically.
   # -fno-math-errno: sqrt compiles to the FPU instruction (no errno path); it is correctly rounded either way.
-  # -fstack-usage: per-function stack figures (.su files) for the benchmark report.
+  # -fstack-usage / -fcallgraph-info=su: per-function frames (.su) and GCC's call graph with them (.ci), from
+  # which tools/stack_report.py computes the deepest call path of adcs_fsw_step (the step's stack bound).
   target_compile_options(adcs_fsw_${variant} PRIVATE -ffp-contract=off -fno-math-errno -fstack-usage)
+  if(CMAKE_C_COMPILER_ID STREQUAL "GNU" AND CMAKE_C_COMPILER_VERSION VERSION_GREATER_EQUAL 10)
+    target_compile_options(adcs_fsw_${variant} PRIVATE -fcallgraph-info=su)
+  endif()
   target_link_libraries(adcs_fsw_${variant} PRIVATE adcs_fsw_warnings PUBLIC m)
   set_target_properties(adcs_fsw_${variant} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endforeach()

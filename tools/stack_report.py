@@ -1,27 +1,110 @@
 #!/usr/bin/env python3
 """Benchmark report for one flight-core variant (ctest label `bench`).
 
-Runs the bench binary (ns per adcs_fsw_step, sizeof state), parses the -fstack-usage .su files of the core
-library (worst stack per function, and the sum along the call chain of adcs_fsw_step given in CHAIN as an
-upper bound of the step's stack), and checks with nm that the core library references no heap function.
-Prints everything; exits non-zero only when the no-heap check or the bench run fails (time not asserted).
+Runs the bench binary (ns per adcs_fsw_step, sizeof state) and reports the stack:
+ - the largest function frames, from the -fstack-usage .su files of the core library;
+ - the step's stack bound: the deepest call path from adcs_fsw_step in GCC's own call graph
+   (-fcallgraph-info=su .ci files: every call the compiler emitted, after inlining, with each frame), so every
+   configuration's path is covered (EKF, MEKF, each control law, FDIR reconfiguration). A cycle in the graph
+   (recursion, forbidden in the core) fails the report. Calls that leave the core (libm, libc) are listed;
+   their frames are not in the graph and not counted;
+ - that the core library references no heap function (nm).
+Prints everything; exits non-zero only for recursion, a heap reference or a failed bench run (the stack and
+time targets are printed, not asserted). `--ci-dir DIR` alone prints the call-graph bound for another build
+(the Cortex-M4F image: fsw/target/image).
 """
 from __future__ import annotations
 
 import argparse
 import pathlib
+import re
 import subprocess
 import sys
 
 HEAP = ("malloc", "calloc", "realloc", "free", "aligned_alloc", "posix_memalign")
-# Deepest call chain of one step (EKF update path); static helpers appear here at -O0 (at -O2 inlined).
-CHAIN = ("adcs_fsw_step", "estimate", "adcs_ekf_step", "ekf_measure", "ekf_fuse")
-# ekf_fuse calls these leaves one after the other: the deepest one adds to the chain.
-LEAVES = (("adcs_m4_spd_inverse",), ("ekf_nis_tangent", "adcs_m3_spd_inverse"))
-# The MEKF path (docs/mekf.md): propagation (with the Jacobian) or the update (with the reset), deepest of both.
-CHAIN_MEKF = ("adcs_fsw_step", "estimate", "estimate_mekf", "adcs_mekf_step")
-LEAVES_MEKF = (("mekf_propagate", "adcs_quat_propagate"), ("mekf_propagate", "adcs_mekf_jacobian"),
-               ("mekf_fuse", "adcs_mekf_apply"), ("mekf_fuse", "adcs_mekf_residual"))
+STACK_TARGET_B = 1024  # issue [2/11]: stack <= 1 KiB per step
+NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
+EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
+FRAME = re.compile(r"\\n(\d+) bytes \(([^)]*)\)")
+
+
+class Recursion(Exception):
+    pass
+
+
+def parse_ci(ci_dir: pathlib.Path) -> tuple[dict[str, int], dict[str, set[str]]]:
+    """Frames (title -> bytes, only functions compiled here) and call edges over every .ci file under ci_dir."""
+    frames: dict[str, int] = {}
+    calls: dict[str, set[str]] = {}
+    for ci in sorted(ci_dir.rglob("*.ci")):
+        for line in ci.read_text().splitlines():
+            m = NODE.search(line)
+            if m:
+                f = FRAME.search(m.group(2))
+                if f:
+                    frames[m.group(1)] = max(frames.get(m.group(1), 0), int(f.group(1)))
+                continue
+            m = EDGE.search(line)
+            if m:
+                calls.setdefault(m.group(1), set()).add(m.group(2))
+    return frames, calls
+
+
+def deepest(root: str, frames: dict[str, int], calls: dict[str, set[str]]) -> tuple[int, list[str], set[str]]:
+    """(bytes, path, outside callees) of the deepest path from root. Raises Recursion on a cycle."""
+    memo: dict[str, tuple[int, list[str]]] = {}
+    outside: set[str] = set()
+
+    def walk(f: str, onpath: tuple[str, ...]) -> tuple[int, list[str]]:
+        if f in onpath:
+            raise Recursion(" -> ".join((*onpath, f)))
+        if f in memo:
+            return memo[f]
+        best: tuple[int, list[str]] = (0, [])
+        for g in sorted(calls.get(f, ())):
+            if g not in frames:
+                outside.add(g)
+                continue
+            sub = walk(g, (*onpath, f))
+            if sub[0] > best[0]:
+                best = sub
+        memo[f] = (frames[f] + best[0], [f, *best[1]])
+        return memo[f]
+
+    if root not in frames:
+        raise KeyError(f"{root} not in the call graph")
+    size, path = walk(root, ())
+    return size, path, outside
+
+
+def short(title: str) -> str:
+    return title.rsplit(":", 1)[-1]
+
+
+def print_bound(tag: str, ci_dir: pathlib.Path) -> int:
+    """Print the step's call-graph bound (and init's, for information); 1 on recursion or no graph."""
+    frames, calls = parse_ci(ci_dir)
+    if not frames:
+        print(f"[stack] {tag}: no .ci files under {ci_dir} (compiler without -fcallgraph-info)")
+        return 0
+    try:
+        for root in ("adcs_fsw_step", "adcs_fsw_init"):
+            size, path, outside = deepest(root, frames, calls)
+            verdict = ""
+            if root == "adcs_fsw_step":
+                verdict = f" (target <= {STACK_TARGET_B} B: {'met' if size <= STACK_TARGET_B else 'NOT MET'})"
+            print(f"[stack] {tag} {root} deepest call path {size} B{verdict} = "
+                  + " + ".join(f"{short(f)} {frames[f]}" for f in path))
+            if outside:
+                print(f"[stack] {tag}   {root} also calls outside the core (frames not counted): "
+                      + ", ".join(sorted(outside)))
+    except Recursion as e:
+        print(f"[stack] {tag} FAIL: recursion in the call graph: {e}")
+        return 1
+    except KeyError as e:
+        print(f"[stack] {tag}: {e}")
+        return 1
+    return 0
 
 
 def parse_su(su_dir: pathlib.Path) -> dict[str, tuple[int, str]]:
@@ -51,12 +134,17 @@ def heap_symbols(lib: pathlib.Path) -> list[str]:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--bench", required=True, type=pathlib.Path)
-    ap.add_argument("--lib", required=True, type=pathlib.Path)
-    ap.add_argument("--su-dir", required=True, type=pathlib.Path)
-    ap.add_argument("--variant", required=True)
+    ap.add_argument("--bench", type=pathlib.Path)
+    ap.add_argument("--lib", type=pathlib.Path)
+    ap.add_argument("--su-dir", type=pathlib.Path)
+    ap.add_argument("--ci-dir", type=pathlib.Path, help="only print the call-graph bound of the .ci files here")
+    ap.add_argument("--variant", default="")
     ap.add_argument("--top", type=int, default=8)
     args = ap.parse_args()
+    if args.ci_dir is not None:
+        return print_bound(args.variant or str(args.ci_dir), args.ci_dir)
+    if args.bench is None or args.lib is None or args.su_dir is None:
+        ap.error("--bench, --lib and --su-dir are required (or --ci-dir alone)")
 
     rc = subprocess.run([str(args.bench)]).returncode
 
@@ -67,20 +155,10 @@ def main() -> int:
     else:
         worst = sorted(su.items(), key=lambda kv: -kv[1][0])
         name, (size, qual) = worst[0]
-        print(f"[stack] {args.variant} worst function: {name} {size} B ({qual}); target <= 1024 B per step")
+        print(f"[stack] {args.variant} largest frame: {name} {size} B ({qual})")
         for fname, (fsize, fqual) in worst[: args.top]:
             print(f"[stack] {args.variant}   {fname:32s} {fsize:5d} B {fqual}")
-        chain = [(f, su[f][0]) for f in CHAIN if f in su]
-        leaves = [[(f, su[f][0]) for f in leaf if f in su] for leaf in LEAVES]
-        chain += max(leaves, key=lambda lf: sum(s for _, s in lf))
-        total = sum(s for _, s in chain)
-        print(f"[stack] {args.variant} step chain bound {total} B = " + " + ".join(f"{f} {s}" for f, s in chain))
-        chain_m = [(f, su[f][0]) for f in CHAIN_MEKF if f in su]
-        leaves_m = [[(f, su[f][0]) for f in leaf if f in su] for leaf in LEAVES_MEKF]
-        chain_m += max(leaves_m, key=lambda lf: sum(s for _, s in lf))
-        total_m = sum(s for _, s in chain_m)
-        print(f"[stack] {args.variant} MEKF step chain bound {total_m} B = "
-              + " + ".join(f"{f} {s}" for f, s in chain_m))
+        rc = print_bound(args.variant, args.su_dir) or rc
         dynamic = [f for f, (_, q) in su.items() if "dynamic" in q]
         print(f"[stack] {args.variant} functions with dynamic stack: {dynamic if dynamic else 'none'}")
 

@@ -29,7 +29,8 @@ set(strict -Wall -Wextra -Wpedantic -Wshadow -Wdouble-promotion -Wconversion -Ws
 add_library(adcs_core_m4f STATIC ${core_srcs})
 target_include_directories(adcs_core_m4f PUBLIC ${ADCS_ROOT}/fsw/inc ${ADCS_ROOT}/fsw/cfg)
 target_compile_definitions(adcs_core_m4f PUBLIC ${def})
-target_compile_options(adcs_core_m4f PRIVATE ${strict} -fno-math-errno -fstack-usage)
+# -g: line tables for tools/pil_profile --lines (debug sections are not loaded: the code is the same).
+target_compile_options(adcs_core_m4f PRIVATE ${strict} -fno-math-errno -fstack-usage -fcallgraph-info=su -g)
 target_link_libraries(adcs_core_m4f PUBLIC m)
 
 # Generated LCM encoders (not ours: default warnings) and the host app codec.
