@@ -191,9 +191,9 @@ adcs_status_t adcs_fsw_params_validate(const adcs_fsw_params_t *p)
  * 0..2 when they span a plane whose normal is within 8 deg of that body axis (|n_f| >= 0.99), -2 otherwise
  * (fewer than two independent axes, or a plane the underactuated law of [001 3.3.3] does not cover).
  */
-static int32_t fsw_unactuated_axis(const adcs_wheels_params_t *wp, const int32_t failed[ADCS_WHEELS_MAX])
+static int32_t fsw_unactuated_axis(const adcs_wheels_params_t *wp, const int32_t failed[ADCS_WHEELS_MAX],
+                                   adcs_mat3_t *g)
 {
-    adcs_mat3_t g;
     int32_t use[ADCS_WHEELS_MAX];
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         use[j] = ((j < wp->n_wheels) && (wp->enabled[j] != 0) && (failed[j] == 0)) ? (int32_t)1 : (int32_t)0;
@@ -206,10 +206,10 @@ static int32_t fsw_unactuated_axis(const adcs_wheels_params_t *wp, const int32_t
                     acc = adcs_mac(wp->axis_B[j].v[r], wp->axis_B[j].v[c], acc);
                 }
             }
-            g.m[r][c] = acc;
+            g->m[r][c] = acc;
         }
     }
-    if (adcs_m3_is_spd(&g, adcs_r(1.0e-6), adcs_r(1.0e-6)) != 0) {
+    if (adcs_m3_is_spd(g, adcs_r(1.0e-6), adcs_r(1.0e-6)) != 0) {
         return -1;
     }
     adcs_vec3_t best = adcs_v3_zero();
@@ -290,7 +290,7 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
         for (int c = 0; c < 3; ++c) { j.m[r][c] = params->J_B[r][c]; }
     }
     (void)adcs_m3_spd_inverse(&j, adcs_r(ADCS_FSW_J_MIN_PIVOT), &state->J_inv); /* SPD checked above */
-    state->ua_axis = fsw_unactuated_axis(&state->params.wheels, state->fdir.failed);
+    state->ua_axis = fsw_unactuated_axis(&state->params.wheels, state->fdir.failed, &state->work.gram);
     state->initialized = 1;
     return ADCS_OK;
 }
@@ -471,24 +471,24 @@ static void out_counters(const adcs_fsw_state_t *s, adcs_fsw_out_t *out)
 static int32_t estimate_mekf(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t u_applied, adcs_fsw_out_t *out,
                              int32_t *faults)
 {
-    adcs_mekf_in_t min;
-    adcs_mekf_out_t mout;
-    min.u_B = u_applied;
-    min.h_B = wheel_momentum_B(s);
-    min.w_gyro = s->w_gyro;
-    min.gyro_valid = s->gyro_ok;
-    min.q_BN_meas = s->q_BN_meas;
-    min.w_BN_B_meas = s->w_BN_B_meas;
-    min.meas_new = meas_new;
-    (void)adcs_mekf_step(&s->params.mekf, &s->mekf, &min, &mout);
-    if (mout.diverged != 0) {
+    adcs_mekf_in_t *min = &s->work.mekf.in;
+    adcs_mekf_out_t *mout = &s->work.mekf.out;
+    min->u_B = u_applied;
+    min->h_B = wheel_momentum_B(s);
+    min->w_gyro = s->w_gyro;
+    min->gyro_valid = s->gyro_ok;
+    min->q_BN_meas = s->q_BN_meas;
+    min->w_BN_B_meas = s->w_BN_B_meas;
+    min->meas_new = meas_new;
+    (void)adcs_mekf_step(&s->params.mekf, &s->mekf, min, mout);
+    if (mout->diverged != 0) {
         *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_EST_DIVERGED);
     }
-    out->q_BN_est = mout.q_BN;
+    out->q_BN_est = mout->q_BN;
     out->n_state = ADCS_MEKF_N;
-    for (int i = 0; i < ADCS_MEKF_N; ++i) { out->P_diag[i] = mout.P_diag[i]; }
+    for (int i = 0; i < ADCS_MEKF_N; ++i) { out->P_diag[i] = mout->P_diag[i]; }
     if (s->mekf.initialized != 0) {
-        out->w_BN_B_est = mout.w_BN_B;
+        out->w_BN_B_est = mout->w_BN_B;
     }
     return s->mekf.initialized;
 }
@@ -506,18 +506,18 @@ static int32_t estimate(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t u_app
         out->n_state = 0;
         return s->have_accepted;
     }
-    adcs_ekf_in_t ein;
-    adcs_ekf_out_t eout;
-    ein.w_BN_B = (s->params.gyro != 0) ? s->w_gyro : s->w_BN_B_meas; /* held sample, or the gyro */
-    ein.q_BN_meas = s->q_BN_meas;
-    ein.meas_new = meas_new;
-    (void)adcs_ekf_step(&s->params.ekf, &s->ekf, &ein, &eout);
-    if (eout.diverged != 0) {
+    adcs_ekf_in_t *ein = &s->work.ekf.in;
+    adcs_ekf_out_t *eout = &s->work.ekf.out;
+    ein->w_BN_B = (s->params.gyro != 0) ? s->w_gyro : s->w_BN_B_meas; /* held sample, or the gyro */
+    ein->q_BN_meas = s->q_BN_meas;
+    ein->meas_new = meas_new;
+    (void)adcs_ekf_step(&s->params.ekf, &s->ekf, ein, eout);
+    if (eout->diverged != 0) {
         *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_EST_DIVERGED);
     }
-    out->q_BN_est = eout.q_BN;
+    out->q_BN_est = eout->q_BN;
     out->n_state = 4;
-    for (int i = 0; i < 4; ++i) { out->P_diag[i] = eout.P_diag[i]; }
+    for (int i = 0; i < 4; ++i) { out->P_diag[i] = eout->P_diag[i]; }
     return s->ekf.initialized;
 }
 
@@ -621,16 +621,13 @@ static void mode_update(adcs_fsw_state_t *s, int64_t t, int32_t est_ok, int32_t 
 /* Rate damping u = -rd_gain J w, clamped per axis, zero on an axis without torque. */
 static adcs_vec3_t rate_damping(adcs_fsw_state_t *s, adcs_vec3_t w)
 {
-    adcs_mat3_t j;
-    for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) { j.m[r][c] = s->params.J_B[r][c]; }
-    }
-    const adcs_vec3_t h = adcs_m3_mul_v3(&j, w);
     const adcs_torque_t umax = s->params.wheels.torque_max_Nm;
     adcs_vec3_t u;
     int32_t sat = 0;
     for (int i = 0; i < 3; ++i) {
-        const adcs_torque_t ui = adcs_neg(adcs_mul(s->params.rd_gain, h.v[i]));
+        const adcs_real_t *jr = s->params.J_B[i];
+        const adcs_torque_t hi = adcs_mac(jr[2], w.v[2], adcs_mac(jr[1], w.v[1], adcs_mul(jr[0], w.v[0]))); /* J w */
+        const adcs_torque_t ui = adcs_neg(adcs_mul(s->params.rd_gain, hi));
         u.v[i] = adcs_clamp(ui, adcs_neg(umax), umax);
         if (u.v[i] != ui) {
             sat = 1;
@@ -646,9 +643,9 @@ static adcs_vec3_t rate_damping(adcs_fsw_state_t *s, adcs_vec3_t w)
 }
 
 /* The control law of the current mode; resets a law's memory when it is (re)selected. */
-static adcs_vec3_t run_law(adcs_fsw_state_t *s, const adcs_ctrl_pd_in_t *cin, const adcs_ctrl_pd_out_t *pd,
-                           adcs_fsw_out_t *out)
+static adcs_vec3_t run_law(adcs_fsw_state_t *s, adcs_fsw_out_t *out)
 {
+    const adcs_ctrl_pd_in_t *cin = &s->work.ctl.in;
     int32_t law;
     int32_t axis = s->ua_axis;
     if (s->mode == (int32_t)ADCS_MODE_POINTING) {
@@ -668,24 +665,24 @@ static adcs_vec3_t run_law(adcs_fsw_state_t *s, const adcs_ctrl_pd_in_t *cin, co
     }
     adcs_vec3_t u;
     if (law == (int32_t)ADCS_CTRL_PD_EMPIRICAL) {
-        u = pd->torque_B;
+        u = s->work.ctl.pd.torque_B;
     } else if ((law == (int32_t)ADCS_CTRL_ROBUST_PD) || (law == (int32_t)ADCS_CTRL_ROBUST_PID)) {
-        adcs_ctrl_robust_out_t ro;
+        adcs_ctrl_robust_out_t *ro = &s->work.ctl.law.robust;
         const adcs_ctrl_robust_params_t *rp =
             (law == (int32_t)ADCS_CTRL_ROBUST_PD) ? &s->params.robust_pd : &s->params.robust_pid;
-        (void)adcs_ctrl_robust_step(rp, &s->robust, cin, &ro);
-        u = ro.torque_B;
+        (void)adcs_ctrl_robust_step(rp, &s->robust, cin, ro);
+        u = ro->torque_B;
     } else if (law == (int32_t)ADCS_CTRL_UNDERACTUATED) {
-        adcs_ctrl_ua_in_t ui;
-        adcs_ctrl_ua_out_t uo;
-        ui.q_BN_est = cin->q_BN_est;
-        ui.w_BN_B_est = cin->w_BN_B_est;
-        ui.q_BN_ref = cin->q_BN_ref;
-        ui.w_BN_B_ref = cin->w_BN_B_ref;
-        ui.failed_axis = (axis >= 0) ? axis : 2;
-        (void)adcs_ctrl_ua_step(&s->params.ua, &s->ua, &ui, &uo);
-        u = uo.torque_B;
-        out->ua_kD = uo.kD;
+        adcs_ctrl_ua_in_t *ui = &s->work.ctl.law.ua.in;
+        adcs_ctrl_ua_out_t *uo = &s->work.ctl.law.ua.out;
+        ui->q_BN_est = cin->q_BN_est;
+        ui->w_BN_B_est = cin->w_BN_B_est;
+        ui->q_BN_ref = cin->q_BN_ref;
+        ui->w_BN_B_ref = cin->w_BN_B_ref;
+        ui->failed_axis = (axis >= 0) ? axis : 2;
+        (void)adcs_ctrl_ua_step(&s->params.ua, &s->ua, ui, uo);
+        u = uo->torque_B;
+        out->ua_kD = uo->kD;
     } else if (law == (int32_t)ADCS_CTRL_RATE_DAMPING) {
         u = rate_damping(s, cin->w_BN_B_est);
     } else {
@@ -697,51 +694,60 @@ static adcs_vec3_t run_law(adcs_fsw_state_t *s, const adcs_ctrl_pd_in_t *cin, co
 /* Control and wheel limits (STANDBY leaves the zero commands of out_clear). */
 static void control(adcs_fsw_state_t *s, adcs_fsw_out_t *out, int32_t *faults)
 {
-    adcs_ctrl_pd_in_t cin;
-    adcs_ctrl_pd_out_t cout;
-    cin.q_BN_est = out->q_BN_est;
-    cin.w_BN_B_est = out->w_BN_B_est;
-    cin.q_BN_ref = s->params.q_BN_ref;
-    cin.w_BN_B_ref = s->params.w_BN_B_ref;
-    (void)adcs_ctrl_pd_step(&s->pd, &cin, &cout);
-    out->q_err = cout.q_err;
-    out->err_B_deg = adcs_v3_scale(cout.err_B, adcs_r(ADCS_FSW_RAD2DEG));
-    out->err_angle_deg = adcs_mul(cout.err_angle, adcs_r(ADCS_FSW_RAD2DEG));
-    const adcs_vec3_t u = run_law(s, &cin, &cout, out);
+    adcs_ctrl_pd_in_t *cin = &s->work.ctl.in;
+    const adcs_ctrl_pd_out_t *cout = &s->work.ctl.pd;
+    cin->q_BN_est = out->q_BN_est;
+    cin->w_BN_B_est = out->w_BN_B_est;
+    cin->q_BN_ref = s->params.q_BN_ref;
+    cin->w_BN_B_ref = s->params.w_BN_B_ref;
+    (void)adcs_ctrl_pd_step(&s->pd, cin, &s->work.ctl.pd);
+    out->q_err = cout->q_err;
+    out->err_B_deg = adcs_v3_scale(cout->err_B, adcs_r(ADCS_FSW_RAD2DEG));
+    out->err_angle_deg = adcs_mul(cout->err_angle, adcs_r(ADCS_FSW_RAD2DEG));
+    const adcs_vec3_t u = run_law(s, out);
     out->controller = s->active_ctrl;
     if (s->mode == (int32_t)ADCS_MODE_STANDBY) {
         return;
     }
     out->torque_body_Nm = u;
-    adcs_wheels_in_t win;
-    adcs_wheels_out_t wout;
-    win.torque_B = u;
+    adcs_wheels_in_t *win = &s->work.ctl.law.wheels.in; /* the law's own outputs are no longer needed */
+    adcs_wheels_out_t *wout = &s->work.ctl.law.wheels.out;
+    win->torque_B = u;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        win.h_Nms[j] = s->h_Nms[j];
-        win.enabled[j] = (s->fdir.failed[j] == 0) ? (int32_t)1 : (int32_t)0; /* never command a failed wheel */
+        win->h_Nms[j] = s->h_Nms[j];
+        win->enabled[j] = (s->fdir.failed[j] == 0) ? (int32_t)1 : (int32_t)0; /* never command a failed wheel */
     }
-    (void)adcs_wheels_step(&s->params.wheels, &s->wheels, &win, &wout);
+    (void)adcs_wheels_step(&s->params.wheels, &s->wheels, win, wout);
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        out->torque_wheel_Nm[j] = wout.torque_Nm[j];
-        out->wheel_enabled[j] = wout.enabled[j];
+        out->torque_wheel_Nm[j] = wout->torque_Nm[j];
+        out->wheel_enabled[j] = wout->enabled[j];
     }
-    s->u_prev_B = wout.torque_B_achieved;
-    if (wout.clipped > 0) {
+    s->u_prev_B = wout->torque_B_achieved;
+    if (wout->clipped > 0) {
         *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_TORQUE_SAT);
     }
-    if (wout.momentum_limited > 0) {
+    if (wout->momentum_limited > 0) {
         *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_MOMENTUM_SAT);
     }
 }
 
 static int out_finite(const adcs_fsw_out_t *out)
 {
-    int ok = adcs_quat_isfinite(out->q_BN_est) & adcs_v3_isfinite(out->w_BN_B_est);
-    ok = ok & adcs_quat_isfinite(out->q_err) & adcs_v3_isfinite(out->err_B_deg);
-    ok = ok & adcs_isfinite(out->err_angle_deg) & adcs_v3_isfinite(out->torque_body_Nm);
-    for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { ok = ok & adcs_isfinite(out->P_diag[i]); }
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { ok = ok & adcs_isfinite(out->torque_wheel_Nm[j]); }
-    return ok;
+    adcs_fin_t f = adcs_fin_start();
+    for (int i = 0; i < 4; ++i) {
+        f = adcs_fin_add(f, out->q_BN_est.q[i]);
+        f = adcs_fin_add(f, out->q_err.q[i]);
+    }
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { f = adcs_fin_add(f, out->torque_wheel_Nm[j]); }
+    for (int i = 0; i < 3; ++i) {
+        f = adcs_fin_add(f, out->w_BN_B_est.v[i]);
+        f = adcs_fin_add(f, out->err_B_deg.v[i]);
+        f = adcs_fin_add(f, out->torque_body_Nm.v[i]);
+    }
+    for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { f = adcs_fin_add(f, out->P_diag[i]); }
+    f = adcs_fin_add(f, out->err_angle_deg);
+    f = adcs_fin_add(f, out->ua_kD);
+    return adcs_fin_ok(f);
 }
 
 adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, adcs_fsw_out_t *out)
@@ -759,7 +765,6 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     int32_t faults = 0;
     out->utime_us = in->utime_us;
     out->step = state->step;
-    out_counters(state, out);
     if ((state->have_step != 0) && (in->utime_us <= state->last_utime_us)) {
         reject(state, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, &faults);
         out_counters(state, out);
@@ -779,15 +784,16 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
         faults = (int32_t)(faults | (int32_t)ADCS_FAULT_ST_OUTAGE);
     }
     /* FDIR: residual of the command held over the last period against the measured momentum rate */
-    adcs_fdir_in_t fin;
-    adcs_fdir_out_t fout;
+    adcs_fdir_in_t *fin = &state->work.fdir.in;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        fin.h_Nms[j] = state->h_Nms[j];
-        fin.h_valid[j] = tach_ok[j];
+        fin->h_Nms[j] = state->h_Nms[j];
+        fin->h_valid[j] = tach_ok[j];
     }
-    (void)adcs_fdir_step(&state->params.fdir, &state->fdir, state->params.wheels.n_wheels, &fin, &fout);
-    if (fout.newly_failed > 0) {
-        state->ua_axis = fsw_unactuated_axis(&state->params.wheels, state->fdir.failed);
+    (void)adcs_fdir_step(&state->params.fdir, &state->fdir, state->params.wheels.n_wheels, fin,
+                         &state->work.fdir.out);
+    const int32_t newly_failed = state->work.fdir.out.newly_failed;
+    if (newly_failed > 0) {
+        state->ua_axis = fsw_unactuated_axis(&state->params.wheels, state->fdir.failed, &state->work.gram);
     }
     /* Rate dead-reckoned from the last accepted sample with the torques the wheels were told to give */
     if (meas_new != 0) {
@@ -801,7 +807,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
 
     out->w_BN_B_est = (state->params.gyro != 0) ? state->w_gyro : state->w_BN_B_meas;
     out->est_initialized = estimate(state, meas_new, u_applied, out, &faults);
-    mode_update(state, in->utime_us, out->est_initialized, fout.newly_failed, out->w_BN_B_est);
+    mode_update(state, in->utime_us, out->est_initialized, newly_failed, out->w_BN_B_est);
     if ((state->mode == (int32_t)ADCS_MODE_RATE_DAMPING) &&
         (state->mode_reason == (int32_t)ADCS_REASON_ST_OUTAGE)) {
         out->w_BN_B_est = state->w_dr; /* fallback: the last good rate, propagated with our own torques */

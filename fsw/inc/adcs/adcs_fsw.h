@@ -174,6 +174,46 @@ typedef struct {
                                                       always 0 in f64 / f32), cumulative */
 } adcs_fsw_out_t;
 
+/**
+ * Work area of one step: the inputs and outputs of the module each phase calls. It lives in the state, not
+ * on the stack, so that the step's own frame holds only scalars (stack budget: docs/architecture.md); it
+ * carries nothing from one step to the next. A union because the phases run one after the other (a
+ * deviation from advisory MISRA rule 19.2, docs/deviations.md: no member is ever read through another).
+ */
+/* cppcheck-suppress misra-c2012-19.2 ; scratch union, docs/deviations.md */
+typedef union {
+    struct {
+        adcs_fdir_in_t in;
+        adcs_fdir_out_t out;
+    } fdir;                                  /**< wheel failure detection */
+    struct {
+        adcs_ekf_in_t in;
+        adcs_ekf_out_t out;
+    } ekf;                                   /**< EKF (both forms) */
+    struct {
+        adcs_mekf_in_t in;
+        adcs_mekf_out_t out;
+    } mekf;                                  /**< MEKF */
+    struct {
+        adcs_ctrl_pd_in_t in;                /**< estimate and reference, for every law */
+        adcs_ctrl_pd_out_t pd;               /**< PD torque and the attitude error (telemetry) */
+        /* cppcheck-suppress misra-c2012-19.2 ; scratch union, docs/deviations.md */
+        union {
+            adcs_ctrl_robust_out_t robust;
+            struct {
+                adcs_ctrl_ua_in_t in;
+                adcs_ctrl_ua_out_t out;
+            } ua;
+            struct {
+                adcs_wheels_in_t in;
+                adcs_wheels_out_t out;
+            } wheels;                        /**< after the law: its torque is copied out first */
+        /* cppcheck-suppress misra-c2012-19.2 ; scratch union, docs/deviations.md */
+        } law;
+    } ctl;                                   /**< control laws and wheel limits */
+    adcs_mat3_t gram;                        /**< Gram matrix of the usable wheel axes (after a failure) */
+} adcs_fsw_work_t;
+
 /** Everything the FSW keeps between steps (statically allocated by the caller). */
 typedef struct {
     adcs_fsw_params_t params;           /**< validated copy of the table */
@@ -211,6 +251,8 @@ typedef struct {
     adcs_vec3_t w_dr;                   /**< [rad/s] rate dead-reckoned from the last sample and the torques */
     adcs_vec3_t u_prev_B;               /**< [N m] body torque achieved by the last command */
     adcs_mat3_t J_inv;                  /**< [1/(kg m^2)] inverse inertia (derived at init) */
+    /* cppcheck-suppress misra-c2012-19.2 ; scratch union, docs/deviations.md */
+    adcs_fsw_work_t work;               /**< per-step work area (no meaning between steps) */
 } adcs_fsw_state_t;
 
 /**
