@@ -4,87 +4,12 @@
  */
 #include "adcs/adcs_linalg.h"
 
-adcs_vec3_t adcs_v3_zero(void)
-{
-    adcs_vec3_t z = {{adcs_r(0.0), adcs_r(0.0), adcs_r(0.0)}};
-    return z;
-}
-
-adcs_vec3_t adcs_v3_add(adcs_vec3_t a, adcs_vec3_t b)
-{
-    adcs_vec3_t r;
-    for (int i = 0; i < 3; ++i) { r.v[i] = adcs_add(a.v[i], b.v[i]); }
-    return r;
-}
-
-adcs_vec3_t adcs_v3_sub(adcs_vec3_t a, adcs_vec3_t b)
-{
-    adcs_vec3_t r;
-    for (int i = 0; i < 3; ++i) { r.v[i] = adcs_sub(a.v[i], b.v[i]); }
-    return r;
-}
-
-adcs_vec3_t adcs_v3_scale(adcs_vec3_t a, adcs_real_t s)
-{
-    adcs_vec3_t r;
-    for (int i = 0; i < 3; ++i) { r.v[i] = adcs_mul(a.v[i], s); }
-    return r;
-}
-
-adcs_real_t adcs_v3_dot(adcs_vec3_t a, adcs_vec3_t b)
-{
-    adcs_real_t s = adcs_mul(a.v[0], b.v[0]);
-    s = adcs_mac(a.v[1], b.v[1], s);
-    return adcs_mac(a.v[2], b.v[2], s);
-}
-
-adcs_vec3_t adcs_v3_cross(adcs_vec3_t a, adcs_vec3_t b)
-{
-    adcs_vec3_t r;
-    r.v[0] = adcs_sub(adcs_mul(a.v[1], b.v[2]), adcs_mul(a.v[2], b.v[1]));
-    r.v[1] = adcs_sub(adcs_mul(a.v[2], b.v[0]), adcs_mul(a.v[0], b.v[2]));
-    r.v[2] = adcs_sub(adcs_mul(a.v[0], b.v[1]), adcs_mul(a.v[1], b.v[0]));
-    return r;
-}
-
-adcs_real_t adcs_v3_norm(adcs_vec3_t a)
-{
-    return adcs_sqrt(adcs_v3_dot(a, a));
-}
-
-int adcs_v3_isfinite(adcs_vec3_t a)
-{
-    return adcs_isfinite(a.v[0]) & adcs_isfinite(a.v[1]) & adcs_isfinite(a.v[2]);
-}
-
 void adcs_m3_skew(adcs_vec3_t a, adcs_mat3_t *out)
 {
     const adcs_real_t z = adcs_r(0.0);
     out->m[0][0] = z;                out->m[0][1] = adcs_neg(a.v[2]); out->m[0][2] = a.v[1];
     out->m[1][0] = a.v[2];           out->m[1][1] = z;                out->m[1][2] = adcs_neg(a.v[0]);
     out->m[2][0] = adcs_neg(a.v[1]); out->m[2][1] = a.v[0];           out->m[2][2] = z;
-}
-
-adcs_vec3_t adcs_m3_mul_v3(const adcs_mat3_t *a, adcs_vec3_t x)
-{
-    adcs_vec3_t r;
-    for (int i = 0; i < 3; ++i) {
-        adcs_real_t s = adcs_mul(a->m[i][0], x.v[0]);
-        s = adcs_mac(a->m[i][1], x.v[1], s);
-        r.v[i] = adcs_mac(a->m[i][2], x.v[2], s);
-    }
-    return r;
-}
-
-adcs_vec3_t adcs_m3t_mul_v3(const adcs_mat3_t *a, adcs_vec3_t x)
-{
-    adcs_vec3_t r;
-    for (int i = 0; i < 3; ++i) {
-        adcs_real_t s = adcs_mul(a->m[0][i], x.v[0]);
-        s = adcs_mac(a->m[1][i], x.v[1], s);
-        r.v[i] = adcs_mac(a->m[2][i], x.v[2], s);
-    }
-    return r;
 }
 
 void adcs_m3_mul(const adcs_mat3_t *a, const adcs_mat3_t *b, adcs_mat3_t *out)
@@ -161,11 +86,11 @@ void adcs_m4_symmetrize(adcs_mat4_t *a)
 
 int adcs_m4_isfinite(const adcs_mat4_t *a)
 {
-    int ok = 1;
+    adcs_fin_t f = adcs_fin_start();
     for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) { ok &= adcs_isfinite(a->m[i][j]); }
+        for (int j = 0; j < 4; ++j) { f = adcs_fin_add(f, a->m[i][j]); }
     }
-    return ok;
+    return adcs_fin_ok(f);
 }
 
 adcs_status_t adcs_m4_spd_inverse(const adcs_mat4_t *a, adcs_real_t min_pivot, adcs_mat4_t *out)

@@ -9,12 +9,6 @@
 /* Below this |w| T / 2 the sinc series 1 - x^2/6 is exact to rounding in double and float. */
 #define ADCS_QUAT_SINC_SERIES_X 1.0e-4
 
-adcs_quat_t adcs_quat_identity(void)
-{
-    adcs_quat_t q = {{adcs_r(0.0), adcs_r(0.0), adcs_r(0.0), adcs_r(1.0)}};
-    return q;
-}
-
 adcs_quat_t adcs_quat_mul(adcs_quat_t q, adcs_quat_t qp)
 {
     /* [001 2.12]: q'' = M(q') q with M(q') = [[q4' q3' -q2' q1'], [-q3' q4' q1' q2'],
@@ -31,24 +25,6 @@ adcs_quat_t adcs_quat_mul(adcs_quat_t q, adcs_quat_t qp)
     r.q[3] = adcs_sub(adcs_mul(a[3], b[3]),
                       adcs_add(adcs_add(adcs_mul(a[0], b[0]), adcs_mul(a[1], b[1])), adcs_mul(a[2], b[2])));
     return r;
-}
-
-adcs_quat_t adcs_quat_conj(adcs_quat_t q)
-{
-    adcs_quat_t r = {{adcs_neg(q.q[0]), adcs_neg(q.q[1]), adcs_neg(q.q[2]), q.q[3]}};
-    return r;
-}
-
-adcs_real_t adcs_quat_norm(adcs_quat_t q)
-{
-    adcs_real_t s = adcs_mul(q.q[0], q.q[0]);
-    for (int i = 1; i < 4; ++i) { s = adcs_mac(q.q[i], q.q[i], s); }
-    return adcs_sqrt(s);
-}
-
-int adcs_quat_isfinite(adcs_quat_t q)
-{
-    return adcs_isfinite(q.q[0]) & adcs_isfinite(q.q[1]) & adcs_isfinite(q.q[2]) & adcs_isfinite(q.q[3]);
 }
 
 adcs_status_t adcs_quat_normalize(adcs_quat_t *q, adcs_real_t min_norm)
@@ -102,29 +78,40 @@ adcs_quat_t adcs_quat_from_axis_angle(adcs_vec3_t axis, adcs_real_t angle_rad)
     return q;
 }
 
-void adcs_quat_transition(adcs_vec3_t w_BN_B, adcs_real_t dt_s, adcs_mat4_t *omega)
+/* Half-angle terms of the exact step: c = cos(|w| T/2) and Psi = sin(|w| T/2) w/|w| [001 2.21]. */
+static adcs_unit_t quat_step_terms(adcs_vec3_t w_BN_B, adcs_real_t dt_s, adcs_vec3_t *psi)
 {
     const adcs_real_t wn = adcs_v3_norm(w_BN_B);
     const adcs_real_t half_dt = adcs_mul(dt_s, adcs_r(0.5));
     const adcs_real_t x = adcs_mul(wn, half_dt); /* rotation half-angle over the step [rad] */
-    const adcs_real_t c = adcs_cos(x);
     adcs_real_t sinc; /* sin(x)/x */
     if (x < adcs_r(ADCS_QUAT_SINC_SERIES_X)) {
         sinc = adcs_sub(adcs_r(1.0), adcs_div(adcs_mul(x, x), adcs_r(6.0)));
     } else {
         sinc = adcs_div(adcs_sin(x), x);
     }
-    /* Psi = sin(|w| T/2) w / |w| = (T/2) sinc(x) w  [001 2.21] */
-    const adcs_vec3_t psi = adcs_v3_scale(w_BN_B, adcs_mul(half_dt, sinc));
-    adcs_mat3_t s;
-    adcs_m3_skew(psi, &s);
+    /* Psi = (T/2) sinc(x) w */
+    *psi = adcs_v3_scale(w_BN_B, adcs_mul(half_dt, sinc));
+    return adcs_cos(x);
+}
+
+void adcs_quat_transition(adcs_vec3_t w_BN_B, adcs_real_t dt_s, adcs_mat4_t *omega)
+{
+    adcs_vec3_t p;
+    const adcs_unit_t c = quat_step_terms(w_BN_B, dt_s, &p);
+    /* Omega = [[c I - S(Psi), Psi], [-Psi^T, c]] with S(Psi) the cross-product matrix */
+    omega->m[0][0] = c;
+    omega->m[0][1] = p.v[2];
+    omega->m[0][2] = adcs_neg(p.v[1]);
+    omega->m[1][0] = adcs_neg(p.v[2]);
+    omega->m[1][1] = c;
+    omega->m[1][2] = p.v[0];
+    omega->m[2][0] = p.v[1];
+    omega->m[2][1] = adcs_neg(p.v[0]);
+    omega->m[2][2] = c;
     for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) {
-            const adcs_real_t diag = (i == j) ? c : adcs_r(0.0);
-            omega->m[i][j] = adcs_sub(diag, s.m[i][j]); /* cos I - S(Psi) */
-        }
-        omega->m[i][3] = psi.v[i];
-        omega->m[3][i] = adcs_neg(psi.v[i]);
+        omega->m[i][3] = p.v[i];
+        omega->m[3][i] = adcs_neg(p.v[i]);
     }
     omega->m[3][3] = c;
 }
@@ -142,9 +129,17 @@ adcs_quat_t adcs_m4_mul_quat(const adcs_mat4_t *m, adcs_quat_t q)
 
 adcs_quat_t adcs_quat_propagate(adcs_quat_t q, adcs_vec3_t w_BN_B, adcs_real_t dt_s)
 {
-    adcs_mat4_t omega;
-    adcs_quat_transition(w_BN_B, dt_s, &omega);
-    adcs_quat_t r = adcs_m4_mul_quat(&omega, q);
+    /* Omega(w) q without forming Omega: the rows of adcs_quat_transition, the same products in the same
+     * order (the matrix form adds exact zeros), so both give the same rounding. */
+    adcs_vec3_t p;
+    const adcs_unit_t c = quat_step_terms(w_BN_B, dt_s, &p);
+    const adcs_real_t *a = q.q;
+    adcs_quat_t r;
+    r.q[0] = adcs_mac(p.v[0], a[3], adcs_mac(adcs_neg(p.v[1]), a[2], adcs_mac(p.v[2], a[1], adcs_mul(c, a[0]))));
+    r.q[1] = adcs_mac(p.v[1], a[3], adcs_mac(p.v[0], a[2], adcs_mac(c, a[1], adcs_mul(adcs_neg(p.v[2]), a[0]))));
+    r.q[2] = adcs_mac(p.v[2], a[3], adcs_mac(c, a[2], adcs_mac(adcs_neg(p.v[0]), a[1], adcs_mul(p.v[1], a[0]))));
+    r.q[3] = adcs_mac(c, a[3], adcs_mac(adcs_neg(p.v[2]), a[2],
+                                         adcs_mac(adcs_neg(p.v[1]), a[1], adcs_mul(adcs_neg(p.v[0]), a[0]))));
     (void)adcs_quat_normalize(&r, adcs_r(1.0e-3)); /* Omega is orthogonal: the norm only rounds */
     return r;
 }

@@ -12,21 +12,77 @@ typedef struct { adcs_real_t v[3]; } adcs_vec3_t;      /**< 3-vector, frame give
 typedef struct { adcs_real_t m[3][3]; } adcs_mat3_t;   /**< 3x3 matrix, m[row][col] */
 typedef struct { adcs_real_t m[4][4]; } adcs_mat4_t;   /**< 4x4 matrix, m[row][col] */
 
-adcs_vec3_t adcs_v3_zero(void);
-adcs_vec3_t adcs_v3_add(adcs_vec3_t a, adcs_vec3_t b);
-adcs_vec3_t adcs_v3_sub(adcs_vec3_t a, adcs_vec3_t b);
-adcs_vec3_t adcs_v3_scale(adcs_vec3_t a, adcs_real_t s);
-adcs_real_t adcs_v3_dot(adcs_vec3_t a, adcs_vec3_t b);
-adcs_vec3_t adcs_v3_cross(adcs_vec3_t a, adcs_vec3_t b);
-adcs_real_t adcs_v3_norm(adcs_vec3_t a);
+/* The 3-vector helpers are static inline: they are a few instructions each and called everywhere, so a call
+ * (with its by-value argument passing) would cost more than the work (measured on the Cortex-M4F). */
+static inline adcs_vec3_t adcs_v3_zero(void)
+{
+    adcs_vec3_t z = {{adcs_r(0.0), adcs_r(0.0), adcs_r(0.0)}};
+    return z;
+}
+
+static inline adcs_vec3_t adcs_v3_add(adcs_vec3_t a, adcs_vec3_t b)
+{
+    adcs_vec3_t r;
+    for (int i = 0; i < 3; ++i) { r.v[i] = adcs_add(a.v[i], b.v[i]); }
+    return r;
+}
+
+static inline adcs_vec3_t adcs_v3_sub(adcs_vec3_t a, adcs_vec3_t b)
+{
+    adcs_vec3_t r;
+    for (int i = 0; i < 3; ++i) { r.v[i] = adcs_sub(a.v[i], b.v[i]); }
+    return r;
+}
+
+static inline adcs_vec3_t adcs_v3_scale(adcs_vec3_t a, adcs_real_t s)
+{
+    adcs_vec3_t r;
+    for (int i = 0; i < 3; ++i) { r.v[i] = adcs_mul(a.v[i], s); }
+    return r;
+}
+
+static inline adcs_real_t adcs_v3_dot(adcs_vec3_t a, adcs_vec3_t b)
+{
+    return adcs_mac(a.v[2], b.v[2], adcs_mac(a.v[1], b.v[1], adcs_mul(a.v[0], b.v[0])));
+}
+
+static inline adcs_vec3_t adcs_v3_cross(adcs_vec3_t a, adcs_vec3_t b)
+{
+    adcs_vec3_t r;
+    r.v[0] = adcs_sub(adcs_mul(a.v[1], b.v[2]), adcs_mul(a.v[2], b.v[1]));
+    r.v[1] = adcs_sub(adcs_mul(a.v[2], b.v[0]), adcs_mul(a.v[0], b.v[2]));
+    r.v[2] = adcs_sub(adcs_mul(a.v[0], b.v[1]), adcs_mul(a.v[1], b.v[0]));
+    return r;
+}
+
+static inline adcs_real_t adcs_v3_norm(adcs_vec3_t a) { return adcs_sqrt(adcs_v3_dot(a, a)); }
+
 /** 1 when every component is finite. */
-int adcs_v3_isfinite(adcs_vec3_t a);
+static inline int adcs_v3_isfinite(adcs_vec3_t a)
+{
+    return adcs_fin_ok(adcs_fin_add(adcs_fin_add(adcs_fin_add(adcs_fin_start(), a.v[0]), a.v[1]), a.v[2]));
+}
 
 /** S(a): the cross-product matrix of [001 2.22], S(a) b = a x b. */
 void adcs_m3_skew(adcs_vec3_t a, adcs_mat3_t *out);
-adcs_vec3_t adcs_m3_mul_v3(const adcs_mat3_t *a, adcs_vec3_t x);
+static inline adcs_vec3_t adcs_m3_mul_v3(const adcs_mat3_t *a, adcs_vec3_t x)
+{
+    adcs_vec3_t r;
+    for (int i = 0; i < 3; ++i) {
+        r.v[i] = adcs_mac(a->m[i][2], x.v[2], adcs_mac(a->m[i][1], x.v[1], adcs_mul(a->m[i][0], x.v[0])));
+    }
+    return r;
+}
+
 /** out = a^T x */
-adcs_vec3_t adcs_m3t_mul_v3(const adcs_mat3_t *a, adcs_vec3_t x);
+static inline adcs_vec3_t adcs_m3t_mul_v3(const adcs_mat3_t *a, adcs_vec3_t x)
+{
+    adcs_vec3_t r;
+    for (int i = 0; i < 3; ++i) {
+        r.v[i] = adcs_mac(a->m[2][i], x.v[2], adcs_mac(a->m[1][i], x.v[1], adcs_mul(a->m[0][i], x.v[0])));
+    }
+    return r;
+}
 void adcs_m3_mul(const adcs_mat3_t *a, const adcs_mat3_t *b, adcs_mat3_t *out);
 
 void adcs_m4_identity(adcs_mat4_t *out);

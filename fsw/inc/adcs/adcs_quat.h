@@ -11,16 +11,35 @@
 
 typedef struct { adcs_unit_t q[4]; } adcs_quat_t; /**< [-] vector part q[0..2], scalar q[3] */
 
-adcs_quat_t adcs_quat_identity(void);
+static inline adcs_quat_t adcs_quat_identity(void)
+{
+    adcs_quat_t q = {{adcs_r(0.0), adcs_r(0.0), adcs_r(0.0), adcs_r(1.0)}};
+    return q;
+}
 /**
  * Composition q'' = q (x) q' [001 2.10, 2.12]: first rotate by q, then by q'; A(q'') = A(q') A(q).
  */
 adcs_quat_t adcs_quat_mul(adcs_quat_t q, adcs_quat_t qp);
 /** Conjugate = inverse of a unit quaternion [001 2.13]. */
-adcs_quat_t adcs_quat_conj(adcs_quat_t q);
-adcs_real_t adcs_quat_norm(adcs_quat_t q);
+static inline adcs_quat_t adcs_quat_conj(adcs_quat_t q)
+{
+    adcs_quat_t r = {{adcs_neg(q.q[0]), adcs_neg(q.q[1]), adcs_neg(q.q[2]), q.q[3]}};
+    return r;
+}
+
+static inline adcs_real_t adcs_quat_norm(adcs_quat_t q)
+{
+    return adcs_sqrt(adcs_mac(q.q[3], q.q[3], adcs_mac(q.q[2], q.q[2], adcs_mac(q.q[1], q.q[1],
+                                                                               adcs_mul(q.q[0], q.q[0])))));
+}
+
 /** 1 when every element is finite. */
-int adcs_quat_isfinite(adcs_quat_t q);
+static inline int adcs_quat_isfinite(adcs_quat_t q)
+{
+    adcs_fin_t f = adcs_fin_start();
+    for (int i = 0; i < 4; ++i) { f = adcs_fin_add(f, q.q[i]); }
+    return adcs_fin_ok(f);
+}
 /**
  * Normalise q in place. When the norm is below min_norm (or not finite) q is set to identity and
  * ADCS_E_NUMERIC is returned so the caller can raise a fault instead of dividing by ~0.

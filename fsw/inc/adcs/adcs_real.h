@@ -61,6 +61,16 @@ static inline adcs_real_t adcs_mac(adcs_real_t a, adcs_real_t b, adcs_real_t c) 
 /** 1 when x is neither NaN nor infinite. */
 static inline int adcs_isfinite(adcs_real_t x) { return isfinite(x) ? 1 : 0; }
 
+/* Checking many values at once: acc = adcs_fin_add(acc, x) over them from adcs_fin_start(), then
+ * adcs_fin_ok(acc). x - x is exactly 0 for a finite x and NaN for NaN or +-Inf (IEEE 754; the core is never
+ * built with -ffinite-math-only), and NaN survives the sum: two FPU instructions per value instead of a
+ * classification and a branch. */
+typedef adcs_real_t adcs_fin_t;  /**< accumulator of a batch finiteness check */
+static inline adcs_fin_t adcs_fin_start(void) { return (adcs_real_t)0; }
+static inline adcs_fin_t adcs_fin_add(adcs_fin_t acc, adcs_real_t x) { return acc + (x - x); }
+/** 1 when every value added was finite. */
+static inline int adcs_fin_ok(adcs_fin_t acc) { return (acc == (adcs_real_t)0) ? 1 : 0; }
+
 #if defined(ADCS_REAL_F64)
 static inline adcs_real_t adcs_sqrt(adcs_real_t x) { return sqrt(x); }
 static inline adcs_real_t adcs_sin(adcs_real_t x) { return sin(x); }

@@ -100,6 +100,14 @@ static inline adcs_cov_t adcs_cov_r(double x) { return adcs_r(x * 16777216.0); }
 static inline double adcs_cov_to_double(adcs_cov_t x) { return adcs_to_double(x) / 16777216.0; }
 
 static inline int adcs_isfinite(adcs_real_t x) { return (x != ADCS_FIX_NAN) ? 1 : 0; }
+/* Batch finiteness check (adcs_real.h): any "not a number" code sets the accumulator. */
+typedef int32_t adcs_fin_t;
+static inline adcs_fin_t adcs_fin_start(void) { return 0; }
+static inline adcs_fin_t adcs_fin_add(adcs_fin_t acc, adcs_real_t x)
+{
+    return (x == ADCS_FIX_NAN) ? (adcs_fin_t)1 : acc;
+}
+static inline int adcs_fin_ok(adcs_fin_t acc) { return (acc == 0) ? 1 : 0; }
 
 static inline adcs_real_t adcs_add(adcs_real_t a, adcs_real_t b)
 {
