@@ -11,7 +11,11 @@ foreach(variant IN LISTS ADCS_VARIANTS)
   # -fno-math-errno: sqrt compiles to the FPU instruction (no errno path); it is correctly rounded either way.
   # -fstack-usage / -fcallgraph-info=su: per-function frames (.su) and GCC's call graph with them (.ci), from
   # which tools/stack_report.py computes the deepest call path of adcs_fsw_step (the step's stack bound).
-  target_compile_options(adcs_fsw_${variant} PRIVATE -ffp-contract=off -fno-math-errno -fstack-usage)
+  # -fno-tree-loop-distribute-patterns: short zeroing/copy loops stay inline stores instead of becoming calls to
+  # memset/memcpy (the step then needs no libc routine; newlib-nano's byte-wise memset cost 92 instructions
+  # per step on the Cortex-M4F).
+  target_compile_options(adcs_fsw_${variant} PRIVATE -ffp-contract=off -fno-math-errno -fstack-usage
+                         -fno-tree-loop-distribute-patterns)
   if(CMAKE_C_COMPILER_ID STREQUAL "GNU" AND CMAKE_C_COMPILER_VERSION VERSION_GREATER_EQUAL 10)
     target_compile_options(adcs_fsw_${variant} PRIVATE -fcallgraph-info=su)
   endif()

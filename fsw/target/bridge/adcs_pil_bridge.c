@@ -79,7 +79,7 @@ typedef struct {
     /* measurements */
     uint32_t *instr;
     size_t n_instr, cap_instr;
-    uint32_t stack_worst;
+    uint32_t stack_worst; /* [B] largest stack of one adcs_fsw_step call (painted on the target) */
     uint32_t tstats[14];
     int have_tstats;
     double t_start, wall_in_target;

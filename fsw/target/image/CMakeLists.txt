@@ -30,7 +30,8 @@ add_library(adcs_core_m4f STATIC ${core_srcs})
 target_include_directories(adcs_core_m4f PUBLIC ${ADCS_ROOT}/fsw/inc ${ADCS_ROOT}/fsw/cfg)
 target_compile_definitions(adcs_core_m4f PUBLIC ${def})
 # -g: line tables for tools/pil_profile --lines (debug sections are not loaded: the code is the same).
-target_compile_options(adcs_core_m4f PRIVATE ${strict} -fno-math-errno -fstack-usage -fcallgraph-info=su -g)
+target_compile_options(adcs_core_m4f PRIVATE ${strict} -fno-math-errno -fno-tree-loop-distribute-patterns
+                       -fstack-usage -fcallgraph-info=su -g)
 target_link_libraries(adcs_core_m4f PUBLIC m)
 
 # Generated LCM encoders (not ours: default warnings) and the host app codec.

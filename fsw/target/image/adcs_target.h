@@ -39,6 +39,17 @@ uint32_t adcs_systick_since(uint32_t t0);
 uint32_t adcs_target_stack_used(void);
 uint32_t adcs_target_stack_size(void);
 
+/** Bytes below the caller's stack pointer painted before each step (the step's stack is measured within). */
+#define ADCS_STEP_STACK_WINDOW 4096U
+/**
+ * Stack use of one call: adcs_target_step_stack_paint() paints the ADCS_STEP_STACK_WINDOW bytes below the
+ * caller's stack pointer (leaving 64 bytes for its own frame) and returns that stack pointer;
+ * adcs_target_step_stack_used(sp) after the call returns the bytes below sp overwritten since
+ * (ADCS_STEP_STACK_WINDOW when the whole window was used: the call may have used more).
+ */
+uint32_t adcs_target_step_stack_paint(void);
+uint32_t adcs_target_step_stack_used(uint32_t sp);
+
 /** Init-time arena of newlib (adcs_target_syscalls.c): lock it before stepping; bytes handed out. */
 void adcs_target_arena_lock(void);
 uint32_t adcs_target_arena_used(void);

@@ -103,7 +103,8 @@ static int adcs_on_config(const adcs_frame_t *f)
 }
 
 /* STEP payload: i32 link_drop_count[8], u16 n_st, star_tracker_t, u16 n_tach, wheel_tach_t.
- * Reply: u32 instructions of adcs_fsw_step, u32 worst stack bytes, u16 n_tlm, telemetry, u16 n_cmd, cmd. */
+ * Reply: u32 instructions of adcs_fsw_step, u32 stack bytes of this adcs_fsw_step call, u16 n_tlm, telemetry,
+ * u16 n_cmd, cmd. */
 static int adcs_on_step(const adcs_frame_t *f)
 {
     static adcs_star_tracker_t st;
@@ -128,9 +129,11 @@ static int adcs_on_step(const adcs_frame_t *f)
     adcs_target_arena_lock();
 
     adcs_app_sensors_to_in(&st, &tach, &in);
+    const uint32_t sp = adcs_target_step_stack_paint(); /* outside the timed window */
     const uint32_t t0 = adcs_systick_now();
     (void)adcs_fsw_step(&adcs_t.fsw, &in, &out); /* rejected inputs are in out's flags and counters */
     const uint32_t ticks = adcs_systick_since(t0);
+    const uint32_t step_stack = adcs_target_step_stack_used(sp);
     const uint32_t instr = adcs_ticks_to_instr(&adcs_t.calib, ticks);
     adcs_app_out_to_tlm(&out, st.step, st.utime, drops, &tlm);
     adcs_app_out_to_cmd(&out, st.step, st.utime, &cmd);
@@ -139,7 +142,7 @@ static int adcs_on_step(const adcs_frame_t *f)
     if (instr > adcs_t.instr_max) { adcs_t.instr_max = instr; }
 
     adcs_frame_put_u32(&adcs_pl[0], instr);
-    adcs_frame_put_u32(&adcs_pl[4], adcs_target_stack_used());
+    adcs_frame_put_u32(&adcs_pl[4], step_stack);
     const int n_tlm = adcs_fsw_telemetry_t_encode(&adcs_pl[10], 0, (int)(sizeof adcs_pl - 12U), &tlm);
     if (n_tlm < 0) { return 1; }
     adcs_frame_put_u16(&adcs_pl[8], (uint16_t)n_tlm);

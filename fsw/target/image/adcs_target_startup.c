@@ -47,6 +47,25 @@ uint32_t adcs_target_stack_used(void)
     return (uint32_t)((uintptr_t)__stack_top - (uintptr_t)p);
 }
 
+uint32_t adcs_target_step_stack_paint(void)
+{
+    uint32_t sp;
+    __asm__ volatile("mov %0, sp" : "=r"(sp));
+    /* Our own frame is within the 64 bytes below sp; the caller's stack pointer is above them. */
+    uint32_t *lo = (uint32_t *)(uintptr_t)(sp - ADCS_STEP_STACK_WINDOW);
+    if ((uintptr_t)lo < (uintptr_t)__stack_bottom) { lo = __stack_bottom; }
+    for (uint32_t *p = lo; (uintptr_t)p < (uintptr_t)(sp - 64U); ++p) { *p = ADCS_STACK_PAINT; }
+    return sp;
+}
+
+uint32_t adcs_target_step_stack_used(uint32_t sp)
+{
+    const uint32_t *p = (const uint32_t *)(uintptr_t)(sp - ADCS_STEP_STACK_WINDOW);
+    if ((uintptr_t)p < (uintptr_t)__stack_bottom) { p = __stack_bottom; }
+    while ((uintptr_t)p < (uintptr_t)(sp - 64U) && *p == ADCS_STACK_PAINT) { ++p; }
+    return (uint32_t)(sp - (uintptr_t)p);
+}
+
 uint32_t adcs_target_stack_size(void)
 {
     return (uint32_t)((uintptr_t)__stack_top - (uintptr_t)__stack_bottom);
