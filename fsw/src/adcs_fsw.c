@@ -317,12 +317,13 @@ static int32_t check_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, 
     s->last_seen_sample_us = tag;
     int ok = 1;
     adcs_reject_t why = ADCS_REJECT_STATUS;
+    const adcs_real_t n = adcs_quat_norm(in->st_q_BN); /* NaN for a non-finite q: rejected below first */
     if (in->st_status != ADCS_ST_STATUS_VALID) {
         ok = 0;
     } else if ((adcs_quat_isfinite(in->st_q_BN) == 0) || (adcs_v3_isfinite(in->st_w_BN_B) == 0)) {
         ok = 0;
         why = ADCS_REJECT_NONFINITE;
-    } else if (adcs_abs(adcs_sub(adcs_quat_norm(in->st_q_BN), adcs_r(1.0))) > p->q_unit_tol) {
+    } else if (adcs_abs(adcs_sub(n, adcs_r(1.0))) > p->q_unit_tol) {
         ok = 0;
         why = ADCS_REJECT_NOT_UNIT;
     } else if (tag > in->utime_us) {
@@ -340,9 +341,7 @@ static int32_t check_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, 
         reject(s, why, ADCS_FAULT_ST_INVALID, faults);
         return 0;
     }
-    adcs_quat_t q = in->st_q_BN;
-    (void)adcs_quat_normalize(&q, adcs_r(0.5)); /* |q| is within q_unit_tol <= 0.1 of 1 */
-    s->q_BN_meas = q;
+    s->q_BN_meas = adcs_quat_unit(in->st_q_BN, n); /* |q| is within q_unit_tol <= 0.1 of 1 */
     s->w_BN_B_meas = in->st_w_BN_B;
     s->last_accepted_sample_us = tag;
     s->have_accepted = 1;

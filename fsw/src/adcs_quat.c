@@ -27,6 +27,16 @@ adcs_quat_t adcs_quat_mul(adcs_quat_t q, adcs_quat_t qp)
     return r;
 }
 
+adcs_quat_t adcs_quat_unit(adcs_quat_t q, adcs_real_t n)
+{
+    const adcs_real_t inv = adcs_div(adcs_r(1.0), n);
+    /* Keep the scalar part non-negative: q and -q are the same attitude, this picks one. */
+    const adcs_real_t sgn = (q.q[3] < adcs_r(0.0)) ? adcs_neg(inv) : inv;
+    adcs_quat_t r;
+    for (int i = 0; i < 4; ++i) { r.q[i] = adcs_mul(q.q[i], sgn); }
+    return r;
+}
+
 adcs_status_t adcs_quat_normalize(adcs_quat_t *q, adcs_real_t min_norm)
 {
     if (q == NULL) {
@@ -37,10 +47,7 @@ adcs_status_t adcs_quat_normalize(adcs_quat_t *q, adcs_real_t min_norm)
         *q = adcs_quat_identity();
         return ADCS_E_NUMERIC;
     }
-    const adcs_real_t inv = adcs_div(adcs_r(1.0), n);
-    /* Keep the scalar part non-negative: q and -q are the same attitude, this picks one. */
-    const adcs_real_t sgn = (q->q[3] < adcs_r(0.0)) ? adcs_neg(inv) : inv;
-    for (int i = 0; i < 4; ++i) { q->q[i] = adcs_mul(q->q[i], sgn); }
+    *q = adcs_quat_unit(*q, n);
     return ADCS_OK;
 }
 
