@@ -407,14 +407,12 @@ static adcs_vec3_t wheel_momentum_B(const adcs_fsw_state_t *s)
     return h;
 }
 
-/* Safe output: zero commands, identity attitudes, counters copied. */
-static void out_clear(adcs_fsw_out_t *out)
+/* Safe output, the fields out_counters does not write: zero commands, identity attitudes. */
+static void out_clear_data(adcs_fsw_out_t *out)
 {
     out->utime_us = 0;
     out->step = 0;
     out->mode = (int32_t)ADCS_MODE_STANDBY;
-    out->controller = (int32_t)ADCS_CTRL_NONE;
-    out->estimator = (int32_t)ADCS_EST_RAW;
     out->est_initialized = 0;
     out->q_BN_est = adcs_quat_identity();
     out->w_BN_B_est = adcs_v3_zero();
@@ -428,12 +426,21 @@ static void out_clear(adcs_fsw_out_t *out)
         out->torque_wheel_Nm[j] = adcs_r(0.0);
         out->wheel_enabled[j] = 0;
     }
-    out->n_wheels = 0;
     out->fault_flags = 0;
+    out->ua_kD = adcs_r(0.0);
+}
+
+/* The fields of out_counters, zero: when there is no state to copy them from. */
+static void out_clear_counters(adcs_fsw_out_t *out)
+{
+    out->controller = (int32_t)ADCS_CTRL_NONE;
+    out->estimator = (int32_t)ADCS_EST_RAW;
+    out->n_wheels = 0;
     out->torque_clip_count = 0;
     out->momentum_limit_count = 0;
     out->innov_reject_count = 0;
     out->est_reinit_count = 0;
+    out->num_sat_count = 0;
     for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { out->input_reject_count[i] = 0; }
     out->mode_reason = (int32_t)ADCS_REASON_INIT;
     out->mode_since_utime_us = 0;
@@ -441,10 +448,9 @@ static void out_clear(adcs_fsw_out_t *out)
     out->ctrl_sat_count = 0;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { out->wheel_failed[j] = 0; }
     out->ua_axis = -1;
-    out->ua_kD = adcs_r(0.0);
-    out->num_sat_count = 0;
 }
 
+/* Every field of out_counters must be written here (out_clear_data leaves them). */
 static void out_counters(const adcs_fsw_state_t *s, adcs_fsw_out_t *out)
 {
     out->controller = s->params.controller;
@@ -690,7 +696,7 @@ static adcs_vec3_t run_law(adcs_fsw_state_t *s, adcs_fsw_out_t *out)
     return u;
 }
 
-/* Control and wheel limits (STANDBY leaves the zero commands of out_clear). */
+/* Control and wheel limits (STANDBY leaves the zero commands of out_clear_data). */
 static void control(adcs_fsw_state_t *s, adcs_fsw_out_t *out, int32_t *faults)
 {
     adcs_ctrl_pd_in_t *cin = &s->work.ctl.in;
@@ -754,11 +760,13 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     if (out == NULL) {
         return ADCS_E_NULL;
     }
-    out_clear(out);
+    out_clear_data(out);
     if ((state == NULL) || (in == NULL)) {
+        out_clear_counters(out);
         return ADCS_E_NULL;
     }
     if (state->initialized == 0) {
+        out_clear_counters(out);
         return ADCS_E_STATE;
     }
     int32_t faults = 0;
@@ -821,7 +829,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
         state->u_prev_B = adcs_v3_zero();
         state->w_dr = adcs_v3_zero();
         const int64_t utime = out->utime_us;
-        out_clear(out);
+        out_clear_data(out); /* out_counters follows */
         out->utime_us = utime;
         out->step = state->step;
         faults = (int32_t)(faults | (int32_t)ADCS_FAULT_EST_DIVERGED);
