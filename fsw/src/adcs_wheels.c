@@ -9,17 +9,26 @@
  * Limits per wheel, in order: clip |tau| <= torque_max, then refuse the part of tau that would take the
  * wheel past |h| = h_max over the step (h + tau dt stays within [-h_max, h_max]; a wheel already beyond
  * the limit may only be commanded back toward it). Excluded wheels get exactly 0.
+ *
+ * W (tau = -W u, 4x3) depends only on the axes and the enabled set, so it is built once per enabled set and
+ * cached in the state (wheels_build: on the first step or adcs_wheels_prepare, and on every change of the set,
+ * e.g. a wheel excluded by FDIR). A step is then the product W u, two range tests per wheel (the full limits
+ * run only for a wheel outside them) and the body torque. The inverses round exactly as the adcs_m3_spd_inverse
+ * / adcs_m4_spd_inverse the allocation called before; W = A^T G^-1 (exact) and W = M^-1 A^T (damped) regroup
+ * the old per-step x = G^-1 u, tau = -A^T x (resp. tau = -M^-1 (A^T u)). For wheels along distinct body axes
+ * (every scenario) W is diagonal and tau and -A tau are bit-identical to before; for skewed axes they differ
+ * by rounding only (same accuracy against an exact pseudo-inverse). When the allocation is exact and no wheel
+ * was limited, the body torque is u itself (A W = I) instead of -A tau recomputed.
  */
 #include "adcs/adcs_wheels.h"
 #include "adcs/adcs_check.h"
 
 #include <stddef.h>
 
-#include "adcs/adcs_spd3.h"
-
 #define ADCS_WHEELS_AXIS_TOL 1.0e-4
 #define ADCS_WHEELS_GRAM_MIN_PIVOT 1.0e-6
 #define ADCS_WHEELS_DAMPING 1.0e-6
+#define ADCS_WHEELS_PACKED 10 /* entries of the lower triangle of a 4x4 symmetric matrix */
 
 void adcs_wheels_params_default(adcs_wheels_params_t *p, double dt_s)
 {
@@ -76,64 +85,193 @@ void adcs_wheels_init(adcs_wheels_state_t *s)
     s->torque_clip_count = 0;
     s->momentum_limit_count = 0;
     s->rank_deficient_count = 0;
+    s->cache_mask = ADCS_WHEELS_NO_CACHE; /* the first step (or adcs_wheels_prepare) builds the cache */
+    s->cache_rank_deficient = 0;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        for (int c = 0; c < 3; ++c) { s->W[j][c] = adcs_r(0.0); }
+    }
+    s->h_safe_Nms = adcs_r(-1.0);
 }
 
-/* tau = -A^T (A A^T)^-1 u; ADCS_E_NUMERIC when the enabled axes do not span 3-D. */
-static adcs_status_t alloc_exact(const adcs_wheels_params_t *p, const int32_t en[ADCS_WHEELS_MAX],
-                                 adcs_vec3_t u, adcs_torque_t tau[ADCS_WHEELS_MAX])
+/* Slot of entry (i, j), j <= i, of a 4x4 symmetric matrix stored as its lower triangle, row by row. */
+static int wheels_pk(int i, int j)
 {
-    adcs_mat3_t g;
-    adcs_mat3_t gi;
-    for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) {
-            adcs_real_t acc = adcs_r(0.0);
-            for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-                if (en[j] != 0) {
-                    acc = adcs_mac(p->axis_B[j].v[r], p->axis_B[j].v[c], acc);
-                }
-            }
-            g.m[r][c] = acc;
+    return ((i * (i + 1)) / 2) + j;
+}
+
+/* Entry (i, j) of a packed symmetric matrix. */
+static adcs_real_t wheels_sym(const adcs_real_t a[ADCS_WHEELS_PACKED], int i, int j)
+{
+    return (j <= i) ? a[wheels_pk(i, j)] : a[wheels_pk(j, i)];
+}
+
+/* 1 when wheel j is in the enabled set mask. */
+static int wheels_on(uint32_t mask, int j)
+{
+    return ((mask & (1U << (uint32_t)j)) != 0U) ? (int)1 : (int)0;
+}
+
+/* a . b in the order of adcs_v3_dot (by pointer: no 3-vector copies on the stack). */
+static adcs_real_t wheels_dot(const adcs_vec3_t *a, const adcs_vec3_t *b)
+{
+    adcs_real_t s = adcs_mul(a->v[0], b->v[0]);
+    s = adcs_mac(a->v[1], b->v[1], s);
+    return adcs_mac(a->v[2], b->v[2], s);
+}
+
+/*
+ * In place: the packed lower triangle of a symmetric positive-definite 4x4 matrix becomes that of its inverse.
+ * The operations and their order are those of adcs_m4_spd_inverse (and, for a 3x3 matrix padded with a unit
+ * row, of adcs_m3_spd_inverse), so the inverse rounds exactly as theirs did: Cholesky a = l l^T, l^-1 by
+ * forward substitution column by column, a^-1 = l^-T l^-1. Packed and in place to keep the stack small; each
+ * stage overwrites only entries that no later operation of the same stage reads.
+ * ADCS_E_NUMERIC (a garbled) when a pivot is not above min_pivot (also for NaN entries).
+ */
+static adcs_status_t wheels_spd4_inverse(adcs_real_t a[ADCS_WHEELS_PACKED], adcs_real_t min_pivot)
+{
+    /* l over a: a_ij is read once, just before l_ij replaces it; l_ij needs only columns < j of l */
+    for (int j = 0; j < 4; ++j) {
+        adcs_real_t d = a[wheels_pk(j, j)];
+        for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(a[wheels_pk(j, k)], a[wheels_pk(j, k)])); }
+        if (!(d > min_pivot)) {
+            return ADCS_E_NUMERIC;
+        }
+        a[wheels_pk(j, j)] = adcs_sqrt(d);
+        for (int i = j + 1; i < 4; ++i) {
+            adcs_real_t s = a[wheels_pk(i, j)];
+            for (int k = 0; k < j; ++k) { s = adcs_sub(s, adcs_mul(a[wheels_pk(i, k)], a[wheels_pk(j, k)])); }
+            a[wheels_pk(i, j)] = adcs_div(s, a[wheels_pk(j, j)]);
         }
     }
-    if (adcs_m3_spd_inverse(&g, adcs_r(ADCS_WHEELS_GRAM_MIN_PIVOT), &gi) != ADCS_OK) {
-        return ADCS_E_NUMERIC;
+    /* l^-1 over l, column c top-down: (l^-1)_ic needs l_ik for k >= c (row i, not yet replaced) and
+     * (l^-1)_kc for k < i (done); column c of l is not read by the later columns */
+    for (int c = 0; c < 4; ++c) {
+        for (int i = c; i < 4; ++i) {
+            adcs_real_t s = (i == c) ? adcs_r(1.0) : adcs_r(0.0);
+            for (int k = c; k < i; ++k) { s = adcs_sub(s, adcs_mul(a[wheels_pk(i, k)], a[wheels_pk(k, c)])); }
+            a[wheels_pk(i, c)] = adcs_div(s, a[wheels_pk(i, i)]);
+        }
     }
-    const adcs_vec3_t x = adcs_m3_mul_v3(&gi, u);
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        tau[j] = (en[j] != 0) ? adcs_neg(adcs_v3_dot(p->axis_B[j], x)) : adcs_r(0.0);
+    /* a^-1 = l^-T l^-1 over l^-1, row by row left to right: entry (r, c) needs (l^-1)_kc and (l^-1)_kr for
+     * k >= r, i.e. rows below r (untouched) and, in row r, (r, c) itself and (r, r) (both still l^-1) */
+    for (int r = 0; r < 4; ++r) {
+        for (int c = 0; c <= r; ++c) {
+            adcs_real_t s = adcs_r(0.0);
+            for (int k = r; k < 4; ++k) { s = adcs_mac(a[wheels_pk(k, c)], a[wheels_pk(k, r)], s); }
+            a[wheels_pk(r, c)] = s;
+        }
     }
     return ADCS_OK;
 }
 
-/* tau = -(A^T A + lambda I)^-1 A^T u over the enabled wheels (disabled rows decoupled, result 0). */
-static void alloc_damped(const adcs_wheels_params_t *p, const int32_t en[ADCS_WHEELS_MAX], adcs_vec3_t u,
-                         adcs_torque_t tau[ADCS_WHEELS_MAX])
+/*
+ * Largest |h| for which no torque within +-torque_max can take a wheel past h_max over dt, so that the
+ * momentum limit leaves it unchanged. 2 torque_max dt below h_max, confirmed with the limit's own arithmetic
+ * at that bound (the room (h_max - h)/dt only grows as |h| shrinks, since rounding is monotone); -1 (no
+ * |h| qualifies) when the confirmation fails, e.g. when h_max < 2 torque_max dt.
+ */
+static adcs_torque_t wheels_h_safe(const adcs_wheels_params_t *p)
 {
-    adcs_mat4_t m;
-    adcs_mat4_t mi;
-    adcs_real_t b[ADCS_WHEELS_MAX];
-    for (int i = 0; i < ADCS_WHEELS_MAX; ++i) {
-        b[i] = (en[i] != 0) ? adcs_v3_dot(p->axis_B[i], u) : adcs_r(0.0);
-        for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+    const adcs_torque_t hs = adcs_sub(p->h_max_Nms, adcs_mul(adcs_mul(adcs_r(2.0), p->torque_max_Nm), p->dt_s));
+    const adcs_torque_t room_pos = adcs_div(adcs_sub(p->h_max_Nms, hs), p->dt_s);
+    const adcs_torque_t room_neg = adcs_div(adcs_sub(adcs_neg(p->h_max_Nms), adcs_neg(hs)), p->dt_s);
+    const int ok = ((hs > adcs_r(0.0)) && (room_pos >= p->torque_max_Nm) &&
+                    (room_neg <= adcs_neg(p->torque_max_Nm))) ? (int)1 : (int)0;
+    return (ok != 0) ? hs : adcs_r(-1.0);
+}
+
+/*
+ * The packed matrix whose inverse gives W: exact, G = A A^T over the enabled wheels (3x3, padded with a unit
+ * fourth row and column, which leaves its pivots and its inverse as they are); damped, M = A^T A + lambda I
+ * over the enabled wheels with unit rows and columns for the others (decoupled).
+ */
+static void wheels_fill(const adcs_wheels_params_t *p, uint32_t mask, int damped, adcs_real_t a[ADCS_WHEELS_PACKED])
+{
+    for (int i = 0; i < 4; ++i) {
+        for (int j = 0; j <= i; ++j) {
             adcs_real_t e = adcs_r(0.0);
-            if ((en[i] != 0) && (en[j] != 0)) {
-                e = adcs_v3_dot(p->axis_B[i], p->axis_B[j]);
+            if (damped == 0) {
+                if (i < 3) {
+                    for (int k = 0; k < ADCS_WHEELS_MAX; ++k) {
+                        if (wheels_on(mask, k) != 0) {
+                            e = adcs_mac(p->axis_B[k].v[i], p->axis_B[k].v[j], e);
+                        }
+                    }
+                } else if (j == 3) {
+                    e = adcs_r(1.0);
+                } else {
+                    e = adcs_r(0.0);
+                }
+            } else if ((wheels_on(mask, i) != 0) && (wheels_on(mask, j) != 0)) {
+                e = wheels_dot(&p->axis_B[i], &p->axis_B[j]);
+                if (i == j) {
+                    e = adcs_add(e, adcs_r(ADCS_WHEELS_DAMPING));
+                }
+            } else {
+                e = (i == j) ? adcs_r(1.0) : adcs_r(0.0);
             }
-            if (i == j) {
-                e = (en[i] != 0) ? adcs_add(e, adcs_r(ADCS_WHEELS_DAMPING)) : adcs_r(1.0);
-            }
-            m.m[i][j] = e;
+            a[wheels_pk(i, j)] = e;
         }
     }
-    if (adcs_m4_spd_inverse(&m, adcs_r(0.5 * ADCS_WHEELS_DAMPING), &mi) != ADCS_OK) {
-        for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { tau[j] = adcs_r(0.0); }
-        return;
+}
+
+/* Fill the cache for the enabled set mask (bit j = wheel j): the exact allocation W = A^T G^-1 when the
+ * enabled axes span 3-D, else the damped least squares W = M^-1 A^T (W = 0 if even M cannot be inverted,
+ * non-finite axes); rows of excluded wheels 0. */
+static void wheels_build(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, uint32_t mask)
+{
+    adcs_real_t a[ADCS_WHEELS_PACKED];
+    int damped = 0;
+    int ok = 0;
+    for (int pass = 0; (pass < 2) && (ok == 0); ++pass) {
+        damped = pass;
+        wheels_fill(p, mask, damped, a);
+        const adcs_real_t min_pivot = (damped == 0) ? adcs_r(ADCS_WHEELS_GRAM_MIN_PIVOT) : adcs_r(0.5 * ADCS_WHEELS_DAMPING);
+        ok = (wheels_spd4_inverse(a, min_pivot) == ADCS_OK) ? (int)1 : (int)0;
     }
+    /* W_ic = sum_k X_ik Y_kc: exact, X = A^T (a_i . column c of G^-1); damped, X = M^-1, Y = A^T */
     for (int i = 0; i < ADCS_WHEELS_MAX; ++i) {
-        adcs_real_t acc = adcs_r(0.0);
-        for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { acc = adcs_mac(mi.m[i][j], b[j], acc); }
-        tau[i] = (en[i] != 0) ? adcs_neg(acc) : adcs_r(0.0);
+        for (int c = 0; c < 3; ++c) {
+            adcs_real_t acc = adcs_r(0.0);
+            for (int k = 0; k < 4; ++k) {
+                if (damped == 0) {
+                    if (k < 3) {
+                        acc = adcs_mac(p->axis_B[i].v[k], wheels_sym(a, k, c), acc);
+                    }
+                } else if (wheels_on(mask, k) != 0) {
+                    acc = adcs_mac(wheels_sym(a, i, k), p->axis_B[k].v[c], acc);
+                } else {
+                    /* excluded wheel: M^-1 decoupled, no term */
+                }
+            }
+            s->W[i][c] = ((ok != 0) && (wheels_on(mask, i) != 0)) ? acc : adcs_r(0.0);
+        }
     }
+    s->cache_rank_deficient = (int32_t)damped;
+    s->h_safe_Nms = wheels_h_safe(p);
+    s->cache_mask = mask;
+}
+
+/* Enabled set: installed, enabled by the configuration and by en_in; bit j = wheel j. */
+static uint32_t wheels_mask(const adcs_wheels_params_t *p, const int32_t en_in[ADCS_WHEELS_MAX])
+{
+    uint32_t mask = 0U;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        if ((j < p->n_wheels) && (p->enabled[j] != 0) && (en_in[j] != 0)) {
+            mask = mask | (1U << (uint32_t)j);
+        }
+    }
+    return mask;
+}
+
+adcs_status_t adcs_wheels_prepare(const adcs_wheels_params_t *p, adcs_wheels_state_t *s,
+                                  const int32_t enabled[ADCS_WHEELS_MAX])
+{
+    if ((p == NULL) || (s == NULL) || (enabled == NULL)) {
+        return ADCS_E_NULL;
+    }
+    wheels_build(p, s, wheels_mask(p, enabled));
+    return ADCS_OK;
 }
 
 /* Limit one wheel's torque so that h + tau dt stays in [-h_max, h_max] (never pushes further out). */
@@ -150,52 +288,151 @@ static adcs_torque_t limit_momentum(adcs_torque_t tau, adcs_torque_t h, const ad
     return tau;
 }
 
+/* c + n, saturating at INT32_MAX (n >= 0): the same as n calls of adcs_count_inc. */
+static void wheels_count_add(int32_t *c, int32_t n)
+{
+    if (n > 0) {
+        *c = (*c > (INT32_MAX - n)) ? INT32_MAX : (*c + n);
+    }
+}
+
+/* What the wheels of one step share: the request, the limits and the counts. */
+typedef struct {
+    adcs_real_t u0;          /* [N m] requested body torque u */
+    adcs_real_t u1;
+    adcs_real_t u2;
+    adcs_torque_t t_max;     /* [N m] per-wheel torque limit */
+    adcs_torque_t h_lo;      /* [N m s] -h_safe */
+    adcs_torque_t h_hi;      /* [N m s] h_safe */
+    int32_t n_clip;          /* [-] wheels clipped */
+    int32_t n_mom;           /* [-] wheels momentum-limited */
+    int32_t non_finite;      /* [-] 1 = some tau was not finite */
+} wheels_acc_t;
+
+/*
+ * Wheel j of one step: tau = -W u, the limits, tau into out. Called once per wheel
+ * index with a constant j (the step unrolls the 4 wheels: constant offsets, no loop bookkeeping).
+ */
+static inline void wheels_one(const adcs_wheels_params_t *p, const adcs_wheels_state_t *s, const adcs_wheels_in_t *in,
+                       uint32_t mask, int j, adcs_wheels_out_t *out, wheels_acc_t *a)
+{
+    const int32_t en = (int32_t)wheels_on(mask, j);
+    adcs_torque_t tl = adcs_r(0.0);
+    out->enabled[j] = en;
+    if (en != 0) {
+        /* tau = -W u, in the order of adcs_v3_dot */
+        const adcs_torque_t tau =
+            adcs_neg(adcs_mac(s->W[j][2], a->u2, adcs_mac(s->W[j][1], a->u1, adcs_mul(s->W[j][0], a->u0))));
+        tl = tau;
+        /* Clip to torque_max, a non-finite tau to 0; every tau that fails the test (NaN included, in every
+         * variant) changes, so it is counted. */
+        if (!((tau >= adcs_neg(a->t_max)) && (tau <= a->t_max))) {
+            if (adcs_isfinite(tau) != 0) {
+                tl = adcs_clamp(tau, adcs_neg(a->t_max), a->t_max);
+            } else {
+                tl = adcs_r(0.0);
+                a->non_finite = 1; /* from a non-finite u (the step refuses it) or an overflow */
+            }
+            a->n_clip = a->n_clip + 1;
+        }
+        /* Momentum refusal; within |h| <= h_safe it leaves any |t| <= torque_max unchanged */
+        const adcs_torque_t h = in->h_Nms[j];
+        if (!((h >= a->h_lo) && (h <= a->h_hi))) {
+            const adcs_torque_t t = tl;
+            tl = adcs_isfinite(h) ? limit_momentum(t, h, p) : adcs_r(0.0);
+            if (tl != t) {
+                a->n_mom = a->n_mom + 1;
+            }
+        }
+    }
+    out->torque_Nm[j] = tl;
+}
+
+/* Body torque of the limited wheel torques, u = -A tau, summed in wheel order. */
+typedef struct {
+    adcs_real_t u0; /* [N m] */
+    adcs_real_t u1;
+    adcs_real_t u2;
+} wheels_sum_t;
+
+/* sum -= a_j tau_j for an enabled wheel j (called once per constant j, like wheels_one). */
+static inline void wheels_achieved(const adcs_wheels_params_t *p, const adcs_wheels_out_t *out, int j, wheels_sum_t *sum)
+{
+    if (out->enabled[j] != 0) {
+        const adcs_torque_t t = out->torque_Nm[j];
+        sum->u0 = adcs_sub(sum->u0, adcs_mul(p->axis_B[j].v[0], t));
+        sum->u1 = adcs_sub(sum->u1, adcs_mul(p->axis_B[j].v[1], t));
+        sum->u2 = adcs_sub(sum->u2, adcs_mul(p->axis_B[j].v[2], t));
+    }
+}
+
+/* Refuse the step (non-finite body torque): every output zero, as if no wheel had been commanded. */
+static void wheels_refuse(uint32_t mask, adcs_wheels_out_t *out)
+{
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        out->enabled[j] = (int32_t)wheels_on(mask, j);
+        out->torque_Nm[j] = adcs_r(0.0);
+    }
+    for (int c = 0; c < 3; ++c) { out->torque_B_achieved.v[c] = adcs_r(0.0); }
+    out->clipped = 0;
+    out->momentum_limited = 0;
+    out->rank_deficient = 0;
+}
+
 adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, const adcs_wheels_in_t *in,
                                adcs_wheels_out_t *out)
 {
     if ((p == NULL) || (s == NULL) || (in == NULL) || (out == NULL)) {
         return ADCS_E_NULL;
     }
-    int32_t n_en = 0;
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        const int32_t en = ((j < p->n_wheels) && (p->enabled[j] != 0) && (in->enabled[j] != 0)) ? (int32_t)1 : (int32_t)0;
-        out->enabled[j] = en;
-        out->torque_Nm[j] = adcs_r(0.0);
-        n_en = n_en + en;
+    const uint32_t mask = wheels_mask(p, in->enabled);
+    if (mask == 0U) {
+        wheels_refuse(mask, out);
+        return ADCS_OK; /* nothing to command */
     }
-    out->clipped = 0;
-    out->momentum_limited = 0;
-    out->rank_deficient = 0;
-    out->torque_B_achieved = adcs_v3_zero();
-    if ((n_en == 0) || (adcs_v3_isfinite(in->torque_B) == 0)) {
-        return (n_en == 0) ? ADCS_OK : ADCS_E_INPUT;
+    if (mask != s->cache_mask) {
+        wheels_build(p, s, mask); /* first step or the enabled set changed: the only costly step */
     }
-    adcs_torque_t tau[ADCS_WHEELS_MAX];
-    if (alloc_exact(p, out->enabled, in->torque_B, tau) != ADCS_OK) {
-        out->rank_deficient = 1;
-        adcs_count_inc(&s->rank_deficient_count);
-        alloc_damped(p, out->enabled, in->torque_B, tau);
+    wheels_acc_t a;
+    a.u0 = in->torque_B.v[0];
+    a.u1 = in->torque_B.v[1];
+    a.u2 = in->torque_B.v[2];
+    a.t_max = p->torque_max_Nm;
+    a.h_hi = s->h_safe_Nms;
+    a.h_lo = adcs_neg(a.h_hi);
+    a.n_clip = 0;
+    a.n_mom = 0;
+    a.non_finite = 0;
+    wheels_one(p, s, in, mask, 0, out, &a);
+    wheels_one(p, s, in, mask, 1, out, &a);
+    wheels_one(p, s, in, mask, 2, out, &a);
+    wheels_one(p, s, in, mask, 3, out, &a);
+    /* A non-finite u makes every tau non-finite (W is finite): refused here, counters untouched, as before */
+    if ((a.non_finite != 0) &&
+        ((adcs_isfinite(a.u0) & adcs_isfinite(a.u1) & adcs_isfinite(a.u2)) == 0)) {
+        wheels_refuse(mask, out);
+        return ADCS_E_INPUT;
     }
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        if (out->enabled[j] == 0) {
-            continue;
-        }
-        adcs_torque_t t = adcs_clamp(tau[j], adcs_neg(p->torque_max_Nm), p->torque_max_Nm);
-        if (!adcs_isfinite(tau[j])) {
-            t = adcs_r(0.0);
-        }
-        if (t != tau[j]) {
-            out->clipped = out->clipped + 1;
-            adcs_count_inc(&s->torque_clip_count);
-        }
-        const adcs_torque_t tl = adcs_isfinite(in->h_Nms[j]) ? limit_momentum(t, in->h_Nms[j], p) : adcs_r(0.0);
-        if (tl != t) {
-            out->momentum_limited = out->momentum_limited + 1;
-            adcs_count_inc(&s->momentum_limit_count);
-        }
-        out->torque_Nm[j] = tl;
-        /* u = -A tau */
-        out->torque_B_achieved = adcs_v3_sub(out->torque_B_achieved, adcs_v3_scale(p->axis_B[j], tl));
+    if ((s->cache_rank_deficient == 0) && (a.n_clip == 0) && (a.n_mom == 0)) {
+        /* exact allocation, nothing limited: -A tau = A A^T G^-1 u = u (bit for bit for wheels on the
+         * body axes, where W = I) */
+        out->torque_B_achieved = in->torque_B;
+    } else {
+        /* u = -A tau with the torques as limited */
+        wheels_sum_t sum = {adcs_r(0.0), adcs_r(0.0), adcs_r(0.0)};
+        wheels_achieved(p, out, 0, &sum);
+        wheels_achieved(p, out, 1, &sum);
+        wheels_achieved(p, out, 2, &sum);
+        wheels_achieved(p, out, 3, &sum);
+        out->torque_B_achieved.v[0] = sum.u0;
+        out->torque_B_achieved.v[1] = sum.u1;
+        out->torque_B_achieved.v[2] = sum.u2;
     }
+    out->clipped = a.n_clip;
+    out->momentum_limited = a.n_mom;
+    out->rank_deficient = s->cache_rank_deficient;
+    wheels_count_add(&s->torque_clip_count, a.n_clip);
+    wheels_count_add(&s->momentum_limit_count, a.n_mom);
+    wheels_count_add(&s->rank_deficient_count, s->cache_rank_deficient);
     return ADCS_OK;
 }

@@ -161,6 +161,178 @@ static void test_excluded_wheel_zero(void **state)
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { assert_true(adcs_to_double(out.torque_Nm[j]) == 0.0); }
 }
 
+/* Four wheels: x, y, z and a skew wheel; every output of a step (torques, body torque, flags). */
+static void four_wheel_params(adcs_wheels_params_t *p)
+{
+    adcs_wheels_params_default(p, 0.01);
+    p->n_wheels = 4;
+    p->enabled[3] = 1;
+    const double k = 1.0 / sqrt(3.0);
+    for (int c = 0; c < 3; ++c) { p->axis_B[3].v[c] = adcs_r(k); }
+}
+
+static void assert_same_out(const adcs_wheels_out_t *a, const adcs_wheels_out_t *b)
+{
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        assert_true(adcs_to_double(a->torque_Nm[j]) == adcs_to_double(b->torque_Nm[j]));
+        assert_int_equal(a->enabled[j], b->enabled[j]);
+    }
+    for (int c = 0; c < 3; ++c) {
+        assert_true(adcs_to_double(a->torque_B_achieved.v[c]) == adcs_to_double(b->torque_B_achieved.v[c]));
+    }
+    assert_int_equal(a->clipped, b->clipped);
+    assert_int_equal(a->momentum_limited, b->momentum_limited);
+    assert_int_equal(a->rank_deficient, b->rank_deficient);
+}
+
+/* The allocation is cached per enabled set: a running state whose set changes (a wheel excluded, as FDIR
+ * does, then the configuration changed, then back) gives, step for step, exactly what a fresh state gives. */
+static void test_cache_follows_enabled_set(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-01, FSW-WHL-05");
+    adcs_wheels_params_t p;
+    four_wheel_params(&p);
+    adcs_wheels_state_t run;
+    adcs_wheels_init(&run);
+    /* enabled sets: all, skew wheel out, x out (exact with the skew wheel), x and skew out (rank 2), all */
+    const int32_t sets[5][ADCS_WHEELS_MAX] = {{1, 1, 1, 1}, {1, 1, 1, 0}, {0, 1, 1, 1}, {0, 1, 1, 0}, {1, 1, 1, 1}};
+    const int32_t rank_def[5] = {0, 0, 0, 1, 0};
+    for (int k = 0; k < 5; ++k) {
+        for (int rep = 0; rep < 2; ++rep) {
+            adcs_wheels_in_t in = in_of(0.7e-3, -0.4e-3, 0.9e-3);
+            for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { in.enabled[j] = sets[k][j]; }
+            adcs_wheels_state_t fresh;
+            adcs_wheels_init(&fresh);
+            adcs_wheels_out_t o_run;
+            adcs_wheels_out_t o_fresh;
+            assert_int_equal(adcs_wheels_step(&p, &run, &in, &o_run), ADCS_OK);
+            assert_int_equal(adcs_wheels_step(&p, &fresh, &in, &o_fresh), ADCS_OK);
+            assert_same_out(&o_run, &o_fresh);
+            assert_int_equal(o_run.rank_deficient, rank_def[k]);
+            for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+                if (sets[k][j] == 0) {
+                    assert_true(adcs_to_double(o_run.torque_Nm[j]) == 0.0);
+                }
+            }
+            if (rank_def[k] == 0) {
+                /* exact: the body gets the request */
+                for (int c = 0; c < 3; ++c) {
+                    ADCS_ASSERT_NEAR(o_run.torque_B_achieved.v[c], in.torque_B.v[c], 1e-3 * 8.0 * ADCS_TEST_EPS);
+                }
+            }
+        }
+    }
+    assert_int_equal(run.rank_deficient_count, 2);
+    /* the configuration flags take part in the set as well */
+    p.enabled[1] = 0;
+    adcs_wheels_in_t in = in_of(0.7e-3, -0.4e-3, 0.9e-3);
+    adcs_wheels_state_t fresh;
+    adcs_wheels_init(&fresh);
+    adcs_wheels_out_t o_run;
+    adcs_wheels_out_t o_fresh;
+    (void)adcs_wheels_step(&p, &run, &in, &o_run);
+    (void)adcs_wheels_step(&p, &fresh, &in, &o_fresh);
+    assert_same_out(&o_run, &o_fresh);
+    assert_true(adcs_to_double(o_run.torque_Nm[1]) == 0.0);
+}
+
+/* adcs_wheels_prepare builds the cache ahead of the first step; that step then gives what a lazily built
+ * cache gives. A prepared set that the step does not use is simply rebuilt. */
+static void test_prepare(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-01");
+    adcs_wheels_params_t p;
+    four_wheel_params(&p);
+    const int32_t all[ADCS_WHEELS_MAX] = {1, 1, 1, 1};
+    adcs_wheels_state_t prepared;
+    adcs_wheels_state_t lazy;
+    adcs_wheels_init(&prepared);
+    adcs_wheels_init(&lazy);
+    assert_int_equal(adcs_wheels_prepare(NULL, &prepared, all), ADCS_E_NULL);
+    assert_int_equal(adcs_wheels_prepare(&p, NULL, all), ADCS_E_NULL);
+    assert_int_equal(adcs_wheels_prepare(&p, &prepared, NULL), ADCS_E_NULL);
+    assert_int_equal(adcs_wheels_prepare(&p, &prepared, all), ADCS_OK);
+    assert_int_equal(prepared.cache_mask, 15);
+    assert_int_equal(prepared.rank_deficient_count, 0);
+    adcs_wheels_in_t in = in_of(1e-4, 1e-4, 1e-4);
+    adcs_wheels_out_t o_p;
+    adcs_wheels_out_t o_l;
+    (void)adcs_wheels_step(&p, &prepared, &in, &o_p);
+    (void)adcs_wheels_step(&p, &lazy, &in, &o_l);
+    assert_same_out(&o_p, &o_l);
+    in.enabled[0] = 0;
+    (void)adcs_wheels_step(&p, &prepared, &in, &o_p);
+    (void)adcs_wheels_step(&p, &lazy, &in, &o_l);
+    assert_same_out(&o_p, &o_l);
+    assert_int_equal(prepared.cache_mask, 14);
+}
+
+/* A non-finite request is refused: ADCS_E_INPUT, every torque 0, counters untouched; the step after it is
+ * normal again. */
+static void test_nonfinite_request_refused(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-05");
+    adcs_wheels_params_t p;
+    four_wheel_params(&p);
+    adcs_wheels_state_t s;
+    adcs_wheels_init(&s);
+    adcs_wheels_in_t in = in_of(5e-3, 1e-3, 1e-3); /* would clip */
+    in.torque_B.v[1] = adcs_r(NAN);
+    adcs_wheels_out_t out;
+    assert_int_equal(adcs_wheels_step(&p, &s, &in, &out), ADCS_E_INPUT);
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        assert_true(adcs_to_double(out.torque_Nm[j]) == 0.0);
+        assert_int_equal(out.enabled[j], 1);
+    }
+    for (int c = 0; c < 3; ++c) { assert_true(adcs_to_double(out.torque_B_achieved.v[c]) == 0.0); }
+    assert_int_equal(out.clipped, 0);
+    assert_int_equal(s.torque_clip_count, 0);
+    assert_int_equal(s.momentum_limit_count, 0);
+    assert_int_equal(s.rank_deficient_count, 0);
+    in = in_of(1e-4, 1e-4, 1e-4);
+    assert_int_equal(adcs_wheels_step(&p, &s, &in, &out), ADCS_OK);
+    ADCS_ASSERT_NEAR(out.torque_Nm[3], -0.5e-4 * sqrt(3.0), 1e-4 * 8.0 * ADCS_TEST_EPS);
+}
+
+/* Four wheels in one plane (z = 0): rank 2, damped least squares; the in-plane part of the request is met
+ * (to the 1e-6 relative damping), nothing reaches z, and it is counted as rank deficient every step. */
+static void test_coplanar_wheels_damped(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-01");
+    adcs_wheels_params_t p;
+    adcs_wheels_params_default(&p, 0.01);
+    p.n_wheels = 4;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        const double t = 0.25 * ADCS_TEST_PI + 0.5 * ADCS_TEST_PI * (double)j;
+        p.axis_B[j].v[0] = adcs_r(cos(t));
+        p.axis_B[j].v[1] = adcs_r(sin(t));
+        p.axis_B[j].v[2] = adcs_r(0.0);
+        p.enabled[j] = 1;
+    }
+    assert_int_equal(adcs_wheels_params_validate(&p), ADCS_OK);
+    adcs_wheels_state_t s;
+    adcs_wheels_init(&s);
+    const adcs_wheels_in_t in = in_of(0.6e-3, -0.3e-3, 0.5e-3);
+    adcs_wheels_out_t out;
+    for (int k = 0; k < 3; ++k) { assert_int_equal(adcs_wheels_step(&p, &s, &in, &out), ADCS_OK); }
+    assert_int_equal(out.rank_deficient, 1);
+    assert_int_equal(s.rank_deficient_count, 3);
+    /* f32: the damped inverse carries 1/lambda = 1e6 on the null space of A^T A: 1e6 x eps of the axes */
+    const double tol = ADCS_TEST_PICK(1e-3 * 1e-5, 1e-3 * 0.05, 1e-3 * 1e-4);
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[0], 0.6e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[1], -0.3e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[2], 0.0, 0.0);
+    /* minimum norm: tau_j = -a_j . u / 2 */
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        const double d = 0.6e-3 * adcs_to_double(p.axis_B[j].v[0]) - 0.3e-3 * adcs_to_double(p.axis_B[j].v[1]);
+        ADCS_ASSERT_NEAR(out.torque_Nm[j], -0.5 * d, tol);
+    }
+}
+
 static void test_params_validation(void **state)
 {
     (void)state;
@@ -192,6 +364,10 @@ int main(void)
         cmocka_unit_test(test_torque_clip_counted),
         cmocka_unit_test(test_momentum_refusal),
         cmocka_unit_test(test_excluded_wheel_zero),
+        cmocka_unit_test(test_cache_follows_enabled_set),
+        cmocka_unit_test(test_prepare),
+        cmocka_unit_test(test_nonfinite_request_refused),
+        cmocka_unit_test(test_coplanar_wheels_damped),
         cmocka_unit_test(test_params_validation),
     };
     return cmocka_run_group_tests_name("adcs_wheels_" ADCS_VARIANT_NAME, tests, NULL, NULL);
