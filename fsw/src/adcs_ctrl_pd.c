@@ -42,14 +42,26 @@ adcs_status_t adcs_ctrl_pd_step(const adcs_ctrl_pd_params_t *p, const adcs_ctrl_
     if ((p == NULL) || (in == NULL) || (out == NULL)) {
         return ADCS_E_NULL;
     }
-    out->q_err = adcs_quat_error(in->q_BN_est, in->q_BN_ref);
-    out->err_B = adcs_quat_small_angle(out->q_err);
-    out->err_angle = adcs_quat_angle(out->q_err);
-    out->w_err_B = adcs_v3_sub(in->w_BN_B_ref, in->w_BN_B_est);
+    adcs_quat_t qe;
+    adcs_ctrl_quat_error(&in->q_BN_est, &in->q_BN_ref, &qe);
+    out->q_err = qe;
+    /* The small-angle error, the rate error and the error angle are written out here with the operations of
+     * adcs_quat_small_angle, adcs_v3_sub and adcs_quat_angle (same results, bit for bit): four calls and
+     * their argument copies were most of this function's cost. */
+    const adcs_real_t two_q4 = adcs_mul(adcs_r(2.0), qe.q[3]);
     for (int i = 0; i < 3; ++i) {
-        /* 2 q_e,i q_e,4 = err_B[i] (3.10): tau_i = k_p J_i Phi_e,i + k_d J_i w_e,i (3.8) */
-        const adcs_real_t prop = adcs_mul(adcs_mul(p->kp, p->J_B[i]), out->err_B.v[i]);
-        out->torque_B.v[i] = adcs_mac(adcs_mul(p->kd, p->J_B[i]), out->w_err_B.v[i], prop);
+        /* Phi_e,i = 2 q_e,i q_e,4 (3.10), w_e = w_ref - w_est */
+        const adcs_real_t err = adcs_mul(two_q4, qe.q[i]);
+        const adcs_real_t w_err = adcs_sub(in->w_BN_B_ref.v[i], in->w_BN_B_est.v[i]);
+        out->err_B.v[i] = err;
+        out->w_err_B.v[i] = w_err;
+        /* tau_i = k_p J_i Phi_e,i + k_d J_i w_e,i (3.8) */
+        const adcs_real_t prop = adcs_mul(adcs_mul(p->kp, p->J_B[i]), err);
+        out->torque_B.v[i] = adcs_mac(adcs_mul(p->kd, p->J_B[i]), w_err, prop);
     }
+    /* |q_e,v|^2 in the order of adcs_v3_dot */
+    const adcs_real_t vv = adcs_mac(qe.q[2], qe.q[2], adcs_mac(qe.q[1], qe.q[1], adcs_mul(qe.q[0], qe.q[0])));
+    /* total error angle 2 atan2(|q_e,v|, |q_e,4|): exact at every angle (telemetry) */
+    out->err_angle = adcs_mul(adcs_r(2.0), adcs_atan2(adcs_sqrt(vv), adcs_abs(qe.q[3])));
     return ADCS_OK;
 }

@@ -116,49 +116,69 @@ void adcs_ctrl_robust_reset(adcs_ctrl_robust_state_t *s)
     s->eta = adcs_v3_zero();
 }
 
-/* m v for a raw 3x3 array */
-static adcs_vec3_t robust_mv(const adcs_real_t m[3][3], adcs_vec3_t v)
+/* out = m v for a raw 3x3 array (arrays by pointer: no 3-vector copies on the stack) */
+static void robust_mv(const adcs_real_t m[3][3], const adcs_real_t v[3], adcs_real_t out[3])
 {
-    adcs_vec3_t out;
     for (int r = 0; r < 3; ++r) {
         adcs_real_t acc = adcs_r(0.0);
-        for (int c = 0; c < 3; ++c) { acc = adcs_mac(m[r][c], v.v[c], acc); }
-        out.v[r] = acc;
+        for (int c = 0; c < 3; ++c) { acc = adcs_mac(m[r][c], v[c], acc); }
+        out[r] = acc;
     }
-    return out;
 }
 
-/* (a I - S(q)) x = a x - q x x */
-static adcs_vec3_t robust_aI_minus_S(adcs_real_t a, adcs_vec3_t q, adcs_vec3_t x)
+/* out = (a I - S(q)) x = a x - q x x, with the operations of adcs_v3_scale, adcs_v3_cross and adcs_v3_sub */
+static void robust_aI_minus_S(adcs_real_t a, const adcs_real_t q[3], const adcs_real_t x[3], adcs_real_t out[3])
 {
-    return adcs_v3_sub(adcs_v3_scale(x, a), adcs_v3_cross(q, x));
+    const adcs_real_t c0 = adcs_sub(adcs_mul(q[1], x[2]), adcs_mul(q[2], x[1]));
+    const adcs_real_t c1 = adcs_sub(adcs_mul(q[2], x[0]), adcs_mul(q[0], x[2]));
+    const adcs_real_t c2 = adcs_sub(adcs_mul(q[0], x[1]), adcs_mul(q[1], x[0]));
+    out[0] = adcs_sub(adcs_mul(x[0], a), c0);
+    out[1] = adcs_sub(adcs_mul(x[1], a), c1);
+    out[2] = adcs_sub(adcs_mul(x[2], a), c2);
 }
 
+/*
+ * The law works on plain arrays through the helpers above (no adcs_vec3_t by value: in f64 each such
+ * argument or result is a 24-byte copy on the stack); every expression keeps the operations and their
+ * order of the adcs_v3_* form it replaces, so the results are unchanged bit for bit.
+ */
 adcs_status_t adcs_ctrl_robust_step(const adcs_ctrl_robust_params_t *p, adcs_ctrl_robust_state_t *s,
                                     const adcs_ctrl_pd_in_t *in, adcs_ctrl_robust_out_t *out)
 {
     if ((p == NULL) || (s == NULL) || (in == NULL) || (out == NULL)) {
         return ADCS_E_NULL;
     }
-    out->q_BR = adcs_quat_conj(adcs_quat_error(in->q_BN_est, in->q_BN_ref));
-    out->w_e_B = adcs_v3_sub(in->w_BN_B_est, in->w_BN_B_ref);
-    adcs_vec3_t qv;
-    for (int i = 0; i < 3; ++i) { qv.v[i] = out->q_BR.q[i]; }
-    const adcs_real_t q4 = out->q_BR.q[3];
-    /* K(q_e) q_e = (q4 I - S(q)) K_p1 q + k_p2 (1 - q4) q   (3.12) */
-    const adcs_vec3_t kq = adcs_v3_add(robust_aI_minus_S(q4, qv, robust_mv(p->Kp1, qv)),
-                                       adcs_v3_scale(qv, adcs_mul(p->kp2, adcs_sub(adcs_r(1.0), q4))));
-    const adcs_vec3_t pd = adcs_v3_add(kq, robust_mv(p->Kd1, out->w_e_B));
-    /* K_p1, K_d1, k_p2 are high-gain class: the factor -1/b2 brings the sum back to a torque */
-    adcs_vec3_t u = adcs_v3_scale(pd, adcs_hgain_form(adcs_neg(adcs_div(adcs_r(1.0), p->b2))));
-    if (p->integral != 0) {
-        u = adcs_v3_sub(u, adcs_v3_scale(s->eta, p->ki)); /* - k_i eta (3.20) */
+    adcs_quat_t qe;
+    adcs_ctrl_quat_error(&in->q_BN_est, &in->q_BN_ref, &qe);
+    adcs_real_t qv[3];  /* [-] vector part of q_BR = conj(q_e) */
+    adcs_real_t we[3];  /* [rad/s] w_est - w_ref */
+    for (int i = 0; i < 3; ++i) {
+        qv[i] = adcs_neg(qe.q[i]);
+        out->q_BR.q[i] = qv[i];
+        we[i] = adcs_sub(in->w_BN_B_est.v[i], in->w_BN_B_ref.v[i]);
+        out->w_e_B.v[i] = we[i];
     }
-    out->torque_unsat_B = u;
+    const adcs_real_t q4 = qe.q[3];
+    out->q_BR.q[3] = q4;
+    /* K(q_e) q_e = (q4 I - S(q)) K_p1 q + k_p2 (1 - q4) q   (3.12), then + K_d1 w_e */
+    adcs_real_t t[3];
+    adcs_real_t kq[3];
+    robust_mv(p->Kp1, qv, t);
+    robust_aI_minus_S(q4, qv, t, kq);
+    robust_mv(p->Kd1, we, t);
+    const adcs_real_t k2 = adcs_mul(p->kp2, adcs_sub(adcs_r(1.0), q4));
+    /* K_p1, K_d1, k_p2 are high-gain class: the factor -1/b2 brings the sum back to a torque */
+    const adcs_real_t g = adcs_hgain_form(adcs_neg(adcs_div(adcs_r(1.0), p->b2)));
+    adcs_real_t u[3];
     out->saturated = 0;
     for (int i = 0; i < 3; ++i) {
-        out->torque_B.v[i] = adcs_clamp(u.v[i], adcs_neg(p->u_max_Nm), p->u_max_Nm);
-        if (out->torque_B.v[i] != u.v[i]) {
+        u[i] = adcs_mul(adcs_add(adcs_add(kq[i], adcs_mul(qv[i], k2)), t[i]), g);
+        if (p->integral != 0) {
+            u[i] = adcs_sub(u[i], adcs_mul(s->eta.v[i], p->ki)); /* - k_i eta (3.20) */
+        }
+        out->torque_unsat_B.v[i] = u[i];
+        out->torque_B.v[i] = adcs_clamp(u[i], adcs_neg(p->u_max_Nm), p->u_max_Nm);
+        if (out->torque_B.v[i] != u[i]) {
             out->saturated = out->saturated + 1;
         }
     }
@@ -168,17 +188,17 @@ adcs_status_t adcs_ctrl_robust_step(const adcs_ctrl_robust_params_t *p, adcs_ctr
     if (p->integral != 0) {
         /* eta' = q + b2/(2 b1) [(2 - q4) I - S(q)] w_e   (3.20) */
         const adcs_real_t w = adcs_div(p->b2, adcs_mul(adcs_r(2.0), p->b1));
-        const adcs_vec3_t rate = robust_aI_minus_S(adcs_sub(adcs_r(2.0), q4), qv, out->w_e_B);
-        const adcs_vec3_t d = adcs_v3_add(qv, adcs_v3_scale(rate, w));
+        robust_aI_minus_S(adcs_sub(adcs_r(2.0), q4), qv, we, t);
         const adcs_real_t eta_max = adcs_div(p->u_max_Nm, p->ki);
         for (int i = 0; i < 3; ++i) {
-            /* the integral term is -k_i eta: integrating d_i moves u_i by -k_i dt d_i */
-            const int pushes_out = (((u.v[i] > p->u_max_Nm) && (d.v[i] < adcs_r(0.0))) ||
-                                    ((u.v[i] < adcs_neg(p->u_max_Nm)) && (d.v[i] > adcs_r(0.0)))) ? (int)1 : (int)0;
+            const adcs_real_t d = adcs_add(qv[i], adcs_mul(t[i], w));
+            /* the integral term is -k_i eta: integrating d moves u_i by -k_i dt d */
+            const int pushes_out = (((u[i] > p->u_max_Nm) && (d < adcs_r(0.0))) ||
+                                    ((u[i] < adcs_neg(p->u_max_Nm)) && (d > adcs_r(0.0)))) ? (int)1 : (int)0;
             if (pushes_out != 0) {
                 adcs_count_inc(&s->aw_hold_count);
             } else {
-                const adcs_real_t e = adcs_mac(p->dt_s, d.v[i], s->eta.v[i]);
+                const adcs_real_t e = adcs_mac(p->dt_s, d, s->eta.v[i]);
                 s->eta.v[i] = adcs_clamp(e, adcs_neg(eta_max), eta_max);
             }
         }

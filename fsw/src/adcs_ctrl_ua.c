@@ -4,6 +4,7 @@
  */
 #include "adcs/adcs_ctrl_ua.h"
 #include "adcs/adcs_check.h"
+#include "adcs/adcs_ctrl_pd.h"
 
 #include <stddef.h>
 
@@ -119,6 +120,11 @@ void adcs_ctrl_ua_desired_rates(const adcs_ctrl_ua_params_t *p, const adcs_real_
     *w_d2 = w2;
 }
 
+/*
+ * Plain scalars and arrays throughout (no adcs_vec3_t / adcs_quat_t by value: in f64 each is a 24- or 32-byte
+ * copy on the stack); every expression keeps the operations and their order of the adcs_v3_* / adcs_quat_*
+ * form it replaces, so the results are unchanged bit for bit.
+ */
 adcs_status_t adcs_ctrl_ua_step(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_state_t *s, const adcs_ctrl_ua_in_t *in,
                                 adcs_ctrl_ua_out_t *out)
 {
@@ -131,7 +137,10 @@ adcs_status_t adcs_ctrl_ua_step(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_sta
     const int f = (int)in->failed_axis;
     const int ia = (f + 1) % 3; /* thesis axis 1 */
     const int ib = (f + 2) % 3; /* thesis axis 2 */
-    adcs_quat_t qr = adcs_quat_conj(adcs_quat_error(in->q_BN_est, in->q_BN_ref));
+    /* q_BR = conj(q_e), in the hemisphere q4 >= 0 */
+    adcs_quat_t qr;
+    adcs_ctrl_quat_error(&in->q_BN_est, &in->q_BN_ref, &qr);
+    for (int i = 0; i < 3; ++i) { qr.q[i] = adcs_neg(qr.q[i]); }
     if (qr.q[3] < adcs_r(0.0)) {
         for (int i = 0; i < 4; ++i) { qr.q[i] = adcs_neg(qr.q[i]); }
     }
@@ -155,23 +164,25 @@ adcs_status_t adcs_ctrl_ua_step(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_sta
     adcs_real_t wd1 = adcs_r(0.0);
     adcs_real_t wd2 = adcs_r(0.0);
     adcs_ctrl_ua_desired_rates(p, q, kD, &wd1, &wd2);
-    out->w_d_B = adcs_v3_zero();
+    for (int i = 0; i < 3; ++i) { out->w_d_B.v[i] = adcs_r(0.0); }
     out->w_d_B.v[ia] = wd1;
     out->w_d_B.v[ib] = wd2;
-    const adcs_vec3_t w_e = adcs_v3_sub(in->w_BN_B_est, in->w_BN_B_ref);
-    adcs_vec3_t wd_dot = adcs_v3_zero();
-    if (s->have_prev != 0) {
-        wd_dot = adcs_v3_scale(adcs_v3_sub(out->w_d_B, s->w_d_prev), adcs_div(adcs_r(1.0), p->dt_s));
+    /* w_d' by backward difference (zero on the first step); then w_d becomes the memory */
+    const adcs_real_t inv_dt = adcs_div(adcs_r(1.0), p->dt_s);
+    adcs_real_t wd_dot[3];
+    for (int i = 0; i < 3; ++i) {
+        wd_dot[i] = (s->have_prev != 0) ? adcs_mul(adcs_sub(out->w_d_B.v[i], s->w_d_prev.v[i]), inv_dt) : adcs_r(0.0);
+        s->w_d_prev.v[i] = out->w_d_B.v[i];
     }
-    s->w_d_prev = out->w_d_B;
     s->have_prev = 1;
-    /* (3.50): u = J (-K (w - w_d) + w_d'), K = diag(K_a, K_b, 0) in the relabelled axes */
-    out->torque_unsat_B = adcs_v3_zero();
+    /* (3.50): u = J (-K (w - w_d) + w_d'), K = diag(K_a, K_b, 0) in the relabelled axes, w = w_est - w_ref */
+    for (int i = 0; i < 3; ++i) { out->torque_unsat_B.v[i] = adcs_r(0.0); }
     const int ax[2] = {ia, ib};
     for (int j = 0; j < 2; ++j) {
         const int i = ax[j];
-        const adcs_real_t e = adcs_sub(w_e.v[i], out->w_d_B.v[i]);
-        out->torque_unsat_B.v[i] = adcs_mul(p->J_B[i], adcs_mac(adcs_neg(p->K_rate[j]), e, wd_dot.v[i]));
+        const adcs_real_t w_e = adcs_sub(in->w_BN_B_est.v[i], in->w_BN_B_ref.v[i]);
+        const adcs_real_t e = adcs_sub(w_e, out->w_d_B.v[i]);
+        out->torque_unsat_B.v[i] = adcs_mul(p->J_B[i], adcs_mac(adcs_neg(p->K_rate[j]), e, wd_dot[i]));
     }
     out->saturated = 0;
     for (int i = 0; i < 3; ++i) {
