@@ -108,7 +108,7 @@ static adcs_real_t wheels_sym(const adcs_real_t a[ADCS_WHEELS_PACKED], int i, in
 /* 1 when wheel j is in the enabled set mask. */
 static int wheels_on(uint32_t mask, int j)
 {
-    return ((mask & (1U << (uint32_t)j)) != 0U) ? (int)1 : (int)0;
+    return (((mask >> (uint32_t)j) & 1U) != 0U) ? (int)1 : (int)0;
 }
 
 /* a . b in the order of adcs_v3_dot (by pointer: no 3-vector copies on the stack). */
