@@ -70,38 +70,33 @@ adcs_status_t adcs_fdir_step(const adcs_fdir_params_t *p, adcs_fdir_state_t *s, 
     if ((p == NULL) || (s == NULL) || (in == NULL) || (out == NULL)) {
         return ADCS_E_NULL;
     }
+    out->newly_failed = 0;
     const adcs_real_t alpha = adcs_div(p->dt_s, adcs_add(p->tau_f_s, p->dt_s));
     const adcs_real_t inv_dt = adcs_div(adcs_r(1.0), p->dt_s);
-    const adcs_torque_t thr = p->r_thr_Nm;
-    const int32_t n_persist = p->n_persist; /* read once (the stores to s could alias it otherwise) */
-    /* wheels examined: the installed ones, none while detection is off (loop invariant, tested once) */
+    /* loop invariants read once (stores to s could alias them otherwise); detection off examines no wheel */
     const int32_t n_use = (p->enabled != 0) ? n_wheels : 0;
-    int32_t newly = 0;
+    const int32_t n_persist = p->n_persist;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        const adcs_torque_t h = in->h_Nms[j];
-        const int use = ((j < n_use) && (in->h_valid[j] != 0) && (s->failed[j] == 0) && (adcs_isfinite(h) != 0))
-                            ? (int)1 : (int)0;
-        if (use != 0) {
-            if (s->have_prev[j] != 0) {
-                const adcs_torque_t hdot = adcs_mul(adcs_sub(h, s->h_prev[j]), inv_dt);
-                const adcs_torque_t r = adcs_sub(hdot, s->tau_prev[j]);
-                const adcs_torque_t rf = adcs_mac(alpha, adcs_sub(r, s->r_f[j]), s->r_f[j]);
-                int32_t c = s->count[j];
-                s->r_f[j] = rf;
-                if ((rf > thr) || (rf < adcs_neg(thr))) { /* |rf| > thr */
-                    c = c + 1;
-                } else if (c > 0) {
-                    c = c - 1;
-                } else {
-                    c = 0;
-                }
-                s->count[j] = c;
-                if (c >= n_persist) {
-                    s->failed[j] = 1;
-                    newly = newly + 1;
-                }
+        const int use = ((j < n_use) && (in->h_valid[j] != 0) && (s->failed[j] == 0) &&
+                         (adcs_isfinite(in->h_Nms[j]) != 0)) ? (int)1 : (int)0;
+        if ((use != 0) && (s->have_prev[j] != 0)) {
+            const adcs_torque_t hdot = adcs_mul(adcs_sub(in->h_Nms[j], s->h_prev[j]), inv_dt);
+            const adcs_torque_t r = adcs_sub(hdot, s->tau_prev[j]);
+            s->r_f[j] = adcs_mac(alpha, adcs_sub(r, s->r_f[j]), s->r_f[j]);
+            if (adcs_abs(s->r_f[j]) > p->r_thr_Nm) {
+                s->count[j] = s->count[j] + 1;
+            } else if (s->count[j] > 0) {
+                s->count[j] = s->count[j] - 1;
+            } else {
+                s->count[j] = 0;
             }
-            s->h_prev[j] = h;
+            if (s->count[j] >= n_persist) {
+                s->failed[j] = 1;
+                out->newly_failed = out->newly_failed + 1;
+            }
+        }
+        if (use != 0) {
+            s->h_prev[j] = in->h_Nms[j];
             s->have_prev[j] = 1;
         } else {
             s->have_prev[j] = 0;
@@ -109,6 +104,5 @@ adcs_status_t adcs_fdir_step(const adcs_fdir_params_t *p, adcs_fdir_state_t *s, 
         out->failed[j] = s->failed[j];
         out->r_f[j] = s->r_f[j];
     }
-    out->newly_failed = newly;
     return ADCS_OK;
 }
