@@ -73,8 +73,11 @@ adcs_status_t adcs_fdir_step(const adcs_fdir_params_t *p, adcs_fdir_state_t *s, 
     out->newly_failed = 0;
     const adcs_real_t alpha = adcs_div(p->dt_s, adcs_add(p->tau_f_s, p->dt_s));
     const adcs_real_t inv_dt = adcs_div(adcs_r(1.0), p->dt_s);
+    /* loop invariants read once (stores to s could alias them otherwise); detection off examines no wheel */
+    const int32_t n_use = (p->enabled != 0) ? n_wheels : 0;
+    const int32_t n_persist = p->n_persist;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        const int use = ((p->enabled != 0) && (j < n_wheels) && (in->h_valid[j] != 0) && (s->failed[j] == 0) &&
+        const int use = ((j < n_use) && (in->h_valid[j] != 0) && (s->failed[j] == 0) &&
                          (adcs_isfinite(in->h_Nms[j]) != 0)) ? (int)1 : (int)0;
         if ((use != 0) && (s->have_prev[j] != 0)) {
             const adcs_torque_t hdot = adcs_mul(adcs_sub(in->h_Nms[j], s->h_prev[j]), inv_dt);
@@ -87,7 +90,7 @@ adcs_status_t adcs_fdir_step(const adcs_fdir_params_t *p, adcs_fdir_state_t *s, 
             } else {
                 s->count[j] = 0;
             }
-            if (s->count[j] >= p->n_persist) {
+            if (s->count[j] >= n_persist) {
                 s->failed[j] = 1;
                 out->newly_failed = out->newly_failed + 1;
             }
