@@ -276,6 +276,14 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
     adcs_ctrl_robust_init(&state->robust);
     adcs_ctrl_ua_init(&state->ua);
     adcs_fdir_init(&state->fdir);
+    {
+        /* Allocation cache of the wheels the first step will use (none failed yet): no costly first step. */
+        int32_t usable[ADCS_WHEELS_MAX];
+        for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+            usable[j] = (state->fdir.failed[j] == 0) ? (int32_t)1 : (int32_t)0;
+        }
+        (void)adcs_wheels_prepare(&state->params.wheels, &state->wheels, usable);
+    }
     state->active_ctrl = (int32_t)ADCS_CTRL_NONE;
     state->mode_reason = (int32_t)ADCS_REASON_INIT;
     state->mode_since_us = 0;
