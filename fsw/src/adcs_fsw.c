@@ -678,7 +678,7 @@ static adcs_vec3_t run_law(adcs_fsw_state_t *s, adcs_fsw_out_t *out)
     }
     adcs_vec3_t u;
     if (law == (int32_t)ADCS_CTRL_PD_EMPIRICAL) {
-        u = s->work.ctl.pd.torque_B;
+        u = s->work.ctl.law.pd.torque_B;
     } else if ((law == (int32_t)ADCS_CTRL_ROBUST_PD) || (law == (int32_t)ADCS_CTRL_ROBUST_PID)) {
         adcs_ctrl_robust_out_t *ro = &s->work.ctl.law.robust;
         const adcs_ctrl_robust_params_t *rp =
@@ -708,12 +708,12 @@ static adcs_vec3_t run_law(adcs_fsw_state_t *s, adcs_fsw_out_t *out)
 static void control(adcs_fsw_state_t *s, adcs_fsw_out_t *out, int32_t *faults)
 {
     adcs_ctrl_pd_in_t *cin = &s->work.ctl.in;
-    const adcs_ctrl_pd_out_t *cout = &s->work.ctl.pd;
+    const adcs_ctrl_pd_out_t *cout = &s->work.ctl.law.pd;
     cin->q_BN_est = out->q_BN_est;
     cin->w_BN_B_est = out->w_BN_B_est;
     cin->q_BN_ref = s->params.q_BN_ref;
     cin->w_BN_B_ref = s->params.w_BN_B_ref;
-    (void)adcs_ctrl_pd_step(&s->pd, cin, &s->work.ctl.pd);
+    (void)adcs_ctrl_pd_step(&s->pd, cin, &s->work.ctl.law.pd);
     out->q_err = cout->q_err;
     out->err_B_deg = adcs_v3_scale(cout->err_B, adcs_r(ADCS_FSW_RAD2DEG));
     out->err_angle_deg = adcs_mul(cout->err_angle, adcs_r(ADCS_FSW_RAD2DEG));

@@ -196,9 +196,10 @@ typedef union {
     } mekf;                                  /**< MEKF */
     struct {
         adcs_ctrl_pd_in_t in;                /**< estimate and reference, for every law */
-        adcs_ctrl_pd_out_t pd;               /**< PD torque and the attitude error (telemetry) */
         /* cppcheck-suppress misra-c2012-19.2 ; scratch union, docs/deviations.md */
         union {
+            adcs_ctrl_pd_out_t pd;           /**< PD torque and the attitude error: copied to the telemetry and
+                                                  (PD law) to the torque before another law runs */
             adcs_ctrl_robust_out_t robust;
             struct {
                 adcs_ctrl_ua_in_t in;
