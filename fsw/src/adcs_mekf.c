@@ -24,6 +24,8 @@
 /* Cholesky pivots of S must exceed this fraction of min(R) (S >= R in exact arithmetic). */
 #define MEKF_PIVOT_FRACTION 1.0e-2
 #define MEKF_MIN_NORM 0.5
+/* Below this |w| T / 2 the sinc series 1 - x^2/6 is exact to rounding in double and float (adcs_quat.c). */
+#define MEKF_SINC_SERIES_X 1.0e-4
 
 
 adcs_cov_t adcs_mekf_noise_sq(double sigma)
@@ -101,6 +103,12 @@ adcs_status_t adcs_mekf_params_validate(const adcs_mekf_params_t *p)
     return ADCS_OK;
 }
 
+/* ---- small private helpers -------------------------------------------------------------------------------
+ * The step works on arrays and pointers only: in the f64 and fix builds a 3-vector or quaternion passed or
+ * returned by value goes through memory (24 / 32 B per argument on x86-64), which is what made the frames of
+ * the former step large. The quaternion helpers repeat the operations of adcs_quat.c one for one (same
+ * rounding). */
+
 static void m6_zero(adcs_mat6_t *a)
 {
     for (int i = 0; i < MEKF_N; ++i) {
@@ -108,16 +116,258 @@ static void m6_zero(adcs_mat6_t *a)
     }
 }
 
+/* Index of (i, j), i <= j, in a packed upper triangle (row by row). */
+static int ut_index(int i, int j)
+{
+    return ((MEKF_N * i) - ((i * (i - 1)) / 2)) + (j - i);
+}
+
+/* Lower triangle from the upper one: symmetric results are computed once per pair. */
+static void m6_mirror_upper(adcs_mat6_t *a)
+{
+    for (int i = 1; i < MEKF_N; ++i) {
+        for (int j = 0; j < (MEKF_N - 1); ++j) {
+            if (j < i) {
+                a->m[i][j] = a->m[j][i];
+            }
+        }
+    }
+}
+
+/* [a x] (the cross-product matrix of [001 2.22], adcs_m3_skew) into the 3x3 block of f at (r, c) */
+static void put_skew(const adcs_real_t a[3], int r, int c, adcs_mat6_t *f)
+{
+    f->m[r][c] = adcs_r(0.0);
+    f->m[r][c + 1] = adcs_neg(a[2]);
+    f->m[r][c + 2] = a[1];
+    f->m[r + 1][c] = a[2];
+    f->m[r + 1][c + 1] = adcs_r(0.0);
+    f->m[r + 1][c + 2] = adcs_neg(a[0]);
+    f->m[r + 2][c] = adcs_neg(a[1]);
+    f->m[r + 2][c + 1] = a[0];
+    f->m[r + 2][c + 2] = adcs_r(0.0);
+}
+
+/* y = a x for a 3x3 table */
+static void m3a_mul(const adcs_real_t a[3][3], const adcs_real_t x[3], adcs_real_t y[3])
+{
+    for (int i = 0; i < 3; ++i) {
+        adcs_real_t acc = adcs_mul(a[i][0], x[0]);
+        acc = adcs_mac(a[i][1], x[1], acc);
+        y[i] = adcs_mac(a[i][2], x[2], acc);
+    }
+}
+
+/* r = q (x) qp (adcs_quat_mul, [001 2.12]); r may not alias q or qp */
+static void qmul(const adcs_real_t b[4], const adcs_real_t a[4], adcs_real_t r[4])
+{
+    r[0] = adcs_add(adcs_add(adcs_mul(a[3], b[0]), adcs_mul(a[2], b[1])),
+                    adcs_sub(adcs_mul(a[0], b[3]), adcs_mul(a[1], b[2])));
+    r[1] = adcs_add(adcs_sub(adcs_mul(a[3], b[1]), adcs_mul(a[2], b[0])),
+                    adcs_add(adcs_mul(a[0], b[2]), adcs_mul(a[1], b[3])));
+    r[2] = adcs_add(adcs_sub(adcs_mul(a[1], b[0]), adcs_mul(a[0], b[1])),
+                    adcs_add(adcs_mul(a[3], b[2]), adcs_mul(a[2], b[3])));
+    r[3] = adcs_sub(adcs_mul(a[3], b[3]),
+                    adcs_add(adcs_add(adcs_mul(a[0], b[0]), adcs_mul(a[1], b[1])), adcs_mul(a[2], b[2])));
+}
+
+/* adcs_quat_normalize: unit norm, q4 >= 0; identity and ADCS_E_NUMERIC below min_norm or non-finite. */
+static adcs_status_t qnormalize(adcs_real_t q[4], adcs_real_t min_norm)
+{
+    adcs_real_t s = adcs_mul(q[0], q[0]);
+    for (int i = 1; i < 4; ++i) { s = adcs_mac(q[i], q[i], s); }
+    const adcs_real_t n = adcs_sqrt(s);
+    adcs_status_t st = ADCS_OK;
+    if (!(n > min_norm) || !adcs_isfinite(n)) {
+        for (int i = 0; i < 3; ++i) { q[i] = adcs_r(0.0); }
+        q[3] = adcs_r(1.0);
+        st = ADCS_E_NUMERIC;
+    } else {
+        const adcs_real_t inv = adcs_div(adcs_r(1.0), n);
+        const adcs_real_t sgn = (q[3] < adcs_r(0.0)) ? adcs_neg(inv) : inv;
+        for (int i = 0; i < 4; ++i) { q[i] = adcs_mul(q[i], sgn); }
+    }
+    return st;
+}
+
+/* adcs_quat_propagate: q <- Omega(w) q, the exact step for a constant body rate w over dt [001 2.19-2.21]. */
+static void qpropagate(adcs_real_t q[4], const adcs_real_t w[3], adcs_real_t dt_s)
+{
+    adcs_real_t ww = adcs_mul(w[0], w[0]);
+    ww = adcs_mac(w[1], w[1], ww);
+    ww = adcs_mac(w[2], w[2], ww);
+    const adcs_real_t half_dt = adcs_mul(dt_s, adcs_r(0.5));
+    const adcs_real_t x = adcs_mul(adcs_sqrt(ww), half_dt); /* rotation half-angle over the step [rad] */
+    const adcs_real_t c = adcs_cos(x);
+    adcs_real_t sinc; /* sin(x)/x */
+    if (x < adcs_r(MEKF_SINC_SERIES_X)) {
+        sinc = adcs_sub(adcs_r(1.0), adcs_div(adcs_mul(x, x), adcs_r(6.0)));
+    } else {
+        sinc = adcs_div(adcs_sin(x), x);
+    }
+    const adcs_real_t k = adcs_mul(half_dt, sinc);
+    const adcs_real_t p0 = adcs_mul(w[0], k); /* Psi = sin(|w| T/2) w/|w| */
+    const adcs_real_t p1 = adcs_mul(w[1], k);
+    const adcs_real_t p2 = adcs_mul(w[2], k);
+    /* Omega = [[c I - S(Psi), Psi], [-Psi^T, c]] */
+    adcs_real_t r[4];
+    r[0] = adcs_mac(p0, q[3], adcs_mac(adcs_neg(p1), q[2], adcs_mac(p2, q[1], adcs_mul(c, q[0]))));
+    r[1] = adcs_mac(p1, q[3], adcs_mac(p0, q[2], adcs_mac(c, q[1], adcs_mul(adcs_neg(p2), q[0]))));
+    r[2] = adcs_mac(p2, q[3], adcs_mac(c, q[2], adcs_mac(adcs_neg(p0), q[1], adcs_mul(p1, q[0]))));
+    r[3] = adcs_mac(c, q[3], adcs_mac(adcs_neg(p2), q[2], adcs_mac(adcs_neg(p1), q[1], adcs_mul(adcs_neg(p0), q[0]))));
+    for (int i = 0; i < 4; ++i) { q[i] = r[i]; }
+    (void)qnormalize(q, adcs_r(1.0e-3)); /* Omega is orthogonal: the norm only rounds */
+}
+
+/* dtheta = 2 sign(dq4) dq_v, dq = q_est^-1 (x) q_meas */
+static void residual(const adcs_real_t q_est[4], const adcs_real_t q_meas[4], adcs_real_t d[3])
+{
+    const adcs_real_t qc[4] = {adcs_neg(q_est[0]), adcs_neg(q_est[1]), adcs_neg(q_est[2]), q_est[3]};
+    adcs_real_t dq[4];
+    qmul(qc, q_meas, dq);
+    const adcs_real_t two = (dq[3] < adcs_r(0.0)) ? adcs_r(-2.0) : adcs_r(2.0);
+    for (int i = 0; i < 3; ++i) { d[i] = adcs_mul(two, dq[i]); }
+}
+
+/* q <- q (x) dq(dtheta), dq = [dtheta/2, 1] normalised */
+static void apply_dtheta(adcs_real_t q[4], const adcs_real_t dtheta[3])
+{
+    adcs_real_t dq[4];
+    for (int i = 0; i < 3; ++i) { dq[i] = adcs_mul(adcs_r(0.5), dtheta[i]); }
+    dq[3] = adcs_r(1.0);
+    (void)qnormalize(dq, adcs_r(MEKF_MIN_NORM)); /* norm >= 1 */
+    const adcs_real_t q0[4] = {q[0], q[1], q[2], q[3]};
+    qmul(q0, dq, q);
+    (void)qnormalize(q, adcs_r(MEKF_MIN_NORM));
+}
+
+/* ---- model -------------------------------------------------------------------------------------------- */
+
+/* w' = J^-1 (u - w x (J w + h)) [rad/s^2] */
+static void wdot(const adcs_mekf_params_t *p, const adcs_real_t w[3], const adcs_real_t h[3],
+                 const adcs_real_t u[3], adcs_real_t out[3])
+{
+    adcs_real_t hw[3];
+    m3a_mul(p->J_B, w, hw);
+    for (int i = 0; i < 3; ++i) { hw[i] = adcs_add(hw[i], h[i]); }
+    adcs_real_t rhs[3];
+    rhs[0] = adcs_sub(u[0], adcs_sub(adcs_mul(w[1], hw[2]), adcs_mul(w[2], hw[1])));
+    rhs[1] = adcs_sub(u[1], adcs_sub(adcs_mul(w[2], hw[0]), adcs_mul(w[0], hw[2])));
+    rhs[2] = adcs_sub(u[2], adcs_sub(adcs_mul(w[0], hw[1]), adcs_mul(w[1], hw[0])));
+    m3a_mul(p->J_inv, rhs, out);
+}
+
+/* F (docs/mekf.md). Structure used by the propagation: F21 = 0, F12 = +-I. */
+static void jacobian(const adcs_mekf_params_t *p, const adcs_real_t w[3], const adcs_real_t h[3], adcs_mat6_t *f)
+{
+    const adcs_real_t mw[3] = {adcs_neg(w[0]), adcs_neg(w[1]), adcs_neg(w[2])};
+    put_skew(mw, 0, 0, f); /* -[w x] = [(-w) x] */
+    const adcs_real_t f12 = (p->use_gyro != 0) ? adcs_r(-1.0) : adcs_r(1.0); /* d(dtheta')/d(dw or db) */
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) { f->m[i][j + 3] = (i == j) ? f12 : adcs_r(0.0); }
+    }
+    if (p->use_gyro == 0) {
+        /* d(w')/d(w) = J^-1 G, G = [(J w + h) x] - [w x] J = [(J w + h) x] + F11 J: [(J w + h) x] goes into the
+         * F22 block, G into the F21 block, then J^-1 G over the first ([w x]_ii = 0: that term is left out) */
+        adcs_real_t hw[3];
+        m3a_mul(p->J_B, w, hw);
+        for (int i = 0; i < 3; ++i) { hw[i] = adcs_add(hw[i], h[i]); }
+        put_skew(hw, 3, 3, f);
+        for (int i = 0; i < 3; ++i) {
+            for (int j = 0; j < 3; ++j) {
+                adcs_real_t acc = f->m[i + 3][j + 3];
+                for (int m = 0; m < 3; ++m) {
+                    if (m != i) {
+                        acc = adcs_add(acc, adcs_mul(f->m[i][m], p->J_B[m][j]));
+                    }
+                }
+                f->m[i + 3][j] = acc;
+            }
+        }
+        for (int i = 0; i < 3; ++i) {
+            for (int j = 0; j < 3; ++j) {
+                adcs_real_t acc = adcs_mul(p->J_inv[i][0], f->m[3][j]);
+                for (int m = 1; m < 3; ++m) { acc = adcs_mac(p->J_inv[i][m], f->m[m + 3][j], acc); }
+                f->m[i + 3][j + 3] = acc;
+            }
+        }
+    } else {
+        for (int i = 3; i < MEKF_N; ++i) {
+            for (int j = 3; j < MEKF_N; ++j) { f->m[i][j] = adcs_r(0.0); }
+        }
+    }
+    for (int i = 3; i < MEKF_N; ++i) {
+        for (int j = 0; j < 3; ++j) { f->m[i][j] = adcs_r(0.0); }
+    }
+}
+
+/* Q_d (docs/mekf.md) into its packed upper triangle; (re-)initialisation only. */
+static void mekf_qd(const adcs_mekf_params_t *p, adcs_cov_t q[ADCS_MEKF_NQ])
+{
+    const adcs_real_t t = p->dt_s;
+    const adcs_real_t t2 = adcs_mul(t, t);
+    const adcs_real_t t3 = adcs_mul(t2, t);
+    for (int k = 0; k < ADCS_MEKF_NQ; ++k) { q[k] = adcs_cov_r(0.0); }
+    if (p->use_gyro != 0) {
+        /* Farrenkopf: attitude sv^2 T + su^2 T^3/3, cross -su^2 T^2/2, bias su^2 T */
+        const adcs_cov_t sv2 = p->gyro_arw_sq;
+        const adcs_cov_t su2 = p->gyro_rrw_sq;
+        for (int i = 0; i < 3; ++i) {
+            q[ut_index(i, i)] = adcs_add(adcs_mul(sv2, t), adcs_div(adcs_mul(su2, t3), adcs_r(3.0)));
+            q[ut_index(i, i + 3)] = adcs_neg(adcs_div(adcs_mul(su2, t2), adcs_r(2.0)));
+            q[ut_index(i + 3, i + 3)] = adcs_mul(su2, t);
+        }
+        return;
+    }
+    /* white disturbance torque: M = s^2 J^-1 J^-T; [M T^3/3, M T^2/2; M T^2/2, M T] */
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+            adcs_real_t m = adcs_r(0.0);
+            for (int k = 0; k < 3; ++k) { m = adcs_mac(p->J_inv[i][k], p->J_inv[j][k], m); }
+            m = adcs_mul(m, p->sigma_torque_sq); /* unit x cov: from here covariance class */
+            q[ut_index(i, j + 3)] = adcs_div(adcs_mul(m, t2), adcs_r(2.0));
+            if (j >= i) {
+                q[ut_index(i, j)] = adcs_div(adcs_mul(m, t3), adcs_r(3.0));
+                q[ut_index(i + 3, j + 3)] = adcs_mul(m, t);
+            }
+        }
+    }
+}
+
+/* Measurement noise of element i: attitude, rate (+ the gyro sample's white noise in the gyro form). */
+static adcs_cov_t r_el(const adcs_mekf_params_t *p, int i)
+{
+    adcs_cov_t r;
+    if (i < 3) {
+        r = p->R_att[i];
+    } else {
+        const adcs_cov_t rg = (p->use_gyro != 0) ? adcs_div(p->gyro_arw_sq, p->dt_s) : adcs_cov_r(0.0);
+        r = adcs_add(p->R_rate[i - 3], rg);
+    }
+    return r;
+}
+
+/* +-x for the sign s (+-1) of an element of H: an exact negation, no product */
+static adcs_real_t hsign(adcs_real_t s, adcs_real_t x)
+{
+    return (s < adcs_r(0.0)) ? adcs_neg(x) : x;
+}
+
+/* ---- public helpers ----------------------------------------------------------------------------------- */
+
 void adcs_mekf_reset(adcs_mekf_state_t *s)
 {
     if (s == NULL) {
         return;
     }
-    s->q_BN = adcs_quat_identity();
-    s->w_BN_B = adcs_v3_zero();
-    s->bias = adcs_v3_zero();
-    s->h_prev_B = adcs_v3_zero();
-    s->w_gyro_prev = adcs_v3_zero();
+    for (int i = 0; i < 3; ++i) {
+        s->q_BN.q[i] = adcs_r(0.0);
+        s->w_BN_B.v[i] = adcs_r(0.0);
+        s->bias.v[i] = adcs_r(0.0);
+        s->h_prev_B.v[i] = adcs_r(0.0);
+        s->w_gyro_prev.v[i] = adcs_r(0.0);
+    }
+    s->q_BN.q[3] = adcs_r(1.0);
     m6_zero(&s->P);
     s->initialized = 0;
     s->consecutive_rejects = 0;
@@ -129,368 +379,336 @@ void adcs_mekf_init(adcs_mekf_state_t *s)
         return;
     }
     adcs_mekf_reset(s);
+    for (int k = 0; k < ADCS_MEKF_NQ; ++k) { s->q_d[k] = adcs_cov_r(0.0); }
     m6_zero(&s->work_a);
     m6_zero(&s->work_b);
-    m6_zero(&s->work_c);
     s->reject_count = 0;
     s->reinit_count = 0;
     s->update_count = 0;
 }
 
-static adcs_vec3_t m3a_mul(const adcs_real_t a[3][3], adcs_vec3_t x)
-{
-    adcs_vec3_t y;
-    for (int i = 0; i < 3; ++i) {
-        adcs_real_t acc = adcs_mul(a[i][0], x.v[0]);
-        acc = adcs_mac(a[i][1], x.v[1], acc);
-        y.v[i] = adcs_mac(a[i][2], x.v[2], acc);
-    }
-    return y;
-}
-
 adcs_vec3_t adcs_mekf_wdot(const adcs_mekf_params_t *p, adcs_vec3_t w_B, adcs_vec3_t h_B, adcs_vec3_t u_B)
 {
-    const adcs_vec3_t htot = adcs_v3_add(m3a_mul(p->J_B, w_B), h_B);
-    const adcs_vec3_t rhs = adcs_v3_sub(u_B, adcs_v3_cross(w_B, htot));
-    return m3a_mul(p->J_inv, rhs);
+    adcs_vec3_t r = {{adcs_r(0.0), adcs_r(0.0), adcs_r(0.0)}};
+    wdot(p, w_B.v, h_B.v, u_B.v, r.v);
+    return r;
 }
 
 void adcs_mekf_jacobian(const adcs_mekf_params_t *p, adcs_vec3_t w_B, adcs_vec3_t h_B, adcs_mat6_t *f)
 {
-    adcs_mat3_t sw;
-    adcs_m3_skew(w_B, &sw);
-    m6_zero(f);
-    for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) { f->m[i][j] = adcs_neg(sw.m[i][j]); } /* -[w x] */
-    }
-    if (p->use_gyro != 0) {
-        for (int i = 0; i < 3; ++i) { f->m[i][i + 3] = adcs_r(-1.0); } /* d(dtheta')/d(db) = -I */
-        return;
-    }
-    for (int i = 0; i < 3; ++i) { f->m[i][i + 3] = adcs_r(1.0); } /* d(dtheta')/d(dw) = I */
-    /* d(w')/d(w) = J^-1 ([(J w + h) x] - [w x] J) */
-    adcs_mat3_t sh;
-    adcs_m3_skew(adcs_v3_add(m3a_mul(p->J_B, w_B), h_B), &sh);
-    adcs_mat3_t g;
-    for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) {
-            adcs_real_t acc = sh.m[i][j];
-            for (int m = 0; m < 3; ++m) { acc = adcs_sub(acc, adcs_mul(sw.m[i][m], p->J_B[m][j])); }
-            g.m[i][j] = acc;
-        }
-    }
-    for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) {
-            adcs_real_t acc = adcs_r(0.0);
-            for (int m = 0; m < 3; ++m) { acc = adcs_mac(p->J_inv[i][m], g.m[m][j], acc); }
-            f->m[i + 3][j + 3] = acc;
-        }
-    }
+    jacobian(p, w_B.v, h_B.v, f);
 }
 
 adcs_vec3_t adcs_mekf_residual(adcs_quat_t q_est, adcs_quat_t q_meas)
 {
-    const adcs_quat_t dq = adcs_quat_mul(adcs_quat_conj(q_est), q_meas);
-    const adcs_real_t two = (dq.q[3] < adcs_r(0.0)) ? adcs_r(-2.0) : adcs_r(2.0);
-    adcs_vec3_t d;
-    for (int i = 0; i < 3; ++i) { d.v[i] = adcs_mul(two, dq.q[i]); }
+    adcs_vec3_t d = {{adcs_r(0.0), adcs_r(0.0), adcs_r(0.0)}};
+    residual(q_est.q, q_meas.q, d.v);
     return d;
 }
 
 adcs_quat_t adcs_mekf_apply(adcs_quat_t q, adcs_vec3_t dtheta)
 {
-    adcs_quat_t dq;
-    for (int i = 0; i < 3; ++i) { dq.q[i] = adcs_mul(adcs_r(0.5), dtheta.v[i]); }
-    dq.q[3] = adcs_r(1.0);
-    (void)adcs_quat_normalize(&dq, adcs_r(MEKF_MIN_NORM)); /* norm >= 1 */
-    adcs_quat_t r = adcs_quat_mul(q, dq);
-    (void)adcs_quat_normalize(&r, adcs_r(MEKF_MIN_NORM));
+    adcs_quat_t r = q;
+    apply_dtheta(r.q, dtheta.v);
     return r;
 }
 
-/* out = a b (no aliasing); the class of the result is the product of the operands' (unit x cov = cov) */
-static void m6_mul(const adcs_mat6_t *a, const adcs_mat6_t *b, adcs_mat6_t *out)
-{
-    for (int i = 0; i < MEKF_N; ++i) {
-        for (int j = 0; j < MEKF_N; ++j) {
-            adcs_real_t acc = adcs_r(0.0);
-            for (int m = 0; m < MEKF_N; ++m) { acc = adcs_mac(a->m[i][m], b->m[m][j], acc); }
-            out->m[i][j] = acc;
-        }
-    }
-}
-
-/* out = a b^T (no aliasing) */
-static void m6_mul_bt(const adcs_mat6_t *a, const adcs_mat6_t *b, adcs_mat6_t *out)
-{
-    for (int i = 0; i < MEKF_N; ++i) {
-        for (int j = 0; j < MEKF_N; ++j) {
-            adcs_real_t acc = adcs_r(0.0);
-            for (int m = 0; m < MEKF_N; ++m) { acc = adcs_mac(a->m[i][m], b->m[j][m], acc); }
-            out->m[i][j] = acc;
-        }
-    }
-}
-
-static void m6_symmetrize(adcs_mat6_t *a)
-{
-    for (int i = 0; i < MEKF_N; ++i) {
-        for (int j = i + 1; j < MEKF_N; ++j) {
-            const adcs_cov_t v = adcs_mul(adcs_add(a->m[i][j], a->m[j][i]), adcs_r(0.5));
-            a->m[i][j] = v;
-            a->m[j][i] = v;
-        }
-    }
-}
-
-/* Inverse of the SPD matrix a (destroyed: its lower triangle receives the Cholesky factor) into out.
- * a covariance class: the factor carries 2^12, the inverse 2^-24 (fix); min_pivot covariance class. */
-static adcs_status_t m6_spd_inverse(adcs_mat6_t *a, adcs_cov_t min_pivot, adcs_mat6_t *out)
-{
-    for (int j = 0; j < MEKF_N; ++j) {
-        adcs_cov_t d = a->m[j][j];
-        for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(a->m[j][k], a->m[j][k])); }
-        if (!(d > min_pivot) || (adcs_isfinite(d) == 0)) {
-            return ADCS_E_NUMERIC;
-        }
-        const adcs_real_t ljj = adcs_sqrt(d);
-        a->m[j][j] = ljj;
-        for (int i = j + 1; i < MEKF_N; ++i) {
-            adcs_cov_t e = a->m[i][j];
-            for (int k = 0; k < j; ++k) { e = adcs_sub(e, adcs_mul(a->m[i][k], a->m[j][k])); }
-            a->m[i][j] = adcs_div(e, ljj);
-        }
-    }
-    /* column c of the inverse: L y = e_c, then L^T x = y */
-    for (int c = 0; c < MEKF_N; ++c) {
-        adcs_real_t y[MEKF_N];
-        for (int i = 0; i < MEKF_N; ++i) {
-            adcs_real_t e = (i == c) ? adcs_r(1.0) : adcs_r(0.0);
-            for (int k = 0; k < i; ++k) { e = adcs_sub(e, adcs_mul(a->m[i][k], y[k])); }
-            y[i] = adcs_div(e, a->m[i][i]);
-        }
-        for (int i = MEKF_N - 1; i >= 0; --i) {
-            adcs_real_t e = y[i];
-            for (int k = i + 1; k < MEKF_N; ++k) { e = adcs_sub(e, adcs_mul(a->m[k][i], out->m[k][c])); }
-            out->m[i][c] = adcs_div(e, a->m[i][i]);
-        }
-    }
-    m6_symmetrize(out);
-    return ADCS_OK;
-}
-
-/* Measurement noise per element: attitude, rate (+ the gyro sample's white noise in the gyro form). */
-static void mekf_r(const adcs_mekf_params_t *p, adcs_cov_t r[MEKF_N])
-{
-    const adcs_cov_t rg = (p->use_gyro != 0) ? adcs_div(p->gyro_arw_sq, p->dt_s) : adcs_cov_r(0.0);
-    for (int i = 0; i < 3; ++i) {
-        r[i] = p->R_att[i];
-        r[i + 3] = adcs_add(p->R_rate[i], rg);
-    }
-}
+/* ---- filter ------------------------------------------------------------------------------------------- */
 
 static void mekf_init_from(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in)
 {
-    adcs_quat_t q = in->q_BN_meas;
     s->consecutive_rejects = 0;
-    if (adcs_quat_normalize(&q, adcs_r(MEKF_MIN_NORM)) != ADCS_OK) {
+    s->q_BN = in->q_BN_meas;
+    if (qnormalize(s->q_BN.q, adcs_r(MEKF_MIN_NORM)) != ADCS_OK) {
         adcs_mekf_reset(s);
         return;
     }
-    s->q_BN = q;
     s->h_prev_B = in->h_B;
     m6_zero(&s->P);
-    adcs_cov_t r[MEKF_N];
-    mekf_r(p, r);
-    for (int i = 0; i < 3; ++i) { s->P.m[i][i] = r[i]; }
+    for (int i = 0; i < MEKF_N; ++i) { s->P.m[i][i] = r_el(p, i); }
     if (p->use_gyro != 0) {
-        s->bias = adcs_v3_zero();
         s->w_gyro_prev = (in->gyro_valid != 0) ? in->w_gyro : in->w_BN_B_meas;
         s->w_BN_B = s->w_gyro_prev;
-        for (int i = 3; i < MEKF_N; ++i) { s->P.m[i][i] = p->gyro_bias0_var; }
+        for (int i = 0; i < 3; ++i) {
+            s->bias.v[i] = adcs_r(0.0);
+            s->P.m[i + 3][i + 3] = p->gyro_bias0_var;
+        }
     } else {
         s->w_BN_B = in->w_BN_B_meas;
-        for (int i = 3; i < MEKF_N; ++i) { s->P.m[i][i] = r[i]; }
     }
+    mekf_qd(p, s->q_d); /* Q_d depends on the table only: once per (re-)initialisation, not every step */
     s->initialized = 1;
 }
 
-/* Process noise Q_d over one step (docs/mekf.md). */
-static void mekf_q(const adcs_mekf_params_t *p, adcs_mat6_t *q)
+/* Phi = I + F T + F^2 T^2/2 with the structure of F (F21 = 0, F12 diagonal, A = F11, D = F22):
+ * Phi11 = I + A T + A^2 T^2/2, Phi12 = F12 T + (A F12 + F12 D) T^2/2, Phi21 = 0, Phi22 = I + D T + D^2 T^2/2 */
+static void mekf_phi(const adcs_mat6_t *f, adcs_real_t t, adcs_mat6_t *phi)
 {
-    const adcs_real_t t = p->dt_s;
-    const adcs_real_t t2 = adcs_mul(t, t);
-    const adcs_real_t t3 = adcs_mul(t2, t);
-    m6_zero(q);
-    if (p->use_gyro != 0) {
-        /* Farrenkopf: attitude sv^2 T + su^2 T^3/3, cross -su^2 T^2/2, bias su^2 T */
-        const adcs_cov_t sv2 = p->gyro_arw_sq;
-        const adcs_cov_t su2 = p->gyro_rrw_sq;
-        for (int i = 0; i < 3; ++i) {
-            q->m[i][i] = adcs_add(adcs_mul(sv2, t), adcs_div(adcs_mul(su2, t3), adcs_r(3.0)));
-            q->m[i][i + 3] = adcs_neg(adcs_div(adcs_mul(su2, t2), adcs_r(2.0)));
-            q->m[i + 3][i] = q->m[i][i + 3];
-            q->m[i + 3][i + 3] = adcs_mul(su2, t);
-        }
-        return;
-    }
-    /* white disturbance torque: M = s^2 J^-1 J^-T; [M T^3/3, M T^2/2; M T^2/2, M T] */
-    const adcs_cov_t s2 = p->sigma_torque_sq;
+    const adcs_real_t t2h = adcs_mul(adcs_mul(t, t), adcs_r(0.5));
     for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) {
-            adcs_real_t m = adcs_r(0.0);
-            for (int k = 0; k < 3; ++k) { m = adcs_mac(p->J_inv[i][k], p->J_inv[j][k], m); }
-            m = adcs_mul(m, s2); /* unit x cov: from here covariance class */
-            q->m[i][j] = adcs_div(adcs_mul(m, t3), adcs_r(3.0));
-            q->m[i][j + 3] = adcs_div(adcs_mul(m, t2), adcs_r(2.0));
-            q->m[i + 3][j] = q->m[i][j + 3];
-            q->m[i + 3][j + 3] = adcs_mul(m, t);
+            const adcs_real_t id = (i == j) ? adcs_r(1.0) : adcs_r(0.0);
+            adcs_real_t a2 = adcs_mul(f->m[i][0], f->m[0][j]);
+            adcs_real_t d2 = adcs_mul(f->m[i + 3][3], f->m[3][j + 3]);
+            for (int m = 1; m < 3; ++m) {
+                a2 = adcs_mac(f->m[i][m], f->m[m][j], a2);
+                d2 = adcs_mac(f->m[i + 3][m + 3], f->m[m + 3][j + 3], d2);
+            }
+            const adcs_real_t b2 = adcs_mac(f->m[i][i + 3], f->m[i + 3][j + 3], adcs_mul(f->m[i][j], f->m[j][j + 3]));
+            phi->m[i][j] = adcs_add(adcs_add(id, adcs_mul(f->m[i][j], t)), adcs_mul(a2, t2h));
+            phi->m[i][j + 3] = adcs_add(adcs_mul(f->m[i][j + 3], t), adcs_mul(b2, t2h));
+            phi->m[i + 3][j] = adcs_r(0.0);
+            phi->m[i + 3][j + 3] = adcs_add(adcs_add(id, adcs_mul(f->m[i + 3][j + 3], t)), adcs_mul(d2, t2h));
         }
     }
 }
 
-static adcs_status_t mekf_propagate(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in)
+/* P <- Phi P Phi^T + Q_d with Phi21 = 0: C = Phi P into c, then the upper triangle of C Phi^T + Q_d.
+ * Row-major loops with constant bounds: one row of Phi (or C) is reused across the inner loops. */
+static void mekf_cov_propagate(const adcs_mat6_t *phi, const adcs_cov_t q_d[ADCS_MEKF_NQ], adcs_mat6_t *c,
+                               adcs_mat6_t *pm)
 {
-    const adcs_real_t t = p->dt_s;
-    adcs_vec3_t wm;
-    if (p->use_gyro != 0) {
-        const adcs_vec3_t g = (in->gyro_valid != 0) ? in->w_gyro : s->w_gyro_prev;
-        wm = adcs_v3_sub(adcs_v3_scale(adcs_v3_add(s->w_gyro_prev, g), adcs_r(0.5)), s->bias);
-        s->w_gyro_prev = g;
-        s->w_BN_B = adcs_v3_sub(g, s->bias);
-    } else {
-        const adcs_vec3_t hm = adcs_v3_scale(adcs_v3_add(s->h_prev_B, in->h_B), adcs_r(0.5));
-        const adcs_vec3_t w0 = s->w_BN_B;
-        const adcs_real_t th = adcs_mul(t, adcs_r(0.5));
-        const adcs_vec3_t k1 = adcs_mekf_wdot(p, w0, hm, in->u_B);
-        const adcs_vec3_t k2 = adcs_mekf_wdot(p, adcs_v3_add(w0, adcs_v3_scale(k1, th)), hm, in->u_B);
-        const adcs_vec3_t k3 = adcs_mekf_wdot(p, adcs_v3_add(w0, adcs_v3_scale(k2, th)), hm, in->u_B);
-        const adcs_vec3_t k4 = adcs_mekf_wdot(p, adcs_v3_add(w0, adcs_v3_scale(k3, t)), hm, in->u_B);
-        adcs_vec3_t sum = adcs_v3_add(k1, k4);
-        sum = adcs_v3_add(sum, adcs_v3_scale(adcs_v3_add(k2, k3), adcs_r(2.0)));
-        s->w_BN_B = adcs_v3_add(w0, adcs_v3_scale(sum, adcs_div(t, adcs_r(6.0))));
-        wm = adcs_v3_scale(adcs_v3_add(w0, s->w_BN_B), adcs_r(0.5));
-        s->h_prev_B = hm; /* overwritten below with h_k; hm kept for the Jacobian */
-    }
-    const adcs_quat_t q = adcs_quat_propagate(s->q_BN, wm, t); /* exact step, normalised */
-    if (adcs_quat_isfinite(q) == 0) {
-        return ADCS_E_NUMERIC;
-    }
-    s->q_BN = q;
-    /* Phi = I + F T + F^2 T^2/2 into work_a (work_b holds F, work_c F^2) */
-    adcs_mekf_jacobian(p, wm, s->h_prev_B, &s->work_b);
-    s->h_prev_B = in->h_B;
-    m6_mul(&s->work_b, &s->work_b, &s->work_c);
-    const adcs_real_t t2h = adcs_mul(adcs_mul(t, t), adcs_r(0.5));
-    for (int i = 0; i < MEKF_N; ++i) {
+    for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < MEKF_N; ++j) {
-            const adcs_real_t id = (i == j) ? adcs_r(1.0) : adcs_r(0.0);
-            s->work_a.m[i][j] = adcs_add(adcs_add(id, adcs_mul(s->work_b.m[i][j], t)),
-                                         adcs_mul(s->work_c.m[i][j], t2h));
+            adcs_cov_t acc = adcs_mul(phi->m[i][0], pm->m[0][j]);
+            for (int m = 1; m < MEKF_N; ++m) { acc = adcs_mac(phi->m[i][m], pm->m[m][j], acc); }
+            c->m[i][j] = acc;
         }
     }
-    m6_mul(&s->work_a, &s->P, &s->work_c);     /* Phi P */
-    m6_mul_bt(&s->work_c, &s->work_a, &s->P);  /* Phi P Phi^T */
-    mekf_q(p, &s->work_b);
-    for (int i = 0; i < MEKF_N; ++i) {
-        for (int j = 0; j < MEKF_N; ++j) { s->P.m[i][j] = adcs_add(s->P.m[i][j], s->work_b.m[i][j]); }
+    for (int i = 3; i < MEKF_N; ++i) {
+        for (int j = 0; j < MEKF_N; ++j) {
+            adcs_cov_t acc = adcs_mul(phi->m[i][3], pm->m[3][j]);
+            for (int m = 4; m < MEKF_N; ++m) { acc = adcs_mac(phi->m[i][m], pm->m[m][j], acc); }
+            c->m[i][j] = acc;
+        }
     }
-    m6_symmetrize(&s->P);
-    return ADCS_OK;
+    for (int i = 0; i < MEKF_N; ++i) {
+        for (int j = 0; j < 3; ++j) {
+            if (j >= i) {
+                adcs_cov_t acc = adcs_mul(c->m[i][0], phi->m[j][0]);
+                for (int m = 1; m < MEKF_N; ++m) { acc = adcs_mac(c->m[i][m], phi->m[j][m], acc); }
+                pm->m[i][j] = adcs_add(acc, q_d[ut_index(i, j)]);
+            }
+        }
+        for (int j = 3; j < MEKF_N; ++j) {
+            if (j >= i) {
+                adcs_cov_t acc = adcs_mul(c->m[i][3], phi->m[j][3]);
+                for (int m = 4; m < MEKF_N; ++m) { acc = adcs_mac(c->m[i][m], phi->m[j][m], acc); }
+                pm->m[i][j] = adcs_add(acc, q_d[ut_index(i, j)]);
+            }
+        }
+    }
+    m6_mirror_upper(pm);
+}
+
+/* Propagation over one step. Cannot fail: a non-finite rate or covariance is caught by mekf_state_valid (the
+ * quaternion comes out of qnormalize finite, the identity for a non-finite input). */
+static void mekf_propagate(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in)
+{
+    const adcs_real_t t = p->dt_s;
+    /* The step's vectors live in rows of work_b (free until Phi is formed): nothing of this on the stack. */
+    adcs_real_t *wm = s->work_b.m[0]; /* [rad/s] mean rate over the step */
+    adcs_real_t *hm = s->work_b.m[1]; /* [N m s] mean wheel momentum over the step (model form) */
+    if (p->use_gyro != 0) {
+        const adcs_vec3_t *g = (in->gyro_valid != 0) ? &in->w_gyro : &s->w_gyro_prev;
+        for (int i = 0; i < 3; ++i) {
+            const adcs_real_t gi = g->v[i];
+            wm[i] = adcs_sub(adcs_mul(adcs_add(s->w_gyro_prev.v[i], gi), adcs_r(0.5)), s->bias.v[i]);
+            s->w_gyro_prev.v[i] = gi;
+            s->w_BN_B.v[i] = adcs_sub(gi, s->bias.v[i]);
+            hm[i] = adcs_r(0.0); /* unused by the gyro-form Jacobian */
+        }
+    } else {
+        /* RK4 of Euler's equation with u and h_m held */
+        adcs_real_t *w0 = s->w_BN_B.v;
+        adcs_real_t *k1 = s->work_b.m[2];
+        adcs_real_t *k23 = s->work_b.m[3];
+        adcs_real_t *k = s->work_b.m[4];
+        adcs_real_t *arg = s->work_b.m[5];
+        const adcs_real_t th = adcs_mul(t, adcs_r(0.5));
+        for (int i = 0; i < 3; ++i) { hm[i] = adcs_mul(adcs_add(s->h_prev_B.v[i], in->h_B.v[i]), adcs_r(0.5)); }
+        wdot(p, w0, hm, in->u_B.v, k1);
+        for (int i = 0; i < 3; ++i) { arg[i] = adcs_add(w0[i], adcs_mul(k1[i], th)); }
+        wdot(p, arg, hm, in->u_B.v, k23); /* k2 */
+        for (int i = 0; i < 3; ++i) { arg[i] = adcs_add(w0[i], adcs_mul(k23[i], th)); }
+        wdot(p, arg, hm, in->u_B.v, k); /* k3 */
+        for (int i = 0; i < 3; ++i) {
+            arg[i] = adcs_add(w0[i], adcs_mul(k[i], t));
+            k23[i] = adcs_add(k23[i], k[i]);
+        }
+        wdot(p, arg, hm, in->u_B.v, k); /* k4 */
+        const adcs_real_t t6 = adcs_div(t, adcs_r(6.0));
+        for (int i = 0; i < 3; ++i) {
+            const adcs_real_t sum = adcs_add(adcs_add(k1[i], k[i]), adcs_mul(k23[i], adcs_r(2.0)));
+            const adcs_real_t w1 = adcs_add(w0[i], adcs_mul(sum, t6));
+            wm[i] = adcs_mul(adcs_add(w0[i], w1), adcs_r(0.5));
+            w0[i] = w1;
+        }
+    }
+    s->h_prev_B = in->h_B;
+    qpropagate(s->q_BN.q, wm, t); /* exact step, normalised */
+    /* F into work_a, Phi into work_b, Phi P into work_a */
+    jacobian(p, wm, hm, &s->work_a);
+    mekf_phi(&s->work_a, t, &s->work_b);
+    mekf_cov_propagate(&s->work_b, s->q_d, &s->work_a, &s->P);
 }
 
 typedef enum { MEKF_FUSED = 0, MEKF_GATED = 1, MEKF_NUMERIC = 2 } mekf_fuse_t;
 
+/* Cholesky factor of S = H P H^T + R into the lower triangle of l, its diagonal stored inverted (only 1/l_jj
+ * is used: divisions become products). H = diag(I, h I): S is P with the off-diagonal blocks times h.
+ * Covariance class: l carries 2^12, 1/l_jj 2^-12 (fix). */
+static adcs_status_t mekf_chol_s(const adcs_mekf_params_t *p, const adcs_mat6_t *pm, adcs_real_t h, adcs_mat6_t *l)
+{
+    adcs_cov_t rmin = r_el(p, 0);
+    for (int i = 1; i < MEKF_N; ++i) { rmin = adcs_min(rmin, r_el(p, i)); }
+    const adcs_cov_t min_pivot = adcs_mul(rmin, adcs_r(MEKF_PIVOT_FRACTION)); /* S >= R in exact arithmetic */
+    for (int i = 0; i < MEKF_N; ++i) {
+        for (int j = 0; j < i; ++j) { l->m[i][j] = ((i < 3) == (j < 3)) ? pm->m[i][j] : hsign(h, pm->m[i][j]); }
+        l->m[i][i] = adcs_add(pm->m[i][i], r_el(p, i));
+    }
+    for (int j = 0; j < MEKF_N; ++j) {
+        adcs_cov_t d = l->m[j][j];
+        for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(l->m[j][k], l->m[j][k])); }
+        if (!(d > min_pivot) || (adcs_isfinite(d) == 0)) {
+            return ADCS_E_NUMERIC;
+        }
+        const adcs_real_t inv = adcs_div(adcs_r(1.0), adcs_sqrt(d));
+        l->m[j][j] = inv;
+        for (int i = j + 1; i < MEKF_N; ++i) {
+            adcs_cov_t e = l->m[i][j];
+            for (int k = 0; k < j; ++k) { e = adcs_sub(e, adcs_mul(l->m[i][k], l->m[j][k])); }
+            l->m[i][j] = adcs_mul(e, inv);
+        }
+    }
+    return ADCS_OK;
+}
+
+/* Forward substitution x <- L^-1 x with the factor of mekf_chol_s (in place). */
+static void chol_fwd(const adcs_mat6_t *l, adcs_real_t x[MEKF_N])
+{
+    for (int i = 0; i < MEKF_N; ++i) {
+        adcs_real_t e = x[i];
+        for (int k = 0; k < i; ++k) { e = adcs_sub(e, adcs_mul(l->m[i][k], x[k])); }
+        x[i] = adcs_mul(e, l->m[i][i]);
+    }
+}
+
+/* Back substitution x <- L^-T x (in place). */
+static void chol_bwd(const adcs_mat6_t *l, adcs_real_t x[MEKF_N])
+{
+    for (int i = MEKF_N - 1; i >= 0; --i) {
+        adcs_real_t e = x[i];
+        for (int k = i + 1; k < MEKF_N; ++k) { e = adcs_sub(e, adcs_mul(l->m[k][i], x[k])); }
+        x[i] = adcs_mul(e, l->m[i][i]);
+    }
+}
+
+/* Joseph form P = A P A^T + K R K^T, A = I - K H (into a), in place in P, in passes that each keep one
+ * 6-vector: C = P A^T row by row (row i of C needs row i of P only), the upper triangle of A C column by
+ * column (column j needs column j of C only; only the rows up to the diagonal are written), then + K R K^T
+ * (R diagonal: K R is a column scaling) and mirrored. */
+static void mekf_joseph(const adcs_mekf_params_t *p, const adcs_mat6_t *k, adcs_real_t h, adcs_mat6_t *a,
+                        adcs_mat6_t *pm)
+{
+    for (int i = 0; i < MEKF_N; ++i) {
+        for (int j = 0; j < MEKF_N; ++j) {
+            const adcs_real_t id = (i == j) ? adcs_r(1.0) : adcs_r(0.0);
+            a->m[i][j] = (j < 3) ? adcs_sub(id, k->m[i][j]) : adcs_sub(id, hsign(h, k->m[i][j]));
+        }
+    }
+    adcs_cov_t v[MEKF_N];
+    for (int i = 0; i < MEKF_N; ++i) {
+        for (int m = 0; m < MEKF_N; ++m) { v[m] = pm->m[i][m]; }
+        for (int j = 0; j < MEKF_N; ++j) {
+            adcs_cov_t acc = adcs_mul(v[0], a->m[j][0]);
+            for (int m = 1; m < MEKF_N; ++m) { acc = adcs_mac(v[m], a->m[j][m], acc); }
+            pm->m[i][j] = acc;
+        }
+    }
+    for (int j = 0; j < MEKF_N; ++j) {
+        for (int m = 0; m < MEKF_N; ++m) { v[m] = pm->m[m][j]; }
+        for (int i = 0; i < MEKF_N; ++i) {
+            if (i <= j) {
+                adcs_cov_t acc = adcs_mul(a->m[i][0], v[0]);
+                for (int m = 1; m < MEKF_N; ++m) { acc = adcs_mac(a->m[i][m], v[m], acc); }
+                pm->m[i][j] = acc;
+            }
+        }
+    }
+    for (int i = 0; i < MEKF_N; ++i) {
+        for (int m = 0; m < MEKF_N; ++m) { v[m] = adcs_mul(k->m[i][m], r_el(p, m)); }
+        for (int j = 0; j < MEKF_N; ++j) {
+            if (j >= i) {
+                adcs_cov_t acc = pm->m[i][j];
+                for (int m = 0; m < MEKF_N; ++m) { acc = adcs_mac(v[m], k->m[j][m], acc); }
+                pm->m[i][j] = acc;
+            }
+        }
+    }
+    m6_mirror_upper(pm);
+}
+
 static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in,
                              adcs_real_t *nis)
 {
-    adcs_cov_t r[MEKF_N];
-    adcs_real_t h[MEKF_N];
+    const adcs_real_t h = (p->use_gyro != 0) ? adcs_r(-1.0) : adcs_r(1.0); /* H = diag(I, h I) */
     adcs_real_t nu[MEKF_N];
-    adcs_real_t dx[MEKF_N];
-    mekf_r(p, r);
-    adcs_cov_t rmin = r[0];
-    for (int i = 1; i < MEKF_N; ++i) { rmin = adcs_min(rmin, r[i]); }
-    const adcs_real_t hw = (p->use_gyro != 0) ? adcs_r(-1.0) : adcs_r(1.0);
-    const adcs_vec3_t dth = adcs_mekf_residual(s->q_BN, in->q_BN_meas);
+    residual(s->q_BN.q, in->q_BN_meas.q, nu);
     for (int i = 0; i < 3; ++i) {
-        h[i] = adcs_r(1.0);
-        h[i + 3] = hw;
-        nu[i] = dth.v[i];
         nu[i + 3] = adcs_sub(in->w_BN_B_meas.v[i], s->w_BN_B.v[i]); /* w_pred: w (model) or g - b (gyro) */
     }
-    /* S = H P H^T + R into work_c, S^-1 into work_a */
-    for (int i = 0; i < MEKF_N; ++i) {
-        for (int j = 0; j < MEKF_N; ++j) { s->work_c.m[i][j] = adcs_mul(adcs_mul(h[i], h[j]), s->P.m[i][j]); }
-        s->work_c.m[i][i] = adcs_add(s->work_c.m[i][i], r[i]);
-    }
-    const adcs_cov_t min_pivot = adcs_mul(rmin, adcs_r(MEKF_PIVOT_FRACTION));
-    if (m6_spd_inverse(&s->work_c, min_pivot, &s->work_a) != ADCS_OK) {
+    adcs_mat6_t *l = &s->work_a;
+    if (mekf_chol_s(p, &s->P, h, l) != ADCS_OK) {
         return MEKF_NUMERIC;
     }
-    adcs_real_t acc = adcs_r(0.0);
-    for (int i = 0; i < MEKF_N; ++i) {
-        for (int j = 0; j < MEKF_N; ++j) { acc = adcs_mac(adcs_mul(nu[i], s->work_a.m[i][j]), nu[j], acc); }
-    }
-    acc = adcs_icov_form(acc); /* S is covariance class: its inverse carries the inverse scale */
+    /* NIS = |L^-1 nu|^2 (nu overwritten by L^-1 nu); S is covariance class: L^-1 nu carries 2^-12, its
+     * square the inverse scale */
+    chol_fwd(l, nu);
+    adcs_real_t acc = adcs_mul(nu[0], nu[0]);
+    for (int i = 1; i < MEKF_N; ++i) { acc = adcs_mac(nu[i], nu[i], acc); }
+    acc = adcs_icov_form(acc);
     *nis = acc;
     if (!adcs_isfinite(acc) || (acc > p->gate_nis)) {
         return MEKF_GATED;
     }
-    /* K = P H^T S^-1 into work_b (cov x inverse cov: unit class) */
+    /* dx = P H^T S^-1 nu = P H^T L^-T (L^-1 nu), moved at once into the reference quaternion and the rate
+     * (bias); dx back to zero */
+    chol_bwd(l, nu);
+    adcs_real_t dtheta[3];
     for (int i = 0; i < MEKF_N; ++i) {
-        for (int j = 0; j < MEKF_N; ++j) {
-            adcs_real_t k = adcs_r(0.0);
-            for (int m = 0; m < MEKF_N; ++m) { k = adcs_mac(adcs_mul(s->P.m[i][m], h[m]), s->work_a.m[m][j], k); }
-            s->work_b.m[i][j] = k;
+        adcs_real_t d = adcs_mul(s->P.m[i][0], nu[0]);
+        for (int j = 1; j < MEKF_N; ++j) { d = adcs_mac((j < 3) ? s->P.m[i][j] : hsign(h, s->P.m[i][j]), nu[j], d); }
+        if (i < 3) {
+            dtheta[i] = d;
+        } else if (p->use_gyro != 0) {
+            s->bias.v[i - 3] = adcs_add(s->bias.v[i - 3], d);
+            s->w_BN_B.v[i - 3] = adcs_sub(s->w_BN_B.v[i - 3], d); /* g - (b + db) */
+        } else {
+            s->w_BN_B.v[i - 3] = adcs_add(s->w_BN_B.v[i - 3], d);
         }
     }
-    for (int i = 0; i < MEKF_N; ++i) {
-        adcs_real_t d = adcs_r(0.0);
-        for (int j = 0; j < MEKF_N; ++j) { d = adcs_mac(s->work_b.m[i][j], nu[j], d); }
-        dx[i] = d;
+    apply_dtheta(s->q_BN.q, dtheta);
+    /* K = P H^T S^-1: row c of K is S^-1 (H P) e_c (S symmetric), two substitutions per row, into work_b
+     * (cov x inverse cov: unit class) */
+    adcs_mat6_t *k = &s->work_b;
+    for (int c = 0; c < MEKF_N; ++c) {
+        for (int i = 0; i < MEKF_N; ++i) { k->m[c][i] = (i < 3) ? s->P.m[i][c] : hsign(h, s->P.m[i][c]); }
+        chol_fwd(l, k->m[c]);
+        chol_bwd(l, k->m[c]);
     }
-    /* Joseph form: A = I - K H (work_a), C = A P (work_c), P = C A^T + K R K^T */
-    for (int i = 0; i < MEKF_N; ++i) {
-        for (int j = 0; j < MEKF_N; ++j) {
-            const adcs_real_t id = (i == j) ? adcs_r(1.0) : adcs_r(0.0);
-            s->work_a.m[i][j] = adcs_sub(id, adcs_mul(s->work_b.m[i][j], h[j]));
-        }
-    }
-    m6_mul(&s->work_a, &s->P, &s->work_c);
-    for (int i = 0; i < MEKF_N; ++i) {
-        for (int j = 0; j < MEKF_N; ++j) {
-            adcs_cov_t e = adcs_cov_r(0.0);
-            for (int m = 0; m < MEKF_N; ++m) {
-                e = adcs_mac(s->work_c.m[i][m], s->work_a.m[j][m], e);
-                e = adcs_mac(adcs_mul(s->work_b.m[i][m], r[m]), s->work_b.m[j][m], e);
-            }
-            s->P.m[i][j] = e;
-        }
-    }
-    m6_symmetrize(&s->P);
-    /* reset: the correction moves into the reference quaternion and the rate (bias); dx back to zero */
-    adcs_vec3_t dtheta;
-    adcs_vec3_t d2;
-    for (int i = 0; i < 3; ++i) {
-        dtheta.v[i] = dx[i];
-        d2.v[i] = dx[i + 3];
-    }
-    s->q_BN = adcs_mekf_apply(s->q_BN, dtheta);
-    if (p->use_gyro != 0) {
-        s->bias = adcs_v3_add(s->bias, d2);
-        s->w_BN_B = adcs_v3_sub(s->w_BN_B, d2); /* g - (b + db) */
-    } else {
-        s->w_BN_B = adcs_v3_add(s->w_BN_B, d2);
-    }
+    mekf_joseph(p, k, h, &s->work_a, &s->P); /* the factor is no longer needed: I - K H into work_a */
     return MEKF_FUSED;
 }
 
 static int mekf_state_valid(const adcs_mekf_state_t *s)
 {
-    int ok = adcs_quat_isfinite(s->q_BN) & adcs_v3_isfinite(s->w_BN_B) & adcs_v3_isfinite(s->bias);
+    int ok = adcs_isfinite(s->q_BN.q[3]);
+    for (int i = 0; i < 3; ++i) {
+        ok = ok & adcs_isfinite(s->q_BN.q[i]) & adcs_isfinite(s->w_BN_B.v[i]) & adcs_isfinite(s->bias.v[i]);
+    }
     for (int i = 0; i < MEKF_N; ++i) {
-        for (int j = 0; j < MEKF_N; ++j) { ok = ok & adcs_isfinite(s->P.m[i][j]); }
+        for (int j = i; j < MEKF_N; ++j) { ok = ok & adcs_isfinite(s->P.m[i][j]); } /* P is symmetric */
         if (s->P.m[i][i] < adcs_cov_r(0.0)) {
             ok = 0;
         }
@@ -517,42 +735,42 @@ adcs_status_t adcs_mekf_step(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
     out->rejected = 0;
     out->reinitialized = 0;
     out->diverged = 0;
-    if (s->initialized == 0) {
+    const int32_t was_initialized = s->initialized;
+    int32_t reinit = 0; /* (re-)initialise from this sample (one call site: one inlined copy) */
+    if (was_initialized == 0) {
+        reinit = (in->meas_new != 0) ? 1 : 0;
+    } else {
+        mekf_propagate(p, s, in);
         if (in->meas_new != 0) {
-            mekf_init_from(p, s, in);
-            out->reinitialized = s->initialized;
-        }
-        mekf_fill_out(s, out);
-        return ADCS_OK;
-    }
-    int bad = 0;
-    if (mekf_propagate(p, s, in) != ADCS_OK) {
-        bad = 1;
-    } else if (in->meas_new != 0) {
-        const mekf_fuse_t r = mekf_fuse(p, s, in, &out->nis);
-        if (r == MEKF_FUSED) {
-            s->consecutive_rejects = 0;
-            adcs_count_inc(&s->update_count);
-            out->updated = 1;
-        } else if (r == MEKF_GATED) {
-            out->rejected = 1;
-            adcs_count_inc(&s->reject_count);
-            adcs_count_inc(&s->consecutive_rejects);
-            if (s->consecutive_rejects >= p->max_consecutive_rejects) {
-                mekf_init_from(p, s, in); /* a wrong estimate must not lock out good data */
-                adcs_count_inc(&s->reinit_count);
-                out->reinitialized = 1;
+            const mekf_fuse_t r = mekf_fuse(p, s, in, &out->nis);
+            if (r == MEKF_FUSED) {
+                s->consecutive_rejects = 0;
+                adcs_count_inc(&s->update_count);
+                out->updated = 1;
+            } else if (r == MEKF_GATED) {
+                out->rejected = 1;
+                adcs_count_inc(&s->reject_count);
+                adcs_count_inc(&s->consecutive_rejects);
+                /* a wrong estimate must not lock out good data */
+                reinit = (s->consecutive_rejects >= p->max_consecutive_rejects) ? 1 : 0;
+            } else {
+                reinit = 1; /* numeric guard: the sample is valid, restart on it */
+                out->diverged = 1;
             }
         } else {
-            mekf_init_from(p, s, in); /* numeric guard: the sample is valid, restart on it */
+            /* propagation only (between samples, outages) */
+        }
+    }
+    if (reinit != 0) {
+        mekf_init_from(p, s, in);
+        if (was_initialized == 0) {
+            out->reinitialized = s->initialized;
+        } else {
             adcs_count_inc(&s->reinit_count);
             out->reinitialized = 1;
-            out->diverged = 1;
         }
-    } else {
-        /* propagation only (between samples, outages) */
     }
-    if ((bad != 0) || (mekf_state_valid(s) == 0)) {
+    if ((was_initialized != 0) && (mekf_state_valid(s) == 0)) {
         out->diverged = 1;
         adcs_mekf_reset(s);
         adcs_count_inc(&s->reinit_count);

@@ -16,7 +16,8 @@
  * attitude and rate (Joseph form, P symmetrised), then the correction is moved into q_est (multiplicatively),
  * w_est / b_est (additively) and the error state is reset to zero. The innovation is gated (NIS against
  * gate_nis, counters, re-initialisation after max_consecutive_rejects); without a sample the filter propagates.
- * No heap, bounded loops; the 6x6 scratch matrices live in the state (no large stack frames).
+ * No heap, bounded loops; the two 6x6 scratch matrices and the step's process noise live in the state (no
+ * large stack frames, no 6x6 copies on the stack).
  */
 #ifndef ADCS_MEKF_H
 #define ADCS_MEKF_H
@@ -27,10 +28,13 @@
 #include "adcs/adcs_status.h"
 
 #define ADCS_MEKF_N 6 /**< error-state dimension (both forms) */
+#define ADCS_MEKF_NQ 21 /**< entries of a packed upper triangle of a symmetric 6x6 matrix (row by row) */
 
 typedef struct { adcs_cov_t m[ADCS_MEKF_N][ADCS_MEKF_N]; } adcs_mat6_t; /**< 6x6, m[row][col] */
 
 /** Parameters (validated by adcs_mekf_params_validate). dt_s, J_B and use_gyro are set by the FSW.
+ * The filter derives its process noise Q_d from dt_s, J_inv, use_gyro and the noise densities when it
+ * (re-)initialises from a sample: change them only before the first step or together with adcs_mekf_reset.
  * R, the squared noise densities and the initial bias variance are covariance class (adcs_cov_t, stored
  * scaled by 2^24 in the fix build; docs/fixed-point.md); set them with adcs_cov_r / adcs_mekf_noise_sq. */
 typedef struct {
@@ -55,10 +59,10 @@ typedef struct {
     adcs_vec3_t bias;            /**< [rad/s] gyro bias estimate (gyro form) */
     adcs_vec3_t h_prev_B;        /**< [N m s] wheel momentum (body) at the previous step */
     adcs_vec3_t w_gyro_prev;     /**< [rad/s] gyro sample of the previous step */
-    adcs_mat6_t P;               /**< error-state covariance */
-    adcs_mat6_t work_a;          /**< scratch */
-    adcs_mat6_t work_b;          /**< scratch */
-    adcs_mat6_t work_c;          /**< scratch */
+    adcs_mat6_t P;               /**< error-state covariance (exactly symmetric) */
+    adcs_cov_t q_d[ADCS_MEKF_NQ];/**< process noise of one step Q_d, packed upper triangle (set at (re-)init) */
+    adcs_mat6_t work_a;          /**< scratch: F, then Phi P (propagation); Cholesky factor, then I - K H (update) */
+    adcs_mat6_t work_b;          /**< scratch: Phi (propagation); K (update) */
     int32_t initialized;         /**< [-] 1 after the first valid sample */
     int32_t consecutive_rejects; /**< [-] gate rejects since the last accepted update */
     int32_t reject_count;        /**< [-] gate rejects, cumulative (saturating) */
