@@ -380,6 +380,8 @@ void adcs_mekf_init(adcs_mekf_state_t *s)
     }
     adcs_mekf_reset(s);
     for (int k = 0; k < ADCS_MEKF_NQ; ++k) { s->q_d[k] = adcs_cov_r(0.0); }
+    for (int i = 0; i < MEKF_N; ++i) { s->r_diag[i] = adcs_cov_r(0.0); }
+    s->min_pivot = adcs_cov_r(0.0);
     m6_zero(&s->work_a);
     m6_zero(&s->work_b);
     s->reject_count = 0;
@@ -425,7 +427,13 @@ static void mekf_init_from(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, co
     }
     s->h_prev_B = in->h_B;
     m6_zero(&s->P);
-    for (int i = 0; i < MEKF_N; ++i) { s->P.m[i][i] = r_el(p, i); }
+    adcs_cov_t rmin = r_el(p, 0);
+    for (int i = 0; i < MEKF_N; ++i) {
+        s->r_diag[i] = r_el(p, i);
+        rmin = adcs_min(rmin, s->r_diag[i]);
+        s->P.m[i][i] = s->r_diag[i];
+    }
+    s->min_pivot = adcs_mul(rmin, adcs_r(MEKF_PIVOT_FRACTION)); /* S >= R in exact arithmetic */
     if (p->use_gyro != 0) {
         s->w_gyro_prev = (in->gyro_valid != 0) ? in->w_gyro : in->w_BN_B_meas;
         s->w_BN_B = s->w_gyro_prev;
@@ -558,19 +566,18 @@ typedef enum { MEKF_FUSED = 0, MEKF_GATED = 1, MEKF_NUMERIC = 2 } mekf_fuse_t;
 /* Cholesky factor of S = H P H^T + R into the lower triangle of l, its diagonal stored inverted (only 1/l_jj
  * is used: divisions become products). H = diag(I, h I): S is P with the off-diagonal blocks times h.
  * Covariance class: l carries 2^12, 1/l_jj 2^-12 (fix). */
-static adcs_status_t mekf_chol_s(const adcs_mekf_params_t *p, const adcs_mat6_t *pm, adcs_real_t h, adcs_mat6_t *l)
+static adcs_status_t mekf_chol_s(const adcs_mekf_state_t *s, adcs_real_t h, adcs_mat6_t *l)
 {
-    adcs_cov_t rmin = r_el(p, 0);
-    for (int i = 1; i < MEKF_N; ++i) { rmin = adcs_min(rmin, r_el(p, i)); }
-    const adcs_cov_t min_pivot = adcs_mul(rmin, adcs_r(MEKF_PIVOT_FRACTION)); /* S >= R in exact arithmetic */
+    const adcs_mat6_t *pm = &s->P;
+    const adcs_cov_t *r = s->r_diag;
     for (int i = 0; i < MEKF_N; ++i) {
         for (int j = 0; j < i; ++j) { l->m[i][j] = ((i < 3) == (j < 3)) ? pm->m[i][j] : hsign(h, pm->m[i][j]); }
-        l->m[i][i] = adcs_add(pm->m[i][i], r_el(p, i));
+        l->m[i][i] = adcs_add(pm->m[i][i], r[i]);
     }
     for (int j = 0; j < MEKF_N; ++j) {
         adcs_cov_t d = l->m[j][j];
         for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(l->m[j][k], l->m[j][k])); }
-        if (!(d > min_pivot) || (adcs_isfinite(d) == 0)) {
+        if (!(d > s->min_pivot) || (adcs_isfinite(d) == 0)) {
             return ADCS_E_NUMERIC;
         }
         const adcs_real_t inv = adcs_div(adcs_r(1.0), adcs_sqrt(d));
@@ -608,7 +615,7 @@ static void chol_bwd(const adcs_mat6_t *l, adcs_real_t x[MEKF_N])
  * 6-vector: C = P A^T row by row (row i of C needs row i of P only), the upper triangle of A C column by
  * column (column j needs column j of C only; only the rows up to the diagonal are written), then + K R K^T
  * (R diagonal: K R is a column scaling) and mirrored. */
-static void mekf_joseph(const adcs_mekf_params_t *p, const adcs_mat6_t *k, adcs_real_t h, adcs_mat6_t *a,
+static void mekf_joseph(const adcs_cov_t r[MEKF_N], const adcs_mat6_t *k, adcs_real_t h, adcs_mat6_t *a,
                         adcs_mat6_t *pm)
 {
     for (int i = 0; i < MEKF_N; ++i) {
@@ -637,7 +644,7 @@ static void mekf_joseph(const adcs_mekf_params_t *p, const adcs_mat6_t *k, adcs_
         }
     }
     for (int i = 0; i < MEKF_N; ++i) {
-        for (int m = 0; m < MEKF_N; ++m) { v[m] = adcs_mul(k->m[i][m], r_el(p, m)); }
+        for (int m = 0; m < MEKF_N; ++m) { v[m] = adcs_mul(k->m[i][m], r[m]); }
         for (int j = 0; j < MEKF_N; ++j) {
             if (j >= i) {
                 adcs_cov_t acc = pm->m[i][j];
@@ -659,7 +666,7 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
         nu[i + 3] = adcs_sub(in->w_BN_B_meas.v[i], s->w_BN_B.v[i]); /* w_pred: w (model) or g - b (gyro) */
     }
     adcs_mat6_t *l = &s->work_a;
-    if (mekf_chol_s(p, &s->P, h, l) != ADCS_OK) {
+    if (mekf_chol_s(s, h, l) != ADCS_OK) {
         return MEKF_NUMERIC;
     }
     /* NIS = |L^-1 nu|^2 (nu overwritten by L^-1 nu); S is covariance class: L^-1 nu carries 2^-12, its
@@ -697,23 +704,26 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
         chol_fwd(l, k->m[c]);
         chol_bwd(l, k->m[c]);
     }
-    mekf_joseph(p, k, h, &s->work_a, &s->P); /* the factor is no longer needed: I - K H into work_a */
+    mekf_joseph(s->r_diag, k, h, &s->work_a, &s->P); /* the factor is no longer needed: I - K H into work_a */
     return MEKF_FUSED;
 }
 
+/* 1 when the state is finite and the variances are >= 0. A sum is non-finite when one of its terms is (the
+ * magnitudes here are far from overflowing it): one check per class instead of one per entry; P is symmetric,
+ * its upper triangle is summed. */
 static int mekf_state_valid(const adcs_mekf_state_t *s)
 {
-    int ok = adcs_isfinite(s->q_BN.q[3]);
-    for (int i = 0; i < 3; ++i) {
-        ok = ok & adcs_isfinite(s->q_BN.q[i]) & adcs_isfinite(s->w_BN_B.v[i]) & adcs_isfinite(s->bias.v[i]);
-    }
+    adcs_real_t x = s->q_BN.q[3];
+    for (int i = 0; i < 3; ++i) { x = adcs_add(adcs_add(adcs_add(x, s->q_BN.q[i]), s->w_BN_B.v[i]), s->bias.v[i]); }
+    adcs_cov_t c = adcs_cov_r(0.0);
+    int ok = 1;
     for (int i = 0; i < MEKF_N; ++i) {
-        for (int j = i; j < MEKF_N; ++j) { ok = ok & adcs_isfinite(s->P.m[i][j]); } /* P is symmetric */
+        for (int j = i; j < MEKF_N; ++j) { c = adcs_add(c, s->P.m[i][j]); }
         if (s->P.m[i][i] < adcs_cov_r(0.0)) {
             ok = 0;
         }
     }
-    return ok;
+    return ok & adcs_isfinite(x) & adcs_isfinite(c);
 }
 
 static void mekf_fill_out(const adcs_mekf_state_t *s, adcs_mekf_out_t *out)

@@ -33,8 +33,8 @@
 typedef struct { adcs_cov_t m[ADCS_MEKF_N][ADCS_MEKF_N]; } adcs_mat6_t; /**< 6x6, m[row][col] */
 
 /** Parameters (validated by adcs_mekf_params_validate). dt_s, J_B and use_gyro are set by the FSW.
- * The filter derives its process noise Q_d from dt_s, J_inv, use_gyro and the noise densities when it
- * (re-)initialises from a sample: change them only before the first step or together with adcs_mekf_reset.
+ * The filter derives Q_d and R from dt_s, J_inv, use_gyro and the noise entries when it (re-)initialises
+ * from a sample: change them only before the first step or together with adcs_mekf_reset.
  * R, the squared noise densities and the initial bias variance are covariance class (adcs_cov_t, stored
  * scaled by 2^24 in the fix build; docs/fixed-point.md); set them with adcs_cov_r / adcs_mekf_noise_sq. */
 typedef struct {
@@ -61,6 +61,8 @@ typedef struct {
     adcs_vec3_t w_gyro_prev;     /**< [rad/s] gyro sample of the previous step */
     adcs_mat6_t P;               /**< error-state covariance (exactly symmetric) */
     adcs_cov_t q_d[ADCS_MEKF_NQ];/**< process noise of one step Q_d, packed upper triangle (set at (re-)init) */
+    adcs_cov_t r_diag[ADCS_MEKF_N]; /**< measurement noise R (diagonal; set at (re-)init) */
+    adcs_cov_t min_pivot;        /**< Cholesky pivot floor of S, 1e-2 min(R) (set at (re-)init) */
     adcs_mat6_t work_a;          /**< scratch: F, then Phi P (propagation); Cholesky factor, then I - K H (update) */
     adcs_mat6_t work_b;          /**< scratch: Phi (propagation); K (update) */
     int32_t initialized;         /**< [-] 1 after the first valid sample */
