@@ -3,7 +3,8 @@
  * @brief Multiplicative EKF (docs/mekf.md): Jacobian against finite differences of an independent double
  *        DCM model, the quaternion residual convention with a known small rotation, torque-driven
  *        propagation against the closed form, outage propagation, Joseph update symmetry and convergence,
- *        innovation gate and re-initialisation, gyro-bias estimation, FSW selection. Every numeric variant.
+ *        the structured propagation / update against the full-matrix equations (both forms), innovation gate
+ *        and re-initialisation, gyro-bias estimation, FSW selection. Every numeric variant.
  */
 #include "adcs_test.h"
 #include "adcs/adcs_fsw.h"
@@ -384,6 +385,237 @@ static void test_gyro_bias_estimated(void **state)
     ADCS_ASSERT_NEAR(adcs_to_double(adcs_quat_angle(o.q_BN)), 0.0, 2e-5);
 }
 
+/* ---- the structured products of the filter against the textbook full-matrix forms, in double ---- */
+typedef struct { double m[6][6]; } d6_t;
+
+static void d6_mul(const d6_t *a, const d6_t *b, int bt, d6_t *r) /* r = a b, or a b^T when bt */
+{
+    for (int i = 0; i < 6; ++i) {
+        for (int j = 0; j < 6; ++j) {
+            double acc = 0.0;
+            for (int m = 0; m < 6; ++m) { acc += a->m[i][m] * ((bt != 0) ? b->m[j][m] : b->m[m][j]); }
+            r->m[i][j] = acc;
+        }
+    }
+}
+
+static void d6_inv_spd(const d6_t *a, d6_t *r) /* Gauss-Jordan on [a | I] (a SPD: no pivoting) */
+{
+    double w[6][12];
+    for (int i = 0; i < 6; ++i) {
+        for (int j = 0; j < 6; ++j) {
+            w[i][j] = a->m[i][j];
+            w[i][j + 6] = (i == j) ? 1.0 : 0.0;
+        }
+    }
+    for (int c = 0; c < 6; ++c) {
+        const double d = w[c][c];
+        for (int j = 0; j < 12; ++j) { w[c][j] /= d; }
+        for (int i = 0; i < 6; ++i) {
+            if (i != c) {
+                const double f = w[i][c];
+                for (int j = 0; j < 12; ++j) { w[i][j] -= f * w[c][j]; }
+            }
+        }
+    }
+    for (int i = 0; i < 6; ++i) {
+        for (int j = 0; j < 6; ++j) { r->m[i][j] = w[i][j + 6]; }
+    }
+}
+
+/* max |P_ij - E_ij| / sqrt(E_ii E_jj) */
+static double d6_cov_err(const adcs_mat6_t *p, const d6_t *e)
+{
+    double worst = 0.0;
+    for (int i = 0; i < 6; ++i) {
+        for (int j = 0; j < 6; ++j) {
+            const double d = fabs(adcs_cov_to_double(p->m[i][j]) - e->m[i][j]) / sqrt(e->m[i][i] * e->m[j][j]);
+            worst = (d > worst) ? d : worst;
+        }
+    }
+    return worst;
+}
+
+/* One propagation step and one propagation + update step from a correlated P, against the documented
+ * equations evaluated with full 6x6 matrices in double (Phi = I + F T + (F T)^2/2, P = Phi P Phi^T + Q_d,
+ * S = H P H^T + R, K = P H^T S^-1, Joseph form, dx = K nu, multiplicative reset): the filter computes them
+ * with the structure of F, H and R, upper triangles, substitutions instead of S^-1 and Q_d cached at init. */
+static void check_full_matrix_forms(int gyro)
+{
+    adcs_mekf_params_t p = model_params();
+    p.use_gyro = gyro;
+    const double t = adcs_to_double(p.dt_s);
+    adcs_mekf_state_t s;
+    adcs_mekf_out_t o;
+    adcs_mekf_init(&s);
+    adcs_mekf_in_t in = in_meas(adcs_quat_from_axis_angle(v3(0.6, 0.0, 0.8), adcs_r(0.7)), v3(0.05, -0.08, 0.12), 1);
+    in.h_B = v3(0.01, -0.02, 0.015);
+    in.w_gyro = v3(0.051, -0.079, 0.121);
+    in.gyro_valid = 1;
+    (void)adcs_mekf_step(&p, &s, &in, &o);
+    s.bias = v3(2e-4, -1e-4, 3e-4);
+    /* a correlated covariance: P = G G^T, G lower triangular with the filter's magnitudes */
+    const double sc[6] = {3e-5, 3e-5, 2e-4, 4e-4, 4e-4, 3e-3};
+    for (int i = 0; i < 6; ++i) {
+        for (int j = 0; j < 6; ++j) {
+            double acc = 0.0;
+            for (int m = 0; m <= ((i < j) ? i : j); ++m) {
+                acc += (0.3 + 0.1 * (double)((i + 2 * m) % 5)) * (0.3 + 0.1 * (double)((j + 2 * m) % 5));
+            }
+            s.P.m[i][j] = adcs_cov_r(acc * sc[i] * sc[j]);
+        }
+    }
+    in.u_B = v3(1e-3, -5e-4, 2e-4);
+    in.h_B = v3(0.012, -0.018, 0.014);
+    in.w_gyro = v3(0.052, -0.078, 0.119);
+    const double tol_p = ADCS_TEST_PICK(1e-13, 2e-6, 2e-8); /* observed 6e-16, 1.2e-7, 7.5e-10 */
+    for (int pass = 0; pass < 2; ++pass) { /* propagation only, then propagation and update */
+        d6_t pm;
+        for (int i = 0; i < 6; ++i) {
+            for (int j = 0; j < 6; ++j) { pm.m[i][j] = adcs_cov_to_double(s.P.m[i][j]); }
+        }
+        /* mean rate and momentum over the step (docs/mekf.md), RK4 in double */
+        double w0[3], wm[3], w1[3], hm[3], u[3];
+        for (int i = 0; i < 3; ++i) {
+            w0[i] = adcs_to_double(s.w_BN_B.v[i]);
+            hm[i] = 0.5 * (adcs_to_double(s.h_prev_B.v[i]) + adcs_to_double(in.h_B.v[i]));
+            u[i] = adcs_to_double(in.u_B.v[i]);
+            const double g = adcs_to_double(in.w_gyro.v[i]);
+            wm[i] = 0.5 * (adcs_to_double(s.w_gyro_prev.v[i]) + g) - adcs_to_double(s.bias.v[i]);
+            w1[i] = g - adcs_to_double(s.bias.v[i]);
+        }
+        if (gyro == 0) {
+            double ji[3][3], k1[3], k2[3], k3[3], k4[3], a[3];
+            d_inv3(kJ, ji);
+            d_wdot(ji, w0, hm, u, k1);
+            for (int i = 0; i < 3; ++i) { a[i] = w0[i] + 0.5 * t * k1[i]; }
+            d_wdot(ji, a, hm, u, k2);
+            for (int i = 0; i < 3; ++i) { a[i] = w0[i] + 0.5 * t * k2[i]; }
+            d_wdot(ji, a, hm, u, k3);
+            for (int i = 0; i < 3; ++i) { a[i] = w0[i] + t * k3[i]; }
+            d_wdot(ji, a, hm, u, k4);
+            for (int i = 0; i < 3; ++i) {
+                w1[i] = w0[i] + t / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+                wm[i] = 0.5 * (w0[i] + w1[i]);
+            }
+        }
+        /* Phi = I + F T + (F T)^2 / 2 and Q_d as full 6x6 matrices */
+        adcs_mat6_t f;
+        adcs_mekf_jacobian(&p, v3(wm[0], wm[1], wm[2]), v3(hm[0], hm[1], hm[2]), &f);
+        d6_t ft, ft2, phi, q, c, pp;
+        for (int i = 0; i < 6; ++i) {
+            for (int j = 0; j < 6; ++j) { ft.m[i][j] = adcs_to_double(f.m[i][j]) * t; }
+        }
+        d6_mul(&ft, &ft, 0, &ft2);
+        for (int i = 0; i < 6; ++i) {
+            for (int j = 0; j < 6; ++j) {
+                phi.m[i][j] = ((i == j) ? 1.0 : 0.0) + ft.m[i][j] + 0.5 * ft2.m[i][j];
+                const int a = i % 3;
+                const int b = j % 3;
+                const double tt = (i < 3 && j < 3) ? t * t * t / 3.0 : ((i >= 3 && j >= 3) ? t : 0.5 * t * t);
+                if (gyro != 0) {
+                    const double sv2 = adcs_cov_to_double(p.gyro_arw_sq);
+                    const double su2 = adcs_cov_to_double(p.gyro_rrw_sq);
+                    const double qq = (i < 3 && j < 3) ? sv2 * t + su2 * tt : ((i >= 3 && j >= 3) ? su2 * tt : -su2 * tt);
+                    q.m[i][j] = (a == b) ? qq : 0.0;
+                } else {
+                    double m = 0.0;
+                    for (int k = 0; k < 3; ++k) { m += adcs_to_double(p.J_inv[a][k]) * adcs_to_double(p.J_inv[b][k]); }
+                    q.m[i][j] = m * adcs_cov_to_double(p.sigma_torque_sq) * tt;
+                }
+            }
+        }
+        d6_mul(&phi, &pm, 0, &c);
+        d6_mul(&c, &phi, 1, &pp);
+        for (int i = 0; i < 6; ++i) {
+            for (int j = 0; j < 6; ++j) { pp.m[i][j] += q.m[i][j]; }
+        }
+        if (pass == 0) {
+            in.meas_new = 0;
+            assert_int_equal(adcs_mekf_step(&p, &s, &in, &o), ADCS_OK);
+            const double err = d6_cov_err(&s.P, &pp);
+            print_message("gyro %d propagation: max |dP| / sqrt(Pii Pjj) = %.3g\n", gyro, err);
+            assert_true(err < tol_p);
+            for (int i = 0; i < 3; ++i) { ADCS_ASSERT_NEAR(adcs_to_double(s.w_BN_B.v[i]), w1[i], ADCS_TEST_PICK(1e-15, 1e-8, 1e-11)); }
+            continue;
+        }
+        /* update with a sample 5e-5 rad about (1, 2, -1)/sqrt(6) off the predicted attitude and a rate offset;
+         * the prediction q_prop (x) dq(wm T) (docs/mekf.md) in the variant's arithmetic */
+        const double wn = sqrt(wm[0] * wm[0] + wm[1] * wm[1] + wm[2] * wm[2]);
+        const adcs_quat_t q_pred = adcs_quat_mul(s.q_BN, adcs_quat_from_axis_angle(v3(wm[0] / wn, wm[1] / wn, wm[2] / wn),
+                                                                                   adcs_r(wn * t)));
+        const double ax[3] = {0.40824829046386302, 0.81649658092772603, -0.40824829046386302};
+        in.meas_new = 1;
+        in.q_BN_meas = adcs_quat_mul(q_pred, adcs_quat_from_axis_angle(v3(ax[0], ax[1], ax[2]), adcs_r(5e-5)));
+        in.w_BN_B_meas = v3(w1[0] + 3e-4, w1[1] - 2e-4, w1[2] + 1e-4);
+        double nu[6];
+        const adcs_vec3_t dth = adcs_mekf_residual(q_pred, in.q_BN_meas);
+        for (int i = 0; i < 3; ++i) {
+            nu[i] = adcs_to_double(dth.v[i]);
+            nu[i + 3] = adcs_to_double(in.w_BN_B_meas.v[i]) - w1[i]; /* w_pred: w (model) or g - b (gyro) */
+        }
+        /* S, K, dx and the Joseph form in full (H = diag(I, +-I)) */
+        const double hw = (gyro != 0) ? -1.0 : 1.0;
+        d6_t hm6, s6, si, k6, a6, t1, t2;
+        for (int i = 0; i < 6; ++i) {
+            for (int j = 0; j < 6; ++j) { hm6.m[i][j] = (i == j) ? ((i < 3) ? 1.0 : hw) : 0.0; }
+        }
+        d6_mul(&hm6, &pp, 0, &t1);
+        d6_mul(&t1, &hm6, 1, &s6);
+        double r6[6];
+        for (int i = 0; i < 6; ++i) {
+            r6[i] = adcs_cov_to_double(s.r_diag[i]);
+            s6.m[i][i] += r6[i];
+        }
+        d6_inv_spd(&s6, &si);
+        d6_mul(&pp, &hm6, 1, &t1);
+        d6_mul(&t1, &si, 0, &k6);
+        d6_mul(&k6, &hm6, 0, &t1);
+        for (int i = 0; i < 6; ++i) {
+            for (int j = 0; j < 6; ++j) { a6.m[i][j] = ((i == j) ? 1.0 : 0.0) - t1.m[i][j]; }
+        }
+        d6_mul(&a6, &pp, 0, &t1);
+        d6_mul(&t1, &a6, 1, &t2);
+        double dx[6];
+        double nis = 0.0;
+        for (int i = 0; i < 6; ++i) {
+            dx[i] = 0.0;
+            for (int j = 0; j < 6; ++j) {
+                for (int m = 0; m < 6; ++m) { t2.m[i][j] += k6.m[i][m] * r6[m] * k6.m[j][m]; }
+                dx[i] += k6.m[i][j] * nu[j];
+                nis += nu[i] * si.m[i][j] * nu[j];
+            }
+        }
+        const adcs_vec3_t b0 = s.bias;
+        assert_int_equal(adcs_mekf_step(&p, &s, &in, &o), ADCS_OK);
+        assert_int_equal(o.updated, 1);
+        ADCS_ASSERT_NEAR(adcs_to_double(o.nis), nis, ADCS_TEST_PICK(1e-9, 2e-3, 1e-4) * nis);
+        const double err = d6_cov_err(&s.P, &t2);
+        print_message("gyro %d update: max |dP| / sqrt(Pii Pjj) = %.3g, NIS %.6g\n", gyro, err, nis);
+        assert_true(err < ADCS_TEST_PICK(1e-13, 3e-6, 2e-8)); /* observed 8e-16, 2.2e-7, 4.5e-10 */
+        /* the correction: rate (or bias) and the multiplicative reset q_pred (x) dq(dtheta) */
+        for (int i = 0; i < 3; ++i) {
+            const double w_exp = (gyro != 0) ? w1[i] - dx[i + 3] : w1[i] + dx[i + 3];
+            ADCS_ASSERT_NEAR(adcs_to_double(o.w_BN_B.v[i]), w_exp, ADCS_TEST_PICK(1e-14, 5e-7, 1e-10));
+            if (gyro != 0) {
+                ADCS_ASSERT_NEAR(adcs_to_double(o.bias.v[i]), adcs_to_double(b0.v[i]) + dx[i + 3],
+                                 ADCS_TEST_PICK(1e-14, 2e-8, 1e-10));
+            }
+        }
+        const adcs_quat_t q_exp = adcs_mekf_apply(q_pred, v3(dx[0], dx[1], dx[2]));
+        ADCS_ASSERT_NEAR(adcs_to_double(adcs_quat_angle(adcs_quat_error(o.q_BN, q_exp))), 0.0,
+                         ADCS_TEST_PICK(1e-12, 1e-6, 1e-9));
+    }
+}
+
+static void test_structured_products_match_full_forms(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-MEKF-03, FSW-MEKF-04, FSW-MEKF-07");
+    check_full_matrix_forms(0);
+    check_full_matrix_forms(1);
+}
+
 static void test_params_validate(void **state)
 {
     (void)state;
@@ -462,6 +694,7 @@ int main(void)
         cmocka_unit_test(test_update_converges_joseph_symmetric),
         cmocka_unit_test(test_gate_rejects_counts_reinitialises),
         cmocka_unit_test(test_gyro_bias_estimated),
+        cmocka_unit_test(test_structured_products_match_full_forms),
         cmocka_unit_test(test_params_validate),
         cmocka_unit_test(test_fsw_selects_mekf_rate),
     };
