@@ -748,7 +748,7 @@ adcs_status_t adcs_mekf_step(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
     const int32_t was_initialized = s->initialized;
     int32_t reinit = 0; /* (re-)initialise from this sample (one call site: one inlined copy) */
     if (was_initialized == 0) {
-        reinit = (in->meas_new != 0) ? 1 : 0;
+        reinit = (in->meas_new != 0) ? (int32_t)1 : (int32_t)0;
     } else {
         mekf_propagate(p, s, in);
         if (in->meas_new != 0) {
@@ -762,7 +762,7 @@ adcs_status_t adcs_mekf_step(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
                 adcs_count_inc(&s->reject_count);
                 adcs_count_inc(&s->consecutive_rejects);
                 /* a wrong estimate must not lock out good data */
-                reinit = (s->consecutive_rejects >= p->max_consecutive_rejects) ? 1 : 0;
+                reinit = (s->consecutive_rejects >= p->max_consecutive_rejects) ? (int32_t)1 : (int32_t)0;
             } else {
                 reinit = 1; /* numeric guard: the sample is valid, restart on it */
                 out->diverged = 1;
