@@ -11,8 +11,12 @@
  *             gate on nu^T S^-1 nu, K = P H^T S^-1, dx = K nu, Joseph P = (I - K H) P (I - K H)^T + K R K^T,
  *             reset: q <- q (x) dq(dx_theta), w (or b) += dx_2, dx <- 0.
  * Numeric classes (docs/fixed-point.md): P, Q_d, R, S, K R K^T, the squared noise densities and the pivot
- * floor are covariance class (adcs_cov_t); F, Phi, I - K H, K = P S^-1, nu, dx and the states are unit /
- * rate class; S^-1 carries the inverse scale, so the NIS goes through adcs_icov_form.
+ * floor are covariance class (adcs_cov_t); F, Phi, I - K H, K = P H^T S^-1, nu, dx and the states are unit /
+ * rate class; the Cholesky factor of S carries 2^12 and its inverted diagonal 2^-12, so L^-1 nu carries 2^-12
+ * and the NIS |L^-1 nu|^2 goes through adcs_icov_form.
+ * Work and stack (docs/mekf.md): the step's vectors and matrices live in the state (work_a, work_b, Q_d and R
+ * cached at (re-)initialisation); the products use the structure of F, H and R and form symmetric results
+ * once per pair.
  */
 #include "adcs/adcs_mekf.h"
 
@@ -267,8 +271,9 @@ static void jacobian(const adcs_mekf_params_t *p, const adcs_real_t w[3], const 
         for (int j = 0; j < 3; ++j) { f->m[i][j + 3] = (i == j) ? f12 : adcs_r(0.0); }
     }
     if (p->use_gyro == 0) {
-        /* d(w')/d(w) = J^-1 G, G = [(J w + h) x] - [w x] J = [(J w + h) x] + F11 J: [(J w + h) x] goes into the
-         * F22 block, G into the F21 block, then J^-1 G over the first ([w x]_ii = 0: that term is left out) */
+        /* d(w')/d(w) = J^-1 G, G = [(J w + h) x] - [w x] J = [(J w + h) x] + F11 J: [(J w + h) x] is written
+         * into the F22 block, G into the F21 block, then J^-1 G into the F22 block ([w x]_ii = 0: that term is
+         * left out of F11 J) */
         adcs_real_t hw[3];
         m3a_mul(p->J_B, w, hw);
         for (int i = 0; i < 3; ++i) { hw[i] = adcs_add(hw[i], h[i]); }
@@ -427,12 +432,12 @@ static void mekf_init_from(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, co
     }
     s->h_prev_B = in->h_B;
     m6_zero(&s->P);
-    adcs_cov_t rmin = r_el(p, 0);
     for (int i = 0; i < MEKF_N; ++i) {
-        s->r_diag[i] = r_el(p, i);
-        rmin = adcs_min(rmin, s->r_diag[i]);
+        s->r_diag[i] = r_el(p, i); /* R and the pivot floor depend on the table only, like Q_d */
         s->P.m[i][i] = s->r_diag[i];
     }
+    adcs_cov_t rmin = s->r_diag[0];
+    for (int i = 1; i < MEKF_N; ++i) { rmin = adcs_min(rmin, s->r_diag[i]); }
     s->min_pivot = adcs_mul(rmin, adcs_r(MEKF_PIVOT_FRACTION)); /* S >= R in exact arithmetic */
     if (p->use_gyro != 0) {
         s->w_gyro_prev = (in->gyro_valid != 0) ? in->w_gyro : in->w_BN_B_meas;
