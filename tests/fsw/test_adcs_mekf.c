@@ -516,7 +516,8 @@ static void check_full_matrix_forms(int gyro)
                 if (gyro != 0) {
                     const double sv2 = adcs_cov_to_double(p.gyro_arw_sq);
                     const double su2 = adcs_cov_to_double(p.gyro_rrw_sq);
-                    const double qq = (i < 3 && j < 3) ? sv2 * t + su2 * tt : ((i >= 3 && j >= 3) ? su2 * tt : -su2 * tt);
+                    const double qq = (i < 3 && j < 3) ? sv2 * t + su2 * tt
+                                                       : ((i >= 3 && j >= 3) ? su2 * tt : -su2 * tt);
                     q.m[i][j] = (a == b) ? qq : 0.0;
                 } else {
                     double m = 0.0;
@@ -536,14 +537,16 @@ static void check_full_matrix_forms(int gyro)
             const double err = d6_cov_err(&s.P, &pp);
             print_message("gyro %d propagation: max |dP| / sqrt(Pii Pjj) = %.3g\n", gyro, err);
             assert_true(err < tol_p);
-            for (int i = 0; i < 3; ++i) { ADCS_ASSERT_NEAR(adcs_to_double(s.w_BN_B.v[i]), w1[i], ADCS_TEST_PICK(1e-15, 1e-8, 1e-11)); }
+            for (int i = 0; i < 3; ++i) {
+                ADCS_ASSERT_NEAR(adcs_to_double(s.w_BN_B.v[i]), w1[i], ADCS_TEST_PICK(1e-15, 1e-8, 1e-11));
+            }
             continue;
         }
         /* update with a sample 5e-5 rad about (1, 2, -1)/sqrt(6) off the predicted attitude and a rate offset;
          * the prediction q_prop (x) dq(wm T) (docs/mekf.md) in the variant's arithmetic */
         const double wn = sqrt(wm[0] * wm[0] + wm[1] * wm[1] + wm[2] * wm[2]);
-        const adcs_quat_t q_pred = adcs_quat_mul(s.q_BN, adcs_quat_from_axis_angle(v3(wm[0] / wn, wm[1] / wn, wm[2] / wn),
-                                                                                   adcs_r(wn * t)));
+        const adcs_vec3_t axis = v3(wm[0] / wn, wm[1] / wn, wm[2] / wn);
+        const adcs_quat_t q_pred = adcs_quat_mul(s.q_BN, adcs_quat_from_axis_angle(axis, adcs_r(wn * t)));
         const double ax[3] = {0.40824829046386302, 0.81649658092772603, -0.40824829046386302};
         in.meas_new = 1;
         in.q_BN_meas = adcs_quat_mul(q_pred, adcs_quat_from_axis_angle(v3(ax[0], ax[1], ax[2]), adcs_r(5e-5)));

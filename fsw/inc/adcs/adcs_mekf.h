@@ -64,7 +64,7 @@ typedef struct {
     adcs_cov_t r_diag[ADCS_MEKF_N]; /**< measurement noise R (diagonal; set at (re-)init) */
     adcs_cov_t min_pivot;        /**< Cholesky pivot floor of S, 1e-2 min(R) (set at (re-)init) */
     adcs_mat6_t work_a;          /**< scratch: F, then Phi P (propagation); Cholesky factor, then I - K H (update) */
-    adcs_mat6_t work_b;          /**< scratch: Phi (propagation); K (update) */
+    adcs_mat6_t work_b;          /**< scratch: RK4 stages, mean rate / momentum, then Phi (propagation); K (update) */
     int32_t initialized;         /**< [-] 1 after the first valid sample */
     int32_t consecutive_rejects; /**< [-] gate rejects since the last accepted update */
     int32_t reject_count;        /**< [-] gate rejects, cumulative (saturating) */
