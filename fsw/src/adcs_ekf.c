@@ -20,12 +20,12 @@
 
 #include <stddef.h>
 
-#include "adcs/adcs_spd3.h"
-
 /* Quaternion norm below which normalisation is a numeric fault (Omega is orthogonal, the update small). */
 #define ADCS_EKF_MIN_NORM 0.5
 /* Cholesky pivots of S = P + R must exceed this fraction of min(R): S >= R in exact arithmetic. */
 #define ADCS_EKF_PIVOT_FRACTION 1.0e-2
+/* Below this (|w| T / 2)^2 [rad^2] cos and sinc of the transition are evaluated as series (ekf_transition). */
+#define ADCS_EKF_TAYLOR_X2 1.0e-4
 
 void adcs_ekf_params_default(adcs_ekf_params_t *p, double dt_s)
 {
@@ -77,8 +77,10 @@ void adcs_ekf_reset(adcs_ekf_state_t *s)
     if (s == NULL) {
         return;
     }
-    s->q_BN = adcs_quat_identity();
-    adcs_m4_zero(&s->P);
+    for (int i = 0; i < 4; ++i) {
+        s->q_BN.q[i] = (i == 3) ? adcs_r(1.0) : adcs_r(0.0);
+        for (int j = 0; j < 4; ++j) { s->P.m[i][j] = adcs_r(0.0); }
+    }
     s->initialized = 0;
     s->consecutive_rejects = 0;
 }
@@ -94,190 +96,466 @@ void adcs_ekf_init(adcs_ekf_state_t *s)
     s->update_count = 0;
 }
 
-/* P <- N P N^T, N = (I - q q^T)/n, q unit (the normalised quaternion), n the norm before normalising.
- * Expanded without forming N: (P - q v^T - v q^T + (q^T P q) q q^T)/n^2 with v = P q. */
-static void ekf_project(adcs_mat4_t *p, adcs_quat_t q, adcs_real_t n)
+/* A symmetric 4x4 matrix by its upper triangle, row by row: (0,0) (0,1) (0,2) (0,3) (1,1) ... (3,3); a
+ * lower-triangular one uses the same places. Each stage computes its covariance result once per pair
+ * (i, j) into one of these and writes both triangles of P at its end: P stays exactly symmetric without a
+ * symmetrisation pass, and a symmetric product costs 10 entries instead of 16. */
+typedef struct { adcs_real_t e[10]; } ekf_sym_t;
+
+/* Place of entry (i, j) = (j, i). The matrix products below are written as one call per row (or column)
+ * with constant indices: the compiler then unrolls every inner loop and these lookups fold to constants. */
+static int ekf_si(int i, int j)
 {
+    static const int8_t index[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
+    return (int)index[i][j];
+}
+
+static adcs_real_t ekf_sg(const ekf_sym_t *a, int i, int j)
+{
+    return a->e[ekf_si(i, j)];
+}
+
+static void ekf_ss(ekf_sym_t *a, int i, int j, adcs_real_t v)
+{
+    a->e[ekf_si(i, j)] = v;
+}
+
+/* Entry (i, j) of the (exactly symmetric) state covariance, read from its upper triangle: ten distinct
+ * places, so each is loaded once. */
+static adcs_real_t ekf_pg(const adcs_mat4_t *pm, int i, int j)
+{
+    return (i <= j) ? pm->m[i][j] : pm->m[j][i];
+}
+
+static void ekf_sym_to(const ekf_sym_t *a, adcs_mat4_t *m)
+{
+    for (int i = 0; i < 4; ++i) {
+        for (int j = 0; j < 4; ++j) { m->m[i][j] = ekf_sg(a, i, j); }
+    }
+}
+
+/* q <- q/|q| with q4 >= 0 (q and -q are the same attitude, this picks one; the norm floor and sign rule
+ * of adcs_quat_normalize), *n2 = |q|^2. ADCS_E_NUMERIC (q untouched) on a degenerate or non-finite norm. */
+static adcs_status_t ekf_normalize(adcs_quat_t *q, adcs_real_t *n2)
+{
+    adcs_real_t ss = adcs_mul(q->q[0], q->q[0]);
+    for (int k = 1; k < 4; ++k) { ss = adcs_mac(q->q[k], q->q[k], ss); }
+    const adcs_real_t n = adcs_sqrt(ss);
+    if (!(n > adcs_r(ADCS_EKF_MIN_NORM)) || !adcs_isfinite(n)) {
+        return ADCS_E_NUMERIC; /* also catches NaN */
+    }
+    const adcs_real_t inv = adcs_div(adcs_r(1.0), n);
+    const adcs_real_t sgn = (q->q[3] < adcs_r(0.0)) ? adcs_neg(inv) : inv;
+    for (int i = 0; i < 4; ++i) { q->q[i] = adcs_mul(q->q[i], sgn); }
+    *n2 = ss;
+    return ADCS_OK;
+}
+
+/* v = c q and u = v - (q^T v) q for the projection N c N^T = (c - q u^T - v q^T)/|q|^2 (N = (I - q q^T)/|q|
+ * with q the normalised quaternion): the expansion (c - q v^T - v q^T + (q^T c q) q q^T) with the last
+ * term folded into u, two products per entry and no halving (so at q = e4 the radial row and column come
+ * out exactly 0 in every variant: u4 = v4 - s = 0, c_i4 - v_i = 0). */
+static void ekf_proj_vectors(const adcs_real_t v_in[4], const adcs_quat_t *q, adcs_real_t v[4], adcs_real_t u[4])
+{
+    adcs_real_t sq = adcs_mul(q->q[0], v_in[0]);
+    for (int k = 1; k < 4; ++k) { sq = adcs_mac(q->q[k], v_in[k], sq); }
+    for (int i = 0; i < 4; ++i) {
+        v[i] = v_in[i];
+        u[i] = adcs_sub(v_in[i], adcs_mul(sq, q->q[i]));
+    }
+}
+
+/* Entry (i, j) of the projection: c_ij - q_i u_j - v_i q_j. */
+static adcs_real_t ekf_proj_entry(adcs_real_t cij, const adcs_quat_t *q, const adcs_real_t v[4],
+                                  const adcs_real_t u[4], int i, int j)
+{
+    return adcs_sub(adcs_sub(cij, adcs_mul(q->q[i], u[j])), adcs_mul(v[i], q->q[j]));
+}
+
+/* P <- N c N^T (see ekf_proj_vectors), written to both triangles. */
+static void ekf_project(const ekf_sym_t *c, const adcs_quat_t *q, adcs_real_t inv_n2, adcs_mat4_t *pm)
+{
+    adcs_real_t cq[4];
     adcs_real_t v[4];
+    adcs_real_t u[4];
     for (int i = 0; i < 4; ++i) {
-        adcs_real_t acc = adcs_mul(p->m[i][0], q.q[0]);
-        for (int k = 1; k < 4; ++k) { acc = adcs_mac(p->m[i][k], q.q[k], acc); }
-        v[i] = acc;
+        adcs_real_t acc = adcs_mul(ekf_sg(c, i, 0), q->q[0]);
+        for (int k = 1; k < 4; ++k) { acc = adcs_mac(ekf_sg(c, i, k), q->q[k], acc); }
+        cq[i] = acc;
     }
-    adcs_real_t s = adcs_mul(q.q[0], v[0]);
-    for (int k = 1; k < 4; ++k) { s = adcs_mac(q.q[k], v[k], s); }
-    const adcs_real_t inv_n2 = adcs_div(adcs_r(1.0), adcs_mul(n, n));
+    ekf_proj_vectors(cq, q, v, u);
     for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) {
-            adcs_real_t e = adcs_sub(p->m[i][j], adcs_mul(q.q[i], v[j]));
-            e = adcs_sub(e, adcs_mul(v[i], q.q[j]));
-            e = adcs_add(e, adcs_mul(adcs_mul(q.q[i], q.q[j]), s));
-            p->m[i][j] = adcs_mul(e, inv_n2);
+        for (int j = i; j < 4; ++j) {
+            const adcs_real_t e = adcs_mul(ekf_proj_entry(ekf_sg(c, i, j), q, v, u, i, j), inv_n2);
+            pm->m[i][j] = e;
+            pm->m[j][i] = e;
         }
     }
 }
 
-/* Normalise q (recording the norm for the Jacobian), then, in the tangent form, project P; symmetrise. */
-static adcs_status_t ekf_normalize(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, adcs_quat_t q)
+/* (Re-)initialise from a validated measurement: q = y/|y|, P = diag(P0), projected in the tangent form
+ * (ekf_project with c = diag(P0): v = P0 q), written straight into P. */
+static void ekf_init_from(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_quat_t *y)
 {
-    const adcs_real_t n = adcs_quat_norm(q);
-    adcs_quat_t qn = q;
-    if (adcs_quat_normalize(&qn, adcs_r(ADCS_EKF_MIN_NORM)) != ADCS_OK) {
-        return ADCS_E_NUMERIC;
-    }
-    s->q_BN = qn;
-    if (p->form == (int32_t)ADCS_EKF_FORM_TANGENT) {
-        ekf_project(&s->P, qn, n);
-    }
-    adcs_m4_symmetrize(&s->P);
-    return ADCS_OK;
-}
-
-/* (Re-)initialise from a validated measurement: q = y, P = diag(P0) (projected in the tangent form). */
-static void ekf_init_from(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, adcs_quat_t y)
-{
-    adcs_m4_zero(&s->P);
-    for (int i = 0; i < 4; ++i) { s->P.m[i][i] = p->P0_diag[i]; }
+    adcs_quat_t q = *y;
+    adcs_real_t n2;
     s->consecutive_rejects = 0;
-    if (ekf_normalize(p, s, y) == ADCS_OK) {
-        s->initialized = 1;
-    } else {
+    if (ekf_normalize(&q, &n2) != ADCS_OK) {
         adcs_ekf_reset(s);
+        return;
     }
-}
-
-/* Prediction [001 2.35, 2.36]: q- = Omega(w) q+, P- = F P+ F^T + Q (L = I4), then normalise. */
-static adcs_status_t ekf_predict(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, adcs_vec3_t w_BN_B)
-{
-    adcs_mat4_t f;
-    adcs_mat4_t fp;
-    adcs_quat_transition(w_BN_B, p->dt_s, &f);
-    const adcs_quat_t q = adcs_m4_mul_quat(&f, s->q_BN);
-    adcs_m4_mul(&f, &s->P, &fp);
-    adcs_m4_mul_bt(&fp, &f, &s->P);
-    for (int i = 0; i < 4; ++i) { s->P.m[i][i] = adcs_add(s->P.m[i][i], p->Q_diag[i]); }
-    return ekf_normalize(p, s, q);
-}
-
-/* Xi(q) (4x3): columns orthonormal and orthogonal to the unit q; spans the tangent space at q. */
-static void ekf_xi(adcs_quat_t q, adcs_real_t t[4][3])
-{
-    t[0][0] = q.q[3];
-    t[0][1] = adcs_neg(q.q[2]);
-    t[0][2] = q.q[1];
-    t[1][0] = q.q[2];
-    t[1][1] = q.q[3];
-    t[1][2] = adcs_neg(q.q[0]);
-    t[2][0] = adcs_neg(q.q[1]);
-    t[2][1] = q.q[0];
-    t[2][2] = q.q[3];
-    t[3][0] = adcs_neg(q.q[0]);
-    t[3][1] = adcs_neg(q.q[1]);
-    t[3][2] = adcs_neg(q.q[2]);
-}
-
-/* Tangent NIS: nu_t = T^T nu, S_t = T^T S T, nis = nu_t^T S_t^-1 nu_t. */
-static adcs_status_t ekf_nis_tangent(adcs_quat_t q, const adcs_real_t nu[4], const adcs_mat4_t *sm,
-                                     adcs_real_t min_pivot, adcs_real_t *nis)
-{
-    adcs_real_t t[4][3];
-    adcs_real_t nut[3];
-    adcs_mat3_t st;
-    adcs_mat3_t sti;
-    ekf_xi(q, t);
-    for (int a = 0; a < 3; ++a) {
-        adcs_real_t acc = adcs_r(0.0);
-        for (int i = 0; i < 4; ++i) { acc = adcs_mac(t[i][a], nu[i], acc); }
-        nut[a] = acc;
-        for (int b = 0; b < 3; ++b) {
-            adcs_real_t sab = adcs_r(0.0);
-            for (int i = 0; i < 4; ++i) {
-                adcs_real_t row = adcs_r(0.0);
-                for (int j = 0; j < 4; ++j) { row = adcs_mac(sm->m[i][j], t[j][b], row); }
-                sab = adcs_mac(t[i][a], row, sab);
+    s->q_BN = q;
+    adcs_real_t v[4];
+    adcs_real_t u[4];
+    for (int i = 0; i < 4; ++i) { v[i] = adcs_mul(p->P0_diag[i], q.q[i]); }
+    ekf_proj_vectors(v, &q, v, u);
+    const adcs_real_t inv_n2 = adcs_div(adcs_r(1.0), n2);
+    for (int i = 0; i < 4; ++i) {
+        for (int j = i; j < 4; ++j) {
+            adcs_real_t e = (i == j) ? p->P0_diag[i] : adcs_r(0.0);
+            if (p->form == (int32_t)ADCS_EKF_FORM_TANGENT) {
+                e = adcs_mul(ekf_proj_entry(e, &q, v, u, i, j), inv_n2);
             }
-            st.m[a][b] = sab;
+            s->P.m[i][j] = e;
+            s->P.m[j][i] = e;
         }
     }
-    if (adcs_m3_spd_inverse(&st, min_pivot, &sti) != ADCS_OK) {
+    s->initialized = 1;
+}
+
+/* F = Omega(w) of [001 2.19-2.21] = [[c I - S(psi), psi], [-psi^T, c]]: four numbers, o = (c, psi1, psi2,
+ * psi3). Entry (i, k) of F is sign * o[index] with the tables below (rows (c, psi3, -psi2, psi1),
+ * (-psi3, c, psi1, psi2), (psi2, -psi1, c, psi3), (-psi1, -psi2, -psi3, c)); the products index F with
+ * constants only, so each entry is a register and each sign an add or a subtract. */
+typedef struct { adcs_real_t o[4]; } ekf_omega_t;
+
+static int ekf_fi(int i, int k)
+{
+    static const int8_t index[4][4] = {{0, 3, 2, 1}, {3, 0, 1, 2}, {2, 1, 0, 3}, {1, 2, 3, 0}};
+    return (int)index[i][k];
+}
+
+static int ekf_fpos(int i, int k)
+{
+    static const int8_t sign[4][4] = {{1, 1, -1, 1}, {-1, 1, 1, 1}, {1, -1, 1, 1}, {-1, -1, -1, 1}};
+    return (sign[i][k] > 0) ? 1 : 0;
+}
+
+/* F_ik x + acc: the sign of F_ik as an add or a subtract (no negated copies of psi). */
+static adcs_real_t ekf_fmac(const ekf_omega_t *f, int i, int k, adcs_real_t x, adcs_real_t acc)
+{
+    const adcs_real_t m = adcs_mul(f->o[ekf_fi(i, k)], x);
+    return (ekf_fpos(i, k) != 0) ? adcs_add(acc, m) : adcs_sub(acc, m);
+}
+
+/* F_ik x. */
+static adcs_real_t ekf_fmul(const ekf_omega_t *f, int i, int k, adcs_real_t x)
+{
+    const adcs_real_t m = adcs_mul(f->o[ekf_fi(i, k)], x);
+    return (ekf_fpos(i, k) != 0) ? m : adcs_neg(m);
+}
+
+/* c = cos(x), psi = (T/2) sinc(x) w with x = |w| T/2 (the half-angle of the rotation over the step). Both
+ * are even in x: below ADCS_EKF_TAYLOR_X2 (x < 0.01, |w| < 2 rad/s at 100 Hz) they are their Taylor series
+ * in x^2 up to x^6, whose first omitted terms (x^8/8!, x^8/9! < 3e-21) are far below the rounding of
+ * double: no square root and no sin/cos call. Above, cos and sin. */
+static void ekf_transition(const adcs_vec3_t *w, adcs_real_t dt_s, ekf_omega_t *f)
+{
+    adcs_real_t w2 = adcs_mul(w->v[0], w->v[0]);
+    w2 = adcs_mac(w->v[1], w->v[1], w2);
+    w2 = adcs_mac(w->v[2], w->v[2], w2);
+    const adcs_real_t half_dt = adcs_mul(dt_s, adcs_r(0.5));
+    const adcs_real_t x2 = adcs_mul(w2, adcs_mul(half_dt, half_dt)); /* [rad^2] */
+    adcs_real_t sinc; /* sin(x)/x */
+    if (x2 < adcs_r(ADCS_EKF_TAYLOR_X2)) {
+        f->o[0] = adcs_mac(x2, adcs_mac(x2, adcs_mac(x2, adcs_r(-1.0 / 720.0), adcs_r(1.0 / 24.0)), adcs_r(-0.5)),
+                           adcs_r(1.0));
+        sinc = adcs_mac(x2, adcs_mac(x2, adcs_mac(x2, adcs_r(-1.0 / 5040.0), adcs_r(1.0 / 120.0)),
+                                     adcs_r(-1.0 / 6.0)),
+                        adcs_r(1.0));
+    } else {
+        const adcs_real_t x = adcs_mul(adcs_sqrt(w2), half_dt);
+        f->o[0] = adcs_cos(x);
+        sinc = adcs_div(adcs_sin(x), x);
+    }
+    const adcs_real_t k = adcs_mul(half_dt, sinc);
+    for (int i = 0; i < 3; ++i) { f->o[i + 1] = adcs_mul(w->v[i], k); }
+}
+
+/* Column j of G = F P (it needs column j of P only). */
+static void ekf_fp_col(const ekf_omega_t *f, const adcs_mat4_t *pm, int j, adcs_mat4_t *g)
+{
+    for (int i = 0; i < 4; ++i) {
+        adcs_real_t e = ekf_fmul(f, i, 0, pm->m[0][j]);
+        for (int k = 1; k < 4; ++k) { e = ekf_fmac(f, i, k, pm->m[k][j], e); }
+        g->m[i][j] = e;
+    }
+}
+
+/* Entries (i, j >= i) of G F^T = F P F^T into c. */
+static void ekf_gft_row(const ekf_omega_t *f, const adcs_mat4_t *g, int i, ekf_sym_t *c)
+{
+    for (int j = i; j < 4; ++j) {
+        adcs_real_t e = ekf_fmul(f, j, 0, g->m[i][0]);
+        for (int k = 1; k < 4; ++k) { e = ekf_fmac(f, j, k, g->m[i][k], e); }
+        ekf_ss(c, i, j, e);
+    }
+}
+
+/* Prediction [001 2.35, 2.36]: q- = Omega(w) q+, P- = F P+ F^T + Q (L = I4), then normalise q-.
+ * Tangent form, P- <- N P- N^T at the normalised q-: P+ q+ = 0 (P+ came out of a projection at q+), F is
+ * orthogonal with F q+ = q-, so F P+ F^T q- = F P+ q+ = 0 and |q-| = 1: the projection leaves F P+ F^T as it
+ * is and only Q needs it, N (F P+ F^T + Q) N^T = F P+ F^T + N Q N^T (ekf_project with c = Q, v = Q q;
+ * |q-|^2 = 1 up to rounding, so no 1/|q-|^2 factor). */
+static adcs_status_t ekf_predict(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_vec3_t *w_BN_B)
+{
+    ekf_omega_t f;
+    ekf_sym_t c; /* P- */
+    adcs_quat_t q;
+    adcs_real_t n2;
+    ekf_transition(w_BN_B, p->dt_s, &f);
+    for (int i = 0; i < 4; ++i) {
+        adcs_real_t acc = ekf_fmul(&f, i, 0, s->q_BN.q[0]);
+        for (int k = 1; k < 4; ++k) { acc = ekf_fmac(&f, i, k, s->q_BN.q[k], acc); }
+        q.q[i] = acc;
+    }
+    if (ekf_normalize(&q, &n2) != ADCS_OK) {
         return ADCS_E_NUMERIC;
     }
-    adcs_real_t acc = adcs_r(0.0);
-    for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b < 3; ++b) { acc = adcs_mac(adcs_mul(nut[a], sti.m[a][b]), nut[b], acc); }
+    {
+        adcs_mat4_t g; /* F P */
+        ekf_fp_col(&f, &s->P, 0, &g);
+        ekf_fp_col(&f, &s->P, 1, &g);
+        ekf_fp_col(&f, &s->P, 2, &g);
+        ekf_fp_col(&f, &s->P, 3, &g);
+        ekf_gft_row(&f, &g, 0, &c);
+        ekf_gft_row(&f, &g, 1, &c);
+        ekf_gft_row(&f, &g, 2, &c);
+        ekf_gft_row(&f, &g, 3, &c);
     }
-    *nis = adcs_icov_form(acc); /* S_t is covariance-class: its inverse carries the inverse scale */
+    if (p->form == (int32_t)ADCS_EKF_FORM_TANGENT) {
+        adcs_real_t sq = adcs_mul(adcs_mul(q.q[0], q.q[0]), p->Q_diag[0]);
+        for (int k = 1; k < 4; ++k) { sq = adcs_mac(adcs_mul(q.q[k], q.q[k]), p->Q_diag[k], sq); }
+        for (int i = 0; i < 4; ++i) {
+            for (int j = i; j < 4; ++j) {
+                /* (N Q N^T)_ij = Q_i delta_ij - q_i q_j (Q_i + Q_j - q^T Q q) */
+                const adcs_real_t w = adcs_mul(adcs_mul(q.q[i], q.q[j]),
+                                               adcs_sub(adcs_add(p->Q_diag[i], p->Q_diag[j]), sq));
+                const adcs_real_t e = (i == j) ? adcs_add(ekf_sg(&c, i, j), p->Q_diag[i]) : ekf_sg(&c, i, j);
+                ekf_ss(&c, i, j, adcs_sub(e, w));
+            }
+        }
+    } else {
+        for (int i = 0; i < 4; ++i) { ekf_ss(&c, i, i, adcs_add(ekf_sg(&c, i, i), p->Q_diag[i])); }
+    }
+    s->q_BN = q;
+    ekf_sym_to(&c, &s->P);
     return ADCS_OK;
 }
 
-static adcs_real_t ekf_nis_full(const adcs_real_t nu[4], const adcs_mat4_t *si)
+/* Column j of the Cholesky factor S = L L^T of S = P + R, its pivot checked against min_pivot; x keeps
+ * 1/l_jj on the diagonal. */
+static adcs_status_t ekf_chol_col(const adcs_mat4_t *pm, const adcs_cov_t r[4], adcs_real_t min_pivot, int j,
+                                  ekf_sym_t *x)
 {
-    adcs_real_t acc = adcs_r(0.0);
-    for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) { acc = adcs_mac(adcs_mul(nu[i], si->m[i][j]), nu[j], acc); }
+    adcs_real_t d = adcs_add(ekf_pg(pm, j, j), r[j]);
+    for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(ekf_sg(x, j, k), ekf_sg(x, j, k))); }
+    if (!(d > min_pivot)) {
+        return ADCS_E_NUMERIC; /* also catches NaN */
     }
-    return adcs_icov_form(acc);
+    const adcs_real_t inv = adcs_div(adcs_r(1.0), adcs_sqrt(d));
+    ekf_ss(x, j, j, inv);
+    for (int i = j + 1; i < 4; ++i) {
+        adcs_real_t e = ekf_pg(pm, i, j);
+        for (int k = 0; k < j; ++k) { e = adcs_sub(e, adcs_mul(ekf_sg(x, i, k), ekf_sg(x, j, k))); }
+        ekf_ss(x, i, j, adcs_mul(e, inv));
+    }
+    return ADCS_OK;
+}
+
+/* Row i of L^-1 in place: it needs row i of L (read left to right before it is overwritten), 1/l_ii and the
+ * rows above of L^-1. */
+static void ekf_inv_row(int i, ekf_sym_t *x)
+{
+    for (int j = 0; j < i; ++j) {
+        adcs_real_t e = adcs_mul(ekf_sg(x, i, j), ekf_sg(x, j, j));
+        for (int k = j + 1; k < i; ++k) { e = adcs_mac(ekf_sg(x, i, k), ekf_sg(x, k, j), e); }
+        ekf_ss(x, i, j, adcs_neg(adcs_mul(e, ekf_sg(x, i, i))));
+    }
+}
+
+/* x <- L^-1 of the Cholesky factor of S = P + R (lower triangle: entry (i, j), i >= j, at ekf_si(i, j);
+ * the diagonal holds 1/l_ii); ADCS_E_NUMERIC when a pivot is not above min_pivot. */
+static adcs_status_t ekf_factor(const adcs_mat4_t *pm, const adcs_cov_t r[4], adcs_real_t min_pivot,
+                                ekf_sym_t *x)
+{
+    if ((ekf_chol_col(pm, r, min_pivot, 0, x) != ADCS_OK) || (ekf_chol_col(pm, r, min_pivot, 1, x) != ADCS_OK) ||
+        (ekf_chol_col(pm, r, min_pivot, 2, x) != ADCS_OK) || (ekf_chol_col(pm, r, min_pivot, 3, x) != ADCS_OK)) {
+        return ADCS_E_NUMERIC;
+    }
+    ekf_inv_row(1, x);
+    ekf_inv_row(2, x);
+    ekf_inv_row(3, x);
+    return ADCS_OK;
+}
+
+/* u = X v for the lower-triangular X of ekf_factor. */
+static void ekf_lower_mul(const ekf_sym_t *x, const adcs_real_t v[4], adcs_real_t u[4])
+{
+    for (int i = 0; i < 4; ++i) {
+        adcs_real_t acc = adcs_mul(ekf_sg(x, i, 0), v[0]);
+        for (int k = 1; k <= i; ++k) { acc = adcs_mac(ekf_sg(x, i, k), v[k], acc); }
+        u[i] = acc;
+    }
+}
+
+/* NIS from X = L^-1 (S = L L^T). Literal form: nu^T S^-1 nu = |a|^2, a = X nu. Tangent form: the NIS of
+ * nu_t = T^T nu with S_t = T^T S T (T = Xi(q), [T q] orthogonal) is the smallest value of the full NIS over
+ * the unobservable radial offset, nu_t^T S_t^-1 nu_t = min_beta (nu - beta q)^T S^-1 (nu - beta q)
+ * (marginalising a Gaussian over one coordinate), = |a - beta b|^2 with b = X q, beta = a.b / b.b. Formed
+ * as the residual a - beta b, not as |a|^2 - (a.b)^2/|b|^2: no cancellation of squares. */
+static adcs_real_t ekf_nis(const adcs_ekf_params_t *p, const ekf_sym_t *x, const adcs_real_t nu[4],
+                           const adcs_quat_t *q)
+{
+    adcs_real_t a[4];
+    ekf_lower_mul(x, nu, a);
+    if (p->form == (int32_t)ADCS_EKF_FORM_TANGENT) {
+        adcs_real_t b[4];
+        ekf_lower_mul(x, q->q, b);
+        adcs_real_t ab = adcs_mul(a[0], b[0]);
+        adcs_real_t bb = adcs_mul(b[0], b[0]);
+        for (int k = 1; k < 4; ++k) {
+            ab = adcs_mac(a[k], b[k], ab);
+            bb = adcs_mac(b[k], b[k], bb);
+        }
+        const adcs_real_t beta = adcs_div(ab, bb); /* |b|^2 >= 1/max eig(S) > 0 */
+        for (int k = 0; k < 4; ++k) { a[k] = adcs_sub(a[k], adcs_mul(beta, b[k])); }
+    }
+    adcs_real_t acc = adcs_mul(a[0], a[0]);
+    for (int k = 1; k < 4; ++k) { acc = adcs_mac(a[k], a[k], acc); }
+    return adcs_icov_form(acc); /* X carries the inverse scale of the covariance class */
+}
+
+/* Column j of A = R S^-1 = I - K, S^-1 = X^T X: entries (i, j) and (j, i) for i <= j (S^-1 is symmetric;
+ * entry (i, j) sums k >= max(i, j)). */
+static void ekf_gain_col(const ekf_sym_t *x, const adcs_cov_t r[4], int j, adcs_mat4_t *am)
+{
+    for (int i = 0; i <= j; ++i) {
+        adcs_real_t e = adcs_mul(ekf_sg(x, j, i), ekf_sg(x, j, j));
+        for (int k = j + 1; k < 4; ++k) { e = adcs_mac(ekf_sg(x, k, i), ekf_sg(x, k, j), e); }
+        am->m[i][j] = adcs_mul(r[i], e);
+        am->m[j][i] = adcs_mul(r[j], e);
+    }
+}
+
+/* Row i of the Joseph form: u = row i of A P - K R (P symmetric), then entries (i, j >= i) of U A^T + K R
+ * into c (row i of U is all that entry (i, j) needs of U, so U is never stored). */
+static void ekf_joseph_row(const adcs_mat4_t *am, const adcs_cov_t r[4], const adcs_mat4_t *pm, int i,
+                           ekf_sym_t *c)
+{
+    adcs_real_t u[4];
+    adcs_real_t kr[4];
+    for (int j = 0; j < 4; ++j) {
+        const adcs_real_t k = (i == j) ? adcs_sub(adcs_r(1.0), am->m[i][j]) : adcs_neg(am->m[i][j]);
+        kr[j] = adcs_mul(k, r[j]); /* K_ij R_j, K = I - A */
+        adcs_real_t e = adcs_mul(am->m[i][0], ekf_pg(pm, 0, j));
+        for (int m = 1; m < 4; ++m) { e = adcs_mac(am->m[i][m], ekf_pg(pm, m, j), e); }
+        u[j] = adcs_sub(e, kr[j]);
+    }
+    for (int j = i; j < 4; ++j) {
+        adcs_real_t e = adcs_mul(u[0], am->m[j][0]);
+        for (int m = 1; m < 4; ++m) { e = adcs_mac(u[m], am->m[j][m], e); }
+        ekf_ss(c, i, j, adcs_add(e, kr[j]));
+    }
 }
 
 typedef enum { EKF_FUSED = 0, EKF_GATED = 1, EKF_NUMERIC = 2 } ekf_fuse_t;
 
-/* Gate and update [001 2.39-2.41] with H = M = I4, Joseph form, then normalise. */
-static ekf_fuse_t ekf_fuse(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, adcs_quat_t y, adcs_real_t *nis)
+/* Cholesky factor of S = P- + R, the NIS and the gate; when the sample passes, A = R S^-1 (see ekf_fuse). */
+static ekf_fuse_t ekf_gate(const adcs_ekf_params_t *p, const adcs_ekf_state_t *s, const adcs_real_t nu[4],
+                           adcs_real_t *nis, adcs_mat4_t *am)
 {
-    adcs_mat4_t sm;   /* S = P + R, later K R K^T */
-    adcs_mat4_t si;   /* S^-1, later (I - K) P */
-    adcs_mat4_t k;    /* K, later I - K */
-    adcs_real_t nu[4];
+    ekf_sym_t x; /* L^-1 */
     adcs_real_t rmin = p->R_diag[0];
     for (int i = 1; i < 4; ++i) { rmin = adcs_min(rmin, p->R_diag[i]); }
-    const adcs_real_t min_pivot = adcs_mul(rmin, adcs_r(ADCS_EKF_PIVOT_FRACTION));
-    for (int i = 0; i < 4; ++i) { nu[i] = adcs_sub(y.q[i], s->q_BN.q[i]); }
-    for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) { sm.m[i][j] = s->P.m[i][j]; }
-        sm.m[i][i] = adcs_add(sm.m[i][i], p->R_diag[i]);
-    }
-    if (adcs_m4_spd_inverse(&sm, min_pivot, &si) != ADCS_OK) {
+    if (ekf_factor(&s->P, p->R_diag, adcs_mul(rmin, adcs_r(ADCS_EKF_PIVOT_FRACTION)), &x) != ADCS_OK) {
         return EKF_NUMERIC;
     }
-    if (p->form == (int32_t)ADCS_EKF_FORM_TANGENT) {
-        if (ekf_nis_tangent(s->q_BN, nu, &sm, min_pivot, nis) != ADCS_OK) {
-            return EKF_NUMERIC;
-        }
-    } else {
-        *nis = ekf_nis_full(nu, &si);
-    }
+    *nis = ekf_nis(p, &x, nu, &s->q_BN);
     if (!adcs_isfinite(*nis) || (*nis > p->gate_nis)) {
         return EKF_GATED;
     }
-    adcs_m4_mul(&s->P, &si, &k); /* K = P- H^T (H P- H^T + M R M^T)^-1 [2.41] */
-    adcs_quat_t q = s->q_BN;
-    for (int i = 0; i < 4; ++i) {
-        adcs_real_t acc = q.q[i];
-        for (int j = 0; j < 4; ++j) { acc = adcs_mac(k.m[i][j], nu[j], acc); }
-        q.q[i] = acc; /* [2.39] */
-    }
-    for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) {
-            adcs_real_t acc = adcs_r(0.0);
-            for (int m = 0; m < 4; ++m) { acc = adcs_mac(adcs_mul(k.m[i][m], p->R_diag[m]), k.m[j][m], acc); }
-            sm.m[i][j] = acc; /* K R K^T */
-        }
-    }
-    for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) {
-            const adcs_real_t id = (i == j) ? adcs_r(1.0) : adcs_r(0.0);
-            k.m[i][j] = adcs_sub(id, k.m[i][j]); /* I - K H */
-        }
-    }
-    adcs_m4_mul(&k, &s->P, &si);
-    adcs_m4_mul_bt(&si, &k, &s->P);
-    adcs_m4_add(&s->P, &sm, &s->P); /* Joseph form [2.40] */
-    return (ekf_normalize(p, s, q) == ADCS_OK) ? EKF_FUSED : EKF_NUMERIC;
+    ekf_gain_col(&x, p->R_diag, 0, am);
+    ekf_gain_col(&x, p->R_diag, 1, am);
+    ekf_gain_col(&x, p->R_diag, 2, am);
+    ekf_gain_col(&x, p->R_diag, 3, am);
+    return EKF_FUSED;
 }
 
+/* q+ = q- + K nu [2.39] (K nu = nu - A nu, each row from K_ii = 1 - A_ii), the Joseph form [2.40], then
+ * normalise q+ and (tangent form) project P+ with the norm of this normalisation. */
+static ekf_fuse_t ekf_update(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_real_t nu[4],
+                             const adcs_mat4_t *am)
+{
+    ekf_sym_t c; /* P+ */
+    adcs_quat_t q = s->q_BN;
+    adcs_real_t n2;
+    for (int i = 0; i < 4; ++i) {
+        adcs_real_t acc = adcs_mul(adcs_sub(adcs_r(1.0), am->m[i][i]), nu[i]);
+        for (int j = 0; j < 4; ++j) {
+            if (j != i) {
+                acc = adcs_sub(acc, adcs_mul(am->m[i][j], nu[j]));
+            }
+        }
+        q.q[i] = adcs_add(q.q[i], acc);
+    }
+    ekf_joseph_row(am, p->R_diag, &s->P, 0, &c);
+    ekf_joseph_row(am, p->R_diag, &s->P, 1, &c);
+    ekf_joseph_row(am, p->R_diag, &s->P, 2, &c);
+    ekf_joseph_row(am, p->R_diag, &s->P, 3, &c);
+    if (ekf_normalize(&q, &n2) != ADCS_OK) {
+        return EKF_NUMERIC; /* the caller restarts from the sample */
+    }
+    s->q_BN = q;
+    if (p->form == (int32_t)ADCS_EKF_FORM_TANGENT) {
+        ekf_project(&c, &q, adcs_div(adcs_r(1.0), n2), &s->P); /* 1/|q|^2 from the sum of squares */
+    } else {
+        ekf_sym_to(&c, &s->P);
+    }
+    return EKF_FUSED;
+}
+
+/* Gate and update [001 2.39-2.41] with H = M = I4, Joseph form, then normalise.
+ * With H = I, S = P + R: K = P S^-1 [2.41] and A = I - K = R S^-1 (S - P = R): A is R times S^-1, 16
+ * products instead of the product P S^-1, and K = I - A (the diagonal 1 - A_ii is exact for A_ii >= 1/2,
+ * Sterbenz, the usual case; off the diagonal K = -A exactly). The Joseph form [2.40]
+ * (I - K) P (I - K)^T + K R K^T = A P A^T + K R K^T is evaluated as (A P - K R) A^T + K R: the same
+ * expression for any K with A = I - K (K R K^T = K R (I - A)^T), so it keeps the Joseph form's
+ * first-order insensitivity to errors in K, with one symmetric product fewer. */
+static ekf_fuse_t ekf_fuse(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_quat_t *y,
+                           adcs_real_t *nis)
+{
+    adcs_mat4_t am; /* A = I - K */
+    adcs_real_t nu[4];
+    for (int i = 0; i < 4; ++i) { nu[i] = adcs_sub(y->q[i], s->q_BN.q[i]); }
+    const ekf_fuse_t r = ekf_gate(p, s, nu, nis, &am);
+    return (r == EKF_FUSED) ? ekf_update(p, s, nu, &am) : r;
+}
+
+/* P finite and diag(P) >= 0. (q is finite by construction: every stored q passed the norm check of
+ * ekf_normalize.) One sum: NaN and infinities propagate through additions, also the fix variant's NaN code,
+ * and P is exactly symmetric, so its upper triangle suffices. */
 static int ekf_state_valid(const adcs_ekf_state_t *s)
 {
-    if (!adcs_quat_isfinite(s->q_BN) || !adcs_m4_isfinite(&s->P)) {
+    adcs_real_t acc = s->P.m[0][0];
+    for (int i = 0; i < 4; ++i) {
+        for (int j = i; j < 4; ++j) {
+            if ((i != 0) || (j != 0)) {
+                acc = adcs_add(acc, s->P.m[i][j]);
+            }
+        }
+    }
+    if (!adcs_isfinite(acc)) {
         return 0;
     }
     for (int i = 0; i < 4; ++i) {
@@ -294,20 +572,19 @@ static void ekf_fill_out(const adcs_ekf_state_t *s, adcs_ekf_out_t *out)
     for (int i = 0; i < 4; ++i) { out->P_diag[i] = s->P.m[i][i]; }
 }
 
-/* y or -y, whichever is closer to q (the same attitude either way). */
-static adcs_quat_t ekf_align(adcs_quat_t y, adcs_quat_t q)
+/* y <- y or -y, whichever is closer to q (the same attitude either way). */
+static void ekf_align(adcs_quat_t *y, const adcs_quat_t *q)
 {
-    adcs_real_t d = adcs_mul(y.q[0], q.q[0]);
-    for (int i = 1; i < 4; ++i) { d = adcs_mac(y.q[i], q.q[i], d); }
-    adcs_quat_t r = y;
+    adcs_real_t d = adcs_mul(y->q[0], q->q[0]);
+    for (int i = 1; i < 4; ++i) { d = adcs_mac(y->q[i], q->q[i], d); }
     if (d < adcs_r(0.0)) {
-        for (int i = 0; i < 4; ++i) { r.q[i] = adcs_neg(y.q[i]); }
+        for (int i = 0; i < 4; ++i) { y->q[i] = adcs_neg(y->q[i]); }
     }
-    return r;
 }
 
 /* A new sample on an initialised filter: gate, update, or re-initialise after too many rejects. */
-static void ekf_measure(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, adcs_quat_t y, adcs_ekf_out_t *out)
+static void ekf_measure(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_quat_t *y,
+                        adcs_ekf_out_t *out)
 {
     const ekf_fuse_t r = ekf_fuse(p, s, y, &out->nis);
     if (r == EKF_FUSED) {
@@ -344,22 +621,23 @@ adcs_status_t adcs_ekf_step(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, con
     out->rejected = 0;
     out->reinitialized = 0;
     out->diverged = 0;
-    const adcs_quat_t y = in->q_BN_meas;
     if (s->initialized == 0) {
         if (in->meas_new != 0) {
-            ekf_init_from(p, s, y);
+            ekf_init_from(p, s, &in->q_BN_meas);
             out->reinitialized = s->initialized;
         }
         ekf_fill_out(s, out);
         return ADCS_OK;
     }
     int bad = 0;
-    if (ekf_predict(p, s, in->w_BN_B) != ADCS_OK) {
+    if (ekf_predict(p, s, &in->w_BN_B) != ADCS_OK) {
         bad = 1;
     } else if (in->meas_new != 0) {
         /* Align the sample with the *predicted* estimate (q and -q are the same attitude). Aligning before
          * the prediction is wrong near 180 deg: the prediction's normalisation (q4 >= 0) may flip q. */
-        ekf_measure(p, s, ekf_align(y, s->q_BN), out);
+        adcs_quat_t y = in->q_BN_meas;
+        ekf_align(&y, &s->q_BN);
+        ekf_measure(p, s, &y, out);
     } else {
         /* propagation only */
     }
