@@ -254,6 +254,92 @@ static void test_outlier_rejected_and_counted(void **state)
     run_outlier(ADCS_EKF_FORM_AS_PUBLISHED);
 }
 
+/* x^T A^-1 x for a symmetric positive-definite n x n A (n <= 4), in double: Gaussian elimination. */
+static double quad_inv(int n, double a[4][4], const double x[4])
+{
+    double m[4][5];
+    for (int i = 0; i < n; ++i) {
+        for (int j = 0; j < n; ++j) { m[i][j] = a[i][j]; }
+        m[i][n] = x[i];
+    }
+    for (int c = 0; c < n; ++c) {
+        for (int r = c + 1; r < n; ++r) {
+            const double f = m[r][c] / m[c][c];
+            for (int j = c; j <= n; ++j) { m[r][j] -= f * m[c][j]; }
+        }
+    }
+    double z[4];
+    for (int i = n - 1; i >= 0; --i) {
+        double acc = m[i][n];
+        for (int j = i + 1; j < n; ++j) { acc -= m[i][j] * z[j]; }
+        z[i] = acc / m[i][i];
+    }
+    double q = 0.0;
+    for (int i = 0; i < n; ++i) { q += x[i] * z[i]; }
+    return q;
+}
+
+/* The gate's NIS against its definition, computed here in double from the filter's own P: tangent form
+ * nu_t^T (T^T S T)^-1 nu_t with T = Xi(q), nu_t = T^T nu (the filter forms it from the Cholesky factor of S
+ * as a minimum over the radial offset, docs/ekf.md); literal form nu^T S^-1 nu. q = (1/2, 1/2, 1/2, 1/2) is
+ * exactly unit in every variant and far from identity (the radial direction is not e4), Q = 0 and w = 0
+ * make the prediction exact (F = I), so the filter's P- is the P read here. Bound: the NIS is a few
+ * roundings of its inputs (relative eps) times the conditioning of S_t: f64 1e-9, f32/fix 1e-4. */
+static void run_nis_definition(adcs_ekf_form_t form)
+{
+    adcs_ekf_params_t p = params_of(form);
+    for (int i = 0; i < 4; ++i) { p.Q_diag[i] = adcs_cov_r(0.0); }
+    p.gate_nis = adcs_r(1.0e12);
+    adcs_ekf_state_t s;
+    adcs_ekf_out_t out;
+    adcs_ekf_init(&s);
+    adcs_quat_t q0;
+    for (int i = 0; i < 4; ++i) { q0.q[i] = adcs_r(0.5); }
+    adcs_ekf_in_t in = input_of(q0, 1);
+    (void)adcs_ekf_step(&p, &s, &in, &out); /* initialise: P = P0, projected in the tangent form */
+    const double dq[4] = {1.0e-3, -5.0e-4, 2.0e-3, 3.0e-4};
+    double nu[4];
+    for (int i = 0; i < 4; ++i) {
+        in.q_BN_meas.q[i] = adcs_r(0.5 + dq[i]);
+        nu[i] = adcs_to_double(in.q_BN_meas.q[i]) - adcs_to_double(s.q_BN.q[i]);
+    }
+    double sm[4][4];
+    for (int i = 0; i < 4; ++i) {
+        for (int j = 0; j < 4; ++j) { sm[i][j] = adcs_cov_to_double(s.P.m[i][j]); }
+        sm[i][i] += adcs_cov_to_double(p.R_diag[i]);
+    }
+    double expected;
+    if (form == ADCS_EKF_FORM_TANGENT) {
+        const double q[4] = {0.5, 0.5, 0.5, 0.5};
+        const double t[4][3] = {{q[3], -q[2], q[1]}, {q[2], q[3], -q[0]}, {-q[1], q[0], q[3]}, {-q[0], -q[1], -q[2]}};
+        double st[4][4] = {{0.0}};
+        double nut[4] = {0.0};
+        for (int a = 0; a < 3; ++a) {
+            for (int i = 0; i < 4; ++i) { nut[a] += t[i][a] * nu[i]; }
+            for (int b = 0; b < 3; ++b) {
+                for (int i = 0; i < 4; ++i) {
+                    for (int j = 0; j < 4; ++j) { st[a][b] += t[i][a] * sm[i][j] * t[j][b]; }
+                }
+            }
+        }
+        expected = quad_inv(3, st, nut);
+    } else {
+        expected = quad_inv(4, sm, nu);
+    }
+    (void)adcs_ekf_step(&p, &s, &in, &out);
+    print_message("form %d: NIS %.9g, definition %.9g\n", (int)form, adcs_to_double(out.nis), expected);
+    assert_true(expected > 1.0); /* a NIS well above the fix variant's resolution (1.5e-5) */
+    ADCS_ASSERT_NEAR(adcs_to_double(out.nis), expected, ADCS_TEST_PICK(1e-9, 1e-4, 1e-4) * expected);
+}
+
+static void test_nis_matches_definition(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-EKF-06");
+    run_nis_definition(ADCS_EKF_FORM_TANGENT);
+    run_nis_definition(ADCS_EKF_FORM_AS_PUBLISHED);
+}
+
 /* Noise-free rotation toward the reference (identity): truth q(t) = rotation of (30 deg - 1 deg/s t) about
  * a fixed axis e, body rate -1 deg/s e (exact), measured exactly every `period` steps for 30 s; the
  * first sample (the initialisation) is init_err_deg off about y. Gate opened (1e12) so the filter dynamics,
@@ -265,7 +351,26 @@ typedef struct {
     double t_over_1deg_s;
     double p_trace;
     int updates;
+    int diverged;      /* steps that reported a numeric fault */
+    double null_rel;   /* largest |P q| / max |P_ij| over the run (the tangent form keeps P q = 0) */
 } rotation_result_t;
+
+/* max_i |(P q)_i| / max_ij |P_ij| of the state (0 for an all-zero P). */
+static double null_residual(const adcs_ekf_state_t *s)
+{
+    double pmax = 0.0;
+    double pq = 0.0;
+    for (int i = 0; i < 4; ++i) {
+        double acc = 0.0;
+        for (int j = 0; j < 4; ++j) {
+            const double pij = adcs_cov_to_double(s->P.m[i][j]);
+            acc += pij * adcs_to_double(s->q_BN.q[j]);
+            pmax = (fabs(pij) > pmax) ? fabs(pij) : pmax;
+        }
+        pq = (fabs(acc) > pq) ? fabs(acc) : pq;
+    }
+    return (pmax > 0.0) ? (pq / pmax) : 0.0;
+}
 
 static rotation_result_t run_rotation(adcs_ekf_form_t form, int period, double init_err_deg)
 {
@@ -283,7 +388,7 @@ static rotation_result_t run_rotation(adcs_ekf_form_t form, int period, double i
     in.w_BN_B.v[0] = adcs_r(rate * e[0]);
     in.w_BN_B.v[1] = adcs_r(rate * e[1]);
     in.w_BN_B.v[2] = adcs_r(rate * e[2]);
-    rotation_result_t r = {0.0, 0.0, -1.0, 0.0, 0};
+    rotation_result_t r = {0.0, 0.0, -1.0, 0.0, 0, 0, 0.0};
     for (int k = 0; k <= n; ++k) {
         const adcs_quat_t truth = quat_axis(e[0], e[1], e[2], th0 + rate * dt * (double)k);
         in.meas_new = ((k % period) == 0) ? 1 : 0;
@@ -292,6 +397,9 @@ static rotation_result_t run_rotation(adcs_ekf_form_t form, int period, double i
             in.q_BN_meas = adcs_quat_mul(truth, quat_axis(0.0, 1.0, 0.0, init_err_deg * ADCS_TEST_PI / 180.0));
         }
         (void)adcs_ekf_step(&p, &s, &in, &out);
+        r.diverged += out.diverged;
+        const double nr = null_residual(&s);
+        r.null_rel = (nr > r.null_rel) ? nr : r.null_rel;
         r.final_deg = err_angle_deg(out.q_BN, truth);
         r.max_deg = (r.final_deg > r.max_deg) ? r.final_deg : r.max_deg;
         if ((r.final_deg > 1.0) && (r.t_over_1deg_s < 0.0)) {
@@ -300,10 +408,11 @@ static rotation_result_t run_rotation(adcs_ekf_form_t form, int period, double i
     }
     for (int i = 0; i < 4; ++i) { r.p_trace += adcs_cov_to_double(out.P_diag[i]); }
     r.updates = s.update_count;
+
     print_message("[record] %s %s, sample every %2d steps, init error %.1f deg: final error %.3e deg, max %.3e "
-                  "deg, first > 1 deg at %.2f s, trace P %.3e, %d updates\n",
+                  "deg, first > 1 deg at %.2f s, trace P %.3e, %d updates, |P q|/|P| %.1e\n",
                   ADCS_VARIANT_NAME, (form == ADCS_EKF_FORM_TANGENT) ? "tangent     " : "as_published",
-                  period, init_err_deg, r.final_deg, r.max_deg, r.t_over_1deg_s, r.p_trace, r.updates);
+                  period, init_err_deg, r.final_deg, r.max_deg, r.t_over_1deg_s, r.p_trace, r.updates, r.null_rel);
     return r;
 }
 
@@ -315,6 +424,11 @@ static rotation_result_t run_rotation(adcs_ekf_form_t form, int period, double i
 #define EKF_ANGLE_FLOOR_DEG 2.0e-3
 #endif
 
+/* |P q| / max |P_ij| of the tangent form: the rounding of P and q, a few units of the variant's resolution
+ * relative to the largest entry (f64 eps 2.2e-16, f32 6e-8; fix: P to 2^-64 absolute against P ~ 1e-9, q to
+ * 2^-40). Measured over the rotation runs (printed in the records) 1e-15 / 1e-6 / 2e-10; bounds ~100x that. */
+#define EKF_NULL_REL_TOL ADCS_TEST_PICK(1.0e-13, 1.0e-4, 2.0e-8)
+
 static void test_rotation_default_converges_literal_recorded(void **state)
 {
     (void)state;
@@ -324,10 +438,16 @@ static void test_rotation_default_converges_literal_recorded(void **state)
         /* Exact first sample: the default form stays on the truth to rounding. */
         const rotation_result_t t0 = run_rotation(ADCS_EKF_FORM_TANGENT, periods[i], 0.0);
         ADCS_ASSERT_NEAR(t0.max_deg, 0.0, EKF_ANGLE_FLOOR_DEG);
+        assert_int_equal(t0.diverged, 0);
+        /* The tangent form keeps P q = 0 (P is projected after the update; the prediction projects only Q,
+         * F P F^T keeping the null space by itself): rounding only, over 50 propagations between samples. */
+        assert_true(t0.null_rel < EKF_NULL_REL_TOL);
         /* 1 deg initial error: with P0 = R and Q << R the error after m updates is at most about
          * e0 / (1 + m) (information form, Q = 0); Q > 0 only makes it faster. Bound: 2 e0/(1+m) + floor. */
         const rotation_result_t t1 = run_rotation(ADCS_EKF_FORM_TANGENT, periods[i], 1.0);
         ADCS_ASSERT_NEAR(t1.final_deg, 0.0, 2.0 / (1.0 + (double)t1.updates) + EKF_ANGLE_FLOOR_DEG);
+        assert_int_equal(t1.diverged, 0);
+        assert_true(t1.null_rel < EKF_NULL_REL_TOL);
         assert_true(t1.max_deg <= 1.0 + 1e-3);
         assert_true(isfinite(t1.p_trace));
         /* Literal form: recorded, not asserted beyond finiteness (docs/ekf.md). */
@@ -347,6 +467,7 @@ int main(void)
         cmocka_unit_test(test_sign_alignment),
         cmocka_unit_test(test_crossing_180_deg_is_seamless),
         cmocka_unit_test(test_outlier_rejected_and_counted),
+        cmocka_unit_test(test_nis_matches_definition),
         cmocka_unit_test(test_rotation_default_converges_literal_recorded),
     };
     return cmocka_run_group_tests_name("adcs_ekf_" ADCS_VARIANT_NAME, tests, NULL, NULL);

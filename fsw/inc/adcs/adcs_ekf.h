@@ -11,9 +11,10 @@
  *    uses the tangent part T^T nu of the innovation with T = Xi(q) (4x3, orthonormal, orthogonal to q).
  *  - ADCS_EKF_FORM_AS_PUBLISHED: the literal filter; q is normalised but P is not told, and the gate uses
  *    the full 4-element innovation.
- * Both: measurement sign aligned to the estimate (q and -q are the same attitude), covariance symmetrised
- * after every step, innovation gate with a reject counter and re-initialisation after
- * max_consecutive_rejects consecutive rejects, initialisation from the first valid measurement.
+ * Both: measurement sign aligned to the estimate (q and -q are the same attitude), covariance exactly
+ * symmetric after every step (each entry computed once per pair), innovation gate with a reject counter
+ * and re-initialisation after max_consecutive_rejects consecutive rejects, initialisation from the first
+ * valid measurement.
  */
 #ifndef ADCS_EKF_H
 #define ADCS_EKF_H
