@@ -72,17 +72,23 @@ adcs_status_t adcs_ekf_params_validate(const adcs_ekf_params_t *p)
     return ADCS_OK;
 }
 
-void adcs_ekf_reset(adcs_ekf_state_t *s)
+/* Back to "not initialised" (q = identity, P = 0), counters kept. */
+static void ekf_clear(adcs_ekf_state_t *s)
 {
-    if (s == NULL) {
-        return;
-    }
     for (int i = 0; i < 4; ++i) {
         s->q_BN.q[i] = (i == 3) ? adcs_r(1.0) : adcs_r(0.0);
         for (int j = 0; j < 4; ++j) { s->P.m[i][j] = adcs_r(0.0); }
     }
     s->initialized = 0;
     s->consecutive_rejects = 0;
+}
+
+void adcs_ekf_reset(adcs_ekf_state_t *s)
+{
+    if (s == NULL) {
+        return;
+    }
+    ekf_clear(s);
 }
 
 void adcs_ekf_init(adcs_ekf_state_t *s)
@@ -118,13 +124,6 @@ static adcs_real_t ekf_sg(const ekf_sym_t *a, int i, int j)
 static void ekf_ss(ekf_sym_t *a, int i, int j, adcs_real_t v)
 {
     a->e[ekf_si(i, j)] = v;
-}
-
-/* Entry (i, j) of the (exactly symmetric) state covariance, read from its upper triangle: ten distinct
- * places, so each is loaded once. */
-static adcs_real_t ekf_pg(const adcs_mat4_t *pm, int i, int j)
-{
-    return (i <= j) ? pm->m[i][j] : pm->m[j][i];
 }
 
 static void ekf_sym_to(const ekf_sym_t *a, adcs_mat4_t *m)
@@ -175,15 +174,16 @@ static adcs_real_t ekf_proj_entry(adcs_real_t cij, const adcs_quat_t *q, const a
 /* P <- N c N^T (see ekf_proj_vectors), written to both triangles. */
 static void ekf_project(const ekf_sym_t *c, const adcs_quat_t *q, adcs_real_t inv_n2, adcs_mat4_t *pm)
 {
-    adcs_real_t cq[4];
     adcs_real_t v[4];
     adcs_real_t u[4];
     for (int i = 0; i < 4; ++i) {
         adcs_real_t acc = adcs_mul(ekf_sg(c, i, 0), q->q[0]);
         for (int k = 1; k < 4; ++k) { acc = adcs_mac(ekf_sg(c, i, k), q->q[k], acc); }
-        cq[i] = acc;
+        v[i] = acc;
     }
-    ekf_proj_vectors(cq, q, v, u);
+    adcs_real_t sq = adcs_mul(q->q[0], v[0]);
+    for (int k = 1; k < 4; ++k) { sq = adcs_mac(q->q[k], v[k], sq); }
+    for (int i = 0; i < 4; ++i) { u[i] = adcs_sub(v[i], adcs_mul(sq, q->q[i])); }
     for (int i = 0; i < 4; ++i) {
         for (int j = i; j < 4; ++j) {
             const adcs_real_t e = adcs_mul(ekf_proj_entry(ekf_sg(c, i, j), q, v, u, i, j), inv_n2);
@@ -194,14 +194,14 @@ static void ekf_project(const ekf_sym_t *c, const adcs_quat_t *q, adcs_real_t in
 }
 
 /* (Re-)initialise from a validated measurement: q = y/|y|, P = diag(P0), projected in the tangent form
- * (ekf_project with c = diag(P0): v = P0 q), written straight into P. */
+ * (the expansion of ekf_project with c = diag(P0), so v = P0 q), written straight into P. */
 static void ekf_init_from(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_quat_t *y)
 {
     adcs_quat_t q = *y;
     adcs_real_t n2;
     s->consecutive_rejects = 0;
     if (ekf_normalize(&q, &n2) != ADCS_OK) {
-        adcs_ekf_reset(s);
+        ekf_clear(s);
         return;
     }
     s->q_BN = q;
@@ -239,6 +239,15 @@ static int ekf_fpos(int i, int k)
 {
     static const int8_t sign[4][4] = {{1, 1, -1, 1}, {-1, 1, 1, 1}, {1, -1, 1, 1}, {-1, -1, -1, 1}};
     return (sign[i][k] > 0) ? 1 : 0;
+}
+
+/* Entry (i, k) of F. ekf_fmac / ekf_fmul below form the same products with the sign as an add or a
+ * subtract: the same values (negation is exact); each form is used where it compiles to fewer
+ * instructions and a smaller frame (measured, docs/ekf.md). */
+static adcs_real_t ekf_fe(const ekf_omega_t *f, int i, int k)
+{
+    const adcs_real_t v = f->o[ekf_fi(i, k)];
+    return (ekf_fpos(i, k) != 0) ? v : adcs_neg(v);
 }
 
 /* F_ik x + acc: the sign of F_ik as an add or a subtract (no negated copies of psi). */
@@ -286,8 +295,8 @@ static void ekf_transition(const adcs_vec3_t *w, adcs_real_t dt_s, ekf_omega_t *
 static void ekf_fp_col(const ekf_omega_t *f, const adcs_mat4_t *pm, int j, adcs_mat4_t *g)
 {
     for (int i = 0; i < 4; ++i) {
-        adcs_real_t e = ekf_fmul(f, i, 0, pm->m[0][j]);
-        for (int k = 1; k < 4; ++k) { e = ekf_fmac(f, i, k, pm->m[k][j], e); }
+        adcs_real_t e = adcs_mul(ekf_fe(f, i, 0), pm->m[0][j]);
+        for (int k = 1; k < 4; ++k) { e = adcs_mac(ekf_fe(f, i, k), pm->m[k][j], e); }
         g->m[i][j] = e;
     }
 }
@@ -296,8 +305,8 @@ static void ekf_fp_col(const ekf_omega_t *f, const adcs_mat4_t *pm, int j, adcs_
 static void ekf_gft_row(const ekf_omega_t *f, const adcs_mat4_t *g, int i, ekf_sym_t *c)
 {
     for (int j = i; j < 4; ++j) {
-        adcs_real_t e = ekf_fmul(f, j, 0, g->m[i][0]);
-        for (int k = 1; k < 4; ++k) { e = ekf_fmac(f, j, k, g->m[i][k], e); }
+        adcs_real_t e = adcs_mul(ekf_fe(f, j, 0), g->m[i][0]);
+        for (int k = 1; k < 4; ++k) { e = adcs_mac(ekf_fe(f, j, k), g->m[i][k], e); }
         ekf_ss(c, i, j, e);
     }
 }
@@ -305,8 +314,9 @@ static void ekf_gft_row(const ekf_omega_t *f, const adcs_mat4_t *g, int i, ekf_s
 /* Prediction [001 2.35, 2.36]: q- = Omega(w) q+, P- = F P+ F^T + Q (L = I4), then normalise q-.
  * Tangent form, P- <- N P- N^T at the normalised q-: P+ q+ = 0 (P+ came out of a projection at q+), F is
  * orthogonal with F q+ = q-, so F P+ F^T q- = F P+ q+ = 0 and |q-| = 1: the projection leaves F P+ F^T as it
- * is and only Q needs it, N (F P+ F^T + Q) N^T = F P+ F^T + N Q N^T (ekf_project with c = Q, v = Q q;
- * |q-|^2 = 1 up to rounding, so no 1/|q-|^2 factor). */
+ * is and only Q needs it: N (F P+ F^T + Q) N^T = F P+ F^T + N Q N^T, and for the diagonal Q
+ * (N Q N^T)_ij = Q_i delta_ij - q_i q_j (Q_i + Q_j - q^T Q q) (|q-|^2 = 1 up to rounding: no 1/|q-|^2 factor).
+ * F P F^T is formed as G = F P column by column, then G F^T row by row (each pair once). */
 static adcs_status_t ekf_predict(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_vec3_t *w_BN_B)
 {
     ekf_omega_t f;
@@ -314,14 +324,6 @@ static adcs_status_t ekf_predict(const adcs_ekf_params_t *p, adcs_ekf_state_t *s
     adcs_quat_t q;
     adcs_real_t n2;
     ekf_transition(w_BN_B, p->dt_s, &f);
-    for (int i = 0; i < 4; ++i) {
-        adcs_real_t acc = ekf_fmul(&f, i, 0, s->q_BN.q[0]);
-        for (int k = 1; k < 4; ++k) { acc = ekf_fmac(&f, i, k, s->q_BN.q[k], acc); }
-        q.q[i] = acc;
-    }
-    if (ekf_normalize(&q, &n2) != ADCS_OK) {
-        return ADCS_E_NUMERIC;
-    }
     {
         adcs_mat4_t g; /* F P */
         ekf_fp_col(&f, &s->P, 0, &g);
@@ -332,6 +334,14 @@ static adcs_status_t ekf_predict(const adcs_ekf_params_t *p, adcs_ekf_state_t *s
         ekf_gft_row(&f, &g, 1, &c);
         ekf_gft_row(&f, &g, 2, &c);
         ekf_gft_row(&f, &g, 3, &c);
+    }
+    for (int i = 0; i < 4; ++i) {
+        adcs_real_t acc = ekf_fmul(&f, i, 0, s->q_BN.q[0]);
+        for (int k = 1; k < 4; ++k) { acc = ekf_fmac(&f, i, k, s->q_BN.q[k], acc); }
+        q.q[i] = acc;
+    }
+    if (ekf_normalize(&q, &n2) != ADCS_OK) {
+        return ADCS_E_NUMERIC;
     }
     if (p->form == (int32_t)ADCS_EKF_FORM_TANGENT) {
         adcs_real_t sq = adcs_mul(adcs_mul(q.q[0], q.q[0]), p->Q_diag[0]);
@@ -358,7 +368,7 @@ static adcs_status_t ekf_predict(const adcs_ekf_params_t *p, adcs_ekf_state_t *s
 static adcs_status_t ekf_chol_col(const adcs_mat4_t *pm, const adcs_cov_t r[4], adcs_real_t min_pivot, int j,
                                   ekf_sym_t *x)
 {
-    adcs_real_t d = adcs_add(ekf_pg(pm, j, j), r[j]);
+    adcs_real_t d = adcs_add(pm->m[j][j], r[j]);
     for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(ekf_sg(x, j, k), ekf_sg(x, j, k))); }
     if (!(d > min_pivot)) {
         return ADCS_E_NUMERIC; /* also catches NaN */
@@ -366,7 +376,7 @@ static adcs_status_t ekf_chol_col(const adcs_mat4_t *pm, const adcs_cov_t r[4], 
     const adcs_real_t inv = adcs_div(adcs_r(1.0), adcs_sqrt(d));
     ekf_ss(x, j, j, inv);
     for (int i = j + 1; i < 4; ++i) {
-        adcs_real_t e = ekf_pg(pm, i, j);
+        adcs_real_t e = pm->m[j][i]; /* upper triangle: i > j */
         for (int k = 0; k < j; ++k) { e = adcs_sub(e, adcs_mul(ekf_sg(x, i, k), ekf_sg(x, j, k))); }
         ekf_ss(x, i, j, adcs_mul(e, inv));
     }
@@ -448,8 +458,8 @@ static void ekf_gain_col(const ekf_sym_t *x, const adcs_cov_t r[4], int j, adcs_
     }
 }
 
-/* Row i of the Joseph form: u = row i of A P - K R (P symmetric), then entries (i, j >= i) of U A^T + K R
- * into c (row i of U is all that entry (i, j) needs of U, so U is never stored). */
+/* Row i of the Joseph form: u = row i of A P - K R, then entries (i, j >= i) of U A^T + K R into c (row i of
+ * U is all that entry (i, j) needs of U, so U is never stored). */
 static void ekf_joseph_row(const adcs_mat4_t *am, const adcs_cov_t r[4], const adcs_mat4_t *pm, int i,
                            ekf_sym_t *c)
 {
@@ -458,8 +468,8 @@ static void ekf_joseph_row(const adcs_mat4_t *am, const adcs_cov_t r[4], const a
     for (int j = 0; j < 4; ++j) {
         const adcs_real_t k = (i == j) ? adcs_sub(adcs_r(1.0), am->m[i][j]) : adcs_neg(am->m[i][j]);
         kr[j] = adcs_mul(k, r[j]); /* K_ij R_j, K = I - A */
-        adcs_real_t e = adcs_mul(am->m[i][0], ekf_pg(pm, 0, j));
-        for (int m = 1; m < 4; ++m) { e = adcs_mac(am->m[i][m], ekf_pg(pm, m, j), e); }
+        adcs_real_t e = adcs_mul(am->m[i][0], pm->m[0][j]);
+        for (int m = 1; m < 4; ++m) { e = adcs_mac(am->m[i][m], pm->m[m][j], e); }
         u[j] = adcs_sub(e, kr[j]);
     }
     for (int j = i; j < 4; ++j) {
@@ -587,6 +597,7 @@ static void ekf_measure(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const a
                         adcs_ekf_out_t *out)
 {
     const ekf_fuse_t r = ekf_fuse(p, s, y, &out->nis);
+    int restart = 0;
     if (r == EKF_FUSED) {
         s->consecutive_rejects = 0;
         adcs_count_inc(&s->update_count);
@@ -595,18 +606,19 @@ static void ekf_measure(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const a
         out->rejected = 1;
         adcs_count_inc(&s->reject_count);
         adcs_count_inc(&s->consecutive_rejects);
+        /* A wrong estimate must not lock out good data forever: restart from the measurement. */
         if (s->consecutive_rejects >= p->max_consecutive_rejects) {
-            /* A wrong estimate must not lock out good data forever: restart from the measurement. */
-            ekf_init_from(p, s, y);
-            adcs_count_inc(&s->reinit_count);
-            out->reinitialized = 1;
+            restart = 1;
         }
     } else {
         /* Numeric guard (S not positive definite or degenerate norm): the sample is valid, restart on it. */
+        restart = 1;
+        out->diverged = 1;
+    }
+    if (restart != 0) {
         ekf_init_from(p, s, y);
         adcs_count_inc(&s->reinit_count);
         out->reinitialized = 1;
-        out->diverged = 1;
     }
 }
 
@@ -643,7 +655,7 @@ adcs_status_t adcs_ekf_step(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, con
     }
     if ((bad != 0) || (ekf_state_valid(s) == 0)) {
         out->diverged = 1;
-        adcs_ekf_reset(s);
+        ekf_clear(s);
         adcs_count_inc(&s->reinit_count);
     }
     ekf_fill_out(s, out);
