@@ -311,7 +311,8 @@ static void run_nis_definition(adcs_ekf_form_t form)
     double expected;
     if (form == ADCS_EKF_FORM_TANGENT) {
         const double q[4] = {0.5, 0.5, 0.5, 0.5};
-        const double t[4][3] = {{q[3], -q[2], q[1]}, {q[2], q[3], -q[0]}, {-q[1], q[0], q[3]}, {-q[0], -q[1], -q[2]}};
+        const double t[4][3] = {{q[3], -q[2], q[1]}, {q[2], q[3], -q[0]}, {-q[1], q[0], q[3]},
+                                {-q[0], -q[1], -q[2]}}; /* Xi(q) */
         double st[4][4] = {{0.0}};
         double nut[4] = {0.0};
         for (int a = 0; a < 3; ++a) {
