@@ -40,17 +40,32 @@ void adcs_reset_handler(void)
     for (;;) { }
 }
 
-uint32_t adcs_target_stack_used(void)
+/* Deepest use (bytes below the top) seen so far; the per-step paint overwrites older marks inside its window,
+ * so the whole-image figure keeps them here. */
+static uint32_t adcs_stack_high_water;
+static int adcs_step_painted;
+
+static uint32_t adcs_stack_scan(void)
 {
     const uint32_t *p = __stack_bottom;
     while (p < __stack_top && *p == ADCS_STACK_PAINT) { ++p; }
     return (uint32_t)((uintptr_t)__stack_top - (uintptr_t)p);
 }
 
+uint32_t adcs_target_stack_used(void)
+{
+    const uint32_t now = adcs_stack_scan();
+    return (now > adcs_stack_high_water) ? now : adcs_stack_high_water;
+}
+
 uint32_t adcs_target_step_stack_paint(void)
 {
     uint32_t sp;
     __asm__ volatile("mov %0, sp" : "=r"(sp));
+    if (!adcs_step_painted) {
+        adcs_stack_high_water = adcs_stack_scan(); /* initialisation (CONFIG parsing) before the first step */
+        adcs_step_painted = 1;
+    }
     /* Our own frame is within the 64 bytes below sp; the caller's stack pointer is above them. */
     uint32_t *lo = (uint32_t *)(uintptr_t)(sp - ADCS_STEP_STACK_WINDOW);
     if ((uintptr_t)lo < (uintptr_t)__stack_bottom) { lo = __stack_bottom; }
@@ -63,6 +78,8 @@ uint32_t adcs_target_step_stack_used(uint32_t sp)
     const uint32_t *p = (const uint32_t *)(uintptr_t)(sp - ADCS_STEP_STACK_WINDOW);
     if ((uintptr_t)p < (uintptr_t)__stack_bottom) { p = __stack_bottom; }
     while ((uintptr_t)p < (uintptr_t)(sp - 64U) && *p == ADCS_STACK_PAINT) { ++p; }
+    const uint32_t deepest = (uint32_t)((uintptr_t)__stack_top - (uintptr_t)p);
+    if (deepest > adcs_stack_high_water) { adcs_stack_high_water = deepest; }
     return (uint32_t)(sp - (uintptr_t)p);
 }
 
