@@ -28,8 +28,6 @@
 /* Cholesky pivots of S must exceed this fraction of min(R) (S >= R in exact arithmetic). */
 #define MEKF_PIVOT_FRACTION 1.0e-2
 #define MEKF_MIN_NORM 0.5
-/* Below this |w| T / 2 the sinc series 1 - x^2/6 is exact to rounding in double and float (adcs_quat.c). */
-#define MEKF_SINC_SERIES_X 1.0e-4
 
 
 adcs_cov_t adcs_mekf_noise_sq(double sigma)
@@ -110,8 +108,8 @@ adcs_status_t adcs_mekf_params_validate(const adcs_mekf_params_t *p)
 /* ---- small private helpers -------------------------------------------------------------------------------
  * The step works on arrays and pointers only: in the f64 and fix builds a 3-vector or quaternion passed or
  * returned by value goes through memory (24 / 32 B per argument on x86-64), which is what made the frames of
- * the former step large. The quaternion helpers repeat the operations of adcs_quat.c one for one (same
- * rounding). */
+ * the former step large. The quaternion product, normalisation and exact step are adcs_quat's pointer
+ * forms (adcs_quat_mul_to, adcs_quat_normalize, adcs_quat_propagate_to). */
 
 static void m6_zero(adcs_mat6_t *a)
 {
@@ -162,87 +160,26 @@ static void m3a_mul(const adcs_real_t a[3][3], const adcs_real_t x[3], adcs_real
     }
 }
 
-/* r = q (x) qp (adcs_quat_mul, [001 2.12]); r may not alias q or qp */
-static void qmul(const adcs_real_t b[4], const adcs_real_t a[4], adcs_real_t r[4])
-{
-    r[0] = adcs_add(adcs_add(adcs_mul(a[3], b[0]), adcs_mul(a[2], b[1])),
-                    adcs_sub(adcs_mul(a[0], b[3]), adcs_mul(a[1], b[2])));
-    r[1] = adcs_add(adcs_sub(adcs_mul(a[3], b[1]), adcs_mul(a[2], b[0])),
-                    adcs_add(adcs_mul(a[0], b[2]), adcs_mul(a[1], b[3])));
-    r[2] = adcs_add(adcs_sub(adcs_mul(a[1], b[0]), adcs_mul(a[0], b[1])),
-                    adcs_add(adcs_mul(a[3], b[2]), adcs_mul(a[2], b[3])));
-    r[3] = adcs_sub(adcs_mul(a[3], b[3]),
-                    adcs_add(adcs_add(adcs_mul(a[0], b[0]), adcs_mul(a[1], b[1])), adcs_mul(a[2], b[2])));
-}
-
-/* adcs_quat_normalize: unit norm, q4 >= 0; identity and ADCS_E_NUMERIC below min_norm or non-finite. */
-static adcs_status_t qnormalize(adcs_real_t q[4], adcs_real_t min_norm)
-{
-    adcs_real_t s = adcs_mul(q[0], q[0]);
-    for (int i = 1; i < 4; ++i) { s = adcs_mac(q[i], q[i], s); }
-    const adcs_real_t n = adcs_sqrt(s);
-    adcs_status_t st = ADCS_OK;
-    if (!(n > min_norm) || !adcs_isfinite(n)) {
-        for (int i = 0; i < 3; ++i) { q[i] = adcs_r(0.0); }
-        q[3] = adcs_r(1.0);
-        st = ADCS_E_NUMERIC;
-    } else {
-        const adcs_real_t inv = adcs_div(adcs_r(1.0), n);
-        const adcs_real_t sgn = (q[3] < adcs_r(0.0)) ? adcs_neg(inv) : inv;
-        for (int i = 0; i < 4; ++i) { q[i] = adcs_mul(q[i], sgn); }
-    }
-    return st;
-}
-
-/* adcs_quat_propagate: q <- Omega(w) q, the exact step for a constant body rate w over dt [001 2.19-2.21]. */
-static void qpropagate(adcs_real_t q[4], const adcs_real_t w[3], adcs_real_t dt_s)
-{
-    adcs_real_t ww = adcs_mul(w[0], w[0]);
-    ww = adcs_mac(w[1], w[1], ww);
-    ww = adcs_mac(w[2], w[2], ww);
-    const adcs_real_t half_dt = adcs_mul(dt_s, adcs_r(0.5));
-    const adcs_real_t x = adcs_mul(adcs_sqrt(ww), half_dt); /* rotation half-angle over the step [rad] */
-    const adcs_real_t c = adcs_cos(x);
-    adcs_real_t sinc; /* sin(x)/x */
-    if (x < adcs_r(MEKF_SINC_SERIES_X)) {
-        sinc = adcs_sub(adcs_r(1.0), adcs_div(adcs_mul(x, x), adcs_r(6.0)));
-    } else {
-        sinc = adcs_div(adcs_sin(x), x);
-    }
-    const adcs_real_t k = adcs_mul(half_dt, sinc);
-    const adcs_real_t p0 = adcs_mul(w[0], k); /* Psi = sin(|w| T/2) w/|w| */
-    const adcs_real_t p1 = adcs_mul(w[1], k);
-    const adcs_real_t p2 = adcs_mul(w[2], k);
-    /* Omega = [[c I - S(Psi), Psi], [-Psi^T, c]] */
-    adcs_real_t r[4];
-    r[0] = adcs_mac(p0, q[3], adcs_mac(adcs_neg(p1), q[2], adcs_mac(p2, q[1], adcs_mul(c, q[0]))));
-    r[1] = adcs_mac(p1, q[3], adcs_mac(p0, q[2], adcs_mac(c, q[1], adcs_mul(adcs_neg(p2), q[0]))));
-    r[2] = adcs_mac(p2, q[3], adcs_mac(c, q[2], adcs_mac(adcs_neg(p0), q[1], adcs_mul(p1, q[0]))));
-    r[3] = adcs_mac(c, q[3], adcs_mac(adcs_neg(p2), q[2], adcs_mac(adcs_neg(p1), q[1], adcs_mul(adcs_neg(p0), q[0]))));
-    for (int i = 0; i < 4; ++i) { q[i] = r[i]; }
-    (void)qnormalize(q, adcs_r(1.0e-3)); /* Omega is orthogonal: the norm only rounds */
-}
-
 /* dtheta = 2 sign(dq4) dq_v, dq = q_est^-1 (x) q_meas */
 static void residual(const adcs_real_t q_est[4], const adcs_real_t q_meas[4], adcs_real_t d[3])
 {
     const adcs_real_t qc[4] = {adcs_neg(q_est[0]), adcs_neg(q_est[1]), adcs_neg(q_est[2]), q_est[3]};
     adcs_real_t dq[4];
-    qmul(qc, q_meas, dq);
+    adcs_quat_mul_to(qc, q_meas, dq);
     const adcs_real_t two = (dq[3] < adcs_r(0.0)) ? adcs_r(-2.0) : adcs_r(2.0);
     for (int i = 0; i < 3; ++i) { d[i] = adcs_mul(two, dq[i]); }
 }
 
 /* q <- q (x) dq(dtheta), dq = [dtheta/2, 1] normalised */
-static void apply_dtheta(adcs_real_t q[4], const adcs_real_t dtheta[3])
+static void apply_dtheta(adcs_quat_t *q, const adcs_real_t dtheta[3])
 {
-    adcs_real_t dq[4];
-    for (int i = 0; i < 3; ++i) { dq[i] = adcs_mul(adcs_r(0.5), dtheta[i]); }
-    dq[3] = adcs_r(1.0);
-    (void)qnormalize(dq, adcs_r(MEKF_MIN_NORM)); /* norm >= 1 */
-    const adcs_real_t q0[4] = {q[0], q[1], q[2], q[3]};
-    qmul(q0, dq, q);
-    (void)qnormalize(q, adcs_r(MEKF_MIN_NORM));
+    adcs_quat_t dq;
+    for (int i = 0; i < 3; ++i) { dq.q[i] = adcs_mul(adcs_r(0.5), dtheta[i]); }
+    dq.q[3] = adcs_r(1.0);
+    (void)adcs_quat_normalize(&dq, adcs_r(MEKF_MIN_NORM)); /* norm >= 1 */
+    const adcs_quat_t q0 = *q;
+    adcs_quat_mul_to(q0.q, dq.q, q->q);
+    (void)adcs_quat_normalize(q, adcs_r(MEKF_MIN_NORM));
 }
 
 /* ---- model -------------------------------------------------------------------------------------------- */
@@ -416,7 +353,7 @@ adcs_vec3_t adcs_mekf_residual(adcs_quat_t q_est, adcs_quat_t q_meas)
 adcs_quat_t adcs_mekf_apply(adcs_quat_t q, adcs_vec3_t dtheta)
 {
     adcs_quat_t r = q;
-    apply_dtheta(r.q, dtheta.v);
+    apply_dtheta(&r, dtheta.v);
     return r;
 }
 
@@ -426,7 +363,7 @@ static void mekf_init_from(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, co
 {
     s->consecutive_rejects = 0;
     s->q_BN = in->q_BN_meas;
-    if (qnormalize(s->q_BN.q, adcs_r(MEKF_MIN_NORM)) != ADCS_OK) {
+    if (adcs_quat_normalize(&s->q_BN, adcs_r(MEKF_MIN_NORM)) != ADCS_OK) {
         adcs_mekf_reset(s);
         return;
     }
@@ -515,7 +452,7 @@ static void mekf_cov_propagate(const adcs_mat6_t *phi, const adcs_cov_t q_d[ADCS
 }
 
 /* Propagation over one step. Cannot fail: a non-finite rate or covariance is caught by mekf_state_valid (the
- * quaternion comes out of qnormalize finite, the identity for a non-finite input). */
+ * quaternion comes out of adcs_quat_normalize finite, the identity for a non-finite input). */
 static void mekf_propagate(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in)
 {
     const adcs_real_t t = p->dt_s;
@@ -559,7 +496,7 @@ static void mekf_propagate(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, co
         }
     }
     s->h_prev_B = in->h_B;
-    qpropagate(s->q_BN.q, wm, t); /* exact step, normalised */
+    adcs_quat_propagate_to(&s->q_BN, wm, t); /* exact step, normalised */
     /* F into work_a, Phi into work_b, Phi P into work_a */
     jacobian(p, wm, hm, &s->work_a);
     mekf_phi(&s->work_a, t, &s->work_b);
@@ -700,7 +637,7 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
             s->w_BN_B.v[i - 3] = adcs_add(s->w_BN_B.v[i - 3], d);
         }
     }
-    apply_dtheta(s->q_BN.q, dtheta);
+    apply_dtheta(&s->q_BN, dtheta);
     /* K = P H^T S^-1: row c of K is S^-1 (H P) e_c (S symmetric), two substitutions per row, into work_b
      * (cov x inverse cov: unit class) */
     adcs_mat6_t *k = &s->work_b;

@@ -9,24 +9,6 @@
 /* Below this |w| T / 2 the sinc series 1 - x^2/6 is exact to rounding in double and float. */
 #define ADCS_QUAT_SINC_SERIES_X 1.0e-4
 
-adcs_quat_t adcs_quat_mul(adcs_quat_t q, adcs_quat_t qp)
-{
-    /* [001 2.12]: q'' = M(q') q with M(q') = [[q4' q3' -q2' q1'], [-q3' q4' q1' q2'],
-     *                                         [q2' -q1' q4' q3'], [-q1' -q2' -q3' q4']] */
-    const adcs_real_t *a = qp.q;
-    const adcs_real_t *b = q.q;
-    adcs_quat_t r;
-    r.q[0] = adcs_add(adcs_add(adcs_mul(a[3], b[0]), adcs_mul(a[2], b[1])),
-                      adcs_sub(adcs_mul(a[0], b[3]), adcs_mul(a[1], b[2])));
-    r.q[1] = adcs_add(adcs_sub(adcs_mul(a[3], b[1]), adcs_mul(a[2], b[0])),
-                      adcs_add(adcs_mul(a[0], b[2]), adcs_mul(a[1], b[3])));
-    r.q[2] = adcs_add(adcs_sub(adcs_mul(a[1], b[0]), adcs_mul(a[0], b[1])),
-                      adcs_add(adcs_mul(a[3], b[2]), adcs_mul(a[2], b[3])));
-    r.q[3] = adcs_sub(adcs_mul(a[3], b[3]),
-                      adcs_add(adcs_add(adcs_mul(a[0], b[0]), adcs_mul(a[1], b[1])), adcs_mul(a[2], b[2])));
-    return r;
-}
-
 adcs_quat_t adcs_quat_unit(adcs_quat_t q, adcs_real_t n)
 {
     const adcs_real_t inv = adcs_div(adcs_r(1.0), n);
@@ -134,13 +116,14 @@ adcs_quat_t adcs_m4_mul_quat(const adcs_mat4_t *m, adcs_quat_t q)
     return r;
 }
 
-adcs_quat_t adcs_quat_propagate(adcs_quat_t q, adcs_vec3_t w_BN_B, adcs_real_t dt_s)
+void adcs_quat_propagate_to(adcs_quat_t *q, const adcs_real_t w_BN_B[3], adcs_real_t dt_s)
 {
     /* Omega(w) q without forming Omega: the rows of adcs_quat_transition, the same products in the same
      * order (the matrix form adds exact zeros), so both give the same rounding. */
+    const adcs_vec3_t w = {{w_BN_B[0], w_BN_B[1], w_BN_B[2]}};
     adcs_vec3_t p;
-    const adcs_unit_t c = quat_step_terms(w_BN_B, dt_s, &p);
-    const adcs_real_t *a = q.q;
+    const adcs_unit_t c = quat_step_terms(w, dt_s, &p);
+    const adcs_real_t *a = q->q;
     adcs_quat_t r;
     r.q[0] = adcs_mac(p.v[0], a[3], adcs_mac(adcs_neg(p.v[1]), a[2], adcs_mac(p.v[2], a[1], adcs_mul(c, a[0]))));
     r.q[1] = adcs_mac(p.v[1], a[3], adcs_mac(p.v[0], a[2], adcs_mac(c, a[1], adcs_mul(adcs_neg(p.v[2]), a[0]))));
@@ -148,12 +131,14 @@ adcs_quat_t adcs_quat_propagate(adcs_quat_t q, adcs_vec3_t w_BN_B, adcs_real_t d
     r.q[3] = adcs_mac(c, a[3], adcs_mac(adcs_neg(p.v[2]), a[2],
                                          adcs_mac(adcs_neg(p.v[1]), a[1], adcs_mul(adcs_neg(p.v[0]), a[0]))));
     (void)adcs_quat_normalize(&r, adcs_r(1.0e-3)); /* Omega is orthogonal: the norm only rounds */
-    return r;
+    *q = r;
 }
 
-adcs_quat_t adcs_quat_error(adcs_quat_t q_est, adcs_quat_t q_ref)
+adcs_quat_t adcs_quat_propagate(adcs_quat_t q, adcs_vec3_t w_BN_B, adcs_real_t dt_s)
 {
-    return adcs_quat_mul(adcs_quat_conj(q_est), q_ref);
+    adcs_quat_t r = q;
+    adcs_quat_propagate_to(&r, w_BN_B.v, dt_s);
+    return r;
 }
 
 adcs_vec3_t adcs_quat_small_angle(adcs_quat_t q_e)

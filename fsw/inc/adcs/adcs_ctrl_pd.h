@@ -40,15 +40,8 @@ typedef struct {
  */
 static inline void adcs_ctrl_quat_error(const adcs_quat_t *q_est, const adcs_quat_t *q_ref, adcs_quat_t *q_e)
 {
-    const adcs_real_t *a = q_ref->q; /* q' of adcs_quat_mul(q, q'), q = conj(q_est) */
-    const adcs_real_t b0 = adcs_neg(q_est->q[0]);
-    const adcs_real_t b1 = adcs_neg(q_est->q[1]);
-    const adcs_real_t b2 = adcs_neg(q_est->q[2]);
-    const adcs_real_t b3 = q_est->q[3];
-    q_e->q[0] = adcs_add(adcs_add(adcs_mul(a[3], b0), adcs_mul(a[2], b1)), adcs_sub(adcs_mul(a[0], b3), adcs_mul(a[1], b2)));
-    q_e->q[1] = adcs_add(adcs_sub(adcs_mul(a[3], b1), adcs_mul(a[2], b0)), adcs_add(adcs_mul(a[0], b2), adcs_mul(a[1], b3)));
-    q_e->q[2] = adcs_add(adcs_sub(adcs_mul(a[1], b0), adcs_mul(a[0], b1)), adcs_add(adcs_mul(a[3], b2), adcs_mul(a[2], b3)));
-    q_e->q[3] = adcs_sub(adcs_mul(a[3], b3), adcs_add(adcs_add(adcs_mul(a[0], b0), adcs_mul(a[1], b1)), adcs_mul(a[2], b2)));
+    const adcs_real_t c[4] = {adcs_neg(q_est->q[0]), adcs_neg(q_est->q[1]), adcs_neg(q_est->q[2]), q_est->q[3]};
+    adcs_quat_mul_to(c, q_ref->q, q_e->q); /* adcs_quat_error: conj(q_est) (x) q_ref */
 }
 
 /** Thesis defaults k_p = 1, k_d = 2.5 [001 4.1] with the given principal inertia. */

@@ -17,9 +17,32 @@ static inline adcs_quat_t adcs_quat_identity(void)
     return q;
 }
 /**
+ * r = b (x) a on element arrays (the product of adcs_quat_mul): r may not alias a or b. Inline and by pointer
+ * so that the estimators and laws can use it without a by-value copy on the stack.
+ */
+static inline void adcs_quat_mul_to(const adcs_real_t b[4], const adcs_real_t a[4], adcs_real_t r[4])
+{
+    /* [001 2.12]: q'' = M(q') q with M(q') = [[q4' q3' -q2' q1'], [-q3' q4' q1' q2'],
+     *                                         [q2' -q1' q4' q3'], [-q1' -q2' -q3' q4']] */
+    r[0] = adcs_add(adcs_add(adcs_mul(a[3], b[0]), adcs_mul(a[2], b[1])),
+                    adcs_sub(adcs_mul(a[0], b[3]), adcs_mul(a[1], b[2])));
+    r[1] = adcs_add(adcs_sub(adcs_mul(a[3], b[1]), adcs_mul(a[2], b[0])),
+                    adcs_add(adcs_mul(a[0], b[2]), adcs_mul(a[1], b[3])));
+    r[2] = adcs_add(adcs_sub(adcs_mul(a[1], b[0]), adcs_mul(a[0], b[1])),
+                    adcs_add(adcs_mul(a[3], b[2]), adcs_mul(a[2], b[3])));
+    r[3] = adcs_sub(adcs_mul(a[3], b[3]),
+                    adcs_add(adcs_add(adcs_mul(a[0], b[0]), adcs_mul(a[1], b[1])), adcs_mul(a[2], b[2])));
+}
+
+/**
  * Composition q'' = q (x) q' [001 2.10, 2.12]: first rotate by q, then by q'; A(q'') = A(q') A(q).
  */
-adcs_quat_t adcs_quat_mul(adcs_quat_t q, adcs_quat_t qp);
+static inline adcs_quat_t adcs_quat_mul(adcs_quat_t q, adcs_quat_t qp)
+{
+    adcs_quat_t r = {{adcs_r(0.0), adcs_r(0.0), adcs_r(0.0), adcs_r(0.0)}}; /* every element written below */
+    adcs_quat_mul_to(q.q, qp.q, r.q);
+    return r;
+}
 /** Conjugate = inverse of a unit quaternion [001 2.13]. */
 static inline adcs_quat_t adcs_quat_conj(adcs_quat_t q)
 {
@@ -58,10 +81,15 @@ adcs_quat_t adcs_quat_from_axis_angle(adcs_vec3_t axis, adcs_real_t angle_rad);
 void adcs_quat_transition(adcs_vec3_t w_BN_B, adcs_real_t dt_s, adcs_mat4_t *omega);
 /** q_{k+1} = Omega(w) q_k, then normalised (the product rounds off the unit norm). */
 adcs_quat_t adcs_quat_propagate(adcs_quat_t q, adcs_vec3_t w_BN_B, adcs_real_t dt_s);
+/** The same step in place, for a rate given as an array w_BN_B[3] [rad/s]. */
+void adcs_quat_propagate_to(adcs_quat_t *q, const adcs_real_t w_BN_B[3], adcs_real_t dt_s);
 /** y = m q for a 4x4 matrix m. */
 adcs_quat_t adcs_m4_mul_quat(const adcs_mat4_t *m, adcs_quat_t q);
 /** Error quaternion q_e = q_est^-1 (x) q_ref [001 3.9]. */
-adcs_quat_t adcs_quat_error(adcs_quat_t q_est, adcs_quat_t q_ref);
+static inline adcs_quat_t adcs_quat_error(adcs_quat_t q_est, adcs_quat_t q_ref)
+{
+    return adcs_quat_mul(adcs_quat_conj(q_est), q_ref);
+}
 /** Small-angle error vector Phi_e,i = 2 q_e,i q_e,4 [001 3.10] [rad]. */
 adcs_vec3_t adcs_quat_small_angle(adcs_quat_t q_e);
 /** Total rotation angle of q_e in [0, pi] [rad], 2 atan2(|q_v|, |q4|) (= 2 acos|q4|, accurate near 0). */
