@@ -13,8 +13,9 @@
  * W (tau = -W u, 4x3) depends only on the axes and the enabled set, so it is built once per enabled set and
  * cached in the state (wheels_build: on the first step or adcs_wheels_prepare, and on every change of the set,
  * e.g. a wheel excluded by FDIR). A step is then the product W u, two range tests per wheel (the full limits
- * run only for a wheel outside them) and the body torque. The inverses round exactly as the adcs_m3_spd_inverse
- * / adcs_m4_spd_inverse the allocation called before; W = A^T G^-1 (exact) and W = M^-1 A^T (damped) regroup
+ * run only for a wheel outside them) and the body torque. Both inverses are adcs_m4_spd_inverse (G padded with a
+ * unit row and column has the pivots and the inverse of the 3x3 G, with the operations of adcs_m3_spd_inverse
+ * the allocation called before); W = A^T G^-1 (exact) and W = M^-1 A^T (damped) regroup
  * the old per-step x = G^-1 u, tau = -A^T x (resp. tau = -M^-1 (A^T u)). For wheels along distinct body axes
  * (every scenario) W is diagonal and tau and -A tau are bit-identical to before; for skewed axes they differ
  * by rounding only (same accuracy against an exact pseudo-inverse). When the allocation is exact and no wheel
@@ -28,7 +29,6 @@
 #define ADCS_WHEELS_AXIS_TOL 1.0e-4
 #define ADCS_WHEELS_GRAM_MIN_PIVOT 1.0e-6
 #define ADCS_WHEELS_DAMPING 1.0e-6
-#define ADCS_WHEELS_PACKED 10 /* entries of the lower triangle of a 4x4 symmetric matrix */
 
 void adcs_wheels_params_default(adcs_wheels_params_t *p, double dt_s)
 {
@@ -93,18 +93,6 @@ void adcs_wheels_init(adcs_wheels_state_t *s)
     s->h_safe_Nms = adcs_r(-1.0);
 }
 
-/* Slot of entry (i, j), j <= i, of a 4x4 symmetric matrix stored as its lower triangle, row by row. */
-static int wheels_pk(int i, int j)
-{
-    return ((i * (i + 1)) / 2) + j;
-}
-
-/* Entry (i, j) of a packed symmetric matrix. */
-static adcs_real_t wheels_sym(const adcs_real_t a[ADCS_WHEELS_PACKED], int i, int j)
-{
-    return (j <= i) ? a[wheels_pk(i, j)] : a[wheels_pk(j, i)];
-}
-
 /* 1 when wheel j is in the enabled set mask. */
 static int wheels_on(uint32_t mask, int j)
 {
@@ -117,51 +105,6 @@ static adcs_real_t wheels_dot(const adcs_vec3_t *a, const adcs_vec3_t *b)
     adcs_real_t s = adcs_mul(a->v[0], b->v[0]);
     s = adcs_mac(a->v[1], b->v[1], s);
     return adcs_mac(a->v[2], b->v[2], s);
-}
-
-/*
- * In place: the packed lower triangle of a symmetric positive-definite 4x4 matrix becomes that of its inverse.
- * The operations and their order are those of adcs_m4_spd_inverse (and, for a 3x3 matrix padded with a unit
- * row, of adcs_m3_spd_inverse), so the inverse rounds exactly as theirs did: Cholesky a = l l^T, l^-1 by
- * forward substitution column by column, a^-1 = l^-T l^-1. Packed and in place to keep the stack small; each
- * stage overwrites only entries that no later operation of the same stage reads.
- * ADCS_E_NUMERIC (a garbled) when a pivot is not above min_pivot (also for NaN entries).
- */
-static adcs_status_t wheels_spd4_inverse(adcs_real_t a[ADCS_WHEELS_PACKED], adcs_real_t min_pivot)
-{
-    /* l over a: a_ij is read once, just before l_ij replaces it; l_ij needs only columns < j of l */
-    for (int j = 0; j < 4; ++j) {
-        adcs_real_t d = a[wheels_pk(j, j)];
-        for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(a[wheels_pk(j, k)], a[wheels_pk(j, k)])); }
-        if (!(d > min_pivot)) {
-            return ADCS_E_NUMERIC;
-        }
-        a[wheels_pk(j, j)] = adcs_sqrt(d);
-        for (int i = j + 1; i < 4; ++i) {
-            adcs_real_t s = a[wheels_pk(i, j)];
-            for (int k = 0; k < j; ++k) { s = adcs_sub(s, adcs_mul(a[wheels_pk(i, k)], a[wheels_pk(j, k)])); }
-            a[wheels_pk(i, j)] = adcs_div(s, a[wheels_pk(j, j)]);
-        }
-    }
-    /* l^-1 over l, column c top-down: (l^-1)_ic needs l_ik for k >= c (row i, not yet replaced) and
-     * (l^-1)_kc for k < i (done); column c of l is not read by the later columns */
-    for (int c = 0; c < 4; ++c) {
-        for (int i = c; i < 4; ++i) {
-            adcs_real_t s = (i == c) ? adcs_r(1.0) : adcs_r(0.0);
-            for (int k = c; k < i; ++k) { s = adcs_sub(s, adcs_mul(a[wheels_pk(i, k)], a[wheels_pk(k, c)])); }
-            a[wheels_pk(i, c)] = adcs_div(s, a[wheels_pk(i, i)]);
-        }
-    }
-    /* a^-1 = l^-T l^-1 over l^-1, row by row left to right: entry (r, c) needs (l^-1)_kc and (l^-1)_kr for
-     * k >= r, i.e. rows below r (untouched) and, in row r, (r, c) itself and (r, r) (both still l^-1) */
-    for (int r = 0; r < 4; ++r) {
-        for (int c = 0; c <= r; ++c) {
-            adcs_real_t s = adcs_r(0.0);
-            for (int k = r; k < 4; ++k) { s = adcs_mac(a[wheels_pk(k, c)], a[wheels_pk(k, r)], s); }
-            a[wheels_pk(r, c)] = s;
-        }
-    }
-    return ADCS_OK;
 }
 
 /*
@@ -181,11 +124,11 @@ static adcs_torque_t wheels_h_safe(const adcs_wheels_params_t *p)
 }
 
 /*
- * The packed matrix whose inverse gives W: exact, G = A A^T over the enabled wheels (3x3, padded with a unit
+ * The matrix whose inverse gives W: exact, G = A A^T over the enabled wheels (3x3, padded with a unit
  * fourth row and column, which leaves its pivots and its inverse as they are); damped, M = A^T A + lambda I
  * over the enabled wheels with unit rows and columns for the others (decoupled).
  */
-static void wheels_fill(const adcs_wheels_params_t *p, uint32_t mask, int damped, adcs_real_t a[ADCS_WHEELS_PACKED])
+static void wheels_fill(const adcs_wheels_params_t *p, uint32_t mask, int damped, adcs_mat4_t *a)
 {
     for (int i = 0; i < 4; ++i) {
         for (int j = 0; j <= i; ++j) {
@@ -210,7 +153,8 @@ static void wheels_fill(const adcs_wheels_params_t *p, uint32_t mask, int damped
             } else {
                 e = (i == j) ? adcs_r(1.0) : adcs_r(0.0);
             }
-            a[wheels_pk(i, j)] = e;
+            a->m[i][j] = e;
+            a->m[j][i] = e;
         }
     }
 }
@@ -220,14 +164,15 @@ static void wheels_fill(const adcs_wheels_params_t *p, uint32_t mask, int damped
  * non-finite axes); rows of excluded wheels 0. */
 static void wheels_build(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, uint32_t mask)
 {
-    adcs_real_t a[ADCS_WHEELS_PACKED];
+    adcs_mat4_t m;  /* G padded with a unit fourth row and column, or M */
+    adcs_mat4_t a;  /* its inverse */
     int damped = 0;
     int ok = 0;
     for (int pass = 0; (pass < 2) && (ok == 0); ++pass) {
         damped = pass;
-        wheels_fill(p, mask, damped, a);
+        wheels_fill(p, mask, damped, &m);
         const adcs_real_t min_pivot = (damped == 0) ? adcs_r(ADCS_WHEELS_GRAM_MIN_PIVOT) : adcs_r(0.5 * ADCS_WHEELS_DAMPING);
-        ok = (wheels_spd4_inverse(a, min_pivot) == ADCS_OK) ? (int)1 : (int)0;
+        ok = (adcs_m4_spd_inverse(&m, min_pivot, &a) == ADCS_OK) ? (int)1 : (int)0;
     }
     /* W_ic = sum_k X_ik Y_kc: exact, X = A^T (a_i . column c of G^-1); damped, X = M^-1, Y = A^T */
     for (int i = 0; i < ADCS_WHEELS_MAX; ++i) {
@@ -236,10 +181,10 @@ static void wheels_build(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, 
             for (int k = 0; k < 4; ++k) {
                 if (damped == 0) {
                     if (k < 3) {
-                        acc = adcs_mac(p->axis_B[i].v[k], wheels_sym(a, k, c), acc);
+                        acc = adcs_mac(p->axis_B[i].v[k], a.m[k][c], acc);
                     }
                 } else if (wheels_on(mask, k) != 0) {
-                    acc = adcs_mac(wheels_sym(a, i, k), p->axis_B[k].v[c], acc);
+                    acc = adcs_mac(a.m[i][k], p->axis_B[k].v[c], acc);
                 } else {
                     /* excluded wheel: M^-1 decoupled, no term */
                 }
