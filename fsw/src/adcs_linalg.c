@@ -47,52 +47,6 @@ void adcs_m4_mul(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out)
     }
 }
 
-void adcs_m4_mul_bt(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out)
-{
-    for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) {
-            adcs_real_t s = adcs_mul(a->m[i][0], b->m[j][0]);
-            for (int k = 1; k < 4; ++k) { s = adcs_mac(a->m[i][k], b->m[j][k], s); }
-            out->m[i][j] = s;
-        }
-    }
-}
-
-void adcs_m4_add(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out)
-{
-    for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) { out->m[i][j] = adcs_add(a->m[i][j], b->m[i][j]); }
-    }
-}
-
-void adcs_m4_sub(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out)
-{
-    for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) { out->m[i][j] = adcs_sub(a->m[i][j], b->m[i][j]); }
-    }
-}
-
-void adcs_m4_symmetrize(adcs_mat4_t *a)
-{
-    const adcs_real_t half = adcs_r(0.5);
-    for (int i = 0; i < 4; ++i) {
-        for (int j = i + 1; j < 4; ++j) {
-            const adcs_real_t s = adcs_mul(adcs_add(a->m[i][j], a->m[j][i]), half);
-            a->m[i][j] = s;
-            a->m[j][i] = s;
-        }
-    }
-}
-
-int adcs_m4_isfinite(const adcs_mat4_t *a)
-{
-    adcs_fin_t f = adcs_fin_start();
-    for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) { f = adcs_fin_add(f, a->m[i][j]); }
-    }
-    return adcs_fin_ok(f);
-}
-
 adcs_status_t adcs_m4_spd_inverse(const adcs_mat4_t *a, adcs_real_t min_pivot, adcs_mat4_t *out)
 {
     adcs_mat4_t l; /* lower Cholesky factor, a = l l^T */

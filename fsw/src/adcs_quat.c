@@ -105,17 +105,6 @@ void adcs_quat_transition(adcs_vec3_t w_BN_B, adcs_real_t dt_s, adcs_mat4_t *ome
     omega->m[3][3] = c;
 }
 
-adcs_quat_t adcs_m4_mul_quat(const adcs_mat4_t *m, adcs_quat_t q)
-{
-    adcs_quat_t r;
-    for (int i = 0; i < 4; ++i) {
-        adcs_real_t s = adcs_mul(m->m[i][0], q.q[0]);
-        for (int k = 1; k < 4; ++k) { s = adcs_mac(m->m[i][k], q.q[k], s); }
-        r.q[i] = s;
-    }
-    return r;
-}
-
 void adcs_quat_propagate_to(adcs_quat_t *q, const adcs_real_t w_BN_B[3], adcs_real_t dt_s)
 {
     /* Omega(w) q without forming Omega: the rows of adcs_quat_transition, the same products in the same

@@ -74,29 +74,12 @@ static inline adcs_vec3_t adcs_m3_mul_v3(const adcs_mat3_t *a, adcs_vec3_t x)
     return r;
 }
 
-/** out = a^T x */
-static inline adcs_vec3_t adcs_m3t_mul_v3(const adcs_mat3_t *a, adcs_vec3_t x)
-{
-    adcs_vec3_t r;
-    for (int i = 0; i < 3; ++i) {
-        r.v[i] = adcs_mac(a->m[2][i], x.v[2], adcs_mac(a->m[1][i], x.v[1], adcs_mul(a->m[0][i], x.v[0])));
-    }
-    return r;
-}
 void adcs_m3_mul(const adcs_mat3_t *a, const adcs_mat3_t *b, adcs_mat3_t *out);
 
 void adcs_m4_identity(adcs_mat4_t *out);
 void adcs_m4_zero(adcs_mat4_t *out);
 /** out = a b (out may not alias a or b) */
 void adcs_m4_mul(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out);
-/** out = a b^T (out may not alias a or b) */
-void adcs_m4_mul_bt(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out);
-void adcs_m4_add(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out);
-void adcs_m4_sub(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out);
-/** Replace a by (a + a^T)/2: keeps a covariance exactly symmetric after rounding. */
-void adcs_m4_symmetrize(adcs_mat4_t *a);
-/** 1 when every entry is finite. */
-int adcs_m4_isfinite(const adcs_mat4_t *a);
 /**
  * Inverse of a symmetric positive-definite 4x4 matrix by Cholesky factorisation.
  * @return ADCS_E_NUMERIC (out untouched) when a pivot is not above min_pivot.

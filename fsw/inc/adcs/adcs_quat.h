@@ -83,8 +83,6 @@ void adcs_quat_transition(adcs_vec3_t w_BN_B, adcs_real_t dt_s, adcs_mat4_t *ome
 adcs_quat_t adcs_quat_propagate(adcs_quat_t q, adcs_vec3_t w_BN_B, adcs_real_t dt_s);
 /** The same step in place, for a rate given as an array w_BN_B[3] [rad/s]. */
 void adcs_quat_propagate_to(adcs_quat_t *q, const adcs_real_t w_BN_B[3], adcs_real_t dt_s);
-/** y = m q for a 4x4 matrix m. */
-adcs_quat_t adcs_m4_mul_quat(const adcs_mat4_t *m, adcs_quat_t q);
 /** Error quaternion q_e = q_est^-1 (x) q_ref [001 3.9]. */
 static inline adcs_quat_t adcs_quat_error(adcs_quat_t q_est, adcs_quat_t q_ref)
 {
