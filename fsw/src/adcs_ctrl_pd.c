@@ -43,7 +43,7 @@ adcs_status_t adcs_ctrl_pd_step(const adcs_ctrl_pd_params_t *p, const adcs_ctrl_
         return ADCS_E_NULL;
     }
     adcs_quat_t qe;
-    adcs_ctrl_quat_error(&in->q_BN_est, &in->q_BN_ref, &qe);
+    adcs_quat_error_to(&in->q_BN_est, &in->q_BN_ref, &qe);
     out->q_err = qe;
     /* The small-angle error, the rate error and the error angle are written out here with the operations of
      * adcs_quat_small_angle, adcs_v3_sub and adcs_quat_angle (same results, bit for bit): four calls and

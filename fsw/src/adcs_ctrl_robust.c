@@ -116,16 +116,6 @@ void adcs_ctrl_robust_reset(adcs_ctrl_robust_state_t *s)
     s->eta = adcs_v3_zero();
 }
 
-/* out = m v for a raw 3x3 array (arrays by pointer: no 3-vector copies on the stack) */
-static void robust_mv(const adcs_real_t m[3][3], const adcs_real_t v[3], adcs_real_t out[3])
-{
-    for (int r = 0; r < 3; ++r) {
-        adcs_real_t acc = adcs_r(0.0);
-        for (int c = 0; c < 3; ++c) { acc = adcs_mac(m[r][c], v[c], acc); }
-        out[r] = acc;
-    }
-}
-
 /* out = (a I - S(q)) x = a x - q x x, with the operations of adcs_v3_scale, adcs_v3_cross and adcs_v3_sub */
 static void robust_aI_minus_S(adcs_real_t a, const adcs_real_t q[3], const adcs_real_t x[3], adcs_real_t out[3])
 {
@@ -149,7 +139,7 @@ adcs_status_t adcs_ctrl_robust_step(const adcs_ctrl_robust_params_t *p, adcs_ctr
         return ADCS_E_NULL;
     }
     adcs_quat_t qe;
-    adcs_ctrl_quat_error(&in->q_BN_est, &in->q_BN_ref, &qe);
+    adcs_quat_error_to(&in->q_BN_est, &in->q_BN_ref, &qe);
     adcs_real_t qv[3];  /* [-] vector part of q_BR = conj(q_e) */
     adcs_real_t we[3];  /* [rad/s] w_est - w_ref */
     for (int i = 0; i < 3; ++i) {
@@ -163,9 +153,9 @@ adcs_status_t adcs_ctrl_robust_step(const adcs_ctrl_robust_params_t *p, adcs_ctr
     /* K(q_e) q_e = (q4 I - S(q)) K_p1 q + k_p2 (1 - q4) q   (3.12), then + K_d1 w_e */
     adcs_real_t t[3];
     adcs_real_t kq[3];
-    robust_mv(p->Kp1, qv, t);
+    adcs_m3a_mul_to(p->Kp1, qv, t);
     robust_aI_minus_S(q4, qv, t, kq);
-    robust_mv(p->Kd1, we, t);
+    adcs_m3a_mul_to(p->Kd1, we, t);
     const adcs_real_t k2 = adcs_mul(p->kp2, adcs_sub(adcs_r(1.0), q4));
     /* K_p1, K_d1, k_p2 are high-gain class: the factor -1/b2 brings the sum back to a torque */
     const adcs_real_t g = adcs_hgain_form(adcs_neg(adcs_div(adcs_r(1.0), p->b2)));

@@ -139,7 +139,7 @@ adcs_status_t adcs_ctrl_ua_step(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_sta
     const int ib = (f + 2) % 3; /* thesis axis 2 */
     /* q_BR = conj(q_e), in the hemisphere q4 >= 0 */
     adcs_quat_t qr;
-    adcs_ctrl_quat_error(&in->q_BN_est, &in->q_BN_ref, &qr);
+    adcs_quat_error_to(&in->q_BN_est, &in->q_BN_ref, &qr);
     for (int i = 0; i < 3; ++i) { qr.q[i] = adcs_neg(qr.q[i]); }
     if (qr.q[3] < adcs_r(0.0)) {
         for (int i = 0; i < 4; ++i) { qr.q[i] = adcs_neg(qr.q[i]); }

@@ -636,11 +636,12 @@ static adcs_vec3_t rate_damping(adcs_fsw_state_t *s, adcs_vec3_t w)
 {
     const adcs_torque_t umax = s->params.wheels.torque_max_Nm;
     adcs_vec3_t u;
+    adcs_torque_t h[3];
+    const adcs_fsw_params_t *prm = &s->params; /* const: the table as adcs_m3a_mul_to takes it */
+    adcs_m3a_mul_to(prm->J_B, w.v, h);          /* J w */
     int32_t sat = 0;
     for (int i = 0; i < 3; ++i) {
-        const adcs_real_t *jr = s->params.J_B[i];
-        const adcs_torque_t hi = adcs_mac(jr[2], w.v[2], adcs_mac(jr[1], w.v[1], adcs_mul(jr[0], w.v[0]))); /* J w */
-        const adcs_torque_t ui = adcs_neg(adcs_mul(s->params.rd_gain, hi));
+        const adcs_torque_t ui = adcs_neg(adcs_mul(s->params.rd_gain, h[i]));
         u.v[i] = adcs_clamp(ui, adcs_neg(umax), umax);
         if (u.v[i] != ui) {
             sat = 1;

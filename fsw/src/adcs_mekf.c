@@ -150,24 +150,13 @@ static void put_skew(const adcs_real_t a[3], int r, int c, adcs_mat6_t *f)
     f->m[r + 2][c + 2] = adcs_r(0.0);
 }
 
-/* y = a x for a 3x3 table */
-static void m3a_mul(const adcs_real_t a[3][3], const adcs_real_t x[3], adcs_real_t y[3])
-{
-    for (int i = 0; i < 3; ++i) {
-        adcs_real_t acc = adcs_mul(a[i][0], x[0]);
-        acc = adcs_mac(a[i][1], x[1], acc);
-        y[i] = adcs_mac(a[i][2], x[2], acc);
-    }
-}
-
 /* dtheta = 2 sign(dq4) dq_v, dq = q_est^-1 (x) q_meas */
-static void residual(const adcs_real_t q_est[4], const adcs_real_t q_meas[4], adcs_real_t d[3])
+static void residual(const adcs_quat_t *q_est, const adcs_quat_t *q_meas, adcs_real_t d[3])
 {
-    const adcs_real_t qc[4] = {adcs_neg(q_est[0]), adcs_neg(q_est[1]), adcs_neg(q_est[2]), q_est[3]};
-    adcs_real_t dq[4];
-    adcs_quat_mul_to(qc, q_meas, dq);
-    const adcs_real_t two = (dq[3] < adcs_r(0.0)) ? adcs_r(-2.0) : adcs_r(2.0);
-    for (int i = 0; i < 3; ++i) { d[i] = adcs_mul(two, dq[i]); }
+    adcs_quat_t dq;
+    adcs_quat_error_to(q_est, q_meas, &dq);
+    const adcs_real_t two = (dq.q[3] < adcs_r(0.0)) ? adcs_r(-2.0) : adcs_r(2.0);
+    for (int i = 0; i < 3; ++i) { d[i] = adcs_mul(two, dq.q[i]); }
 }
 
 /* q <- q (x) dq(dtheta), dq = [dtheta/2, 1] normalised */
@@ -189,13 +178,13 @@ static void wdot(const adcs_mekf_params_t *p, const adcs_real_t w[3], const adcs
                  const adcs_real_t u[3], adcs_real_t out[3])
 {
     adcs_real_t hw[3];
-    m3a_mul(p->J_B, w, hw);
+    adcs_m3a_mul_to(p->J_B, w, hw);
     for (int i = 0; i < 3; ++i) { hw[i] = adcs_add(hw[i], h[i]); }
     adcs_real_t rhs[3];
     rhs[0] = adcs_sub(u[0], adcs_sub(adcs_mul(w[1], hw[2]), adcs_mul(w[2], hw[1])));
     rhs[1] = adcs_sub(u[1], adcs_sub(adcs_mul(w[2], hw[0]), adcs_mul(w[0], hw[2])));
     rhs[2] = adcs_sub(u[2], adcs_sub(adcs_mul(w[0], hw[1]), adcs_mul(w[1], hw[0])));
-    m3a_mul(p->J_inv, rhs, out);
+    adcs_m3a_mul_to(p->J_inv, rhs, out);
 }
 
 /* F (docs/mekf.md). Structure used by the propagation: F21 = 0, F12 = +-I. */
@@ -212,7 +201,7 @@ static void jacobian(const adcs_mekf_params_t *p, const adcs_real_t w[3], const 
          * into the F22 block, G into the F21 block, then J^-1 G into the F22 block ([w x]_ii = 0: that term is
          * left out of F11 J) */
         adcs_real_t hw[3];
-        m3a_mul(p->J_B, w, hw);
+        adcs_m3a_mul_to(p->J_B, w, hw);
         for (int i = 0; i < 3; ++i) { hw[i] = adcs_add(hw[i], h[i]); }
         put_skew(hw, 3, 3, f);
         for (int i = 0; i < 3; ++i) {
@@ -346,7 +335,7 @@ void adcs_mekf_jacobian(const adcs_mekf_params_t *p, adcs_vec3_t w_B, adcs_vec3_
 adcs_vec3_t adcs_mekf_residual(adcs_quat_t q_est, adcs_quat_t q_meas)
 {
     adcs_vec3_t d = {{adcs_r(0.0), adcs_r(0.0), adcs_r(0.0)}};
-    residual(q_est.q, q_meas.q, d.v);
+    residual(&q_est, &q_meas, d.v);
     return d;
 }
 
@@ -603,7 +592,7 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
 {
     const adcs_real_t h = (p->use_gyro != 0) ? adcs_r(-1.0) : adcs_r(1.0); /* H = diag(I, h I) */
     adcs_real_t nu[MEKF_N];
-    residual(s->q_BN.q, in->q_BN_meas.q, nu);
+    residual(&s->q_BN, &in->q_BN_meas, nu);
     for (int i = 0; i < 3; ++i) {
         nu[i + 3] = adcs_sub(in->w_BN_B_meas.v[i], s->w_BN_B.v[i]); /* w_pred: w (model) or g - b (gyro) */
     }

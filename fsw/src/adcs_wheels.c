@@ -99,14 +99,6 @@ static int wheels_on(uint32_t mask, int j)
     return (((mask >> (uint32_t)j) & 1U) != 0U) ? (int)1 : (int)0;
 }
 
-/* a . b in the order of adcs_v3_dot (by pointer: no 3-vector copies on the stack). */
-static adcs_real_t wheels_dot(const adcs_vec3_t *a, const adcs_vec3_t *b)
-{
-    adcs_real_t s = adcs_mul(a->v[0], b->v[0]);
-    s = adcs_mac(a->v[1], b->v[1], s);
-    return adcs_mac(a->v[2], b->v[2], s);
-}
-
 /*
  * Largest |h| for which no torque within +-torque_max can take a wheel past h_max over dt, so that the
  * momentum limit leaves it unchanged. 2 torque_max dt below h_max, confirmed with the limit's own arithmetic
@@ -146,7 +138,7 @@ static void wheels_fill(const adcs_wheels_params_t *p, uint32_t mask, int damped
                     e = adcs_r(0.0);
                 }
             } else if ((wheels_on(mask, i) != 0) && (wheels_on(mask, j) != 0)) {
-                e = wheels_dot(&p->axis_B[i], &p->axis_B[j]);
+                e = adcs_v3_dot(p->axis_B[i], p->axis_B[j]);
                 if (i == j) {
                     e = adcs_add(e, adcs_r(ADCS_WHEELS_DAMPING));
                 }

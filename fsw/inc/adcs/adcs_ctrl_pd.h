@@ -32,18 +32,6 @@ typedef struct {
     adcs_real_t err_angle; /**< [rad] total error angle 2 acos|q_e,4| */
 } adcs_ctrl_pd_out_t;
 
-/**
- * q_e = q_est^-1 (x) q_ref [001 3.9] by pointer, for the control laws: the operations of adcs_quat_error
- * (adcs_quat_mul of adcs_quat_conj(q_est) and q_ref) in the same order, so the result is the same bit for bit,
- * without the by-value call (in f64 two 32-byte quaternion copies and a returned one on the stack, the
- * largest part of the laws' stack frames).
- */
-static inline void adcs_ctrl_quat_error(const adcs_quat_t *q_est, const adcs_quat_t *q_ref, adcs_quat_t *q_e)
-{
-    const adcs_real_t c[4] = {adcs_neg(q_est->q[0]), adcs_neg(q_est->q[1]), adcs_neg(q_est->q[2]), q_est->q[3]};
-    adcs_quat_mul_to(c, q_ref->q, q_e->q); /* adcs_quat_error: conj(q_est) (x) q_ref */
-}
-
 /** Thesis defaults k_p = 1, k_d = 2.5 [001 4.1] with the given principal inertia. */
 void adcs_ctrl_pd_params_default(adcs_ctrl_pd_params_t *p, const double J_B[3]);
 /** ADCS_OK when kp, kd are finite in [0, 1e3] and every J_i is finite and in (0, 1e6]. */

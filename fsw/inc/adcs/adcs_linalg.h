@@ -65,12 +65,16 @@ static inline int adcs_v3_isfinite(adcs_vec3_t a)
 
 /** S(a): the cross-product matrix of [001 2.22], S(a) b = a x b. */
 void adcs_m3_skew(adcs_vec3_t a, adcs_mat3_t *out);
+/** y = a x for a 3x3 table a[row][col] and arrays (by pointer: parameter tables such as J_B, no copies). */
+static inline void adcs_m3a_mul_to(const adcs_real_t a[3][3], const adcs_real_t x[3], adcs_real_t y[3])
+{
+    for (int i = 0; i < 3; ++i) { y[i] = adcs_mac(a[i][2], x[2], adcs_mac(a[i][1], x[1], adcs_mul(a[i][0], x[0]))); }
+}
+
 static inline adcs_vec3_t adcs_m3_mul_v3(const adcs_mat3_t *a, adcs_vec3_t x)
 {
-    adcs_vec3_t r;
-    for (int i = 0; i < 3; ++i) {
-        r.v[i] = adcs_mac(a->m[i][2], x.v[2], adcs_mac(a->m[i][1], x.v[1], adcs_mul(a->m[i][0], x.v[0])));
-    }
+    adcs_vec3_t r = {{adcs_r(0.0), adcs_r(0.0), adcs_r(0.0)}}; /* every element written below */
+    adcs_m3a_mul_to(a->m, x.v, r.v);
     return r;
 }
 

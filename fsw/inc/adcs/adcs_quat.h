@@ -83,10 +83,19 @@ void adcs_quat_transition(adcs_vec3_t w_BN_B, adcs_real_t dt_s, adcs_mat4_t *ome
 adcs_quat_t adcs_quat_propagate(adcs_quat_t q, adcs_vec3_t w_BN_B, adcs_real_t dt_s);
 /** The same step in place, for a rate given as an array w_BN_B[3] [rad/s]. */
 void adcs_quat_propagate_to(adcs_quat_t *q, const adcs_real_t w_BN_B[3], adcs_real_t dt_s);
+/** adcs_quat_error by pointer: q_e = q_est^-1 (x) q_ref; q_e may not alias the inputs. */
+static inline void adcs_quat_error_to(const adcs_quat_t *q_est, const adcs_quat_t *q_ref, adcs_quat_t *q_e)
+{
+    const adcs_real_t c[4] = {adcs_neg(q_est->q[0]), adcs_neg(q_est->q[1]), adcs_neg(q_est->q[2]), q_est->q[3]};
+    adcs_quat_mul_to(c, q_ref->q, q_e->q);
+}
+
 /** Error quaternion q_e = q_est^-1 (x) q_ref [001 3.9]. */
 static inline adcs_quat_t adcs_quat_error(adcs_quat_t q_est, adcs_quat_t q_ref)
 {
-    return adcs_quat_mul(adcs_quat_conj(q_est), q_ref);
+    adcs_quat_t r = {{adcs_r(0.0), adcs_r(0.0), adcs_r(0.0), adcs_r(0.0)}}; /* every element written below */
+    adcs_quat_error_to(&q_est, &q_ref, &r);
+    return r;
 }
 /** Small-angle error vector Phi_e,i = 2 q_e,i q_e,4 [001 3.10] [rad]. */
 adcs_vec3_t adcs_quat_small_angle(adcs_quat_t q_e);
