@@ -2,6 +2,8 @@
 # No heap, no I/O, no globals: the library must link without malloc/free (checked by tools/bench_fsw).
 file(GLOB ADCS_FSW_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.c ${CMAKE_CURRENT_SOURCE_DIR}/cfg/*.c)
 
+add_subdirectory(table)
+
 foreach(variant IN LISTS ADCS_VARIANTS)
   adcs_variant_define(${variant} def)
   add_library(adcs_fsw_${variant} STATIC ${ADCS_FSW_SOURCES})
@@ -19,7 +21,7 @@ foreach(variant IN LISTS ADCS_VARIANTS)
   if(CMAKE_C_COMPILER_ID STREQUAL "GNU" AND CMAKE_C_COMPILER_VERSION VERSION_GREATER_EQUAL 10)
     target_compile_options(adcs_fsw_${variant} PRIVATE -fcallgraph-info=su)
   endif()
-  target_link_libraries(adcs_fsw_${variant} PRIVATE adcs_fsw_warnings PUBLIC m)
+  target_link_libraries(adcs_fsw_${variant} PRIVATE adcs_fsw_warnings PUBLIC adcs_table m)
   set_target_properties(adcs_fsw_${variant} PROPERTIES POSITION_INDEPENDENT_CODE ON)
 endforeach()
 add_subdirectory(app)
