@@ -2,16 +2,20 @@
  * @file adcs_fsw_node.c
  * @brief FSW host node: the only place where the flight core meets LCM.
  *
- * Subscribes to the sensor channels, runs adcs_fsw_step once per new step k (when both the star-tracker
- * and the tachometer messages of k are in, and the ADCS_GYRO message of k when the configuration says a gyro
- * is installed: gyro=1), publishes telemetry and the wheel command tagged k. A repeated
- * step k is answered from the cache (the core is not stepped twice); older steps are dropped and counted.
- * Lockstep protocol: docs/icd.md.
+ * Boots with the compiled-in UYS-1 table (what a flight image boots with) and takes its parameter table from
+ * the link: every ADCS_FSW_TABLE message is checked (fingerprint, layout, CRC-32), converted into an inactive
+ * buffer, validated completely by the core and activated between two steps, or refused with the active table
+ * kept; each is answered on ADCS_FSW_TABLE_STATUS (docs/tables.md). A scrub fault of the active table is
+ * recovered by re-loading the last table accepted. Subscribes to the sensor channels, runs adcs_fsw_step once
+ * per new step k (when both the star-tracker and the tachometer messages of k are in, and the ADCS_GYRO message
+ * of k when the active table says a gyro is installed), publishes telemetry and the wheel command tagged k. A
+ * repeated step k is answered from the cache (the core is not stepped twice); older steps are dropped and
+ * counted. Lockstep protocol: docs/icd.md.
  *
- * usage: adcs_fsw_node_<variant> --url LCM_URL [--reply-url LCM_URL] [--set key=value]... [--idle-timeout-s S]
+ * usage: adcs_fsw_node_<variant> --url LCM_URL [--reply-url LCM_URL] [--idle-timeout-s S]
  * --reply-url: publish telemetry and commands on a second URL (the sim listens there). Each process then
  *              receives only its peer's traffic, not its own multicast echoes: about half the packets.
- * exit:  0 stopped by run control or signal, 2 usage/config error, 3 LCM error, 4 idle timeout
+ * exit:  0 stopped by run control or signal, 2 usage error, 3 LCM error, 4 idle timeout
  */
 #include <signal.h>
 #include <stdio.h>
@@ -21,6 +25,7 @@
 #include <lcm/lcm.h>
 
 #include "adcs_app_codec.h"
+#include "adcs_app_table.h"
 #include "adcs_run_control_t.h"
 
 #define EXIT_USAGE 2
@@ -38,8 +43,12 @@ static void on_signal(int sig)
 typedef struct {
     lcm_t *lcm;     /* sensors and run control in */
     lcm_t *lcm_tx;  /* telemetry and commands out (== lcm without --reply-url) */
-    adcs_fsw_params_t params;
     adcs_fsw_state_t fsw;
+    adcs_fsw_params_t inactive;  /* table load buffer (cFE's inactive buffer) */
+    adcs_table_image_t good;     /* last table accepted: re-loaded after a scrub fault */
+    adcs_table_id_t good_id;
+    adcs_table_image_t rx;       /* table being received */
+    long table_reloads;
     int64_t last_step; /* last step run, -1 before the first */
     int have_st, have_tach, have_gyro;
     adcs_star_tracker_t st;
@@ -70,7 +79,7 @@ static void publish_cache(node_t *n)
 static void try_run(node_t *n)
 {
     if (!n->have_st || !n->have_tach || n->st.step != n->tach.step) { return; }
-    const int need_gyro = (n->params.gyro != 0);
+    const int need_gyro = (n->fsw.params.gyro != 0);
     if (need_gyro && (!n->have_gyro || n->gyro.step != n->st.step)) { return; }
     const int64_t k = n->st.step;
     adcs_fsw_in_t in;
@@ -78,6 +87,14 @@ static void try_run(node_t *n)
     adcs_app_sensors_to_in(&n->st, &n->tach, &in);
     if (need_gyro) { adcs_app_gyro_to_in(&n->gyro, &in); }
     (void)adcs_fsw_step(&n->fsw, &in, &out); /* rejected inputs are in out's flags and counters */
+    if ((out.fault_flags & ADCS_FAULT_TABLE_CORRUPT) != 0) {
+        /* The scrub found the active table changed in memory: re-load the last accepted image (the core stays in
+         * its safe mode for this step; the reload takes effect at the next). */
+        adcs_table_diag_t diag;
+        if (adcs_app_table_activate(&n->fsw, &n->inactive, &n->good, &n->good_id, &diag) == ADCS_OK) {
+            n->table_reloads++;
+        }
+    }
     adcs_app_out_to_tlm(&out, k, n->st.utime, n->drops, &n->tlm);
     adcs_app_out_to_cmd(&out, k, n->st.utime, &n->cmd);
     n->have_cache = 1;
@@ -142,7 +159,7 @@ static void on_gyro(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     node_t *n = (node_t *)user;
     adcs_gyro_t msg;
     n->activity = 1;
-    if (n->params.gyro == 0) { return; } /* no gyro in this configuration: not an input */
+    if (n->fsw.params.gyro == 0) { return; } /* no gyro in the active table: not an input */
     const adcs_app_drop_t r = adcs_app_decode_gyro(rbuf->data, rbuf->data_size, &msg);
     if (r != ADCS_APP_DROP_NONE) { count_drop(n, r); return; }
     if (!accept_step(n, msg.step)) { return; }
@@ -153,13 +170,46 @@ static void on_gyro(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     try_run(n);
 }
 
+/* Boot (and CMD_START): the compiled-in UYS-1 table, the run's own table follows on ADCS_FSW_TABLE. */
 static int reinit(node_t *n)
 {
-    const adcs_status_t s = adcs_fsw_init(&n->fsw, &n->params);
+    adcs_table_diag_t diag;
+    adcs_cfg_uys1_image(&n->good);
+    n->good_id.version = 0;
+    n->good_id.crc = adcs_table_image_crc(&n->good);
+    n->fsw.initialized = 0; /* a clean start, not a load in flight */
+    const adcs_status_t s = adcs_app_table_activate(&n->fsw, &n->inactive, &n->good, &n->good_id, &diag);
     n->last_step = -1;
     n->have_st = n->have_tach = n->have_gyro = n->have_cache = 0;
     memset(n->drops, 0, sizeof n->drops);
     return (s == ADCS_OK) ? 0 : -1;
+}
+
+static void on_table(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    node_t *n = (node_t *)user;
+    static adcs_fsw_table_t msg;
+    static adcs_fsw_table_status_t st;
+    n->activity = 1;
+    const adcs_app_drop_t r = adcs_app_decode_table(rbuf->data, rbuf->data_size, &msg);
+    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r); return; }
+    adcs_table_id_t id;
+    adcs_table_diag_t diag;
+    int8_t code = ADCS_FSW_TABLE_STATUS_T_STATUS_ACCEPTED;
+    if (adcs_app_table_from_msg(&msg, &n->rx, &id, &diag) != ADCS_OK) {
+        code = ADCS_FSW_TABLE_STATUS_T_STATUS_CORRUPT;
+        (void)adcs_fsw_table_refuse(&n->fsw, &diag);
+    } else if (id.version == n->fsw.tbl.id.version && id.crc == n->fsw.tbl.id.crc) {
+        /* already the active table (the sim re-sent it because our answer was lost): answer, do not reload */
+    } else if (adcs_app_table_activate(&n->fsw, &n->inactive, &n->rx, &id, &diag) == ADCS_OK) {
+        n->good = n->rx;
+        n->good_id = id;
+    } else {
+        code = ADCS_FSW_TABLE_STATUS_T_STATUS_REJECTED;
+    }
+    adcs_app_table_status(&msg, code, (code == ADCS_FSW_TABLE_STATUS_T_STATUS_ACCEPTED) ? NULL : &diag, &n->fsw, &st);
+    (void)adcs_fsw_table_status_t_publish(n->lcm_tx, "ADCS_FSW_TABLE_STATUS", &st);
 }
 
 static void on_run_control(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
@@ -181,8 +231,7 @@ static void on_run_control(const lcm_recv_buf_t *rbuf, const char *channel, void
 
 static void usage(const char *argv0)
 {
-    fprintf(stderr, "usage: %s --url LCM_URL [--reply-url LCM_URL] [--set key=value]... [--idle-timeout-s S]\n",
-            argv0);
+    fprintf(stderr, "usage: %s --url LCM_URL [--reply-url LCM_URL] [--idle-timeout-s S]\n", argv0);
 }
 
 int main(int argc, char **argv)
@@ -191,15 +240,11 @@ int main(int argc, char **argv)
     const char *url = NULL;
     const char *reply_url = NULL;
     double idle_timeout_s = 30.0;
-    static const char *entries[256];
-    size_t n_entries = 0;
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--url") == 0 && i + 1 < argc) {
             url = argv[++i];
         } else if (strcmp(argv[i], "--reply-url") == 0 && i + 1 < argc) {
             reply_url = argv[++i];
-        } else if (strcmp(argv[i], "--set") == 0 && i + 1 < argc && n_entries < 256U) {
-            entries[n_entries++] = argv[++i];
         } else if (strcmp(argv[i], "--idle-timeout-s") == 0 && i + 1 < argc) {
             idle_timeout_s = atof(argv[++i]);
         } else {
@@ -211,9 +256,8 @@ int main(int argc, char **argv)
         usage(argv[0]);
         return EXIT_USAGE;
     }
-    char err[256];
-    if (adcs_app_config_build(&n.params, entries, n_entries, err, sizeof err) != ADCS_OK || reinit(&n) != 0) {
-        fprintf(stderr, "adcs_fsw_node: %s\n", err);
+    if (reinit(&n) != 0) {
+        fprintf(stderr, "adcs_fsw_node: the compiled-in table does not validate\n");
         return EXIT_USAGE;
     }
     n.lcm = lcm_create(url);
@@ -231,6 +275,7 @@ int main(int argc, char **argv)
     (void)lcm_subscribe(n.lcm, "ADCS_WHEEL_TACH", on_wheel_tach, &n);
     (void)lcm_subscribe(n.lcm, "ADCS_GYRO", on_gyro, &n);
     (void)lcm_subscribe(n.lcm, "ADCS_RUN_CONTROL", on_run_control, &n);
+    (void)lcm_subscribe(n.lcm, "ADCS_FSW_TABLE", on_table, &n);
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
 
@@ -251,8 +296,9 @@ int main(int argc, char **argv)
             idle_s = 0.0;
         }
     }
-    fprintf(stderr, "adcs_fsw_node[%s]: %ld steps run, %ld repeats answered, drops:", ADCS_VARIANT_NAME,
-            n.steps_run, n.repeats);
+    fprintf(stderr, "adcs_fsw_node[%s]: %ld steps run, %ld repeats answered, table v%d crc 0x%08x (%d loaded, %d refused, "
+            "%ld scrub reloads), drops:", ADCS_VARIANT_NAME, n.steps_run, n.repeats, (int)n.fsw.tbl.id.version,
+            (unsigned)n.fsw.tbl.id.crc, (int)n.fsw.tbl.load_count, (int)n.fsw.tbl.reject_count, n.table_reloads);
     for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) { fprintf(stderr, " %d", (int)n.drops[i]); }
     fprintf(stderr, "\n");
     if (n.lcm_tx != n.lcm) { lcm_destroy(n.lcm_tx); }

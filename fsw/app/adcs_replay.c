@@ -3,9 +3,13 @@
  * @brief Replay a recorded run: feed its sensor channels into the flight core (in-process, through the same
  *        codec as the FSW node) and diff every output against the recorded telemetry and command.
  *
- * usage: adcs_replay_<variant> LOG [--set key=value]...
- * Prints one JSON object: steps, identical (bit-exact encoded messages), first_diff_step, and per output the
- * max absolute difference. Exit 0 identical, 1 different, 2 usage/config/log error.
+ * The core runs on the table the run flew: the log's ADCS_FSW_TABLE messages are loaded as the FSW node loads
+ * them (checked, converted, validated, activated), in their place in the log; before the first one the core
+ * runs on the compiled-in default table, as the node boots.
+ *
+ * usage: adcs_replay_<variant> LOG
+ * Prints one JSON object: steps, identical (bit-exact encoded messages), first_diff_step, tables loaded and
+ * refused, and per output the max absolute difference. Exit 0 identical, 1 different, 2 usage/log error.
  * The recorded link_drop_count (a property of the link, not of the core) is copied before comparing.
  */
 #include <math.h>
@@ -16,6 +20,7 @@
 #include <lcm/eventlog.h>
 
 #include "adcs_app_codec.h"
+#include "adcs_app_table.h"
 
 typedef struct {
     const char *name;
@@ -40,27 +45,24 @@ static void upd_int(diff_t *d, long a, long b)
 
 int main(int argc, char **argv)
 {
-    static adcs_fsw_params_t params;
+    static adcs_fsw_params_t inactive;
     static adcs_fsw_state_t fsw;
-    if (argc < 2) {
-        fprintf(stderr, "usage: %s LOG [--set key=value]...\n", argv[0]);
+    static adcs_table_image_t img;
+    static adcs_fsw_table_t tmsg;
+    if (argc != 2) {
+        fprintf(stderr, "usage: %s LOG\n", argv[0]);
         return 2;
     }
-    static const char *entries[256];
-    size_t n_entries = 0;
-    for (int i = 2; i < argc; ++i) {
-        if (strcmp(argv[i], "--set") != 0 || i + 1 >= argc || n_entries >= 256U) {
-            fprintf(stderr, "adcs_replay: unexpected argument %s\n", argv[i]);
-            return 2;
-        }
-        entries[n_entries++] = argv[++i];
-    }
-    char err[256];
-    if (adcs_app_config_build(&params, entries, n_entries, err, sizeof err) != ADCS_OK ||
-        adcs_fsw_init(&fsw, &params) != ADCS_OK) {
-        fprintf(stderr, "adcs_replay: %s\n", err);
+    adcs_table_id_t id;
+    adcs_table_diag_t diag;
+    adcs_cfg_uys1_image(&img);
+    id.version = 0;
+    id.crc = adcs_table_image_crc(&img);
+    if (adcs_app_table_activate(&fsw, &inactive, &img, &id, &diag) != ADCS_OK) {
+        fprintf(stderr, "adcs_replay: the compiled-in table does not validate\n");
         return 2;
     }
+    long tables_loaded = 0, tables_refused = 0;
     lcm_eventlog_t *log = lcm_eventlog_create(argv[1], "r");
     if (log == NULL) {
         fprintf(stderr, "adcs_replay: cannot read %s\n", argv[1]);
@@ -73,7 +75,7 @@ int main(int argc, char **argv)
     adcs_wheel_tach_t tach;
     adcs_gyro_t gyro;
     int have_gyro = 0;
-    const int need_gyro = (params.gyro != 0); /* gyro=1: each step also needs its ADCS_GYRO event */
+
     adcs_fsw_telemetry_t tlm_rec, tlm_new;
     adcs_wheel_cmd_t cmd_rec, cmd_new;
     int have_st = 0, have_tach = 0, have_new = 0;
@@ -82,7 +84,16 @@ int main(int argc, char **argv)
     lcm_eventlog_event_t *ev;
     while ((ev = lcm_eventlog_read_next_event(log)) != NULL) {
         const size_t n = (size_t)ev->datalen;
-        if (strcmp(ev->channel, "ADCS_STAR_TRACKER") == 0) {
+        if (strcmp(ev->channel, "ADCS_FSW_TABLE") == 0) {
+            if (adcs_app_decode_table(ev->data, n, &tmsg) != ADCS_APP_DROP_NONE ||
+                adcs_app_table_from_msg(&tmsg, &img, &id, &diag) != ADCS_OK) {
+                bad_events++;
+            } else if (adcs_app_table_activate(&fsw, &inactive, &img, &id, &diag) == ADCS_OK) {
+                tables_loaded++;
+            } else {
+                tables_refused++;
+            }
+        } else if (strcmp(ev->channel, "ADCS_STAR_TRACKER") == 0) {
             have_st = adcs_app_decode_star_tracker(ev->data, n, &st) == ADCS_APP_DROP_NONE;
         } else if (strcmp(ev->channel, "ADCS_WHEEL_TACH") == 0) {
             have_tach = adcs_app_decode_wheel_tach(ev->data, n, &tach) == ADCS_APP_DROP_NONE;
@@ -120,6 +131,7 @@ int main(int argc, char **argv)
             }
             have_new = 0;
         }
+        const int need_gyro = (fsw.params.gyro != 0); /* each step also needs its ADCS_GYRO event */
         if (have_st && have_tach && st.step == tach.step &&
             (!need_gyro || (have_gyro && gyro.step == st.step))) {
             adcs_fsw_in_t in;
@@ -140,7 +152,8 @@ int main(int argc, char **argv)
     printf("{\"variant\": \"%s\", \"steps\": %ld, \"identical\": %s, \"first_diff_step\": ", ADCS_VARIANT_NAME,
            steps, (first_diff < 0 && bad_events == 0) ? "true" : "false");
     if (first_diff < 0) { printf("null"); } else { printf("%ld", first_diff); }
-    printf(", \"undecodable_events\": %ld, \"max_abs\": {", bad_events);
+    printf(", \"undecodable_events\": %ld, \"tables_loaded\": %ld, \"tables_refused\": %ld, \"max_abs\": {",
+           bad_events, tables_loaded, tables_refused);
     for (int i = 0; i < D_N; ++i) { printf("%s\"%s\": %.17g", i ? ", " : "", d[i].name, d[i].max_abs); }
     printf("}}\n");
     return (first_diff < 0 && bad_events == 0 && steps > 0) ? 0 : 1;

@@ -6,7 +6,7 @@
 # Framing, shared with the target image (adcs_frame.c is compiled again there).
 add_library(adcs_frame STATIC adcs_frame.c)
 target_include_directories(adcs_frame PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(adcs_frame PRIVATE adcs_fsw_warnings)
+target_link_libraries(adcs_frame PUBLIC adcs_table PRIVATE adcs_fsw_warnings)
 
 # Host bridge between LCM and the emulator (the f32 codec validates what it forwards).
 if("f32" IN_LIST ADCS_VARIANTS)

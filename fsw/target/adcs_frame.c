@@ -4,24 +4,9 @@
  */
 #include "adcs_frame.h"
 
+#include "adcs/adcs_table_image.h"
+
 #include <string.h>
-
-/* CRC-32 one nibble at a time: a 16-entry table keeps the target image small and is 4x faster than bitwise.
- * Entry i is the CRC register after shifting the 4-bit value i through the reflected polynomial 0xEDB88320. */
-static const uint32_t adcs_frame_crc_nib[16] = {
-    0x00000000U, 0x1DB71064U, 0x3B6E20C8U, 0x26D930ACU, 0x76DC4190U, 0x6B6B51F4U, 0x4DB26158U, 0x5005713CU,
-    0xEDB88320U, 0xF00F9344U, 0xD6D6A3E8U, 0xCB61B38CU, 0x9B64C2B0U, 0x86D3D2D4U, 0xA00AE278U, 0xBDBDF21CU};
-
-uint32_t adcs_frame_crc32(uint32_t crc, const uint8_t *data, size_t n)
-{
-    uint32_t c = crc ^ 0xFFFFFFFFU;
-    for (size_t i = 0U; i < n; ++i) {
-        c ^= (uint32_t)data[i];
-        c = (c >> 4) ^ adcs_frame_crc_nib[c & 0x0FU];
-        c = (c >> 4) ^ adcs_frame_crc_nib[c & 0x0FU];
-    }
-    return c ^ 0xFFFFFFFFU;
-}
 
 void adcs_frame_put_u16(uint8_t *p, uint16_t v)
 {
@@ -58,7 +43,7 @@ size_t adcs_frame_encode(uint8_t type, uint32_t seq, const uint8_t *payload, siz
     adcs_frame_put_u32(&out[4], seq);
     adcs_frame_put_u16(&out[8], (uint16_t)n);
     if (n > 0U) { (void)memmove(&out[ADCS_FRAME_HEADER], payload, n); }
-    adcs_frame_put_u32(&out[ADCS_FRAME_HEADER + n], adcs_frame_crc32(0U, out, ADCS_FRAME_HEADER + n));
+    adcs_frame_put_u32(&out[ADCS_FRAME_HEADER + n], adcs_crc32(0U, out, ADCS_FRAME_HEADER + n));
     return total;
 }
 
@@ -82,7 +67,7 @@ adcs_frame_status_t adcs_frame_decode(const uint8_t *buf, size_t len, adcs_frame
     }
     const size_t total = ADCS_FRAME_HEADER + n + ADCS_FRAME_TRAILER;
     if (len < total) { return ADCS_FRAME_E_TRUNCATED; }
-    if (adcs_frame_crc32(0U, buf, ADCS_FRAME_HEADER + n) != adcs_frame_get_u32(&buf[ADCS_FRAME_HEADER + n])) {
+    if (adcs_crc32(0U, buf, ADCS_FRAME_HEADER + n) != adcs_frame_get_u32(&buf[ADCS_FRAME_HEADER + n])) {
         *used = 1U;
         return ADCS_FRAME_E_CRC;
     }

@@ -13,7 +13,7 @@
  *   4    4     seq: request sequence number; a reply carries the seq of the request it answers
  *   8    2     n: payload length, 0..ADCS_FRAME_MAX_PAYLOAD
  *   10   n     payload
- *   10+n 4     CRC-32 (IEEE 802.3, reflected, as zlib's crc32) over bytes 0 .. 10+n-1
+ *   10+n 4     CRC-32 (IEEE 802.3, reflected, as zlib's crc32: adcs_crc32) over bytes 0 .. 10+n-1
  */
 #ifndef ADCS_FRAME_H
 #define ADCS_FRAME_H
@@ -27,21 +27,25 @@ extern "C" {
 
 #define ADCS_FRAME_SYNC0 0xADU
 #define ADCS_FRAME_SYNC1 0xC5U
-#define ADCS_FRAME_VERSION 1U
+#define ADCS_FRAME_VERSION 2U
 #define ADCS_FRAME_HEADER 10U                /**< bytes before the payload */
 #define ADCS_FRAME_TRAILER 4U                /**< CRC-32 */
 #define ADCS_FRAME_MAX_PAYLOAD 1024U         /**< larger length fields are rejected as oversized */
 #define ADCS_FRAME_MAX (ADCS_FRAME_HEADER + ADCS_FRAME_MAX_PAYLOAD + ADCS_FRAME_TRAILER)
 
 /* Frame types: host -> target below 0x80, target -> host from 0x80. */
-#define ADCS_FRAME_T_CONFIG 0x01U     /**< "key=value\n"...: fill the UYS-1 table, apply, adcs_fsw_init */
+#define ADCS_FRAME_T_RESET 0x01U      /**< restart the core on the compiled-in default table (run start) */
 #define ADCS_FRAME_T_STEP 0x02U       /**< link drops + LCM star_tracker_t + LCM wheel_tach_t */
 #define ADCS_FRAME_T_STATS 0x03U      /**< request the target counters */
 #define ADCS_FRAME_T_HALT 0x04U       /**< stop the emulator cleanly (semihosting exit) */
-#define ADCS_FRAME_T_CONFIG_ACK 0x81U /**< u8 status (0 ok) + text */
+#define ADCS_FRAME_T_TABLE 0x05U      /**< one part of an LCM fsw_table_t: u16 offset, u16 total length, bytes */
+#define ADCS_FRAME_T_RESET_ACK 0x81U  /**< u8 status (0 ok) */
 #define ADCS_FRAME_T_STEP_REPLY 0x82U /**< u32 instructions, u32 stack, LCM fsw_telemetry_t + LCM wheel_cmd_t */
 #define ADCS_FRAME_T_STATS_REPLY 0x83U
+#define ADCS_FRAME_T_TABLE_STATUS 0x85U /**< the last part arrived: LCM fsw_table_status_t (accepted or why not) */
+#define ADCS_FRAME_T_TABLE_PART 0x86U   /**< a part before the last was stored: u16 bytes held so far */
 #define ADCS_FRAME_T_ERROR 0xFFU      /**< u8 reason (ADCS_FRAME_E_*), u32 bad-frame count */
+#define ADCS_FRAME_TABLE_MAX 2048U    /**< [B] largest LCM fsw_table_t the target assembles */
 
 /** Result of decoding / receiving a frame. */
 typedef enum {
@@ -63,8 +67,6 @@ typedef struct {
     const uint8_t *payload;
 } adcs_frame_t;
 
-/** CRC-32 (IEEE, reflected polynomial 0xEDB88320, init and final xor 0xFFFFFFFF), continuing from crc. */
-uint32_t adcs_frame_crc32(uint32_t crc, const uint8_t *data, size_t n);
 
 /**
  * Encode one frame into out (capacity cap).

@@ -11,6 +11,7 @@
 #include <cmocka.h>
 
 #include "adcs_frame.h"
+#include "adcs/adcs_table_image.h"
 
 static const uint8_t payload[5] = {1, 2, 3, 0xAD, 0xC5}; /* contains the sync pattern on purpose */
 
@@ -19,9 +20,9 @@ static void test_crc32_check_value(void **state)
 {
     (void)state;
     const uint8_t s[9] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
-    assert_int_equal(adcs_frame_crc32(0U, s, 9U), 0xCBF43926U);
+    assert_int_equal(adcs_crc32(0U, s, 9U), 0xCBF43926U);
     /* Continuation: crc of a whole = crc of the second part continued from the first. */
-    assert_int_equal(adcs_frame_crc32(adcs_frame_crc32(0U, s, 4U), &s[4], 5U), 0xCBF43926U);
+    assert_int_equal(adcs_crc32(adcs_crc32(0U, s, 4U), &s[4], 5U), 0xCBF43926U);
 }
 
 static void test_round_trip_and_layout(void **state)

@@ -7,13 +7,16 @@
  * emulator and LCM. The lockstep bookkeeping is the host node's (fsw/app/adcs_fsw_node.c): one STEP frame
  * per new step k once both sensor messages of k are in, a repeated step is answered from the cache, older
  * steps and malformed messages are counted and dropped. The telemetry and command bytes the target returns
- * are published as they are. When the emulator exits or stops answering, the bridge says so (status and log
+ * are published as they are. The parameter table is the target's business, as it is the host node's: the
+ * bridge forwards every ADCS_FSW_TABLE message, cut into TABLE frames, and publishes the target's
+ * fsw_table_status_t answer on ADCS_FSW_TABLE_STATUS; run control CMD_START becomes a RESET frame (the target
+ * restarts on its compiled-in table; the run's table follows). When the emulator exits or stops answering, the bridge says so (status and log
  * file), keeps its statistics and its log, stays on LCM without answering until the run ends (run control
  * STOP or idle timeout) and then exits with EXIT_EMULATOR.
  *
- * usage: adcs_pil_bridge --url LCM_URL [--reply-url LCM_URL] --image ELF [--set key=value]... [--idle-timeout-s S]
+ * usage: adcs_pil_bridge --url LCM_URL [--reply-url LCM_URL] --image ELF [--idle-timeout-s S]
  *        [--qemu PROGRAM] [--icount-shift N] [--emulator-log FILE] [--stats FILE] [--reply-timeout-s S]
- * exit:  0 stopped by run control or signal, 2 usage/config error, 3 LCM error, 4 idle timeout,
+ * exit:  0 stopped by run control or signal, 2 usage error, 3 LCM error, 4 idle timeout,
  *        5 emulator exited or stopped answering during the run
  */
 #define _POSIX_C_SOURCE 200809L
@@ -31,6 +34,7 @@
 #include <lcm/lcm.h>
 
 #include "adcs_app_codec.h"
+#include "adcs_app_table.h"
 #include "adcs_frame.h"
 #include "adcs_run_control_t.h"
 
@@ -50,8 +54,6 @@ typedef struct {
     const char *qemu, *image, *emu_log, *stats;
     int icount_shift;
     double reply_timeout_s;
-    char config[ADCS_FRAME_MAX_PAYLOAD]; /* "key=value\n"... */
-    size_t config_len;
 } opts_t;
 
 typedef struct {
@@ -225,17 +227,48 @@ static int transact(bridge_t *b, uint8_t type, const uint8_t *payload, size_t n,
     }
 }
 
-static int send_config(bridge_t *b)
+/* RESET: the target restarts its core on the compiled-in table (run start, as the host node's CMD_START). */
+static int send_reset(bridge_t *b)
 {
     adcs_frame_t f;
-    if (transact(b, ADCS_FRAME_T_CONFIG, (const uint8_t *)b->o.config, b->o.config_len, &f) != 0) { return -1; }
-    if (f.type != ADCS_FRAME_T_CONFIG_ACK || f.len < 1U || f.payload[0] != 0U) {
-        fprintf(stderr, "pil_bridge: target rejected the configuration: %.*s\n", (int)(f.len > 0 ? f.len - 1 : 0),
-                (const char *)f.payload + 1);
+    if (transact(b, ADCS_FRAME_T_RESET, NULL, 0U, &f) != 0) { return -1; }
+    if (f.type != ADCS_FRAME_T_RESET_ACK || f.len < 1U || f.payload[0] != 0U) {
+        fprintf(stderr, "pil_bridge: the target could not restart on its compiled-in table\n");
         return -2;
     }
     return 0;
 }
+
+/* A table message: to the target in parts, its fsw_table_status_t answer back on LCM. */
+static void on_table(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    bridge_t *b = (bridge_t *)user;
+    static adcs_fsw_table_t msg;
+    static uint8_t pl[ADCS_FRAME_MAX_PAYLOAD];
+    b->activity = 1;
+    const adcs_app_drop_t r = adcs_app_decode_table(rbuf->data, rbuf->data_size, &msg);
+    if (r != ADCS_APP_DROP_NONE) { count_drop(b, r); return; }
+    if (rbuf->data_size > ADCS_FRAME_TABLE_MAX) { count_drop(b, ADCS_APP_DROP_SIZE); return; }
+    const size_t chunk = ADCS_FRAME_MAX_PAYLOAD - 4U;
+    adcs_frame_t f;
+    for (size_t off = 0U; off < rbuf->data_size; off += chunk) {
+        const size_t n = (rbuf->data_size - off < chunk) ? (rbuf->data_size - off) : chunk;
+        adcs_frame_put_u16(&pl[0], (uint16_t)off);
+        adcs_frame_put_u16(&pl[2], (uint16_t)rbuf->data_size);
+        memcpy(&pl[4], (const uint8_t *)rbuf->data + off, n);
+        if (transact(b, ADCS_FRAME_T_TABLE, pl, 4U + n, &f) != 0) { return; }
+        const int last = (off + n == rbuf->data_size);
+        if (f.type != (last ? ADCS_FRAME_T_TABLE_STATUS : ADCS_FRAME_T_TABLE_PART)) {
+            b->error_frames++;
+            fprintf(stderr, "pil_bridge: table part at %zu answered with frame type 0x%02x\n", off, f.type);
+            return;
+        }
+    }
+    (void)lcm_publish(b->lcm_tx, "ADCS_FSW_TABLE_STATUS", f.payload, f.len);
+}
+
+static void count_drop(bridge_t *b, adcs_app_drop_t r);
 
 static void publish_cache(bridge_t *b)
 {
@@ -365,8 +398,8 @@ static void on_run_control(const lcm_recv_buf_t *rbuf, const char *channel, void
         return;
     }
     if (msg.command == ADCS_RUN_CONTROL_T_CMD_START) {
-        /* The host node re-initialises the core: the target does the same on a CONFIG frame. */
-        (void)send_config(b);
+        /* The host node re-initialises the core: the target does the same on a RESET frame. */
+        (void)send_reset(b);
         b->last_step = -1;
         b->have_st = b->have_tach = b->have_cache = 0;
         memset(b->drops, 0, sizeof b->drops);
@@ -440,7 +473,7 @@ static void write_stats(bridge_t *b)
 static void usage(const char *argv0)
 {
     fprintf(stderr,
-            "usage: %s --url LCM_URL [--reply-url LCM_URL] --image ELF [--set key=value]... [--idle-timeout-s S] [--qemu PROGRAM]\n"
+            "usage: %s --url LCM_URL [--reply-url LCM_URL] --image ELF [--idle-timeout-s S] [--qemu PROGRAM]\n"
             "       [--icount-shift N] [--emulator-log FILE] [--stats FILE] [--reply-timeout-s S]\n",
             argv0);
 }
@@ -457,7 +490,6 @@ int main(int argc, char **argv)
     b.o.icount_shift = 8;
     b.o.reply_timeout_s = 10.0;
     b.last_step = -1;
-    static adcs_fsw_params_t check; /* entries are validated on the host too, for a clear usage error */
     for (int i = 1; i < argc; ++i) {
         const int more = i + 1 < argc;
         if (strcmp(argv[i], "--url") == 0 && more) { url = argv[++i]; }
@@ -469,19 +501,7 @@ int main(int argc, char **argv)
         else if (strcmp(argv[i], "--icount-shift") == 0 && more) { b.o.icount_shift = atoi(argv[++i]); }
         else if (strcmp(argv[i], "--reply-timeout-s") == 0 && more) { b.o.reply_timeout_s = atof(argv[++i]); }
         else if (strcmp(argv[i], "--idle-timeout-s") == 0 && more) { idle_timeout_s = atof(argv[++i]); }
-        else if (strcmp(argv[i], "--set") == 0 && more) {
-            const char *e = argv[++i];
-            char err[160];
-            if (adcs_app_config_set(&check, e, err, sizeof err) != ADCS_OK) {
-                fprintf(stderr, "pil_bridge: %s\n", err);
-                return EXIT_USAGE;
-            }
-            const size_t n = strlen(e);
-            if (b.o.config_len + n + 1U > sizeof b.o.config) { fprintf(stderr, "pil_bridge: config too long\n"); return EXIT_USAGE; }
-            memcpy(&b.o.config[b.o.config_len], e, n);
-            b.o.config[b.o.config_len + n] = '\n';
-            b.o.config_len += n + 1U;
-        } else {
+        else {
             usage(argv[0]);
             return EXIT_USAGE;
         }
@@ -497,7 +517,7 @@ int main(int argc, char **argv)
     b.t_start = now_s();
     adcs_frame_rx_init(&b.rx);
     if (launch(&b) != 0) { return EXIT_EMULATOR; }
-    const int c = send_config(&b);
+    const int c = send_reset(&b);
     if (c == -2) {
         kill(b.pid, SIGKILL);
         reap(&b, 1);
@@ -514,6 +534,7 @@ int main(int argc, char **argv)
     (void)lcm_subscribe(b.lcm, "ADCS_STAR_TRACKER", on_star_tracker, &b);
     (void)lcm_subscribe(b.lcm, "ADCS_WHEEL_TACH", on_wheel_tach, &b);
     (void)lcm_subscribe(b.lcm, "ADCS_RUN_CONTROL", on_run_control, &b);
+    (void)lcm_subscribe(b.lcm, "ADCS_FSW_TABLE", on_table, &b);
 
     int rc = 0;
     double idle_s = 0.0;

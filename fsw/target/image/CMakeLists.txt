@@ -21,6 +21,8 @@ else()
 endif()
 
 file(GLOB core_srcs CONFIGURE_DEPENDS ${ADCS_ROOT}/fsw/src/*.c ${ADCS_ROOT}/fsw/cfg/*.c)
+# The table image (check, CRC, UYS-1 default): variant independent, no strings (not adcs_table_meta.c).
+list(APPEND core_srcs ${ADCS_ROOT}/fsw/table/adcs_table_image.c ${ADCS_ROOT}/fsw/table/adcs_cfg_uys1_image.c)
 file(GLOB lcm_srcs CONFIGURE_DEPENDS ${ADCS_LCMGEN_NOPUBSUB}/*.c)
 set(strict -Wall -Wextra -Wpedantic -Wshadow -Wdouble-promotion -Wconversion -Wstrict-prototypes
     -Wmissing-prototypes -Wundef -Wcast-qual -Wvla -Werror)
@@ -34,10 +36,10 @@ target_compile_options(adcs_core_m4f PRIVATE ${strict} -fno-math-errno -fno-tree
                        -fstack-usage -fcallgraph-info=su -g)
 target_link_libraries(adcs_core_m4f PUBLIC m)
 
-# Generated LCM encoders (not ours: default warnings) and the host app codec.
+# Generated LCM encoders (not ours: default warnings) and the host app codec (messages and table).
 add_library(adcs_lcm_m4f STATIC ${lcm_srcs})
 target_include_directories(adcs_lcm_m4f SYSTEM PUBLIC ${ADCS_LCMGEN_NOPUBSUB})
-add_library(adcs_codec_m4f STATIC ${ADCS_ROOT}/fsw/app/adcs_app_codec.c)
+add_library(adcs_codec_m4f STATIC ${ADCS_ROOT}/fsw/app/adcs_app_codec.c ${ADCS_ROOT}/fsw/app/adcs_app_table.c)
 target_include_directories(adcs_codec_m4f PUBLIC ${ADCS_ROOT}/fsw/app)
 target_link_libraries(adcs_codec_m4f PUBLIC adcs_core_m4f adcs_lcm_m4f)
 target_compile_options(adcs_codec_m4f PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Werror -fstack-usage)

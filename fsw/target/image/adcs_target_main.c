@@ -8,14 +8,20 @@
  * ERROR frame. Each adcs_fsw_step is timed with SysTick; under QEMU -icount the tick count is a fixed
  * multiple of the instructions executed, calibrated at start-up on a block of 1000 NOPs.
  *
- * Memory: everything static. newlib's strtod (used only while applying a CONFIG frame) allocates from a
- * small arena (adcs_target_syscalls.c); it is locked at the first STEP and any later use exits the emulator.
+ * Parameter table (docs/tables.md): the image boots on the compiled-in UYS-1 table; a RESET frame (run start)
+ * restarts the core on it; the run's table arrives as an LCM fsw_table_t cut into TABLE frames, is assembled,
+ * checked (fingerprint, layout, CRC-32), converted into the inactive buffer, validated and activated by the core
+ * (or refused, the active table kept), and answered with an LCM fsw_table_status_t, exactly as the host FSW
+ * node does. A scrub fault of the active table is recovered by re-loading the last accepted image.
+ *
+ * Memory: everything static. Nothing allocates (the arena of adcs_target_syscalls.c is locked at the first
+ * STEP and any later use exits the emulator).
  */
 #include <stdint.h>
 #include <string.h>
 
 #include "adcs_app_codec.h"
-#include "adcs_cfg_uys1.h"
+#include "adcs_app_table.h"
 #include "adcs_frame.h"
 #include "adcs_target.h"
 
@@ -45,8 +51,13 @@ static uint32_t adcs_ticks_to_instr(const adcs_calib_t *c, uint32_t ticks)
 
 /* ---- state (static: no heap, nothing large on the stack) ---- */
 typedef struct {
-    adcs_fsw_params_t params;
     adcs_fsw_state_t fsw;
+    adcs_fsw_params_t inactive; /* table load buffer */
+    adcs_table_image_t good;    /* last table accepted (boot default first): re-loaded after a scrub fault */
+    adcs_table_id_t good_id;
+    adcs_table_image_t rx;      /* table being loaded */
+    uint8_t tbl[ADCS_FRAME_TABLE_MAX]; /* LCM fsw_table_t being assembled from TABLE frames */
+    size_t tbl_fill;
     int initialised;
     adcs_calib_t calib;
     uint32_t steps;
@@ -74,32 +85,73 @@ static int adcs_send_error(uint32_t seq, adcs_frame_status_t reason)
     return adcs_send((uint8_t)ADCS_FRAME_T_ERROR, seq, p, sizeof p);
 }
 
-/* CONFIG: "key=value" entries separated by '\n' on top of the UYS-1 table, then adcs_fsw_init. */
-static int adcs_on_config(const adcs_frame_t *f)
+/* Boot and RESET: the compiled-in UYS-1 table. */
+static int adcs_reset(void)
 {
-    static char text[ADCS_FRAME_MAX_PAYLOAD + 1U];
-    char err[120];
-    (void)memcpy(text, f->payload, f->len);
-    text[f->len] = '\0';
-    adcs_cfg_uys1_fill(&adcs_t.params);
-    uint8_t status = 0U;
-    err[0] = '\0';
-    char *entry = text;
-    while (status == 0U && *entry != '\0') {
-        char *nl = strchr(entry, '\n');
-        if (nl != NULL) { *nl = '\0'; }
-        if (*entry != '\0' && adcs_app_config_set(&adcs_t.params, entry, err, sizeof err) != ADCS_OK) { status = 1U; }
-        entry = (nl != NULL) ? (nl + 1) : (entry + strlen(entry));
+    adcs_table_diag_t diag;
+    adcs_cfg_uys1_image(&adcs_t.good);
+    adcs_t.good_id.version = 0;
+    adcs_t.good_id.crc = adcs_table_image_crc(&adcs_t.good);
+    adcs_t.fsw.initialized = 0; /* a clean start, not a load in flight */
+    adcs_t.tbl_fill = 0U;
+    const adcs_status_t st = adcs_app_table_activate(&adcs_t.fsw, &adcs_t.inactive, &adcs_t.good, &adcs_t.good_id, &diag);
+    adcs_t.initialised = (st == ADCS_OK) ? 1 : 0;
+    return adcs_t.initialised;
+}
+
+static int adcs_on_reset(const adcs_frame_t *f)
+{
+    const uint8_t status = (adcs_reset() != 0) ? 0U : 1U;
+    return adcs_send((uint8_t)ADCS_FRAME_T_RESET_ACK, f->seq, &status, 1U);
+}
+
+/* The assembled fsw_table_t: check, load, answer with fsw_table_status_t. */
+static int adcs_table_done(const adcs_frame_t *f)
+{
+    static adcs_fsw_table_t msg;
+    static adcs_fsw_table_status_t st;
+    adcs_table_id_t id;
+    adcs_table_diag_t diag;
+    int8_t code = ADCS_FSW_TABLE_STATUS_T_STATUS_ACCEPTED;
+    if (adcs_app_decode_table(adcs_t.tbl, adcs_t.tbl_fill, &msg) != ADCS_APP_DROP_NONE) { return 1; }
+    if (adcs_app_table_from_msg(&msg, &adcs_t.rx, &id, &diag) != ADCS_OK) {
+        code = ADCS_FSW_TABLE_STATUS_T_STATUS_CORRUPT;
+        (void)adcs_fsw_table_refuse(&adcs_t.fsw, &diag);
+    } else if ((id.version == adcs_t.fsw.tbl.id.version) && (id.crc == adcs_t.fsw.tbl.id.crc)) {
+        /* already the active table (sent again because the answer was lost): answer, do not reload */
+    } else if (adcs_app_table_activate(&adcs_t.fsw, &adcs_t.inactive, &adcs_t.rx, &id, &diag) == ADCS_OK) {
+        adcs_t.good = adcs_t.rx;
+        adcs_t.good_id = id;
+    } else {
+        code = ADCS_FSW_TABLE_STATUS_T_STATUS_REJECTED;
     }
-    if (status == 0U && adcs_fsw_init(&adcs_t.fsw, &adcs_t.params) != ADCS_OK) {
-        status = 2U;
-        (void)strcpy(err, "parameter table rejected by adcs_fsw_init");
+    adcs_app_table_status(&msg, code, (code == ADCS_FSW_TABLE_STATUS_T_STATUS_ACCEPTED) ? NULL : &diag, &adcs_t.fsw, &st);
+    const int n = adcs_fsw_table_status_t_encode(adcs_pl, 0, (int)sizeof adcs_pl, &st);
+    if (n < 0) { return 1; }
+    return adcs_send((uint8_t)ADCS_FRAME_T_TABLE_STATUS, f->seq, adcs_pl, (size_t)n);
+}
+
+/* TABLE payload: u16 offset, u16 total length, bytes. Parts must arrive in order from offset 0. */
+static int adcs_on_table(const adcs_frame_t *f)
+{
+    if (f->len < 4U) { return 1; }
+    const size_t off = adcs_frame_get_u16(&f->payload[0]);
+    const size_t total = adcs_frame_get_u16(&f->payload[2]);
+    const size_t n = (size_t)f->len - 4U;
+    if ((total > sizeof adcs_t.tbl) || (off + n > total) || ((off != 0U) && (off != adcs_t.tbl_fill))) {
+        adcs_t.tbl_fill = 0U;
+        return 1;
     }
-    adcs_t.initialised = (status == 0U) ? 1 : 0;
-    const size_t n = strlen(err);
-    adcs_pl[0] = status;
-    (void)memcpy(&adcs_pl[1], err, n);
-    return adcs_send((uint8_t)ADCS_FRAME_T_CONFIG_ACK, f->seq, adcs_pl, 1U + n);
+    (void)memcpy(&adcs_t.tbl[off], &f->payload[4], n);
+    adcs_t.tbl_fill = off + n;
+    if (adcs_t.tbl_fill < total) {
+        uint8_t held[2];
+        adcs_frame_put_u16(held, (uint16_t)adcs_t.tbl_fill);
+        return adcs_send((uint8_t)ADCS_FRAME_T_TABLE_PART, f->seq, held, sizeof held);
+    }
+    const int rc = adcs_table_done(f);
+    adcs_t.tbl_fill = 0U;
+    return rc;
 }
 
 /* STEP payload: i32 link_drop_count[8], u16 n_st, star_tracker_t, u16 n_tach, wheel_tach_t.
@@ -133,6 +185,10 @@ static int adcs_on_step(const adcs_frame_t *f)
     const uint32_t t0 = adcs_systick_now();
     (void)adcs_fsw_step(&adcs_t.fsw, &in, &out); /* rejected inputs are in out's flags and counters */
     const uint32_t ticks = adcs_systick_since(t0);
+    if ((out.fault_flags & ADCS_FAULT_TABLE_CORRUPT) != 0) {
+        adcs_table_diag_t diag; /* scrub fault: re-load the last accepted image, effective next step */
+        (void)adcs_app_table_activate(&adcs_t.fsw, &adcs_t.inactive, &adcs_t.good, &adcs_t.good_id, &diag);
+    }
     const uint32_t step_stack = adcs_target_step_stack_used(sp);
     const uint32_t instr = adcs_ticks_to_instr(&adcs_t.calib, ticks);
     adcs_app_out_to_tlm(&out, st.step, st.utime, drops, &tlm);
@@ -170,6 +226,7 @@ int main(void)
     adcs_systick_start();
     adcs_t.calib = adcs_calibrate();
     adcs_frame_rx_init(&adcs_rx);
+    (void)adcs_reset();
     for (;;) {
         adcs_frame_t f;
         const adcs_frame_status_t s = adcs_frame_rx_poll(&adcs_rx, &f);
@@ -183,8 +240,14 @@ int main(void)
             adcs_frame_rx_commit(&adcs_rx, (size_t)n);
         } else if (s != ADCS_FRAME_OK) {
             rc = adcs_send_error(0U, s); /* bad CRC or oversized: counted by the receiver */
-        } else if (f.type == ADCS_FRAME_T_CONFIG) {
-            rc = adcs_on_config(&f);
+        } else if (f.type == ADCS_FRAME_T_RESET) {
+            rc = adcs_on_reset(&f);
+        } else if (f.type == ADCS_FRAME_T_TABLE) {
+            rc = adcs_on_table(&f);
+            if (rc > 0) {
+                adcs_t.bad_payload++;
+                rc = adcs_send_error(f.seq, ADCS_FRAME_E_PAYLOAD);
+            }
         } else if (f.type == ADCS_FRAME_T_STEP) {
             rc = adcs_on_step(&f);
             if (rc > 0) {
