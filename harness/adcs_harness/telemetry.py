@@ -10,7 +10,7 @@ import lcm
 import numpy as np
 from numpy.typing import NDArray
 
-from . import lcmtypes
+from . import lcmdecode, lcmtypes
 
 class LogError(RuntimeError):
     """The log is missing, unreadable, or holds a message that does not decode as its channel's type."""
@@ -42,29 +42,34 @@ class Table:
 
 
 def read_log(path: Path) -> dict[str, Table]:
-    """Read every message of an LCM event log, decoded with the contract's types, keyed by channel."""
+    """Read every message of an LCM event log, decoded with the contract's types, keyed by channel.
+
+    Messages are decoded per channel in one vectorised pass (lcmdecode): the fixed layout of each type is read
+    from its .lcm file and every message's size and fingerprint are checked."""
     if not Path(path).is_file():
         raise LogError(f"log {path} does not exist")
     adcs = lcmtypes.load()
-    rows: dict[str, dict[str, list]] = {}
+    payloads: dict[str, list[bytes]] = {}
+    events: dict[str, list[int]] = {}
     log = lcm.EventLog(str(path), "r")
     try:
         for ev in log:
-            type_name = lcmtypes.CHANNELS.get(ev.channel)
-            if type_name is None:
+            if ev.channel not in lcmtypes.CHANNELS:
                 continue  # foreign channel: not part of the contract
-            try:
-                msg = getattr(adcs, type_name).decode(ev.data)
-            except ValueError as exc:
-                raise LogError(f"{path}: event {ev.eventnum} on {ev.channel} does not decode: {exc}") from exc
-            # Every field of the contract (lcm-gen lists them in __slots__): a new field needs no change here.
-            fields = type(msg).__slots__
-            cols = rows.setdefault(ev.channel, {f: [] for f in fields})
-            for f in fields:
-                cols[f].append(getattr(msg, f))
+            payloads.setdefault(ev.channel, []).append(ev.data)
+            events.setdefault(ev.channel, []).append(ev.eventnum)
     finally:
         log.close()
-    return {ch: Table(ch, {f: np.asarray(v) for f, v in cols.items()}) for ch, cols in rows.items()}
+    out: dict[str, Table] = {}
+    for ch, data in payloads.items():
+        type_name = lcmtypes.CHANNELS[ch]
+        try:
+            cols = lcmdecode.decode(type_name, data, lcmtypes.fingerprint(getattr(adcs, type_name)))
+        except ValueError as exc:
+            i = int(str(exc).split()[1]) if str(exc).startswith("message ") else 0
+            raise LogError(f"{path}: event {events[ch][i]} on {ch} does not decode: {exc}") from exc
+        out[ch] = Table(ch, cols)
+    return out
 
 
 def write_csv(table: Table, path: Path) -> None:
