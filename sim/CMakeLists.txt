@@ -8,6 +8,7 @@ add_library(adcs_sim STATIC
   src/environment.cpp
   src/plant.cpp
   src/sensors.cpp
+  src/scenario_toml.cpp
   src/scenario.cpp
   src/simulation.cpp
   src/io.cpp)
