@@ -9,12 +9,13 @@ add_library(adcs_sim STATIC
   src/plant.cpp
   src/sensors.cpp
   src/scenario_toml.cpp
+  src/fsw_table.cpp
   src/scenario.cpp
   src/simulation.cpp
   src/io.cpp)
 target_include_directories(adcs_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(adcs_sim PUBLIC cxx_std_17)
-target_link_libraries(adcs_sim PUBLIC Eigen3::Eigen PRIVATE tomlplusplus::tomlplusplus adcs_host_warnings)
+target_link_libraries(adcs_sim PUBLIC Eigen3::Eigen adcs_table_meta PRIVATE tomlplusplus::tomlplusplus adcs_host_warnings)
 
 add_executable(adcs_sim_openloop app/openloop_main.cpp)
 target_link_libraries(adcs_sim_openloop PRIVATE adcs_sim adcs_host_warnings)

@@ -1,5 +1,6 @@
 #include "sim/scenario.hpp"
 
+#include "fsw_table_resolve.hpp"
 #include "scenario_toml.hpp"
 
 #include <toml++/toml.h>
@@ -84,100 +85,6 @@ using detail::Range;
 using detail::Table;
 using detail::check_multiple;
 using Kind = ScenarioError::Kind;
-
-void parse_fsw(Table t, FswConfig& cfg) {
-  // Keys accepted in [fsw]: exactly the FSW configuration keys of adcs_app_config_set (fsw/app), with
-  // the same value sets, so a scenario that loads here is also accepted by the flight core
-  // (tests/integration/test_fsw_keys.py runs one with every key).
-  if (!t.present()) {
-    return;
-  }
-  if (t.has("estimator")) {
-    cfg.values["estimator"] = t.string("estimator", "", {"raw", "ekf", "ekf_as_published", "mekf"});
-  }
-  if (t.has("controller")) {
-    cfg.values["controller"] = t.string("controller", "",
-                                        {"pd", "robust_pd", "robust_pid", "underactuated", "horri_palmer",
-                                         "proposed", "cnbq", "hybrid"});
-  }
-  // Controller suite and FDIR (issue [6/11]; meaning and defaults: docs/controllers.md).
-  if (t.has("ua_law")) {
-    cfg.values["ua_law"] = t.string("ua_law", "", {"horri_palmer", "proposed", "cnbq", "hybrid"});
-  }
-  if (t.has("ua_axis")) {
-    cfg.values["ua_axis"] = t.string("ua_axis", "", {"x", "y", "z"});
-  }
-  if (t.has("ua_a")) {
-    cfg.values["ua_a"] = t.numbers(t.take("ua_a"), "ua_a", 4, Range::closed(1e-9, 1e6));
-  }
-  for (const char* k : {"robust_pd_Kp1", "robust_pd_Kd1", "robust_pid_Kp1", "robust_pid_Kd1"}) {
-    if (t.has(k)) {
-      cfg.values[k] = t.numbers(t.take(k), k, 2, Range::closed(-1e12, 1e12));
-    }
-  }
-  for (const char* k : {"robust_pd_kp2", "robust_pd_b2", "robust_pid_kp2", "robust_pid_b1", "robust_pid_b2",
-                        "robust_pid_ki", "ua_k", "ua_g", "ua_kD", "ua_K", "ua_hybrid_eps", "fdir_threshold_Nm",
-                        "fdir_filter_s", "fdir_persist_s", "rd_enter_deg_s", "rd_exit_deg_s", "rd_dwell_s",
-                        "rd_gain", "st_fallback_s", "mode_min_dwell_s"}) {
-    if (t.has(k)) {
-      cfg.values[k] = t.number(k, 0.0, Range::closed(0.0, 1e12));
-    }
-  }
-  for (const char* k : {"ua_saturate", "fdir_enabled"}) {
-    if (t.has(k)) {
-      cfg.values[k] = t.boolean(k, true);
-    }
-  }
-  if (t.has("wheel_disabled")) {
-    cfg.values["wheel_disabled"] = t.integer("wheel_disabled", 0, 0, 3);
-  }
-  for (const char* k : {"kp", "kd", "ki"}) {
-    if (t.has(k)) {
-      cfg.values[k] = t.number(k, 0.0, Range::closed(0.0, 1e12));
-    }
-  }
-  if (t.has("q_ref")) {
-    const Quat q = t.quat("q_ref", quat_identity());
-    cfg.values["q_ref"] = std::vector<double>{q(0), q(1), q(2), q(3)};
-  }
-  if (t.has("w_ref_deg_s")) {
-    const Vec3 w = t.vec3("w_ref_deg_s", Vec3::Zero(), Range::closed(-1e3, 1e3));
-    cfg.values["w_ref_deg_s"] = std::vector<double>{w(0), w(1), w(2)};
-  }
-  // The FSW's own knowledge of the spacecraft and its estimator/limit settings (the FSW period is not
-  // here: the sim node passes simulation.fsw_period_s as dt_s).
-  if (t.has("J_diag")) {
-    const Vec3 j = t.vec3("J_diag", Vec3::Ones(), Range::positive(1e6));
-    cfg.values["J_diag"] = std::vector<double>{j(0), j(1), j(2)};
-  }
-  for (const char* k : {"ekf_gate_nis", "st_outage_s", "torque_max_Nm", "h_max_Nms"}) {
-    if (t.has(k)) {
-      cfg.values[k] = t.number(k, 0.0, Range::closed(0.0, 1e12));
-    }
-  }
-  // MEKF (docs/mekf.md) and the gyro flag (the FSW then needs ADCS_GYRO every step).
-  if (t.has("gyro")) {
-    cfg.values["gyro"] = t.boolean("gyro", false);
-  }
-  for (const char* k : {"mekf_att_noise_deg", "mekf_rate_noise_deg_s"}) {
-    if (t.has(k)) {
-      cfg.values[k] = t.numbers(t.take(k), k, 3, Range::closed(1e-9, 100.0));
-    }
-  }
-  for (const char* k : {"mekf_torque_noise_Nm", "mekf_gate_nis", "mekf_gyro_arw_deg_rt_h", "mekf_gyro_rrw_deg_h_rt_h",
-                        "mekf_gyro_bias_sigma_deg_h"}) {
-    if (t.has(k)) {
-      cfg.values[k] = t.number(k, 0.0, Range::closed(0.0, 1e12));
-    }
-  }
-  if (t.has("mekf_max_rejects")) {
-    cfg.values["mekf_max_rejects"] = t.integer("mekf_max_rejects", 10, 1, 100000);
-  }
-  if (t.has("ekf_max_rejects")) {
-    cfg.values["ekf_max_rejects"] = t.integer("ekf_max_rejects", 10, 1, 1000000);
-  }
-  t.finish();
-}
 
 Scenario parse_root(const toml::table& root, const std::string& file) {
   Scenario sc;
@@ -430,17 +337,9 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
     t.finish();
   }
 
-  parse_fsw(top.sub("fsw"), sc.fsw);
-  {
-    // The FSW waits for ADCS_GYRO every step when told a gyro is installed: the sim must publish one.
-    const auto it = sc.fsw.values.find("gyro");
-    if (it != sc.fsw.values.end()) {
-      const bool* b = std::get_if<bool>(&it->second);
-      if (b != nullptr && *b && !sc.gyro.enabled) {
-        throw ScenarioError(Kind::invalid, sc.file, "fsw.gyro",
-                            "fsw.gyro = true needs a gyro: set sensors.gyro.enabled = true");
-      }
-    }
+  // The FSW's table: every scenario but an open-loop one (the FSW does not run there) unless it has [fsw].
+  if (!top.has("openloop") || top.has("fsw")) {
+    sc.fsw_table = detail::resolve_fsw_table(top, sc, sc.fsw);
   }
   top.finish();
   return sc;

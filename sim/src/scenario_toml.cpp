@@ -181,13 +181,23 @@ Mat3 Table::inertia(const std::string& k, const Mat3& def, bool required, bool c
     const std::vector<double> d = numbers(n, k, 3, Range::closed(-1e9, 1e9));
     J.diagonal() = Vec3(d[0], d[1], d[2]);
   }
-  if ((J - J.transpose()).cwiseAbs().maxCoeff() > 1e-9 * J.cwiseAbs().maxCoeff()) {
-    fail(Kind::invalid, k, "inertia matrix is not symmetric", n);
+  const double tol = 1e-9 * J.cwiseAbs().maxCoeff();
+  for (Eigen::Index i = 0; i < 3; ++i) {
+    for (Eigen::Index j = i + 1; j < 3; ++j) {
+      if (std::fabs(J(i, j) - J(j, i)) > tol) {
+        std::ostringstream o;
+        o << "inertia matrix is not symmetric: J(" << i << ", " << j << ") = " << J(i, j) << ", J(" << j << ", " << i
+          << ") = " << J(j, i) << " (tolerance " << tol << " kg m^2)";
+        fail(Kind::invalid, k, o.str(), n);
+      }
+    }
   }
   const Eigen::SelfAdjointEigenSolver<Mat3> es(J);
   const Vec3 l = es.eigenvalues();
   if (l(0) <= 0.0) {
-    fail(Kind::invalid, k, "inertia matrix is not positive definite", n);
+    std::ostringstream o;
+    o << "inertia matrix is not positive definite: smallest principal moment " << l(0) << " kg m^2, must be > 0";
+    fail(Kind::invalid, k, o.str(), n);
   }
   if (check_triangle && l(2) > l(0) + l(1) + 1e-9 * l(2)) {
     std::ostringstream o;

@@ -1,5 +1,10 @@
-"""The scenario loader and the flight core agree on the [fsw] keys: every key the sim accepts is applied by
-adcs_app_config_set (else the sim node exits 4), and a bad key or value is refused with its name."""
+"""The scenario loader and the flight core agree on the [fsw] keys: every key the FSW app's key=value
+configuration (adcs_app_config_set) knows is accepted by the loader and applied by the app (else the sim node
+exits 4), and a bad key or value is refused with its name. The loader's keys are the FSW table registry's
+(docs/table-reference.md); the registry keys the app does not know yet (ekf_*_diag, robust_pd_b1,
+robust_pd_ki, wheel_limit, q_unit_tol, w_meas_max_deg_s, h_meas_max_Nms, table_scrub_bytes) reach the core
+when the app takes the resolved table image instead of entries. The spacecraft model left [fsw] (J_diag,
+torque_max_Nm, h_max_Nms): the loader refuses those keys and says where the model is now."""
 
 from __future__ import annotations
 
@@ -11,17 +16,14 @@ from conftest import DATA, exe
 EVERY_KEY = """
 [fsw]
 estimator = "ekf"
-controller = "robust_pd"
+controller = "underactuated"
 kp = 1.0
 kd = 2.5
 q_ref = [0.0, 0.0, 0.0, 1.0]
 w_ref_deg_s = [0.0, 0.0, 0.0]
-J_diag = [0.1521, 0.1521, 0.0375]
 ekf_gate_nis = 18.47
 ekf_max_rejects = 10
 st_outage_s = 2.0
-torque_max_Nm = 2.0e-3
-h_max_Nms = 30.0e-3
 ua_law = "cnbq"
 ua_axis = "z"
 ua_a = [0.04, 0.04, 0.04, 0.04]
@@ -45,7 +47,7 @@ fdir_enabled = true
 fdir_threshold_Nm = 1.0e-3
 fdir_filter_s = 0.1
 fdir_persist_s = 0.5
-wheel_disabled = 0
+wheel_disabled = 2
 rd_enter_deg_s = 20.0
 rd_exit_deg_s = 2.0
 rd_dwell_s = 5.0
@@ -100,7 +102,9 @@ def test_unknown_key_and_bad_value_name_the_key(build: Path, tmp_path: Path) -> 
     """REQ LINK-06"""
     sim = exe(build, "sim", "f64")
     for table, key in (('[fsw]\nestimatr = "ekf"\n', "estimatr"), ('[fsw]\nestimator = "none"\n', "estimator"),
-                       ("[fsw]\nkp = -1.0\n", "kp")):
+                       ("[fsw]\nkp = -1.0\n", "kp"), ("[fsw]\nJ_diag = [1.0, 1.0, 1.0]\n", "spacecraft.inertia_kg_m2"),
+                       ("[fsw]\ntorque_max_Nm = 2.0e-3\n", "[[actuators.wheel]]"),
+                       ("[fsw]\nh_max_Nms = 30.0e-3\n", "[[actuators.wheel]]")):
         r = subprocess.run([str(sim), str(_scenario(tmp_path, table)), "--print-fsw-config"],
                            capture_output=True, text=True)
         assert r.returncode == 2, table

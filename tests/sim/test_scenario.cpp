@@ -205,6 +205,6 @@ TEST(OpenLoopCli, ExitCodesAndOutput) {
   EXPECT_EQ(run(exe), 2);
   EXPECT_EQ(run(exe + " " + kData + "/bad_unknown_key.toml --torque-csv " + kData + "/torque_ok.csv --out " + out), 3);
   EXPECT_EQ(run(exe + " " + kData + "/minimal.toml --torque-csv " + kData + "/bad_number.csv --out " + out), 4);
-  EXPECT_EQ(run(exe + " " + kData + "/minimal.toml --torque-csv " + kData + "/torque_ok.csv --out /nonexistent/x.csv"), 5);
+  EXPECT_EQ(run(exe + " " + kData + "/minimal.toml --torque-csv " + kData + "/torque_ok_3.csv --out /nonexistent/x.csv"), 5);
   EXPECT_EQ(run(exe + " " + kData + "/minimal.toml --out " + out), 2);  // no torque table anywhere
 }

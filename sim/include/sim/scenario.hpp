@@ -1,8 +1,10 @@
-// Scenario files (TOML, toml++): every key, its type, unit and range are documented in docs/sim.md.
+// Scenario files (TOML, toml++): every key, its type, unit and range are documented in docs/sim.md; the
+// [fsw] keys are the FSW table's (docs/table-reference.md), resolved into Scenario::fsw_table.
 // Unknown keys, wrong types, out-of-range values and missing files are ScenarioError exceptions that
 // name the file and the dotted key.
 #pragma once
 
+#include "sim/fsw_table.hpp"
 #include "sim/plant.hpp"
 #include "sim/sensors.hpp"
 
@@ -44,7 +46,9 @@ struct WheelBiasEvent {
   double bias_Nm = 0.0;
 };
 
-/// [fsw] table: passed through to the flight side untouched, but validated (keys in docs/sim.md).
+/// The [fsw] keys as the file wrote them (key -> value): the FSW app's "key=value" configuration entries
+/// (adcs_sim_node --print-fsw-config) until the app takes the table image. Nothing else is derived from it:
+/// what the FSW is configured with is Scenario::fsw_table.
 using FswValue = std::variant<bool, std::int64_t, double, std::string, std::vector<double>>;
 
 struct FswConfig {
@@ -69,7 +73,7 @@ struct Scenario {
   // [spacecraft]
   std::string spacecraft;
   double mass_kg = 0.0;
-  Mat3 inertia_nominal = Mat3::Identity();  //!< [kg m^2] what the FSW is told
+  Mat3 inertia_nominal = Mat3::Identity();  //!< [kg m^2] nominal: the FSW's model unless [fsw.model] says otherwise
 
   // plant truth (spacecraft inertia, or faults.true_inertia_kg_m2), wheels, environment
   PlantParams plant;
@@ -91,6 +95,11 @@ struct Scenario {
   std::string torque_csv;  //!< resolved path ("" when absent)
 
   FswConfig fsw;
+
+  /// The FSW parameter table the scenario resolves to (sim/fsw_table.hpp): the UYS-1 default image with
+  /// dt_s, the FSW's model of the spacecraft and the [fsw] keys; each element knows the key it came from.
+  /// Empty for an open-loop scenario ([openloop] without [fsw]): no flight software runs there.
+  std::optional<FswTable> fsw_table;
 
   /// Number of FSW steps in the run and sim sub-steps per FSW step.
   std::int64_t fsw_steps() const;
