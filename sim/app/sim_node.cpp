@@ -11,7 +11,9 @@
 //
 // usage: adcs_sim_node_<variant> SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]
 //          [--summary FILE]
-//          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config] [--progress]
+//          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config] [--print-fsw-table] [--progress]
+// --print-fsw-table: the FSW parameter table the scenario resolves to (docs/sim.md), as TOML on stdout
+//          (adcs_table_write_toml, id.version = 0, id.crc32 = its CRC), then exit.
 // exit:  0 done, 2 usage or scenario error, 3 LCM error, 4 [fsw] table rejected, 5 FSW peer dead,
 //        6 interrupted (SIGINT/SIGTERM); the log and the summary are complete up to the last step run.
 #include <lcm/lcm.h>
@@ -63,6 +65,7 @@ struct Options {
   int retries = 25;
   double realtime = 0.0;  // 0: as fast as possible; X > 0: sim time runs X times wall time
   bool print_fsw_config = false;
+  bool print_fsw_table = false;
   bool publish_truth = true;  // --no-truth-bus: truth only in the log (saves two deliveries per step)
   bool progress = false;  // print "progress K N" lines on stdout (about 100 per run) for progress bars
 };
@@ -225,6 +228,7 @@ int parse_args(int argc, char** argv, Options& o) {
     else if (a == "--retries") o.retries = std::stoi(next("--retries"));
     else if (a == "--realtime") o.realtime = std::stod(next("--realtime"));
     else if (a == "--print-fsw-config") o.print_fsw_config = true;
+    else if (a == "--print-fsw-table") o.print_fsw_table = true;
     else if (a == "--progress") o.progress = true;
     else if (a == "--no-truth-bus") o.publish_truth = false;
     else if (!a.empty() && a[0] == '-') throw std::runtime_error("unknown option " + a);
@@ -250,8 +254,19 @@ int main(int argc, char** argv) {
     std::cerr << "adcs_sim_node: " << e.what() << "\n"
               << "usage: adcs_sim_node SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]"
                  " [--summary FILE] [--no-truth-bus] [--progress]"
-                 " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config]\n";
+                 " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config] [--print-fsw-table]\n";
     return kExitUsage;
+  }
+  if (opt.print_fsw_table) {
+    if (!sc.fsw_table) {
+      std::cerr << "adcs_sim_node: " << sc.file << ": open-loop scenario ([openloop] without [fsw]): no FSW table\n";
+      return kExitUsage;
+    }
+    if (sc.fsw_table->write_toml(stdout, 0) != 0 || std::fflush(stdout) != 0) {
+      std::cerr << "adcs_sim_node: cannot write the FSW table\n";
+      return kExitUsage;
+    }
+    return kExitOk;
   }
   const std::vector<std::string> entries = fsw_entries(sc);
   if (opt.print_fsw_config) {
