@@ -11,10 +11,10 @@
 //
 // usage: adcs_sim_node_<variant> SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]
 //          [--summary FILE]
-//          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config] [--print-fsw-table] [--progress]
+//          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table] [--progress]
 // --print-fsw-table: the FSW parameter table the scenario resolves to (docs/sim.md), as TOML on stdout
 //          (adcs_table_write_toml, id.version = 0, id.crc32 = its CRC), then exit.
-// exit:  0 done, 2 usage or scenario error, 3 LCM error, 4 [fsw] table rejected, 5 FSW peer dead,
+// exit:  0 done, 2 usage or scenario error, 3 LCM error, 4 FSW table refused (this variant or the FSW node), 5 FSW peer dead,
 //        6 interrupted (SIGINT/SIGTERM); the log and the summary are complete up to the last step run.
 #include <lcm/lcm.h>
 #include <lcm/eventlog.h>
@@ -35,6 +35,8 @@
 
 extern "C" {
 #include "adcs_app_codec.h"
+#include "adcs_app_table.h"
+#include "adcs_table_meta.h"
 #include "adcs_run_control_t.h"
 #include "adcs_truth_t.h"
 }
@@ -50,6 +52,7 @@ constexpr int kExitLcm = 3;
 constexpr int kExitFswConfig = 4;
 constexpr int kExitPeerDead = 5;
 constexpr int kExitInterrupted = 6;
+constexpr std::int32_t kTableVersion = 1;  // content version of a scenario's table (the boot default is 0)
 
 volatile std::sig_atomic_t g_signalled = 0;
 void on_signal(int) { g_signalled = 1; }
@@ -64,7 +67,6 @@ struct Options {
   int timeout_ms = 200;
   int retries = 25;
   double realtime = 0.0;  // 0: as fast as possible; X > 0: sim time runs X times wall time
-  bool print_fsw_config = false;
   bool print_fsw_table = false;
   bool publish_truth = true;  // --no-truth-bus: truth only in the log (saves two deliveries per step)
   bool progress = false;  // print "progress K N" lines on stdout (about 100 per run) for progress bars
@@ -74,26 +76,6 @@ std::string fmt_double(double v) {
   char buf[40];
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
-}
-
-// The scenario's [fsw] table as "key=value" entries of adcs_app_config_set (the FSW node gets the same
-// entries through --set, printed by --print-fsw-config, so both links configure the core identically).
-std::vector<std::string> fsw_entries(const adcs::sim::Scenario& sc) {
-  const adcs::sim::FswConfig& cfg = sc.fsw;
-  // The FSW period is the scenario's, never a separate FSW setting that could disagree with it.
-  std::vector<std::string> out{"dt_s=" + fmt_double(sc.fsw_period_s)};
-  for (const auto& [key, value] : cfg.values) {
-    std::string v;
-    if (const auto* b = std::get_if<bool>(&value)) v = *b ? "1" : "0";
-    else if (const auto* i = std::get_if<std::int64_t>(&value)) v = std::to_string(*i);
-    else if (const auto* d = std::get_if<double>(&value)) v = fmt_double(*d);
-    else if (const auto* s = std::get_if<std::string>(&value)) v = *s;
-    else if (const auto* vec = std::get_if<std::vector<double>>(&value)) {
-      for (std::size_t j = 0; j < vec->size(); ++j) v += (j ? "," : "") + fmt_double((*vec)[j]);
-    }
-    out.push_back(key + "=" + v);
-  }
-  return out;
 }
 
 int64_t to_utime(double t) { return static_cast<int64_t>(std::llround(t * 1e6)); }
@@ -179,6 +161,9 @@ struct Rx {
   bool have_cmd = false, have_tlm = false;
   adcs_wheel_cmd_t cmd{};
   adcs_fsw_telemetry_t tlm{};
+  bool have_table_status = false;
+  adcs_fsw_table_status_t table_status{};
+  int32_t want_table_crc = 0;
   int32_t drops[ADCS_APP_DROP_SLOTS] = {};
   void count(adcs_app_drop_t r) { if (r >= 0 && r < ADCS_APP_DROP_SLOTS) drops[r]++; }
 };
@@ -201,6 +186,47 @@ void on_tlm(const lcm_recv_buf_t* rbuf, const char*, void* user) {
   if (m.step != rx->want_step) { if (m.step < rx->want_step) rx->count(ADCS_APP_DROP_STALE_STEP); return; }
   rx->tlm = m;
   rx->have_tlm = true;
+}
+
+void on_table_status(const lcm_recv_buf_t* rbuf, const char*, void* user) {
+  auto* rx = static_cast<Rx*>(user);
+  adcs_fsw_table_status_t m;
+  const int n = adcs_fsw_table_status_t_decode(rbuf->data, 0, static_cast<int>(rbuf->data_size), &m);
+  if (n < 0 || static_cast<size_t>(n) != rbuf->data_size) { rx->count(ADCS_APP_DROP_FINGERPRINT); return; }
+  if (m.crc32 != rx->want_table_crc || m.version != kTableVersion) return;  // an answer to another table
+  rx->table_status = m;
+  rx->have_table_status = true;
+}
+
+// Send the run's table and wait for the FSW's answer, re-sending after each timeout as for steps.
+int load_table(lcm_t* lcm, lcm_t* lcm_rx, Rx& rx, const adcs_fsw_table_t& msg, const Options& opt,
+               const std::string& file) {
+  rx.want_table_crc = msg.crc32;
+  rx.have_table_status = false;
+  for (int tries = 0; tries <= opt.retries && !rx.have_table_status; ++tries) {
+    adcs_fsw_table_t_publish(lcm, "ADCS_FSW_TABLE", &msg);
+    bool timed_out = false;
+    while (!rx.have_table_status && !timed_out && !g_signalled) {
+      const int r = lcm_handle_timeout(lcm_rx, opt.timeout_ms);
+      if (r < 0) return kExitLcm;
+      timed_out = (r == 0);
+    }
+    if (g_signalled) return kExitInterrupted;
+  }
+  if (!rx.have_table_status) {
+    std::cerr << "adcs_sim_node: FSW peer dead: no answer to the parameter table after " << opt.retries
+              << " re-publications of " << opt.timeout_ms << " ms\n";
+    return kExitPeerDead;
+  }
+  if (rx.table_status.status != ADCS_FSW_TABLE_STATUS_T_STATUS_ACCEPTED) {
+    const adcs_table_diag_t d{rx.table_status.field, rx.table_status.element, rx.table_status.rule,
+                              rx.table_status.value};
+    char why[320];
+    std::cerr << "adcs_sim_node: " << file << ": the FSW node refuses the table: "
+              << adcs_table_diag_format(&d, why, sizeof why) << "\n";
+    return kExitFswConfig;
+  }
+  return kExitOk;
 }
 
 void publish_control(lcm_t* lcm, int8_t command, int64_t step, int64_t utime, int64_t run_id) {
@@ -227,7 +253,6 @@ int parse_args(int argc, char** argv, Options& o) {
     else if (a == "--timeout-ms") o.timeout_ms = std::stoi(next("--timeout-ms"));
     else if (a == "--retries") o.retries = std::stoi(next("--retries"));
     else if (a == "--realtime") o.realtime = std::stod(next("--realtime"));
-    else if (a == "--print-fsw-config") o.print_fsw_config = true;
     else if (a == "--print-fsw-table") o.print_fsw_table = true;
     else if (a == "--progress") o.progress = true;
     else if (a == "--no-truth-bus") o.publish_truth = false;
@@ -254,7 +279,7 @@ int main(int argc, char** argv) {
     std::cerr << "adcs_sim_node: " << e.what() << "\n"
               << "usage: adcs_sim_node SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]"
                  " [--summary FILE] [--no-truth-bus] [--progress]"
-                 " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-config] [--print-fsw-table]\n";
+                 " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table]\n";
     return kExitUsage;
   }
   if (opt.print_fsw_table) {
@@ -268,24 +293,37 @@ int main(int argc, char** argv) {
     }
     return kExitOk;
   }
-  const std::vector<std::string> entries = fsw_entries(sc);
-  if (opt.print_fsw_config) {
-    for (const auto& e : entries) std::cout << e << "\n";
-    return kExitOk;
+  if (!sc.fsw_table) {
+    std::cerr << "adcs_sim_node: " << sc.file << ": open-loop scenario ([openloop] without [fsw]): no FSW to run"
+              << " (adcs_sim_openloop runs it)\n";
+    return kExitUsage;
   }
+  const int64_t run_id = static_cast<int64_t>(sc.seed & 0x7fffffffffffffffULL);
 
-  // In-process flight core, configured from the same entries the FSW node receives.
-  static adcs_fsw_params_t params;
+  // The run's table, as it goes on the link, and the in-process flight core loaded with it exactly as the FSW
+  // node loads it (boot on the compiled-in table, then this one): in this numeric variant, before anything runs,
+  // so a table the FSW would refuse never starts a run, over either link.
+  static adcs_fsw_table_t table_msg;
+  static adcs_fsw_table_status_t table_status;
+  static adcs_fsw_params_t inactive;
   static adcs_fsw_state_t fsw;
+  adcs_app_table_to_msg(&sc.fsw_table->image(), kTableVersion, 0, run_id, &table_msg);
   {
-    std::vector<const char*> argv_entries;
-    for (const auto& e : entries) argv_entries.push_back(e.c_str());
-    char err[256];
-    if (adcs_app_config_build(&params, argv_entries.data(), argv_entries.size(), err, sizeof err) != ADCS_OK ||
-        adcs_fsw_init(&fsw, &params) != ADCS_OK) {
-      std::cerr << "adcs_sim_node: " << sc.file << ": [fsw] " << err << "\n";
+    static adcs_table_image_t img;
+    adcs_table_id_t id;
+    adcs_table_diag_t diag;
+    adcs_cfg_uys1_image(&img);
+    id.version = 0;
+    id.crc = adcs_table_image_crc(&img);
+    if (adcs_app_table_activate(&fsw, &inactive, &img, &id, &diag) != ADCS_OK ||
+        adcs_app_table_from_msg(&table_msg, &img, &id, &diag) != ADCS_OK ||
+        adcs_app_table_activate(&fsw, &inactive, &img, &id, &diag) != ADCS_OK) {
+      char why[320];
+      std::cerr << "adcs_sim_node: " << sc.file << ": the FSW (" << ADCS_VARIANT_NAME << ") refuses the table: "
+                << adcs_table_diag_format(&diag, why, sizeof why) << "\n";
       return kExitFswConfig;
     }
+    adcs_app_table_status(&table_msg, ADCS_FSW_TABLE_STATUS_T_STATUS_ACCEPTED, nullptr, &fsw, &table_status);
   }
   const bool inproc = (opt.link == "inproc");
 
@@ -301,6 +339,7 @@ int main(int argc, char** argv) {
     }
     lcm_subscribe(lcm_rx, "ADCS_WHEEL_CMD", on_cmd, &rx);
     lcm_subscribe(lcm_rx, "ADCS_FSW_TLM", on_tlm, &rx);
+    lcm_subscribe(lcm_rx, "ADCS_FSW_TABLE_STATUS", on_table_status, &rx);
   }
   Log log(opt.log_path);
   if (!log.ok(opt.log_path)) { std::cerr << "adcs_sim_node: cannot write log " << opt.log_path << "\n"; return kExitUsage; }
@@ -308,8 +347,18 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, on_signal);
 
   adcs::sim::Simulation sim(sc);
-  const int64_t run_id = static_cast<int64_t>(sc.seed & 0x7fffffffffffffffULL);
-  if (lcm) publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_START, 0, 0, run_id);
+  if (lcm) {
+    publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_START, 0, 0, run_id);
+    const int trc = load_table(lcm, lcm_rx, rx, table_msg, opt, sc.file);
+    if (trc != kExitOk) {
+      publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_STOP, 0, 0, run_id);
+      return trc;
+    }
+    table_status = rx.table_status;
+  }
+  log.write("ADCS_FSW_TABLE", 0, table_msg, adcs_fsw_table_t_encode, adcs_fsw_table_t_encoded_size);
+  log.write("ADCS_FSW_TABLE_STATUS", 0, table_status, adcs_fsw_table_status_t_encode,
+            adcs_fsw_table_status_t_encoded_size);
 
   const int64_t progress_every = std::max<int64_t>(1, sim.total_steps() / 100);
   const auto wall0 = std::chrono::steady_clock::now();
