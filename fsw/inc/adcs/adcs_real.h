@@ -11,6 +11,7 @@
 #ifndef ADCS_REAL_H
 #define ADCS_REAL_H
 
+#include <float.h>
 #include <math.h>
 #include <stdint.h>
 
@@ -98,6 +99,25 @@ static inline adcs_real_t adcs_hgain_r(double x) { return (adcs_real_t)x; }
 static inline double adcs_hgain_to_double(adcs_real_t x) { return (double)x; }
 /** A factor that multiplies a high-gain-class product, so that the result is a plain scalar. */
 static inline adcs_real_t adcs_hgain_form(adcs_real_t x) { return x; }
+/* Representability of a table value (a double) in the variant, checked before it is converted (table load).
+ * no_overflow: within the range of the class, so the conversion does not saturate; fits: also a non-zero value
+ * does not become 0. f64 holds every finite double; f32 up to FLT_MAX, a double below the smallest subnormal
+ * float becomes 0. The classes are one format here, so cov and hgain values fit like any other. */
+#if defined(ADCS_REAL_F64)
+static inline int adcs_r_no_overflow(double x) { return (isfinite(x) != 0) ? 1 : 0; }
+static inline int adcs_r_fits(double x) { return adcs_r_no_overflow(x); }
+#else
+static inline int adcs_r_no_overflow(double x) { return (fabs(x) <= (double)FLT_MAX) ? 1 : 0; }
+static inline int adcs_r_fits(double x)
+{
+    return ((adcs_r_no_overflow(x) != 0) && ((x == 0.0) || ((float)x != 0.0F))) ? 1 : 0;
+}
+#endif
+static inline int adcs_cov_no_overflow(double x) { return adcs_r_no_overflow(x); }
+static inline int adcs_cov_fits(double x) { return adcs_r_fits(x); }
+static inline int adcs_hgain_no_overflow(double x) { return adcs_r_no_overflow(x); }
+static inline int adcs_hgain_fits(double x) { return adcs_r_fits(x); }
+
 /** Arithmetic saturations since the last reset (always 0: IEEE arithmetic does not saturate). */
 static inline int32_t adcs_num_sat_count(void) { return 0; }
 /** Reset the saturation counter (no-op in the floating-point variants). */

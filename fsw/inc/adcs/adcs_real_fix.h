@@ -99,6 +99,24 @@ static inline adcs_cov_t adcs_cov_r(double x) { return adcs_r(x * 16777216.0); }
 /** cov class -> double. */
 static inline double adcs_cov_to_double(adcs_cov_t x) { return adcs_to_double(x) / 16777216.0; }
 
+/* Representability of a table value before it is converted (table load): y is the value in LSB of the
+ * container (x 2^40, times the class scale). adcs_r saturates from |y| = 2^63 on and rounds |y| < 0.5 to 0. */
+static inline int adcs_fix_no_overflow_lsb(double y) { return (fabs(y) < 9.2233720368547748e18) ? 1 : 0; }
+static inline int adcs_fix_fits_lsb(double y)
+{
+    return ((adcs_fix_no_overflow_lsb(y) != 0) && ((y == 0.0) || (fabs(y) >= 0.5))) ? 1 : 0;
+}
+/** 1 when adcs_r(x) neither saturates (Q23.40: |x| < 2^23) ... */
+static inline int adcs_r_no_overflow(double x) { return adcs_fix_no_overflow_lsb(x * 1099511627776.0); }
+/** ... and, also, a non-zero x does not become 0 (|x| >= 2^-41). */
+static inline int adcs_r_fits(double x) { return adcs_fix_fits_lsb(x * 1099511627776.0); }
+/** The same for adcs_cov_r (x 2^24: |x| < 0.5, a non-zero |x| >= 2^-65). */
+static inline int adcs_cov_no_overflow(double x) { return adcs_r_no_overflow(x * 16777216.0); }
+static inline int adcs_cov_fits(double x) { return adcs_r_fits(x * 16777216.0); }
+/** The same for adcs_hgain_r (/ 1024: |x| < 2^33). */
+static inline int adcs_hgain_no_overflow(double x) { return adcs_r_no_overflow(x / 1024.0); }
+static inline int adcs_hgain_fits(double x) { return adcs_r_fits(x / 1024.0); }
+
 static inline int adcs_isfinite(adcs_real_t x) { return (x != ADCS_FIX_NAN) ? 1 : 0; }
 /* Batch finiteness check (adcs_real.h): any "not a number" code sets the accumulator. */
 typedef int32_t adcs_fin_t;
