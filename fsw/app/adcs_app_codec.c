@@ -304,8 +304,12 @@ adcs_status_t adcs_app_config_set(adcs_fsw_params_t *p, const char *entry, char 
         p->mekf.gyro_bias0_var = adcs_mekf_noise_sq(v[0] * 0.017453292519943295 / 3600.0); /* deg/h -> rad/s */
     }
     else if (strcmp(key, "st_outage_s") == 0) { p->st_outage_us = (int64_t)(v[0] * 1e6); }
-    else if (strcmp(key, "torque_max_Nm") == 0) { p->wheels.torque_max_Nm = adcs_r(v[0]); }
-    else if (strcmp(key, "h_max_Nms") == 0) { p->wheels.h_max_Nms = adcs_r(v[0]); }
+    else if (strcmp(key, "torque_max_Nm") == 0) { /* the key sets every wheel's limit */
+        for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { p->wheels.torque_max_Nm[j] = adcs_r(v[0]); }
+    }
+    else if (strcmp(key, "h_max_Nms") == 0) {
+        for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { p->wheels.h_max_Nms[j] = adcs_r(v[0]); }
+    }
     else if (strcmp(key, "robust_pd_kp2") == 0) { p->robust_pd.kp2 = adcs_hgain_r(v[0]); }
     else if (strcmp(key, "robust_pd_b2") == 0) { p->robust_pd.b2 = adcs_r(v[0]); }
     else if (strcmp(key, "robust_pid_kp2") == 0) { p->robust_pid.kp2 = adcs_hgain_r(v[0]); }

@@ -61,7 +61,7 @@ void adcs_app_out_to_tlm(const adcs_fsw_out_t *out, int64_t step, int64_t utime,
  *   mekf_gyro_bias_sigma_deg_h (docs/mekf.md); controller pd|robust_pd|robust_pid|underactuated|horri_palmer|
  *   proposed|cnbq|hybrid (the last four: underactuated with that law); kp, kd (PD-empirical);
  *   J_diag "Jx,Jy,Jz", q_ref "x,y,z,w", w_ref "x,y,z" [rad/s] or w_ref_deg_s [deg/s], ekf_gate_nis, ekf_max_rejects, st_outage_s,
- *   torque_max_Nm, h_max_Nms, dt_s;
+ *   torque_max_Nm, h_max_Nms (every wheel's limit), dt_s;
  *   robust_pd_Kp1 / robust_pd_Kd1 / robust_pid_Kp1 / robust_pid_Kd1 "diagonal,off_diagonal",
  *   robust_pd_kp2, robust_pd_b2, robust_pid_kp2, robust_pid_b1, robust_pid_b2, robust_pid_ki (alias ki);
  *   ua_law horri_palmer|cnbq|proposed|hybrid, ua_axis x|y|z, ua_k, ua_g, ua_kD (k'_D), ua_K (rate-loop

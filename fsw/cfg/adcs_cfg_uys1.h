@@ -9,7 +9,8 @@
 
 #include "adcs/adcs_fsw.h"
 
-/** Fill p with the UYS-1 table (values converted with adcs_r here). Check with adcs_fsw_init. */
+/** Fill p with the UYS-1 table: adcs_cfg_uys1_image converted by adcs_params_from_image (table entries only;
+ *  the derived entries are filled at activation). Check with adcs_fsw_init. */
 void adcs_cfg_uys1_fill(adcs_fsw_params_t *p);
 
 #endif /* ADCS_CFG_UYS1_H */

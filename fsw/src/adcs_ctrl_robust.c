@@ -52,7 +52,7 @@ void adcs_ctrl_robust_params_default_pid(adcs_ctrl_robust_params_t *p, double dt
     p->ki = adcs_r(13324.0);
 }
 
-static int robust_spd(const adcs_real_t m[3][3])
+int adcs_ctrl_robust_gain_spd(const adcs_real_t m[3][3])
 {
     adcs_mat3_t a;
     adcs_real_t scale = adcs_r(0.0);
@@ -83,7 +83,7 @@ adcs_status_t adcs_ctrl_robust_params_validate(const adcs_ctrl_robust_params_t *
     if ((p->integral != 0) && (p->integral != 1)) {
         return ADCS_E_PARAM;
     }
-    if ((robust_spd(p->Kp1) == 0) || (robust_spd(p->Kd1) == 0)) {
+    if ((adcs_ctrl_robust_gain_spd(p->Kp1) == 0) || (adcs_ctrl_robust_gain_spd(p->Kd1) == 0)) {
         return ADCS_E_PARAM;
     }
     if (!adcs_in_range(p->kp2, 0.0, 1.0e12) || !(p->kp2 > adcs_r(0.0)) ||

@@ -32,9 +32,8 @@
 
 adcs_cov_t adcs_mekf_noise_sq(double sigma)
 {
-    /* square of the value adcs_r(sigma) holds (exact in double for f32), then one rounding to the class */
-    const double s = adcs_to_double(adcs_r(sigma));
-    return adcs_cov_r(s * s);
+    /* the square in double, then one rounding to the class: what the table image stores for this sigma */
+    return adcs_cov_r(sigma * sigma);
 }
 
 void adcs_mekf_params_default(adcs_mekf_params_t *p, double dt_s)

@@ -6,9 +6,11 @@
  * Otherwise (fewer than 3 independent wheels) the body torque cannot be met; the damped least-squares
  * tau = -(A^T A + lambda I)^-1 A^T u gives the best reachable torque in the span of the axes
  * (lambda = 1e-6 relative to unit axes: a 1e-6 relative shrink, bounded gain for nearly parallel axes).
- * Limits per wheel, in order: clip |tau| <= torque_max, then refuse the part of tau that would take the
- * wheel past |h| = h_max over the step (h + tau dt stays within [-h_max, h_max]; a wheel already beyond
- * the limit may only be commanded back toward it). Excluded wheels get exactly 0.
+ * Limits (adcs_wheels.h): LIMIT_CLIP per wheel, in order: clip |tau| <= torque_max, then refuse the part of
+ * tau that would take the wheel past |h| = h_max over the step (h + tau dt stays within [-h_max, h_max]; a
+ * wheel already beyond the limit may only be commanded back toward it). LIMIT_SCALE: the request is scaled
+ * (after a shift along the null space of A when there is one) so that the direction of u is kept. Excluded
+ * wheels get exactly 0.
  *
  * W (tau = -W u, 4x3) depends only on the axes and the enabled set, so it is built once per enabled set and
  * cached in the state (wheels_build: on the first step or adcs_wheels_prepare, and on every change of the set,
@@ -29,6 +31,10 @@
 #define ADCS_WHEELS_AXIS_TOL 1.0e-4
 #define ADCS_WHEELS_GRAM_MIN_PIVOT 1.0e-6
 #define ADCS_WHEELS_DAMPING 1.0e-6
+#define ADCS_WHEELS_NULL_MIN 1.0e-6  /* norm of the cofactor vector below which there is no null space */
+#define ADCS_WHEELS_NV_MIN 1.0e-3    /* |nv_j| below this: wheel j does not take part in the shift */
+#define ADCS_WHEELS_ALPHA_MAX 1.0e6  /* [N m] bound of the shift, beyond any |limit| / ADCS_WHEELS_NV_MIN */
+#define ADCS_WHEELS_BISECT 24        /* halvings of s: 6e-8 relative, beyond the f32 resolution of a torque */
 
 void adcs_wheels_params_default(adcs_wheels_params_t *p, double dt_s)
 {
@@ -43,8 +49,11 @@ void adcs_wheels_params_default(adcs_wheels_params_t *p, double dt_s)
         }
         p->enabled[j] = (j < 3) ? (int32_t)1 : (int32_t)0;
     }
-    p->torque_max_Nm = adcs_r(2.0e-3);
-    p->h_max_Nms = adcs_r(30.0e-3);
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        p->torque_max_Nm[j] = adcs_r(2.0e-3);
+        p->h_max_Nms[j] = adcs_r(30.0e-3);
+    }
+    p->limit_mode = ADCS_WHEELS_LIMIT_CLIP;
     p->dt_s = adcs_r(dt_s);
 }
 
@@ -57,7 +66,8 @@ adcs_status_t adcs_wheels_params_validate(const adcs_wheels_params_t *p)
         return ADCS_E_PARAM;
     }
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        if ((p->enabled[j] != 0) && (p->enabled[j] != 1)) {
+        if (((p->enabled[j] != 0) && (p->enabled[j] != 1)) || !adcs_in_range(p->torque_max_Nm[j], 1.0e-9, 10.0) ||
+            !adcs_in_range(p->h_max_Nms[j], 1.0e-9, 1000.0)) {
             return ADCS_E_PARAM;
         }
         if (j < p->n_wheels) {
@@ -70,7 +80,7 @@ adcs_status_t adcs_wheels_params_validate(const adcs_wheels_params_t *p)
             }
         }
     }
-    if (!adcs_in_range(p->torque_max_Nm, 1.0e-9, 10.0) || !adcs_in_range(p->h_max_Nms, 1.0e-9, 1000.0) ||
+    if (((p->limit_mode != ADCS_WHEELS_LIMIT_CLIP) && (p->limit_mode != ADCS_WHEELS_LIMIT_SCALE)) ||
         !adcs_in_range(p->dt_s, 1.0e-6, 10.0)) {
         return ADCS_E_PARAM;
     }
@@ -87,10 +97,13 @@ void adcs_wheels_init(adcs_wheels_state_t *s)
     s->rank_deficient_count = 0;
     s->cache_mask = ADCS_WHEELS_NO_CACHE; /* the first step (or adcs_wheels_prepare) builds the cache */
     s->cache_rank_deficient = 0;
+    s->cache_null = 0;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         for (int c = 0; c < 3; ++c) { s->W[j][c] = adcs_r(0.0); }
+        s->h_safe_Nms[j] = adcs_r(-1.0);
+        s->nv[j] = adcs_r(0.0);
+        s->nv_inv[j] = adcs_r(0.0);
     }
-    s->h_safe_Nms = adcs_r(-1.0);
 }
 
 /* 1 when wheel j is in the enabled set mask. */
@@ -105,14 +118,58 @@ static int wheels_on(uint32_t mask, int j)
  * at that bound (the room (h_max - h)/dt only grows as |h| shrinks, since rounding is monotone); -1 (no
  * |h| qualifies) when the confirmation fails, e.g. when h_max < 2 torque_max dt.
  */
-static adcs_torque_t wheels_h_safe(const adcs_wheels_params_t *p)
+static adcs_torque_t wheels_h_safe(const adcs_wheels_params_t *p, int j)
 {
-    const adcs_torque_t hs = adcs_sub(p->h_max_Nms, adcs_mul(adcs_mul(adcs_r(2.0), p->torque_max_Nm), p->dt_s));
-    const adcs_torque_t room_pos = adcs_div(adcs_sub(p->h_max_Nms, hs), p->dt_s);
-    const adcs_torque_t room_neg = adcs_div(adcs_sub(adcs_neg(p->h_max_Nms), adcs_neg(hs)), p->dt_s);
-    const int ok = ((hs > adcs_r(0.0)) && (room_pos >= p->torque_max_Nm) &&
-                    (room_neg <= adcs_neg(p->torque_max_Nm))) ? (int)1 : (int)0;
+    const adcs_torque_t t_max = p->torque_max_Nm[j];
+    const adcs_torque_t h_max = p->h_max_Nms[j];
+    const adcs_torque_t hs = adcs_sub(h_max, adcs_mul(adcs_mul(adcs_r(2.0), t_max), p->dt_s));
+    const adcs_torque_t room_pos = adcs_div(adcs_sub(h_max, hs), p->dt_s);
+    const adcs_torque_t room_neg = adcs_div(adcs_sub(adcs_neg(h_max), adcs_neg(hs)), p->dt_s);
+    const int ok = ((hs > adcs_r(0.0)) && (room_pos >= t_max) && (room_neg <= adcs_neg(t_max))) ? (int)1 : (int)0;
     return (ok != 0) ? hs : adcs_r(-1.0);
+}
+
+/* det[a b c] = a . (b x c) */
+static adcs_real_t wheels_det3(adcs_vec3_t a, adcs_vec3_t b, adcs_vec3_t c)
+{
+    return adcs_v3_dot(a, adcs_v3_cross(b, c));
+}
+
+/*
+ * Null vector of A for 4 enabled wheels: the cofactors n_j = (-1)^j det(the other three axes) give
+ * sum_j n_j a_j = 0 (a 4x4 determinant with a repeated row); normalised, its largest-magnitude element (the
+ * first of equal ones) made positive. cache_null = 0 when the set is not 4 wheels or the cofactors vanish
+ * (the axes do not span 3-D).
+ */
+static void wheels_null(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, uint32_t mask)
+{
+    const adcs_vec3_t *a = p->axis_B;
+    adcs_real_t n[ADCS_WHEELS_MAX];
+    n[0] = wheels_det3(a[1], a[2], a[3]);
+    n[1] = adcs_neg(wheels_det3(a[0], a[2], a[3]));
+    n[2] = wheels_det3(a[0], a[1], a[3]);
+    n[3] = adcs_neg(wheels_det3(a[0], a[1], a[2]));
+    adcs_real_t acc = adcs_r(0.0);
+    int big = 0;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        acc = adcs_mac(n[j], n[j], acc);
+        if (adcs_abs(n[j]) > adcs_abs(n[big])) {
+            big = j;
+        }
+    }
+    const adcs_real_t norm = adcs_sqrt(acc);
+    s->cache_null = ((mask == 15U) && (norm > adcs_r(ADCS_WHEELS_NULL_MIN))) ? (int32_t)1 : (int32_t)0;
+    const adcs_real_t k = (n[big] < adcs_r(0.0)) ? adcs_neg(norm) : norm;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        s->nv[j] = adcs_r(0.0);
+        s->nv_inv[j] = adcs_r(0.0);
+        if (s->cache_null != 0) {
+            s->nv[j] = adcs_div(n[j], k);
+            if (adcs_abs(s->nv[j]) >= adcs_r(ADCS_WHEELS_NV_MIN)) {
+                s->nv_inv[j] = adcs_div(adcs_r(1.0), s->nv[j]);
+            }
+        }
+    }
 }
 
 /*
@@ -185,7 +242,8 @@ static void wheels_build(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, 
         }
     }
     s->cache_rank_deficient = (int32_t)damped;
-    s->h_safe_Nms = wheels_h_safe(p);
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { s->h_safe_Nms[j] = wheels_h_safe(p, j); }
+    wheels_null(p, s, ((ok != 0) && (damped == 0)) ? mask : 0U);
     s->cache_mask = mask;
 }
 
@@ -211,15 +269,15 @@ adcs_status_t adcs_wheels_prepare(const adcs_wheels_params_t *p, adcs_wheels_sta
     return ADCS_OK;
 }
 
-/* Limit one wheel's torque so that h + tau dt stays in [-h_max, h_max] (never pushes further out). */
-static adcs_torque_t limit_momentum(adcs_torque_t tau, adcs_torque_t h, const adcs_wheels_params_t *p)
+/* Limit wheel j's torque so that h + tau dt stays in [-h_max, h_max] (never pushes further out). */
+static adcs_torque_t limit_momentum(adcs_torque_t tau, adcs_torque_t h, const adcs_wheels_params_t *p, int j)
 {
     if (tau > adcs_r(0.0)) {
-        const adcs_torque_t room = adcs_div(adcs_sub(p->h_max_Nms, h), p->dt_s);
+        const adcs_torque_t room = adcs_div(adcs_sub(p->h_max_Nms[j], h), p->dt_s);
         return adcs_min(tau, adcs_max(room, adcs_r(0.0)));
     }
     if (tau < adcs_r(0.0)) {
-        const adcs_torque_t room = adcs_div(adcs_sub(adcs_neg(p->h_max_Nms), h), p->dt_s);
+        const adcs_torque_t room = adcs_div(adcs_sub(adcs_neg(p->h_max_Nms[j]), h), p->dt_s);
         return adcs_max(tau, adcs_min(room, adcs_r(0.0)));
     }
     return tau;
@@ -238,16 +296,20 @@ typedef struct {
     adcs_real_t u0;          /* [N m] requested body torque u */
     adcs_real_t u1;
     adcs_real_t u2;
-    adcs_torque_t t_max;     /* [N m] per-wheel torque limit */
-    adcs_torque_t h_lo;      /* [N m s] -h_safe */
-    adcs_torque_t h_hi;      /* [N m s] h_safe */
     int32_t n_clip;          /* [-] wheels clipped */
     int32_t n_mom;           /* [-] wheels momentum-limited */
     int32_t non_finite;      /* [-] 1 = some tau was not finite */
+    int32_t limited;         /* [-] LIMIT_SCALE: 1 = the request was scaled or shifted */
 } wheels_acc_t;
 
+/* tau0_j = -W u for wheel j, in the order of adcs_v3_dot */
+static inline adcs_torque_t wheels_tau0(const adcs_wheels_state_t *s, int j, const wheels_acc_t *a)
+{
+    return adcs_neg(adcs_mac(s->W[j][2], a->u2, adcs_mac(s->W[j][1], a->u1, adcs_mul(s->W[j][0], a->u0))));
+}
+
 /*
- * Wheel j of one step: tau = -W u, the limits, tau into out. Called once per wheel
+ * LIMIT_CLIP, wheel j of one step: tau = -W u, the limits, tau into out. Called once per wheel
  * index with a constant j (the step unrolls the 4 wheels: constant offsets, no loop bookkeeping).
  */
 static inline void wheels_one(const adcs_wheels_params_t *p, const adcs_wheels_state_t *s, const adcs_wheels_in_t *in,
@@ -257,15 +319,14 @@ static inline void wheels_one(const adcs_wheels_params_t *p, const adcs_wheels_s
     adcs_torque_t tl = adcs_r(0.0);
     out->enabled[j] = en;
     if (en != 0) {
-        /* tau = -W u, in the order of adcs_v3_dot */
-        const adcs_torque_t tau =
-            adcs_neg(adcs_mac(s->W[j][2], a->u2, adcs_mac(s->W[j][1], a->u1, adcs_mul(s->W[j][0], a->u0))));
+        const adcs_torque_t t_max = p->torque_max_Nm[j];
+        const adcs_torque_t tau = wheels_tau0(s, j, a);
         tl = tau;
         /* Clip to torque_max, a non-finite tau to 0; every tau that fails the test (NaN included, in every
          * variant) changes, so it is counted. */
-        if (!((tau >= adcs_neg(a->t_max)) && (tau <= a->t_max))) {
+        if (!((tau >= adcs_neg(t_max)) && (tau <= t_max))) {
             if (adcs_isfinite(tau) != 0) {
-                tl = adcs_clamp(tau, adcs_neg(a->t_max), a->t_max);
+                tl = adcs_clamp(tau, adcs_neg(t_max), t_max);
             } else {
                 tl = adcs_r(0.0);
                 a->non_finite = 1; /* from a non-finite u (the step refuses it) or an overflow */
@@ -274,15 +335,177 @@ static inline void wheels_one(const adcs_wheels_params_t *p, const adcs_wheels_s
         }
         /* Momentum refusal; within |h| <= h_safe it leaves any |t| <= torque_max unchanged */
         const adcs_torque_t h = in->h_Nms[j];
-        if (!((h >= a->h_lo) && (h <= a->h_hi))) {
+        const adcs_torque_t h_hi = s->h_safe_Nms[j];
+        if (!((h >= adcs_neg(h_hi)) && (h <= h_hi))) {
             const adcs_torque_t t = tl;
-            tl = adcs_isfinite(h) ? limit_momentum(t, h, p) : adcs_r(0.0);
+            tl = adcs_isfinite(h) ? limit_momentum(t, h, p, j) : adcs_r(0.0);
             if (tl != t) {
                 a->n_mom = a->n_mom + 1;
             }
         }
     }
     out->torque_Nm[j] = tl;
+}
+
+/* LIMIT_SCALE: the per-wheel bounds of one step and the request tau0 (adcs_wheels.h). */
+typedef struct {
+    adcs_torque_t t0[ADCS_WHEELS_MAX]; /* [N m] tau0 = -W u (0 for excluded wheels) */
+    adcs_torque_t lo[ADCS_WHEELS_MAX]; /* [N m] lower bound, <= 0 */
+    adcs_torque_t hi[ADCS_WHEELS_MAX]; /* [N m] upper bound, >= 0 */
+} wheels_box_t;
+
+/* Bounds of wheel j: the torque limit, narrowed by the momentum room over dt; both contain 0. A non-finite h
+ * leaves no room (as the clip mode's 0). */
+static void wheels_bounds(const adcs_wheels_params_t *p, adcs_torque_t h, int j, adcs_torque_t *lo, adcs_torque_t *hi)
+{
+    const adcs_torque_t t_max = p->torque_max_Nm[j];
+    if (adcs_isfinite(h) == 0) {
+        *lo = adcs_r(0.0);
+        *hi = adcs_r(0.0);
+    } else {
+        const adcs_torque_t room_pos = adcs_div(adcs_sub(p->h_max_Nms[j], h), p->dt_s);
+        const adcs_torque_t room_neg = adcs_div(adcs_sub(adcs_neg(p->h_max_Nms[j]), h), p->dt_s);
+        *lo = adcs_min(adcs_r(0.0), adcs_max(adcs_neg(t_max), room_neg));
+        *hi = adcs_max(adcs_r(0.0), adcs_min(t_max, room_pos));
+    }
+}
+
+/*
+ * The alpha interval [*a_lo, *a_hi] with lo_j <= s t0_j + alpha nv_j <= hi_j for every enabled wheel (a wheel
+ * with nv_inv_j = 0 cannot shift: it needs lo_j <= s t0_j <= hi_j). 1 when it is not empty.
+ */
+static int wheels_alpha(const adcs_wheels_state_t *s, const wheels_box_t *b, uint32_t mask, adcs_real_t sc,
+                        adcs_real_t *a_lo, adcs_real_t *a_hi)
+{
+    adcs_real_t lo = adcs_r(-ADCS_WHEELS_ALPHA_MAX);
+    adcs_real_t hi = adcs_r(ADCS_WHEELS_ALPHA_MAX);
+    int ok = 1;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        if (wheels_on(mask, j) != 0) {
+            const adcs_torque_t st = adcs_mul(sc, b->t0[j]);
+            const adcs_torque_t r_lo = adcs_sub(b->lo[j], st); /* alpha nv_j >= r_lo */
+            const adcs_torque_t r_hi = adcs_sub(b->hi[j], st); /* alpha nv_j <= r_hi */
+            const adcs_real_t k = s->nv_inv[j];
+            if (k > adcs_r(0.0)) {
+                lo = adcs_max(lo, adcs_mul(r_lo, k));
+                hi = adcs_min(hi, adcs_mul(r_hi, k));
+            } else if (k < adcs_r(0.0)) {
+                lo = adcs_max(lo, adcs_mul(r_hi, k));
+                hi = adcs_min(hi, adcs_mul(r_lo, k));
+            } else if ((r_lo > adcs_r(0.0)) || (r_hi < adcs_r(0.0))) {
+                ok = 0;
+            } else {
+                /* within its bounds without a shift */
+            }
+        }
+    }
+    *a_lo = lo;
+    *a_hi = hi;
+    return ((ok != 0) && !(lo > hi)) ? (int)1 : (int)0;
+}
+
+/* Largest feasible s in [0, 1] with a null-space shift (1, else 24 halvings; s = 0 is always feasible) and the
+ * shift closest to 0 at that s. */
+static adcs_real_t wheels_scale_null(const adcs_wheels_state_t *s, const wheels_box_t *b, uint32_t mask,
+                                     adcs_real_t *alpha)
+{
+    adcs_real_t a_lo;
+    adcs_real_t a_hi;
+    adcs_real_t sc = adcs_r(1.0);
+    if (wheels_alpha(s, b, mask, sc, &a_lo, &a_hi) == 0) {
+        adcs_real_t s_ok = adcs_r(0.0);
+        adcs_real_t s_no = adcs_r(1.0);
+        for (int i = 0; i < ADCS_WHEELS_BISECT; ++i) {
+            const adcs_real_t mid = adcs_mul(adcs_add(s_ok, s_no), adcs_r(0.5));
+            if (wheels_alpha(s, b, mask, mid, &a_lo, &a_hi) != 0) {
+                s_ok = mid;
+            } else {
+                s_no = mid;
+            }
+        }
+        sc = s_ok;
+        (void)wheels_alpha(s, b, mask, sc, &a_lo, &a_hi);
+    }
+    *alpha = adcs_clamp(adcs_r(0.0), a_lo, a_hi);
+    return sc;
+}
+
+/* Largest s in [0, 1] that brings every t0_j within its bounds, without a shift (closed form). */
+static adcs_real_t wheels_scale_plain(const wheels_box_t *b, uint32_t mask)
+{
+    adcs_real_t sc = adcs_r(1.0);
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        if (wheels_on(mask, j) != 0) {
+            if (b->t0[j] > b->hi[j]) {
+                sc = adcs_min(sc, adcs_div(b->hi[j], b->t0[j]));
+            } else if (b->t0[j] < b->lo[j]) {
+                sc = adcs_min(sc, adcs_div(b->lo[j], b->t0[j]));
+            } else {
+                /* within its bounds */
+            }
+        }
+    }
+    return adcs_max(sc, adcs_r(0.0));
+}
+
+/* LIMIT_SCALE counters of wheel j: over tmax, and momentum room the binding bound. */
+static void wheels_scale_count(const adcs_wheels_params_t *p, const wheels_box_t *b, int j, wheels_acc_t *a)
+{
+    const adcs_torque_t t_max = p->torque_max_Nm[j];
+    const adcs_torque_t t0 = b->t0[j];
+    if (adcs_abs(t0) > t_max) {
+        a->n_clip = a->n_clip + 1;
+    }
+    if (((t0 > b->hi[j]) && (b->hi[j] < t_max)) || ((t0 < b->lo[j]) && (b->lo[j] > adcs_neg(t_max)))) {
+        a->n_mom = a->n_mom + 1;
+    }
+}
+
+/*
+ * LIMIT_SCALE (adcs_wheels.h): tau0 for every enabled wheel; nothing more when each is within +-tmax_j on a
+ * wheel within +-h_safe_j (the nominal step); else the bounds, and tau0, s tau0 + alpha nv or s tau0.
+ */
+static void wheels_scale(const adcs_wheels_params_t *p, const adcs_wheels_state_t *s, const adcs_wheels_in_t *in,
+                         uint32_t mask, adcs_wheels_out_t *out, wheels_acc_t *a)
+{
+    wheels_box_t b;
+    int quiet = 1;
+    int inside = 1;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        const int32_t en = (int32_t)wheels_on(mask, j);
+        const adcs_torque_t t_max = p->torque_max_Nm[j];
+        const adcs_torque_t h = in->h_Nms[j];
+        adcs_torque_t t0 = (en != 0) ? wheels_tau0(s, j, a) : adcs_r(0.0);
+        if (adcs_isfinite(t0) == 0) {
+            t0 = adcs_r(0.0); /* from a non-finite u (the step refuses it) or an overflow: counted as clipped */
+            a->non_finite = 1;
+            a->n_clip = a->n_clip + 1;
+        }
+        b.t0[j] = t0;
+        b.lo[j] = adcs_neg(t_max);
+        b.hi[j] = t_max;
+        out->enabled[j] = en;
+        if ((en != 0) && !((h >= adcs_neg(s->h_safe_Nms[j])) && (h <= s->h_safe_Nms[j]) &&
+                           (t0 >= adcs_neg(t_max)) && (t0 <= t_max))) {
+            quiet = 0;
+            wheels_bounds(p, h, j, &b.lo[j], &b.hi[j]);
+            inside = ((inside != 0) && (t0 >= b.lo[j]) && (t0 <= b.hi[j])) ? (int)1 : (int)0;
+        }
+    }
+    adcs_real_t sc = adcs_r(1.0);
+    adcs_real_t alpha = adcs_r(0.0);
+    if ((quiet == 0) && (inside == 0)) {
+        sc = (s->cache_null != 0) ? wheels_scale_null(s, &b, mask, &alpha) : wheels_scale_plain(&b, mask);
+    }
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        adcs_torque_t t = b.t0[j];
+        if ((quiet == 0) && (inside == 0) && (wheels_on(mask, j) != 0)) {
+            wheels_scale_count(p, &b, j, a);
+            t = adcs_clamp(adcs_mac(alpha, s->nv[j], adcs_mul(sc, b.t0[j])), b.lo[j], b.hi[j]);
+        }
+        out->torque_Nm[j] = t;
+    }
+    a->limited = ((quiet == 0) && (inside == 0)) ? (int32_t)1 : (int32_t)0;
 }
 
 /* Body torque of the limited wheel torques, u = -A tau, summed in wheel order. */
@@ -334,23 +557,25 @@ adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_
     a.u0 = in->torque_B.v[0];
     a.u1 = in->torque_B.v[1];
     a.u2 = in->torque_B.v[2];
-    a.t_max = p->torque_max_Nm;
-    a.h_hi = s->h_safe_Nms;
-    a.h_lo = adcs_neg(a.h_hi);
     a.n_clip = 0;
     a.n_mom = 0;
     a.non_finite = 0;
-    wheels_one(p, s, in, mask, 0, out, &a);
-    wheels_one(p, s, in, mask, 1, out, &a);
-    wheels_one(p, s, in, mask, 2, out, &a);
-    wheels_one(p, s, in, mask, 3, out, &a);
+    a.limited = 0;
+    if (p->limit_mode == ADCS_WHEELS_LIMIT_SCALE) {
+        wheels_scale(p, s, in, mask, out, &a);
+    } else {
+        wheels_one(p, s, in, mask, 0, out, &a);
+        wheels_one(p, s, in, mask, 1, out, &a);
+        wheels_one(p, s, in, mask, 2, out, &a);
+        wheels_one(p, s, in, mask, 3, out, &a);
+    }
     /* A non-finite u makes every tau non-finite (W is finite): refused here, counters untouched, as before */
     if ((a.non_finite != 0) &&
         ((adcs_isfinite(a.u0) & adcs_isfinite(a.u1) & adcs_isfinite(a.u2)) == 0)) {
         wheels_refuse(mask, out);
         return ADCS_E_INPUT;
     }
-    if ((s->cache_rank_deficient == 0) && (a.n_clip == 0) && (a.n_mom == 0)) {
+    if ((s->cache_rank_deficient == 0) && (a.n_clip == 0) && (a.n_mom == 0) && (a.limited == 0)) {
         /* exact allocation, nothing limited: -A tau = A A^T G^-1 u = u (bit for bit for wheels on the
          * body axes, where W = I) */
         out->torque_B_achieved = in->torque_B;

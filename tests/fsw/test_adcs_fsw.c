@@ -68,8 +68,13 @@ static void test_uys1_table_valid(void **state)
     assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
     ADCS_ASSERT_NEAR(s.params.J_B[0][0], 0.1521, ADCS_TEST_EPS);
     ADCS_ASSERT_NEAR(s.params.J_B[2][2], 0.0375, ADCS_TEST_EPS);
-    ADCS_ASSERT_NEAR(s.params.wheels.torque_max_Nm, 2e-3, 2e-3 * ADCS_TEST_EPS);
-    ADCS_ASSERT_NEAR(s.params.wheels.h_max_Nms, 30e-3, 30e-3 * ADCS_TEST_EPS);
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        ADCS_ASSERT_NEAR(s.params.wheels.torque_max_Nm[j], 2e-3, 2e-3 * ADCS_TEST_EPS);
+        ADCS_ASSERT_NEAR(s.params.wheels.h_max_Nms[j], 30e-3, 30e-3 * ADCS_TEST_EPS);
+    }
+    assert_int_equal(s.params.robust_pd.integral, 0); /* derived from the law */
+    assert_int_equal(s.params.robust_pid.integral, 1);
+    ADCS_ASSERT_NEAR(s.params.robust_pid.u_max_Nm, 2e-3, 2e-3 * ADCS_TEST_EPS);
     ADCS_ASSERT_NEAR(adcs_cov_to_double(s.params.ekf.R_diag[3]), 1.1458e-11, ADCS_TEST_PICK(1.1458e-11 * ADCS_TEST_EPS, 1.1458e-11 * ADCS_TEST_EPS, 1e-19)); /* fix: 1 LSB of the cov format is 5.4e-20 */
     ADCS_ASSERT_NEAR(s.pd.kd, 2.5, 0.0);
     assert_int_equal(s.params.ekf.form, ADCS_EKF_FORM_TANGENT);
@@ -108,8 +113,8 @@ static void test_param_failures_one_by_one(void **state)
         case 16: p.ekf.P0_diag[2] = adcs_cov_r(NAN); break;
         case 17: p.wheels.n_wheels = 0; break;
         case 18: p.wheels.axis_B[0].v[1] = adcs_r(0.5); break;               /* not unit */
-        case 19: p.wheels.torque_max_Nm = adcs_r(-2e-3); break;
-        case 20: p.wheels.h_max_Nms = adcs_r(0.0); break;
+        case 19: p.wheels.torque_max_Nm[1] = adcs_r(-2e-3); break;
+        case 20: p.wheels.h_max_Nms[2] = adcs_r(0.0); break;
         case 21: p.wheels.enabled[0] = 0; p.wheels.enabled[1] = 0; p.wheels.enabled[2] = 0; break;
         case 22: p.q_unit_tol = adcs_r(0.5); break;
         case 23: p.w_meas_max_rad_s = adcs_r(0.0); break;
@@ -124,7 +129,7 @@ static void test_param_failures_one_by_one(void **state)
         case 32: p.rd_exit_rad_s = p.rd_enter_rad_s; break;                  /* no hysteresis */
         case 33: p.fdir.n_persist = 0; break;
         case 34: p.st_fallback_us = p.st_outage_us - 1; break;
-        default: p.robust_pid.integral = 0; break;                           /* PID table must integrate */
+        default: p.wheels.limit_mode = 2; break;                             /* neither clip nor scale */
         }
         adcs_fsw_state_t s;
         adcs_fsw_out_t o;

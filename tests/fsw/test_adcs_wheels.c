@@ -81,8 +81,8 @@ static void test_torque_clip_counted(void **state)
     const adcs_wheels_in_t in = in_of(5e-3, -3e-3, 1e-3);
     for (int k = 0; k < 3; ++k) { (void)adcs_wheels_step(&p, &s, &in, &out); }
     /* clipped values are the limit itself, exactly as stored in the variant */
-    ADCS_ASSERT_NEAR(out.torque_Nm[0], -adcs_to_double(p.torque_max_Nm), 0.0);
-    ADCS_ASSERT_NEAR(out.torque_Nm[1], adcs_to_double(p.torque_max_Nm), 0.0);
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], -adcs_to_double(p.torque_max_Nm[0]), 0.0);
+    ADCS_ASSERT_NEAR(out.torque_Nm[1], adcs_to_double(p.torque_max_Nm[1]), 0.0);
     ADCS_ASSERT_NEAR(out.torque_Nm[2], -1e-3, 1e-3 * ADCS_TEST_EPS);
     assert_int_equal(out.clipped, 2);
     assert_int_equal(s.torque_clip_count, 6);
@@ -346,10 +346,10 @@ static void test_params_validation(void **state)
     p.axis_B[1].v[1] = adcs_r(1.1);
     assert_int_equal(adcs_wheels_params_validate(&p), ADCS_E_PARAM);
     adcs_wheels_params_default(&p, 0.01);
-    p.torque_max_Nm = adcs_r(0.0);
+    p.torque_max_Nm[3] = adcs_r(0.0); /* every slot is checked, installed or not */
     assert_int_equal(adcs_wheels_params_validate(&p), ADCS_E_PARAM);
     adcs_wheels_params_default(&p, 0.01);
-    p.h_max_Nms = adcs_r(INFINITY);
+    p.h_max_Nms[1] = adcs_r(INFINITY);
     assert_int_equal(adcs_wheels_params_validate(&p), ADCS_E_PARAM);
     adcs_wheels_params_default(&p, 0.01);
     p.enabled[0] = 2;

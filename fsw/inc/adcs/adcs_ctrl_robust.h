@@ -32,7 +32,7 @@
 #include "adcs/adcs_status.h"
 
 typedef struct {
-    int32_t integral;          /**< [-] 0 = PD-type (3.11), 1 = PID-type (3.20) */
+    int32_t integral;          /**< [-] 0 = PD-type (3.11), 1 = PID-type (3.20) (the FSW derives it from the law) */
     adcs_real_t Kp1[3][3];     /**< [N m] proportional gain matrix K_p1 (before the 1/b2 factor), symmetric */
     adcs_real_t kp2;           /**< [N m] scalar gain k_p2 of (3.12) */
     adcs_real_t Kd1[3][3];     /**< [N m s] derivative gain matrix K_d1 (before 1/b2), symmetric */
@@ -64,6 +64,9 @@ void adcs_ctrl_robust_params_default_pid(adcs_ctrl_robust_params_t *p, double dt
 /** ADCS_OK when the gains are finite, K_p1 and K_d1 symmetric positive definite, k_p2, b1, b2 > 0,
  *  k_i >= 0 (> 0 for PID, (3.21)), u_max in (0, 10] N m, dt in (0, 1] s, integral 0 or 1. */
 adcs_status_t adcs_ctrl_robust_params_validate(const adcs_ctrl_robust_params_t *p);
+/** 1 when a gain matrix (K_p1 or K_d1) is finite, within +-1e12 and, divided by its largest entry, symmetric
+ *  within 1e-6 and positive definite (Cholesky pivots > 1e-9): the test adcs_ctrl_robust_params_validate applies. */
+int adcs_ctrl_robust_gain_spd(const adcs_real_t m[3][3]);
 /** Zero the integrator and the counters. */
 void adcs_ctrl_robust_init(adcs_ctrl_robust_state_t *s);
 /** Zero the integrator only (on (re)selection of the law); the counters are kept. */

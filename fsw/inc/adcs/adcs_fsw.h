@@ -2,7 +2,10 @@
  * @file adcs_fsw.h
  * @brief The fixed-step flight software: adcs_fsw_init(state, params) validates the parameter table,
  *        adcs_fsw_step(state, in, out) runs one cycle (10 ms for UYS-1):
- *        validate inputs -> estimate -> control -> wheel limits -> outputs and telemetry.
+ *        table scrub -> validate inputs -> estimate -> mode manager -> control -> wheel limits -> outputs and
+ *        telemetry. The concepts live in their own units: adcs_params (the table: conversion, validation,
+ *        derivation), adcs_input (sensor checks), adcs_mode (mode manager, rate damping, actuated axes),
+ *        adcs_fsw_table (table load and memory scrub); adcs_fsw.c runs the step.
  *
  * Numeric enums mirror the constants of lcmtypes/fsw_telemetry_t.lcm, star_tracker_t.lcm and
  * wheel_tach_t.lcm so the app copies them without translation.
@@ -20,6 +23,7 @@
 #include "adcs/adcs_mekf.h"
 #include "adcs/adcs_quat.h"
 #include "adcs/adcs_status.h"
+#include "adcs/adcs_table_image.h"
 #include "adcs/adcs_wheels.h"
 
 /* fsw_telemetry_t MODE_* */
@@ -50,7 +54,8 @@ typedef enum {
     ADCS_REASON_WHEEL_FAILED = 5, /**< a wheel was declared failed (FDIR or configuration) */
     ADCS_REASON_ST_OUTAGE = 6,    /**< no accepted star-tracker sample for st_fallback */
     ADCS_REASON_ST_RECOVERED = 7, /**< samples accepted again after an outage fallback */
-    ADCS_REASON_NUMERIC = 8       /**< non-finite output caught, estimator reset */
+    ADCS_REASON_NUMERIC = 8,      /**< non-finite output caught, estimator reset */
+    ADCS_REASON_TABLE_CORRUPT = 9 /**< the active table's bytes no longer match their CRC (scrub) */
 } adcs_reason_t;
 
 /* fsw_telemetry_t EST_* */
@@ -70,7 +75,9 @@ typedef enum {
     ADCS_FAULT_TORQUE_SAT = 16,
     ADCS_FAULT_MOMENTUM_SAT = 32,
     ADCS_FAULT_EST_DIVERGED = 64,
-    ADCS_FAULT_GYRO_INVALID = 128
+    ADCS_FAULT_GYRO_INVALID = 128,
+    ADCS_FAULT_TABLE_CORRUPT = 256,  /**< every step while the scrub's CRC mismatch is latched */
+    ADCS_FAULT_TABLE_REJECTED = 512  /**< the first step after a refused table load */
 } adcs_fault_t;
 
 /* fsw_telemetry_t REJECT_* (index into input_reject_count) */
@@ -91,7 +98,11 @@ typedef enum {
 
 #define ADCS_FSW_P_DIAG_MAX 9 /**< size of P_diag (fsw_telemetry_t.P_diag[9]) */
 
-/** Parameter table (filled by a configuration such as adcs_cfg_uys1_fill, checked by adcs_fsw_init). */
+/**
+ * Parameter table (filled by a configuration such as adcs_cfg_uys1_fill, checked by adcs_fsw_init). Its
+ * table entries are the fields of the registry (adcs_table_fields.h, converted by adcs_params_from_image);
+ * the entries marked "derived" are filled from them by adcs_params_derive at activation.
+ */
 typedef struct {
     adcs_real_t dt_s;               /**< [s] FSW period, (0, 1] */
     adcs_real_t J_B[3][3];          /**< [kg m^2] inertia in body axes, symmetric positive definite */
@@ -104,25 +115,27 @@ typedef struct {
     adcs_real_t kd;                 /**< [1/s] PD derivative gain per unit inertia */
     adcs_quat_t q_BN_ref;           /**< [-] reference attitude, unit */
     adcs_vec3_t w_BN_B_ref;         /**< [rad/s] reference rate */
-    adcs_ekf_params_t ekf;          /**< EKF table (dt_s and form are set by init from dt_s, estimator) */
-    adcs_mekf_params_t mekf;        /**< MEKF table (dt_s, J, use_gyro are set by init from dt_s, J_B, gyro) */
-    adcs_wheels_params_t wheels;    /**< wheel geometry and limits (dt_s is set by init from dt_s) */
+    adcs_ekf_params_t ekf;          /**< EKF table (derived: dt_s and form from dt_s, estimator) */
+    adcs_mekf_params_t mekf;        /**< MEKF table (derived: dt_s, J_B, J_inv, use_gyro from dt_s, J_B, gyro) */
+    adcs_wheels_params_t wheels;    /**< wheel geometry and limits (derived: dt_s) */
     adcs_real_t q_unit_tol;         /**< [-] accept a measured q when ||q| - 1| <= this, (0, 0.1] */
     adcs_rate_t w_meas_max_rad_s;   /**< [rad/s] plausibility limit per measured rate component */
     adcs_torque_t h_meas_max_Nms;   /**< [N m s] plausibility limit of a tach momentum (>= h_max) */
     int64_t st_outage_us;           /**< [us] no accepted sample for longer than this = FAULT_ST_OUTAGE */
-    adcs_ctrl_robust_params_t robust_pd;  /**< PD-type gains [001 4.3] (u_max, dt set by init) */
-    adcs_ctrl_robust_params_t robust_pid; /**< PID-type gains [001 4.4] (u_max, dt set by init) */
-    adcs_ctrl_ua_params_t ua;       /**< underactuated law [001 4.4] (J, u_max, dt set by init) */
+    adcs_ctrl_robust_params_t robust_pd;  /**< PD-type gains [001 4.3] (derived: integral 0, u_max, dt) */
+    adcs_ctrl_robust_params_t robust_pid; /**< PID-type gains [001 4.4] (derived: integral 1, u_max, dt) */
+    adcs_ctrl_ua_params_t ua;       /**< underactuated law [001 4.4] (derived: J, u_max, dt) */
     int32_t ua_axis;                /**< [-] axis without torque when controller = UNDERACTUATED is selected
                                          with every wheel healthy, 0..2 */
-    adcs_fdir_params_t fdir;        /**< wheel failure detection (dt set by init) */
+    adcs_fdir_params_t fdir;        /**< wheel failure detection (derived: dt) */
     adcs_rate_t rd_enter_rad_s;     /**< [rad/s] enter RATE_DAMPING when |w| (actuated axes) exceeds this */
     adcs_rate_t rd_exit_rad_s;      /**< [rad/s] leave RATE_DAMPING once |w| stays below this ... */
     int64_t rd_dwell_us;            /**< [us] ... for this long (hysteresis + dwell) */
-    adcs_real_t rd_gain;            /**< [1/s] rate damping u = -rd_gain J w, clamped to the wheel limit */
+    adcs_real_t rd_gain;            /**< [1/s] rate damping u = -rd_gain J w, clamped to the smallest wheel
+                                         torque limit */
     int64_t st_fallback_us;         /**< [us] outage longer than this: RATE_DAMPING on the dead-reckoned rate */
     int64_t mode_min_dwell_us;      /**< [us] minimum time in RATE_DAMPING(ST_OUTAGE) before recovery */
+    int32_t table_scrub_bytes;      /**< [B/step] bytes of the active table re-checked against its CRC per step */
 } adcs_fsw_params_t;
 
 /** Inputs of one step (converted to adcs_real_t by the app at the boundary). */
@@ -172,6 +185,11 @@ typedef struct {
     adcs_real_t ua_kD;                           /**< [-] k_D of the underactuated law this step */
     int32_t num_sat_count;                       /**< [-] arithmetic saturations since init (fix variant;
                                                       always 0 in f64 / f32), cumulative */
+    int32_t table_version;                       /**< [-] version of the active table (0: adcs_fsw_init) */
+    uint32_t table_crc;                          /**< [-] image CRC-32 of the active table (0: adcs_fsw_init) */
+    int32_t table_load_count;                    /**< [-] tables activated by adcs_fsw_table_load, cumulative */
+    int32_t table_reject_count;                  /**< [-] tables refused by adcs_fsw_table_load, cumulative */
+    int32_t table_scrub_count;                   /**< [-] completed scrub passes over the active table */
 } adcs_fsw_out_t;
 
 /**
@@ -215,6 +233,20 @@ typedef union {
     adcs_mat3_t gram;                        /**< Gram matrix of the usable wheel axes (after a failure) */
 } adcs_fsw_work_t;
 
+/** Table services (adcs_fsw_table.h): the active table's identity, its CRC in memory, the scrub and the loads. */
+typedef struct {
+    adcs_table_id_t id;          /**< version and image CRC of the active table ({0, 0}: adcs_fsw_init) */
+    uint32_t mem_crc;            /**< [-] CRC-32 of the bytes of state->params after derivation (activation) */
+    uint32_t scrub_crc;          /**< [-] CRC-32 of the bytes scrubbed so far in this pass */
+    uint32_t scrub_pos;          /**< [B] next byte of state->params to scrub */
+    int32_t load_count;          /**< [-] tables activated by adcs_fsw_table_load, cumulative */
+    int32_t reject_count;        /**< [-] tables refused, cumulative */
+    int32_t scrub_count;         /**< [-] completed scrub passes, cumulative */
+    int32_t corrupt;             /**< [-] 1 = a pass found the table changed (latched until an activation) */
+    int32_t rejected;            /**< [-] 1 = a load was refused since the last step (FAULT_TABLE_REJECTED) */
+    adcs_table_diag_t last_diag; /**< why the last refused table was refused */
+} adcs_fsw_table_state_t;
+
 /** Everything the FSW keeps between steps (statically allocated by the caller). */
 typedef struct {
     adcs_fsw_params_t params;           /**< validated copy of the table */
@@ -251,17 +283,18 @@ typedef struct {
                                              usable (fewer than 2 independent or skewed wheels) */
     adcs_vec3_t w_dr;                   /**< [rad/s] rate dead-reckoned from the last sample and the torques */
     adcs_vec3_t u_prev_B;               /**< [N m] body torque achieved by the last command */
-    adcs_mat3_t J_inv;                  /**< [1/(kg m^2)] inverse inertia (derived at init) */
+    adcs_fsw_table_state_t tbl;         /**< table services: identity, CRC, scrub, load counters */
     /* cppcheck-suppress misra-c2012-19.2 ; scratch union, docs/deviations.md */
     adcs_fsw_work_t work;               /**< per-step work area (no meaning between steps) */
 } adcs_fsw_state_t;
 
 /**
- * Validate params and initialise state (STANDBY, estimator waiting for its first sample).
+ * Validate params and initialise state (STANDBY, estimator waiting for its first sample); the table is
+ * identified as {0, 0} (adcs_fsw_table_load identifies it by its image).
  * @return ADCS_OK, ADCS_E_NULL or ADCS_E_PARAM (state then marked not initialised: step refuses to run).
  */
 adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *params);
-/** Validate the table alone (the checks adcs_fsw_init applies). */
+/** Validate the table alone (the checks adcs_fsw_init applies): adcs_params_check(params, NULL). */
 adcs_status_t adcs_fsw_params_validate(const adcs_fsw_params_t *params);
 /**
  * One FSW cycle. Always writes a finite, safe out (zero torque when not initialised or in STANDBY).

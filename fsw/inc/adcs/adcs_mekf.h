@@ -99,8 +99,8 @@ typedef struct {
 /** Defaults (docs/mekf.md): S3S noise as 1-sigma, sigma_tau = 1e-5 N m s^0.5, gate 22.46 (chi2 6 dof 99.9 %). */
 void adcs_mekf_params_default(adcs_mekf_params_t *p, double dt_s);
 adcs_status_t adcs_mekf_params_validate(const adcs_mekf_params_t *p);
-/** Table entry for a noise density / 1-sigma given as a double: the square of sigma as adcs_real_t holds it,
- * as a covariance-class constant (init / table time only; f64 and f32 give the bits of adcs_mul(s, s)). */
+/** Table entry for a noise density / 1-sigma given as a double: sigma * sigma in double, rounded once to the
+ * covariance class (init / table time only); the same value as the table image's squared entry in every variant. */
 adcs_cov_t adcs_mekf_noise_sq(double sigma);
 /** Back to "not initialised"; counters kept. */
 void adcs_mekf_reset(adcs_mekf_state_t *s);

@@ -54,6 +54,7 @@
 #define ADCS_DEG2RAD 0.017453292519943295
 
 /* clang-format off */
+/* cppcheck-suppress misra-c2012-20.7 ; X-macro: X names a macro to call, docs/deviations.md */
 #define ADCS_TABLE_FIELDS(X) \
     X(dt_s, dt_s, ADCS_TK_REAL, 1, 1.0e-4, 1.0, ADCS_TF_SIM, "s", "", ADCS_TX_NONE, 1.0, "", \
       "FSW period (simulation.fsw_period_s)") \

@@ -20,7 +20,9 @@ else()
   message(FATAL_ERROR "PIL image: variant ${ADCS_PIL_VARIANT} not supported (f32, fix)")
 endif()
 
+# The table library (image check, CRC-32, UYS-1 default image) is part of the flight image too.
 file(GLOB core_srcs CONFIGURE_DEPENDS ${ADCS_ROOT}/fsw/src/*.c ${ADCS_ROOT}/fsw/cfg/*.c)
+list(APPEND core_srcs ${ADCS_ROOT}/fsw/table/adcs_table_image.c ${ADCS_ROOT}/fsw/table/adcs_cfg_uys1_image.c)
 file(GLOB lcm_srcs CONFIGURE_DEPENDS ${ADCS_LCMGEN_NOPUBSUB}/*.c)
 set(strict -Wall -Wextra -Wpedantic -Wshadow -Wdouble-promotion -Wconversion -Wstrict-prototypes
     -Wmissing-prototypes -Wundef -Wcast-qual -Wvla -Werror)
