@@ -8,10 +8,12 @@ from pathlib import Path
 
 from conftest import DATA, exe
 
+# wheel_disabled = 0 leaves the y and z wheels: a table for a 3-axis law would be refused (the enabled wheels
+# must span what the pointing law torques), so the law is the underactuated one about x.
 EVERY_KEY = """
 [fsw]
 estimator = "ekf"
-controller = "robust_pd"
+controller = "underactuated"
 kp = 1.0
 kd = 2.5
 q_ref = [0.0, 0.0, 0.0, 1.0]
@@ -23,7 +25,7 @@ st_outage_s = 2.0
 torque_max_Nm = 2.0e-3
 h_max_Nms = 30.0e-3
 ua_law = "cnbq"
-ua_axis = "z"
+ua_axis = "x"
 ua_a = [0.04, 0.04, 0.04, 0.04]
 ua_k = 0.4
 ua_g = 1.2
