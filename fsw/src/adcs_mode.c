@@ -8,27 +8,9 @@
 #include "adcs/adcs_params.h"
 #include "adcs/adcs_spd3.h"
 
-int32_t adcs_mode_unactuated_axis(const adcs_wheels_params_t *wp, const int32_t failed[ADCS_WHEELS_MAX],
-                                  adcs_mat3_t *g)
+/* The body axis within 8 deg of the normal of the plane of the usable axes (the widest pair of them), or -2. */
+static int32_t plane_axis(const adcs_wheels_params_t *wp, const int32_t use[ADCS_WHEELS_MAX])
 {
-    int32_t use[ADCS_WHEELS_MAX];
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        use[j] = ((j < wp->n_wheels) && (wp->enabled[j] != 0) && (failed[j] == 0)) ? (int32_t)1 : (int32_t)0;
-    }
-    for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) {
-            adcs_real_t acc = adcs_r(0.0);
-            for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-                if (use[j] != 0) {
-                    acc = adcs_mac(wp->axis_B[j].v[r], wp->axis_B[j].v[c], acc);
-                }
-            }
-            g->m[r][c] = acc;
-        }
-    }
-    if (adcs_m3_is_spd(g, adcs_r(1.0e-6), adcs_r(1.0e-6)) != 0) {
-        return -1;
-    }
     adcs_vec3_t best = adcs_v3_zero();
     adcs_real_t best_n = adcs_r(0.0);
     for (int a = 0; a < ADCS_WHEELS_MAX; ++a) {
@@ -53,6 +35,27 @@ int32_t adcs_mode_unactuated_axis(const adcs_wheels_params_t *wp, const int32_t 
         }
     }
     return (adcs_abs(best.v[f]) >= adcs_mul(adcs_r(0.99), best_n)) ? f : -2;
+}
+
+int32_t adcs_mode_unactuated_axis(const adcs_wheels_params_t *wp, const int32_t failed[ADCS_WHEELS_MAX],
+                                  adcs_mat3_t *g)
+{
+    int32_t use[ADCS_WHEELS_MAX];
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        use[j] = ((j < wp->n_wheels) && (wp->enabled[j] != 0) && (failed[j] == 0)) ? (int32_t)1 : (int32_t)0;
+    }
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) {
+            adcs_real_t acc = adcs_r(0.0);
+            for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+                if (use[j] != 0) {
+                    acc = adcs_mac(wp->axis_B[j].v[r], wp->axis_B[j].v[c], acc);
+                }
+            }
+            g->m[r][c] = acc;
+        }
+    }
+    return (adcs_m3_is_spd(g, adcs_r(1.0e-6), adcs_r(1.0e-6)) != 0) ? -1 : plane_axis(wp, use);
 }
 
 void adcs_mode_set(adcs_fsw_state_t *s, int32_t mode, adcs_reason_t why, int64_t t_us, int force)

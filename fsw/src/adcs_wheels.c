@@ -138,10 +138,10 @@ static adcs_real_t wheels_det3(adcs_vec3_t a, adcs_vec3_t b, adcs_vec3_t c)
 /*
  * Null vector of A for 4 enabled wheels: the cofactors n_j = (-1)^j det(the other three axes) give
  * sum_j n_j a_j = 0 (a 4x4 determinant with a repeated row); normalised, its largest-magnitude element (the
- * first of equal ones) made positive. cache_null = 0 when the set is not 4 wheels or the cofactors vanish
- * (the axes do not span 3-D).
+ * first of equal ones) made positive. cache_null = 0 unless the exact allocation was built (ok, not damped) for
+ * all 4 wheels and the cofactors do not vanish (the axes span 3-D).
  */
-static void wheels_null(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, uint32_t mask)
+static void wheels_null(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, uint32_t mask, int ok, int damped)
 {
     const adcs_vec3_t *a = p->axis_B;
     adcs_real_t n[ADCS_WHEELS_MAX];
@@ -158,7 +158,9 @@ static void wheels_null(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, u
         }
     }
     const adcs_real_t norm = adcs_sqrt(acc);
-    s->cache_null = ((mask == 15U) && (norm > adcs_r(ADCS_WHEELS_NULL_MIN))) ? (int32_t)1 : (int32_t)0;
+    s->cache_null = ((ok != 0) && (damped == 0) && (mask == 15U) && (norm > adcs_r(ADCS_WHEELS_NULL_MIN)))
+                        ? (int32_t)1
+                        : (int32_t)0;
     const adcs_real_t k = (n[big] < adcs_r(0.0)) ? adcs_neg(norm) : norm;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         s->nv[j] = adcs_r(0.0);
@@ -243,7 +245,7 @@ static void wheels_build(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, 
     }
     s->cache_rank_deficient = (int32_t)damped;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { s->h_safe_Nms[j] = wheels_h_safe(p, j); }
-    wheels_null(p, s, ((ok != 0) && (damped == 0)) ? mask : 0U);
+    wheels_null(p, s, mask, ok, damped);
     s->cache_mask = mask;
 }
 
@@ -461,51 +463,66 @@ static void wheels_scale_count(const adcs_wheels_params_t *p, const wheels_box_t
     }
 }
 
-/*
- * LIMIT_SCALE (adcs_wheels.h): tau0 for every enabled wheel; nothing more when each is within +-tmax_j on a
- * wheel within +-h_safe_j (the nominal step); else the bounds, and tau0, s tau0 + alpha nv or s tau0.
- */
-static void wheels_scale(const adcs_wheels_params_t *p, const adcs_wheels_state_t *s, const adcs_wheels_in_t *in,
-                         uint32_t mask, adcs_wheels_out_t *out, wheels_acc_t *a)
+/* 1 when wheel j needs no limit: |h| within h_safe and tau0 within +-tmax (then its bounds are +-tmax). */
+static int wheels_quiet(const adcs_wheels_params_t *p, const adcs_wheels_state_t *s, adcs_torque_t h,
+                        adcs_torque_t t0, int j)
 {
-    wheels_box_t b;
-    int quiet = 1;
+    const adcs_torque_t t_max = p->torque_max_Nm[j];
+    const adcs_torque_t hs = s->h_safe_Nms[j];
+    return ((h >= adcs_neg(hs)) && (h <= hs) && (t0 >= adcs_neg(t_max)) && (t0 <= t_max)) ? (int)1 : (int)0;
+}
+
+/* LIMIT_SCALE: tau0 and the bounds of every enabled wheel (the bounds are computed only for a wheel that is not
+ * quiet, the nominal step computes none). Returns 1 when every tau0_j is within its bounds. */
+static int wheels_box(const adcs_wheels_params_t *p, const adcs_wheels_state_t *s, const adcs_wheels_in_t *in,
+                      uint32_t mask, wheels_box_t *b, adcs_wheels_out_t *out, wheels_acc_t *a)
+{
     int inside = 1;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         const int32_t en = (int32_t)wheels_on(mask, j);
-        const adcs_torque_t t_max = p->torque_max_Nm[j];
-        const adcs_torque_t h = in->h_Nms[j];
         adcs_torque_t t0 = (en != 0) ? wheels_tau0(s, j, a) : adcs_r(0.0);
         if (adcs_isfinite(t0) == 0) {
             t0 = adcs_r(0.0); /* from a non-finite u (the step refuses it) or an overflow: counted as clipped */
             a->non_finite = 1;
             a->n_clip = a->n_clip + 1;
         }
-        b.t0[j] = t0;
-        b.lo[j] = adcs_neg(t_max);
-        b.hi[j] = t_max;
+        b->t0[j] = t0;
+        b->lo[j] = adcs_neg(p->torque_max_Nm[j]);
+        b->hi[j] = p->torque_max_Nm[j];
         out->enabled[j] = en;
-        if ((en != 0) && !((h >= adcs_neg(s->h_safe_Nms[j])) && (h <= s->h_safe_Nms[j]) &&
-                           (t0 >= adcs_neg(t_max)) && (t0 <= t_max))) {
-            quiet = 0;
-            wheels_bounds(p, h, j, &b.lo[j], &b.hi[j]);
-            inside = ((inside != 0) && (t0 >= b.lo[j]) && (t0 <= b.hi[j])) ? (int)1 : (int)0;
+        if ((en != 0) && (wheels_quiet(p, s, in->h_Nms[j], t0, j) == 0)) {
+            wheels_bounds(p, in->h_Nms[j], j, &b->lo[j], &b->hi[j]);
+            if (!((t0 >= b->lo[j]) && (t0 <= b->hi[j]))) {
+                inside = 0;
+            }
         }
     }
+    return inside;
+}
+
+/*
+ * LIMIT_SCALE (adcs_wheels.h): tau0 when every wheel is within its bounds (the nominal step: one test per
+ * wheel); else s tau0 + alpha nv (null space) or s tau0, clamped into the bounds, and the counts.
+ */
+static void wheels_scale(const adcs_wheels_params_t *p, const adcs_wheels_state_t *s, const adcs_wheels_in_t *in,
+                         uint32_t mask, adcs_wheels_out_t *out, wheels_acc_t *a)
+{
+    wheels_box_t b;
+    const int inside = wheels_box(p, s, in, mask, &b, out, a);
     adcs_real_t sc = adcs_r(1.0);
     adcs_real_t alpha = adcs_r(0.0);
-    if ((quiet == 0) && (inside == 0)) {
+    if (inside == 0) {
         sc = (s->cache_null != 0) ? wheels_scale_null(s, &b, mask, &alpha) : wheels_scale_plain(&b, mask);
     }
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         adcs_torque_t t = b.t0[j];
-        if ((quiet == 0) && (inside == 0) && (wheels_on(mask, j) != 0)) {
+        if ((inside == 0) && (wheels_on(mask, j) != 0)) {
             wheels_scale_count(p, &b, j, a);
             t = adcs_clamp(adcs_mac(alpha, s->nv[j], adcs_mul(sc, b.t0[j])), b.lo[j], b.hi[j]);
         }
         out->torque_Nm[j] = t;
     }
-    a->limited = ((quiet == 0) && (inside == 0)) ? (int32_t)1 : (int32_t)0;
+    a->limited = (inside == 0) ? (int32_t)1 : (int32_t)0;
 }
 
 /* Body torque of the limited wheel torques, u = -A tau, summed in wheel order. */
