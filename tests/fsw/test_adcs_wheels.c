@@ -1,6 +1,7 @@
 /**
  * @file test_adcs_wheels.c
- * @brief Wheel allocation (tau = -pinv(A) u), torque clip, momentum refusal, counters, exclusion.
+ * @brief Wheel allocation (tau = -pinv(A) u), torque clip, momentum refusal, counters, exclusion; per-wheel
+ *        limits and the direction-keeping LIMIT_SCALE (triad and 4-wheel pyramid, hand-derived vectors).
  */
 #include "adcs_test.h"
 #include "adcs/adcs_wheels.h"
@@ -333,6 +334,251 @@ static void test_coplanar_wheels_damped(void **state)
     }
 }
 
+/* LIMIT_SCALE on the UYS-1 triad (A = I, tau0 = -u, no null space): the request is scaled by the closed-form
+ * s = min over the wheels out of bounds of tmax / |tau0_j|; the body torque stays parallel to u. */
+static void test_scale_triad(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-02");
+    adcs_wheels_params_t p;
+    adcs_wheels_state_t s;
+    adcs_wheels_out_t out;
+    adcs_wheels_params_default(&p, 0.01);
+    p.limit_mode = ADCS_WHEELS_LIMIT_SCALE;
+    assert_int_equal(adcs_wheels_params_validate(&p), ADCS_OK);
+    adcs_wheels_init(&s);
+    /* tau0 = (-4, -1, 0.5) mNm, tmax 2 mNm: s = 2/4 = 0.5 */
+    const adcs_wheels_in_t in = in_of(4e-3, 1e-3, -0.5e-3);
+    assert_int_equal(adcs_wheels_step(&p, &s, &in, &out), ADCS_OK);
+    assert_int_equal(s.cache_null, 0);
+    const double tol = 4e-3 * 4.0 * ADCS_TEST_EPS;
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], -2e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_Nm[1], -0.5e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_Nm[2], 0.25e-3, tol);
+    for (int c = 0; c < 3; ++c) { ADCS_ASSERT_NEAR(out.torque_B_achieved.v[c], 0.5 * ADCS_TEST_D(in.torque_B.v[c]), tol); }
+    assert_int_equal(out.clipped, 1);
+    assert_int_equal(out.momentum_limited, 0);
+    assert_int_equal(s.torque_clip_count, 1);
+    /* the same request clipped per wheel: the direction changes (x clipped alone) */
+    p.limit_mode = ADCS_WHEELS_LIMIT_CLIP;
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], -2e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_Nm[1], -1e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_Nm[2], 0.5e-3, tol);
+    /* within the limits both modes give the allocation itself */
+    p.limit_mode = ADCS_WHEELS_LIMIT_SCALE;
+    const adcs_wheels_in_t small = in_of(1e-3, -0.5e-3, 0.2e-3);
+    (void)adcs_wheels_step(&p, &s, &small, &out);
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], -1e-3, 1e-3 * ADCS_TEST_EPS);
+    for (int c = 0; c < 3; ++c) { assert_true(out.torque_B_achieved.v[c] == small.torque_B.v[c]); }
+    assert_int_equal(out.clipped, 0);
+}
+
+/* Different limits per wheel, both modes; and the momentum room as the binding bound. */
+static void test_per_wheel_limits(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-02, FSW-WHL-03");
+    adcs_wheels_params_t p;
+    adcs_wheels_state_t s;
+    adcs_wheels_out_t out;
+    adcs_wheels_params_default(&p, 0.01);
+    p.torque_max_Nm[1] = adcs_r(0.5e-3);
+    p.h_max_Nms[2] = adcs_r(10e-3);
+    adcs_wheels_init(&s);
+    adcs_wheels_in_t in = in_of(1e-3, 1e-3, 0.0);
+    const double tol = 1e-3 * 4.0 * ADCS_TEST_EPS;
+    (void)adcs_wheels_step(&p, &s, &in, &out); /* clip: wheel y alone at its 0.5 mNm */
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], -1e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_Nm[1], -0.5e-3, tol);
+    assert_int_equal(out.clipped, 1);
+    p.limit_mode = ADCS_WHEELS_LIMIT_SCALE; /* scale: both halved */
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], -0.5e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_Nm[1], -0.5e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[0], 0.5e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[1], 0.5e-3, tol);
+    /* wheel z at 9.995 of its own 10 mNms: 0.5 mNm of room; motor torque +1 mNm requested with x +2 mNm */
+    in = in_of(-2e-3, 0.0, -1e-3);
+    in.h_Nms[2] = adcs_r(9.995e-3);
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    /* fix: the room (h_max - h)/dt is exact to 1e-10 (test_momentum_refusal) */
+    const double tol_h = ADCS_TEST_PICK(1e-14, 4e-7, 4e-10);
+    ADCS_ASSERT_NEAR(out.torque_Nm[2], 0.5e-3, tol_h);
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], 1e-3, 2.0 * tol_h);
+    assert_int_equal(out.clipped, 0);
+    assert_int_equal(out.momentum_limited, 1);
+    /* the same momentum on wheel x, whose limit is 30 mNms: nothing binds */
+    in = in_of(-2e-3, 0.0, -1e-3);
+    in.h_Nms[0] = adcs_r(9.995e-3);
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], 2e-3, tol);
+    assert_int_equal(out.momentum_limited, 0);
+}
+
+/* A 4-wheel pyramid: a_1,2 = (+-sin b, 0, cos b), a_3,4 = (0, +-sin b, cos b), cos b = 1/sqrt(3). A A^T = (4/3) I,
+ * so tau0 = -(3/4) A^T u; the null space is n = (1, 1, -1, -1) / 2. */
+static void pyramid_params(adcs_wheels_params_t *p)
+{
+    adcs_wheels_params_default(p, 0.01);
+    const double c = 1.0 / sqrt(3.0);
+    const double sb = sqrt(2.0 / 3.0);
+    const double ax[4][3] = {{sb, 0.0, c}, {-sb, 0.0, c}, {0.0, sb, c}, {0.0, -sb, c}};
+    p->n_wheels = 4;
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        for (int k = 0; k < 3; ++k) { p->axis_B[j].v[k] = adcs_r(ax[j][k]); }
+        p->enabled[j] = 1;
+    }
+    p->limit_mode = ADCS_WHEELS_LIMIT_SCALE;
+}
+
+/* The null vector: unit, A nv = 0, largest-magnitude element positive (the first of the equal ones here). */
+static void test_pyramid_null_vector(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-01");
+    adcs_wheels_params_t p;
+    pyramid_params(&p);
+    assert_int_equal(adcs_wheels_params_validate(&p), ADCS_OK);
+    adcs_wheels_state_t s;
+    adcs_wheels_init(&s);
+    const int32_t all[ADCS_WHEELS_MAX] = {1, 1, 1, 1};
+    (void)adcs_wheels_prepare(&p, &s, all);
+    assert_int_equal(s.cache_null, 1);
+    double n2 = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        double acc = 0.0;
+        for (int j = 0; j < 4; ++j) { acc += adcs_to_double(p.axis_B[j].v[k]) * adcs_to_double(s.nv[j]); }
+        ADCS_ASSERT_NEAR(acc, 0.0, 8.0 * ADCS_TEST_EPS);
+    }
+    for (int j = 0; j < 4; ++j) {
+        n2 += adcs_to_double(s.nv[j]) * adcs_to_double(s.nv[j]);
+        ADCS_ASSERT_NEAR(fabs(adcs_to_double(s.nv[j])), 0.5, 8.0 * ADCS_TEST_EPS);
+    }
+    ADCS_ASSERT_NEAR(n2, 1.0, 8.0 * ADCS_TEST_EPS);
+    assert_true(adcs_to_double(s.nv[0]) > 0.0);
+    /* three wheels: no null space */
+    const int32_t three[ADCS_WHEELS_MAX] = {1, 1, 1, 0};
+    (void)adcs_wheels_prepare(&p, &s, three);
+    assert_int_equal(s.cache_null, 0);
+}
+
+/* Wheel 1 is limited to 1 mNm: a pure z request of 1.4 mNm per wheel is met in full through the null space
+ * (tau = -1.4 (1, 1, 1, 1) + alpha n, alpha/2 in [0.4, 0.6] mNm, the smallest: tau = (-1, -1, -1.8, -1.8)). */
+static void test_pyramid_null_space_meets_request(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-02");
+    adcs_wheels_params_t p;
+    pyramid_params(&p);
+    p.torque_max_Nm[0] = adcs_r(1e-3);
+    adcs_wheels_state_t s;
+    adcs_wheels_init(&s);
+    const double c = 1.0 / sqrt(3.0);
+    const double uz = 1.4e-3 / (0.75 * c);
+    const adcs_wheels_in_t in = in_of(0.0, 0.0, uz);
+    adcs_wheels_out_t out;
+    assert_int_equal(adcs_wheels_step(&p, &s, &in, &out), ADCS_OK);
+    const double tol = ADCS_TEST_PICK(1e-15, 2e-9, 1e-11);
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], -1.0e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_Nm[1], -1.0e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_Nm[2], -1.8e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_Nm[3], -1.8e-3, tol);
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[0], 0.0, tol);
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[1], 0.0, tol);
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[2], uz, 4.0 * tol);
+    assert_int_equal(out.clipped, 1); /* tau0_1 = -1.4 mNm exceeded its 1 mNm */
+    assert_int_equal(out.momentum_limited, 0);
+}
+
+/* A larger request is scaled: tau0 = -3 mNm on every wheel; the best is s = 1.5 / 3 = 0.5 with the shift
+ * alpha / 2 = 0.5 mNm (bisection: s to 2^-24). The body gets s u. */
+static void test_pyramid_scaled_parallel(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-02");
+    adcs_wheels_params_t p;
+    pyramid_params(&p);
+    p.torque_max_Nm[0] = adcs_r(1e-3);
+    adcs_wheels_state_t s;
+    adcs_wheels_init(&s);
+    const double c = 1.0 / sqrt(3.0);
+    const double uz = 3.0e-3 / (0.75 * c);
+    adcs_wheels_in_t in = in_of(0.0, 0.0, uz);
+    adcs_wheels_out_t out;
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    const double ds = 1.0 / 16777216.0; /* bisection resolution of s */
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[2], 0.5 * uz, 2.0 * ds * uz + ADCS_TEST_PICK(1e-15, 2e-9, 1e-11));
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[0], 0.0, ADCS_TEST_PICK(1e-15, 2e-9, 1e-11));
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[1], 0.0, ADCS_TEST_PICK(1e-15, 2e-9, 1e-11));
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], -1e-3, 3e-3 * 2.0 * ds);
+    ADCS_ASSERT_NEAR(out.torque_Nm[2], -2e-3, 3e-3 * 2.0 * ds);
+    for (int j = 0; j < 4; ++j) {
+        assert_true(fabs(adcs_to_double(out.torque_Nm[j])) <= adcs_to_double(p.torque_max_Nm[j]));
+    }
+    assert_int_equal(out.clipped, 4);
+    /* any direction: the body torque stays parallel to u (|u x b| / (|u| |b|) small), its size s |u| */
+    const double dirs[3][3] = {{1e-3, -2e-3, 3e-3}, {-5e-3, 1e-3, 0.5e-3}, {2e-3, 2e-3, -4e-3}};
+    for (int k = 0; k < 3; ++k) {
+        in = in_of(dirs[k][0], dirs[k][1], dirs[k][2]);
+        (void)adcs_wheels_step(&p, &s, &in, &out);
+        double b[3];
+        double un = 0.0;
+        double bn = 0.0;
+        for (int i = 0; i < 3; ++i) {
+            b[i] = adcs_to_double(out.torque_B_achieved.v[i]);
+            un += dirs[k][i] * dirs[k][i];
+            bn += b[i] * b[i];
+        }
+        const double cx = dirs[k][1] * b[2] - dirs[k][2] * b[1];
+        const double cy = dirs[k][2] * b[0] - dirs[k][0] * b[2];
+        const double cz = dirs[k][0] * b[1] - dirs[k][1] * b[0];
+        const double sin_angle = sqrt(cx * cx + cy * cy + cz * cz) / sqrt(un * bn);
+        ADCS_ASSERT_NEAR(sin_angle, 0.0, ADCS_TEST_PICK(1e-12, 1e-5, 1e-8));
+        assert_true(sqrt(bn) < sqrt(un));
+        for (int j = 0; j < 4; ++j) {
+            assert_true(fabs(adcs_to_double(out.torque_Nm[j])) <= adcs_to_double(p.torque_max_Nm[j]));
+        }
+    }
+    /* three of the four wheels (no null space): the closed form, also parallel */
+    in = in_of(1e-3, -2e-3, 3e-3);
+    in.enabled[3] = 0;
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    assert_true(adcs_to_double(out.torque_Nm[3]) == 0.0);
+    for (int j = 0; j < 3; ++j) {
+        assert_true(fabs(adcs_to_double(out.torque_Nm[j])) <= adcs_to_double(p.torque_max_Nm[j]));
+    }
+}
+
+/* The momentum room binds in the pyramid: wheel 3 near its limit, the null space and the scale respect it. */
+static void test_pyramid_momentum(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-WHL-03");
+    adcs_wheels_params_t p;
+    pyramid_params(&p);
+    adcs_wheels_state_t s;
+    adcs_wheels_init(&s);
+    const double c = 1.0 / sqrt(3.0);
+    adcs_wheels_in_t in = in_of(0.0, 0.0, -1.0e-3 / (0.75 * c)); /* tau0 = +1 mNm on every wheel */
+    in.h_Nms[2] = adcs_r(29.996e-3);                              /* wheel 3: 0.4 mNm of room */
+    adcs_wheels_out_t out;
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    const double tol_h = ADCS_TEST_PICK(1e-14, 4e-7, 4e-10);
+    /* tau = 1 + alpha n: wheel 3 needs alpha/2 >= 0.6 mNm (n_3 = -1/2), the others allow it: met in full */
+    ADCS_ASSERT_NEAR(out.torque_Nm[2], 0.4e-3, tol_h);
+    ADCS_ASSERT_NEAR(out.torque_Nm[3], 0.4e-3, tol_h);
+    ADCS_ASSERT_NEAR(out.torque_Nm[0], 1.6e-3, tol_h);
+    ADCS_ASSERT_NEAR(out.torque_B_achieved.v[2], ADCS_TEST_D(in.torque_B.v[2]), 4.0 * tol_h);
+    assert_int_equal(out.momentum_limited, 1);
+    assert_int_equal(out.clipped, 0);
+    /* beyond its limit, wheel 3 may not be pushed further out at all: its torque <= 0 */
+    in.h_Nms[2] = adcs_r(30.5e-3);
+    (void)adcs_wheels_step(&p, &s, &in, &out);
+    assert_true(adcs_to_double(out.torque_Nm[2]) <= 0.0);
+    for (int j = 0; j < 4; ++j) { assert_true(fabs(adcs_to_double(out.torque_Nm[j])) <= adcs_to_double(p.torque_max_Nm[j])); }
+}
+
 static void test_params_validation(void **state)
 {
     (void)state;
@@ -354,6 +600,9 @@ static void test_params_validation(void **state)
     adcs_wheels_params_default(&p, 0.01);
     p.enabled[0] = 2;
     assert_int_equal(adcs_wheels_params_validate(&p), ADCS_E_PARAM);
+    adcs_wheels_params_default(&p, 0.01);
+    p.limit_mode = 2;
+    assert_int_equal(adcs_wheels_params_validate(&p), ADCS_E_PARAM);
 }
 
 int main(void)
@@ -368,6 +617,12 @@ int main(void)
         cmocka_unit_test(test_prepare),
         cmocka_unit_test(test_nonfinite_request_refused),
         cmocka_unit_test(test_coplanar_wheels_damped),
+        cmocka_unit_test(test_scale_triad),
+        cmocka_unit_test(test_per_wheel_limits),
+        cmocka_unit_test(test_pyramid_null_vector),
+        cmocka_unit_test(test_pyramid_null_space_meets_request),
+        cmocka_unit_test(test_pyramid_scaled_parallel),
+        cmocka_unit_test(test_pyramid_momentum),
         cmocka_unit_test(test_params_validation),
     };
     return cmocka_run_group_tests_name("adcs_wheels_" ADCS_VARIANT_NAME, tests, NULL, NULL);
