@@ -349,13 +349,6 @@ static inline void wheels_one(const adcs_wheels_params_t *p, const adcs_wheels_s
     out->torque_Nm[j] = tl;
 }
 
-/* LIMIT_SCALE: the per-wheel bounds of one step and the request tau0 (adcs_wheels.h). */
-typedef struct {
-    adcs_torque_t t0[ADCS_WHEELS_MAX]; /* [N m] tau0 = -W u (0 for excluded wheels) */
-    adcs_torque_t lo[ADCS_WHEELS_MAX]; /* [N m] lower bound, <= 0 */
-    adcs_torque_t hi[ADCS_WHEELS_MAX]; /* [N m] upper bound, >= 0 */
-} wheels_box_t;
-
 /* Bounds of wheel j: the torque limit, narrowed by the momentum room over dt; both contain 0. A non-finite h
  * leaves no room (as the clip mode's 0). */
 static void wheels_bounds(const adcs_wheels_params_t *p, adcs_torque_t h, int j, adcs_torque_t *lo, adcs_torque_t *hi)
@@ -376,7 +369,7 @@ static void wheels_bounds(const adcs_wheels_params_t *p, adcs_torque_t h, int j,
  * The alpha interval [*a_lo, *a_hi] with lo_j <= s t0_j + alpha nv_j <= hi_j for every enabled wheel (a wheel
  * with nv_inv_j = 0 cannot shift: it needs lo_j <= s t0_j <= hi_j). 1 when it is not empty.
  */
-static int wheels_alpha(const adcs_wheels_state_t *s, const wheels_box_t *b, uint32_t mask, adcs_real_t sc,
+static int wheels_alpha(const adcs_wheels_state_t *s, const adcs_wheels_box_t *b, uint32_t mask, adcs_real_t sc,
                         adcs_real_t *a_lo, adcs_real_t *a_hi)
 {
     adcs_real_t lo = adcs_r(-ADCS_WHEELS_ALPHA_MAX);
@@ -408,7 +401,7 @@ static int wheels_alpha(const adcs_wheels_state_t *s, const wheels_box_t *b, uin
 
 /* Largest feasible s in [0, 1] with a null-space shift (1, else 24 halvings; s = 0 is always feasible) and the
  * shift closest to 0 at that s. */
-static adcs_real_t wheels_scale_null(const adcs_wheels_state_t *s, const wheels_box_t *b, uint32_t mask,
+static adcs_real_t wheels_scale_null(const adcs_wheels_state_t *s, const adcs_wheels_box_t *b, uint32_t mask,
                                      adcs_real_t *alpha)
 {
     adcs_real_t a_lo;
@@ -433,7 +426,7 @@ static adcs_real_t wheels_scale_null(const adcs_wheels_state_t *s, const wheels_
 }
 
 /* Largest s in [0, 1] that brings every t0_j within its bounds, without a shift (closed form). */
-static adcs_real_t wheels_scale_plain(const wheels_box_t *b, uint32_t mask)
+static adcs_real_t wheels_scale_plain(const adcs_wheels_box_t *b, uint32_t mask)
 {
     adcs_real_t sc = adcs_r(1.0);
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
@@ -451,7 +444,7 @@ static adcs_real_t wheels_scale_plain(const wheels_box_t *b, uint32_t mask)
 }
 
 /* LIMIT_SCALE counters of wheel j: over tmax, and momentum room the binding bound. */
-static void wheels_scale_count(const adcs_wheels_params_t *p, const wheels_box_t *b, int j, wheels_acc_t *a)
+static void wheels_scale_count(const adcs_wheels_params_t *p, const adcs_wheels_box_t *b, int j, wheels_acc_t *a)
 {
     const adcs_torque_t t_max = p->torque_max_Nm[j];
     const adcs_torque_t t0 = b->t0[j];
@@ -475,7 +468,7 @@ static int wheels_quiet(const adcs_wheels_params_t *p, const adcs_wheels_state_t
 /* LIMIT_SCALE: tau0 and the bounds of every enabled wheel (the bounds are computed only for a wheel that is not
  * quiet, the nominal step computes none). Returns 1 when every tau0_j is within its bounds. */
 static int wheels_box(const adcs_wheels_params_t *p, const adcs_wheels_state_t *s, const adcs_wheels_in_t *in,
-                      uint32_t mask, wheels_box_t *b, adcs_wheels_out_t *out, wheels_acc_t *a)
+                      uint32_t mask, adcs_wheels_box_t *b, adcs_wheels_out_t *out, wheels_acc_t *a)
 {
     int inside = 1;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
@@ -507,18 +500,18 @@ static int wheels_box(const adcs_wheels_params_t *p, const adcs_wheels_state_t *
 static void wheels_scale(const adcs_wheels_params_t *p, const adcs_wheels_state_t *s, const adcs_wheels_in_t *in,
                          uint32_t mask, adcs_wheels_out_t *out, wheels_acc_t *a)
 {
-    wheels_box_t b;
-    const int inside = wheels_box(p, s, in, mask, &b, out, a);
+    adcs_wheels_box_t *b = &out->box; /* in the output, not on the stack */
+    const int inside = wheels_box(p, s, in, mask, b, out, a);
     adcs_real_t sc = adcs_r(1.0);
     adcs_real_t alpha = adcs_r(0.0);
     if (inside == 0) {
-        sc = (s->cache_null != 0) ? wheels_scale_null(s, &b, mask, &alpha) : wheels_scale_plain(&b, mask);
+        sc = (s->cache_null != 0) ? wheels_scale_null(s, b, mask, &alpha) : wheels_scale_plain(b, mask);
     }
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        adcs_torque_t t = b.t0[j];
+        adcs_torque_t t = b->t0[j];
         if ((inside == 0) && (wheels_on(mask, j) != 0)) {
-            wheels_scale_count(p, &b, j, a);
-            t = adcs_clamp(adcs_mac(alpha, s->nv[j], adcs_mul(sc, b.t0[j])), b.lo[j], b.hi[j]);
+            wheels_scale_count(p, b, j, a);
+            t = adcs_clamp(adcs_mac(alpha, s->nv[j], adcs_mul(sc, b->t0[j])), b->lo[j], b->hi[j]);
         }
         out->torque_Nm[j] = t;
     }

@@ -79,6 +79,14 @@ typedef struct {
     int32_t enabled[ADCS_WHEELS_MAX];       /**< [-] 1 = usable this step (ANDed with the configuration) */
 } adcs_wheels_in_t;
 
+/** LIMIT_SCALE's request and bounds per wheel (adcs_wheels_out_t.box: a work area in the output, which the FSW
+ *  keeps in its state, rather than on the stack of the step). */
+typedef struct {
+    adcs_torque_t t0[ADCS_WHEELS_MAX]; /**< [N m] tau0 = -W u (0 for excluded wheels) */
+    adcs_torque_t lo[ADCS_WHEELS_MAX]; /**< [N m] lower bound, <= 0 */
+    adcs_torque_t hi[ADCS_WHEELS_MAX]; /**< [N m] upper bound, >= 0 */
+} adcs_wheels_box_t;
+
 typedef struct {
     adcs_torque_t torque_Nm[ADCS_WHEELS_MAX]; /**< [N m] motor torque per wheel after limits (0 excluded) */
     int32_t enabled[ADCS_WHEELS_MAX];         /**< [-] 1 = commanded, 0 = excluded (torque exactly 0) */
@@ -86,6 +94,8 @@ typedef struct {
     int32_t clipped;                          /**< [-] wheels whose torque exceeded torque_max this step */
     int32_t momentum_limited;                 /**< [-] wheels limited by h_max this step */
     int32_t rank_deficient;                   /**< [-] 1 = enabled axes did not span 3-D (least squares) */
+    adcs_wheels_box_t box;                    /**< LIMIT_SCALE: tau0 and the bounds of this step (written in that
+                                                   mode only; bounds of a wheel that needed none: +-tmax) */
 } adcs_wheels_out_t;
 
 /** 3 wheels on the body axes, the RW-0.03 limits on every slot, LIMIT_CLIP. */
