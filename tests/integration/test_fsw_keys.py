@@ -13,6 +13,8 @@ from pathlib import Path
 
 from conftest import DATA, exe
 
+# wheel_disabled = 0 leaves the y and z wheels: a table for a 3-axis law would be refused (the enabled wheels
+# must span what the pointing law torques), so the law is the underactuated one about x.
 EVERY_KEY = """
 [fsw]
 estimator = "ekf"
@@ -25,7 +27,7 @@ ekf_gate_nis = 18.47
 ekf_max_rejects = 10
 st_outage_s = 2.0
 ua_law = "cnbq"
-ua_axis = "z"
+ua_axis = "x"
 ua_a = [0.04, 0.04, 0.04, 0.04]
 ua_k = 0.4
 ua_g = 1.2

@@ -20,6 +20,7 @@ else()
   message(FATAL_ERROR "PIL image: variant ${ADCS_PIL_VARIANT} not supported (f32, fix)")
 endif()
 
+# The table library (image check, CRC-32, UYS-1 default image) is part of the flight image too.
 file(GLOB core_srcs CONFIGURE_DEPENDS ${ADCS_ROOT}/fsw/src/*.c ${ADCS_ROOT}/fsw/cfg/*.c)
 # The table image (check, CRC, UYS-1 default): variant independent, no strings (not adcs_table_meta.c).
 list(APPEND core_srcs ${ADCS_ROOT}/fsw/table/adcs_table_image.c ${ADCS_ROOT}/fsw/table/adcs_cfg_uys1_image.c)
