@@ -6,7 +6,6 @@
 
 #include <string.h>
 
-#include "adcs/adcs_fsw_table.h"
 #include "adcs/adcs_params.h"
 
 /* One field copied between the message and the image: same name, same element type, same size (the message is

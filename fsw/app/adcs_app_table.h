@@ -12,6 +12,7 @@
 #include <stdint.h>
 
 #include "adcs/adcs_fsw.h"
+#include "adcs/adcs_fsw_table.h"
 #include "adcs/adcs_table_image.h"
 #include "adcs_app_codec.h"
 #include "adcs_fsw_table_status_t.h"

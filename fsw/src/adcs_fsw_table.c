@@ -77,6 +77,18 @@ static void table_activate(adcs_fsw_state_t *s, const adcs_fsw_params_t *candida
     table_restart(s);
 }
 
+adcs_status_t adcs_fsw_table_refuse(adcs_fsw_state_t *state, const adcs_table_diag_t *diag)
+{
+    if ((state != NULL) && (state->initialized != 0)) {
+        adcs_count_inc(&state->tbl.reject_count);
+        if (diag != NULL) {
+            state->tbl.last_diag = *diag;
+        }
+        state->tbl.rejected = 1;
+    }
+    return ADCS_E_PARAM;
+}
+
 adcs_status_t adcs_fsw_table_load(adcs_fsw_state_t *state, const adcs_fsw_params_t *candidate,
                                   const adcs_table_id_t *id, adcs_table_diag_t *diag)
 {
@@ -84,12 +96,8 @@ adcs_status_t adcs_fsw_table_load(adcs_fsw_state_t *state, const adcs_fsw_params
     adcs_status_t st = ADCS_E_NULL;
     if ((state != NULL) && (candidate != NULL) && (id != NULL)) {
         st = adcs_params_check(candidate, &d);
-        if ((st != ADCS_OK) && (state->initialized != 0)) {
-            adcs_count_inc(&state->tbl.reject_count);
-            state->tbl.last_diag = d;
-            state->tbl.rejected = 1;
-        } else if (st != ADCS_OK) {
-            /* nothing active to keep: the state stays not initialised */
+        if (st != ADCS_OK) {
+            (void)adcs_fsw_table_refuse(state, &d); /* nothing is recorded in a state not initialised */
         } else if (state->initialized == 0) {
             st = adcs_fsw_init(state, candidate);
             if (st == ADCS_OK) {

@@ -204,7 +204,7 @@ struct Deferred {
 
 class Resolver {
  public:
-  Resolver(Table& top, const Scenario& sc, FswConfig& entries) : top_(top), sc_(sc), entries_(entries) {}
+  Resolver(Table& top, const Scenario& sc) : top_(top), sc_(sc) {}
 
   FswTable run() {
     t_.set(ADCS_TF_ID_dt_s, 0, sc_.fsw_period_s, FswOrigin{"simulation.fsw_period_s", sc_.fsw_period_s});
@@ -491,39 +491,6 @@ class Resolver {
     return out;
   }
 
-  /// The value as the scenario wrote it, for the FSW app's key=value entries (Scenario::fsw).
-  static FswValue written(const toml::node& n, int f) {
-    if (const auto* b = n.as_boolean()) {
-      return b->get();
-    }
-    if (const auto* s = n.as_string()) {
-      return s->get();
-    }
-    if (const auto* i = n.as_integer()) {
-      if (info(f).kind == ADCS_TK_INT || meta(f).xform == ADCS_TX_WHEEL_OFF) {
-        return i->get();
-      }
-      return static_cast<double>(i->get());
-    }
-    if (const auto* x = n.as_floating_point()) {
-      return x->get();
-    }
-    std::vector<double> out;
-    double v = 0.0;
-    if (const toml::array* a = n.as_array()) {
-      for (const toml::node& e : *a) {
-        if (const toml::array* r = e.as_array()) {
-          for (const toml::node& x : *r) {
-            out.push_back(as_number(x, v) ? v : 0.0);
-          }
-        } else {
-          out.push_back(as_number(e, v) ? v : 0.0);
-        }
-      }
-    }
-    return out;
-  }
-
   void apply_enum(Table& fsw, const std::string& k, const toml::node& n, int f) {
     const std::string key = fsw.key(k);
     char list[256];
@@ -632,7 +599,6 @@ class Resolver {
     } else {
       apply_numbers(fsw, k, n, f);
     }
-    entries_.values[k] = written(n, f);
   }
 
   void apply_keys(Table& fsw) {
@@ -742,7 +708,6 @@ class Resolver {
 
   Table& top_;
   const Scenario& sc_;
-  FswConfig& entries_;
   FswTable t_;
   Model m_;
   std::vector<Deferred> steps_;
@@ -752,8 +717,8 @@ class Resolver {
 
 }  // namespace
 
-FswTable resolve_fsw_table(Table& top, const Scenario& sc, FswConfig& entries) {
-  return Resolver(top, sc, entries).run();
+FswTable resolve_fsw_table(Table& top, const Scenario& sc) {
+  return Resolver(top, sc).run();
 }
 
 }  // namespace detail

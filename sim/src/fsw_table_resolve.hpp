@@ -12,6 +12,6 @@ namespace adcs::sim::detail {
 /// checks. `top` is the scenario's root view: [fsw] is read (and every key of it accounted for) through it.
 /// `entries` receives the [fsw] keys as written (Scenario::fsw, the FSW app's key=value configuration).
 /// Throws ScenarioError naming the file, the dotted key, the value and the bound.
-FswTable resolve_fsw_table(Table& top, const Scenario& sc, FswConfig& entries);
+FswTable resolve_fsw_table(Table& top, const Scenario& sc);
 
 }  // namespace adcs::sim::detail

@@ -47,30 +47,6 @@ ScenarioError::ScenarioError(Kind kind, std::string file, std::string key, const
     : std::runtime_error(format_error(kind, file, key, detail)), kind_(kind), file_(std::move(file)),
       key_(std::move(key)) {}
 
-std::string FswConfig::get_string(const std::string& k, const std::string& def) const {
-  const auto it = values.find(k);
-  if (it == values.end() || !std::holds_alternative<std::string>(it->second)) {
-    return def;
-  }
-  return std::get<std::string>(it->second);
-}
-
-double FswConfig::get_double(const std::string& k, double def) const {
-  const auto it = values.find(k);
-  if (it == values.end() || !std::holds_alternative<double>(it->second)) {
-    return def;
-  }
-  return std::get<double>(it->second);
-}
-
-std::vector<double> FswConfig::get_vector(const std::string& k) const {
-  const auto it = values.find(k);
-  if (it == values.end() || !std::holds_alternative<std::vector<double>>(it->second)) {
-    return {};
-  }
-  return std::get<std::vector<double>>(it->second);
-}
-
 std::int64_t Scenario::fsw_steps() const { return static_cast<std::int64_t>(std::llround(duration_s / fsw_period_s)); }
 
 int Scenario::substeps() const { return static_cast<int>(std::llround(fsw_period_s / sim_dt_s)); }
@@ -339,7 +315,7 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
 
   // The FSW's table: every scenario but an open-loop one (the FSW does not run there) unless it has [fsw].
   if (!top.has("openloop") || top.has("fsw")) {
-    sc.fsw_table = detail::resolve_fsw_table(top, sc, sc.fsw);
+    sc.fsw_table = detail::resolve_fsw_table(top, sc);
   }
   top.finish();
   return sc;

@@ -176,9 +176,6 @@ TEST(FswTableShipped, Uys1PdMekf2HzProvenance) {
     EXPECT_NE(std::find(keys.begin(), keys.end(), k), keys.end()) << k;
   }
   EXPECT_EQ(std::find(keys.begin(), keys.end(), "fsw.q_ref"), keys.end());
-  // The FSW app's key=value entries keep the keys as written.
-  EXPECT_EQ(sc.fsw.get_string("estimator", ""), "mekf");
-  EXPECT_DOUBLE_EQ(sc.fsw.get_double("kd", 0.0), 2.5);
 }
 
 TEST(FswTableShipped, OpenLoopScenarioHasNoTable) {
@@ -489,10 +486,11 @@ TEST(FswTableTransform, ControllerShorthandsAndAliases) {
   EXPECT_EQ(with_fsw("[fsw]\nki = 100.0\n").origin(F("robust_pid_ki")).key, "fsw.ki");
   expect_refused(base() + "[fsw]\nki = 100.0\nrobust_pid_ki = 200.0\n", K::invalid, "fsw.robust_pid_ki",
                  {"fsw.ki", "100", "200"});
-  // The entries of the FSW app keep the shorthand as written.
-  const Scenario sc = parse_scenario(base() + "[fsw]\ncontroller = \"horri_palmer\"\nwheel_disabled = 2\n", kFile);
-  EXPECT_EQ(sc.fsw.get_string("controller", ""), "horri_palmer");
-  EXPECT_EQ(std::get<std::int64_t>(sc.fsw.values.at("wheel_disabled")), 2);
+  // The shorthand: underactuated with that law, and the wheel left out.
+  const FswTable hp = with_fsw("[fsw]\ncontroller = \"horri_palmer\"\nwheel_disabled = 2\n");
+  EXPECT_EQ(hp.get(F("controller")), 4.0);  // underactuated
+  EXPECT_EQ(hp.get(F("ua_law")), 0.0);      // horri_palmer
+  EXPECT_EQ(hp.get(F("wheel_enabled"), 2), 0.0);
 }
 
 TEST(FswTableTransform, NamesBooleansAndIntegers) {

@@ -63,10 +63,11 @@ TEST(Scenario, Uys1PdEkfValues) {
   EXPECT_LT((sc.q0_BN - Quat(0, 1, 0, 0)).norm(), 1e-15);
   EXPECT_NEAR(sc.w0_BN_B(1), 2.0 * kDeg, 1e-18);
   EXPECT_DOUBLE_EQ(sc.plant.inertia(0, 0), 0.1521);
-  EXPECT_EQ(sc.fsw.get_string("estimator", ""), "ekf");
-  EXPECT_EQ(sc.fsw.get_string("controller", ""), "pd");
-  EXPECT_DOUBLE_EQ(sc.fsw.get_double("kp", 0.0), 1.0);
-  EXPECT_DOUBLE_EQ(sc.fsw.get_double("kd", 0.0), 2.5);
+  ASSERT_TRUE(sc.fsw_table.has_value());
+  EXPECT_EQ(sc.fsw_table->get(ADCS_TF_ID_estimator), 1.0);   // ekf
+  EXPECT_EQ(sc.fsw_table->get(ADCS_TF_ID_controller), 1.0);  // pd
+  EXPECT_EQ(sc.fsw_table->get(ADCS_TF_ID_kp), 1.0);
+  EXPECT_EQ(sc.fsw_table->get(ADCS_TF_ID_kd), 2.5);
   EXPECT_FALSE(sc.plant.environment.gravity_gradient);
   EXPECT_TRUE(sc.plant.environment.profiles.empty());
 }

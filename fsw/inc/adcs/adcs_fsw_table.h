@@ -39,6 +39,13 @@
 adcs_status_t adcs_fsw_table_load(adcs_fsw_state_t *state, const adcs_fsw_params_t *candidate,
                                   const adcs_table_id_t *id, adcs_table_diag_t *diag);
 
+/**
+ * Record a table refused before it reached adcs_fsw_table_load (on reception: layout or CRC; or by
+ * adcs_params_from_image): as a refusal by the load, reject_count + 1, last_diag, FAULT_TABLE_REJECTED once;
+ * nothing when the state is not initialised. @return ADCS_E_PARAM.
+ */
+adcs_status_t adcs_fsw_table_refuse(adcs_fsw_state_t *state, const adcs_table_diag_t *diag);
+
 /** Table services of a freshly initialised state (adcs_fsw_init): identity {0, 0}, counters 0, mem_crc of the
  *  derived state->params, the scrub at its start. */
 void adcs_fsw_table_init(adcs_fsw_state_t *state);

@@ -239,37 +239,6 @@ static int send_reset(bridge_t *b)
     return 0;
 }
 
-/* A table message: to the target in parts, its fsw_table_status_t answer back on LCM. */
-static void on_table(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
-{
-    (void)channel;
-    bridge_t *b = (bridge_t *)user;
-    static adcs_fsw_table_t msg;
-    static uint8_t pl[ADCS_FRAME_MAX_PAYLOAD];
-    b->activity = 1;
-    const adcs_app_drop_t r = adcs_app_decode_table(rbuf->data, rbuf->data_size, &msg);
-    if (r != ADCS_APP_DROP_NONE) { count_drop(b, r); return; }
-    if (rbuf->data_size > ADCS_FRAME_TABLE_MAX) { count_drop(b, ADCS_APP_DROP_SIZE); return; }
-    const size_t chunk = ADCS_FRAME_MAX_PAYLOAD - 4U;
-    adcs_frame_t f;
-    for (size_t off = 0U; off < rbuf->data_size; off += chunk) {
-        const size_t n = (rbuf->data_size - off < chunk) ? (rbuf->data_size - off) : chunk;
-        adcs_frame_put_u16(&pl[0], (uint16_t)off);
-        adcs_frame_put_u16(&pl[2], (uint16_t)rbuf->data_size);
-        memcpy(&pl[4], (const uint8_t *)rbuf->data + off, n);
-        if (transact(b, ADCS_FRAME_T_TABLE, pl, 4U + n, &f) != 0) { return; }
-        const int last = (off + n == rbuf->data_size);
-        if (f.type != (last ? ADCS_FRAME_T_TABLE_STATUS : ADCS_FRAME_T_TABLE_PART)) {
-            b->error_frames++;
-            fprintf(stderr, "pil_bridge: table part at %zu answered with frame type 0x%02x\n", off, f.type);
-            return;
-        }
-    }
-    (void)lcm_publish(b->lcm_tx, "ADCS_FSW_TABLE_STATUS", f.payload, f.len);
-}
-
-static void count_drop(bridge_t *b, adcs_app_drop_t r);
-
 static void publish_cache(bridge_t *b)
 {
     (void)lcm_publish(b->lcm_tx, "ADCS_FSW_TLM", b->tlm, (unsigned int)b->n_tlm);
@@ -335,6 +304,35 @@ static void try_run(bridge_t *b)
 static void count_drop(bridge_t *b, adcs_app_drop_t r)
 {
     if (r >= 0 && r < ADCS_APP_DROP_SLOTS && b->drops[r] < INT32_MAX) { b->drops[r]++; }
+}
+
+/* A table message: to the target in parts, its fsw_table_status_t answer back on LCM. */
+static void on_table(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    bridge_t *b = (bridge_t *)user;
+    static adcs_fsw_table_t msg;
+    static uint8_t pl[ADCS_FRAME_MAX_PAYLOAD];
+    b->activity = 1;
+    const adcs_app_drop_t r = adcs_app_decode_table(rbuf->data, rbuf->data_size, &msg);
+    if (r != ADCS_APP_DROP_NONE) { count_drop(b, r); return; }
+    if (rbuf->data_size > ADCS_FRAME_TABLE_MAX) { count_drop(b, ADCS_APP_DROP_SIZE); return; }
+    const size_t chunk = ADCS_FRAME_MAX_PAYLOAD - 4U;
+    adcs_frame_t f;
+    for (size_t off = 0U; off < rbuf->data_size; off += chunk) {
+        const size_t n = (rbuf->data_size - off < chunk) ? (rbuf->data_size - off) : chunk;
+        adcs_frame_put_u16(&pl[0], (uint16_t)off);
+        adcs_frame_put_u16(&pl[2], (uint16_t)rbuf->data_size);
+        memcpy(&pl[4], (const uint8_t *)rbuf->data + off, n);
+        if (transact(b, ADCS_FRAME_T_TABLE, pl, 4U + n, &f) != 0) { return; }
+        const int last = (off + n == rbuf->data_size);
+        if (f.type != (last ? ADCS_FRAME_T_TABLE_STATUS : ADCS_FRAME_T_TABLE_PART)) {
+            b->error_frames++;
+            fprintf(stderr, "pil_bridge: table part at %zu answered with frame type 0x%02x\n", off, f.type);
+            return;
+        }
+    }
+    (void)lcm_publish(b->lcm_tx, "ADCS_FSW_TABLE_STATUS", f.payload, f.len);
 }
 
 static int accept_step(bridge_t *b, int64_t step)

@@ -101,7 +101,7 @@ static int adcs_reset(void)
 
 static int adcs_on_reset(const adcs_frame_t *f)
 {
-    const uint8_t status = (adcs_reset() != 0) ? 0U : 1U;
+    const uint8_t status = (uint8_t)((adcs_reset() != 0) ? 0U : 1U);
     return adcs_send((uint8_t)ADCS_FRAME_T_RESET_ACK, f->seq, &status, 1U);
 }
 

@@ -46,18 +46,6 @@ struct WheelBiasEvent {
   double bias_Nm = 0.0;
 };
 
-/// The [fsw] keys as the file wrote them (key -> value): the FSW app's "key=value" configuration entries
-/// (adcs_sim_node --print-fsw-config) until the app takes the table image. Nothing else is derived from it:
-/// what the FSW is configured with is Scenario::fsw_table.
-using FswValue = std::variant<bool, std::int64_t, double, std::string, std::vector<double>>;
-
-struct FswConfig {
-  std::map<std::string, FswValue> values;
-  bool has(const std::string& k) const { return values.count(k) != 0; }
-  std::string get_string(const std::string& k, const std::string& def) const;
-  double get_double(const std::string& k, double def) const;
-  std::vector<double> get_vector(const std::string& k) const;
-};
 
 struct Scenario {
   std::string file;         //!< path it was loaded from ("" for programmatic scenarios)
@@ -94,7 +82,6 @@ struct Scenario {
   // [openloop]
   std::string torque_csv;  //!< resolved path ("" when absent)
 
-  FswConfig fsw;
 
   /// The FSW parameter table the scenario resolves to (sim/fsw_table.hpp): the UYS-1 default image with
   /// dt_s, the FSW's model of the spacecraft and the [fsw] keys; each element knows the key it came from.
