@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,8 +55,30 @@ def q_ref_from_config(entries: list[str]) -> NDArray[np.float64]:
     return np.array([0.0, 0.0, 0.0, 1.0])
 
 
-def series(tables: dict[str, Table], config_entries: list[str]) -> RunSeries:
-    """Align truth, telemetry, command and tachometer by step."""
+def q_ref_from_table(table: Mapping[str, Any]) -> NDArray[np.float64]:
+    """Reference attitude of a resolved FSW table (the fsw_table.toml document or its [table]), normalised."""
+    t = table.get("table", table)
+    if "q_ref" not in t:
+        raise ValueError("FSW table without q_ref")
+    q = np.asarray(t["q_ref"], dtype=np.float64)
+    if q.shape != (4,) or not np.all(np.isfinite(q)) or not float(np.linalg.norm(q)) > 0.0:
+        raise ValueError(f"FSW table q_ref is not a quaternion: {t['q_ref']!r}")
+    return q / np.linalg.norm(q)
+
+
+def run_q_ref(out_dir: Path) -> NDArray[np.float64] | None:
+    """q_ref of a run folder from its resolved table (fsw_table.toml), None when the run has none."""
+    path = Path(out_dir) / "fsw_table.toml"
+    if not path.is_file():
+        return None
+    with open(path, "rb") as f:
+        return q_ref_from_table(tomllib.load(f))
+
+
+def series(tables: dict[str, Table], config_entries: list[str],
+           q_ref: NDArray[np.float64] | None = None) -> RunSeries:
+    """Align truth, telemetry, command and tachometer by step. q_ref: the reference attitude (from the run's
+    fsw_table.toml, run_q_ref); None takes it from the configuration entries."""
     missing = [c for c in ("ADCS_TRUTH", "ADCS_FSW_TLM", "ADCS_WHEEL_CMD", "ADCS_WHEEL_TACH") if c not in tables]
     if missing:
         raise ValueError(f"log lacks channels {missing}: not a complete closed-loop run")
@@ -81,7 +104,7 @@ def series(tables: dict[str, Table], config_entries: list[str]) -> RunSeries:
         wheel_speed=tach["speed_rad_s"][:n, :nw],
         fault_flags=tl["fault_flags"][:n].astype(np.int64),
         mode=tl["mode"][:n].astype(np.int64),
-        q_ref=q_ref_from_config(config_entries),
+        q_ref=q_ref if q_ref is not None else q_ref_from_config(config_entries),
     )
 
 
