@@ -27,13 +27,16 @@ def _cmd_run(args: argparse.Namespace) -> int:
     try:
         res = runner.run_scenario(Path(args.scenario), out, args.variant, args.link,
                                   Path(args.build) if args.build else None, progress,
-                                  ["--realtime", str(args.realtime)] if args.realtime else None)
+                                  ["--realtime", str(args.realtime)] if args.realtime else None,
+                                  args.set or [])
     finally:
         if bar is not None:
             bar.close()
     m = res.metrics
     print(f"scenario {m['scenario']} [{m['variant']}, {m['link']}]: {m['steps']} steps, "
           f"{m['steps_per_s']:.0f} steps/s")
+    if m["overrides"]:
+        print(f"  overrides: {', '.join(m['overrides'])} (resolved scenario: {m['scenario_file']})")
     print(f"  settling (< {m['requirement_deg']} deg) {m['settling_time_s']:.2f} s, steady-state band "
           f"{', '.join(f'{b:.4f}' for b in m['steady_state_band_deg'])} deg, final error "
           f"{m['final_error_deg']:.4f} deg, requirement met: {m['requirement_met']}")
@@ -135,6 +138,9 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--no-progress", action="store_true")
     r.add_argument("--realtime", type=float, default=0.0, metavar="X",
                    help="free-running: pace sim time at X times wall-clock time (default: lockstep, max speed)")
+    r.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="override a scenario key (dotted TOML path, indices from 0: actuators.wheel[1].torque_max_Nm) "
+                        "with a TOML literal (strings quoted: fsw.estimator='\"mekf\"'); repeatable, later wins")
     r.set_defaults(func=_cmd_run)
     c = sub.add_parser("compare", help="replay a run's FSW inputs through the reference model")
     c.add_argument("dir")

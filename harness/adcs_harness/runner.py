@@ -8,11 +8,13 @@ import signal
 import subprocess
 import sys
 import time
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
 from . import analysis, pil, report, telemetry
+from . import scenario as scn
 from .paths import BuildNotFoundError, build_dir, repo_root
 
 VARIANTS = ("f64", "f32", "fix")
@@ -47,12 +49,100 @@ def binaries(variant: str, build: Path | None = None) -> tuple[Path, Path]:
     return sim, fsw
 
 
+FSW_TABLE = "fsw_table.toml"  # the resolved FSW table (sim --print-fsw-table), when the sim can print it
+
+
+def _first_line(p: subprocess.CompletedProcess[str], scenario: Path) -> str:
+    err = p.stderr.strip()
+    return err.splitlines()[0] if err else f"{scenario}: invalid scenario (sim exit {p.returncode})"
+
+
+def _print_config(sim_exe: Path, scenario: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(sim_exe), str(scenario), "--print-fsw-config"], capture_output=True, text=True)
+
+
 def fsw_config(sim_exe: Path, scenario: Path) -> list[str]:
     """The FSW configuration entries of a scenario (validates the scenario file)."""
-    p = subprocess.run([str(sim_exe), str(scenario), "--print-fsw-config"], capture_output=True, text=True)
+    p = _print_config(sim_exe, scenario)
     if p.returncode != 0:
-        raise RunError(p.stderr.strip().splitlines()[0] if p.stderr.strip() else f"{scenario}: invalid scenario")
+        raise RunError(_first_line(p, scenario))
     return [ln for ln in p.stdout.splitlines() if ln.strip()]
+
+
+# What a sim executable was found to support, probed once per executable (path, mtime).
+_SIM_CAPS: dict[tuple[str, int, str], bool] = {}
+
+
+def _exe_key(sim_exe: Path, what: str) -> tuple[str, int, str]:
+    return (str(sim_exe), os.stat(sim_exe).st_mtime_ns, what)
+
+
+def _refuses_run_meta(p: subprocess.CompletedProcess[str]) -> bool:
+    return p.returncode == 2 and any(f"unknown key 'meta.{k}'" in p.stderr for k in ("source", "overrides"))
+
+
+def prepare_scenario(sim_exe: Path, scenario: Path, out_dir: Path,
+                     overrides: list[str] | tuple[str, ...] = ()) -> tuple[Path, list[str]]:
+    """Write out_dir/scenario.resolved.toml (the scenario with the overrides, absolute paths, [meta] source and
+    overrides) and validate it with the sim; returns (its path, the FSW configuration entries). RunError with
+    the sim loader's message when the sim refuses it (an override is validated exactly like the file)."""
+    scenario = Path(scenario).resolve()
+    path = (out_dir / scn.RESOLVED_NAME).resolve()
+    (out_dir / scn.RECORD_NAME).unlink(missing_ok=True)
+    meta_key = _exe_key(sim_exe, "run-meta")
+    with_meta = _SIM_CAPS.get(meta_key, True)
+    scn.write(scn.resolve(scenario, overrides, meta=with_meta), path)
+    p = _print_config(sim_exe, path)
+    if with_meta and meta_key not in _SIM_CAPS:
+        # Transitional: a sim whose loader predates [meta] source / overrides refuses them as unknown keys. Probed
+        # once per executable; the record then goes to scenario.record.toml instead. Delete this probe (and the
+        # record file) once every sim accepts the two keys.
+        _SIM_CAPS[meta_key] = not _refuses_run_meta(p)
+        if not _SIM_CAPS[meta_key]:
+            with_meta = False
+            scn.write(scn.resolve(scenario, overrides, meta=False), path)
+            p = _print_config(sim_exe, path)
+    if not with_meta:
+        scn.write_record(out_dir, scenario, overrides)
+    if p.returncode != 0:
+        msg = _first_line(p, path)
+        named = [o for o in overrides if f"'{scn.parse_override(o).key}'" in msg]
+        raise RunError(msg + (f" (set by --set {named[-1]})" if named else ""))
+    return path, [ln for ln in p.stdout.splitlines() if ln.strip()]
+
+
+def fsw_table_text(sim_exe: Path, scenario: Path) -> str | None:
+    """The resolved FSW table of a (valid) scenario as TOML (sim --print-fsw-table), or None when this sim has no
+    such option. Detected once per executable by the exit status: the sim exits 2 naming the option as unknown
+    (the scenario itself has passed --print-fsw-config); every other failure is a RunError."""
+    key = _exe_key(sim_exe, "print-fsw-table")
+    if _SIM_CAPS.get(key) is False:
+        return None
+    p = subprocess.run([str(sim_exe), str(scenario), "--print-fsw-table"], capture_output=True, text=True)
+    if p.returncode == 2 and "unknown option --print-fsw-table" in p.stderr:
+        _SIM_CAPS[key] = False
+        return None
+    if p.returncode != 0:
+        raise RunError(f"--print-fsw-table: {_first_line(p, scenario)}")
+    _SIM_CAPS[key] = True
+    try:
+        doc = tomllib.loads(p.stdout)
+    except tomllib.TOMLDecodeError as exc:
+        raise RunError(f"{sim_exe.name} {scenario} --print-fsw-table: not TOML: {exc}") from None
+    if not isinstance(doc.get("table"), dict):
+        raise RunError(f"{sim_exe.name} {scenario} --print-fsw-table: no [table] in its output")
+    return p.stdout
+
+
+def write_fsw_table(sim_exe: Path, scenario: Path, out_dir: Path) -> Path | None:
+    """out_dir/fsw_table.toml from the sim when it can print the table (None, and no file, otherwise)."""
+    path = out_dir / FSW_TABLE
+    path.unlink(missing_ok=True)
+    text = fsw_table_text(sim_exe, scenario)
+    if text is None:
+        return None
+    path.write_text(text)
+    return path
 
 
 def _follow(proc: subprocess.Popen[str], on_progress: Callable[[int, int], None] | None) -> None:
@@ -81,8 +171,10 @@ def _run_processes(cmd: list[str], out_dir: Path, on_progress: Callable[[int, in
 
 def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lcm",
             build: Path | None = None, on_progress: Callable[[int, int], None] | None = None,
-            sim_args: list[str] | None = None) -> Path:
-    """Run the closed loop and leave run.lcmlog, sim_summary.json and fsw_config.txt in out_dir."""
+            sim_args: list[str] | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Path:
+    """Run the closed loop on the resolved scenario (the scenario with `overrides`, "KEY=VALUE" of --set) and
+    leave scenario.resolved.toml, fsw_config.txt, fsw_table.toml (when the sim prints it), run.lcmlog and
+    sim_summary.json in out_dir."""
     if link not in LINKS:
         raise ValueError(f"unknown link {link!r}: expected one of {', '.join(LINKS)}")
     scenario = Path(scenario).resolve()
@@ -95,8 +187,9 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
         fsw_exe, fsw_extra = pil.bridge_command(variant, build or build_dir(), out_dir)
     for stale in ("run.lcmlog", "sim_summary.json", "compare.json"):
         (out_dir / stale).unlink(missing_ok=True)
-    entries = fsw_config(sim_exe, scenario)
+    scenario, entries = prepare_scenario(sim_exe, scenario, out_dir, overrides)
     (out_dir / "fsw_config.txt").write_text("".join(e + "\n" for e in entries))
+    write_fsw_table(sim_exe, scenario, out_dir)
     extra = sim_args or []
     if link == "inproc":
         cmd = [str(sim_exe), str(scenario), "--link", "inproc", "--log", str(out_dir / "run.lcmlog"),
@@ -129,10 +222,13 @@ def analyse(out_dir: Path) -> RunResult:
     tables = telemetry.read_log(out_dir / "run.lcmlog")
     for ch, name in (("ADCS_FSW_TLM", "telemetry.csv"), ("ADCS_TRUTH", "truth.csv")):
         telemetry.write_csv(tables[ch].last_per_step(), out_dir / name)
-    s = analysis.series(tables, entries)
+    s = analysis.series(tables, entries, analysis.run_q_ref(out_dir))
+    source, overrides = scn.run_record(out_dir)
     m: dict[str, Any] = {
         "scenario": summary["scenario"],
         "scenario_file": summary["scenario_file"],
+        "scenario_source": source if source is not None else summary["scenario_file"],
+        "overrides": overrides,
         "variant": summary["variant"],
         "link": summary["link"],
         "steps": summary["steps"],
@@ -149,11 +245,23 @@ def analyse(out_dir: Path) -> RunResult:
     return RunResult(out_dir, m, rep)
 
 
+def _config_text(out_dir: Path, entries: list[str]) -> str:
+    text = ", ".join(entries) or "defaults (UYS-1 table)"
+    path = out_dir / FSW_TABLE
+    if path.is_file():
+        ident = tomllib.loads(path.read_text()).get("id", {})
+        text += (f". Resolved table {FSW_TABLE}: layout {ident.get('layout_version', '?')}, version "
+                 f"{ident.get('version', '?')}, CRC-32 {ident.get('crc32', '?')}")
+    return text
+
+
 def write_report(out_dir: Path, m: dict[str, Any], entries: list[str], figs: list[str]) -> Path:
     compare_path = out_dir / "compare.json"
     sections = [
-        report.Section("Run", rows=[(k, m[k]) for k in ("scenario", "scenario_file", "variant", "link", "steps",
-                                                         "wall_s", "steps_per_s", "retries", "link_drops")]),
+        report.Section("Run", rows=[(k, m[k]) for k in ("scenario", "scenario_source", "scenario_file", "variant",
+                                                         "link", "steps", "wall_s", "steps_per_s", "retries",
+                                                         "link_drops") if k in m]
+                       + [("overrides (--set)", ", ".join(m.get("overrides", [])) or "none")]),
         report.Section("Pointing", text=m["settling_criterion"] + "; steady state over the window shown.",
                        rows=[(k, m[k]) for k in ("requirement_met", "settling_time_s", "steady_state_window_s",
                                                   "steady_state_band_deg", "steady_state_angle_deg",
@@ -163,7 +271,7 @@ def write_report(out_dir: Path, m: dict[str, Any], entries: list[str], figs: lis
         report.Section("Actuators", rows=[(k, m[k]) for k in ("peak_wheel_momentum_Nms", "torque_saturation_fraction",
                                                                "wheel_power_mean_W", "wheel_power_max_W")],
                        figures=[f for f in figs if f in ("wheels.png", "body_rate.png")]),
-        report.Section("FSW configuration", text=", ".join(entries) or "defaults (UYS-1 table)"),
+        report.Section("FSW configuration", text=_config_text(out_dir, entries)),
     ]
     sections += pil.report_sections(out_dir)
     if compare_path.is_file():
@@ -182,10 +290,10 @@ def write_report(out_dir: Path, m: dict[str, Any], entries: list[str], figs: lis
 
 def run_scenario(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lcm",
                  build: Path | None = None, on_progress: Callable[[int, int], None] | None = None,
-                 sim_args: list[str] | None = None) -> RunResult:
-    """execute() then analyse(): the whole `adcs run`."""
+                 sim_args: list[str] | None = None, overrides: list[str] | tuple[str, ...] = ()) -> RunResult:
+    """execute() then analyse(): the whole `adcs run` (overrides: the "KEY=VALUE" of --set, in order)."""
     t0 = time.monotonic()
-    execute(scenario, out_dir, variant, link, build, on_progress, sim_args)
+    execute(scenario, out_dir, variant, link, build, on_progress, sim_args, overrides)
     res = analyse(out_dir)
     res.metrics["harness_wall_s"] = time.monotonic() - t0
     return res
