@@ -196,11 +196,12 @@ def test_config_entries_are_applied_like_the_app() -> None:
                           "q_ref=0,0,0.7071067811865476,0.7071067811865476", "st_outage_s=0.5",
                           "J_diag=1,2,3", "ekf_max_rejects=3"])
     assert m.p.estimator == ref.EST_EKF_AS_PUBLISHED and not m.p.tangent
-    assert (m.p.kp, m.p.kd, m.p.torque_max_Nm, m.p.st_outage_us, m.p.max_consecutive_rejects) == (
+    assert (m.p.kp, m.p.kd, m.p.u_max, m.p.st_outage_us, m.p.max_consecutive_rejects) == (
         2.0, 0.5, 1e-3, 500_000, 3)
+    assert m.p.wheel_torque_max_Nm.tolist() == [1e-3] * 4
     assert m.p.J_diag.tolist() == [1.0, 2.0, 3.0]
     mk = ref.ReferenceFsw(["estimator=mekf", "gyro=1", "mekf_torque_noise_Nm=1e-5", "mekf_att_noise_deg=1,2,3"])
-    assert mk.p.estimator == ref.EST_MEKF and mk.p.gyro and mk.p.mekf.sigma_torque == 1e-5
+    assert mk.p.estimator == ref.EST_MEKF and mk.p.gyro and mk.p.mekf.torque_noise_sq == 1e-5 * 1e-5
     assert np.allclose(mk.p.mekf.R_att, (np.radians([1.0, 2.0, 3.0])) ** 2)
     for bad in ("nokey", "estimator=mekfx", "gyro=2", "kp=abc", "q_ref=1,0,0", "unknown=1"):
         with pytest.raises(ref.ConfigError):

@@ -90,12 +90,17 @@ WHEELS_GRAM_MIN = 1e-6      # enabled axes span 3-D when the Gram matrix A A^T i
 WHEELS_DAMPING = 1e-6       # damped least squares for rank-deficient geometries (adcs_wheels.h)
 
 
+WHEEL_LIMIT_CLIP = 0   # wheel_limit = "clip": each wheel clipped alone, then momentum refusal (the thesis)
+WHEEL_LIMIT_SCALE = 1  # wheel_limit = "scale": the commanded torque direction is kept
+SCALE_BISECTIONS = 24  # iterations of the bisection on s of the "scale" mode (4 wheels, null space used)
+
+
 @dataclass
 class FswParams:
     """The parameter table; defaults = adcs_cfg_uys1 (UYS-1 [001]) with the RW-0.03 wheels on x, y, z."""
 
     dt_s: float = 0.01
-    J_diag: Array = field(default_factory=lambda: np.array([0.1521, 0.1521, 0.0375]))
+    J_B: Array = field(default_factory=lambda: np.diag([0.1521, 0.1521, 0.0375]))  # full inertia [kg m^2]
     estimator: int = EST_EKF
     controller: int = CTRL_PD_EMPIRICAL
     kp: float = 1.0
@@ -110,8 +115,9 @@ class FswParams:
     n_wheels: int = 3
     axes_B: Array = field(default_factory=lambda: np.vstack([np.eye(3), np.zeros((1, 3))]))
     wheel_enabled: Array = field(default_factory=lambda: np.array([1, 1, 1, 0]))
-    torque_max_Nm: float = 2.0e-3
-    h_max_Nms: float = 30.0e-3
+    wheel_torque_max_Nm: Array = field(default_factory=lambda: np.full(WHEELS_MAX, 2.0e-3))  # per wheel
+    wheel_h_max_Nms: Array = field(default_factory=lambda: np.full(WHEELS_MAX, 30.0e-3))     # per wheel
+    wheel_limit: int = WHEEL_LIMIT_CLIP
     q_unit_tol: float = 1.0e-3
     w_meas_max_rad_s: float = 0.5
     h_meas_max_Nms: float = 36.0e-3
@@ -129,6 +135,17 @@ class FswParams:
     mode_min_dwell_us: int = 5_000_000
     gyro: bool = False
     mekf: mk.MekfParams = field(default_factory=mk.MekfParams)
+    table_scrub_bytes: int = 8  # memory scrub of the active table (no effect on the outputs modelled here)
+
+    @property
+    def J_diag(self) -> Array:
+        """Diagonal of J_B: what the PD-empirical and the underactuated laws use (docs/controllers.md)."""
+        return np.diag(self.J_B).copy()
+
+    @property
+    def u_max(self) -> float:
+        """Body-axis torque clamp of the laws and the rate damping: the smallest installed wheel torque_max."""
+        return float(np.min(self.wheel_torque_max_Nm[: self.n_wheels]))
 
     @property
     def P0(self) -> Array:
@@ -233,7 +250,7 @@ def apply_config(params: FswParams, entries: list[str]) -> FswParams:
             else:
                 p.mekf.R_rate = var
         elif key == "J_diag":
-            p.J_diag = np.array(_floats(key, val, 3))
+            p.J_B = np.diag(_floats(key, val, 3))
         elif key == "q_ref":
             p.q_ref = np.array(_floats(key, val, 4))
         elif key == "w_ref":
@@ -253,25 +270,25 @@ def apply_config(params: FswParams, entries: list[str]) -> FswParams:
                     raise ConfigError("fsw config 'gyro': expected 0 or 1")
                 p.gyro = bool(v)
             elif key == "mekf_torque_noise_Nm":
-                p.mekf.sigma_torque = v
+                p.mekf.torque_noise_sq = v * v
             elif key == "mekf_gate_nis":
                 p.mekf.gate_nis = v
             elif key == "mekf_max_rejects":
                 p.mekf.max_consecutive_rejects = int(v)
             elif key == "mekf_gyro_arw_deg_rt_h":
-                p.mekf.gyro_arw = v * (math.pi / 180.0) / 60.0
+                p.mekf.gyro_arw_sq = (v * (math.pi / 180.0) / 60.0) ** 2
             elif key == "mekf_gyro_rrw_deg_h_rt_h":
-                p.mekf.gyro_rrw = v * (math.pi / 180.0) / 3600.0 / 60.0
+                p.mekf.gyro_rrw_sq = (v * (math.pi / 180.0) / 3600.0 / 60.0) ** 2
             elif key == "mekf_gyro_bias_sigma_deg_h":
-                p.mekf.gyro_bias0_sigma = v * (math.pi / 180.0) / 3600.0
+                p.mekf.gyro_bias0_var = (v * (math.pi / 180.0) / 3600.0) ** 2
             elif key == "ekf_max_rejects":
                 p.max_consecutive_rejects = int(v)
             elif key == "st_outage_s":
                 p.st_outage_us = int(v * 1e6)
             elif key == "torque_max_Nm":
-                p.torque_max_Nm = v
+                p.wheel_torque_max_Nm = np.full(WHEELS_MAX, v)
             elif key == "h_max_Nms":
-                p.h_max_Nms = v
+                p.wheel_h_max_Nms = np.full(WHEELS_MAX, v)
             elif key in _SCALAR_KEYS:
                 _SCALAR_KEYS[key](p, v)
             elif key == "wheel_disabled":
@@ -435,15 +452,99 @@ def pd_torque(p: FswParams, q_est: Array, w_est: Array) -> dict[str, Any]:
     return {"q_err": q_e, "err_B": quat.small_angle(q_e), "err_angle": quat.angle(q_e), "torque_B": tau}
 
 
+def wheel_bounds(tmax: Array, hmax: Array, h: Array, dt: float) -> tuple[Array, Array]:
+    """Per-wheel torque bounds of one period: lo = min(0, max(-tmax, (-hmax - h)/dt)),
+    hi = max(0, min(tmax, (hmax - h)/dt)) (a wheel beyond its momentum limit may only move back)."""
+    lo = np.minimum(0.0, np.maximum(-tmax, (-hmax - h) / dt))
+    hi = np.maximum(0.0, np.minimum(tmax, (hmax - h) / dt))
+    return lo, hi
+
+
+def null_vector(A: Array) -> Array:
+    """Unit null vector of a 3 x 4 matrix of rank 3: the signed 3 x 3 minors (exact zeros where a minor is
+    zero), normalised, sign fixed so that its largest-magnitude element (the first of equals) is positive. The
+    "scale" result does not depend on the sign: it only makes the vector unique."""
+    n = np.array([(-1.0) ** j * float(np.linalg.det(np.delete(A, j, axis=1))) for j in range(A.shape[1])])
+    n = n / np.linalg.norm(n)
+    return -n if n[int(np.argmax(np.abs(n)))] < 0.0 else n
+
+
+def _alpha_interval(s: float, tau0: Array, nv: Array, lo: Array, hi: Array) -> tuple[float, float, float]:
+    """Interval [a_lo, a_hi] of alpha with lo_j <= s tau0_j + alpha nv_j <= hi_j for every j, and the signed
+    feasibility gap (>= 0: feasible; its size is how far rounding is from flipping the decision) [N m]."""
+    a_lo, a_hi, gap = -math.inf, math.inf, math.inf
+    for t0, n, l, h in zip(tau0, nv, lo, hi):
+        c = s * float(t0)
+        if n > 0.0:
+            a_lo, a_hi = max(a_lo, (l - c) / n), min(a_hi, (h - c) / n)
+        elif n < 0.0:
+            a_lo, a_hi = max(a_lo, (h - c) / n), min(a_hi, (l - c) / n)
+        else:
+            gap = min(gap, c - l, h - c)  # alpha does not move this wheel
+    if a_lo > -math.inf and a_hi < math.inf:
+        gap = min(gap, (a_hi - a_lo) * float(np.min(np.abs(nv[nv != 0.0]))))
+    return a_lo, a_hi, gap
+
+
+def scale_allocation(tau0: Array, lo: Array, hi: Array, nv: Array | None) -> dict[str, Any]:
+    """wheel_limit = "scale": the motor torques closest in direction to tau0 (the minimum-norm allocation) within
+    [lo, hi] per wheel (docs/harness.md, the flight core implements the same):
+      - every tau0_j within its bounds: tau = tau0;
+      - a one-dimensional null space nv (4 enabled wheels spanning 3-D): the largest s in [0, 1] for which some
+        alpha keeps s tau0 + alpha nv within the bounds (s = 1 checked first, else 24 bisection steps on [0, 1]
+        with s_lo feasible, s = s_lo), alpha the feasible value closest to 0; tau = s tau0 + alpha nv;
+      - otherwise: s = min over the violating wheels of hi_j / tau0_j or lo_j / tau0_j; tau = s tau0.
+    Returns tau, s, alpha and `margin`: the smallest |feasibility gap| of the decisions taken [N m]."""
+    tau0 = np.asarray(tau0, dtype=np.float64)
+    out: dict[str, Any] = {"torque": tau0.copy(), "s": 1.0, "alpha": 0.0, "margin": math.inf, "null_space": False}
+    if bool(np.all((lo <= tau0) & (tau0 <= hi))):
+        return out
+    if nv is not None:
+        out["null_space"] = True
+        a_lo, a_hi, gap = _alpha_interval(1.0, tau0, nv, lo, hi)
+        margin = abs(gap)
+        if gap >= 0.0 and a_lo <= a_hi:
+            s = 1.0
+        else:
+            s_lo, s_hi = 0.0, 1.0
+            for _ in range(SCALE_BISECTIONS):
+                mid = 0.5 * (s_lo + s_hi)
+                m_lo, m_hi, g = _alpha_interval(mid, tau0, nv, lo, hi)
+                margin = min(margin, abs(g))
+                if g >= 0.0 and m_lo <= m_hi:
+                    s_lo = mid
+                else:
+                    s_hi = mid
+            s = s_lo
+            a_lo, a_hi, _ = _alpha_interval(s, tau0, nv, lo, hi)
+        alpha = min(max(0.0, a_lo), a_hi)
+        out.update(torque=s * tau0 + alpha * nv, s=s, alpha=alpha, margin=margin)
+        return out
+    s = 1.0
+    for t0, l, h in zip(tau0, lo, hi):
+        if t0 > h:
+            s = min(s, h / t0)
+        elif t0 < l:
+            s = min(s, l / t0)
+    out.update(torque=s * tau0, s=s)
+    return out
+
+
 def wheel_torques(p: FswParams, u: Array, h: Array, failed: NDArray[np.bool_] | None = None) -> dict[str, Any]:
-    """Body torque u -> motor torques: tau = -pinv(A) u (u = -A tau), clip to torque_max, then refuse
-    what would take |h + tau dt| past h_max (a wheel beyond may only move back). Excluded wheels
-    (configuration, or declared failed by FDIR: never commanded): 0."""
+    """Body torque u -> motor torques: tau0 = -W u (u = -A tau; W = pinv(A), damped least squares when the
+    enabled axes do not span 3-D), then the per-wheel limits (torque_max_j, h_max_j) of the table's wheel_limit:
+      clip:  each wheel clipped to +-torque_max_j, then what would take |h + tau dt| past h_max_j refused (a
+             wheel beyond may only move back);
+      scale: scale_allocation (the direction of the torque kept).
+    Counters (both modes): `clipped` = wheels with |tau0_j| > torque_max_j; `momentum_limited` = wheels whose
+    binding bound was the momentum room, not the torque limit. Excluded wheels (configuration, or declared
+    failed by FDIR: never commanded): 0."""
     en = np.array([1 if (j < p.n_wheels and p.wheel_enabled[j] and (failed is None or not failed[j])) else 0
                    for j in range(WHEELS_MAX)])
     tau_out = np.zeros(WHEELS_MAX)
     out: dict[str, Any] = {"enabled": en, "clipped": 0, "momentum_limited": 0, "rank_deficient": False,
-                           "clip_margin": math.inf, "momentum_margin": math.inf}
+                           "clip_margin": math.inf, "momentum_margin": math.inf, "scale_margin": math.inf,
+                           "scale": 1.0}
     idx = np.flatnonzero(en)
     if idx.size == 0:
         out["torque"] = tau_out
@@ -452,31 +553,41 @@ def wheel_torques(p: FswParams, u: Array, h: Array, failed: NDArray[np.bool_] | 
     A = p.axes_B[idx].T  # 3 x n_enabled
     gram = A @ A.T
     if float(np.min(np.linalg.eigvalsh(gram))) > WHEELS_GRAM_MIN:
-        tau = -(np.linalg.pinv(A) @ u)
+        tau0 = -(np.linalg.pinv(A) @ u)
     else:
         out["rank_deficient"] = True
         n = idx.size
-        tau = -np.linalg.solve(A.T @ A + WHEELS_DAMPING * np.eye(n), A.T @ u)
-    tmax, hmax, dt = p.torque_max_Nm, p.h_max_Nms, p.dt_s
-    for t_raw, j in zip(tau, idx):
-        t = float(np.clip(t_raw, -tmax, tmax)) if math.isfinite(t_raw) else 0.0
-        out["clip_margin"] = min(out["clip_margin"], abs(abs(t_raw) - tmax) / tmax)
-        if t != t_raw:
+        tau0 = -np.linalg.solve(A.T @ A + WHEELS_DAMPING * np.eye(n), A.T @ u)
+    tmax, hmax, dt = p.wheel_torque_max_Nm[idx], p.wheel_h_max_Nms[idx], p.dt_s
+    hj = np.asarray(h, dtype=np.float64)[idx]
+    lo, hi = wheel_bounds(tmax, hmax, hj, dt)
+    tau = np.empty(idx.size)
+    for k in range(idx.size):
+        t0, tm = float(tau0[k]), float(tmax[k])
+        t = min(max(t0, -tm), tm) if math.isfinite(t0) else 0.0  # clip (a non-finite request: 0, counted)
+        out["clip_margin"] = min(out["clip_margin"], abs(abs(t0) - tm) / tm)
+        if t != t0:
             out["clipped"] += 1
-        hj = float(h[j])
         if t > 0.0:
-            room = max((hmax - hj) / dt, 0.0)
+            room = max((float(hmax[k]) - float(hj[k])) / dt, 0.0)
             tl = min(t, room)
         elif t < 0.0:
-            room = min((-hmax - hj) / dt, 0.0)
+            room = min((-float(hmax[k]) - float(hj[k])) / dt, 0.0)
             tl = max(t, room)
         else:
             room, tl = math.inf, t
         if t != 0.0:
-            out["momentum_margin"] = min(out["momentum_margin"], abs(abs(t) - abs(room)) / tmax)
-        if tl != t:
+            out["momentum_margin"] = min(out["momentum_margin"], abs(abs(t) - abs(room)) / tm)
+        if tl != t:  # the momentum room binds (tighter than the torque limit): the same count in both modes
             out["momentum_limited"] += 1
-        tau_out[j] = tl
+        tau[k] = tl
+    if p.wheel_limit == WHEEL_LIMIT_SCALE:
+        nv = null_vector(A) if (idx.size == 4 and not out["rank_deficient"]) else None
+        sc = scale_allocation(np.where(np.isfinite(tau0), tau0, 0.0), lo, hi, nv)
+        tau = sc["torque"]
+        out["scale"] = sc["s"]
+        out["scale_margin"] = sc["margin"] / float(np.min(tmax))
+    tau_out[idx] = tau
     out["torque"] = tau_out
     out["achieved_B"] = -(p.axes_B.T @ tau_out)
     return out
@@ -520,10 +631,10 @@ class ReferenceFsw:
         self.input_reject = np.zeros(REJECT_SLOTS, dtype=np.int64)
         self.torque_clip_count = 0
         self.momentum_limit_count = 0
-        self.J = np.diag(p.J_diag)
+        self.J = np.asarray(p.J_B, dtype=np.float64).copy()  # full inertia: MEKF, rate damping, dead reckoning
         self.J_inv = np.linalg.inv(self.J)
-        self.robust = laws.RobustLaw(p.torque_max_Nm, p.dt_s)
-        self.ua = laws.UaLaw(p.ua, p.J_diag, p.torque_max_Nm, p.dt_s)
+        self.robust = laws.RobustLaw(p.u_max, p.dt_s)
+        self.ua = laws.UaLaw(p.ua, p.J_diag, p.u_max, p.dt_s)  # its diagonal (docs/controllers.md)
         self.rd_sat_count = 0
         self.fdir = fd.Fdir(p.fdir, p.dt_s, WHEELS_MAX)
         self.ua_axis = self._geometry_axis()
@@ -693,7 +804,7 @@ class ReferenceFsw:
             if p.ua.law == laws.UA_HYBRID and not self.ua.switched:
                 margins["hybrid"] = laws.hybrid_margin(float(out.q_BR[3]), p.ua.hybrid_eps)
         elif law == CTRL_RATE_DAMPING:
-            out = laws.rate_damping(p.rd_gain, self.J, w_est, p.torque_max_Nm, self.ua_axis)
+            out = laws.rate_damping(p.rd_gain, self.J, w_est, p.u_max, self.ua_axis)
             if out.clamped:
                 self.rd_sat_count += 1
         else:
@@ -701,7 +812,7 @@ class ReferenceFsw:
             out = laws.LawOut(torque=z, u_unsat=z.copy(), u_mag=z.copy(), clamps=False)
         if out.clamps:
             with np.errstate(divide="ignore", invalid="ignore"):
-                m = np.abs(np.abs(out.u_unsat) - p.torque_max_Nm) / out.u_mag
+                m = np.abs(np.abs(out.u_unsat) - p.u_max) / out.u_mag
             m = m[np.isfinite(m)]
             margins["ctrl_clamp"] = float(np.min(m)) if m.size else math.inf
         return law, out
@@ -718,7 +829,7 @@ class ReferenceFsw:
             "wheel_enabled": np.zeros(WHEELS_MAX, dtype=np.int64), "n_wheels": self.p.n_wheels,
             "fault_flags": 0, "margins": {}, "ua_kD": 0.0,
             "law_u_unsat": z3.copy(), "law_u_mag": z3.copy(), "law_u_doubt": z3.copy(), "law_clamps": False,
-            "law_u_max": self.p.torque_max_Nm,
+            "law_u_max": self.p.u_max,
         }
 
     def _counters(self, out: dict[str, Any]) -> None:
@@ -829,6 +940,8 @@ class ReferenceFsw:
             self.momentum_limit_count += wh["momentum_limited"]
             margins["torque_clip"] = wh["clip_margin"]
             margins["momentum"] = wh["momentum_margin"]
+            if p.wheel_limit == WHEEL_LIMIT_SCALE:
+                margins["wheel_scale"] = wh["scale_margin"]
             self.u_prev = wh["achieved_B"]
             if wh["clipped"]:
                 faults[0] |= FAULT_TORQUE_SAT

@@ -24,16 +24,20 @@ Array = NDArray[np.float64]
 DEG = np.pi / 180.0
 
 
+def _sq(x: float) -> float:
+    return x * x
+
+
 @dataclass
 class MekfParams:
-    """MEKF table (defaults = adcs_mekf_params_default)."""
+    """MEKF table in the stored units of the FSW table (variances; defaults = the UYS-1 default image)."""
 
-    sigma_torque: float = 7.0e-6                      # [N m s^0.5]
-    R_att: Array = field(default_factory=lambda: (np.array([0.002, 0.002, 0.02]) * DEG) ** 2)
-    R_rate: Array = field(default_factory=lambda: (np.array([0.03, 0.03, 0.3]) * DEG) ** 2)
-    gyro_arw: float = 0.15 * DEG / 60.0               # [rad/s^0.5]
-    gyro_rrw: float = 0.5 * DEG / 3600.0 / 60.0       # [rad/s^1.5]
-    gyro_bias0_sigma: float = 20.0 * DEG / 3600.0     # [rad/s]
+    torque_noise_sq: float = _sq(7.0e-6)                                       # [N^2 m^2 s]
+    R_att: Array = field(default_factory=lambda: (np.array([0.002, 0.002, 0.02]) * DEG) ** 2)  # [rad^2]
+    R_rate: Array = field(default_factory=lambda: (np.array([0.03, 0.03, 0.3]) * DEG) ** 2)    # [rad^2/s^2]
+    gyro_arw_sq: float = _sq(0.15 * DEG / 60.0)                                # [rad^2/s]
+    gyro_rrw_sq: float = _sq(0.5 * DEG / 3600.0 / 60.0)                        # [rad^2/s^3]
+    gyro_bias0_var: float = _sq(20.0 * DEG / 3600.0)                           # [rad^2/s^2]
     gate_nis: float = 22.46
     max_consecutive_rejects: int = 10
 
@@ -108,20 +112,20 @@ class ReferenceMekf:
         return F
 
     def _R(self) -> Array:
-        rg = self.p.gyro_arw**2 / self.dt if self.gyro else 0.0
+        rg = self.p.gyro_arw_sq / self.dt if self.gyro else 0.0
         return np.concatenate([self.p.R_att, self.p.R_rate + rg])
 
     def _Qd(self) -> Array:
         T = self.dt
         Q = np.zeros((6, 6))
         if self.gyro:
-            sv2, su2 = self.p.gyro_arw**2, self.p.gyro_rrw**2
+            sv2, su2 = self.p.gyro_arw_sq, self.p.gyro_rrw_sq
             I3 = np.eye(3)
             Q[:3, :3] = (sv2 * T + su2 * T**3 / 3.0) * I3
             Q[:3, 3:] = Q[3:, :3] = -su2 * T**2 / 2.0 * I3
             Q[3:, 3:] = su2 * T * I3
             return Q
-        M = self.p.sigma_torque**2 * (self.J_inv @ self.J_inv.T)
+        M = self.p.torque_noise_sq * (self.J_inv @ self.J_inv.T)
         Q[:3, :3] = M * T**3 / 3.0
         Q[:3, 3:] = Q[3:, :3] = M * T**2 / 2.0
         Q[3:, 3:] = M * T
@@ -137,7 +141,7 @@ class ReferenceMekf:
             self.b = np.zeros(3)
             self.g_prev = (g if g is not None else w_meas).copy()
             self.w = self.g_prev.copy()
-            self.P[3:, 3:] = np.eye(3) * self.p.gyro_bias0_sigma**2
+            self.P[3:, 3:] = np.eye(3) * self.p.gyro_bias0_var
         else:
             self.w = w_meas.copy()
         self.consecutive = 0
