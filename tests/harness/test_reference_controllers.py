@@ -245,8 +245,16 @@ def _st(k: int, w: Array, sample: bool = True, tag: int | None = None) -> dict[s
 TACH = {"n_wheels": 3, "h_Nms": np.zeros(4), "status": np.zeros(4, dtype=int)}
 
 
+def _table(**fields: Any) -> dict[str, Any]:
+    """The UYS-1 default table (as fsw_table.toml reads) with some fields changed."""
+    t = ref.table_from_params(ref.FswParams())
+    assert set(fields) <= set(t)
+    t.update(fields)
+    return t
+
+
 def test_rate_damping_entry_and_exit_with_hysteresis() -> None:
-    m = ref.ReferenceFsw(["estimator=raw", "fdir_enabled=0"])  # the synthetic tach does not follow the command
+    m = ref.ReferenceFsw(_table(estimator="raw", fdir_enabled=False))  # the synthetic tach does not follow the command
     hi = np.array([0.3, 0.2, 0.0])  # |w| = 0.36 rad/s > 20 deg/s
     o = m.step(_st(0, hi), TACH)
     assert (o["mode"], o["mode_reason"], o["controller"]) == (ref.MODE_RATE_DAMPING, ref.REASON_RATE_HIGH,
@@ -268,7 +276,7 @@ def test_rate_damping_entry_and_exit_with_hysteresis() -> None:
 
 
 def test_star_tracker_outage_fallback_and_recovery() -> None:
-    m = ref.ReferenceFsw(["estimator=raw", "controller=robust_pd", "fdir_enabled=0"])
+    m = ref.ReferenceFsw(_table(estimator="raw", controller="robust_pd", fdir_enabled=False))
     w = np.array([0.001, 0.0, 0.0])
     o = m.step(_st(0, w), TACH)
     assert o["mode"] == ref.MODE_POINTING and o["mode_reason"] == ref.REASON_EST_READY
@@ -295,7 +303,8 @@ def test_star_tracker_outage_fallback_and_recovery() -> None:
 
 
 def test_config_disabled_wheel_gives_underactuated_mode() -> None:
-    m = ref.ReferenceFsw(["estimator=raw", "controller=hybrid", "wheel_disabled=2"])
+    m = ref.ReferenceFsw(_table(estimator="raw", controller="underactuated", ua_law="hybrid",
+                                wheel_enabled=[True, True, False, False]))
     o = m.step(_st(0, np.zeros(3)), TACH)
     assert (o["mode"], o["mode_reason"], o["ua_axis"], o["controller"]) == (
         ref.MODE_UNDERACTUATED, ref.REASON_WHEEL_FAILED, 2, ref.CTRL_UNDERACTUATED)

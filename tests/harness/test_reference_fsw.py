@@ -164,7 +164,7 @@ TACH = {"n_wheels": 3, "h_Nms": np.zeros(4), "status": np.array([0, 0, 0, 1])}
 
 
 def test_step_input_rules_and_mode_logic() -> None:
-    m = ref.ReferenceFsw([])
+    m = ref.ReferenceFsw(ref.table_from_params(ref.FswParams()))
     out = m.step(_st(0, quat.identity(), status=1), TACH)  # not valid: rejected, still standby
     assert out["fault_flags"] == ref.FAULT_ST_INVALID and out["mode"] == ref.MODE_STANDBY
     assert out["input_reject_count"][ref.REJECT_STATUS] == 1 and out["torque_wheel_Nm"].tolist() == [0.0] * 4
@@ -192,6 +192,7 @@ def test_step_input_rules_and_mode_logic() -> None:
 
 
 def test_config_entries_are_applied_like_the_app() -> None:
+    # Transitional path (runs without fsw_table.toml): goes with apply_config.
     m = ref.ReferenceFsw(["estimator=ekf_as_published", "kp=2", "kd=0.5", "torque_max_Nm=1e-3",
                           "q_ref=0,0,0.7071067811865476,0.7071067811865476", "st_outage_s=0.5",
                           "J_diag=1,2,3", "ekf_max_rejects=3"])

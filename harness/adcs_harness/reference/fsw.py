@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import copy
 import math
+import os
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
@@ -97,7 +98,9 @@ SCALE_BISECTIONS = 24  # iterations of the bisection on s of the "scale" mode (4
 
 @dataclass
 class FswParams:
-    """The parameter table; defaults = adcs_cfg_uys1 (UYS-1 [001]) with the RW-0.03 wheels on x, y, z."""
+    """The parameter table; defaults = adcs_cfg_uys1 (UYS-1 [001]) with the RW-0.03 wheels on x, y, z.
+
+    Built from a resolved table (fsw_table.toml) by params_from_table; table_from_params is the inverse."""
 
     dt_s: float = 0.01
     J_B: Array = field(default_factory=lambda: np.diag([0.1521, 0.1521, 0.0375]))  # full inertia [kg m^2]
@@ -205,7 +208,11 @@ _SCALAR_KEYS: dict[str, Any] = {
 
 
 def apply_config(params: FswParams, entries: list[str]) -> FswParams:
-    """Apply "key=value" entries (the keys of adcs_app_config_set) to a copy of params."""
+    """Apply "key=value" entries (the keys of adcs_app_config_set) to a copy of params.
+
+    Transitional: the reference is configured from the resolved table (params_from_table); this path serves
+    runs without fsw_table.toml (a sim without --print-fsw-table) and the tests that still use entries, and
+    goes with them."""
     p = copy.deepcopy(params)
     for raw in entries:
         entry = raw.strip()
@@ -298,6 +305,212 @@ def apply_config(params: FswParams, entries: list[str]) -> FswParams:
             else:
                 raise ConfigError(f"fsw config '{key}': unknown key")
     return p
+
+
+# ----------------------------------------------------------------------------------------------------
+# The resolved FSW table (fsw_table.toml: `adcs_table_tool --default-toml`, `adcs_sim_node_<v> S --print-fsw-table`)
+
+# Enumerations of the registry (fsw/inc/adcs/adcs_table_fields.h): table name -> (value of the first name, names
+# in value order; aliases of one value separated by ',').
+TABLE_ENUMS: dict[str, tuple[int, tuple[str, ...]]] = {
+    "estimator": (0, ("raw", "ekf", "ekf_as_published", "mekf")),
+    "controller": (1, ("pd", "robust_pd", "robust_pid", "underactuated")),
+    "wheel_limit": (0, ("clip", "scale")),
+    "ua_law": (0, ("horri_palmer", "cnbq,proposed", "hybrid")),
+    "ua_axis": (0, ("x", "y", "z")),
+}
+
+# Every table field, in registry order: (name, kind, shape, FswParams attribute). kind: real, int, bool, enum,
+# time (int64 microseconds); shape () for a scalar, (n,) for a list, (r, c) for r rows of c.
+TABLE_FIELDS: tuple[tuple[str, str, tuple[int, ...], str], ...] = (
+    ("dt_s", "real", (), "dt_s"),
+    ("J_B", "real", (3, 3), "J_B"),
+    ("estimator", "enum", (), "estimator"),
+    ("gyro", "bool", (), "gyro"),
+    ("controller", "enum", (), "controller"),
+    ("kp", "real", (), "kp"),
+    ("kd", "real", (), "kd"),
+    ("q_ref", "real", (4,), "q_ref"),
+    ("w_ref_rad_s", "real", (3,), "w_ref"),
+    ("ekf_Q_diag", "real", (4,), "Q_diag"),
+    ("ekf_R_diag", "real", (4,), "R_diag"),
+    ("ekf_P0_diag", "real", (4,), "P0_diag"),
+    ("ekf_gate_nis", "real", (), "gate_nis"),
+    ("ekf_max_rejects", "int", (), "max_consecutive_rejects"),
+    ("mekf_torque_noise_sq", "real", (), "mekf.torque_noise_sq"),
+    ("mekf_R_att", "real", (3,), "mekf.R_att"),
+    ("mekf_R_rate", "real", (3,), "mekf.R_rate"),
+    ("mekf_gyro_arw_sq", "real", (), "mekf.gyro_arw_sq"),
+    ("mekf_gyro_rrw_sq", "real", (), "mekf.gyro_rrw_sq"),
+    ("mekf_gyro_bias0_var", "real", (), "mekf.gyro_bias0_var"),
+    ("mekf_gate_nis", "real", (), "mekf.gate_nis"),
+    ("mekf_max_rejects", "int", (), "mekf.max_consecutive_rejects"),
+    ("n_wheels", "int", (), "n_wheels"),
+    ("wheel_axis_B", "real", (WHEELS_MAX, 3), "axes_B"),
+    ("wheel_torque_max_Nm", "real", (WHEELS_MAX,), "wheel_torque_max_Nm"),
+    ("wheel_h_max_Nms", "real", (WHEELS_MAX,), "wheel_h_max_Nms"),
+    ("wheel_enabled", "bool", (WHEELS_MAX,), "wheel_enabled"),
+    ("wheel_limit", "enum", (), "wheel_limit"),
+    ("q_unit_tol", "real", (), "q_unit_tol"),
+    ("w_meas_max_rad_s", "real", (), "w_meas_max_rad_s"),
+    ("h_meas_max_Nms", "real", (), "h_meas_max_Nms"),
+    ("st_outage_us", "time", (), "st_outage_us"),
+    ("robust_pd_Kp1", "real", (3, 3), "robust_pd.Kp1"),
+    ("robust_pd_kp2", "real", (), "robust_pd.kp2"),
+    ("robust_pd_Kd1", "real", (3, 3), "robust_pd.Kd1"),
+    ("robust_pd_b1", "real", (), "robust_pd.b1"),
+    ("robust_pd_b2", "real", (), "robust_pd.b2"),
+    ("robust_pd_ki", "real", (), "robust_pd.ki"),
+    ("robust_pid_Kp1", "real", (3, 3), "robust_pid.Kp1"),
+    ("robust_pid_kp2", "real", (), "robust_pid.kp2"),
+    ("robust_pid_Kd1", "real", (3, 3), "robust_pid.Kd1"),
+    ("robust_pid_b1", "real", (), "robust_pid.b1"),
+    ("robust_pid_b2", "real", (), "robust_pid.b2"),
+    ("robust_pid_ki", "real", (), "robust_pid.ki"),
+    ("ua_law", "enum", (), "ua.law"),
+    ("ua_saturate", "bool", (), "ua.saturate"),
+    ("ua_k", "real", (), "ua.k"),
+    ("ua_g", "real", (), "ua.g"),
+    ("ua_a", "real", (4,), "ua.a"),
+    ("ua_kD", "real", (), "ua.kD_prime"),
+    ("ua_hybrid_eps", "real", (), "ua.hybrid_eps"),
+    ("ua_K", "real", (2,), "ua.K_rate"),
+    ("ua_den_min", "real", (), "ua.den_min"),
+    ("ua_axis", "enum", (), "ua_axis"),
+    ("fdir_enabled", "bool", (), "fdir.enabled"),
+    ("fdir_threshold_Nm", "real", (), "fdir.r_thr_Nm"),
+    ("fdir_filter_s", "real", (), "fdir.tau_f_s"),
+    ("fdir_persist_steps", "int", (), "fdir.n_persist"),
+    ("rd_enter_rad_s", "real", (), "rd_enter_rad_s"),
+    ("rd_exit_rad_s", "real", (), "rd_exit_rad_s"),
+    ("rd_dwell_us", "time", (), "rd_dwell_us"),
+    ("rd_gain", "real", (), "rd_gain"),
+    ("st_fallback_us", "time", (), "st_fallback_us"),
+    ("mode_min_dwell_us", "time", (), "mode_min_dwell_us"),
+    ("table_scrub_bytes", "int", (), "table_scrub_bytes"),
+)
+
+
+def _enum_value(name: str, v: Any) -> int:
+    first, names = TABLE_ENUMS[name]
+    if isinstance(v, str):
+        for i, alts in enumerate(names):
+            if v in alts.split(","):
+                return first + i
+    choices = ", ".join(a for alts in names for a in alts.split(","))
+    raise ConfigError(f"fsw table '{name}': expected one of {choices}, got {v!r}")
+
+
+def _enum_name(name: str, v: int) -> str:
+    first, names = TABLE_ENUMS[name]
+    if not first <= v < first + len(names):
+        raise ConfigError(f"fsw table '{name}': value {v} has no name")
+    return names[v - first].split(",")[0]
+
+
+def _table_element(name: str, kind: str, v: Any) -> Any:
+    if kind == "bool":
+        if not isinstance(v, bool):
+            raise ConfigError(f"fsw table '{name}': expected true or false, got {v!r}")
+        return v
+    if kind in ("int", "time"):
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ConfigError(f"fsw table '{name}': expected an integer{' [us]' if kind == 'time' else ''}, got {v!r}")
+        return v
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        raise ConfigError(f"fsw table '{name}': expected a finite number, got {v!r}")
+    return float(v)
+
+
+def _table_value(name: str, kind: str, shape: tuple[int, ...], v: Any) -> Any:
+    """A field of the TOML table as the FswParams value (scalar, or numpy array of the shape)."""
+    if kind == "enum":
+        return _enum_value(name, v)
+    if not shape:
+        return _table_element(name, kind, v)
+    rows = shape[0]
+    if not isinstance(v, list) or len(v) != rows:
+        raise ConfigError(f"fsw table '{name}': expected {rows} {'rows' if len(shape) == 2 else 'values'}, got {v!r}")
+    if len(shape) == 2:
+        if not all(isinstance(r, list) and len(r) == shape[1] for r in v):
+            raise ConfigError(f"fsw table '{name}': expected {rows} rows of {shape[1]}, got {v!r}")
+        flat = [_table_element(name, kind, x) for r in v for x in r]
+    else:
+        flat = [_table_element(name, kind, x) for x in v]
+    dtype = np.float64 if kind == "real" else np.int64
+    return np.asarray(flat, dtype=dtype).reshape(shape)
+
+
+def _attr_owner(p: FswParams, path: str) -> tuple[Any, str]:
+    owner: Any = p
+    *parents, attr = path.split(".")
+    for a in parents:
+        owner = getattr(owner, a)
+    return owner, attr
+
+
+def load_table(path_or_dict: Any) -> dict[str, Any]:
+    """The [table] of a resolved FSW table: a path to fsw_table.toml, its parsed document, or the [table] itself."""
+    if isinstance(path_or_dict, Mapping):
+        doc: Mapping[str, Any] = path_or_dict
+    else:
+        import tomllib
+
+        with open(path_or_dict, "rb") as f:
+            doc = tomllib.load(f)
+    t = doc.get("table", doc)
+    if not isinstance(t, Mapping):
+        raise ConfigError("fsw table: [table] is not a table")
+    return dict(t)
+
+
+def params_from_table(path_or_dict: Any) -> FswParams:
+    """FswParams of a resolved FSW table (fsw_table.toml, its document or its [table]), in the table's stored
+    units: every field of the registry must be there, with its type and shape (matrices as rows, enums by
+    name, TIME in integer microseconds); an unknown field is refused too (the model would not implement it).
+    Bounds and rules across fields are the flight core's (a table it refuses never runs)."""
+    t = load_table(path_or_dict)
+    known = {f[0] for f in TABLE_FIELDS}
+    missing = [f[0] for f in TABLE_FIELDS if f[0] not in t]
+    unknown = sorted(set(t) - known)
+    if missing:
+        raise ConfigError(f"fsw table: missing field(s) {', '.join(missing)}")
+    if unknown:
+        raise ConfigError(f"fsw table: field(s) {', '.join(unknown)} unknown to the reference model (reference/fsw.py "
+                          "TABLE_FIELDS): it would not model them")
+    p = FswParams()
+    for name, kind, shape, attr in TABLE_FIELDS:
+        owner, a = _attr_owner(p, attr)
+        setattr(owner, a, _table_value(name, kind, shape, t[name]))
+    if not 1 <= p.n_wheels <= WHEELS_MAX:
+        raise ConfigError(f"fsw table 'n_wheels': 1..{WHEELS_MAX}, got {p.n_wheels}")
+    p.wheel_enabled = np.asarray(p.wheel_enabled, dtype=np.int64)
+    return p
+
+
+def table_from_params(p: FswParams) -> dict[str, Any]:
+    """The [table] of FswParams as tomllib reads fsw_table.toml (inverse of params_from_table)."""
+    out: dict[str, Any] = {}
+    for name, kind, shape, attr in TABLE_FIELDS:
+        owner, a = _attr_owner(p, attr)
+        v: Any = p.P0 if attr == "P0_diag" else getattr(owner, a)
+        if kind == "enum":
+            out[name] = _enum_name(name, int(v))
+        elif not shape:
+            out[name] = bool(v) if kind == "bool" else (int(v) if kind in ("int", "time") else float(v))
+        else:
+            arr = np.asarray(v).reshape(shape)
+            conv: Any = bool if kind == "bool" else (int if kind in ("int", "time") else float)
+            out[name] = [[conv(x) for x in r] for r in arr] if len(shape) == 2 else [conv(x) for x in arr]
+    return out
+
+
+def params_of(config: Any) -> FswParams:
+    """FswParams from a resolved table (a mapping or a path to fsw_table.toml) or, transitional, a list of
+    "key=value" entries (fsw_config.txt) applied to the UYS-1 defaults."""
+    if isinstance(config, Mapping) or isinstance(config, (str, os.PathLike)):
+        return params_from_table(config)
+    return apply_config(FswParams(), list(config or []))
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -600,8 +813,10 @@ def wheel_torques(p: FswParams, u: Array, h: Array, failed: NDArray[np.bool_] | 
 class ReferenceFsw:
     """One FSW cycle at a time: validate inputs -> FDIR -> estimate -> mode -> control -> wheel limits.
 
-    `config_entries` are the "key=value" lines of --print-fsw-config (fsw_config.txt), applied on top of
-    the UYS-1 defaults exactly as the app's adcs_app_config_set does.
+    `config` is the resolved FSW table the core runs with: the fsw_table.toml document (a mapping: the file
+    parsed, or its [table]) or the path of the file (params_from_table). Transitional: a list of "key=value"
+    lines of --print-fsw-config (fsw_config.txt) is applied on top of `params` (default: the UYS-1 table) as
+    the app's adcs_app_config_set does; that path goes once every run has its fsw_table.toml.
 
     step(st, tach, forced=None): with `forced`, each block is driven by the recorded output of the block
     upstream of it instead of the model's own (compare.py): "q_err", "w_est" -> the control law,
@@ -610,8 +825,14 @@ class ReferenceFsw:
     it reports, so every block is compared on identical inputs and the chain as a whole is still checked.
     """
 
-    def __init__(self, config_entries: list[str] | None = None, params: FswParams | None = None) -> None:
-        self.p = apply_config(params or FswParams(), list(config_entries or []))
+    def __init__(self, config: Mapping[str, Any] | str | os.PathLike[str] | list[str] | None = None,
+                 params: FswParams | None = None) -> None:
+        if isinstance(config, (Mapping, str, os.PathLike)):
+            if params is not None:
+                raise ValueError("ReferenceFsw: give a table or params (with entries), not both")
+            self.p = params_from_table(config)
+        else:
+            self.p = apply_config(params or FswParams(), list(config or []))
         p = self.p
         self.ekf = ReferenceEkf(p)
         self.mode = MODE_STANDBY
