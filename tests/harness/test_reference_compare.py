@@ -4,13 +4,18 @@ reference model, check the verdict; a perturbed recorded output must make the co
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
+import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from adcs_harness import telemetry
+from adcs_harness.paths import build_dir
 from adcs_harness.reference import compare
+from adcs_harness.reference import fsw as ref
 from adcs_harness.reference.runs import record_inproc_run
 
 DATA = Path(__file__).parent / "data"
@@ -109,3 +114,27 @@ def test_unknown_variant_and_missing_files_say_what_to_do(tmp_path: Path) -> Non
         compare.tolerances("f16")
     with pytest.raises(FileNotFoundError, match="sim_summary.json"):
         compare.compare_run(tmp_path)
+
+
+@pytest.mark.parametrize("variant", ["f64", "f32"])
+def test_compare_from_the_resolved_table(runs: dict, variant: str, tmp_path: Path) -> None:
+    # A run folder with fsw_table.toml is replayed with that table. short_pd_ekf_20deg resolves to the UYS-1
+    # default image, so the core's own default table (adcs_table_tool --default-toml, the format of
+    # sim --print-fsw-table) stands in for what the sim will print.
+    src = runs[("20deg", variant)]
+    text = subprocess.run([str(build_dir() / "fsw" / "table" / "adcs_table_tool"), "--default-toml"], check=True,
+                          capture_output=True, text=True).stdout
+    entries = compare.read_config(src / "fsw_config.txt")
+    assert ref.table_from_params(ref.apply_config(ref.FswParams(), entries)) == tomllib.loads(text)["table"]
+    run = tmp_path / "run"
+    shutil.copytree(src, run)
+    (run / compare.FSW_TABLE).write_text(text)
+    res = compare.compare_run(run)
+    assert res["config"] == "fsw_table.toml"
+    assert res["verdict"] == "pass", {k: v["first_exceed_step"] for k, v in res["outputs"].items()}
+    assert compare.read_run_config(run)[1] == "fsw_table.toml"
+    (run / compare.FSW_TABLE).unlink()
+    assert compare.read_run_config(run) == (entries, "fsw_config.txt")  # transitional fallback
+    (run / compare.FSW_CONFIG).unlink()
+    with pytest.raises(FileNotFoundError, match="--print-fsw-table"):
+        compare.compare_run(run)

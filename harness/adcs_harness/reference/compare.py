@@ -1,7 +1,7 @@
 """Step-by-step comparison of a recorded run against the reference model (`adcs compare DIR`).
 
 The recorded FSW inputs of every step (ADCS_STAR_TRACKER, ADCS_WHEEL_TACH) are replayed through
-ReferenceFsw (configured from fsw_config.txt) and every output is compared with the recorded
+ReferenceFsw (configured from the run's resolved table fsw_table.toml) and every output is compared with the recorded
 ADCS_FSW_TLM / ADCS_WHEEL_CMD of the same step. The replay is open loop on the recorded inputs, so the
 differences measured are those of one FSW implementation against another on identical data, never the
 closed-loop divergence of two trajectories.
@@ -45,7 +45,9 @@ except a fault bit whose deciding continuous quantity was, at that step, within 
 threshold tolerance of its threshold (the reference reports these margins): torque clip and momentum
 limit (relative margin < torque tolerance / torque_max), input plausibility checks (relative margin
 < 1e-9 f64 / 1e-4 f32). Such steps are listed in `excused`; the clip/momentum counters may then differ
-by the number of wheels (3) times the excused events so far. An innovation-gate decision is not
+by the number of wheels times the excused events so far. With wheel_limit = "scale" and four wheels, the scale
+s is found by bisection to 2^-24: a feasibility decision within the torque threshold of flipping (margin
+`wheel_scale`) moves s by one bisection step, so the wheel torques of such a step are excused (listed). An innovation-gate decision is not
 excused: a flipped gate changes the estimate, which the continuous comparison then reports; the
 smallest gate margin of the run is reported in `min_margins` so such a case can be recognised.
 """
@@ -54,9 +56,10 @@ from __future__ import annotations
 
 import json
 import math
+import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping, Union
 
 import numpy as np
 from numpy.typing import NDArray
@@ -198,13 +201,33 @@ _LAW_ROUND = {"f64": 8 * 2.2e-16, "f32": 8 * 6.0e-8, "fix": 8 * 2.2e-16}
 _LAW_FLOOR = {"f64": 1e-18, "f32": 2.4e-10, "fix": 512 * 2.0 ** -40}
 
 
-# fsw_telemetry_t fields of the [6/11] contract that telemetry.read_log does not keep (yet)
+Config = Union[Mapping[str, Any], list[str]]  # a resolved table (fsw_table.toml) or, transitional, entries
+FSW_TABLE = "fsw_table.toml"
+FSW_CONFIG = "fsw_config.txt"
+
+
 def read_config(path: Path) -> list[str]:
     """fsw_config.txt: one key=value per line (the --print-fsw-config output)."""
     return [ln.strip() for ln in Path(path).read_text().splitlines() if ln.strip()]
 
 
-def replay(tables: dict[str, telemetry.Table], config: list[str], forced: bool = True) -> list[dict[str, Any]]:
+def read_run_config(run_dir: Path) -> tuple[Config, str]:
+    """What the run's core was configured with, and the file it came from: the resolved table fsw_table.toml
+    (written by the runner from `sim --print-fsw-table`). Transitional: a run without it (a sim that cannot
+    print the table yet) falls back to the entries of fsw_config.txt; delete that path with apply_config."""
+    run_dir = Path(run_dir)
+    table = run_dir / FSW_TABLE
+    if table.is_file():
+        with open(table, "rb") as f:
+            return tomllib.load(f), FSW_TABLE
+    cfg_path = run_dir / FSW_CONFIG
+    if not cfg_path.is_file():
+        raise FileNotFoundError(f"{table} and {cfg_path} missing: write the table from "
+                                f"'adcs_sim_node_<variant> SCENARIO --print-fsw-table' (adcs run does)")
+    return read_config(cfg_path), FSW_CONFIG
+
+
+def replay(tables: dict[str, telemetry.Table], config: Config, forced: bool = True) -> list[dict[str, Any]]:
     """Run the reference over the recorded inputs of every step; one output dict per step.
 
     forced: drive each block with the recorded output of the block upstream (the control law with the
@@ -257,7 +280,8 @@ def fix_lsb(name: str) -> float:
     return FIX_COV_LSB if name == "P_diag" else FIX_LSB
 
 
-def _continuous(name: str, rec: Array, refv: Array, tol: Tol, steps: NDArray[np.int64]) -> dict[str, Any]:
+def _continuous(name: str, rec: Array, refv: Array, tol: Tol, steps: NDArray[np.int64],
+                excuse: NDArray[np.bool_] | None = None) -> dict[str, Any]:
     rec = rec.reshape(refv.shape)
     if name in _QUATS:
         sgn = np.where(np.sum(rec * refv, axis=1) < 0.0, -1.0, 1.0)[:, None]
@@ -267,6 +291,8 @@ def _continuous(name: str, rec: Array, refv: Array, tol: Tol, steps: NDArray[np.
     d = np.where(np.isfinite(d), d, np.inf)
     limit = tol.abs + tol.rel * np.abs(refv)
     bad = np.any(d > limit, axis=1)
+    if excuse is not None:
+        bad &= ~excuse
     first = int(steps[int(np.argmax(bad))]) if bool(np.any(bad)) else None
     rel = d / np.maximum(np.abs(refv), tol.scale)
     return {
@@ -316,10 +342,11 @@ def _law_torque(outs: list[dict[str, Any]], rec: Array, variant: str,
     }, amb
 
 
-def compare_tables(tables: dict[str, telemetry.Table], config: list[str], variant: str) -> dict[str, Any]:
+def compare_tables(tables: dict[str, telemetry.Table], config: Config, variant: str) -> dict[str, Any]:
     """Compare recorded outputs with the reference replay; the compare.json dictionary."""
     tol = tolerances(variant)
-    if ref.apply_config(ref.FswParams(), config).estimator == ref.EST_MEKF:
+    params = ref.params_of(config)
+    if params.estimator == ref.EST_MEKF:
         tol.update(mekf_tolerances(variant))
     outs = replay(tables, config)
     tlm = tables["ADCS_FSW_TLM"].last_per_step()
@@ -330,6 +357,8 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
         raise ValueError(f"{n} input steps but {len(tlm)} telemetry and {len(cmd)} command messages")
     recorded = {"ADCS_FSW_TLM": tlm, "ADCS_WHEEL_CMD": cmd}
     ref_keys = {"wheel_cmd_torque_Nm": "torque_wheel_Nm"}
+    torque_thr = tol["torque_wheel_Nm"].abs / _TORQUE_SCALE
+    scale_excused = np.array([o["margins"].get("wheel_scale", math.inf) < torque_thr for o in outs], dtype=bool)
     result: dict[str, Any] = {}
     for name, (ch, fld) in _CONTINUOUS.items():
         refv = _stack(outs, ref_keys.get(name, name))
@@ -337,7 +366,8 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
         if name == "torque_body_Nm":
             result[name], amb = _law_torque(outs, recv, variant, steps)
         else:
-            result[name] = _continuous(name, recv, refv, tol[name], steps)
+            wheel = name in ("torque_wheel_Nm", "wheel_cmd_torque_Nm")
+            result[name] = _continuous(name, recv, refv, tol[name], steps, scale_excused if wheel else None)
         if variant == "fix":
             lsb = fix_lsb(name)
             result[name]["lsb"] = lsb
@@ -350,8 +380,7 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
 
     # Discrete outputs, with threshold excuses.
     thr_tol = tol["_threshold"].rel
-    torque_thr = tol["torque_wheel_Nm"].abs / _TORQUE_SCALE
-    excused: list[dict[str, Any]] = []
+    excused: list[dict[str, Any]] = [{"step": int(s), "bit": "wheel-scale"} for s in steps[scale_excused]]
     flags_ok = np.ones(n, dtype=bool)
     rec_flags = np.asarray(tlm["fault_flags"], dtype=np.int64)
     for k, o in enumerate(outs):
@@ -367,8 +396,8 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
     n_exc = {b: np.cumsum([1 if (int(s), b) in exc_set else 0 for s in steps])
              for b in (ref.FAULT_TORQUE_SAT, ref.FAULT_MOMENTUM_SAT)}
     counter_allow = {
-        "torque_clip_count": 3 * n_exc[ref.FAULT_TORQUE_SAT],
-        "momentum_limit_count": 3 * n_exc[ref.FAULT_MOMENTUM_SAT],
+        "torque_clip_count": params.n_wheels * n_exc[ref.FAULT_TORQUE_SAT],
+        "momentum_limit_count": params.n_wheels * n_exc[ref.FAULT_MOMENTUM_SAT],
         "ctrl_sat_count": np.cumsum(amb),
     }
     mode_excused = np.array([any(o["margins"].get(m, math.inf) < thr_tol for m in _MODE_MARGINS) for o in outs])
@@ -414,18 +443,17 @@ def compare_tables(tables: dict[str, telemetry.Table], config: list[str], varian
 
 
 def compare_run(run_dir: Path, log_name: str = "run.lcmlog") -> dict[str, Any]:
-    """Compare the run in run_dir (run.lcmlog, fsw_config.txt, sim_summary.json) and write compare.json."""
+    """Compare the run in run_dir (run.lcmlog, fsw_table.toml, sim_summary.json) and write compare.json."""
     run_dir = Path(run_dir)
     summary_path = run_dir / "sim_summary.json"
     if not summary_path.is_file():
         raise FileNotFoundError(f"{summary_path} missing: not a run directory written by 'adcs run'")
     summary = json.loads(summary_path.read_text())
     variant = str(summary.get("variant", ""))
-    cfg_path = run_dir / "fsw_config.txt"
-    if not cfg_path.is_file():
-        raise FileNotFoundError(f"{cfg_path} missing: write it from 'adcs_sim_node_<variant> SCENARIO --print-fsw-config'")
+    config, source = read_run_config(run_dir)
     tables = telemetry.read_log(run_dir / log_name)
-    res = compare_tables(tables, read_config(cfg_path), variant)
+    res = compare_tables(tables, config, variant)
+    res["config"] = source
     res["run_dir"] = str(run_dir)
     res["scenario_file"] = summary.get("scenario_file")
     res["link"] = summary.get("link")
