@@ -138,3 +138,29 @@ def test_compare_from_the_resolved_table(runs: dict, variant: str, tmp_path: Pat
     (run / compare.FSW_CONFIG).unlink()
     with pytest.raises(FileNotFoundError, match="--print-fsw-table"):
         compare.compare_run(run)
+
+
+def test_a_scale_bisection_decision_at_its_margin_excuses_that_steps_wheel_torques(
+        runs: dict, monkeypatch: pytest.MonkeyPatch) -> None:
+    # "scale" with four wheels finds s by bisection to 2^-24: a decision within rounding of flipping moves the
+    # torques by one bisection step (2e-3 N m x 6e-8). The model reports that margin; compare excuses the step.
+    run_dir = runs[("20deg", "f64")]
+    cfg = compare.read_config(run_dir / "fsw_config.txt")
+    orig = ref.ReferenceFsw.step
+
+    def step(self: ref.ReferenceFsw, *a: object, **kw: object) -> dict:
+        out = orig(self, *a, **kw)  # type: ignore[arg-type]
+        if out["step"] == 300:
+            out["margins"]["wheel_scale"] = 0.0
+        return out
+
+    monkeypatch.setattr(ref.ReferenceFsw, "step", step)
+    for k, verdict in ((300, "pass"), (301, "fail")):
+        tables = telemetry.read_log(run_dir / "run.lcmlog")
+        cmd = tables["ADCS_WHEEL_CMD"]
+        cmd.columns["torque_Nm"] = cmd["torque_Nm"].copy()
+        cmd.columns["torque_Nm"][k, 1] += 2e-3 * 2.0 ** -24
+        res = compare.compare_tables(tables, cfg, "f64")
+        assert res["verdict"] == verdict
+        assert {"step": 300, "bit": "wheel-scale"} in res["excused"]
+        assert res["outputs"]["wheel_cmd_torque_Nm"]["first_exceed_step"] == (None if k == 300 else k)
