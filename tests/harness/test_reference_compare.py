@@ -164,3 +164,22 @@ def test_a_scale_bisection_decision_at_its_margin_excuses_that_steps_wheel_torqu
         assert res["verdict"] == verdict
         assert {"step": 300, "bit": "wheel-scale"} in res["excused"]
         assert res["outputs"]["wheel_cmd_torque_Nm"]["first_exceed_step"] == (None if k == 300 else k)
+
+
+def test_telemetry_table_identity_is_checked_against_the_table_when_reported(runs: dict) -> None:
+    # A core that reports table_version / table_crc must report the [id] of the table the reference ran with.
+    run_dir = runs[("20deg", "f64")]
+    doc = {"id": {"layout_version": 1, "version": 7, "crc32": "0x9184a185"},
+           "table": ref.table_from_params(ref.FswParams())}
+    tables = telemetry.read_log(run_dir / "run.lcmlog")
+    tlm = tables["ADCS_FSW_TLM"]
+    n = len(tlm)
+    if "table_version" not in tlm.columns:  # a core that does not report them: nothing to check
+        assert "table_version" not in compare.compare_tables(tables, doc, "f64")["outputs"]
+    tlm.columns["table_version"] = np.full(n, 7, dtype=np.int32)
+    tlm.columns["table_crc"] = np.full(n, np.int32(0x9184A185 - (1 << 32)), dtype=np.int32)  # negative on the wire
+    res = compare.compare_tables(tables, doc, "f64")
+    assert res["verdict"] == "pass" and res["outputs"]["table_crc"]["first_exceed_step"] is None
+    tlm.columns["table_version"][250:] = 8
+    res = compare.compare_tables(tables, doc, "f64")
+    assert res["verdict"] == "fail" and res["outputs"]["table_version"]["first_exceed_step"] == 250

@@ -342,6 +342,32 @@ def _law_torque(outs: list[dict[str, Any]], rec: Array, variant: str,
     }, amb
 
 
+def _table_identity(config: Config, tlm: telemetry.Table, steps: NDArray[np.int64]) -> dict[str, Any]:
+    """table_version / table_crc of the telemetry against the [id] of the table the reference ran with, when
+    both are there (a core that reports them, a run with fsw_table.toml): the core ran the table compared."""
+    ident = config.get("id") if isinstance(config, Mapping) else None
+    if not isinstance(ident, Mapping):
+        return {}
+    out: dict[str, Any] = {}
+    for name, key in (("table_version", "version"), ("table_crc", "crc32")):
+        if name not in tlm.columns or key not in ident:
+            continue
+        v = ident[key]
+        want = int(v, 0) if isinstance(v, str) else int(v)
+        rec = np.asarray(tlm[name], dtype=np.int64)
+        if name == "table_crc":
+            rec, want = rec & 0xFFFFFFFF, want & 0xFFFFFFFF  # an int32 on the wire, 32 bits either way
+        bad = rec != want
+        out[name] = {
+            "max_abs": float(np.max(np.abs(rec - want))) if rec.size else 0.0,
+            "max_rel": 0.0,
+            "tolerance": f"exact: the table's [id] {key} {v}",
+            "first_exceed_step": int(steps[int(np.argmax(bad))]) if bool(np.any(bad)) else None,
+            "n_exceed": int(np.sum(bad)),
+        }
+    return out
+
+
 def compare_tables(tables: dict[str, telemetry.Table], config: Config, variant: str) -> dict[str, Any]:
     """Compare recorded outputs with the reference replay; the compare.json dictionary."""
     tol = tolerances(variant)
@@ -423,6 +449,7 @@ def compare_tables(tables: dict[str, telemetry.Table], config: Config, variant: 
             "first_exceed_step": first,
             "n_exceed": int(np.sum(bad)),
         }
+    result.update(_table_identity(config, tlm, steps))
     verdict = "pass" if all(v["first_exceed_step"] is None for v in result.values()) else "fail"
     min_margins: dict[str, Any] = {}
     for o, s in zip(outs, steps):
