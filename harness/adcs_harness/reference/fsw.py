@@ -16,6 +16,7 @@ from __future__ import annotations
 import copy
 import math
 import os
+import tomllib
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
@@ -457,8 +458,6 @@ def load_table(path_or_dict: Any) -> dict[str, Any]:
     if isinstance(path_or_dict, Mapping):
         doc: Mapping[str, Any] = path_or_dict
     else:
-        import tomllib
-
         with open(path_or_dict, "rb") as f:
             doc = tomllib.load(f)
     t = doc.get("table", doc)
@@ -704,7 +703,7 @@ def _alpha_interval(s: float, tau0: Array, nv: Array, lo: Array, hi: Array) -> t
 
 def scale_allocation(tau0: Array, lo: Array, hi: Array, nv: Array | None) -> dict[str, Any]:
     """wheel_limit = "scale": the motor torques closest in direction to tau0 (the minimum-norm allocation) within
-    [lo, hi] per wheel (docs/harness.md, the flight core implements the same):
+    [lo, hi] per wheel (docs/reference-model.md; the flight core implements the same):
       - every tau0_j within its bounds: tau = tau0;
       - a one-dimensional null space nv (4 enabled wheels spanning 3-D): the largest s in [0, 1] for which some
         alpha keeps s tau0 + alpha nv within the bounds (s = 1 checked first, else 24 bisection steps on [0, 1]
