@@ -97,8 +97,10 @@ def prepare_scenario(sim_exe: Path, scenario: Path, out_dir: Path,
         # Transitional: a sim whose loader predates [meta] source / overrides refuses them as unknown keys. Probed
         # once per executable; the record then goes to scenario.record.toml instead. Delete this probe (and the
         # record file) once every sim accepts the two keys.
-        _SIM_CAPS[meta_key] = not _refuses_run_meta(p)
-        if not _SIM_CAPS[meta_key]:
+        refused = _refuses_run_meta(p)
+        if refused or p.returncode == 0:  # another error says nothing about [meta]: probe again next time
+            _SIM_CAPS[meta_key] = not refused
+        if refused:
             with_meta = False
             scn.write(scn.resolve(scenario, overrides, meta=False), path)
             p = _print_config(sim_exe, path)
