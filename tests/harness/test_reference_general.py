@@ -39,6 +39,13 @@ def test_per_wheel_torque_and_momentum_limits_clip_mode() -> None:
     out = ref.wheel_torques(p, -np.array([2e-3, 2e-3, 2e-3]), h)
     assert out["torque"][:3] == pytest.approx([1e-3, 2e-3, 1e-3], rel=1e-9)
     assert out["clipped"] == 1 and out["momentum_limited"] == 1
+    # "scale" with the same limits: s = min(1/2 (wheel 0 torque), room/2 (wheel 2 momentum)), direction kept
+    p.wheel_limit = ref.WHEEL_LIMIT_SCALE
+    out = ref.wheel_torques(p, -np.array([2e-3, 2e-3, 2e-3]), h)
+    room = (0.01 - 0.00999) / 0.01
+    assert out["scale"] == min(0.5, room / 2e-3)
+    np.testing.assert_allclose(out["torque"][:3], [2e-3 * out["scale"]] * 3, rtol=1e-15)
+    assert out["clipped"] == 1 and out["momentum_limited"] == 1
     # the laws clamp at the smallest installed torque_max (wheel 3 is not installed)
     assert p.u_max == 1e-3
     p.n_wheels = 4
