@@ -4,13 +4,18 @@ reference model, check the verdict; a perturbed recorded output must make the co
 from __future__ import annotations
 
 import json
+import shutil
+import subprocess
+import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from adcs_harness import telemetry
+from adcs_harness.paths import build_dir
 from adcs_harness.reference import compare
+from adcs_harness.reference import fsw as ref
 from adcs_harness.reference.runs import record_inproc_run
 
 DATA = Path(__file__).parent / "data"
@@ -109,3 +114,72 @@ def test_unknown_variant_and_missing_files_say_what_to_do(tmp_path: Path) -> Non
         compare.tolerances("f16")
     with pytest.raises(FileNotFoundError, match="sim_summary.json"):
         compare.compare_run(tmp_path)
+
+
+@pytest.mark.parametrize("variant", ["f64", "f32"])
+def test_compare_from_the_resolved_table(runs: dict, variant: str, tmp_path: Path) -> None:
+    # A run folder with fsw_table.toml is replayed with that table. short_pd_ekf_20deg resolves to the UYS-1
+    # default image, so the core's own default table (adcs_table_tool --default-toml, the format of
+    # sim --print-fsw-table) stands in for what the sim will print.
+    src = runs[("20deg", variant)]
+    text = subprocess.run([str(build_dir() / "fsw" / "table" / "adcs_table_tool"), "--default-toml"], check=True,
+                          capture_output=True, text=True).stdout
+    entries = compare.read_config(src / "fsw_config.txt")
+    assert ref.table_from_params(ref.apply_config(ref.FswParams(), entries)) == tomllib.loads(text)["table"]
+    run = tmp_path / "run"
+    shutil.copytree(src, run)
+    (run / compare.FSW_TABLE).write_text(text)
+    res = compare.compare_run(run)
+    assert res["config"] == "fsw_table.toml"
+    assert res["verdict"] == "pass", {k: v["first_exceed_step"] for k, v in res["outputs"].items()}
+    assert compare.read_run_config(run)[1] == "fsw_table.toml"
+    (run / compare.FSW_TABLE).unlink()
+    assert compare.read_run_config(run) == (entries, "fsw_config.txt")  # transitional fallback
+    (run / compare.FSW_CONFIG).unlink()
+    with pytest.raises(FileNotFoundError, match="--print-fsw-table"):
+        compare.compare_run(run)
+
+
+def test_a_scale_bisection_decision_at_its_margin_excuses_that_steps_wheel_torques(
+        runs: dict, monkeypatch: pytest.MonkeyPatch) -> None:
+    # "scale" with four wheels finds s by bisection to 2^-24: a decision within rounding of flipping moves the
+    # torques by one bisection step (2e-3 N m x 6e-8). The model reports that margin; compare excuses the step.
+    run_dir = runs[("20deg", "f64")]
+    cfg = compare.read_config(run_dir / "fsw_config.txt")
+    orig = ref.ReferenceFsw.step
+
+    def step(self: ref.ReferenceFsw, *a: object, **kw: object) -> dict:
+        out = orig(self, *a, **kw)  # type: ignore[arg-type]
+        if out["step"] == 300:
+            out["margins"]["wheel_scale"] = 0.0
+        return out
+
+    monkeypatch.setattr(ref.ReferenceFsw, "step", step)
+    for k, verdict in ((300, "pass"), (301, "fail")):
+        tables = telemetry.read_log(run_dir / "run.lcmlog")
+        cmd = tables["ADCS_WHEEL_CMD"]
+        cmd.columns["torque_Nm"] = cmd["torque_Nm"].copy()
+        cmd.columns["torque_Nm"][k, 1] += 2e-3 * 2.0 ** -24
+        res = compare.compare_tables(tables, cfg, "f64")
+        assert res["verdict"] == verdict
+        assert {"step": 300, "bit": "wheel-scale"} in res["excused"]
+        assert res["outputs"]["wheel_cmd_torque_Nm"]["first_exceed_step"] == (None if k == 300 else k)
+
+
+def test_telemetry_table_identity_is_checked_against_the_table_when_reported(runs: dict) -> None:
+    # A core that reports table_version / table_crc must report the [id] of the table the reference ran with.
+    run_dir = runs[("20deg", "f64")]
+    doc = {"id": {"layout_version": 1, "version": 7, "crc32": "0x9184a185"},
+           "table": ref.table_from_params(ref.FswParams())}
+    tables = telemetry.read_log(run_dir / "run.lcmlog")
+    tlm = tables["ADCS_FSW_TLM"]
+    n = len(tlm)
+    if "table_version" not in tlm.columns:  # a core that does not report them: nothing to check
+        assert "table_version" not in compare.compare_tables(tables, doc, "f64")["outputs"]
+    tlm.columns["table_version"] = np.full(n, 7, dtype=np.int32)
+    tlm.columns["table_crc"] = np.full(n, np.int32(0x9184A185 - (1 << 32)), dtype=np.int32)  # negative on the wire
+    res = compare.compare_tables(tables, doc, "f64")
+    assert res["verdict"] == "pass" and res["outputs"]["table_crc"]["first_exceed_step"] is None
+    tlm.columns["table_version"][250:] = 8
+    res = compare.compare_tables(tables, doc, "f64")
+    assert res["verdict"] == "fail" and res["outputs"]["table_version"]["first_exceed_step"] == 250

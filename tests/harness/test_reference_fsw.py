@@ -164,7 +164,7 @@ TACH = {"n_wheels": 3, "h_Nms": np.zeros(4), "status": np.array([0, 0, 0, 1])}
 
 
 def test_step_input_rules_and_mode_logic() -> None:
-    m = ref.ReferenceFsw([])
+    m = ref.ReferenceFsw(ref.table_from_params(ref.FswParams()))
     out = m.step(_st(0, quat.identity(), status=1), TACH)  # not valid: rejected, still standby
     assert out["fault_flags"] == ref.FAULT_ST_INVALID and out["mode"] == ref.MODE_STANDBY
     assert out["input_reject_count"][ref.REJECT_STATUS] == 1 and out["torque_wheel_Nm"].tolist() == [0.0] * 4
@@ -192,15 +192,17 @@ def test_step_input_rules_and_mode_logic() -> None:
 
 
 def test_config_entries_are_applied_like_the_app() -> None:
+    # Transitional path (runs without fsw_table.toml): goes with apply_config.
     m = ref.ReferenceFsw(["estimator=ekf_as_published", "kp=2", "kd=0.5", "torque_max_Nm=1e-3",
                           "q_ref=0,0,0.7071067811865476,0.7071067811865476", "st_outage_s=0.5",
                           "J_diag=1,2,3", "ekf_max_rejects=3"])
     assert m.p.estimator == ref.EST_EKF_AS_PUBLISHED and not m.p.tangent
-    assert (m.p.kp, m.p.kd, m.p.torque_max_Nm, m.p.st_outage_us, m.p.max_consecutive_rejects) == (
+    assert (m.p.kp, m.p.kd, m.p.u_max, m.p.st_outage_us, m.p.max_consecutive_rejects) == (
         2.0, 0.5, 1e-3, 500_000, 3)
+    assert m.p.wheel_torque_max_Nm.tolist() == [1e-3] * 4
     assert m.p.J_diag.tolist() == [1.0, 2.0, 3.0]
     mk = ref.ReferenceFsw(["estimator=mekf", "gyro=1", "mekf_torque_noise_Nm=1e-5", "mekf_att_noise_deg=1,2,3"])
-    assert mk.p.estimator == ref.EST_MEKF and mk.p.gyro and mk.p.mekf.sigma_torque == 1e-5
+    assert mk.p.estimator == ref.EST_MEKF and mk.p.gyro and mk.p.mekf.torque_noise_sq == 1e-5 * 1e-5
     assert np.allclose(mk.p.mekf.R_att, (np.radians([1.0, 2.0, 3.0])) ** 2)
     for bad in ("nokey", "estimator=mekfx", "gyro=2", "kp=abc", "q_ref=1,0,0", "unknown=1"):
         with pytest.raises(ref.ConfigError):

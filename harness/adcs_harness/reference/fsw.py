@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import copy
 import math
+import os
+import tomllib
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,6 +52,7 @@ REASON_WHEEL_FAILED = 5
 REASON_ST_OUTAGE = 6
 REASON_ST_RECOVERED = 7
 REASON_NUMERIC = 8
+REASON_TABLE_CORRUPT = 9  # not modelled: the reference runs one valid table
 EST_RAW = 0
 EST_EKF = 1
 EST_EKF_AS_PUBLISHED = 2
@@ -62,6 +65,8 @@ FAULT_TORQUE_SAT = 16
 FAULT_MOMENTUM_SAT = 32
 FAULT_EST_DIVERGED = 64
 FAULT_GYRO_INVALID = 128
+FAULT_TABLE_CORRUPT = 256   # the active table failed its CRC scrub (not modelled: never set by the reference)
+FAULT_TABLE_REJECTED = 512  # a candidate table was refused (not modelled)
 GYRO_STATUS_VALID = 0
 REJECT_NONFINITE = 0
 REJECT_NOT_UNIT = 1
@@ -90,12 +95,19 @@ WHEELS_GRAM_MIN = 1e-6      # enabled axes span 3-D when the Gram matrix A A^T i
 WHEELS_DAMPING = 1e-6       # damped least squares for rank-deficient geometries (adcs_wheels.h)
 
 
+WHEEL_LIMIT_CLIP = 0   # wheel_limit = "clip": each wheel clipped alone, then momentum refusal (the thesis)
+WHEEL_LIMIT_SCALE = 1  # wheel_limit = "scale": the commanded torque direction is kept
+SCALE_BISECTIONS = 24  # iterations of the bisection on s of the "scale" mode (4 wheels, null space used)
+
+
 @dataclass
 class FswParams:
-    """The parameter table; defaults = adcs_cfg_uys1 (UYS-1 [001]) with the RW-0.03 wheels on x, y, z."""
+    """The parameter table; defaults = adcs_cfg_uys1 (UYS-1 [001]) with the RW-0.03 wheels on x, y, z.
+
+    Built from a resolved table (fsw_table.toml) by params_from_table; table_from_params is the inverse."""
 
     dt_s: float = 0.01
-    J_diag: Array = field(default_factory=lambda: np.array([0.1521, 0.1521, 0.0375]))
+    J_B: Array = field(default_factory=lambda: np.diag([0.1521, 0.1521, 0.0375]))  # full inertia [kg m^2]
     estimator: int = EST_EKF
     controller: int = CTRL_PD_EMPIRICAL
     kp: float = 1.0
@@ -110,8 +122,9 @@ class FswParams:
     n_wheels: int = 3
     axes_B: Array = field(default_factory=lambda: np.vstack([np.eye(3), np.zeros((1, 3))]))
     wheel_enabled: Array = field(default_factory=lambda: np.array([1, 1, 1, 0]))
-    torque_max_Nm: float = 2.0e-3
-    h_max_Nms: float = 30.0e-3
+    wheel_torque_max_Nm: Array = field(default_factory=lambda: np.full(WHEELS_MAX, 2.0e-3))  # per wheel
+    wheel_h_max_Nms: Array = field(default_factory=lambda: np.full(WHEELS_MAX, 30.0e-3))     # per wheel
+    wheel_limit: int = WHEEL_LIMIT_CLIP
     q_unit_tol: float = 1.0e-3
     w_meas_max_rad_s: float = 0.5
     h_meas_max_Nms: float = 36.0e-3
@@ -129,6 +142,17 @@ class FswParams:
     mode_min_dwell_us: int = 5_000_000
     gyro: bool = False
     mekf: mk.MekfParams = field(default_factory=mk.MekfParams)
+    table_scrub_bytes: int = 8  # memory scrub of the active table (no effect on the outputs modelled here)
+
+    @property
+    def J_diag(self) -> Array:
+        """Diagonal of J_B: what the PD-empirical and the underactuated laws use (docs/controllers.md)."""
+        return np.diag(self.J_B).copy()
+
+    @property
+    def u_max(self) -> float:
+        """Body-axis torque clamp of the laws and the rate damping: the smallest installed wheel torque_max."""
+        return float(np.min(self.wheel_torque_max_Nm[: self.n_wheels]))
 
     @property
     def P0(self) -> Array:
@@ -188,7 +212,11 @@ _SCALAR_KEYS: dict[str, Any] = {
 
 
 def apply_config(params: FswParams, entries: list[str]) -> FswParams:
-    """Apply "key=value" entries (the keys of adcs_app_config_set) to a copy of params."""
+    """Apply "key=value" entries (the keys of adcs_app_config_set) to a copy of params.
+
+    Transitional: the reference is configured from the resolved table (params_from_table); this path serves
+    runs without fsw_table.toml (a sim without --print-fsw-table) and the tests that still use entries, and
+    goes with them."""
     p = copy.deepcopy(params)
     for raw in entries:
         entry = raw.strip()
@@ -233,7 +261,7 @@ def apply_config(params: FswParams, entries: list[str]) -> FswParams:
             else:
                 p.mekf.R_rate = var
         elif key == "J_diag":
-            p.J_diag = np.array(_floats(key, val, 3))
+            p.J_B = np.diag(_floats(key, val, 3))
         elif key == "q_ref":
             p.q_ref = np.array(_floats(key, val, 4))
         elif key == "w_ref":
@@ -253,25 +281,25 @@ def apply_config(params: FswParams, entries: list[str]) -> FswParams:
                     raise ConfigError("fsw config 'gyro': expected 0 or 1")
                 p.gyro = bool(v)
             elif key == "mekf_torque_noise_Nm":
-                p.mekf.sigma_torque = v
+                p.mekf.torque_noise_sq = v * v
             elif key == "mekf_gate_nis":
                 p.mekf.gate_nis = v
             elif key == "mekf_max_rejects":
                 p.mekf.max_consecutive_rejects = int(v)
             elif key == "mekf_gyro_arw_deg_rt_h":
-                p.mekf.gyro_arw = v * (math.pi / 180.0) / 60.0
+                p.mekf.gyro_arw_sq = (v * (math.pi / 180.0) / 60.0) ** 2
             elif key == "mekf_gyro_rrw_deg_h_rt_h":
-                p.mekf.gyro_rrw = v * (math.pi / 180.0) / 3600.0 / 60.0
+                p.mekf.gyro_rrw_sq = (v * (math.pi / 180.0) / 3600.0 / 60.0) ** 2
             elif key == "mekf_gyro_bias_sigma_deg_h":
-                p.mekf.gyro_bias0_sigma = v * (math.pi / 180.0) / 3600.0
+                p.mekf.gyro_bias0_var = (v * (math.pi / 180.0) / 3600.0) ** 2
             elif key == "ekf_max_rejects":
                 p.max_consecutive_rejects = int(v)
             elif key == "st_outage_s":
                 p.st_outage_us = int(v * 1e6)
             elif key == "torque_max_Nm":
-                p.torque_max_Nm = v
+                p.wheel_torque_max_Nm = np.full(WHEELS_MAX, v)
             elif key == "h_max_Nms":
-                p.h_max_Nms = v
+                p.wheel_h_max_Nms = np.full(WHEELS_MAX, v)
             elif key in _SCALAR_KEYS:
                 _SCALAR_KEYS[key](p, v)
             elif key == "wheel_disabled":
@@ -281,6 +309,210 @@ def apply_config(params: FswParams, entries: list[str]) -> FswParams:
             else:
                 raise ConfigError(f"fsw config '{key}': unknown key")
     return p
+
+
+# ----------------------------------------------------------------------------------------------------
+# The resolved FSW table (fsw_table.toml: `adcs_table_tool --default-toml`, `adcs_sim_node_<v> S --print-fsw-table`)
+
+# Enumerations of the registry (fsw/inc/adcs/adcs_table_fields.h): table name -> (value of the first name, names
+# in value order; aliases of one value separated by ',').
+TABLE_ENUMS: dict[str, tuple[int, tuple[str, ...]]] = {
+    "estimator": (0, ("raw", "ekf", "ekf_as_published", "mekf")),
+    "controller": (1, ("pd", "robust_pd", "robust_pid", "underactuated")),
+    "wheel_limit": (0, ("clip", "scale")),
+    "ua_law": (0, ("horri_palmer", "cnbq,proposed", "hybrid")),
+    "ua_axis": (0, ("x", "y", "z")),
+}
+
+# Every table field, in registry order: (name, kind, shape, FswParams attribute). kind: real, int, bool, enum,
+# time (int64 microseconds); shape () for a scalar, (n,) for a list, (r, c) for r rows of c.
+TABLE_FIELDS: tuple[tuple[str, str, tuple[int, ...], str], ...] = (
+    ("dt_s", "real", (), "dt_s"),
+    ("J_B", "real", (3, 3), "J_B"),
+    ("estimator", "enum", (), "estimator"),
+    ("gyro", "bool", (), "gyro"),
+    ("controller", "enum", (), "controller"),
+    ("kp", "real", (), "kp"),
+    ("kd", "real", (), "kd"),
+    ("q_ref", "real", (4,), "q_ref"),
+    ("w_ref_rad_s", "real", (3,), "w_ref"),
+    ("ekf_Q_diag", "real", (4,), "Q_diag"),
+    ("ekf_R_diag", "real", (4,), "R_diag"),
+    ("ekf_P0_diag", "real", (4,), "P0_diag"),
+    ("ekf_gate_nis", "real", (), "gate_nis"),
+    ("ekf_max_rejects", "int", (), "max_consecutive_rejects"),
+    ("mekf_torque_noise_sq", "real", (), "mekf.torque_noise_sq"),
+    ("mekf_R_att", "real", (3,), "mekf.R_att"),
+    ("mekf_R_rate", "real", (3,), "mekf.R_rate"),
+    ("mekf_gyro_arw_sq", "real", (), "mekf.gyro_arw_sq"),
+    ("mekf_gyro_rrw_sq", "real", (), "mekf.gyro_rrw_sq"),
+    ("mekf_gyro_bias0_var", "real", (), "mekf.gyro_bias0_var"),
+    ("mekf_gate_nis", "real", (), "mekf.gate_nis"),
+    ("mekf_max_rejects", "int", (), "mekf.max_consecutive_rejects"),
+    ("n_wheels", "int", (), "n_wheels"),
+    ("wheel_axis_B", "real", (WHEELS_MAX, 3), "axes_B"),
+    ("wheel_torque_max_Nm", "real", (WHEELS_MAX,), "wheel_torque_max_Nm"),
+    ("wheel_h_max_Nms", "real", (WHEELS_MAX,), "wheel_h_max_Nms"),
+    ("wheel_enabled", "bool", (WHEELS_MAX,), "wheel_enabled"),
+    ("wheel_limit", "enum", (), "wheel_limit"),
+    ("q_unit_tol", "real", (), "q_unit_tol"),
+    ("w_meas_max_rad_s", "real", (), "w_meas_max_rad_s"),
+    ("h_meas_max_Nms", "real", (), "h_meas_max_Nms"),
+    ("st_outage_us", "time", (), "st_outage_us"),
+    ("robust_pd_Kp1", "real", (3, 3), "robust_pd.Kp1"),
+    ("robust_pd_kp2", "real", (), "robust_pd.kp2"),
+    ("robust_pd_Kd1", "real", (3, 3), "robust_pd.Kd1"),
+    ("robust_pd_b1", "real", (), "robust_pd.b1"),
+    ("robust_pd_b2", "real", (), "robust_pd.b2"),
+    ("robust_pd_ki", "real", (), "robust_pd.ki"),
+    ("robust_pid_Kp1", "real", (3, 3), "robust_pid.Kp1"),
+    ("robust_pid_kp2", "real", (), "robust_pid.kp2"),
+    ("robust_pid_Kd1", "real", (3, 3), "robust_pid.Kd1"),
+    ("robust_pid_b1", "real", (), "robust_pid.b1"),
+    ("robust_pid_b2", "real", (), "robust_pid.b2"),
+    ("robust_pid_ki", "real", (), "robust_pid.ki"),
+    ("ua_law", "enum", (), "ua.law"),
+    ("ua_saturate", "bool", (), "ua.saturate"),
+    ("ua_k", "real", (), "ua.k"),
+    ("ua_g", "real", (), "ua.g"),
+    ("ua_a", "real", (4,), "ua.a"),
+    ("ua_kD", "real", (), "ua.kD_prime"),
+    ("ua_hybrid_eps", "real", (), "ua.hybrid_eps"),
+    ("ua_K", "real", (2,), "ua.K_rate"),
+    ("ua_den_min", "real", (), "ua.den_min"),
+    ("ua_axis", "enum", (), "ua_axis"),
+    ("fdir_enabled", "bool", (), "fdir.enabled"),
+    ("fdir_threshold_Nm", "real", (), "fdir.r_thr_Nm"),
+    ("fdir_filter_s", "real", (), "fdir.tau_f_s"),
+    ("fdir_persist_steps", "int", (), "fdir.n_persist"),
+    ("rd_enter_rad_s", "real", (), "rd_enter_rad_s"),
+    ("rd_exit_rad_s", "real", (), "rd_exit_rad_s"),
+    ("rd_dwell_us", "time", (), "rd_dwell_us"),
+    ("rd_gain", "real", (), "rd_gain"),
+    ("st_fallback_us", "time", (), "st_fallback_us"),
+    ("mode_min_dwell_us", "time", (), "mode_min_dwell_us"),
+    ("table_scrub_bytes", "int", (), "table_scrub_bytes"),
+)
+
+
+def _enum_value(name: str, v: Any) -> int:
+    first, names = TABLE_ENUMS[name]
+    if isinstance(v, str):
+        for i, alts in enumerate(names):
+            if v in alts.split(","):
+                return first + i
+    choices = ", ".join(a for alts in names for a in alts.split(","))
+    raise ConfigError(f"fsw table '{name}': expected one of {choices}, got {v!r}")
+
+
+def _enum_name(name: str, v: int) -> str:
+    first, names = TABLE_ENUMS[name]
+    if not first <= v < first + len(names):
+        raise ConfigError(f"fsw table '{name}': value {v} has no name")
+    return names[v - first].split(",")[0]
+
+
+def _table_element(name: str, kind: str, v: Any) -> Any:
+    if kind == "bool":
+        if not isinstance(v, bool):
+            raise ConfigError(f"fsw table '{name}': expected true or false, got {v!r}")
+        return v
+    if kind in ("int", "time"):
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise ConfigError(f"fsw table '{name}': expected an integer{' [us]' if kind == 'time' else ''}, got {v!r}")
+        return v
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        raise ConfigError(f"fsw table '{name}': expected a finite number, got {v!r}")
+    return float(v)
+
+
+def _table_value(name: str, kind: str, shape: tuple[int, ...], v: Any) -> Any:
+    """A field of the TOML table as the FswParams value (scalar, or numpy array of the shape)."""
+    if kind == "enum":
+        return _enum_value(name, v)
+    if not shape:
+        return _table_element(name, kind, v)
+    rows = shape[0]
+    if not isinstance(v, list) or len(v) != rows:
+        raise ConfigError(f"fsw table '{name}': expected {rows} {'rows' if len(shape) == 2 else 'values'}, got {v!r}")
+    if len(shape) == 2:
+        if not all(isinstance(r, list) and len(r) == shape[1] for r in v):
+            raise ConfigError(f"fsw table '{name}': expected {rows} rows of {shape[1]}, got {v!r}")
+        flat = [_table_element(name, kind, x) for r in v for x in r]
+    else:
+        flat = [_table_element(name, kind, x) for x in v]
+    dtype = np.float64 if kind == "real" else np.int64
+    return np.asarray(flat, dtype=dtype).reshape(shape)
+
+
+def _attr_owner(p: FswParams, path: str) -> tuple[Any, str]:
+    owner: Any = p
+    *parents, attr = path.split(".")
+    for a in parents:
+        owner = getattr(owner, a)
+    return owner, attr
+
+
+def load_table(path_or_dict: Any) -> dict[str, Any]:
+    """The [table] of a resolved FSW table: a path to fsw_table.toml, its parsed document, or the [table] itself."""
+    if isinstance(path_or_dict, Mapping):
+        doc: Mapping[str, Any] = path_or_dict
+    else:
+        with open(path_or_dict, "rb") as f:
+            doc = tomllib.load(f)
+    t = doc.get("table", doc)
+    if not isinstance(t, Mapping):
+        raise ConfigError("fsw table: [table] is not a table")
+    return dict(t)
+
+
+def params_from_table(path_or_dict: Any) -> FswParams:
+    """FswParams of a resolved FSW table (fsw_table.toml, its document or its [table]), in the table's stored
+    units: every field of the registry must be there, with its type and shape (matrices as rows, enums by
+    name, TIME in integer microseconds); an unknown field is refused too (the model would not implement it).
+    Bounds and rules across fields are the flight core's (a table it refuses never runs)."""
+    t = load_table(path_or_dict)
+    known = {f[0] for f in TABLE_FIELDS}
+    missing = [f[0] for f in TABLE_FIELDS if f[0] not in t]
+    unknown = sorted(set(t) - known)
+    if missing:
+        raise ConfigError(f"fsw table: missing field(s) {', '.join(missing)}")
+    if unknown:
+        raise ConfigError(f"fsw table: field(s) {', '.join(unknown)} unknown to the reference model (reference/fsw.py "
+                          "TABLE_FIELDS): it would not model them")
+    p = FswParams()
+    for name, kind, shape, attr in TABLE_FIELDS:
+        owner, a = _attr_owner(p, attr)
+        setattr(owner, a, _table_value(name, kind, shape, t[name]))
+    if not 1 <= p.n_wheels <= WHEELS_MAX:
+        raise ConfigError(f"fsw table 'n_wheels': 1..{WHEELS_MAX}, got {p.n_wheels}")
+    p.wheel_enabled = np.asarray(p.wheel_enabled, dtype=np.int64)
+    return p
+
+
+def table_from_params(p: FswParams) -> dict[str, Any]:
+    """The [table] of FswParams as tomllib reads fsw_table.toml (inverse of params_from_table)."""
+    out: dict[str, Any] = {}
+    for name, kind, shape, attr in TABLE_FIELDS:
+        owner, a = _attr_owner(p, attr)
+        v: Any = p.P0 if attr == "P0_diag" else getattr(owner, a)
+        if kind == "enum":
+            out[name] = _enum_name(name, int(v))
+        elif not shape:
+            out[name] = bool(v) if kind == "bool" else (int(v) if kind in ("int", "time") else float(v))
+        else:
+            arr = np.asarray(v).reshape(shape)
+            conv: Any = bool if kind == "bool" else (int if kind in ("int", "time") else float)
+            out[name] = [[conv(x) for x in r] for r in arr] if len(shape) == 2 else [conv(x) for x in arr]
+    return out
+
+
+def params_of(config: Any) -> FswParams:
+    """FswParams from a resolved table (a mapping or a path to fsw_table.toml) or, transitional, a list of
+    "key=value" entries (fsw_config.txt) applied to the UYS-1 defaults."""
+    if isinstance(config, Mapping) or isinstance(config, (str, os.PathLike)):
+        return params_from_table(config)
+    return apply_config(FswParams(), list(config or []))
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -435,15 +667,99 @@ def pd_torque(p: FswParams, q_est: Array, w_est: Array) -> dict[str, Any]:
     return {"q_err": q_e, "err_B": quat.small_angle(q_e), "err_angle": quat.angle(q_e), "torque_B": tau}
 
 
+def wheel_bounds(tmax: Array, hmax: Array, h: Array, dt: float) -> tuple[Array, Array]:
+    """Per-wheel torque bounds of one period: lo = min(0, max(-tmax, (-hmax - h)/dt)),
+    hi = max(0, min(tmax, (hmax - h)/dt)) (a wheel beyond its momentum limit may only move back)."""
+    lo = np.minimum(0.0, np.maximum(-tmax, (-hmax - h) / dt))
+    hi = np.maximum(0.0, np.minimum(tmax, (hmax - h) / dt))
+    return lo, hi
+
+
+def null_vector(A: Array) -> Array:
+    """Unit null vector of a 3 x 4 matrix of rank 3: the signed 3 x 3 minors (exact zeros where a minor is
+    zero), normalised, sign fixed so that its largest-magnitude element (the first of equals) is positive. The
+    "scale" result does not depend on the sign: it only makes the vector unique."""
+    n = np.array([(-1.0) ** j * float(np.linalg.det(np.delete(A, j, axis=1))) for j in range(A.shape[1])])
+    n = n / np.linalg.norm(n)
+    return -n if n[int(np.argmax(np.abs(n)))] < 0.0 else n
+
+
+def _alpha_interval(s: float, tau0: Array, nv: Array, lo: Array, hi: Array) -> tuple[float, float, float]:
+    """Interval [a_lo, a_hi] of alpha with lo_j <= s tau0_j + alpha nv_j <= hi_j for every j, and the signed
+    feasibility gap (>= 0: feasible; its size is how far rounding is from flipping the decision) [N m]."""
+    a_lo, a_hi, gap = -math.inf, math.inf, math.inf
+    for t0, n, l, h in zip(tau0, nv, lo, hi):
+        c = s * float(t0)
+        if n > 0.0:
+            a_lo, a_hi = max(a_lo, (l - c) / n), min(a_hi, (h - c) / n)
+        elif n < 0.0:
+            a_lo, a_hi = max(a_lo, (h - c) / n), min(a_hi, (l - c) / n)
+        else:
+            gap = min(gap, c - l, h - c)  # alpha does not move this wheel
+    if a_lo > -math.inf and a_hi < math.inf:
+        gap = min(gap, (a_hi - a_lo) * float(np.min(np.abs(nv[nv != 0.0]))))
+    return a_lo, a_hi, gap
+
+
+def scale_allocation(tau0: Array, lo: Array, hi: Array, nv: Array | None) -> dict[str, Any]:
+    """wheel_limit = "scale": the motor torques closest in direction to tau0 (the minimum-norm allocation) within
+    [lo, hi] per wheel (docs/reference-model.md; the flight core implements the same):
+      - every tau0_j within its bounds: tau = tau0;
+      - a one-dimensional null space nv (4 enabled wheels spanning 3-D): the largest s in [0, 1] for which some
+        alpha keeps s tau0 + alpha nv within the bounds (s = 1 checked first, else 24 bisection steps on [0, 1]
+        with s_lo feasible, s = s_lo), alpha the feasible value closest to 0; tau = s tau0 + alpha nv;
+      - otherwise: s = min over the violating wheels of hi_j / tau0_j or lo_j / tau0_j; tau = s tau0.
+    Returns tau, s, alpha and `margin`: the smallest |feasibility gap| of the decisions taken [N m]."""
+    tau0 = np.asarray(tau0, dtype=np.float64)
+    out: dict[str, Any] = {"torque": tau0.copy(), "s": 1.0, "alpha": 0.0, "margin": math.inf, "null_space": False}
+    if bool(np.all((lo <= tau0) & (tau0 <= hi))):
+        return out
+    if nv is not None:
+        out["null_space"] = True
+        a_lo, a_hi, gap = _alpha_interval(1.0, tau0, nv, lo, hi)
+        margin = abs(gap)
+        if gap >= 0.0 and a_lo <= a_hi:
+            s = 1.0
+        else:
+            s_lo, s_hi = 0.0, 1.0
+            for _ in range(SCALE_BISECTIONS):
+                mid = 0.5 * (s_lo + s_hi)
+                m_lo, m_hi, g = _alpha_interval(mid, tau0, nv, lo, hi)
+                margin = min(margin, abs(g))
+                if g >= 0.0 and m_lo <= m_hi:
+                    s_lo = mid
+                else:
+                    s_hi = mid
+            s = s_lo
+            a_lo, a_hi, _ = _alpha_interval(s, tau0, nv, lo, hi)
+        alpha = min(max(0.0, a_lo), a_hi)
+        out.update(torque=s * tau0 + alpha * nv, s=s, alpha=alpha, margin=margin)
+        return out
+    s = 1.0
+    for t0, l, h in zip(tau0, lo, hi):
+        if t0 > h:
+            s = min(s, h / t0)
+        elif t0 < l:
+            s = min(s, l / t0)
+    out.update(torque=s * tau0, s=s)
+    return out
+
+
 def wheel_torques(p: FswParams, u: Array, h: Array, failed: NDArray[np.bool_] | None = None) -> dict[str, Any]:
-    """Body torque u -> motor torques: tau = -pinv(A) u (u = -A tau), clip to torque_max, then refuse
-    what would take |h + tau dt| past h_max (a wheel beyond may only move back). Excluded wheels
-    (configuration, or declared failed by FDIR: never commanded): 0."""
+    """Body torque u -> motor torques: tau0 = -W u (u = -A tau; W = pinv(A), damped least squares when the
+    enabled axes do not span 3-D), then the per-wheel limits (torque_max_j, h_max_j) of the table's wheel_limit:
+      clip:  each wheel clipped to +-torque_max_j, then what would take |h + tau dt| past h_max_j refused (a
+             wheel beyond may only move back);
+      scale: scale_allocation (the direction of the torque kept).
+    Counters (both modes): `clipped` = wheels with |tau0_j| > torque_max_j; `momentum_limited` = wheels whose
+    binding bound was the momentum room, not the torque limit. Excluded wheels (configuration, or declared
+    failed by FDIR: never commanded): 0."""
     en = np.array([1 if (j < p.n_wheels and p.wheel_enabled[j] and (failed is None or not failed[j])) else 0
                    for j in range(WHEELS_MAX)])
     tau_out = np.zeros(WHEELS_MAX)
     out: dict[str, Any] = {"enabled": en, "clipped": 0, "momentum_limited": 0, "rank_deficient": False,
-                           "clip_margin": math.inf, "momentum_margin": math.inf}
+                           "clip_margin": math.inf, "momentum_margin": math.inf, "scale_margin": math.inf,
+                           "scale": 1.0}
     idx = np.flatnonzero(en)
     if idx.size == 0:
         out["torque"] = tau_out
@@ -452,31 +768,41 @@ def wheel_torques(p: FswParams, u: Array, h: Array, failed: NDArray[np.bool_] | 
     A = p.axes_B[idx].T  # 3 x n_enabled
     gram = A @ A.T
     if float(np.min(np.linalg.eigvalsh(gram))) > WHEELS_GRAM_MIN:
-        tau = -(np.linalg.pinv(A) @ u)
+        tau0 = -(np.linalg.pinv(A) @ u)
     else:
         out["rank_deficient"] = True
         n = idx.size
-        tau = -np.linalg.solve(A.T @ A + WHEELS_DAMPING * np.eye(n), A.T @ u)
-    tmax, hmax, dt = p.torque_max_Nm, p.h_max_Nms, p.dt_s
-    for t_raw, j in zip(tau, idx):
-        t = float(np.clip(t_raw, -tmax, tmax)) if math.isfinite(t_raw) else 0.0
-        out["clip_margin"] = min(out["clip_margin"], abs(abs(t_raw) - tmax) / tmax)
-        if t != t_raw:
+        tau0 = -np.linalg.solve(A.T @ A + WHEELS_DAMPING * np.eye(n), A.T @ u)
+    tmax, hmax, dt = p.wheel_torque_max_Nm[idx], p.wheel_h_max_Nms[idx], p.dt_s
+    hj = np.asarray(h, dtype=np.float64)[idx]
+    lo, hi = wheel_bounds(tmax, hmax, hj, dt)
+    tau = np.empty(idx.size)
+    for k in range(idx.size):
+        t0, tm = float(tau0[k]), float(tmax[k])
+        t = min(max(t0, -tm), tm) if math.isfinite(t0) else 0.0  # clip (a non-finite request: 0, counted)
+        out["clip_margin"] = min(out["clip_margin"], abs(abs(t0) - tm) / tm)
+        if t != t0:
             out["clipped"] += 1
-        hj = float(h[j])
         if t > 0.0:
-            room = max((hmax - hj) / dt, 0.0)
+            room = max((float(hmax[k]) - float(hj[k])) / dt, 0.0)
             tl = min(t, room)
         elif t < 0.0:
-            room = min((-hmax - hj) / dt, 0.0)
+            room = min((-float(hmax[k]) - float(hj[k])) / dt, 0.0)
             tl = max(t, room)
         else:
             room, tl = math.inf, t
         if t != 0.0:
-            out["momentum_margin"] = min(out["momentum_margin"], abs(abs(t) - abs(room)) / tmax)
-        if tl != t:
+            out["momentum_margin"] = min(out["momentum_margin"], abs(abs(t) - abs(room)) / tm)
+        if tl != t:  # the momentum room binds (tighter than the torque limit): the same count in both modes
             out["momentum_limited"] += 1
-        tau_out[j] = tl
+        tau[k] = tl
+    if p.wheel_limit == WHEEL_LIMIT_SCALE:
+        nv = null_vector(A) if (idx.size == 4 and not out["rank_deficient"]) else None
+        sc = scale_allocation(np.where(np.isfinite(tau0), tau0, 0.0), lo, hi, nv)
+        tau = sc["torque"]
+        out["scale"] = sc["s"]
+        out["scale_margin"] = sc["margin"] / float(np.min(tmax))
+    tau_out[idx] = tau
     out["torque"] = tau_out
     out["achieved_B"] = -(p.axes_B.T @ tau_out)
     return out
@@ -489,8 +815,10 @@ def wheel_torques(p: FswParams, u: Array, h: Array, failed: NDArray[np.bool_] | 
 class ReferenceFsw:
     """One FSW cycle at a time: validate inputs -> FDIR -> estimate -> mode -> control -> wheel limits.
 
-    `config_entries` are the "key=value" lines of --print-fsw-config (fsw_config.txt), applied on top of
-    the UYS-1 defaults exactly as the app's adcs_app_config_set does.
+    `config` is the resolved FSW table the core runs with: the fsw_table.toml document (a mapping: the file
+    parsed, or its [table]) or the path of the file (params_from_table). Transitional: a list of "key=value"
+    lines of --print-fsw-config (fsw_config.txt) is applied on top of `params` (default: the UYS-1 table) as
+    the app's adcs_app_config_set does; that path goes once every run has its fsw_table.toml.
 
     step(st, tach, forced=None): with `forced`, each block is driven by the recorded output of the block
     upstream of it instead of the model's own (compare.py): "q_err", "w_est" -> the control law,
@@ -499,8 +827,14 @@ class ReferenceFsw:
     it reports, so every block is compared on identical inputs and the chain as a whole is still checked.
     """
 
-    def __init__(self, config_entries: list[str] | None = None, params: FswParams | None = None) -> None:
-        self.p = apply_config(params or FswParams(), list(config_entries or []))
+    def __init__(self, config: Mapping[str, Any] | str | os.PathLike[str] | list[str] | None = None,
+                 params: FswParams | None = None) -> None:
+        if isinstance(config, (Mapping, str, os.PathLike)):
+            if params is not None:
+                raise ValueError("ReferenceFsw: give a table or params (with entries), not both")
+            self.p = params_from_table(config)
+        else:
+            self.p = apply_config(params or FswParams(), list(config or []))
         p = self.p
         self.ekf = ReferenceEkf(p)
         self.mode = MODE_STANDBY
@@ -520,10 +854,10 @@ class ReferenceFsw:
         self.input_reject = np.zeros(REJECT_SLOTS, dtype=np.int64)
         self.torque_clip_count = 0
         self.momentum_limit_count = 0
-        self.J = np.diag(p.J_diag)
+        self.J = np.asarray(p.J_B, dtype=np.float64).copy()  # full inertia: MEKF, rate damping, dead reckoning
         self.J_inv = np.linalg.inv(self.J)
-        self.robust = laws.RobustLaw(p.torque_max_Nm, p.dt_s)
-        self.ua = laws.UaLaw(p.ua, p.J_diag, p.torque_max_Nm, p.dt_s)
+        self.robust = laws.RobustLaw(p.u_max, p.dt_s)
+        self.ua = laws.UaLaw(p.ua, p.J_diag, p.u_max, p.dt_s)  # its diagonal (docs/controllers.md)
         self.rd_sat_count = 0
         self.fdir = fd.Fdir(p.fdir, p.dt_s, WHEELS_MAX)
         self.ua_axis = self._geometry_axis()
@@ -693,7 +1027,7 @@ class ReferenceFsw:
             if p.ua.law == laws.UA_HYBRID and not self.ua.switched:
                 margins["hybrid"] = laws.hybrid_margin(float(out.q_BR[3]), p.ua.hybrid_eps)
         elif law == CTRL_RATE_DAMPING:
-            out = laws.rate_damping(p.rd_gain, self.J, w_est, p.torque_max_Nm, self.ua_axis)
+            out = laws.rate_damping(p.rd_gain, self.J, w_est, p.u_max, self.ua_axis)
             if out.clamped:
                 self.rd_sat_count += 1
         else:
@@ -701,7 +1035,7 @@ class ReferenceFsw:
             out = laws.LawOut(torque=z, u_unsat=z.copy(), u_mag=z.copy(), clamps=False)
         if out.clamps:
             with np.errstate(divide="ignore", invalid="ignore"):
-                m = np.abs(np.abs(out.u_unsat) - p.torque_max_Nm) / out.u_mag
+                m = np.abs(np.abs(out.u_unsat) - p.u_max) / out.u_mag
             m = m[np.isfinite(m)]
             margins["ctrl_clamp"] = float(np.min(m)) if m.size else math.inf
         return law, out
@@ -718,7 +1052,7 @@ class ReferenceFsw:
             "wheel_enabled": np.zeros(WHEELS_MAX, dtype=np.int64), "n_wheels": self.p.n_wheels,
             "fault_flags": 0, "margins": {}, "ua_kD": 0.0,
             "law_u_unsat": z3.copy(), "law_u_mag": z3.copy(), "law_u_doubt": z3.copy(), "law_clamps": False,
-            "law_u_max": self.p.torque_max_Nm,
+            "law_u_max": self.p.u_max,
         }
 
     def _counters(self, out: dict[str, Any]) -> None:
@@ -829,6 +1163,8 @@ class ReferenceFsw:
             self.momentum_limit_count += wh["momentum_limited"]
             margins["torque_clip"] = wh["clip_margin"]
             margins["momentum"] = wh["momentum_margin"]
+            if p.wheel_limit == WHEEL_LIMIT_SCALE:
+                margins["wheel_scale"] = wh["scale_margin"]
             self.u_prev = wh["achieved_B"]
             if wh["clipped"]:
                 faults[0] |= FAULT_TORQUE_SAT
