@@ -10,6 +10,8 @@ from types import ModuleType
 from .paths import lcmgen_python_dir
 
 TYPE_NAMES = (
+    "fsw_table_status_t",
+    "fsw_table_t",
     "fsw_telemetry_t",
     "gyro_t",
     "run_control_t",
@@ -28,6 +30,8 @@ CHANNELS = {
     "ADCS_FSW_TLM": "fsw_telemetry_t",
     "ADCS_TRUTH": "truth_t",
     "ADCS_RUN_CONTROL": "run_control_t",
+    "ADCS_FSW_TABLE": "fsw_table_t",
+    "ADCS_FSW_TABLE_STATUS": "fsw_table_status_t",
 }
 
 

@@ -71,6 +71,23 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
     Table t = top.sub("meta");
     sc.name = t.string("name", "");
     sc.description = t.string("description", "");
+    // Written by the harness into scenario.resolved.toml: the scenario it was resolved from and the --set
+    // overrides applied, so a run's scenario says where it came from (docs/harness.md).
+    sc.source = t.string("source", "");
+    if (t.has("overrides")) {
+      const toml::node* n = t.take("overrides");
+      const auto* a = n->as_array();
+      if (a == nullptr) {
+        t.fail(Kind::wrong_type, "overrides", "expected an array of \"KEY=VALUE\" strings", n);
+      }
+      for (const toml::node& e : *a) {
+        const auto* str = e.as_string();
+        if (str == nullptr) {
+          t.fail(Kind::wrong_type, "overrides", "expected an array of \"KEY=VALUE\" strings", &e);
+        }
+        sc.overrides.push_back(str->get());
+      }
+    }
     t.finish();
   }
   {

@@ -15,6 +15,8 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "adcs_fsw_table_status_t.h"
+#include "adcs_fsw_table_t.h"
 #include "adcs_fsw_telemetry_t.h"
 #include "adcs_gyro_t.h"
 #include "adcs_run_control_t.h"
@@ -31,6 +33,8 @@ typedef struct {
 } type_hash_t;
 
 static const type_hash_t k_types[] = {
+    {"adcs.fsw_table_status_t", __adcs_fsw_table_status_t_get_hash},
+    {"adcs.fsw_table_t", __adcs_fsw_table_t_get_hash},
     {"adcs.fsw_telemetry_t", __adcs_fsw_telemetry_t_get_hash},
     {"adcs.gyro_t", __adcs_gyro_t_get_hash},
     {"adcs.run_control_t", __adcs_run_control_t_get_hash},

@@ -51,6 +51,8 @@ struct Scenario {
   std::string file;         //!< path it was loaded from ("" for programmatic scenarios)
   std::string name;
   std::string description;
+  std::string source;                  //!< [meta] source: the scenario a resolved copy was made from ("" = itself)
+  std::vector<std::string> overrides;  //!< [meta] overrides: the "KEY=VALUE" applied to it (adcs run --set)
 
   // [simulation]
   double duration_s = 10.0;     //!< [s]
