@@ -10,7 +10,6 @@ namespace adcs::sim::detail {
 /// Resolve the scenario's FSW table: the UYS-1 default image, dt_s = sc.fsw_period_s, the FSW's model of the
 /// spacecraft (sc's nominal inertia and wheels, or [fsw.model]), the [fsw] keys by the registry, then the
 /// checks. `top` is the scenario's root view: [fsw] is read (and every key of it accounted for) through it.
-/// `entries` receives the [fsw] keys as written (Scenario::fsw, the FSW app's key=value configuration).
 /// Throws ScenarioError naming the file, the dotted key, the value and the bound.
 FswTable resolve_fsw_table(Table& top, const Scenario& sc);
 

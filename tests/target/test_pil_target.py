@@ -1,5 +1,5 @@
 """The PIL image alone under QEMU (no LCM): bad frames are counted and answered with error frames, the good
-frames around them are still served, a bad configuration is refused, HALT exits cleanly."""
+frames around them are still served, HALT exits cleanly. Table loading on the target: test_pil_table.py."""
 
 from __future__ import annotations
 
@@ -42,9 +42,9 @@ def stats(p: subprocess.Popen[bytes], seq: int) -> tuple[int, ...]:
     return struct.unpack(">14I", pl)
 
 
-def test_config_and_bad_frames(target: subprocess.Popen[bytes]) -> None:
-    send(target, pf.encode(pf.T_CONFIG, 1, b"estimator=ekf\ncontroller=pd\nkp=1\nkd=2.5\n"))
-    assert recv(target) == (pf.T_CONFIG_ACK, 1, b"\x00")
+def test_reset_and_bad_frames(target: subprocess.Popen[bytes]) -> None:
+    send(target, pf.encode(pf.T_RESET, 1))
+    assert recv(target) == (pf.T_RESET_ACK, 1, b"\x00")
 
     bad = bytearray(pf.encode(pf.T_STATS, 2))
     bad[-1] ^= 0x01  # bad CRC
@@ -77,21 +77,11 @@ def test_config_and_bad_frames(target: subprocess.Popen[bytes]) -> None:
     c = stats(target, 8)
     frames_ok, bad_crc, oversize, _sync, bad_type, bad_payload, steps = c[:7]
     assert (bad_crc, oversize, bad_type, bad_payload, steps) == (2, 1, 1, 1, 0)
-    assert frames_ok == 7  # config, stats 5/51/52, type 0x22, step 7, stats 8
+    assert frames_ok == 7  # reset, stats 5/51/52, type 0x22, step 7, stats 8
     assert c[12] > 0 and c[13] > 0  # SysTick calibration ran
 
     send(target, pf.encode(pf.T_HALT, 9))
     assert target.wait(timeout=10) == 0
-
-
-def test_bad_config_refused(target: subprocess.Popen[bytes]) -> None:
-    send(target, pf.encode(pf.T_CONFIG, 1, b"kp=banana\n"))
-    t, s, pl = recv(target)
-    assert (t, s) == (pf.T_CONFIG_ACK, 1) and pl[0] != 0 and b"kp" in pl
-    # Without a valid configuration a STEP is refused, not run on an uninitialised core.
-    send(target, pf.encode(pf.T_STEP, 2, bytes(36)))
-    t, s, pl = recv(target)
-    assert (t, s, pl[0]) == (pf.T_ERROR, 2, pf.E_PAYLOAD)
 
 
 def test_end_of_input_exits(target: subprocess.Popen[bytes]) -> None:

@@ -63,7 +63,7 @@ uint32_t adcs_target_step_stack_paint(void)
     uint32_t sp;
     __asm__ volatile("mov %0, sp" : "=r"(sp));
     if (!adcs_step_painted) {
-        adcs_stack_high_water = adcs_stack_scan(); /* initialisation (CONFIG parsing) before the first step */
+        adcs_stack_high_water = adcs_stack_scan(); /* initialisation (table loading) before the first step */
         adcs_step_painted = 1;
     }
     /* Our own frame is within the 64 bytes below sp; the caller's stack pointer is above them. */

@@ -2,10 +2,11 @@
  * @file adcs_target_syscalls.c
  * @brief The operating-system hooks newlib expects, for a target without an OS.
  *
- * Only strtod/snprintf are used (while applying a CONFIG frame, in fsw/app/adcs_app_codec.c); they reach
- * newlib's stdio/reent layers, which reference these symbols. None of them does real I/O: the frames use
- * the channel of adcs_target_bsp.c. _sbrk serves a small static arena for strtod's workspace and is locked
- * once stepping starts (adcs_target_arena_lock), so the step provably never allocates.
+ * The image itself calls nothing that allocates or does stdio (the parameter table arrives as binary LCM), but
+ * newlib's reent layer references these symbols. None of them does real I/O: the frames use the channel of
+ * adcs_target_bsp.c. _sbrk serves a small static arena and is locked once stepping starts
+ * (adcs_target_arena_lock), so an allocation in the step would exit the emulator instead of going unseen;
+ * STATS reports the arena's use (0).
  */
 #include <errno.h>
 #include <stddef.h>
