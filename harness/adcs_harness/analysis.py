@@ -46,15 +46,6 @@ class RunSeries:
         return quat.error(self.q_true, self.q_est)
 
 
-def q_ref_from_config(entries: list[str]) -> NDArray[np.float64]:
-    """Reference attitude from the FSW configuration entries (identity unless q_ref is set)."""
-    for e in entries:
-        if e.startswith("q_ref="):
-            q = np.array([float(x) for x in e.split("=", 1)[1].split(",")])
-            return q / np.linalg.norm(q)
-    return np.array([0.0, 0.0, 0.0, 1.0])
-
-
 def q_ref_from_table(table: Mapping[str, Any]) -> NDArray[np.float64]:
     """Reference attitude of a resolved FSW table (the fsw_table.toml document or its [table]), normalised."""
     t = table.get("table", table)
@@ -66,19 +57,20 @@ def q_ref_from_table(table: Mapping[str, Any]) -> NDArray[np.float64]:
     return q / np.linalg.norm(q)
 
 
-def run_q_ref(out_dir: Path) -> NDArray[np.float64] | None:
-    """q_ref of a run folder from its resolved table (fsw_table.toml), None when the run has none."""
+def run_q_ref(out_dir: Path) -> NDArray[np.float64]:
+    """q_ref of a run folder from its resolved table (fsw_table.toml); FileNotFoundError naming the file when the
+    folder has none."""
     path = Path(out_dir) / "fsw_table.toml"
     if not path.is_file():
-        return None
+        raise FileNotFoundError(f"{path} missing: not a run folder written by 'adcs run' (it writes the table "
+                                "the FSW runs there)")
     with open(path, "rb") as f:
         return q_ref_from_table(tomllib.load(f))
 
 
-def series(tables: dict[str, Table], config_entries: list[str],
-           q_ref: NDArray[np.float64] | None = None) -> RunSeries:
-    """Align truth, telemetry, command and tachometer by step. q_ref: the reference attitude (from the run's
-    fsw_table.toml, run_q_ref); None takes it from the configuration entries."""
+def series(tables: dict[str, Table], q_ref: NDArray[np.float64]) -> RunSeries:
+    """Align truth, telemetry, command and tachometer by step. q_ref: the reference attitude the FSW ran with
+    (the run's fsw_table.toml: run_q_ref)."""
     missing = [c for c in ("ADCS_TRUTH", "ADCS_FSW_TLM", "ADCS_WHEEL_CMD", "ADCS_WHEEL_TACH") if c not in tables]
     if missing:
         raise ValueError(f"log lacks channels {missing}: not a complete closed-loop run")
@@ -104,7 +96,7 @@ def series(tables: dict[str, Table], config_entries: list[str],
         wheel_speed=tach["speed_rad_s"][:n, :nw],
         fault_flags=tl["fault_flags"][:n].astype(np.int64),
         mode=tl["mode"][:n].astype(np.int64),
-        q_ref=q_ref if q_ref is not None else q_ref_from_config(config_entries),
+        q_ref=np.asarray(q_ref, dtype=np.float64),
     )
 
 

@@ -66,10 +66,11 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     from . import runner
 
     res = runner.replay(Path(args.dir), args.variant)
+    tables = f"tables loaded {res['tables_loaded']}, refused {res['tables_refused']}"
     if res["identical"]:
-        print(f"replay [{res['variant']}] of {args.dir}: {res['steps']} steps, bit-identical")
+        print(f"replay [{res['variant']}] of {args.dir}: {res['steps']} steps, {tables}, bit-identical")
         return 0
-    print(f"replay [{res['variant']}] of {args.dir}: {res['steps']} steps, first difference at step "
+    print(f"replay [{res['variant']}] of {args.dir}: {res['steps']} steps, {tables}, first difference at step "
           f"{res['first_diff_step']}")
     for k, v in res["max_abs"].items():
         print(f"  {k:16s} max |diff| {v:.3e}")

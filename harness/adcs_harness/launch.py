@@ -25,16 +25,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sim", required=True, type=Path)
     ap.add_argument("--scenario", required=True, type=Path)
     ap.add_argument("--out", required=True, type=Path)
-    ap.add_argument("--config", required=True, type=Path, help="fsw_config.txt (key=value per line)")
     ap.add_argument("--sim-arg", action="append", default=[], help="extra argument for the sim node")
     ap.add_argument("--fsw-arg", action="append", default=[], help="extra argument for the FSW node (PIL bridge)")
     args = ap.parse_args(argv)
 
-    entries = [ln.strip() for ln in args.config.read_text().splitlines() if ln.strip()]
     reply = ["--reply-url", args.reply_url] if args.reply_url else []
+    # The FSW boots with its compiled-in table; the sim sends the run's table (ADCS_FSW_TABLE) before step 0.
     fsw_cmd = [str(args.fsw), "--url", args.url, *reply, "--idle-timeout-s", "20", *args.fsw_arg]
-    for e in entries:
-        fsw_cmd += ["--set", e]
     sim_cmd = [str(args.sim), str(args.scenario), "--link", "lcm", "--url", args.url, *reply,
                "--log", str(args.out / "run.lcmlog"), "--summary", str(args.out / "sim_summary.json"),
                "--progress", *args.sim_arg]

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from . import analysis, pil, report, telemetry
+from . import analysis, fswtable, pil, report, telemetry
 from . import scenario as scn
 from .paths import BuildNotFoundError, build_dir, repo_root
 
@@ -49,7 +49,7 @@ def binaries(variant: str, build: Path | None = None) -> tuple[Path, Path]:
     return sim, fsw
 
 
-FSW_TABLE = "fsw_table.toml"  # the resolved FSW table (sim --print-fsw-table), when the sim can print it
+FSW_TABLE = fswtable.FILE_NAME  # the resolved FSW table (sim --print-fsw-table): what the flight core runs
 
 
 def _first_line(p: subprocess.CompletedProcess[str], scenario: Path) -> str:
@@ -57,93 +57,31 @@ def _first_line(p: subprocess.CompletedProcess[str], scenario: Path) -> str:
     return err.splitlines()[0] if err else f"{scenario}: invalid scenario (sim exit {p.returncode})"
 
 
-def _print_config(sim_exe: Path, scenario: Path) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([str(sim_exe), str(scenario), "--print-fsw-config"], capture_output=True, text=True)
-
-
-def fsw_config(sim_exe: Path, scenario: Path) -> list[str]:
-    """The FSW configuration entries of a scenario (validates the scenario file)."""
-    p = _print_config(sim_exe, scenario)
-    if p.returncode != 0:
-        raise RunError(_first_line(p, scenario))
-    return [ln for ln in p.stdout.splitlines() if ln.strip()]
-
-
-# What a sim executable was found to support, probed once per executable (path, mtime).
-_SIM_CAPS: dict[tuple[str, int, str], bool] = {}
-
-
-def _exe_key(sim_exe: Path, what: str) -> tuple[str, int, str]:
-    return (str(sim_exe), os.stat(sim_exe).st_mtime_ns, what)
-
-
-def _refuses_run_meta(p: subprocess.CompletedProcess[str]) -> bool:
-    return p.returncode == 2 and any(f"unknown key 'meta.{k}'" in p.stderr for k in ("source", "overrides"))
-
-
 def prepare_scenario(sim_exe: Path, scenario: Path, out_dir: Path,
-                     overrides: list[str] | tuple[str, ...] = ()) -> tuple[Path, list[str]]:
+                     overrides: list[str] | tuple[str, ...] = ()) -> Path:
     """Write out_dir/scenario.resolved.toml (the scenario with the overrides, absolute paths, [meta] source and
-    overrides) and validate it with the sim; returns (its path, the FSW configuration entries). RunError with
-    the sim loader's message when the sim refuses it (an override is validated exactly like the file)."""
+    overrides), validate it with the sim (`--print-fsw-table`: the whole scenario, and the FSW table it resolves
+    to) and write that table to out_dir/fsw_table.toml; returns the resolved scenario's path. RunError with the
+    sim loader's message when the sim refuses it (an override is validated exactly like the file, and named)."""
     scenario = Path(scenario).resolve()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
     path = (out_dir / scn.RESOLVED_NAME).resolve()
-    (out_dir / scn.RECORD_NAME).unlink(missing_ok=True)
-    meta_key = _exe_key(sim_exe, "run-meta")
-    with_meta = _SIM_CAPS.get(meta_key, True)
-    scn.write(scn.resolve(scenario, overrides, meta=with_meta), path)
-    p = _print_config(sim_exe, path)
-    if with_meta and meta_key not in _SIM_CAPS:
-        # Transitional: a sim whose loader predates [meta] source / overrides refuses them as unknown keys. Probed
-        # once per executable; the record then goes to scenario.record.toml instead. Delete this probe (and the
-        # record file) once every sim accepts the two keys.
-        refused = _refuses_run_meta(p)
-        if refused or p.returncode == 0:  # another error says nothing about [meta]: probe again next time
-            _SIM_CAPS[meta_key] = not refused
-        if refused:
-            with_meta = False
-            scn.write(scn.resolve(scenario, overrides, meta=False), path)
-            p = _print_config(sim_exe, path)
-    if not with_meta:
-        scn.write_record(out_dir, scenario, overrides)
+    table = out_dir / FSW_TABLE
+    table.unlink(missing_ok=True)
+    scn.write(scn.resolve(scenario, overrides), path)
+    p = subprocess.run([str(sim_exe), str(path), "--print-fsw-table"], capture_output=True, text=True)
     if p.returncode != 0:
         msg = _first_line(p, path)
         named = [o for o in overrides if f"'{scn.parse_override(o).key}'" in msg]
         raise RunError(msg + (f" (set by --set {named[-1]})" if named else ""))
-    return path, [ln for ln in p.stdout.splitlines() if ln.strip()]
-
-
-def fsw_table_text(sim_exe: Path, scenario: Path) -> str | None:
-    """The resolved FSW table of a (valid) scenario as TOML (sim --print-fsw-table), or None when this sim has no
-    such option. Detected once per executable by the exit status: the sim exits 2 naming the option as unknown
-    (the scenario itself has passed --print-fsw-config); every other failure is a RunError."""
-    key = _exe_key(sim_exe, "print-fsw-table")
-    if _SIM_CAPS.get(key) is False:
-        return None
-    p = subprocess.run([str(sim_exe), str(scenario), "--print-fsw-table"], capture_output=True, text=True)
-    if p.returncode == 2 and "unknown option --print-fsw-table" in p.stderr:
-        _SIM_CAPS[key] = False
-        return None
-    if p.returncode != 0:
-        raise RunError(f"--print-fsw-table: {_first_line(p, scenario)}")
-    _SIM_CAPS[key] = True
     try:
         doc = tomllib.loads(p.stdout)
     except tomllib.TOMLDecodeError as exc:
-        raise RunError(f"{sim_exe.name} {scenario} --print-fsw-table: not TOML: {exc}") from None
+        raise RunError(f"{sim_exe.name} {path} --print-fsw-table: not TOML: {exc}") from None
     if not isinstance(doc.get("table"), dict):
-        raise RunError(f"{sim_exe.name} {scenario} --print-fsw-table: no [table] in its output")
-    return p.stdout
-
-
-def write_fsw_table(sim_exe: Path, scenario: Path, out_dir: Path) -> Path | None:
-    """out_dir/fsw_table.toml from the sim when it can print the table (None, and no file, otherwise)."""
-    path = out_dir / FSW_TABLE
-    path.unlink(missing_ok=True)
-    text = fsw_table_text(sim_exe, scenario)
-    if text is None:
-        return None
-    path.write_text(text)
+        raise RunError(f"{sim_exe.name} {path} --print-fsw-table: no [table] in its output")
+    table.write_text(p.stdout)
     return path
 
 
@@ -175,8 +113,8 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
             build: Path | None = None, on_progress: Callable[[int, int], None] | None = None,
             sim_args: list[str] | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Path:
     """Run the closed loop on the resolved scenario (the scenario with `overrides`, "KEY=VALUE" of --set) and
-    leave scenario.resolved.toml, fsw_config.txt, fsw_table.toml (when the sim prints it), run.lcmlog and
-    sim_summary.json in out_dir."""
+    leave scenario.resolved.toml, fsw_table.toml, run.lcmlog (which starts with the table sent to the FSW and
+    its answer) and sim_summary.json in out_dir."""
     if link not in LINKS:
         raise ValueError(f"unknown link {link!r}: expected one of {', '.join(LINKS)}")
     scenario = Path(scenario).resolve()
@@ -189,9 +127,7 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
         fsw_exe, fsw_extra = pil.bridge_command(variant, build or build_dir(), out_dir)
     for stale in ("run.lcmlog", "sim_summary.json", "compare.json"):
         (out_dir / stale).unlink(missing_ok=True)
-    scenario, entries = prepare_scenario(sim_exe, scenario, out_dir, overrides)
-    (out_dir / "fsw_config.txt").write_text("".join(e + "\n" for e in entries))
-    write_fsw_table(sim_exe, scenario, out_dir)
+    scenario = prepare_scenario(sim_exe, scenario, out_dir, overrides)
     extra = sim_args or []
     if link == "inproc":
         cmd = [str(sim_exe), str(scenario), "--link", "inproc", "--log", str(out_dir / "run.lcmlog"),
@@ -204,7 +140,7 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
         reply_url = f"udpm://239.255.76.67:{port + 1}?ttl=0"
         cmd = [str(repo_root() / "tools" / "netns-run"), sys.executable, "-m", "adcs_harness.launch",
                "--url", url, "--reply-url", reply_url, "--fsw", str(fsw_exe), "--sim", str(sim_exe), "--scenario", str(scenario),
-               "--out", str(out_dir), "--config", str(out_dir / "fsw_config.txt")]
+               "--out", str(out_dir)]
         for a in extra:
             cmd += ["--sim-arg", a]
         cmd += [f"--fsw-arg={a}" for a in fsw_extra]
@@ -220,11 +156,10 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
 def analyse(out_dir: Path) -> RunResult:
     """Decode a run directory's log, write telemetry tables, metrics.json, plots and report.html."""
     summary = json.loads((out_dir / "sim_summary.json").read_text())
-    entries = [ln.strip() for ln in (out_dir / "fsw_config.txt").read_text().splitlines() if ln.strip()]
     tables = telemetry.read_log(out_dir / "run.lcmlog")
     for ch, name in (("ADCS_FSW_TLM", "telemetry.csv"), ("ADCS_TRUTH", "truth.csv")):
         telemetry.write_csv(tables[ch].last_per_step(), out_dir / name)
-    s = analysis.series(tables, entries, analysis.run_q_ref(out_dir))
+    s = analysis.series(tables, analysis.run_q_ref(out_dir))
     source, overrides = scn.run_record(out_dir)
     m: dict[str, Any] = {
         "scenario": summary["scenario"],
@@ -243,21 +178,19 @@ def analyse(out_dir: Path) -> RunResult:
     m.update(pil.metrics(out_dir))  # PIL runs only: instructions per step, stack (pil_stats.json)
     (out_dir / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
     figs = analysis.plot(s, out_dir)
-    rep = write_report(out_dir, m, entries, figs)
+    rep = write_report(out_dir, m, figs)
     return RunResult(out_dir, m, rep)
 
 
-def _config_text(out_dir: Path, entries: list[str]) -> str:
-    text = ", ".join(entries) or "defaults (UYS-1 table)"
-    path = out_dir / FSW_TABLE
-    if path.is_file():
-        ident = tomllib.loads(path.read_text()).get("id", {})
-        text += (f". Resolved table {FSW_TABLE}: layout {ident.get('layout_version', '?')}, version "
-                 f"{ident.get('version', '?')}, CRC-32 {ident.get('crc32', '?')}")
-    return text
+def _config_text(out_dir: Path, m: dict[str, Any]) -> str:
+    """The table the FSW ran: the [id] of fsw_table.toml, and the overrides the scenario was resolved with."""
+    ident = fswtable.load(out_dir / FSW_TABLE).get("id", {})
+    overrides = ", ".join(m.get("overrides", [])) or "none"
+    return (f"Resolved table {FSW_TABLE}: layout {ident.get('layout_version', '?')}, version "
+            f"{ident.get('version', '?')}, CRC-32 {ident.get('crc32', '?')}; overrides (--set): {overrides}.")
 
 
-def write_report(out_dir: Path, m: dict[str, Any], entries: list[str], figs: list[str]) -> Path:
+def write_report(out_dir: Path, m: dict[str, Any], figs: list[str]) -> Path:
     compare_path = out_dir / "compare.json"
     sections = [
         report.Section("Run", rows=[(k, m[k]) for k in ("scenario", "scenario_source", "scenario_file", "variant",
@@ -273,7 +206,7 @@ def write_report(out_dir: Path, m: dict[str, Any], entries: list[str], figs: lis
         report.Section("Actuators", rows=[(k, m[k]) for k in ("peak_wheel_momentum_Nms", "torque_saturation_fraction",
                                                                "wheel_power_mean_W", "wheel_power_max_W")],
                        figures=[f for f in figs if f in ("wheels.png", "body_rate.png")]),
-        report.Section("FSW configuration", text=_config_text(out_dir, entries)),
+        report.Section("FSW configuration", text=_config_text(out_dir, m)),
     ]
     sections += pil.report_sections(out_dir)
     if compare_path.is_file():
@@ -302,8 +235,9 @@ def run_scenario(scenario: Path, out_dir: Path, variant: str = "f64", link: str 
 
 
 def replay(out_dir: Path, variant: str | None = None, build: Path | None = None) -> dict[str, Any]:
-    """Feed a run's recorded sensor channels into the in-process core of a variant (default: the run's)
-    and diff its outputs against the recorded ones; writes out_dir/replay_<variant>.json."""
+    """Feed a run's recorded table and sensor channels into the in-process core of a variant (default: the
+    run's) and diff its outputs against the recorded ones; writes out_dir/replay_<variant>.json (with
+    tables_loaded / tables_refused: the ADCS_FSW_TABLE messages of the log the core activated or refused)."""
     summary = json.loads((out_dir / "sim_summary.json").read_text())
     v = variant or summary["variant"]
     if v not in VARIANTS:
@@ -312,11 +246,7 @@ def replay(out_dir: Path, variant: str | None = None, build: Path | None = None)
     exe = b / "fsw" / "app" / f"adcs_replay_{v}"
     if not os.access(exe, os.X_OK):
         raise BuildNotFoundError(f"{exe} missing: build it with 'cmake --build {b} --target {exe.name}'")
-    entries = [ln.strip() for ln in (out_dir / "fsw_config.txt").read_text().splitlines() if ln.strip()]
-    cmd = [str(exe), str(out_dir / "run.lcmlog")]
-    for e in entries:
-        cmd += ["--set", e]
-    p = subprocess.run(cmd, capture_output=True, text=True)
+    p = subprocess.run([str(exe), str(out_dir / "run.lcmlog")], capture_output=True, text=True)
     if p.returncode not in (0, 1):
         raise RunError(f"replay failed: {p.stderr.strip()}")
     res: dict[str, Any] = json.loads(p.stdout)

@@ -24,8 +24,6 @@ from typing import Any, Sequence, Union
 import tomli_w
 
 RESOLVED_NAME = "scenario.resolved.toml"
-# Transitional: where source and overrides go while the sim's loader refuses them in [meta] (runner.py probes it).
-RECORD_NAME = "scenario.record.toml"
 # Scenario keys holding a file path, resolved by the sim against the scenario file's folder (sim/src/scenario.cpp).
 PATH_KEYS: tuple[tuple[str, ...], ...] = (("openloop", "torque_csv"),)
 
@@ -178,18 +176,17 @@ def absolute_paths(doc: dict[str, Any], base: Path) -> dict[str, Any]:
     return out
 
 
-def resolve(scenario: Path, overrides: Sequence[str] = (), meta: bool = True) -> dict[str, Any]:
-    """The resolved scenario: scenario + overrides, relative paths absolute; with meta, [meta] source and
-    [meta] overrides (the option texts, in order) added."""
+def resolve(scenario: Path, overrides: Sequence[str] = ()) -> dict[str, Any]:
+    """The resolved scenario: scenario + overrides, relative paths absolute, [meta] source (the scenario's
+    absolute path) and [meta] overrides (the option texts, in order) added."""
     scenario = Path(scenario).resolve()
     parsed = [parse_override(o) for o in overrides]  # every option checked before any is applied
     doc = absolute_paths(apply_overrides(load(scenario), parsed), scenario.parent)
-    if meta:
-        m = doc.setdefault("meta", {})
-        if not isinstance(m, dict):
-            raise ValueError(f"{scenario}: 'meta' is {_type_name(m)}, not a table")
-        m["source"] = str(scenario)
-        m["overrides"] = [o.text for o in parsed]
+    m = doc.setdefault("meta", {})
+    if not isinstance(m, dict):
+        raise ValueError(f"{scenario}: 'meta' is {_type_name(m)}, not a table")
+    m["source"] = str(scenario)
+    m["overrides"] = [o.text for o in parsed]
     return doc
 
 
@@ -205,20 +202,13 @@ def write(doc: dict[str, Any], path: Path) -> Path:
     return path
 
 
-def write_record(out_dir: Path, source: Path, overrides: Sequence[str]) -> Path:
-    """Transitional: [meta] source / overrides in out_dir/scenario.record.toml, for a sim that refuses them in the
-    resolved scenario."""
-    return write({"meta": {"source": str(Path(source).resolve()), "overrides": list(overrides)}},
-                 Path(out_dir) / RECORD_NAME)
-
-
 def run_record(out_dir: Path) -> tuple[str | None, list[str]]:
-    """(source scenario, overrides) of a run folder: [meta] of scenario.resolved.toml, else of the transitional
-    scenario.record.toml; (None, []) for a folder written without either (older runs, tests)."""
-    for name in (RESOLVED_NAME, RECORD_NAME):
-        path = Path(out_dir) / name
-        if path.is_file():
-            meta = load(path).get("meta", {})
-            if "source" in meta:
-                return str(meta["source"]), [str(o) for o in meta.get("overrides", [])]
-    return None, []
+    """(source scenario, overrides) of a run folder: [meta] of its scenario.resolved.toml; (None, []) for a
+    folder without that file or without [meta] source."""
+    path = Path(out_dir) / RESOLVED_NAME
+    if not path.is_file():
+        return None, []
+    meta = load(path).get("meta", {})
+    if not isinstance(meta, dict) or "source" not in meta:
+        return None, []
+    return str(meta["source"]), [str(o) for o in meta.get("overrides", [])]

@@ -1,5 +1,6 @@
-"""`adcs run --set`: the runner resolves the scenario, runs the sim on the resolved copy, records the overrides,
-and takes the FSW table from the sim when the sim can print it (probes checked against stand-in sims)."""
+"""`adcs run --set`: the runner resolves the scenario, validates it with the sim, writes the FSW table the sim
+resolves it to (fsw_table.toml), runs the sim on the resolved copy and records the overrides (stand-in sims for
+the sim's answers)."""
 
 from __future__ import annotations
 
@@ -26,70 +27,58 @@ q_ref = [0.0, 0.0, 0.7071067811865476, 0.7071067811865476]
 """
 
 
-def _fake_sim(tmp: Path, *, meta_ok: bool, table: str | None, table_rc: int = 0) -> Path:
-    """A stand-in sim node: --print-fsw-config prints two entries (refusing [meta] source unless meta_ok),
-    --print-fsw-table prints `table` (or is an unknown option when table is None)."""
-    exe = tmp / f"sim_{int(meta_ok)}_{table is not None}_{table_rc}"
+def _fake_sim(tmp: Path, table: str, table_rc: int = 0) -> Path:
+    """A stand-in sim node: SCENARIO --print-fsw-table prints `table` (exit table_rc instead, with a one-line
+    message, when table_rc != 0); it refuses a scenario without [meta] source (the resolved scenario has one)
+    and fsw.kd = "bad" with the loader's kind of message."""
+    exe = tmp / f"sim_{table_rc}"
     tbl = tmp / f"{exe.name}.table"
-    if table is not None:
-        tbl.write_text(table)
+    tbl.write_text(table)
     exe.write_text(f"""#!/bin/sh
 scen="$1"; opt="$2"
-if [ "{int(meta_ok)}" = 0 ] && grep -q '^source = ' "$scen"; then
-  echo "adcs_sim_node: $scen: unknown key 'meta.source': not a recognised key here (line 3)" >&2; exit 2
+[ "$opt" = --print-fsw-table ] || {{ echo "adcs_sim_node: unknown option $opt" >&2; exit 2; }}
+if ! grep -q '^source = ' "$scen"; then echo "adcs_sim_node: $scen: no [meta] source" >&2; exit 9; fi
+if grep -q '^kd = "bad"' "$scen"; then
+  echo "adcs_sim_node: $scen: wrong type 'fsw.kd': expected a number" >&2; echo "usage: adcs_sim_node SCENARIO" >&2
+  exit 2
 fi
-if grep -q '^kd = "bad"' "$scen"; then echo "adcs_sim_node: $scen: wrong type 'fsw.kd': expected a number" >&2; exit 2; fi
-case "$opt" in
-  --print-fsw-config) echo "dt_s=0.01"; echo "kd=2.5"; exit 0 ;;
-  --print-fsw-table)
-    if [ "{int(table is not None)}" = 0 ]; then echo "adcs_sim_node: unknown option --print-fsw-table" >&2; exit 2; fi
-    if [ "{table_rc}" != 0 ]; then echo "adcs_sim_node: $scen: [fsw] table rejected" >&2; exit {table_rc}; fi
-    cat "{tbl}"; exit 0 ;;
-esac
-exit 9
+if [ "{table_rc}" != 0 ]; then echo "adcs_sim_node: $scen: cannot write the FSW table" >&2; exit {table_rc}; fi
+cat "{tbl}"
 """)
     exe.chmod(exe.stat().st_mode | stat.S_IXUSR)
     return exe
 
 
-def test_meta_written_when_the_sim_accepts_it(tmp_path: Path) -> None:
-    sim = _fake_sim(tmp_path, meta_ok=True, table=DEFAULT_TOML)
-    path, entries = runner.prepare_scenario(sim, SHORT, tmp_path / "out", ["fsw.kd=3"])
-    assert entries == ["dt_s=0.01", "kd=2.5"]
+def test_resolved_scenario_with_meta_and_the_table_of_the_sim(tmp_path: Path) -> None:
+    sim = _fake_sim(tmp_path, DEFAULT_TOML)
+    out = tmp_path / "out"
+    path = runner.prepare_scenario(sim, SHORT, out, ["fsw.kd=3"])
+    assert path == (out / scn.RESOLVED_NAME).resolve()
     doc = tomllib.loads(path.read_text())
     assert doc["meta"]["source"] == str(SHORT.resolve()) and doc["meta"]["overrides"] == ["fsw.kd=3"]
     assert doc["fsw"]["kd"] == 3
-    assert not (tmp_path / "out" / scn.RECORD_NAME).exists()
-    assert scn.run_record(tmp_path / "out") == (str(SHORT.resolve()), ["fsw.kd=3"])
-    assert runner.write_fsw_table(sim, path, tmp_path / "out") == tmp_path / "out" / runner.FSW_TABLE
-    assert (tmp_path / "out" / runner.FSW_TABLE).read_text() == DEFAULT_TOML
+    assert scn.run_record(out) == (str(SHORT.resolve()), ["fsw.kd=3"])
+    assert (out / runner.FSW_TABLE).read_text() == DEFAULT_TOML
+    assert sorted(p.name for p in out.iterdir()) == [runner.FSW_TABLE, scn.RESOLVED_NAME]
 
 
-def test_meta_left_out_and_recorded_aside_when_the_sim_refuses_it(tmp_path: Path) -> None:
-    sim = _fake_sim(tmp_path, meta_ok=False, table=None)
+def test_sim_errors_stop_the_run_with_its_first_line(tmp_path: Path) -> None:
     out = tmp_path / "out"
-    for _ in range(2):  # the second run uses the cached probe result
-        path, _ = runner.prepare_scenario(sim, SHORT, out, ["fsw.kd=3"])
-        doc = tomllib.loads(path.read_text())
-        assert "source" not in doc["meta"] and doc["fsw"]["kd"] == 3
-        assert scn.run_record(out) == (str(SHORT.resolve()), ["fsw.kd=3"])
-    assert runner.fsw_table_text(sim, path) is None  # unknown option: no table, no error
+    (out).mkdir()
     (out / runner.FSW_TABLE).write_text("stale")
-    assert runner.write_fsw_table(sim, path, out) is None and not (out / runner.FSW_TABLE).exists()
-
-
-def test_other_sim_errors_are_not_taken_for_a_missing_option(tmp_path: Path) -> None:
-    sim = _fake_sim(tmp_path, meta_ok=True, table=DEFAULT_TOML, table_rc=4)
-    path, _ = runner.prepare_scenario(sim, SHORT, tmp_path / "out")
-    with pytest.raises(runner.RunError, match="--print-fsw-table: .*table rejected"):
-        runner.fsw_table_text(sim, path)
-    (tmp_path / "g").mkdir()
-    garbage = _fake_sim(tmp_path / "g", meta_ok=True, table="[table\n")
-    with pytest.raises(runner.RunError, match="not TOML"):
-        runner.fsw_table_text(garbage, path)
-    # a scenario error caused by an override names the option
-    with pytest.raises(runner.RunError, match=r"wrong type 'fsw.kd'.*\(set by --set fsw.kd=\"bad\"\)"):
-        runner.prepare_scenario(sim, SHORT, tmp_path / "out2", ['fsw.kd="bad"'])
+    with pytest.raises(runner.RunError, match=r"^adcs_sim_node: .*: cannot write the FSW table$"):
+        runner.prepare_scenario(_fake_sim(tmp_path, DEFAULT_TOML, table_rc=4), SHORT, out)
+    assert not (out / runner.FSW_TABLE).exists()  # no table of an earlier run left behind
+    for sub, text, message in (("g", "[table\n", "not TOML"), ("n", "[id]\nversion = 0\n", r"no \[table\]")):
+        (tmp_path / sub).mkdir()
+        with pytest.raises(runner.RunError, match=message):
+            runner.prepare_scenario(_fake_sim(tmp_path / sub, text), SHORT, out)
+        assert not (out / runner.FSW_TABLE).exists()
+    # a scenario error caused by an override names the option (the sim's first line only)
+    with pytest.raises(runner.RunError) as exc:
+        runner.prepare_scenario(_fake_sim(tmp_path, DEFAULT_TOML), SHORT, tmp_path / "out2", ['fsw.kd="bad"'])
+    assert str(exc.value).endswith("wrong type 'fsw.kd': expected a number (set by --set fsw.kd=\"bad\")")
+    assert "usage" not in str(exc.value)
 
 
 def test_run_with_overrides_uses_the_resolved_scenario(tmp_path: Path) -> None:
@@ -101,8 +90,11 @@ def test_run_with_overrides_uses_the_resolved_scenario(tmp_path: Path) -> None:
     assert m["overrides"] == ovs and res.metrics["overrides"] == ovs
     assert m["scenario_source"] == str(SHORT.resolve())
     assert m["scenario_file"] == str((out / scn.RESOLVED_NAME).resolve())
-    assert "kd=3" in (out / "fsw_config.txt").read_text().split()
-    assert "fsw.kd=3.0" in (out / "report.html").read_text()
+    table = tomllib.loads((out / runner.FSW_TABLE).read_text())
+    assert table["table"]["kd"] == 3.0
+    html = (out / "report.html").read_text()
+    assert "fsw.kd=3.0" in html
+    assert f"Resolved table {runner.FSW_TABLE}: layout 1, version 0, CRC-32 {table['id']['crc32']}" in html
     doc = tomllib.loads((out / scn.RESOLVED_NAME).read_text())
     assert doc["initial"]["w_BN_B_deg_s"] == [0.0, 0.5, 0.0]
     # `adcs report` keeps them
@@ -121,12 +113,14 @@ def test_cli_set_errors_exit_2_with_one_line(tmp_path: Path, capsys: pytest.Capt
     assert rc == 2 and "unknown key 'fsw.kd_typo'" in err and "(set by --set fsw.kd_typo=1.0)" in err
 
 
-def test_q_ref_comes_from_the_resolved_table_when_there_is_one(tmp_path: Path) -> None:
+def test_q_ref_comes_from_the_resolved_table(tmp_path: Path) -> None:
     import numpy as np
 
     from adcs_harness import analysis
 
-    assert analysis.run_q_ref(tmp_path) is None
+    with pytest.raises(FileNotFoundError, match="fsw_table.toml missing") as exc:
+        analysis.run_q_ref(tmp_path)
+    assert "\n" not in str(exc.value)
     (tmp_path / runner.FSW_TABLE).write_text(DEFAULT_TOML.replace("0.7071067811865476, 0.7071067811865476", "0.0, 2.0"))
     np.testing.assert_array_equal(analysis.run_q_ref(tmp_path), [0.0, 0.0, 0.0, 1.0])  # normalised
     (tmp_path / runner.FSW_TABLE).write_text(DEFAULT_TOML)

@@ -105,15 +105,13 @@ def test_resolved_file_round_trips_and_records_source_and_overrides(tmp_path: Pa
     csv = Path(back["openloop"]["torque_csv"])
     assert csv.is_absolute() and csv == (CBERS.parent / scn.load(CBERS)["openloop"]["torque_csv"]).resolve()
     assert csv.is_file()
-    # without meta (a sim that refuses the two keys): nothing added; the record goes to its own file
-    bare = scn.resolve(CBERS, ovs, meta=False)
-    assert "source" not in bare["meta"] and "overrides" not in bare["meta"]
     assert scn.run_record(tmp_path) == (str(CBERS.resolve()), ovs)
+    # a folder without a resolved scenario, or with one that lacks [meta] source: nothing recorded
     other = tmp_path / "other"
-    scn.write(bare, other / scn.RESOLVED_NAME)
     assert scn.run_record(other) == (None, [])
-    scn.write_record(other, CBERS, ovs)
-    assert scn.run_record(other) == (str(CBERS.resolve()), ovs)
+    bare = scn.load(CBERS)
+    scn.write(bare, other / scn.RESOLVED_NAME)
+    assert "source" not in bare["meta"] and scn.run_record(other) == (None, [])
 
 
 def test_absolute_paths_stay_and_a_scenario_without_meta_gains_one(tmp_path: Path) -> None:

@@ -84,9 +84,8 @@ def _run_one(job: Job, build: str, cache_dir: str, bin_hash: str) -> tuple[str, 
         scen.write_text(job.toml)
         runner.execute(scen, tmp / "run", job.variant, "inproc", Path(build))
         summary = json.loads((tmp / "run" / "sim_summary.json").read_text())
-        entries = [ln.strip() for ln in (tmp / "run" / "fsw_config.txt").read_text().splitlines() if ln.strip()]
         tables = telemetry.read_log(tmp / "run" / "run.lcmlog")
-        s = analysis.series(tables, entries, analysis.run_q_ref(tmp / "run"))
+        s = analysis.series(tables, analysis.run_q_ref(tmp / "run"))
         qe = s.err_true
         qe = np.where(qe[:, 3:4] < 0, -qe, qe)
         qe_fsw = quat.error(s.q_est, s.q_ref)  # the error the FSW acts on
