@@ -60,7 +60,7 @@ def test_compare_passes_on_short_180deg_run(runs: dict, variant: str) -> None:
 def test_reference_tracks_truth_on_the_180deg_run(runs: dict) -> None:
     # The reference itself stays on the truth through the 180 deg start (q4 ~ 0).
     tables = telemetry.read_log(runs[("180deg", "f64")] / "run.lcmlog")
-    outs = compare.replay(tables, compare.read_config(runs[("180deg", "f64")] / "fsw_config.txt"))
+    outs = compare.replay(tables, compare.read_run_config(runs[("180deg", "f64")])[0])
     truth = tables["ADCS_TRUTH"]["q_BN"]
     est = np.array([o["q_BN_est"] for o in outs])
     dots = np.abs(np.sum(est * truth, axis=1))
@@ -71,7 +71,7 @@ def test_reference_tracks_truth_on_the_180deg_run(runs: dict) -> None:
 @pytest.mark.parametrize("variant", ["f64", "f32"])
 def test_perturbed_output_fails_at_the_right_step(runs: dict, variant: str) -> None:
     run_dir = runs[("20deg", variant)]
-    cfg = compare.read_config(run_dir / "fsw_config.txt")
+    cfg, _ = compare.read_run_config(run_dir)
     tol = compare.tolerances(variant)
     tables = telemetry.read_log(run_dir / "run.lcmlog")
     assert compare.compare_tables(tables, cfg, variant)["verdict"] == "pass"
@@ -105,7 +105,7 @@ def test_quaternions_compare_sign_invariantly(runs: dict) -> None:
     tlm = tables["ADCS_FSW_TLM"]
     tlm.columns["q_BN_est"] = tlm["q_BN_est"].copy()
     tlm.columns["q_BN_est"][100:200] *= -1.0
-    res = compare.compare_tables(tables, compare.read_config(run_dir / "fsw_config.txt"), "f64")
+    res = compare.compare_tables(tables, compare.read_run_config(run_dir)[0], "f64")
     assert res["outputs"]["q_BN_est"]["first_exceed_step"] is None
 
 
@@ -118,25 +118,23 @@ def test_unknown_variant_and_missing_files_say_what_to_do(tmp_path: Path) -> Non
 
 @pytest.mark.parametrize("variant", ["f64", "f32"])
 def test_compare_from_the_resolved_table(runs: dict, variant: str, tmp_path: Path) -> None:
-    # A run folder with fsw_table.toml is replayed with that table. short_pd_ekf_20deg resolves to the UYS-1
-    # default image, so the core's own default table (adcs_table_tool --default-toml, the format of
-    # sim --print-fsw-table) stands in for what the sim will print.
+    # The run folder's fsw_table.toml (sim --print-fsw-table) configures the reference. short_pd_ekf_20deg resolves
+    # to the UYS-1 default image: the table is the core's own default one (adcs_table_tool --default-toml).
     src = runs[("20deg", variant)]
     text = subprocess.run([str(build_dir() / "fsw" / "table" / "adcs_table_tool"), "--default-toml"], check=True,
                           capture_output=True, text=True).stdout
-    entries = compare.read_config(src / "fsw_config.txt")
-    assert ref.table_from_params(ref.apply_config(ref.FswParams(), entries)) == tomllib.loads(text)["table"]
+    assert tomllib.loads((src / compare.FSW_TABLE).read_text()) == tomllib.loads(text)
+    assert ref.table_from_params(ref.FswParams()) == tomllib.loads(text)["table"]
     run = tmp_path / "run"
     shutil.copytree(src, run)
-    (run / compare.FSW_TABLE).write_text(text)
     res = compare.compare_run(run)
     assert res["config"] == "fsw_table.toml"
     assert res["verdict"] == "pass", {k: v["first_exceed_step"] for k, v in res["outputs"].items()}
-    assert compare.read_run_config(run)[1] == "fsw_table.toml"
+    # the core ran exactly that table: its telemetry reports the table's CRC, and the version it was sent
+    for name in ("table_crc32", "table_version"):
+        assert res["outputs"][name]["first_exceed_step"] is None and res["outputs"][name]["n_exceed"] == 0
     (run / compare.FSW_TABLE).unlink()
-    assert compare.read_run_config(run) == (entries, "fsw_config.txt")  # transitional fallback
-    (run / compare.FSW_CONFIG).unlink()
-    with pytest.raises(FileNotFoundError, match="--print-fsw-table"):
+    with pytest.raises(FileNotFoundError, match=r"fsw_table.toml missing: `adcs run` writes it .*--print-fsw-table"):
         compare.compare_run(run)
 
 
@@ -145,7 +143,7 @@ def test_a_scale_bisection_decision_at_its_margin_excuses_that_steps_wheel_torqu
     # "scale" with four wheels finds s by bisection to 2^-24: a decision within rounding of flipping moves the
     # torques by one bisection step (2e-3 N m x 6e-8). The model reports that margin; compare excuses the step.
     run_dir = runs[("20deg", "f64")]
-    cfg = compare.read_config(run_dir / "fsw_config.txt")
+    cfg, _ = compare.read_run_config(run_dir)
     orig = ref.ReferenceFsw.step
 
     def step(self: ref.ReferenceFsw, *a: object, **kw: object) -> dict:
@@ -166,20 +164,28 @@ def test_a_scale_bisection_decision_at_its_margin_excuses_that_steps_wheel_torqu
         assert res["outputs"]["wheel_cmd_torque_Nm"]["first_exceed_step"] == (None if k == 300 else k)
 
 
-def test_telemetry_table_identity_is_checked_against_the_table_when_reported(runs: dict) -> None:
-    # A core that reports table_version / table_crc must report the [id] of the table the reference ran with.
+def test_telemetry_table_identity_is_checked_against_the_table(runs: dict) -> None:
+    # The telemetry must report the CRC-32 of the table the reference ran with ([id] crc32) and the version of the
+    # table the log shows was sent (ADCS_FSW_TABLE; the table's [id] version when the log has no such message).
     run_dir = runs[("20deg", "f64")]
     doc = {"id": {"layout_version": 1, "version": 7, "crc32": "0x9184a185"},
            "table": ref.table_from_params(ref.FswParams())}
     tables = telemetry.read_log(run_dir / "run.lcmlog")
     tlm = tables["ADCS_FSW_TLM"]
     n = len(tlm)
-    if "table_version" not in tlm.columns:  # a core that does not report them: nothing to check
-        assert "table_version" not in compare.compare_tables(tables, doc, "f64")["outputs"]
-    tlm.columns["table_version"] = np.full(n, 7, dtype=np.int32)
-    tlm.columns["table_crc"] = np.full(n, np.int32(0x9184A185 - (1 << 32)), dtype=np.int32)  # negative on the wire
+    tlm.columns["table_crc32"] = np.full(n, np.int32(0x9184A185 - (1 << 32)), dtype=np.int32)  # negative on the wire
+    sent = tables["ADCS_FSW_TABLE"]
+    sent.columns["version"] = np.full(len(sent), 5, dtype=np.int32)
+    tlm.columns["table_version"] = np.full(n, 5, dtype=np.int32)
     res = compare.compare_tables(tables, doc, "f64")
-    assert res["verdict"] == "pass" and res["outputs"]["table_crc"]["first_exceed_step"] is None
+    assert res["verdict"] == "pass" and res["outputs"]["table_crc32"]["first_exceed_step"] is None
+    assert res["outputs"]["table_version"]["first_exceed_step"] is None
     tlm.columns["table_version"][250:] = 8
     res = compare.compare_tables(tables, doc, "f64")
     assert res["verdict"] == "fail" and res["outputs"]["table_version"]["first_exceed_step"] == 250
+    del tables["ADCS_FSW_TABLE"]
+    tlm.columns["table_version"][:] = 7
+    tlm.columns["table_crc32"][100] = 0
+    res = compare.compare_tables(tables, doc, "f64")
+    assert res["outputs"]["table_version"]["first_exceed_step"] is None
+    assert res["verdict"] == "fail" and res["outputs"]["table_crc32"]["first_exceed_step"] == 100

@@ -245,16 +245,8 @@ def _st(k: int, w: Array, sample: bool = True, tag: int | None = None) -> dict[s
 TACH = {"n_wheels": 3, "h_Nms": np.zeros(4), "status": np.zeros(4, dtype=int)}
 
 
-def _table(**fields: Any) -> dict[str, Any]:
-    """The UYS-1 default table (as fsw_table.toml reads) with some fields changed."""
-    t = ref.table_from_params(ref.FswParams())
-    assert set(fields) <= set(t)
-    t.update(fields)
-    return t
-
-
 def test_rate_damping_entry_and_exit_with_hysteresis() -> None:
-    m = ref.ReferenceFsw(_table(estimator="raw", fdir_enabled=False))  # the synthetic tach does not follow the command
+    m = ref.ReferenceFsw(ref.table_with(estimator="raw", fdir_enabled=False))  # the synthetic tach does not follow the command
     hi = np.array([0.3, 0.2, 0.0])  # |w| = 0.36 rad/s > 20 deg/s
     o = m.step(_st(0, hi), TACH)
     assert (o["mode"], o["mode_reason"], o["controller"]) == (ref.MODE_RATE_DAMPING, ref.REASON_RATE_HIGH,
@@ -276,7 +268,7 @@ def test_rate_damping_entry_and_exit_with_hysteresis() -> None:
 
 
 def test_star_tracker_outage_fallback_and_recovery() -> None:
-    m = ref.ReferenceFsw(_table(estimator="raw", controller="robust_pd", fdir_enabled=False))
+    m = ref.ReferenceFsw(ref.table_with(estimator="raw", controller="robust_pd", fdir_enabled=False))
     w = np.array([0.001, 0.0, 0.0])
     o = m.step(_st(0, w), TACH)
     assert o["mode"] == ref.MODE_POINTING and o["mode_reason"] == ref.REASON_EST_READY
@@ -303,8 +295,8 @@ def test_star_tracker_outage_fallback_and_recovery() -> None:
 
 
 def test_config_disabled_wheel_gives_underactuated_mode() -> None:
-    m = ref.ReferenceFsw(_table(estimator="raw", controller="underactuated", ua_law="hybrid",
-                                wheel_enabled=[True, True, False, False]))
+    m = ref.ReferenceFsw(ref.table_with(estimator="raw", controller="underactuated", ua_law="hybrid",
+                                        wheel_enabled=[True, True, False, False]))
     o = m.step(_st(0, np.zeros(3)), TACH)
     assert (o["mode"], o["mode_reason"], o["ua_axis"], o["controller"]) == (
         ref.MODE_UNDERACTUATED, ref.REASON_WHEEL_FAILED, 2, ref.CTRL_UNDERACTUATED)
@@ -387,7 +379,7 @@ def test_scenarios_exercise_their_events(e2e: dict) -> None:
 def test_compare_fails_on_a_perturbed_law_output(e2e: dict, variant: str) -> None:
     run_dir, _ = e2e[("uys1_wheel_fail_fdir", variant)]
     tables = telemetry.read_log(run_dir / "run.lcmlog")
-    cfg = compare.read_config(run_dir / "fsw_config.txt")
+    cfg, _ = compare.read_run_config(run_dir)
     tlm = tables["ADCS_FSW_TLM"]
     k = 1200  # underactuated (hybrid, k_D = +-0.5) since step 1049
     assert int(tlm["mode"][k]) == ref.MODE_UNDERACTUATED and tlm["ua_kD"][k + 1] != 0.0

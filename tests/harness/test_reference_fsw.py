@@ -191,19 +191,24 @@ def test_step_input_rules_and_mode_logic() -> None:
     assert out["fault_flags"] & ref.FAULT_ST_OUTAGE
 
 
-def test_config_entries_are_applied_like_the_app() -> None:
-    # Transitional path (runs without fsw_table.toml): goes with apply_config.
-    m = ref.ReferenceFsw(["estimator=ekf_as_published", "kp=2", "kd=0.5", "torque_max_Nm=1e-3",
-                          "q_ref=0,0,0.7071067811865476,0.7071067811865476", "st_outage_s=0.5",
-                          "J_diag=1,2,3", "ekf_max_rejects=3"])
+def test_table_fields_configure_the_model() -> None:
+    m = ref.ReferenceFsw(ref.table_with(estimator="ekf_as_published", kp=2.0, kd=0.5, wheel_torque_max_Nm=[1e-3] * 4,
+                                        q_ref=[0.0, 0.0, 0.7071067811865476, 0.7071067811865476],
+                                        st_outage_us=500_000, J_B=[[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 3.0]],
+                                        ekf_max_rejects=3))
     assert m.p.estimator == ref.EST_EKF_AS_PUBLISHED and not m.p.tangent
     assert (m.p.kp, m.p.kd, m.p.u_max, m.p.st_outage_us, m.p.max_consecutive_rejects) == (
         2.0, 0.5, 1e-3, 500_000, 3)
     assert m.p.wheel_torque_max_Nm.tolist() == [1e-3] * 4
     assert m.p.J_diag.tolist() == [1.0, 2.0, 3.0]
-    mk = ref.ReferenceFsw(["estimator=mekf", "gyro=1", "mekf_torque_noise_Nm=1e-5", "mekf_att_noise_deg=1,2,3"])
+    att_var = (np.radians([1.0, 2.0, 3.0]) ** 2).tolist()
+    mk = ref.ReferenceFsw(ref.table_with(estimator="mekf", gyro=True, mekf_torque_noise_sq=1e-5 * 1e-5,
+                                         mekf_R_att=att_var))
     assert mk.p.estimator == ref.EST_MEKF and mk.p.gyro and mk.p.mekf.torque_noise_sq == 1e-5 * 1e-5
     assert np.allclose(mk.p.mekf.R_att, (np.radians([1.0, 2.0, 3.0])) ** 2)
-    for bad in ("nokey", "estimator=mekfx", "gyro=2", "kp=abc", "q_ref=1,0,0", "unknown=1"):
+    for bad in ({"estimator": "mekfx"}, {"gyro": 2}, {"kp": "abc"}, {"q_ref": [1.0, 0.0, 0.0]}):
         with pytest.raises(ref.ConfigError):
-            ref.ReferenceFsw([bad])
+            ref.ReferenceFsw(ref.table_with(**bad))
+    for unknown in ({"nokey": 1}, {"unknown": 1, "kp": 1.0}):
+        with pytest.raises(ref.ConfigError, match="not a table field"):
+            ref.table_with(**unknown)

@@ -55,7 +55,7 @@ def test_per_wheel_torque_and_momentum_limits_clip_mode() -> None:
 def test_laws_and_rate_damping_use_the_smallest_installed_limit() -> None:
     p = _params(estimator=ref.EST_RAW, wheel_torque_max_Nm=np.array([2e-3, 1.5e-3, 2e-3, 1e-6]), J_B=J_FULL.copy())
     p.fdir.enabled = False
-    m = ref.ReferenceFsw(params=p)
+    m = ref.ReferenceFsw(ref.table_from_params(p))
     assert m.robust.u_max == 1.5e-3 and m.ua.u_max == 1.5e-3
     assert m.ua.J.tolist() == np.diag(J_FULL).tolist()  # the underactuated law: the diagonal
     w = np.array([0.3, -0.2, 0.05])  # > rd_enter: rate damping with the full J, clamped at 1.5 mNm
@@ -70,7 +70,7 @@ def test_laws_and_rate_damping_use_the_smallest_installed_limit() -> None:
 def test_pd_uses_the_diagonal_and_the_mekf_the_full_inertia() -> None:
     p = _params(J_B=J_FULL.copy())
     p.fdir.enabled = False
-    m = ref.ReferenceFsw(params=p)
+    m = ref.ReferenceFsw(ref.table_from_params(p))
     np.testing.assert_array_equal(m.mekf.J, J_FULL)
     np.testing.assert_array_equal(m.J_inv, np.linalg.inv(J_FULL))
     q = np.array([math.sin(math.radians(1.0)), 0.0, 0.0, math.cos(math.radians(1.0))])  # 2 deg about x
@@ -221,7 +221,7 @@ def test_scale_without_a_null_space_scales_uniformly() -> None:
 
 
 def test_scale_margin_reported_only_in_scale_mode() -> None:
-    m = ref.ReferenceFsw(params=_pyramid())
+    m = ref.ReferenceFsw(ref.table_from_params(_pyramid()))
     st = {"utime": 0, "sample_utime": 0, "q_BN": quat.identity(), "w_BN_B": np.zeros(3), "status": 0}
     tach = {"n_wheels": 4, "h_Nms": np.zeros(4), "status": np.zeros(4, dtype=int)}
     o = m.step(st, tach, forced={"torque_body": -6e-3 * np.ones(3)})

@@ -60,10 +60,20 @@ def test_table_sources_path_document_and_table_agree(default_toml: str, tmp_path
     doc = tomllib.loads(default_toml)
     for src in (path, str(path), doc, doc["table"]):
         assert _fields_equal(ref.params_from_table(src), ref.FswParams()) == []
-    m = ref.ReferenceFsw(path)
-    assert _fields_equal(m.p, ref.FswParams()) == []
-    with pytest.raises(ValueError, match="not both"):
-        ref.ReferenceFsw(doc, params=ref.FswParams())
+    for src in (path, doc, doc["table"], None):  # None: the UYS-1 default table
+        assert _fields_equal(ref.ReferenceFsw(src).p, ref.FswParams()) == []
+    with pytest.raises(TypeError, match="fsw_table.toml"):
+        ref.ReferenceFsw(["kd=2.5"])  # type: ignore[arg-type]  # key=value entries are no configuration
+
+
+def test_table_with_changes_named_fields_of_the_default_table(default_toml: str) -> None:
+    assert ref.table_with() == tomllib.loads(default_toml)["table"]
+    t = ref.table_with(kd=3.0, wheel_enabled=[True, True, False, False], ua_law="hybrid")
+    assert (t["kd"], t["wheel_enabled"], t["ua_law"]) == (3.0, [True, True, False, False], "hybrid")
+    assert {k: v for k, v in t.items() if k not in ("kd", "wheel_enabled", "ua_law")} == {
+        k: v for k, v in ref.table_with().items() if k not in ("kd", "wheel_enabled", "ua_law")}
+    with pytest.raises(ref.ConfigError, match="kdd not a table field"):
+        ref.table_with(kdd=3.0)
 
 
 def test_table_values_are_converted_by_kind() -> None:
@@ -106,7 +116,7 @@ def test_table_errors_name_the_field(change: dict[str, Any], message: str) -> No
 
 
 def test_reference_fsw_from_table_steps_like_the_defaults(default_toml: str) -> None:
-    a, b = ref.ReferenceFsw(tomllib.loads(default_toml)), ref.ReferenceFsw([])
+    a, b = ref.ReferenceFsw(tomllib.loads(default_toml)), ref.ReferenceFsw(ref.table_from_params(ref.FswParams()))
     tach = {"n_wheels": 3, "h_Nms": np.zeros(4), "status": np.zeros(4, dtype=int)}
     q = np.array([0.0, math.sin(0.3), 0.0, math.cos(0.3)])
     for k in range(20):

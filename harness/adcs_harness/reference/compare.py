@@ -59,12 +59,12 @@ import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping, Union
+from typing import Any, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import telemetry
+from .. import fswtable, telemetry
 from . import fsw as ref
 
 Array = NDArray[np.float64]
@@ -201,30 +201,19 @@ _LAW_ROUND = {"f64": 8 * 2.2e-16, "f32": 8 * 6.0e-8, "fix": 8 * 2.2e-16}
 _LAW_FLOOR = {"f64": 1e-18, "f32": 2.4e-10, "fix": 512 * 2.0 ** -40}
 
 
-Config = Union[Mapping[str, Any], list[str]]  # a resolved table (fsw_table.toml) or, transitional, entries
+Config = Mapping[str, Any]  # a resolved table: the fsw_table.toml document ([id], [table]) or its [table]
 FSW_TABLE = "fsw_table.toml"
-FSW_CONFIG = "fsw_config.txt"
-
-
-def read_config(path: Path) -> list[str]:
-    """fsw_config.txt: one key=value per line (the --print-fsw-config output)."""
-    return [ln.strip() for ln in Path(path).read_text().splitlines() if ln.strip()]
 
 
 def read_run_config(run_dir: Path) -> tuple[Config, str]:
-    """What the run's core was configured with, and the file it came from: the resolved table fsw_table.toml
-    (written by the runner from `sim --print-fsw-table`). Transitional: a run without it (a sim that cannot
-    print the table yet) falls back to the entries of fsw_config.txt; delete that path with apply_config."""
-    run_dir = Path(run_dir)
-    table = run_dir / FSW_TABLE
-    if table.is_file():
-        with open(table, "rb") as f:
-            return tomllib.load(f), FSW_TABLE
-    cfg_path = run_dir / FSW_CONFIG
-    if not cfg_path.is_file():
-        raise FileNotFoundError(f"{table} and {cfg_path} missing: write the table from "
-                                f"'adcs_sim_node_<variant> SCENARIO --print-fsw-table' (adcs run does)")
-    return read_config(cfg_path), FSW_CONFIG
+    """The table the run's core ran with, and the file it came from: the resolved table fsw_table.toml (written
+    by `adcs run` from `sim --print-fsw-table`). FileNotFoundError naming the file when the folder has none."""
+    table = Path(run_dir) / FSW_TABLE
+    if not table.is_file():
+        raise FileNotFoundError(f"{table} missing: `adcs run` writes it (the output of "
+                                f"'adcs_sim_node_<variant> SCENARIO --print-fsw-table')")
+    with open(table, "rb") as f:
+        return tomllib.load(f), FSW_TABLE
 
 
 def replay(tables: dict[str, telemetry.Table], config: Config, forced: bool = True) -> list[dict[str, Any]]:
@@ -342,26 +331,35 @@ def _law_torque(outs: list[dict[str, Any]], rec: Array, variant: str,
     }, amb
 
 
-def _table_identity(config: Config, tlm: telemetry.Table, steps: NDArray[np.int64]) -> dict[str, Any]:
-    """table_version / table_crc of the telemetry against the [id] of the table the reference ran with, when
-    both are there (a core that reports them, a run with fsw_table.toml): the core ran the table compared."""
-    ident = config.get("id") if isinstance(config, Mapping) else None
+def _table_identity(config: Config, tables: dict[str, telemetry.Table], tlm: telemetry.Table,
+                    steps: NDArray[np.int64]) -> dict[str, Any]:
+    """The telemetry's table identity against the table the reference ran with, so that the core is known to have
+    run that table: table_crc32 against the CRC-32 of the table's [id] (the content), table_version against the
+    version of the table the log shows was sent (ADCS_FSW_TABLE: its sender picks it; without that message, the
+    [id] version). Only when the table has an [id] (a whole fsw_table.toml document)."""
+    ident = config.get("id")
     if not isinstance(ident, Mapping):
         return {}
+    sent = tables.get("ADCS_FSW_TABLE")
+    wants: dict[str, tuple[int, str]] = {}
+    if "crc32" in ident:
+        wants["table_crc32"] = (fswtable.id_int(ident["crc32"]) & 0xFFFFFFFF, f"the table's [id] crc32 {ident['crc32']}")
+    if sent is not None and len(sent) > 0:
+        wants["table_version"] = (int(sent["version"][-1]), "the version of the ADCS_FSW_TABLE message sent")
+    elif "version" in ident:
+        wants["table_version"] = (fswtable.id_int(ident["version"]), f"the table's [id] version {ident['version']}")
     out: dict[str, Any] = {}
-    for name, key in (("table_version", "version"), ("table_crc", "crc32")):
-        if name not in tlm.columns or key not in ident:
+    for name, (want, what) in wants.items():
+        if name not in tlm.columns:
             continue
-        v = ident[key]
-        want = int(v, 0) if isinstance(v, str) else int(v)
         rec = np.asarray(tlm[name], dtype=np.int64)
-        if name == "table_crc":
-            rec, want = rec & 0xFFFFFFFF, want & 0xFFFFFFFF  # an int32 on the wire, 32 bits either way
+        if name == "table_crc32":
+            rec = rec & 0xFFFFFFFF  # an int32 on the wire, 32 bits either way
         bad = rec != want
         out[name] = {
             "max_abs": float(np.max(np.abs(rec - want))) if rec.size else 0.0,
             "max_rel": 0.0,
-            "tolerance": f"exact: the table's [id] {key} {v}",
+            "tolerance": f"exact: {what}",
             "first_exceed_step": int(steps[int(np.argmax(bad))]) if bool(np.any(bad)) else None,
             "n_exceed": int(np.sum(bad)),
         }
@@ -449,7 +447,7 @@ def compare_tables(tables: dict[str, telemetry.Table], config: Config, variant: 
             "first_exceed_step": first,
             "n_exceed": int(np.sum(bad)),
         }
-    result.update(_table_identity(config, tlm, steps))
+    result.update(_table_identity(config, tables, tlm, steps))
     verdict = "pass" if all(v["first_exceed_step"] is None for v in result.values()) else "fail"
     min_margins: dict[str, Any] = {}
     for o, s in zip(outs, steps):

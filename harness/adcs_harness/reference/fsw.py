@@ -13,12 +13,11 @@ genuine discrete mismatch from a threshold that rounding can flip.
 
 from __future__ import annotations
 
-import copy
 import math
 import os
 import tomllib
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any, Mapping, Union
 
 import numpy as np
 from numpy.typing import NDArray
@@ -79,13 +78,6 @@ TACH_STATUS_OK = 0
 WHEELS_MAX = 4
 P_DIAG_MAX = 9
 
-_EST_NAMES = {"raw": EST_RAW, "ekf": EST_EKF, "ekf_as_published": EST_EKF_AS_PUBLISHED, "mekf": EST_MEKF}
-_CTRL_NAMES = {"pd": CTRL_PD_EMPIRICAL, "robust_pd": CTRL_ROBUST_PD, "robust_pid": CTRL_ROBUST_PID,
-               "underactuated": CTRL_UNDERACTUATED}
-_UA_LAW_NAMES = {"horri_palmer": laws.UA_HORRI_PALMER, "proposed": laws.UA_CNBQ, "cnbq": laws.UA_CNBQ,
-                 "hybrid": laws.UA_HYBRID}
-_AXIS_NAMES = {"x": 0, "y": 1, "z": 2, "0": 0, "1": 1, "2": 2}
-DEG2RAD = 0.017453292519943295
 # relative rounding band used by the integrator's doubt bound (f32 level, a few unit roundoffs)
 AMBIGUOUS_REL = 1.0e-6
 
@@ -164,151 +156,7 @@ class FswParams:
 
 
 class ConfigError(ValueError):
-    """A configuration entry the FSW app would refuse."""
-
-
-def _floats(key: str, val: str, n: int) -> list[float]:
-    parts = val.split(",")
-    try:
-        out = [float(p) for p in parts]
-    except ValueError as exc:
-        raise ConfigError(f"fsw config '{key}': not a number list: {val!r}") from exc
-    if len(out) != n or not all(math.isfinite(x) for x in out):
-        raise ConfigError(f"fsw config '{key}': expected {n} finite value(s), got {val!r}")
-    return out
-
-
-def _set(path: str, conv: Any = float) -> Any:
-    obj_name, _, attr = path.rpartition(".")
-
-    def setter(p: FswParams, v: float) -> None:
-        obj: Any = getattr(p, obj_name) if obj_name else p
-        setattr(obj, attr, conv(v))
-    return setter
-
-
-def _set_K(p: FswParams, v: float) -> None:
-    p.ua.K_rate = np.array([v, v])
-
-
-def _set_persist(p: FswParams, v: float) -> None:
-    p.fdir.n_persist = int(round(v / p.dt_s))  # in steps of the period known when the key is read
-
-
-_SCALAR_KEYS: dict[str, Any] = {
-    "robust_pd_kp2": _set("robust_pd.kp2"), "robust_pd_b2": _set("robust_pd.b2"),
-    "robust_pid_kp2": _set("robust_pid.kp2"), "robust_pid_b1": _set("robust_pid.b1"),
-    "robust_pid_b2": _set("robust_pid.b2"), "robust_pid_ki": _set("robust_pid.ki"), "ki": _set("robust_pid.ki"),
-    "ua_k": _set("ua.k"), "ua_g": _set("ua.g"), "ua_kD": _set("ua.kD_prime"), "ua_K": _set_K,
-    "ua_hybrid_eps": _set("ua.hybrid_eps"), "ua_saturate": _set("ua.saturate", lambda v: int(v) != 0),
-    "fdir_enabled": _set("fdir.enabled", lambda v: int(v) != 0), "fdir_threshold_Nm": _set("fdir.r_thr_Nm"),
-    "fdir_filter_s": _set("fdir.tau_f_s"), "fdir_persist_s": _set_persist,
-    "rd_enter_deg_s": _set("rd_enter_rad_s", lambda v: v * DEG2RAD),
-    "rd_exit_deg_s": _set("rd_exit_rad_s", lambda v: v * DEG2RAD),
-    "rd_dwell_s": _set("rd_dwell_us", lambda v: int(v * 1e6)), "rd_gain": _set("rd_gain"),
-    "st_fallback_s": _set("st_fallback_us", lambda v: int(v * 1e6)),
-    "mode_min_dwell_s": _set("mode_min_dwell_us", lambda v: int(v * 1e6)),
-}
-
-
-def apply_config(params: FswParams, entries: list[str]) -> FswParams:
-    """Apply "key=value" entries (the keys of adcs_app_config_set) to a copy of params.
-
-    Transitional: the reference is configured from the resolved table (params_from_table); this path serves
-    runs without fsw_table.toml (a sim without --print-fsw-table) and the tests that still use entries, and
-    goes with them."""
-    p = copy.deepcopy(params)
-    for raw in entries:
-        entry = raw.strip()
-        if not entry or entry.startswith("#"):
-            continue
-        key, sep, val = entry.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"fsw config '{entry}': expected key=value")
-        if key == "estimator":
-            if val not in _EST_NAMES:
-                raise ConfigError(f"fsw config 'estimator': expected raw, ekf, ekf_as_published or mekf, got {val!r}")
-            p.estimator = _EST_NAMES[val]
-        elif key == "controller":
-            if val in _CTRL_NAMES:
-                p.controller = _CTRL_NAMES[val]
-            elif val in _UA_LAW_NAMES:  # an underactuated law name selects the underactuated controller
-                p.controller = CTRL_UNDERACTUATED
-                p.ua.law = _UA_LAW_NAMES[val]
-            else:
-                raise ConfigError(f"fsw config 'controller': unknown controller {val!r}")
-        elif key == "ua_law":
-            if val not in _UA_LAW_NAMES:
-                raise ConfigError(f"fsw config 'ua_law': expected horri_palmer, cnbq (proposed) or hybrid, got {val!r}")
-            p.ua.law = _UA_LAW_NAMES[val]
-        elif key == "ua_axis":
-            if val not in _AXIS_NAMES:
-                raise ConfigError(f"fsw config 'ua_axis': expected x, y or z, got {val!r}")
-            p.ua_axis = _AXIS_NAMES[val]
-        elif key == "ua_a":
-            p.ua.a = np.array(_floats(key, val, 4))
-        elif key in ("robust_pd_Kp1", "robust_pd_Kd1", "robust_pid_Kp1", "robust_pid_Kd1"):
-            d, o = _floats(key, val, 2)
-            gains = p.robust_pid if key.startswith("robust_pid") else p.robust_pd
-            if key.endswith("Kp1"):
-                gains.Kp1 = laws._sym(d, o)
-            else:
-                gains.Kd1 = laws._sym(d, o)
-        elif key in ("mekf_att_noise_deg", "mekf_rate_noise_deg_s"):
-            var = (np.array(_floats(key, val, 3)) * (math.pi / 180.0)) ** 2
-            if key == "mekf_att_noise_deg":
-                p.mekf.R_att = var
-            else:
-                p.mekf.R_rate = var
-        elif key == "J_diag":
-            p.J_B = np.diag(_floats(key, val, 3))
-        elif key == "q_ref":
-            p.q_ref = np.array(_floats(key, val, 4))
-        elif key == "w_ref":
-            p.w_ref = np.array(_floats(key, val, 3))
-        else:
-            (v,) = _floats(key, val, 1)
-            if key == "kp":
-                p.kp = v
-            elif key == "kd":
-                p.kd = v
-            elif key == "dt_s":
-                p.dt_s = v
-            elif key == "ekf_gate_nis":
-                p.gate_nis = v
-            elif key == "gyro":
-                if v not in (0.0, 1.0):
-                    raise ConfigError("fsw config 'gyro': expected 0 or 1")
-                p.gyro = bool(v)
-            elif key == "mekf_torque_noise_Nm":
-                p.mekf.torque_noise_sq = v * v
-            elif key == "mekf_gate_nis":
-                p.mekf.gate_nis = v
-            elif key == "mekf_max_rejects":
-                p.mekf.max_consecutive_rejects = int(v)
-            elif key == "mekf_gyro_arw_deg_rt_h":
-                p.mekf.gyro_arw_sq = (v * (math.pi / 180.0) / 60.0) ** 2
-            elif key == "mekf_gyro_rrw_deg_h_rt_h":
-                p.mekf.gyro_rrw_sq = (v * (math.pi / 180.0) / 3600.0 / 60.0) ** 2
-            elif key == "mekf_gyro_bias_sigma_deg_h":
-                p.mekf.gyro_bias0_var = (v * (math.pi / 180.0) / 3600.0) ** 2
-            elif key == "ekf_max_rejects":
-                p.max_consecutive_rejects = int(v)
-            elif key == "st_outage_s":
-                p.st_outage_us = int(v * 1e6)
-            elif key == "torque_max_Nm":
-                p.wheel_torque_max_Nm = np.full(WHEELS_MAX, v)
-            elif key == "h_max_Nms":
-                p.wheel_h_max_Nms = np.full(WHEELS_MAX, v)
-            elif key in _SCALAR_KEYS:
-                _SCALAR_KEYS[key](p, v)
-            elif key == "wheel_disabled":
-                if v != int(v) or not 0 <= v < WHEELS_MAX:
-                    raise ConfigError(f"fsw config 'wheel_disabled': wheel index 0..3, got {val!r}")
-                p.wheel_enabled[int(v)] = 0
-            else:
-                raise ConfigError(f"fsw config '{key}': unknown key")
-    return p
+    """A parameter table the reference model cannot take (a field missing, unknown, of the wrong type or shape)."""
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -507,12 +355,29 @@ def table_from_params(p: FswParams) -> dict[str, Any]:
     return out
 
 
-def params_of(config: Any) -> FswParams:
-    """FswParams from a resolved table (a mapping or a path to fsw_table.toml) or, transitional, a list of
-    "key=value" entries (fsw_config.txt) applied to the UYS-1 defaults."""
-    if isinstance(config, Mapping) or isinstance(config, (str, os.PathLike)):
+TableSource = Union[Mapping[str, Any], str, "os.PathLike[str]", None]
+
+
+def params_of(config: TableSource) -> FswParams:
+    """FswParams of a resolved table: the fsw_table.toml document or its [table] (a mapping), the path of the
+    file, or None for the UYS-1 default table (table_from_params(FswParams()))."""
+    if config is None:
+        return FswParams()
+    if isinstance(config, (Mapping, str, os.PathLike)):
         return params_from_table(config)
-    return apply_config(FswParams(), list(config or []))
+    raise TypeError(f"FSW table: expected a mapping, a path to fsw_table.toml or None, got {type(config).__name__}")
+
+
+def table_with(**fields: Any) -> dict[str, Any]:
+    """The UYS-1 default table (the [table] of fsw_table.toml as tomllib reads it) with some fields replaced, in
+    the file's form (enums by name, flags true/false, matrices as rows): table_with(estimator="raw", kd=3.0).
+    A name that is not a table field is a ConfigError (a typo would otherwise leave the default in place)."""
+    t = table_from_params(FswParams())
+    unknown = sorted(set(fields) - set(t))
+    if unknown:
+        raise ConfigError(f"table_with: {', '.join(unknown)} not a table field (reference/fsw.py TABLE_FIELDS)")
+    t.update(fields)
+    return t
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -816,9 +681,8 @@ class ReferenceFsw:
     """One FSW cycle at a time: validate inputs -> FDIR -> estimate -> mode -> control -> wheel limits.
 
     `config` is the resolved FSW table the core runs with: the fsw_table.toml document (a mapping: the file
-    parsed, or its [table]) or the path of the file (params_from_table). Transitional: a list of "key=value"
-    lines of --print-fsw-config (fsw_config.txt) is applied on top of `params` (default: the UYS-1 table) as
-    the app's adcs_app_config_set does; that path goes once every run has its fsw_table.toml.
+    parsed, or its [table]), the path of the file (params_from_table), or None for the UYS-1 default table.
+    table_with(**fields) builds a default table with some fields changed (tests).
 
     step(st, tach, forced=None): with `forced`, each block is driven by the recorded output of the block
     upstream of it instead of the model's own (compare.py): "q_err", "w_est" -> the control law,
@@ -827,14 +691,8 @@ class ReferenceFsw:
     it reports, so every block is compared on identical inputs and the chain as a whole is still checked.
     """
 
-    def __init__(self, config: Mapping[str, Any] | str | os.PathLike[str] | list[str] | None = None,
-                 params: FswParams | None = None) -> None:
-        if isinstance(config, (Mapping, str, os.PathLike)):
-            if params is not None:
-                raise ValueError("ReferenceFsw: give a table or params (with entries), not both")
-            self.p = params_from_table(config)
-        else:
-            self.p = apply_config(params or FswParams(), list(config or []))
+    def __init__(self, config: TableSource = None) -> None:
+        self.p = params_of(config)
         p = self.p
         self.ekf = ReferenceEkf(p)
         self.mode = MODE_STANDBY
