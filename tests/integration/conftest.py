@@ -37,19 +37,13 @@ def exe(build: Path, kind: str, variant: str) -> Path:
     return path
 
 
-def fsw_args(build: Path, variant: str, scenario: Path) -> list[str]:
-    out = subprocess.run([str(exe(build, "sim", variant)), str(scenario), "--print-fsw-config"],
-                         capture_output=True, text=True, check=True).stdout.split()
-    return [a for e in out for a in ("--set", e)]
-
-
 class Fsw:
-    """An FSW node process on a URL; stopped (and reaped) by the fixture."""
+    """An FSW node process on a URL; stopped (and reaped) by the fixture. It boots with its compiled-in table and
+    runs the table the sim sends on ADCS_FSW_TABLE (or a test's own publisher)."""
 
-    def __init__(self, build: Path, variant: str, url: str, scenario: Path, extra: list[str] | None = None) -> None:
+    def __init__(self, build: Path, variant: str, url: str, extra: list[str] | None = None) -> None:
         self.proc = subprocess.Popen([str(exe(build, "fsw", variant)), "--url", url, "--idle-timeout-s", "10",
-                                      *(extra or []),
-                                      *fsw_args(build, variant, scenario)],
+                                      *(extra or [])],
                                      stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         time.sleep(0.1)
 

@@ -37,7 +37,7 @@ def test_lcm_run_equals_inproc_bit_for_bit(build: Path, url: str, tmp_path: Path
     (tmp_path / "inproc").mkdir()
     port = int(url.rsplit(":", 1)[1].split("?")[0])
     reply = f"udpm://239.255.76.67:{port + 10000}?ttl=0" if split else ""  # distinct private port
-    fsw_factory.append(Fsw(build, variant, url, scenario, ["--reply-url", reply] if split else []))
+    fsw_factory.append(Fsw(build, variant, url, ["--reply-url", reply] if split else []))
     r = run_sim(build, variant, scenario, tmp_path / "lcm", "lcm", url,
                 ["--reply-url", reply] if split else [])
     assert r.returncode == 0, r.stderr
@@ -63,7 +63,7 @@ def test_killed_fsw_gives_peer_dead_and_complete_log(build: Path, url: str, tmp_
                                                      fsw_factory: list[Fsw]) -> None:
     """REQ LINK-02: a dead FSW stops the sim with exit code 5 and a log complete up to the last step."""
     scenario = DATA / "long_pd_ekf.toml"
-    fsw = Fsw(build, "f64", url, scenario)
+    fsw = Fsw(build, "f64", url)
     fsw_factory.append(fsw)
     sim = subprocess.Popen([str(exe(build, "sim", "f64")), str(scenario), "--link", "lcm", "--url", url,
                             "--log", str(tmp_path / "run.lcmlog"), "--summary", str(tmp_path / "summary.json"),
@@ -85,7 +85,7 @@ def test_killed_fsw_gives_peer_dead_and_complete_log(build: Path, url: str, tmp_
 def test_restarted_fsw_resumes(build: Path, url: str, tmp_path: Path, fsw_factory: list[Fsw]) -> None:
     """REQ LINK-03: a restarted FSW node picks up the run; the sim re-publishes until it answers."""
     scenario = DATA / "long_pd_ekf.toml"
-    fsw = Fsw(build, "f64", url, scenario)
+    fsw = Fsw(build, "f64", url)
     fsw_factory.append(fsw)
     sim = subprocess.Popen([str(exe(build, "sim", "f64")), str(scenario), "--link", "lcm", "--url", url,
                             "--log", str(tmp_path / "run.lcmlog"), "--summary", str(tmp_path / "summary.json"),
@@ -94,7 +94,7 @@ def test_restarted_fsw_resumes(build: Path, url: str, tmp_path: Path, fsw_factor
     _progress_reached(sim, 1200)
     fsw.kill()
     time.sleep(0.3)
-    fsw_factory.append(Fsw(build, "f64", url, scenario))
+    fsw_factory.append(Fsw(build, "f64", url))
     _, err = sim.communicate(timeout=120)
     assert sim.returncode == 0, err
     summary = json.loads((tmp_path / "summary.json").read_text())
@@ -148,7 +148,7 @@ class Peer:
 
 def test_every_malformed_kind_is_counted_and_dropped(build: Path, url: str, fsw_factory: list[Fsw]) -> None:
     """REQ LINK-04: wrong fingerprint, truncated, NaN, wrong array size, oversize, stale: counted per reason."""
-    fsw_factory.append(Fsw(build, "f64", url, DATA / "short_pd_ekf.toml"))
+    fsw_factory.append(Fsw(build, "f64", url))  # the boot table
     peer = Peer(url)
     adcs = peer.adcs
     peer.step(0)

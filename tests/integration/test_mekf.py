@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -23,7 +24,7 @@ def test_mekf_lcm_equals_inproc_and_compare_passes(build: Path, url: str, tmp_pa
     scen = DATA / scenario
     for d in ("lcm", "inproc"):
         (tmp_path / d).mkdir()
-    fsw_factory.append(Fsw(build, variant, url, scen))
+    fsw_factory.append(Fsw(build, variant, url))
     r = run_sim(build, variant, scen, tmp_path / "lcm", "lcm", url)
     assert r.returncode == 0, r.stderr
     r = run_sim(build, variant, scen, tmp_path / "inproc", "inproc")
@@ -33,12 +34,13 @@ def test_mekf_lcm_equals_inproc_and_compare_passes(build: Path, url: str, tmp_pa
     assert len(a) > 0 and a == b
     # reference-model comparison on the LCM run (the run folder layout of adcs run)
     run_dir = tmp_path / "lcm"
-    cfg = __import__("subprocess").run([str(exe(build, "sim", variant)), str(scen), "--print-fsw-config"],
-                                       capture_output=True, text=True, check=True).stdout
-    (run_dir / "fsw_config.txt").write_text(cfg)
+    table = subprocess.run([str(exe(build, "sim", variant)), str(scen), "--print-fsw-table"],
+                           capture_output=True, text=True, check=True).stdout
+    (run_dir / "fsw_table.toml").write_text(table)
     summary = json.loads((run_dir / "summary.json").read_text())
     (run_dir / "sim_summary.json").write_text(json.dumps(summary))
     res = compare_run(run_dir)
     assert res["verdict"] == "pass", {k: v for k, v in res["outputs"].items() if v.get("n_exceed")}
     assert res["steps"] == 2000
+    assert res["outputs"]["table_crc32"]["n_exceed"] == 0  # the FSW node ran the table compared
     shutil.rmtree(tmp_path / "inproc")
