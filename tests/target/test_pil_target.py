@@ -1,16 +1,23 @@
 """The PIL image alone under QEMU (no LCM): bad frames are counted and answered with error frames, the good
-frames around them are still served, a bad configuration is refused, HALT exits cleanly."""
+frames around them are still served, a parameter table sent in TABLE frames is loaded or refused as the host
+FSW node does (answered with an fsw_table_status_t), HALT exits cleanly."""
 
 from __future__ import annotations
 
+import copy
 import os
 import struct
 import subprocess
-from typing import Iterator
+import tomllib
+from pathlib import Path
+from typing import Any, Iterator
 
 import pytest
 
 import pil_frames as pf
+
+from adcs_harness import fswtable, lcmtypes
+from adcs_harness.paths import build_dir
 
 
 @pytest.fixture
@@ -42,9 +49,9 @@ def stats(p: subprocess.Popen[bytes], seq: int) -> tuple[int, ...]:
     return struct.unpack(">14I", pl)
 
 
-def test_config_and_bad_frames(target: subprocess.Popen[bytes]) -> None:
-    send(target, pf.encode(pf.T_CONFIG, 1, b"estimator=ekf\ncontroller=pd\nkp=1\nkd=2.5\n"))
-    assert recv(target) == (pf.T_CONFIG_ACK, 1, b"\x00")
+def test_reset_and_bad_frames(target: subprocess.Popen[bytes]) -> None:
+    send(target, pf.encode(pf.T_RESET, 1))
+    assert recv(target) == (pf.T_RESET_ACK, 1, b"\x00")
 
     bad = bytearray(pf.encode(pf.T_STATS, 2))
     bad[-1] ^= 0x01  # bad CRC
@@ -77,21 +84,55 @@ def test_config_and_bad_frames(target: subprocess.Popen[bytes]) -> None:
     c = stats(target, 8)
     frames_ok, bad_crc, oversize, _sync, bad_type, bad_payload, steps = c[:7]
     assert (bad_crc, oversize, bad_type, bad_payload, steps) == (2, 1, 1, 1, 0)
-    assert frames_ok == 7  # config, stats 5/51/52, type 0x22, step 7, stats 8
+    assert frames_ok == 7  # reset, stats 5/51/52, type 0x22, step 7, stats 8
     assert c[12] > 0 and c[13] > 0  # SysTick calibration ran
 
     send(target, pf.encode(pf.T_HALT, 9))
     assert target.wait(timeout=10) == 0
 
 
-def test_bad_config_refused(target: subprocess.Popen[bytes]) -> None:
-    send(target, pf.encode(pf.T_CONFIG, 1, b"kp=banana\n"))
+def _send_table(p: subprocess.Popen[bytes], msg: Any, seq: int) -> Any:
+    """An fsw_table_t in TABLE frames: every part before the last acknowledged with the bytes held, the last
+    answered with the decoded fsw_table_status_t."""
+    adcs = lcmtypes.load()
+    data = msg.encode()
+    frames = pf.table_frames(data, seq)
+    assert len(frames) >= 2  # the table does not fit one frame: the parts are assembled
+    for i, fr in enumerate(frames):
+        send(p, fr)
+        t, s, pl = recv(p)
+        if i < len(frames) - 1:
+            assert (t, s) == (pf.T_TABLE_PART, seq + i)
+            assert struct.unpack(">H", pl)[0] == min(len(data), (i + 1) * (pf.MAX_PAYLOAD - 4))
+    assert (t, s) == (pf.T_TABLE_STATUS, seq + len(frames) - 1)
+    return adcs.fsw_table_status_t.decode(pl)
+
+
+def test_table_loaded_and_refused(target: subprocess.Popen[bytes]) -> None:
+    adcs = lcmtypes.load()
+    reg = fswtable.registry()
+    sim = build_dir() / "sim" / "adcs_sim_node_f32"
+    scen = Path(__file__).resolve().parents[1] / "integration" / "data" / "short_pd_mekf_2hz.toml"
+    doc = tomllib.loads(subprocess.run([str(sim), str(scen), "--print-fsw-table"], check=True,
+                                       capture_output=True, text=True).stdout)
+    crc = fswtable.signed32(fswtable.id_int(doc["id"]["crc32"]))
+    st = _send_table(target, fswtable.to_lcm(doc, reg, adcs, utime=10, version=1), 1)
+    assert st.status == st.STATUS_ACCEPTED and (st.utime, st.crc32, st.active_crc32) == (10, crc, crc)
+    assert (st.load_count, st.reject_count) == (2, 0)  # the boot table, then this one
+    # A field out of its bound: refused naming the field, element and rule; the table just loaded stays active.
+    bad = copy.deepcopy(doc)
+    bad["table"]["kd"] = 2000.0
+    st = _send_table(target, fswtable.to_lcm(bad, reg, adcs, utime=20, version=2,
+                                             crc=fswtable.crc32(bad, reg)), 10)
+    assert st.status == st.STATUS_REJECTED
+    assert (st.field, st.element, st.rule, st.value) == (reg.field("kd").index, 0, reg.rule("bound"), 2000.0)
+    assert (st.active_crc32, st.active_version, st.load_count, st.reject_count) == (crc, 1, 2, 1)
+    # A part out of order is a bad payload, and the assembly starts again from offset 0.
+    send(target, pf.table_frames(fswtable.to_lcm(doc, reg, adcs).encode(), 20)[1])
     t, s, pl = recv(target)
-    assert (t, s) == (pf.T_CONFIG_ACK, 1) and pl[0] != 0 and b"kp" in pl
-    # Without a valid configuration a STEP is refused, not run on an uninitialised core.
-    send(target, pf.encode(pf.T_STEP, 2, bytes(36)))
-    t, s, pl = recv(target)
-    assert (t, s, pl[0]) == (pf.T_ERROR, 2, pf.E_PAYLOAD)
+    assert (t, s, pl[0]) == (pf.T_ERROR, 21, pf.E_PAYLOAD)
+    send(target, pf.encode(pf.T_HALT, 30))
+    assert target.wait(timeout=10) == 0
 
 
 def test_end_of_input_exits(target: subprocess.Popen[bytes]) -> None:
