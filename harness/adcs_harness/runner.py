@@ -21,8 +21,10 @@ VARIANTS = ("f64", "f32", "fix")
 LINKS = ("lcm", "inproc", "pil")  # pil: the bridge to the Cortex-M4F image takes the FSW node's place
 
 # Exit codes of adcs_sim_node (sim/app/sim_node.cpp).
-SIM_EXIT = {2: "usage or scenario error", 3: "LCM error", 4: "[fsw] table rejected by the flight core",
-            5: "FSW peer dead (no answer after the configured retries)", 6: "interrupted"}
+SIM_EXIT = {2: "usage or scenario error", 3: "LCM error",
+            4: "FSW table refused (by the flight core of this variant or by the FSW node)",
+            5: "FSW peer dead (no answer after the configured retries)", 6: "interrupted",
+            7: "the FSW ran another table than the run's (a restarted FSW node, or a table from another issuer)"}
 
 
 class RunError(RuntimeError):
@@ -173,6 +175,9 @@ def analyse(out_dir: Path) -> RunResult:
         "steps_per_s": summary["steps_per_s"],
         "retries": summary["retries"],
         "link_drops": summary["link_drops"],
+        # steps the FSW answered on another table than the run's (a restarted FSW node) and table re-loads
+        "steps_off_table": summary.get("steps_off_table", 0),
+        "table_reloads": summary.get("table_reloads", 0),
     }
     m.update(analysis.compute(s))
     m.update(pil.metrics(out_dir))  # PIL runs only: instructions per step, stack (pil_stats.json)
@@ -195,7 +200,7 @@ def write_report(out_dir: Path, m: dict[str, Any], figs: list[str]) -> Path:
     sections = [
         report.Section("Run", rows=[(k, m[k]) for k in ("scenario", "scenario_source", "scenario_file", "variant",
                                                          "link", "steps", "wall_s", "steps_per_s", "retries",
-                                                         "link_drops") if k in m]
+                                                         "link_drops", "steps_off_table", "table_reloads") if k in m]
                        + [("overrides (--set)", ", ".join(m.get("overrides", [])) or "none")]),
         report.Section("Pointing", text=m["settling_criterion"] + "; steady state over the window shown.",
                        rows=[(k, m[k]) for k in ("requirement_met", "settling_time_s", "steady_state_window_s",

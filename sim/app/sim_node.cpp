@@ -12,10 +12,14 @@
 // usage: adcs_sim_node_<variant> SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]
 //          [--summary FILE]
 //          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table] [--progress]
-// --print-fsw-table: the FSW parameter table the scenario resolves to (docs/sim.md), as TOML on stdout
-//          (adcs_table_write_toml, id.version = 0, id.crc32 = its CRC), then exit.
+// --print-fsw-table: the FSW parameter table the scenario resolves to (docs/sim.md), validated by this
+//          variant's core as at the start of a run (exit 4 when it refuses it), as TOML on stdout
+//          (adcs_table_write_toml, id.version = the version it is sent with, id.crc32 = its CRC), then exit.
 // exit:  0 done, 2 usage or scenario error, 3 LCM error, 4 FSW table refused (this variant or the FSW node), 5 FSW peer dead,
-//        6 interrupted (SIGINT/SIGTERM); the log and the summary are complete up to the last step run.
+//        6 interrupted (SIGINT/SIGTERM), 7 the FSW runs another table than the run's and refuses it again (after a
+//        restart of the FSW node the run's table is re-loaded and the steps it answered on another table are
+//        counted: summary steps_off_table, table_reloads); the log and the summary are complete up to the last
+//        step run.
 #include <lcm/lcm.h>
 #include <lcm/eventlog.h>
 
@@ -52,6 +56,7 @@ constexpr int kExitLcm = 3;
 constexpr int kExitFswConfig = 4;
 constexpr int kExitPeerDead = 5;
 constexpr int kExitInterrupted = 6;
+constexpr int kExitTableMismatch = 7;  // the FSW reported running another table than the run's (restarted node?)
 constexpr std::int32_t kTableVersion = 1;  // content version of a scenario's table (the boot default is 0)
 
 volatile std::sig_atomic_t g_signalled = 0;
@@ -282,17 +287,6 @@ int main(int argc, char** argv) {
                  " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table]\n";
     return kExitUsage;
   }
-  if (opt.print_fsw_table) {
-    if (!sc.fsw_table) {
-      std::cerr << "adcs_sim_node: " << sc.file << ": open-loop scenario ([openloop] without [fsw]): no FSW table\n";
-      return kExitUsage;
-    }
-    if (sc.fsw_table->write_toml(stdout, 0) != 0 || std::fflush(stdout) != 0) {
-      std::cerr << "adcs_sim_node: cannot write the FSW table\n";
-      return kExitUsage;
-    }
-    return kExitOk;
-  }
   if (!sc.fsw_table) {
     std::cerr << "adcs_sim_node: " << sc.file << ": open-loop scenario ([openloop] without [fsw]): no FSW to run"
               << " (adcs_sim_openloop runs it)\n";
@@ -324,6 +318,13 @@ int main(int argc, char** argv) {
       return kExitFswConfig;
     }
     adcs_app_table_status(&table_msg, ADCS_FSW_TABLE_STATUS_T_STATUS_ACCEPTED, nullptr, &fsw, &table_status);
+  }
+  if (opt.print_fsw_table) {  // validated by this variant's core just above, as at the start of a run
+    if (sc.fsw_table->write_toml(stdout, kTableVersion) != 0 || std::fflush(stdout) != 0) {
+      std::cerr << "adcs_sim_node: cannot write the FSW table\n";
+      return kExitUsage;
+    }
+    return kExitOk;
   }
   const bool inproc = (opt.link == "inproc");
 
@@ -364,6 +365,8 @@ int main(int argc, char** argv) {
   const auto wall0 = std::chrono::steady_clock::now();
   int rc = kExitOk;
   long retries_total = 0;
+  long steps_off_table = 0;  // steps the FSW answered on another table than the run's
+  long table_reloads = 0;    // times the run's table was sent again (after a restart of the FSW node)
   const int32_t no_drops[ADCS_APP_DROP_SLOTS] = {};
   while (!sim.done()) {
     if (g_signalled) { rc = kExitInterrupted; break; }
@@ -416,6 +419,24 @@ int main(int argc, char** argv) {
       if (g_signalled) { rc = kExitInterrupted; break; }
       cmd = rx.cmd;
       tlm = rx.tlm;
+      if (tlm.table_crc32 != table_msg.crc32 || tlm.table_version != table_msg.version) {
+        // The FSW answered step k on another table: a restarted FSW node is back on its boot table (or another
+        // issuer loaded one). Re-load the run's table, as a ground loader would after a reboot, and count the
+        // step: the summary says how many steps did not fly the run's table, so such a run never looks clean.
+        ++steps_off_table;
+        std::cerr << "adcs_sim_node: the FSW's telemetry of step " << k << " reports table v" << tlm.table_version
+                  << " crc " << tlm.table_crc32 << ", not the run's v" << table_msg.version << " crc "
+                  << table_msg.crc32 << " (FSW node restarted?): re-loading the run's table\n";
+        const int trc = load_table(lcm, lcm_rx, rx, table_msg, opt, sc.file);
+        if (trc != kExitOk) {
+          rc = (trc == kExitFswConfig) ? kExitTableMismatch : trc;
+          break;
+        }
+        ++table_reloads;
+        log.write("ADCS_FSW_TABLE", m.st.utime, table_msg, adcs_fsw_table_t_encode, adcs_fsw_table_t_encoded_size);
+        log.write("ADCS_FSW_TABLE_STATUS", m.st.utime, rx.table_status, adcs_fsw_table_status_t_encode,
+                  adcs_fsw_table_status_t_encoded_size);
+      }
     }
     log.write("ADCS_TRUTH", m.truth.utime, m.truth, adcs_truth_t_encode, adcs_truth_t_encoded_size);
     log.write("ADCS_WHEEL_TACH", m.tach.utime, m.tach, adcs_wheel_tach_t_encode, adcs_wheel_tach_t_encoded_size);
@@ -458,6 +479,8 @@ int main(int argc, char** argv) {
       << "  \"wall_s\": " << fmt_double(wall_s) << ",\n"
       << "  \"steps_per_s\": " << fmt_double(wall_s > 0 ? steps / wall_s : 0.0) << ",\n"
       << "  \"retries\": " << retries_total << ",\n  \"exit_code\": " << rc << ",\n"
+      << "  \"table_crc32\": " << table_msg.crc32 << ",\n  \"table_version\": " << table_msg.version << ",\n"
+      << "  \"steps_off_table\": " << steps_off_table << ",\n  \"table_reloads\": " << table_reloads << ",\n"
       << "  \"link_drops\": [";
     for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) f << (i ? ", " : "") << rx.drops[i];
     f << "]\n}\n";

@@ -83,7 +83,9 @@ def test_killed_fsw_gives_peer_dead_and_complete_log(build: Path, url: str, tmp_
 
 
 def test_restarted_fsw_resumes(build: Path, url: str, tmp_path: Path, fsw_factory: list[Fsw]) -> None:
-    """REQ LINK-03: a restarted FSW node picks up the run; the sim re-publishes until it answers."""
+    """REQ LINK-03: a restarted FSW node picks up the run; the sim re-publishes until it answers, sees from its
+    telemetry that it is back on its boot table, re-loads the run's table and counts the steps answered on
+    another table (a run that did not fly its table throughout must say so)."""
     scenario = DATA / "long_pd_ekf.toml"
     fsw = Fsw(build, "f64", url)
     fsw_factory.append(fsw)
@@ -99,6 +101,12 @@ def test_restarted_fsw_resumes(build: Path, url: str, tmp_path: Path, fsw_factor
     assert sim.returncode == 0, err
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["steps"] == summary["steps_planned"] and summary["retries"] >= 1
+    assert summary["table_reloads"] == 1 and summary["steps_off_table"] == 1, summary
+    assert "re-loading the run's table" in err
+    tlm = telemetry.read_log(tmp_path / "run.lcmlog")["ADCS_FSW_TLM"].last_per_step()
+    off = np.flatnonzero((tlm["table_crc32"] != summary["table_crc32"]) |
+                         (tlm["table_version"] != summary["table_version"]))
+    assert off.size == 1 and off[0] >= 1200  # the one step the restarted node ran on its boot table
 
 
 class Peer:

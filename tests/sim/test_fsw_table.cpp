@@ -654,7 +654,7 @@ TEST(FswTableToml, SimNodePrintsTheResolvedTable) {
     const std::string path = kScen + "/" + name + ".toml";
     std::string out;
     EXPECT_EQ(run_node(path + " --print-fsw-table", &out), 0) << name;
-    EXPECT_EQ(out, load_scenario(path).fsw_table->toml(0)) << name;
+    EXPECT_EQ(out, load_scenario(path).fsw_table->toml(1)) << name;  // sent as version 1
   }
   const std::string bad = ::testing::TempDir() + "/adcs_fsw_table_bad.toml";
   std::ofstream(bad) << base() << "[fsw]\nkd = 2000.0\n";
