@@ -123,7 +123,9 @@ def test_compare_from_the_resolved_table(runs: dict, variant: str, tmp_path: Pat
     src = runs[("20deg", variant)]
     text = subprocess.run([str(build_dir() / "fsw" / "table" / "adcs_table_tool"), "--default-toml"], check=True,
                           capture_output=True, text=True).stdout
-    assert tomllib.loads((src / compare.FSW_TABLE).read_text()) == tomllib.loads(text)
+    run_table, default = tomllib.loads((src / compare.FSW_TABLE).read_text()), tomllib.loads(text)
+    assert run_table["table"] == default["table"] and run_table["id"]["crc32"] == default["id"]["crc32"]
+    assert (run_table["id"]["version"], default["id"]["version"]) == (1, 0)  # a scenario's table is sent as v1
     assert ref.table_from_params(ref.FswParams()) == tomllib.loads(text)["table"]
     run = tmp_path / "run"
     shutil.copytree(src, run)

@@ -94,7 +94,7 @@ def test_run_with_overrides_uses_the_resolved_scenario(tmp_path: Path) -> None:
     assert table["table"]["kd"] == 3.0
     html = (out / "report.html").read_text()
     assert "fsw.kd=3.0" in html
-    assert f"Resolved table {runner.FSW_TABLE}: layout 1, version 0, CRC-32 {table['id']['crc32']}" in html
+    assert f"Resolved table {runner.FSW_TABLE}: layout 1, version 1, CRC-32 {table['id']['crc32']}" in html
     doc = tomllib.loads((out / scn.RESOLVED_NAME).read_text())
     assert doc["initial"]["w_BN_B_deg_s"] == [0.0, 0.5, 0.0]
     # `adcs report` keeps them
