@@ -4,44 +4,9 @@
  *        rejection path, finite outputs. Uses the UYS-1 table (fsw/cfg/adcs_cfg_uys1).
  */
 #include "adcs_test.h"
+#include "adcs_test_fsw.h"
 #include "adcs/adcs_fsw.h"
 #include "adcs_cfg_uys1.h"
-
-static adcs_fsw_params_t uys1(void)
-{
-    adcs_fsw_params_t p;
-    adcs_cfg_uys1_fill(&p);
-    return p;
-}
-
-/* A valid input at step k (10 ms), star-tracker sample every 50 steps tagged at its step time. */
-static adcs_fsw_in_t good_in(int k, adcs_quat_t q)
-{
-    adcs_fsw_in_t in;
-    in.gyro_w_B = adcs_v3_zero();
-    in.gyro_status = ADCS_GYRO_STATUS_VALID;
-    in.utime_us = (int64_t)k * 10000;
-    in.st_sample_utime_us = (int64_t)(k - (k % 50)) * 10000;
-    in.st_q_BN = q;
-    in.st_w_BN_B = adcs_v3_zero();
-    in.st_status = ADCS_ST_STATUS_VALID;
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        in.tach_h_Nms[j] = adcs_r(0.0);
-        in.tach_status[j] = ADCS_TACH_STATUS_OK;
-    }
-    return in;
-}
-
-static adcs_quat_t small_rot_x(double deg)
-{
-    adcs_quat_t q;
-    const double h = 0.5 * deg * ADCS_TEST_PI / 180.0;
-    q.q[0] = adcs_r(sin(h));
-    q.q[1] = adcs_r(0.0);
-    q.q[2] = adcs_r(0.0);
-    q.q[3] = adcs_r(cos(h));
-    return q;
-}
 
 static void assert_out_finite(const adcs_fsw_out_t *o)
 {
@@ -63,7 +28,7 @@ static void test_uys1_table_valid(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-01, FSW-PARAM-02");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     adcs_fsw_state_t s;
     assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
     ADCS_ASSERT_NEAR(s.params.J_B[0][0], 0.1521, ADCS_TEST_EPS);
@@ -92,7 +57,7 @@ static void test_param_failures_one_by_one(void **state)
     ADCS_REQUIREMENT("FSW-PARAM-01");
     enum { N_CASES = 36 };
     for (int c = 0; c < N_CASES; ++c) {
-        adcs_fsw_params_t p = uys1();
+        adcs_fsw_params_t p = adcs_test_uys1();
         switch (c) {
         case 0: p.dt_s = adcs_r(0.0); break;
         case 1: p.dt_s = adcs_r(NAN); break;
@@ -136,7 +101,7 @@ static void test_param_failures_one_by_one(void **state)
         if (adcs_fsw_init(&s, &p) != ADCS_E_PARAM) {
             fail_msg("parameter case %d was accepted", c);
         }
-        adcs_fsw_in_t in = good_in(0, adcs_quat_identity());
+        adcs_fsw_in_t in = adcs_test_good_in(0, adcs_quat_identity());
         assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_E_STATE);
         assert_true(adcs_to_double(o.torque_wheel_Nm[0]) == 0.0);
     }
@@ -150,18 +115,18 @@ static void test_standby_then_pointing(void **state)
     ADCS_REQUIREMENT("FSW-MODE-01");
     const int32_t est[3] = {ADCS_EST_RAW, ADCS_EST_EKF, ADCS_EST_EKF_AS_PUBLISHED};
     for (int e = 0; e < 3; ++e) {
-        adcs_fsw_params_t p = uys1();
+        adcs_fsw_params_t p = adcs_test_uys1();
         p.estimator = est[e];
         adcs_fsw_state_t s;
         adcs_fsw_out_t o;
         assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
-        adcs_fsw_in_t in = good_in(1, small_rot_x(1.0));
+        adcs_fsw_in_t in = adcs_test_good_in(1, adcs_test_rot_x(1.0));
         in.st_status = 2; /* no solution yet */
         assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_E_INPUT);
         assert_int_equal(o.mode, ADCS_MODE_STANDBY);
         assert_int_equal(o.est_initialized, 0);
         for (int j = 0; j < 4; ++j) { assert_true(adcs_to_double(o.torque_wheel_Nm[j]) == 0.0); }
-        in = good_in(50, small_rot_x(1.0));
+        in = adcs_test_good_in(50, adcs_test_rot_x(1.0));
         assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_OK);
         assert_int_equal(o.mode, ADCS_MODE_POINTING);
         assert_int_equal(o.est_initialized, 1);
@@ -184,11 +149,11 @@ static void test_standby_then_pointing(void **state)
 /* Runs one good initial step, then a bad input; checks the reason counter, fault bit and output. */
 static void check_rejection(adcs_fsw_in_t bad, adcs_reject_t why, int32_t fault, int same_tag_second)
 {
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     adcs_fsw_state_t s;
     adcs_fsw_out_t o;
     assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
-    adcs_fsw_in_t in = good_in(50, adcs_quat_identity());
+    adcs_fsw_in_t in = adcs_test_good_in(50, adcs_quat_identity());
     assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_OK);
     const int32_t before = o.input_reject_count[why];
     assert_int_equal(adcs_fsw_step(&s, &bad, &o), ADCS_E_INPUT);
@@ -210,25 +175,25 @@ static void test_reject_star_tracker(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-IN-01, FSW-IN-02, FSW-IN-03, FSW-IN-04, FSW-IN-05");
-    adcs_fsw_in_t in = good_in(100, adcs_quat_identity());
+    adcs_fsw_in_t in = adcs_test_good_in(100, adcs_quat_identity());
     in.st_q_BN.q[1] = adcs_r(NAN);
     check_rejection(in, ADCS_REJECT_NONFINITE, ADCS_FAULT_ST_INVALID, 1);
-    in = good_in(100, adcs_quat_identity());
+    in = adcs_test_good_in(100, adcs_quat_identity());
     in.st_w_BN_B.v[2] = adcs_r(INFINITY);
     check_rejection(in, ADCS_REJECT_NONFINITE, ADCS_FAULT_ST_INVALID, 1);
-    in = good_in(100, adcs_quat_identity());
+    in = adcs_test_good_in(100, adcs_quat_identity());
     in.st_q_BN.q[3] = adcs_r(1.01); /* |q| - 1 = 0.01 > 1e-3 */
     check_rejection(in, ADCS_REJECT_NOT_UNIT, ADCS_FAULT_ST_INVALID, 1);
-    in = good_in(100, adcs_quat_identity());
+    in = adcs_test_good_in(100, adcs_quat_identity());
     in.st_status = 1; /* sun blind */
     check_rejection(in, ADCS_REJECT_STATUS, ADCS_FAULT_ST_INVALID, 1);
-    in = good_in(100, adcs_quat_identity());
+    in = adcs_test_good_in(100, adcs_quat_identity());
     in.st_w_BN_B.v[0] = adcs_r(0.6); /* > 0.5 rad/s */
     check_rejection(in, ADCS_REJECT_RANGE, ADCS_FAULT_ST_INVALID, 1);
-    in = good_in(100, adcs_quat_identity());
+    in = adcs_test_good_in(100, adcs_quat_identity());
     in.st_sample_utime_us = in.utime_us + 1; /* sample from the future */
     check_rejection(in, ADCS_REJECT_RANGE, ADCS_FAULT_ST_INVALID, 0);
-    in = good_in(100, adcs_quat_identity());
+    in = adcs_test_good_in(100, adcs_quat_identity());
     in.st_sample_utime_us = 0; /* older than the accepted 500000 us sample: time going backwards */
     check_rejection(in, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, 0);
 }
@@ -237,7 +202,7 @@ static void test_reject_step_time_backwards(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-IN-03");
-    adcs_fsw_in_t in = good_in(40, adcs_quat_identity()); /* step time 400000 < 500000 */
+    adcs_fsw_in_t in = adcs_test_good_in(40, adcs_quat_identity()); /* step time 400000 < 500000 */
     in.st_sample_utime_us = 0;
     check_rejection(in, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, 0);
 }
@@ -247,15 +212,15 @@ static void test_unchanged_tag_is_not_a_fault(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-IN-03, FSW-EKF-03");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     adcs_fsw_state_t s;
     adcs_fsw_out_t o;
     assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
-    adcs_fsw_in_t in = good_in(50, adcs_quat_identity());
+    adcs_fsw_in_t in = adcs_test_good_in(50, adcs_quat_identity());
     (void)adcs_fsw_step(&s, &in, &o);
     const double p0 = adcs_cov_to_double(o.P_diag[0]);
     for (int k = 51; k < 60; ++k) {
-        in = good_in(k, small_rot_x(3.0)); /* same tag 500000, different content: ignored */
+        in = adcs_test_good_in(k, adcs_test_rot_x(3.0)); /* same tag 500000, different content: ignored */
         assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_OK);
         assert_int_equal(o.fault_flags, 0);
     }
@@ -269,21 +234,21 @@ static void test_reject_tach(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-IN-06");
-    adcs_fsw_in_t in = good_in(51, adcs_quat_identity());
+    adcs_fsw_in_t in = adcs_test_good_in(51, adcs_quat_identity());
     in.tach_status[1] = 1; /* no data */
     check_rejection(in, ADCS_REJECT_STATUS, ADCS_FAULT_TACH_INVALID, 0);
-    in = good_in(51, adcs_quat_identity());
+    in = adcs_test_good_in(51, adcs_quat_identity());
     in.tach_h_Nms[2] = adcs_r(NAN);
     check_rejection(in, ADCS_REJECT_NONFINITE, ADCS_FAULT_TACH_INVALID, 0);
-    in = good_in(51, adcs_quat_identity());
+    in = adcs_test_good_in(51, adcs_quat_identity());
     in.tach_h_Nms[0] = adcs_r(-0.05); /* beyond 36 mNms plausibility */
     check_rejection(in, ADCS_REJECT_RANGE, ADCS_FAULT_TACH_INVALID, 0);
     /* the 4th tach slot is not installed on UYS-1: garbage there is ignored */
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     adcs_fsw_state_t s;
     adcs_fsw_out_t o;
     assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
-    in = good_in(50, adcs_quat_identity());
+    in = adcs_test_good_in(50, adcs_quat_identity());
     in.tach_h_Nms[3] = adcs_r(NAN);
     in.tach_status[3] = 1;
     assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_OK);
@@ -295,11 +260,11 @@ static void test_saturation_reported(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-WHL-04");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     adcs_fsw_state_t s;
     adcs_fsw_out_t o;
     assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
-    adcs_fsw_in_t in = good_in(50, small_rot_x(10.0)); /* kp J1 sin 10 deg = 26 mNm: clipped to 2 */
+    adcs_fsw_in_t in = adcs_test_good_in(50, adcs_test_rot_x(10.0)); /* kp J1 sin 10 deg = 26 mNm: clipped to 2 */
     in.tach_h_Nms[0] = adcs_r(29.995e-3);            /* wheel x: only 0.5 mNm of room */
     (void)adcs_fsw_step(&s, &in, &o);
     assert_true((o.fault_flags & ADCS_FAULT_TORQUE_SAT) != 0);
@@ -314,14 +279,14 @@ static void test_outage_flag(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-IN-07");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     adcs_fsw_state_t s;
     adcs_fsw_out_t o;
     assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
-    adcs_fsw_in_t in = good_in(50, adcs_quat_identity());
+    adcs_fsw_in_t in = adcs_test_good_in(50, adcs_quat_identity());
     (void)adcs_fsw_step(&s, &in, &o);
     for (int k = 51; k <= 251; ++k) {
-        in = good_in(50, adcs_quat_identity());
+        in = adcs_test_good_in(50, adcs_quat_identity());
         in.utime_us = (int64_t)k * 10000;
         (void)adcs_fsw_step(&s, &in, &o);
         assert_int_equal((o.fault_flags & ADCS_FAULT_ST_OUTAGE) != 0, (k > 250) ? 1 : 0);
@@ -335,7 +300,7 @@ static void test_closed_loop_single_axis(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-MODE-01, FSW-CTRL-02");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     adcs_fsw_state_t s;
     adcs_fsw_out_t o;
     assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
@@ -343,12 +308,12 @@ static void test_closed_loop_single_axis(void **state)
     double w = 0.0;
     double h = 0.0;
     for (int k = 0; k < 6000; ++k) {
-        adcs_fsw_in_t in = good_in(k, small_rot_x(th * 180.0 / ADCS_TEST_PI));
+        adcs_fsw_in_t in = adcs_test_good_in(k, adcs_test_rot_x(th * 180.0 / ADCS_TEST_PI));
         if ((k % 50) == 0) {
-            in.st_q_BN = small_rot_x(th * 180.0 / ADCS_TEST_PI);
+            in.st_q_BN = adcs_test_rot_x(th * 180.0 / ADCS_TEST_PI);
             in.st_w_BN_B.v[0] = adcs_r(w);
         } else {
-            in.st_q_BN = small_rot_x(0.0); /* content of a re-sent (same tag) sample is ignored */
+            in.st_q_BN = adcs_test_rot_x(0.0); /* content of a re-sent (same tag) sample is ignored */
         }
         in.tach_h_Nms[0] = adcs_r(h);
         (void)adcs_fsw_step(&s, &in, &o);
@@ -370,7 +335,7 @@ static void test_null_and_uninitialised(void **state)
     ADCS_REQUIREMENT("FSW-IN-08");
     adcs_fsw_state_t s;
     adcs_fsw_out_t o;
-    adcs_fsw_in_t in = good_in(0, adcs_quat_identity());
+    adcs_fsw_in_t in = adcs_test_good_in(0, adcs_quat_identity());
     assert_int_equal(adcs_fsw_step(&s, &in, NULL), ADCS_E_NULL);
     assert_int_equal(adcs_fsw_step(NULL, &in, &o), ADCS_E_NULL);
     assert_out_finite(&o);

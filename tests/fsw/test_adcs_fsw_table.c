@@ -6,6 +6,7 @@
  *        a clean run never raises it).
  */
 #include "adcs_test.h"
+#include "adcs_test_fsw.h"
 
 #include <string.h>
 
@@ -15,42 +16,6 @@
 
 static adcs_fsw_state_t g_s; /* the state is large: static, as in flight */
 
-static adcs_fsw_params_t uys1(void)
-{
-    adcs_fsw_params_t p;
-    adcs_cfg_uys1_fill(&p);
-    return p;
-}
-
-/* A valid input at step k (10 ms), star-tracker sample every 50 steps tagged at its step time. */
-static adcs_fsw_in_t good_in(int k, adcs_quat_t q)
-{
-    adcs_fsw_in_t in;
-    in.gyro_w_B = adcs_v3_zero();
-    in.gyro_status = ADCS_GYRO_STATUS_VALID;
-    in.utime_us = (int64_t)k * 10000;
-    in.st_sample_utime_us = (int64_t)(k - (k % 50)) * 10000;
-    in.st_q_BN = q;
-    in.st_w_BN_B = adcs_v3_zero();
-    in.st_status = ADCS_ST_STATUS_VALID;
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        in.tach_h_Nms[j] = adcs_r(0.0);
-        in.tach_status[j] = ADCS_TACH_STATUS_OK;
-    }
-    return in;
-}
-
-static adcs_quat_t rot_x(double deg)
-{
-    adcs_quat_t q;
-    const double h = 0.5 * deg * ADCS_TEST_PI / 180.0;
-    q.q[0] = adcs_r(sin(h));
-    q.q[1] = adcs_r(0.0);
-    q.q[2] = adcs_r(0.0);
-    q.q[3] = adcs_r(cos(h));
-    return q;
-}
-
 /* Steps k0 .. k1 - 1 at a fixed attitude (0.2 deg: 0.5 mNm, below the FDIR threshold of the tach-less
  * inputs); returns the last output. */
 static adcs_fsw_out_t run(int k0, int k1, double deg)
@@ -58,7 +23,7 @@ static adcs_fsw_out_t run(int k0, int k1, double deg)
     adcs_fsw_out_t o;
     memset(&o, 0, sizeof o);
     for (int k = k0; k < k1; ++k) {
-        const adcs_fsw_in_t in = good_in(k, rot_x(deg));
+        const adcs_fsw_in_t in = adcs_test_good_in(k, adcs_test_rot_x(deg));
         (void)adcs_fsw_step(&g_s, &in, &o);
     }
     return o;
@@ -74,7 +39,7 @@ static void test_load_in_flight(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-03");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     assert_int_equal(adcs_fsw_init(&g_s, &p), ADCS_OK);
     adcs_fsw_out_t o = run(50, 60, 0.5);
     assert_int_equal(o.mode, ADCS_MODE_POINTING);
@@ -118,11 +83,11 @@ static void test_load_refused(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-03");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     assert_int_equal(adcs_fsw_init(&g_s, &p), ADCS_OK);
     adcs_fsw_out_t o = run(50, 60, 0.5);
     const double u_before = adcs_to_double(o.torque_body_Nm.v[0]);
-    adcs_fsw_params_t bad = uys1();
+    adcs_fsw_params_t bad = adcs_test_uys1();
     bad.kp = adcs_r(5.0);
     bad.robust_pid.ki = adcs_r(0.0);
     const adcs_table_id_t id = {9, 1234U};
@@ -152,17 +117,17 @@ static void test_load_full_init(void **state)
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-03, FSW-MODE-01");
     memset(&g_s, 0, sizeof g_s);
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     const adcs_table_id_t id = {3, 0xABCD0123U};
     /* refused: nothing active, the state stays not initialised */
-    adcs_fsw_params_t bad = uys1();
+    adcs_fsw_params_t bad = adcs_test_uys1();
     bad.dt_s = adcs_r(2.0);
     adcs_table_diag_t d;
     assert_int_equal(adcs_fsw_table_load(&g_s, &bad, &id, &d), ADCS_E_PARAM);
     assert_int_equal(d.field, ADCS_TF_ID_dt_s);
     assert_int_equal(g_s.initialized, 0);
     adcs_fsw_out_t o;
-    adcs_fsw_in_t in = good_in(50, rot_x(0.2));
+    adcs_fsw_in_t in = adcs_test_good_in(50, adcs_test_rot_x(0.2));
     assert_int_equal(adcs_fsw_step(&g_s, &in, &o), ADCS_E_STATE);
     /* accepted: a full init, identified by the image */
     assert_int_equal(adcs_fsw_table_load(&g_s, &p, &id, &d), ADCS_OK);
@@ -174,7 +139,7 @@ static void test_load_full_init(void **state)
     assert_int_equal(o.table_load_count, 1);
     assert_int_equal(o.table_reject_count, 0);
     /* a stale step still reports the table */
-    in = good_in(40, rot_x(0.2));
+    in = adcs_test_good_in(40, adcs_test_rot_x(0.2));
     assert_int_equal(adcs_fsw_step(&g_s, &in, &o), ADCS_E_INPUT);
     assert_int_equal(o.table_version, 3);
     assert_int_equal(o.table_load_count, 1);
@@ -185,7 +150,7 @@ static void test_load_from_image(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-03");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     assert_int_equal(adcs_fsw_init(&g_s, &p), ADCS_OK);
     (void)run(50, 55, 0.5);
     static adcs_table_image_t img;
@@ -207,7 +172,7 @@ static void test_scrub_detects(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-04, FSW-MODE-01");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     assert_int_equal(adcs_fsw_init(&g_s, &p), ADCS_OK);
     const int n = pass_steps(p.table_scrub_bytes);
     unsigned char *b = (unsigned char *)&g_s.params;
@@ -215,7 +180,7 @@ static void test_scrub_detects(void **state)
     int found = -1;
     adcs_fsw_out_t o;
     for (int k = 0; (k < n + 2) && (found < 0); ++k) {
-        const adcs_fsw_in_t in = good_in(50 + k, rot_x(0.2));
+        const adcs_fsw_in_t in = adcs_test_good_in(50 + k, adcs_test_rot_x(0.2));
         (void)adcs_fsw_step(&g_s, &in, &o);
         if ((o.fault_flags & ADCS_FAULT_TABLE_CORRUPT) != 0) {
             found = k + 1;
@@ -230,7 +195,7 @@ static void test_scrub_detects(void **state)
     /* still corrupt: every step flags it, the rate is low for far longer than rd_dwell, never POINTING */
     const int k_end = 50 + found + 1000;
     for (int k = 50 + found; k < k_end; ++k) {
-        const adcs_fsw_in_t in = good_in(k, rot_x(0.2));
+        const adcs_fsw_in_t in = adcs_test_good_in(k, adcs_test_rot_x(0.2));
         (void)adcs_fsw_step(&g_s, &in, &o);
         assert_true((o.fault_flags & ADCS_FAULT_TABLE_CORRUPT) != 0);
         assert_int_equal(o.mode, ADCS_MODE_RATE_DAMPING);
@@ -241,7 +206,7 @@ static void test_scrub_detects(void **state)
     assert_int_equal(adcs_fsw_table_load(&g_s, &p, &id, NULL), ADCS_OK);
     int pointing_at = -1;
     for (int k = k_end; k < k_end + 700; ++k) {
-        const adcs_fsw_in_t in = good_in(k, rot_x(0.2));
+        const adcs_fsw_in_t in = adcs_test_good_in(k, adcs_test_rot_x(0.2));
         (void)adcs_fsw_step(&g_s, &in, &o);
         assert_int_equal(o.fault_flags & ADCS_FAULT_TABLE_CORRUPT, 0);
         if ((pointing_at < 0) && (o.mode == ADCS_MODE_POINTING)) {
@@ -259,7 +224,7 @@ static void test_scrub_mid_pass_and_clamp(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-04");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     assert_int_equal(adcs_fsw_init(&g_s, &p), ADCS_OK);
     const int n = pass_steps(p.table_scrub_bytes);
     (void)run(50, 50 + (n / 2), 0.5);
@@ -268,7 +233,7 @@ static void test_scrub_mid_pass_and_clamp(void **state)
     int found = -1;
     adcs_fsw_out_t o;
     for (int k = 50 + (n / 2); (k < 50 + (3 * n)) && (found < 0); ++k) {
-        const adcs_fsw_in_t in = good_in(k, rot_x(0.2));
+        const adcs_fsw_in_t in = adcs_test_good_in(k, adcs_test_rot_x(0.2));
         (void)adcs_fsw_step(&g_s, &in, &o);
         if ((o.fault_flags & ADCS_FAULT_TABLE_CORRUPT) != 0) {
             found = k + 1 - (50 + (n / 2));
@@ -292,11 +257,11 @@ static void test_scrub_clean_run(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-04");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     assert_int_equal(adcs_fsw_init(&g_s, &p), ADCS_OK);
     adcs_fsw_out_t o;
     for (int k = 0; k < 10000; ++k) {
-        const adcs_fsw_in_t in = good_in(50 + k, rot_x(0.2 * cos(1e-3 * (double)k)));
+        const adcs_fsw_in_t in = adcs_test_good_in(50 + k, adcs_test_rot_x(0.2 * cos(1e-3 * (double)k)));
         (void)adcs_fsw_step(&g_s, &in, &o);
         assert_int_equal(o.fault_flags & (ADCS_FAULT_TABLE_CORRUPT | ADCS_FAULT_TABLE_REJECTED), 0);
     }

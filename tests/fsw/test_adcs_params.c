@@ -6,6 +6,7 @@
  *        accept), derivation.
  */
 #include "adcs_test.h"
+#include "adcs_test_fsw.h"
 
 #include <string.h>
 
@@ -14,13 +15,6 @@
 
 #define T_OFFSET(name, member, ...) offsetof(adcs_fsw_params_t, member),
 static const size_t t_offset[ADCS_TABLE_N_FIELDS] = {ADCS_TABLE_FIELDS(T_OFFSET)};
-
-static adcs_fsw_params_t uys1(void)
-{
-    adcs_fsw_params_t p;
-    adcs_cfg_uys1_fill(&p);
-    return p;
-}
 
 static int is_real(uint8_t kind)
 {
@@ -103,7 +97,7 @@ static void test_uys1_accepted(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-01, FSW-PARAM-02");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     adcs_table_diag_t d;
     assert_int_equal(adcs_params_check(&p, &d), ADCS_OK);
     assert_int_equal(d.rule, ADCS_TABLE_RULE_NONE);
@@ -127,34 +121,34 @@ static void test_field_rules(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-01");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     p.kd = adcs_r(NAN);
     expect_rule(&p, ADCS_TABLE_RULE_NONFINITE, ADCS_TF_ID_kd, 0);
-    p = uys1();
+    p = adcs_test_uys1();
     p.ekf.P0_diag[2] = adcs_cov_r(INFINITY);
     expect_rule(&p, ADCS_TABLE_RULE_NONFINITE, ADCS_TF_ID_ekf_P0_diag, 2);
-    p = uys1();
+    p = adcs_test_uys1();
     p.kp = adcs_r(-1.0);
     expect_rule(&p, ADCS_TABLE_RULE_BOUND, ADCS_TF_ID_kp, 0);
-    p = uys1();
+    p = adcs_test_uys1();
     p.wheels.torque_max_Nm[3] = adcs_r(0.0); /* every slot, installed or not */
     expect_rule(&p, ADCS_TABLE_RULE_BOUND, ADCS_TF_ID_wheel_torque_max_Nm, 3);
-    p = uys1();
+    p = adcs_test_uys1();
     p.robust_pd.kp2 = adcs_hgain_r(0.0); /* open lower bound */
     expect_rule(&p, ADCS_TABLE_RULE_BOUND, ADCS_TF_ID_robust_pd_kp2, 0);
-    p = uys1();
+    p = adcs_test_uys1();
     p.st_outage_us = 0;
     expect_rule(&p, ADCS_TABLE_RULE_BOUND, ADCS_TF_ID_st_outage_us, 0);
-    p = uys1();
+    p = adcs_test_uys1();
     p.estimator = 7;
     expect_rule(&p, ADCS_TABLE_RULE_NOT_INTEGER, ADCS_TF_ID_estimator, 0);
-    p = uys1();
+    p = adcs_test_uys1();
     p.wheels.enabled[1] = 2;
     expect_rule(&p, ADCS_TABLE_RULE_NOT_INTEGER, ADCS_TF_ID_wheel_enabled, 1);
-    p = uys1();
+    p = adcs_test_uys1();
     p.controller = ADCS_CTRL_RATE_DAMPING; /* a mode law, not selectable */
     expect_rule(&p, ADCS_TABLE_RULE_NOT_INTEGER, ADCS_TF_ID_controller, 0);
-    p = uys1();
+    p = adcs_test_uys1();
     p.wheels.limit_mode = 2;
     expect_rule(&p, ADCS_TABLE_RULE_NOT_INTEGER, ADCS_TF_ID_wheel_limit, 0);
 }
@@ -163,13 +157,13 @@ static void test_rule_inertia(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-01");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     p.J_B[0][2] = adcs_r(0.01); /* not symmetric */
     expect_rule(&p, ADCS_TABLE_RULE_INERTIA, ADCS_TF_ID_J_B, 2);
-    p = uys1();
+    p = adcs_test_uys1();
     p.J_B[1][1] = adcs_r(-0.1); /* not positive definite */
     expect_rule(&p, ADCS_TABLE_RULE_INERTIA, ADCS_TF_ID_J_B, -1);
-    p = uys1();
+    p = adcs_test_uys1();
     p.J_B[0][1] = adcs_r(0.2); /* indefinite: 0.2 > 0.1521 */
     p.J_B[1][0] = adcs_r(0.2);
     expect_rule(&p, ADCS_TABLE_RULE_INERTIA, ADCS_TF_ID_J_B, -1);
@@ -179,10 +173,10 @@ static void test_rule_q_unit_w_ref(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-01");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     p.q_BN_ref.q[3] = adcs_r(0.9);
     expect_rule(&p, ADCS_TABLE_RULE_Q_UNIT, ADCS_TF_ID_q_ref, -1);
-    p = uys1();
+    p = adcs_test_uys1();
     p.w_BN_B_ref.v[1] = adcs_r(1.0); /* within the field's bounds, beyond w_meas_max 0.5 */
     expect_rule(&p, ADCS_TABLE_RULE_W_REF, ADCS_TF_ID_w_ref_rad_s, 1);
 }
@@ -191,18 +185,18 @@ static void test_rule_axes(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-01, FSW-WHL-01");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     p.wheels.axis_B[1].v[1] = adcs_r(0.5);
     expect_rule(&p, ADCS_TABLE_RULE_AXIS_UNIT, ADCS_TF_ID_wheel_axis_B, 3);
-    p = uys1();
+    p = adcs_test_uys1();
     p.wheels.axis_B[2] = p.wheels.axis_B[1]; /* wheel 2 on y as well */
     expect_rule(&p, ADCS_TABLE_RULE_AXIS_PARALLEL, ADCS_TF_ID_wheel_axis_B, 6);
-    p = uys1();
+    p = adcs_test_uys1();
     p.wheels.axis_B[2].v[1] = adcs_r(-1.0); /* anti-parallel */
     p.wheels.axis_B[2].v[2] = adcs_r(0.0);
     expect_rule(&p, ADCS_TABLE_RULE_AXIS_PARALLEL, ADCS_TF_ID_wheel_axis_B, 6);
     /* a wheel that is not installed may sit anywhere within the bounds */
-    p = uys1();
+    p = adcs_test_uys1();
     p.wheels.axis_B[3] = p.wheels.axis_B[0];
     assert_int_equal(adcs_params_check(&p, NULL), ADCS_OK);
 }
@@ -211,10 +205,10 @@ static void test_rule_no_wheel_span(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-01, FSW-WHL-05");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     p.wheels.enabled[3] = 1; /* beyond n_wheels = 3 */
     expect_rule(&p, ADCS_TABLE_RULE_NO_WHEEL, ADCS_TF_ID_wheel_enabled, 3);
-    p = uys1();
+    p = adcs_test_uys1();
     p.wheels.enabled[0] = 0;
     p.wheels.enabled[1] = 0;
     p.wheels.enabled[2] = 0;
@@ -222,13 +216,13 @@ static void test_rule_no_wheel_span(void **state)
     /* a 3-axis law on two wheels */
     const int32_t three_axis[3] = {ADCS_CTRL_PD_EMPIRICAL, ADCS_CTRL_ROBUST_PD, ADCS_CTRL_ROBUST_PID};
     for (int c = 0; c < 3; ++c) {
-        p = uys1();
+        p = adcs_test_uys1();
         p.controller = three_axis[c];
         p.wheels.enabled[2] = 0;
         expect_rule(&p, ADCS_TABLE_RULE_SPAN, ADCS_TF_ID_wheel_enabled, -1);
     }
     /* the underactuated law on two wheels is fine, on one it is not */
-    p = uys1();
+    p = adcs_test_uys1();
     p.controller = ADCS_CTRL_UNDERACTUATED;
     p.wheels.enabled[2] = 0;
     assert_int_equal(adcs_params_check(&p, NULL), ADCS_OK);
@@ -240,29 +234,29 @@ static void test_rule_limits_gains_modes(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-01");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     p.h_meas_max_Nms = adcs_r(10e-3); /* below h_max */
     expect_rule(&p, ADCS_TABLE_RULE_H_MEAS, ADCS_TF_ID_h_meas_max_Nms, 0);
-    p = uys1();
+    p = adcs_test_uys1();
     p.wheels.h_max_Nms[1] = adcs_r(40e-3); /* one wheel beyond the 36 mNms plausibility limit */
     expect_rule(&p, ADCS_TABLE_RULE_H_MEAS, ADCS_TF_ID_h_meas_max_Nms, 0);
     p.wheels.h_max_Nms[1] = adcs_r(30e-3);
     p.wheels.h_max_Nms[3] = adcs_r(40e-3); /* not installed: not a tach the check sees */
     assert_int_equal(adcs_params_check(&p, NULL), ADCS_OK);
-    p = uys1();
+    p = adcs_test_uys1();
     p.robust_pd.Kp1[0][1] = adcs_hgain_r(5.0e6);
     p.robust_pd.Kp1[1][0] = adcs_hgain_r(5.0e6);
     expect_rule(&p, ADCS_TABLE_RULE_GAIN_SPD, ADCS_TF_ID_robust_pd_Kp1, -1);
-    p = uys1();
+    p = adcs_test_uys1();
     p.robust_pid.Kd1[2][2] = adcs_hgain_r(-1.0e9);
     expect_rule(&p, ADCS_TABLE_RULE_GAIN_SPD, ADCS_TF_ID_robust_pid_Kd1, -1);
-    p = uys1();
+    p = adcs_test_uys1();
     p.robust_pid.ki = adcs_r(0.0); /* (3.21) */
     expect_rule(&p, ADCS_TABLE_RULE_PID_KI, ADCS_TF_ID_robust_pid_ki, 0);
-    p = uys1();
+    p = adcs_test_uys1();
     p.rd_exit_rad_s = p.rd_enter_rad_s;
     expect_rule(&p, ADCS_TABLE_RULE_RD_HYST, ADCS_TF_ID_rd_enter_rad_s, 0);
-    p = uys1();
+    p = adcs_test_uys1();
     p.st_fallback_us = p.st_outage_us - 1;
     expect_rule(&p, ADCS_TABLE_RULE_FALLBACK, ADCS_TF_ID_st_fallback_us, 0);
 }
@@ -389,7 +383,7 @@ static void test_bounds_walk(void **state)
                     n_skipped++; /* nothing beyond this bound in the variant */
                     continue;
                 }
-                p = uys1();
+                p = adcs_test_uys1();
                 p_set(&p, i, e, out[side]);
                 assert_int_equal(adcs_params_check(&p, &d), ADCS_E_PARAM);
                 if ((d.field != i) || (d.element != e) ||
@@ -438,7 +432,7 @@ static void test_derive(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-02");
-    adcs_fsw_params_t p = uys1();
+    adcs_fsw_params_t p = adcs_test_uys1();
     p.estimator = ADCS_EST_EKF_AS_PUBLISHED;
     p.gyro = 1;
     p.wheels.torque_max_Nm[1] = adcs_r(1.5e-3);
@@ -474,27 +468,27 @@ static void test_same_estimation(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-PARAM-02");
-    const adcs_fsw_params_t a = uys1();
-    adcs_fsw_params_t b = uys1();
+    const adcs_fsw_params_t a = adcs_test_uys1();
+    adcs_fsw_params_t b = adcs_test_uys1();
     assert_true(adcs_params_same_estimation(&a, &b));
     b.kp = adcs_r(2.0);
     b.rd_gain = adcs_r(0.3);
     b.wheels.limit_mode = ADCS_WHEELS_LIMIT_SCALE;
     b.mekf.dt_s = adcs_r(0.5); /* derived, not a table entry */
     assert_true(adcs_params_same_estimation(&a, &b));
-    b = uys1();
+    b = adcs_test_uys1();
     b.ekf.gate_nis = adcs_r(20.0);
     assert_false(adcs_params_same_estimation(&a, &b));
-    b = uys1();
+    b = adcs_test_uys1();
     b.mekf.R_att[1] = adcs_cov_r(1.0e-8);
     assert_false(adcs_params_same_estimation(&a, &b));
-    b = uys1();
+    b = adcs_test_uys1();
     b.J_B[2][2] = adcs_r(0.04);
     assert_false(adcs_params_same_estimation(&a, &b));
-    b = uys1();
+    b = adcs_test_uys1();
     b.estimator = ADCS_EST_MEKF;
     assert_false(adcs_params_same_estimation(&a, &b));
-    b = uys1();
+    b = adcs_test_uys1();
     b.dt_s = adcs_r(0.02);
     assert_false(adcs_params_same_estimation(&a, &b));
 }
