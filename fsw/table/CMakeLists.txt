@@ -13,3 +13,9 @@ set_target_properties(adcs_table_meta PROPERTIES POSITION_INDEPENDENT_CODE ON)
 #   adcs_table_tool  generates lcmtypes/fsw_table_t.lcm and docs/table-reference.md from the registry
 add_executable(adcs_table_tool adcs_table_tool.c)
 target_link_libraries(adcs_table_tool PRIVATE adcs_table_meta adcs_host_warnings)
+if(ADCS_BUILD_TESTS)
+  # The committed files generated from the registry must be what it generates now (regenerate with
+  # `adcs_table_tool --write <repo root>` and commit them).
+  add_test(NAME table_generated_current COMMAND adcs_table_tool --check ${CMAKE_SOURCE_DIR})
+  set_tests_properties(table_generated_current PROPERTIES LABELS "table;static")
+endif()
