@@ -12,6 +12,7 @@ add_library(adcs_sim STATIC
   src/scenario_toml.cpp
   src/fsw_table.cpp
   src/scenario.cpp
+  src/scenario_echo.cpp
   src/simulation.cpp
   src/io.cpp)
 target_include_directories(adcs_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

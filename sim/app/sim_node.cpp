@@ -10,11 +10,16 @@
 // right after ADCS_STAR_TRACKER.
 //
 // usage: adcs_sim_node_<variant> SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]
-//          [--summary FILE]
-//          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table] [--progress]
+//          [--log-channels CH,...] [--summary FILE]
+//          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table] [--progress] [--echo FILE]
 // --print-fsw-table: the FSW parameter table the scenario resolves to (docs/sim.md), validated by this
 //          variant's core as at the start of a run (exit 4 when it refuses it), as TOML on stdout
 //          (adcs_table_write_toml, id.version = the version it is sent with, id.crc32 = its CRC), then exit.
+// --log-channels CH,...: write only these channels into the log (default: every channel); ADCS_FSW_TABLE and
+//          ADCS_FSW_TABLE_STATUS are always written. The events kept keep their order; an unknown name is a
+//          usage error.
+// --echo FILE: every value the loader applied, as JSON (sim/scenario_echo.hpp, docs/sim.md), written once the
+//          scenario has loaded, before the table is validated and anything runs (with a run or --print-fsw-table).
 // exit:  0 done, 2 usage or scenario error, 3 LCM error, 4 FSW table refused (this variant or the FSW node), 5 FSW peer dead,
 //        6 interrupted (SIGINT/SIGTERM), 7 the FSW runs another table than the run's and refuses it again (after a
 //        restart of the FSW node the run's table is re-loaded and the steps it answered on another table are
@@ -31,6 +36,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <iostream>
 #include <sstream>
 #include <string>
@@ -46,6 +52,7 @@ extern "C" {
 }
 
 #include "sim/scenario.hpp"
+#include "sim/scenario_echo.hpp"
 #include "sim/simulation.hpp"
 
 namespace {
@@ -75,7 +82,33 @@ struct Options {
   bool print_fsw_table = false;
   bool publish_truth = true;  // --no-truth-bus: truth only in the log (saves two deliveries per step)
   bool progress = false;  // print "progress K N" lines on stdout (about 100 per run) for progress bars
+  std::string echo_path;  // --echo: the applied values as JSON
+  std::vector<std::string> log_channels;  // --log-channels: the channels logged (empty: all)
 };
+
+// The channels of the event log, in the order a step writes them; the table and its status are always logged.
+constexpr const char* kLogChannels[] = {"ADCS_FSW_TABLE", "ADCS_FSW_TABLE_STATUS", "ADCS_TRUTH", "ADCS_WHEEL_TACH",
+                                        "ADCS_STAR_TRACKER", "ADCS_GYRO", "ADCS_FSW_TLM", "ADCS_WHEEL_CMD"};
+constexpr int kAlwaysLogged = 2;  // the first two of kLogChannels
+
+std::vector<std::string> parse_channels(const std::string& list) {
+  std::vector<std::string> out;
+  std::string known;
+  for (const char* c : kLogChannels) known += (known.empty() ? "" : ", ") + std::string(c);
+  std::size_t at = 0;
+  while (true) {
+    const std::size_t comma = list.find(',', at);
+    const std::string name = list.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+    if (std::find_if(std::begin(kLogChannels), std::end(kLogChannels),
+                     [&](const char* c) { return name == c; }) == std::end(kLogChannels)) {
+      throw std::runtime_error("--log-channels: unknown channel '" + name + "' (known: " + known + ")");
+    }
+    out.push_back(name);
+    if (comma == std::string::npos) break;
+    at = comma + 1;
+  }
+  return out;
+}
 
 std::string fmt_double(double v) {
   char buf[40];
@@ -132,17 +165,22 @@ Messages make_messages(const adcs::sim::SensorFrame& s, const adcs::sim::TruthSt
   return m;
 }
 
-// Event log writer; every event is stamped with sim time.
+// Event log writer; every event is stamped with sim time. With a channel list, the events of the other channels
+// are skipped (the table and its status are always written).
 class Log {
  public:
-  explicit Log(const std::string& path) {
+  Log(const std::string& path, const std::vector<std::string>& channels) {
     if (!path.empty()) log_ = lcm_eventlog_create(path.c_str(), "w");
+    for (int i = 0; i < static_cast<int>(std::size(kLogChannels)); ++i) {
+      keep_[i] = channels.empty() || i < kAlwaysLogged ||
+                 std::find(channels.begin(), channels.end(), kLogChannels[i]) != channels.end();
+    }
   }
   ~Log() { if (log_) lcm_eventlog_destroy(log_); }
   bool ok(const std::string& path) const { return path.empty() || log_ != nullptr; }
   template <typename T, typename Enc, typename Size>
   void write(const char* channel, int64_t utime, const T& msg, Enc encode, Size size) {
-    if (!log_) return;
+    if (!log_ || !kept(channel)) return;
     const int n = size(&msg);
     buf_.resize(static_cast<size_t>(n));
     encode(buf_.data(), 0, n, &msg);
@@ -156,8 +194,15 @@ class Log {
   }
 
  private:
+  bool kept(const char* channel) const {
+    for (int i = 0; i < static_cast<int>(std::size(kLogChannels)); ++i) {
+      if (std::strcmp(channel, kLogChannels[i]) == 0) return keep_[i];
+    }
+    return true;
+  }
   lcm_eventlog_t* log_ = nullptr;
   std::vector<uint8_t> buf_;
+  bool keep_[std::size(kLogChannels)] = {};
 };
 
 // Receiving side of the LCM link.
@@ -260,6 +305,8 @@ int parse_args(int argc, char** argv, Options& o) {
     else if (a == "--realtime") o.realtime = std::stod(next("--realtime"));
     else if (a == "--print-fsw-table") o.print_fsw_table = true;
     else if (a == "--progress") o.progress = true;
+    else if (a == "--echo") o.echo_path = next("--echo");
+    else if (a == "--log-channels") o.log_channels = parse_channels(next("--log-channels"));
     else if (a == "--no-truth-bus") o.publish_truth = false;
     else if (!a.empty() && a[0] == '-') throw std::runtime_error("unknown option " + a);
     else if (o.scenario.empty()) o.scenario = a;
@@ -283,14 +330,30 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cerr << "adcs_sim_node: " << e.what() << "\n"
               << "usage: adcs_sim_node SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]"
-                 " [--summary FILE] [--no-truth-bus] [--progress]"
-                 " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table]\n";
+                 " [--log-channels CH,...] [--summary FILE] [--no-truth-bus] [--progress]"
+                 " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table] [--echo FILE]\n";
     return kExitUsage;
   }
   if (!sc.fsw_table) {
     std::cerr << "adcs_sim_node: " << sc.file << ": open-loop scenario ([openloop] without [fsw]): no FSW to run"
               << " (adcs_sim_openloop runs it)\n";
     return kExitUsage;
+  }
+  if (!opt.echo_path.empty()) {
+    std::string json;
+    try {
+      json = adcs::sim::echo_json(sc);
+    } catch (const std::exception& e) {
+      std::cerr << "adcs_sim_node: " << e.what() << "\n";
+      return kExitUsage;
+    }
+    std::ofstream f(opt.echo_path, std::ios::binary);
+    f << json;
+    f.close();
+    if (!f) {
+      std::cerr << "adcs_sim_node: cannot write " << opt.echo_path << "\n";
+      return kExitUsage;
+    }
   }
   const int64_t run_id = static_cast<int64_t>(sc.seed & 0x7fffffffffffffffULL);
 
@@ -342,7 +405,7 @@ int main(int argc, char** argv) {
     lcm_subscribe(lcm_rx, "ADCS_FSW_TLM", on_tlm, &rx);
     lcm_subscribe(lcm_rx, "ADCS_FSW_TABLE_STATUS", on_table_status, &rx);
   }
-  Log log(opt.log_path);
+  Log log(opt.log_path, opt.log_channels);
   if (!log.ok(opt.log_path)) { std::cerr << "adcs_sim_node: cannot write log " << opt.log_path << "\n"; return kExitUsage; }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

@@ -506,6 +506,10 @@ class Resolver {
     }
     const std::string name = s->get();
     const FswOrigin o{key, std::numeric_limits<double>::quiet_NaN()};
+    FswKeyValue kv;
+    kv.field = f;
+    kv.name = name;
+    t_.note_fsw_key(key, kv);
     int32_t v = 0;
     if (adcs_table_enum_value(f, name.c_str(), &v) == 0) {
       put(f, 0, v, o);
@@ -534,11 +538,19 @@ class Resolver {
                &n);
     }
     disabled_key_ = fsw.key(k);
+    FswKeyValue kv;
+    kv.field = f;
+    kv.numbers = {static_cast<double>(i->get())};
+    t_.note_fsw_key(disabled_key_, kv);
     put(f, static_cast<int>(i->get()), 0.0, FswOrigin{disabled_key_, static_cast<double>(i->get())});
   }
 
   void apply_numbers(Table& fsw, const std::string& k, const toml::node& n, int f) {
     const std::vector<double> vals = numbers_of(fsw, k, n, f);
+    FswKeyValue kv;
+    kv.field = f;
+    kv.numbers = vals;
+    t_.note_fsw_key(fsw.key(k), kv);
     const adcs_table_meta_t& m = meta(f);
     const int kind = info(f).kind;
     for (std::size_t e = 0; e < vals.size(); ++e) {
@@ -595,6 +607,10 @@ class Resolver {
       if (b == nullptr || count_of(f) != 1) {
         fsw.fail(Kind::wrong_type, k, "expected a boolean (true or false)", &n);
       }
+      FswKeyValue kv;
+      kv.field = f;
+      kv.flag = b->get();
+      t_.note_fsw_key(fsw.key(k), kv);
       put(f, 0, b->get() ? 1.0 : 0.0, FswOrigin{fsw.key(k), b->get() ? 1.0 : 0.0});
     } else {
       apply_numbers(fsw, k, n, f);

@@ -65,7 +65,7 @@ using Kind = ScenarioError::Kind;
 Scenario parse_root(const toml::table& root, const std::string& file) {
   Scenario sc;
   sc.file = file;
-  Table top(&root, "", &sc.file);
+  Table top(&root, "", &sc.file, &sc.keys_read);
 
   {
     Table t = top.sub("meta");
@@ -74,8 +74,7 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
     // Written by the harness into scenario.resolved.toml: the scenario it was resolved from and the --set
     // overrides applied, so a run's scenario says where it came from (docs/harness.md).
     sc.source = t.string("source", "");
-    if (t.has("overrides")) {
-      const toml::node* n = t.take("overrides");
+    if (const toml::node* n = t.take("overrides")) {
       const auto* a = n->as_array();
       if (a == nullptr) {
         t.fail(Kind::wrong_type, "overrides", "expected an array of \"KEY=VALUE\" strings", n);
@@ -146,17 +145,21 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
       p.latency_s = t.number("latency_s", 0.0, Range::closed(0.0, 10.0));
       check_multiple(t, "latency_s", p.latency_s, sc.fsw_period_s, true);
       p.noise_enabled = t.boolean("noise_enabled", true);
-      p.attitude_noise_rad = t.vec3("attitude_noise_deg", Vec3(0.002, 0.002, 0.02), Range::closed(0.0, 10.0)) * kDeg;
-      p.rate_noise_rad_s = t.vec3("rate_noise_deg_s", Vec3(0.03, 0.03, 0.3), Range::closed(0.0, 100.0)) * kDeg;
+      KeyUnits& u = sc.key_units;
+      u.st_attitude_noise_deg = t.vec3("attitude_noise_deg", u.st_attitude_noise_deg, Range::closed(0.0, 10.0));
+      p.attitude_noise_rad = u.st_attitude_noise_deg * kDeg;
+      u.st_rate_noise_deg_s = t.vec3("rate_noise_deg_s", u.st_rate_noise_deg_s, Range::closed(0.0, 100.0));
+      p.rate_noise_rad_s = u.st_rate_noise_deg_s * kDeg;
       p.datasheet_sigma = t.number("datasheet_sigma", 1.0, Range::closed(1.0, 6.0));
       p.q_SB = t.quat("q_SB", quat_identity());
-      p.misalignment_rad = t.vec3("misalignment_deg", Vec3::Zero(), Range::closed(-10.0, 10.0)) * kDeg;
-      p.sun_exclusion_half_angle_rad = t.number("sun_exclusion_half_angle_deg", 0.0, Range::closed(0.0, 90.0)) * kDeg;
+      u.st_misalignment_deg = t.vec3("misalignment_deg", Vec3::Zero(), Range::closed(-10.0, 10.0));
+      p.misalignment_rad = u.st_misalignment_deg * kDeg;
+      u.st_sun_exclusion_half_angle_deg = t.number("sun_exclusion_half_angle_deg", 0.0, Range::closed(0.0, 90.0));
+      p.sun_exclusion_half_angle_rad = u.st_sun_exclusion_half_angle_deg * kDeg;
       {
         Table b = t.sub("exclusion_box");
         p.box.enabled = b.boolean("enabled", b.present());
-        if (b.has("axes")) {
-          const toml::node* n = b.take("axes");
+        if (const toml::node* n = b.take("axes")) {
           const auto* a = n->as_array();
           if (a == nullptr || a->empty()) {
             b.fail(Kind::wrong_type, "axes", "expected an array of \"x\", \"y\", \"z\"", n);
@@ -184,14 +187,20 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
     {
       Table t = s.sub("gyro");
       GyroParams& g = sc.gyro;
+      KeyUnits& u = sc.key_units;
       g.enabled = t.boolean("enabled", false);
       g.noise_enabled = t.boolean("noise_enabled", true);
-      g.arw_rad_rt_s = t.number("arw_deg_rt_h", 0.0, Range::closed(0.0, 100.0)) * kDeg / 60.0;
-      g.bias_instability_rad_s = t.number("bias_instability_deg_h", 0.0, Range::closed(0.0, 1e4)) * kDeg / 3600.0;
+      u.gyro_arw_deg_rt_h = t.number("arw_deg_rt_h", 0.0, Range::closed(0.0, 100.0));
+      g.arw_rad_rt_s = u.gyro_arw_deg_rt_h * kDeg / 60.0;
+      u.gyro_bias_instability_deg_h = t.number("bias_instability_deg_h", 0.0, Range::closed(0.0, 1e4));
+      g.bias_instability_rad_s = u.gyro_bias_instability_deg_h * kDeg / 3600.0;
       g.bias_instability_tau_s = t.number("bias_instability_tau_s", 300.0, Range::positive(1e6));
-      g.rrw_rad_s_rt_s = t.number("rrw_deg_h_rt_h", 0.0, Range::closed(0.0, 1e4)) * kDeg / 3600.0 / 60.0;
-      g.bias0_rad_s = t.vec3("bias_deg_h", Vec3::Zero(), Range::closed(-1e5, 1e5)) * (kDeg / 3600.0);
-      g.scale_factor = t.vec3("scale_factor_ppm", Vec3::Zero(), Range::closed(-1e5, 1e5)) * 1e-6;
+      u.gyro_rrw_deg_h_rt_h = t.number("rrw_deg_h_rt_h", 0.0, Range::closed(0.0, 1e4));
+      g.rrw_rad_s_rt_s = u.gyro_rrw_deg_h_rt_h * kDeg / 3600.0 / 60.0;
+      u.gyro_bias_deg_h = t.vec3("bias_deg_h", Vec3::Zero(), Range::closed(-1e5, 1e5));
+      g.bias0_rad_s = u.gyro_bias_deg_h * (kDeg / 3600.0);
+      u.gyro_scale_factor_ppm = t.vec3("scale_factor_ppm", Vec3::Zero(), Range::closed(-1e5, 1e5));
+      g.scale_factor = u.gyro_scale_factor_ppm * 1e-6;
       t.finish();
     }
     {
@@ -211,9 +220,13 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
     {
       Table o = t.sub("orbit");
       e.orbit.altitude_m = o.number("altitude_m", 700e3, Range::closed(100e3, 1e8));
-      e.orbit.inclination_rad = o.number("inclination_deg", 98.0, Range::closed(0.0, 180.0)) * kDeg;
-      e.orbit.raan_rad = o.number("raan_deg", 0.0, Range::closed(-360.0, 360.0)) * kDeg;
-      e.orbit.arg_lat0_rad = o.number("arg_lat0_deg", 0.0, Range::closed(-360.0, 360.0)) * kDeg;
+      KeyUnits& u = sc.key_units;
+      u.orbit_inclination_deg = o.number("inclination_deg", 98.0, Range::closed(0.0, 180.0));
+      e.orbit.inclination_rad = u.orbit_inclination_deg * kDeg;
+      u.orbit_raan_deg = o.number("raan_deg", 0.0, Range::closed(-360.0, 360.0));
+      e.orbit.raan_rad = u.orbit_raan_deg * kDeg;
+      u.orbit_arg_lat0_deg = o.number("arg_lat0_deg", 0.0, Range::closed(-360.0, 360.0));
+      e.orbit.arg_lat0_rad = u.orbit_arg_lat0_deg * kDeg;
       o.finish();
     }
     {
@@ -236,7 +249,8 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
       e.magnetic.enabled = g.boolean("enabled", false);
       e.magnetic.dipole_B = g.vec3("dipole_B_Am2", e.magnetic.dipole_B, Range::closed(-1e4, 1e4));
       e.magnetic.earth_moment = g.number("earth_moment_Tm3", kEarthDipole, Range::positive(1e18));
-      e.magnetic.tilt_rad = g.number("tilt_deg", 0.0, Range::closed(0.0, 180.0)) * kDeg;
+      sc.key_units.magnetic_tilt_deg = g.number("tilt_deg", 0.0, Range::closed(0.0, 180.0));
+      e.magnetic.tilt_rad = sc.key_units.magnetic_tilt_deg * kDeg;
       g.finish();
     }
     {
@@ -264,7 +278,9 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
       } else if (pr.kind == ProfileKind::orbital_sinusoid) {
         pr.period_s = pt.number("period_s", 0.0, Range::closed(0.0, 1e9));
       }
-      pr.phase_rad = pt.number("phase_deg", 0.0, Range::closed(-360.0, 360.0)) * kDeg;
+      const double phase_deg = pt.number("phase_deg", 0.0, Range::closed(-360.0, 360.0));
+      sc.key_units.profile_phase_deg.push_back(phase_deg);
+      pr.phase_rad = phase_deg * kDeg;
       pr.start_s = pt.number("start_s", 0.0, Range::closed(0.0, 1e9));
       pr.end_s = pt.number("end_s", 1e300, Range::closed(pr.start_s, 1e300));
       pt.finish();
@@ -275,8 +291,9 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
 
   {
     Table t = top.sub("faults");
-    const bool allow_nonphysical = t.boolean("allow_nonphysical_inertia", false);
-    sc.plant.inertia = t.inertia("true_inertia_kg_m2", sc.inertia_nominal, false, !allow_nonphysical);
+    sc.allow_nonphysical_inertia = t.boolean("allow_nonphysical_inertia", false);
+    sc.plant.inertia = t.inertia("true_inertia_kg_m2", sc.inertia_nominal, false, !sc.allow_nonphysical_inertia);
+    int entry = 0;
     for (Table& w : t.tables("wheel")) {
       const std::vector<std::int64_t> idx = w.integers("wheels", 0, last_wheel);
       const std::string mode = w.string("mode", "", {"none", "no_torque", "stuck"});
@@ -291,17 +308,21 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
         ev.time_s = time;
         ev.failure = (mode == "none") ? WheelFailure::none
                                       : ((mode == "stuck") ? WheelFailure::stuck : WheelFailure::no_torque);
+        ev.entry = entry;
         sc.wheel_faults.push_back(ev);
       }
+      ++entry;
     }
+    entry = 0;
     for (Table& w : t.tables("wheel_bias")) {
       const std::vector<std::int64_t> idx = w.integers("wheels", 0, last_wheel);
       const double bias = w.number_req("bias_Nm", Range::closed(-1e4, 1e4));
       const double time = w.number("time_s", 0.0, Range::closed(0.0, 1e9));
       w.finish();
       for (std::int64_t i : idx) {
-        sc.wheel_biases.push_back(WheelBiasEvent{static_cast<int>(i), time, bias});
+        sc.wheel_biases.push_back(WheelBiasEvent{static_cast<int>(i), time, bias, entry});
       }
+      ++entry;
     }
     for (Table& w : t.tables("star_tracker_outage")) {
       TimeWindow win;
@@ -316,7 +337,8 @@ Scenario parse_root(const toml::table& root, const std::string& file) {
   {
     Table t = top.sub("initial");
     sc.q0_BN = t.quat("q_BN", quat_identity());
-    sc.w0_BN_B = t.vec3("w_BN_B_deg_s", Vec3::Zero(), Range::closed(-1e4, 1e4)) * kDeg;
+    sc.key_units.w0_BN_B_deg_s = t.vec3("w_BN_B_deg_s", Vec3::Zero(), Range::closed(-1e4, 1e4));
+    sc.w0_BN_B = sc.key_units.w0_BN_B_deg_s * kDeg;
     t.finish();
   }
 

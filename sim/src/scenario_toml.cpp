@@ -25,10 +25,16 @@ void Table::fail(Kind kind, const std::string& k, const std::string& detail, con
   throw ScenarioError(kind, *file_, key(k), detail + line_of(n));
 }
 
-const toml::node* Table::take(const std::string& k) {
+const toml::node* Table::mark(const std::string& k, LogAs log_as) {
   used_.insert(k);
-  return (t_ == nullptr) ? nullptr : t_->get(k);
+  const toml::node* n = (t_ == nullptr) ? nullptr : t_->get(k);
+  if (log_ != nullptr && log_as != LogAs::none) {
+    (*log_)[key(k)] = KeyRead{n != nullptr, log_as == LogAs::list};
+  }
+  return n;
 }
+
+const toml::node* Table::take(const std::string& k) { return mark(k, LogAs::value); }
 
 double Table::to_number(const toml::node* n, const std::string& k, Range r) const {
   double v = 0.0;
@@ -209,19 +215,19 @@ Mat3 Table::inertia(const std::string& k, const Mat3& def, bool required, bool c
 }
 
 Table Table::sub(const std::string& k) {
-  const toml::node* n = take(k);
+  const toml::node* n = mark(k, LogAs::none);  // a table is not a key: its keys are
   if (n == nullptr) {
-    return Table(nullptr, key(k), file_);
+    return Table(nullptr, key(k), file_, log_);
   }
   const auto* t = n->as_table();
   if (t == nullptr) {
     fail(Kind::wrong_type, k, "expected a table", n);
   }
-  return Table(t, key(k), file_);
+  return Table(t, key(k), file_, log_);
 }
 
 std::vector<Table> Table::tables(const std::string& k) {
-  const toml::node* n = take(k);
+  const toml::node* n = mark(k, LogAs::list);
   std::vector<Table> out;
   if (n == nullptr) {
     return out;
@@ -236,7 +242,7 @@ std::vector<Table> Table::tables(const std::string& k) {
     if (t == nullptr) {
       fail(Kind::wrong_type, k, "expected an array of tables [[" + key(k) + "]]", &e);
     }
-    out.emplace_back(t, key(k) + "[" + std::to_string(idx) + "]", file_);
+    out.emplace_back(t, key(k) + "[" + std::to_string(idx) + "]", file_, log_);
     ++idx;
   }
   return out;

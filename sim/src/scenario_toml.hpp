@@ -1,6 +1,7 @@
 // Private to the scenario loader: a typed view of one TOML table that records the keys read, so that a key
 // nobody read is reported as unknown, and every failure is a ScenarioError naming the file, the dotted key
-// and the TOML line. Used by scenario.cpp (plant, sensors, environment, faults, initial state) and
+// and the TOML line. With a KeyLog every view also writes down each key it read, dotted, with whether the file
+// gave it (Scenario::keys_read: what --echo reports as defaults, and what its test checks the echo against). Used by scenario.cpp (plant, sensors, environment, faults, initial state) and
 // fsw_table.cpp ([fsw], [fsw.model]).
 #pragma once
 
@@ -10,6 +11,7 @@
 #include <toml++/toml.h>
 
 #include <cstdint>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -32,10 +34,15 @@ struct Range {
 /// " (line N)" for a node with a source position, "" otherwise.
 std::string line_of(const toml::node* n);
 
+/// Every key a loader read: dotted key -> whether the file gave it, and whether it is an array of tables.
+using KeyLog = std::map<std::string, KeyRead>;  // KeyRead: sim/scenario.hpp
+
 /// A view of one TOML table (possibly absent) at a dotted path of a scenario file.
 class Table {
  public:
-  Table(const toml::table* t, std::string path, const std::string* file) : t_(t), path_(std::move(path)), file_(file) {}
+  /// log: where the keys read are written down (nullptr: nowhere); the views sub() and tables() make share it.
+  Table(const toml::table* t, std::string path, const std::string* file, KeyLog* log = nullptr)
+      : t_(t), path_(std::move(path)), file_(file), log_(log) {}
 
   bool present() const { return t_ != nullptr; }
   bool has(const std::string& k) const { return t_ != nullptr && t_->contains(k); }
@@ -48,7 +55,7 @@ class Table {
 
   [[noreturn]] void fail(Kind kind, const std::string& k, const std::string& detail, const toml::node* n) const;
 
-  /// The node of key k (nullptr when absent), marking k as read.
+  /// The node of key k (nullptr when absent), marking k as read (and logging it as a value key).
   const toml::node* take(const std::string& k);
 
   double to_number(const toml::node* n, const std::string& k, Range r) const;
@@ -69,7 +76,7 @@ class Table {
   Mat3 inertia(const std::string& k, const Mat3& def, bool required, bool check_triangle = true);
   /// Sub-table k (an absent view when k is absent).
   Table sub(const std::string& k);
-  /// Array of tables [[k]], each viewed as "k[i]".
+  /// Array of tables [[k]], each viewed as "k[i]" (k is logged as a list; the keys of its entries as "k[i].key").
   std::vector<Table> tables(const std::string& k);
   /// Required non-empty array of integers, each in [lo, hi].
   std::vector<std::int64_t> integers(const std::string& k, std::int64_t lo, std::int64_t hi);
@@ -78,9 +85,14 @@ class Table {
   void finish() const;
 
  private:
+  /// Mark k as read; log it when log_as is not none. Returns its node (nullptr when absent).
+  enum class LogAs { none, value, list };
+  const toml::node* mark(const std::string& k, LogAs log_as);
+
   const toml::table* t_;
   std::string path_;
   const std::string* file_;
+  KeyLog* log_;
   std::set<std::string> used_;
 };
 

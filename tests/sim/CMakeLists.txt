@@ -9,12 +9,14 @@ add_executable(adcs_sim_tests
   test_environment.cpp
   test_sensors.cpp
   test_scenario.cpp
+  test_scenario_echo.cpp
   test_fsw_table.cpp
   test_simulation.cpp)
 target_link_libraries(adcs_sim_tests PRIVATE adcs_sim tomlplusplus::tomlplusplus GTest::gtest_main adcs_host_warnings)
 target_compile_definitions(adcs_sim_tests PRIVATE
   ADCS_SIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   ADCS_SCENARIO_DIR="${CMAKE_SOURCE_DIR}/scenarios"
+  ADCS_DOCS_DIR="${CMAKE_SOURCE_DIR}/docs"
   ADCS_OPENLOOP_EXE="$<TARGET_FILE:adcs_sim_openloop>")
 add_dependencies(adcs_sim_tests adcs_sim_openloop)
 if(TARGET adcs_sim_node_f64)  # --print-fsw-table

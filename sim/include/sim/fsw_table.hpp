@@ -12,7 +12,10 @@
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <map>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace adcs::sim {
@@ -25,6 +28,15 @@ struct FswOrigin {
   /// The number as the scenario gave it, before the key's conversion (deg, s, 1-sigma); NaN when the key's
   /// value is not a number (a name, a boolean) or the element is derived (a normalised axis, an index).
   double value = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// An [fsw] key as the scenario gave it (FswTable::fsw_keys), before the key's conversion.
+struct FswKeyValue {
+  int field = -1;               //!< the field it set (the controller shorthand sets ua_law too)
+  std::vector<double> numbers;  //!< its numbers in the key's unit: one, or one per element of the field (a
+                                //!< broadcast number or [diagonal, off-diagonal] expanded); empty otherwise
+  std::string name;             //!< a value name as written ("pd", "hybrid"); "" otherwise
+  std::optional<bool> flag;     //!< a flag's value; empty otherwise
 };
 
 class FswTable {
@@ -40,6 +52,9 @@ class FswTable {
   bool is_default(int field) const;
   /// The scenario keys that set at least one element, each once, in registry order.
   std::vector<std::string> keys() const;
+  /// Every [fsw] key the scenario gave ("fsw.kd"), with its value as written (the resolver notes them).
+  const std::map<std::string, FswKeyValue>& fsw_keys() const { return fsw_keys_; }
+  void note_fsw_key(const std::string& key, FswKeyValue value) { fsw_keys_[key] = std::move(value); }
 
   /// Set element e of field f to a stored value (integer kinds: v integral and in range; no check here).
   void set(int field, int element, double stored, FswOrigin origin);
@@ -53,6 +68,7 @@ class FswTable {
  private:
   adcs_table_image_t image_;
   std::vector<std::vector<FswOrigin>> origin_;  // [field][element]
+  std::map<std::string, FswKeyValue> fsw_keys_;
 };
 
 /// Field id of a table field name (adcs_table_find_name); throws std::invalid_argument when unknown.

@@ -38,12 +38,41 @@ struct WheelFaultEvent {
   int wheel = 0;
   double time_s = 0.0;
   WheelFailure failure = WheelFailure::none;
+  int entry = 0;  //!< index of the [[faults.wheel]] entry it came from (one event per wheel of the entry)
 };
 
 struct WheelBiasEvent {
   int wheel = 0;
   double time_s = 0.0;
   double bias_Nm = 0.0;
+  int entry = 0;  //!< index of the [[faults.wheel_bias]] entry it came from
+};
+
+/// One key the loader read (Scenario::keys_read).
+struct KeyRead {
+  bool given = false;  //!< the file has the key (false: the loader's default was applied)
+  bool list = false;   //!< an array of tables [[key]]: its entries' keys are "key[i].name"
+};
+
+/// The keys whose values the loader converts to the models' units (deg -> rad, deg/h -> rad/s, ppm -> -), as
+/// the file gave them or as their default, in the key's own unit: what --echo reports. The model's value is
+/// exactly this times the key's factor (scenario_echo.cpp checks it).
+struct KeyUnits {
+  Vec3 st_attitude_noise_deg = Vec3(0.002, 0.002, 0.02);  //!< [deg] sensors.star_tracker.attitude_noise_deg
+  Vec3 st_rate_noise_deg_s = Vec3(0.03, 0.03, 0.3);       //!< [deg/s] ...rate_noise_deg_s
+  Vec3 st_misalignment_deg = Vec3::Zero();                //!< [deg] ...misalignment_deg
+  double st_sun_exclusion_half_angle_deg = 0.0;           //!< [deg] ...sun_exclusion_half_angle_deg
+  double gyro_arw_deg_rt_h = 0.0;                         //!< [deg/rt(h)] sensors.gyro.arw_deg_rt_h
+  double gyro_bias_instability_deg_h = 0.0;               //!< [deg/h] ...bias_instability_deg_h
+  double gyro_rrw_deg_h_rt_h = 0.0;                       //!< [deg/h/rt(h)] ...rrw_deg_h_rt_h
+  Vec3 gyro_bias_deg_h = Vec3::Zero();                    //!< [deg/h] ...bias_deg_h
+  Vec3 gyro_scale_factor_ppm = Vec3::Zero();              //!< [ppm] ...scale_factor_ppm
+  double orbit_inclination_deg = 98.0;                    //!< [deg] environment.orbit.inclination_deg
+  double orbit_raan_deg = 0.0;                            //!< [deg] ...raan_deg
+  double orbit_arg_lat0_deg = 0.0;                        //!< [deg] ...arg_lat0_deg
+  double magnetic_tilt_deg = 0.0;                         //!< [deg] environment.magnetic.tilt_deg
+  std::vector<double> profile_phase_deg;                  //!< [deg] environment.profile[i].phase_deg
+  Vec3 w0_BN_B_deg_s = Vec3::Zero();                      //!< [deg/s] initial.w_BN_B_deg_s
 };
 
 
@@ -78,11 +107,19 @@ struct Scenario {
   Vec3 w0_BN_B = Vec3::Zero();  //!< [rad/s]
 
   // [faults]
+  bool allow_nonphysical_inertia = false;  //!< faults.allow_nonphysical_inertia (the true inertia's check)
   std::vector<WheelFaultEvent> wheel_faults;
   std::vector<WheelBiasEvent> wheel_biases;
 
   // [openloop]
   std::string torque_csv;  //!< resolved path ("" when absent)
+
+  /// The converted keys in their own units (what the file said), see KeyUnits.
+  KeyUnits key_units;
+  /// Every key load_scenario read, dotted ("simulation.seed", "actuators.wheel[1].axis_B", "fsw.kd"), with
+  /// whether the file gave it; empty for a programmatic scenario. echo_json (sim/scenario_echo.hpp) reports the
+  /// ones that took the loader's default.
+  std::map<std::string, KeyRead> keys_read;
 
 
   /// The FSW parameter table the scenario resolves to (sim/fsw_table.hpp): the UYS-1 default image with
