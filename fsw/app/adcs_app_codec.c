@@ -136,6 +136,11 @@ void adcs_app_out_to_tlm(const adcs_fsw_out_t *out, int64_t step, int64_t utime,
     }
     tlm->n_state = (int8_t)out->n_state;
     for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { tlm->P_diag[i] = adcs_cov_to_double(out->P_diag[i]); }
+    /* The NIS is a quadratic form with the inverse of a covariance-class matrix: adcs_icov_form has removed
+     * the class scale (fix: 2^-24), so it is an ordinary real (adcs_to_double, not adcs_cov_to_double). */
+    tlm->nis = adcs_to_double(out->nis);
+    tlm->nis_dof = (int8_t)out->nis_dof;
+    tlm->nis_rejected = (int8_t)out->nis_rejected;
     tlm->err_angle_deg = adcs_to_double(out->err_angle_deg);
     tlm->fault_flags = out->fault_flags;
     tlm->torque_clip_count = out->torque_clip_count;

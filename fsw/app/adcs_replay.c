@@ -27,7 +27,8 @@ typedef struct {
     double max_abs;
 } diff_t;
 
-enum { D_Q_EST, D_W_EST, D_P, D_Q_ERR, D_ERR_ANG, D_TAU_BODY, D_TAU_WHEEL, D_MODE, D_FLAGS, D_COUNTERS, D_N };
+enum { D_Q_EST, D_W_EST, D_P, D_Q_ERR, D_ERR_ANG, D_TAU_BODY, D_TAU_WHEEL, D_NIS, D_NIS_GATE, D_MODE, D_FLAGS,
+       D_COUNTERS, D_N };
 
 static void upd(diff_t *d, const double *a, const double *b, int n)
 {
@@ -69,8 +70,8 @@ int main(int argc, char **argv)
         return 2;
     }
     diff_t d[D_N] = {{"q_BN_est", 0}, {"w_BN_B_est", 0}, {"P_diag", 0}, {"q_err", 0}, {"err_angle_deg", 0},
-                     {"torque_body_Nm", 0}, {"torque_wheel_Nm", 0}, {"mode", 0}, {"fault_flags", 0},
-                     {"counters", 0}};
+                     {"torque_body_Nm", 0}, {"torque_wheel_Nm", 0}, {"nis", 0}, {"nis_dof_rejected", 0},
+                     {"mode", 0}, {"fault_flags", 0}, {"counters", 0}};
     adcs_star_tracker_t st;
     adcs_wheel_tach_t tach;
     adcs_gyro_t gyro;
@@ -113,6 +114,9 @@ int main(int argc, char **argv)
                     upd(&d[D_Q_ERR], tlm_rec.q_err, tlm_new.q_err, 4);
                     upd(&d[D_ERR_ANG], &tlm_rec.err_angle_deg, &tlm_new.err_angle_deg, 1);
                     upd(&d[D_TAU_BODY], tlm_rec.torque_body_Nm, tlm_new.torque_body_Nm, 3);
+                    upd(&d[D_NIS], &tlm_rec.nis, &tlm_new.nis, 1);
+                    upd_int(&d[D_NIS_GATE], 2L * tlm_rec.nis_dof + tlm_rec.nis_rejected,
+                            2L * tlm_new.nis_dof + tlm_new.nis_rejected);
                     upd_int(&d[D_MODE], tlm_rec.mode, tlm_new.mode);
                     upd_int(&d[D_FLAGS], tlm_rec.fault_flags, tlm_new.fault_flags);
                     upd_int(&d[D_COUNTERS], tlm_rec.torque_clip_count + tlm_rec.innov_reject_count,

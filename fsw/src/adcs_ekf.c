@@ -479,7 +479,9 @@ static void ekf_joseph_row(const adcs_mat4_t *am, const adcs_cov_t r[4], const a
     }
 }
 
-typedef enum { EKF_FUSED = 0, EKF_GATED = 1, EKF_NUMERIC = 2 } ekf_fuse_t;
+/* EKF_NUMERIC: no NIS (S not positive definite); EKF_NUMERIC_UPDATE: the sample passed the gate but the update
+ * failed (degenerate norm). */
+typedef enum { EKF_FUSED = 0, EKF_GATED = 1, EKF_NUMERIC = 2, EKF_NUMERIC_UPDATE = 3 } ekf_fuse_t;
 
 /* Cholesky factor of S = P- + R, the NIS and the gate; when the sample passes, A = R S^-1 (see ekf_fuse). */
 static ekf_fuse_t ekf_gate(const adcs_ekf_params_t *p, const adcs_ekf_state_t *s, const adcs_real_t nu[4],
@@ -524,7 +526,7 @@ static ekf_fuse_t ekf_update(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, co
     ekf_joseph_row(am, p->R_diag, &s->P, 2, &c);
     ekf_joseph_row(am, p->R_diag, &s->P, 3, &c);
     if (ekf_normalize(&q, &n2) != ADCS_OK) {
-        return EKF_NUMERIC; /* the caller restarts from the sample */
+        return EKF_NUMERIC_UPDATE; /* the caller restarts from the sample */
     }
     s->q_BN = q;
     if (p->form == (int32_t)ADCS_EKF_FORM_TANGENT) {
@@ -597,6 +599,7 @@ static void ekf_measure(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const a
                         adcs_ekf_out_t *out)
 {
     const ekf_fuse_t r = ekf_fuse(p, s, y, &out->nis);
+    out->gated = (r != EKF_NUMERIC) ? (int32_t)1 : (int32_t)0; /* the NIS was formed and gated */
     int restart = 0;
     if (r == EKF_FUSED) {
         s->consecutive_rejects = 0;
@@ -629,6 +632,7 @@ adcs_status_t adcs_ekf_step(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, con
         return ADCS_E_NULL;
     }
     out->nis = adcs_r(0.0);
+    out->gated = 0;
     out->updated = 0;
     out->rejected = 0;
     out->reinitialized = 0;

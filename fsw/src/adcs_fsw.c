@@ -103,6 +103,9 @@ static void out_clear_data(adcs_fsw_out_t *out)
     out->w_BN_B_est = adcs_v3_zero();
     out->n_state = 0;
     for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { out->P_diag[i] = adcs_r(0.0); }
+    out->nis = adcs_r(0.0);
+    out->nis_dof = 0;
+    out->nis_rejected = 0;
     out->q_err = adcs_quat_identity();
     out->err_B_deg = adcs_v3_zero();
     out->err_angle_deg = adcs_r(0.0);
@@ -180,6 +183,11 @@ static int32_t estimate_mekf(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t 
     if (mout->diverged != 0) {
         *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_EST_DIVERGED);
     }
+    out->nis = mout->nis; /* 0, and rejected 0, when no sample went through the gate */
+    out->nis_rejected = mout->rejected;
+    if (mout->gated != 0) {
+        out->nis_dof = ADCS_MEKF_N; /* attitude and rate residual */
+    }
     out->q_BN_est = mout->q_BN;
     out->n_state = ADCS_MEKF_N;
     for (int i = 0; i < ADCS_MEKF_N; ++i) { out->P_diag[i] = mout->P_diag[i]; }
@@ -210,6 +218,12 @@ static int32_t estimate(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t u_app
     (void)adcs_ekf_step(&s->params.ekf, &s->ekf, ein, eout);
     if (eout->diverged != 0) {
         *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_EST_DIVERGED);
+    }
+    out->nis = eout->nis; /* 0, and rejected 0, when no sample went through the gate */
+    out->nis_rejected = eout->rejected;
+    if (eout->gated != 0) {
+        /* the tangent form gates the 3 tangent components of the innovation, the literal form all 4 */
+        out->nis_dof = (s->params.ekf.form == (int32_t)ADCS_EKF_FORM_TANGENT) ? (int32_t)3 : (int32_t)4;
     }
     out->q_BN_est = eout->q_BN;
     out->n_state = 4;
@@ -322,6 +336,7 @@ static int out_finite(const adcs_fsw_out_t *out)
     for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { f = adcs_fin_add(f, out->P_diag[i]); }
     f = adcs_fin_add(f, out->err_angle_deg);
     f = adcs_fin_add(f, out->ua_kD);
+    f = adcs_fin_add(f, out->nis);
     return adcs_fin_ok(f);
 }
 

@@ -671,6 +671,7 @@ adcs_status_t adcs_mekf_step(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
         return ADCS_E_NULL;
     }
     out->nis = adcs_r(0.0);
+    out->gated = 0;
     out->updated = 0;
     out->rejected = 0;
     out->reinitialized = 0;
@@ -683,6 +684,7 @@ adcs_status_t adcs_mekf_step(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
         mekf_propagate(p, s, in);
         if (in->meas_new != 0) {
             const mekf_fuse_t r = mekf_fuse(p, s, in, &out->nis);
+            out->gated = (r != MEKF_NUMERIC) ? (int32_t)1 : (int32_t)0; /* NUMERIC: S not positive definite */
             if (r == MEKF_FUSED) {
                 s->consecutive_rejects = 0;
                 adcs_count_inc(&s->update_count);

@@ -148,15 +148,22 @@ static void test_init_from_first_sample(void **state)
         (void)adcs_ekf_step(&p, &s, &in, &out);
         assert_int_equal(s.initialized, 0);
         ADCS_ASSERT_NEAR(out.q_BN.q[3], 1.0, 0.0);
+        assert_int_equal(out.gated, 0);
     }
     in.meas_new = 1;
     (void)adcs_ekf_step(&p, &s, &in, &out);
     assert_int_equal(s.initialized, 1);
     assert_int_equal(out.reinitialized, 1);
+    assert_int_equal(out.gated, 0); /* initialised from the sample: no gate, no NIS */
+    assert_true(adcs_to_double(out.nis) == 0.0);
     for (int i = 0; i < 4; ++i) {
         ADCS_ASSERT_NEAR(out.q_BN.q[i], q0.q[i], 2.0 * ADCS_TEST_EPS);
         ADCS_ASSERT_NEAR(adcs_cov_to_double(out.P_diag[i]), adcs_cov_to_double(p.P0_diag[i]), 0.0); /* literal form: P = diag(P0) */
     }
+    in.meas_new = 0;
+    (void)adcs_ekf_step(&p, &s, &in, &out); /* propagation only */
+    assert_int_equal(out.gated, 0);
+    assert_true(adcs_to_double(out.nis) == 0.0);
 }
 
 /* The measurement -q is the same attitude: it must be fused as q (no innovation, no reject). */
@@ -224,6 +231,7 @@ static void run_outlier(adcs_ekf_form_t form)
     (void)adcs_ekf_step(&p, &s, &in, &out);
     print_message("form %d: outlier NIS %.4g\n", (int)form, adcs_to_double(out.nis));
     assert_int_equal(out.rejected, 1);
+    assert_int_equal(out.gated, 1); /* a rejected sample went through the gate: its NIS is reported */
     assert_int_equal(out.updated, 0);
     assert_int_equal(s.reject_count, 1);
     assert_true(adcs_to_double(out.nis) > adcs_to_double(p.gate_nis));
@@ -329,6 +337,8 @@ static void run_nis_definition(adcs_ekf_form_t form)
     }
     (void)adcs_ekf_step(&p, &s, &in, &out);
     print_message("form %d: NIS %.9g, definition %.9g\n", (int)form, adcs_to_double(out.nis), expected);
+    assert_int_equal(out.gated, 1);
+    assert_int_equal(out.updated, 1);
     assert_true(expected > 1.0); /* a NIS well above the fix variant's resolution (1.5e-5) */
     ADCS_ASSERT_NEAR(adcs_to_double(out.nis), expected, ADCS_TEST_PICK(1e-9, 1e-4, 1e-4) * expected);
 }

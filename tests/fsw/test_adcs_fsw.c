@@ -329,6 +329,114 @@ static void test_closed_loop_single_axis(void **state)
     ADCS_ASSERT_NEAR(th * 180.0 / ADCS_TEST_PI, 0.0, 0.05);
 }
 
+/* The estimator's own output for the step just run: the estimator state before the step, stepped again on the
+ * inputs the FSW gave it (the validated sample in the state, the torque applied over the last period). */
+static void own_estimate(const adcs_fsw_state_t *s, const adcs_ekf_state_t *ekf0, const adcs_mekf_state_t *mekf0,
+                         adcs_vec3_t u_applied, int32_t meas_new, adcs_real_t *nis, int32_t *gated,
+                         int32_t *rejected)
+{
+    if (s->params.estimator == ADCS_EST_MEKF) {
+        static adcs_mekf_state_t m;
+        adcs_mekf_in_t in;
+        adcs_mekf_out_t out;
+        m = *mekf0;
+        in.u_B = u_applied;
+        in.h_B = adcs_v3_zero();
+        for (int j = 0; j < s->params.wheels.n_wheels; ++j) {
+            in.h_B = adcs_v3_add(in.h_B, adcs_v3_scale(s->params.wheels.axis_B[j], s->h_Nms[j]));
+        }
+        in.w_gyro = s->w_gyro;
+        in.gyro_valid = s->gyro_ok;
+        in.q_BN_meas = s->q_BN_meas;
+        in.w_BN_B_meas = s->w_BN_B_meas;
+        in.meas_new = meas_new;
+        (void)adcs_mekf_step(&s->params.mekf, &m, &in, &out);
+        *nis = out.nis;
+        *gated = out.gated;
+        *rejected = out.rejected;
+        return;
+    }
+    adcs_ekf_state_t e = *ekf0;
+    adcs_ekf_in_t in;
+    adcs_ekf_out_t out;
+    in.w_BN_B = s->w_BN_B_meas;
+    in.q_BN_meas = s->q_BN_meas;
+    in.meas_new = meas_new;
+    (void)adcs_ekf_step(&s->params.ekf, &e, &in, &out);
+    *nis = out.nis;
+    *gated = out.gated;
+    *rejected = out.rejected;
+}
+
+/* The NIS of each step's sample in the output: the estimator's own, with its degrees of freedom and the gate's
+ * decision; 0 and dof 0 without a gated sample (initialisation, propagation only, the raw estimator). */
+static void run_nis(int32_t estimator, int32_t dof)
+{
+    static adcs_fsw_state_t s;
+    static adcs_ekf_state_t ekf0;
+    static adcs_mekf_state_t mekf0;
+    adcs_fsw_params_t p = adcs_test_uys1();
+    p.estimator = estimator;
+    p.q_BN_ref = adcs_test_rot_x(1.0); /* (almost) no torque: the held zero rate stays consistent with the MEKF's */
+    assert_int_equal(adcs_fsw_init(&s, &p), ADCS_OK);
+    int updates = 0;
+    int rejects = 0;
+    for (int k = 0; k <= 250; ++k) {
+        /* about 1 deg about x, moving (so that each innovation is not zero); an outlier 30 deg off at 150 */
+        const double deg = 1.0 + 0.0002 * (double)(k - (k % 50));
+        adcs_fsw_in_t in = adcs_test_good_in(k, adcs_test_rot_x((k >= 150 && k < 200) ? deg + 30.0 : deg));
+        ekf0 = s.ekf;
+        mekf0 = s.mekf;
+        const adcs_vec3_t u_applied = s.u_prev_B;
+        const int32_t meas_new = (k % 50 == 0) ? 1 : 0;
+        adcs_fsw_out_t o;
+        assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_OK);
+        adcs_real_t nis = adcs_r(0.0);
+        int32_t gated = 0;
+        int32_t rejected = 0;
+        if (estimator != ADCS_EST_RAW) {
+            own_estimate(&s, &ekf0, &mekf0, u_applied, meas_new, &nis, &gated, &rejected);
+        }
+        if (gated != 0) {
+            assert_true(o.nis == nis); /* bit for bit: the same computation */
+            assert_true(adcs_to_double(o.nis) > 0.0);
+            assert_int_equal(o.nis_dof, dof);
+            assert_int_equal(o.nis_rejected, rejected);
+            updates += (rejected == 0) ? 1 : 0;
+            rejects += rejected;
+        } else {
+            assert_true(adcs_to_double(o.nis) == 0.0);
+            assert_int_equal(o.nis_dof, 0);
+            assert_int_equal(o.nis_rejected, 0);
+        }
+        if ((estimator != ADCS_EST_RAW) && (k > 0) && (k % 50 == 0)) {
+            assert_int_equal(gated, 1); /* every sample after the first goes through the gate */
+        } else {
+            assert_int_equal(gated, 0); /* initialisation, propagation only, raw */
+        }
+        if (k == 150 && estimator != ADCS_EST_RAW) {
+            print_message("estimator %d: outlier NIS %.6g (dof %d), rejected %d\n", (int)estimator,
+                          adcs_to_double(o.nis), (int)o.nis_dof, (int)o.nis_rejected);
+            assert_int_equal(o.nis_rejected, 1);
+            assert_true(o.nis > ((estimator == ADCS_EST_MEKF) ? p.mekf.gate_nis : p.ekf.gate_nis));
+        }
+    }
+    if (estimator != ADCS_EST_RAW) {
+        assert_int_equal(updates, 4); /* steps 50, 100, 200 (the outlier left the estimate as it was), 250 */
+        assert_int_equal(rejects, 1); /* step 150 */
+    }
+}
+
+static void test_nis_in_the_output(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-TLM-01");
+    run_nis(ADCS_EST_EKF, 3);
+    run_nis(ADCS_EST_EKF_AS_PUBLISHED, 4);
+    run_nis(ADCS_EST_MEKF, 6);
+    run_nis(ADCS_EST_RAW, 0);
+}
+
 static void test_null_and_uninitialised(void **state)
 {
     (void)state;
@@ -358,6 +466,7 @@ int main(void)
         cmocka_unit_test(test_saturation_reported),
         cmocka_unit_test(test_outage_flag),
         cmocka_unit_test(test_closed_loop_single_axis),
+        cmocka_unit_test(test_nis_in_the_output),
         cmocka_unit_test(test_null_and_uninitialised),
     };
     return cmocka_run_group_tests_name("adcs_fsw_" ADCS_VARIANT_NAME, tests, NULL, NULL);

@@ -338,15 +338,22 @@ static void test_gate_rejects_counts_reinitialises(void **state)
     adcs_mekf_init(&s);
     adcs_mekf_in_t in = in_meas(adcs_quat_identity(), adcs_v3_zero(), 1);
     (void)adcs_mekf_step(&p, &s, &in, &o);
+    assert_int_equal(o.gated, 0); /* initialised from the sample: no gate, no NIS */
+    assert_true(adcs_to_double(o.nis) == 0.0);
     for (int k = 1; k <= 500; ++k) {
         in.meas_new = (k % 50) == 0;
         (void)adcs_mekf_step(&p, &s, &in, &o);
+        assert_int_equal(o.gated, in.meas_new); /* every later sample goes through the gate, only they do */
+        if (in.meas_new == 0) {
+            assert_true(adcs_to_double(o.nis) == 0.0);
+        }
     }
     const adcs_quat_t before = o.q_BN;
     const adcs_quat_t outlier = adcs_quat_from_axis_angle(v3(1.0, 0.0, 0.0), adcs_r(1.0 * ADCS_TEST_PI / 180.0));
     in = in_meas(outlier, adcs_v3_zero(), 1);
     (void)adcs_mekf_step(&p, &s, &in, &o);
     assert_int_equal(o.rejected, 1);
+    assert_int_equal(o.gated, 1);
     assert_true(adcs_to_double(o.nis) > adcs_to_double(p.gate_nis));
     assert_int_equal(s.reject_count, 1);
     ADCS_ASSERT_NEAR(adcs_to_double(adcs_quat_angle(adcs_quat_error(o.q_BN, before))), 0.0, 1e-6);
@@ -592,6 +599,7 @@ static void check_full_matrix_forms(int gyro)
         const adcs_vec3_t b0 = s.bias;
         assert_int_equal(adcs_mekf_step(&p, &s, &in, &o), ADCS_OK);
         assert_int_equal(o.updated, 1);
+        assert_int_equal(o.gated, 1);
         ADCS_ASSERT_NEAR(adcs_to_double(o.nis), nis, ADCS_TEST_PICK(1e-9, 2e-3, 1e-4) * nis);
         const double err = d6_cov_err(&s.P, &t2);
         print_message("gyro %d update: max |dP| / sqrt(Pii Pjj) = %.3g, NIS %.6g\n", gyro, err, nis);

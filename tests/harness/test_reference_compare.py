@@ -99,6 +99,43 @@ def test_perturbed_output_fails_at_the_right_step(runs: dict, variant: str) -> N
     assert res["verdict"] == "fail"
 
 
+@pytest.mark.parametrize("variant", ["f64", "f32"])
+def test_nis_is_compared_with_the_reference(runs: dict, variant: str) -> None:
+    # Every sample after the first goes through the EKF's gate (100 Hz samples): its NIS (3 dof, tangent form)
+    # within the tolerance derived from the estimate's; 0 on the first step (the filter starts from it).
+    run_dir = runs[("20deg", variant)]
+    cfg, _ = compare.read_run_config(run_dir)
+    tables = telemetry.read_log(run_dir / "run.lcmlog")
+    tlm = tables["ADCS_FSW_TLM"]
+    assert tlm["nis"][0] == 0.0 and tlm["nis_dof"][0] == 0
+    assert np.all(tlm["nis_dof"][1:] == 3) and np.all(tlm["nis"][1:] > 0.0)
+    res = compare.compare_tables(tables, cfg, variant)
+    nis = res["outputs"]["nis"]
+    print(f"[record] {variant} nis: max_abs {nis['max_abs']:.3g}, max_rel {nis['max_rel']:.3g}, "
+          f"{nis['max_of_tolerance']:.3g} of the tolerance")
+    assert res["verdict"] == "pass" and nis["n_gated"] == 799 and nis["max_of_tolerance"] < 1e-2
+    for name in ("nis_dof", "nis_rejected"):
+        assert res["outputs"][name]["n_exceed"] == 0
+
+    tlm.columns["nis"] = tlm["nis"].copy()
+    tlm.columns["nis"][0] = 1e-12    # a NIS on a step without a gated sample
+    tlm.columns["nis"][417] += 100.0  # far outside the tolerance
+    tlm.columns["nis_dof"] = tlm["nis_dof"].copy()
+    tlm.columns["nis_dof"][500] = 4
+    tlm.columns["nis_rejected"] = tlm["nis_rejected"].copy()
+    tlm.columns["nis_rejected"][600] = 1
+    res = compare.compare_tables(tables, cfg, variant)
+    assert res["verdict"] == "fail"
+    assert res["outputs"]["nis"]["first_exceed_step"] == 0 and res["outputs"]["nis"]["n_exceed"] == 2
+    assert res["outputs"]["nis_dof"]["first_exceed_step"] == 500
+    assert res["outputs"]["nis_rejected"]["first_exceed_step"] == 600
+    assert res["outputs"]["q_BN_est"]["first_exceed_step"] is None  # only the perturbed outputs
+    if variant == "f64":  # f64's tolerance is tight: a relative 1e-6 on the NIS is caught
+        tables = telemetry.read_log(run_dir / "run.lcmlog")
+        tables["ADCS_FSW_TLM"].columns["nis"] = tables["ADCS_FSW_TLM"]["nis"] * (1.0 + 1e-6)
+        assert compare.compare_tables(tables, cfg, variant)["outputs"]["nis"]["first_exceed_step"] == 1
+
+
 def test_quaternions_compare_sign_invariantly(runs: dict) -> None:
     run_dir = runs[("20deg", "f64")]
     tables = telemetry.read_log(run_dir / "run.lcmlog")

@@ -191,6 +191,25 @@ def test_step_input_rules_and_mode_logic() -> None:
     assert out["fault_flags"] & ref.FAULT_ST_OUTAGE
 
 
+@pytest.mark.parametrize("estimator,dof", [("ekf", 3), ("ekf_as_published", 4), ("mekf", 6), ("raw", 0)])
+def test_step_reports_the_nis_of_the_gated_sample(estimator: str, dof: int) -> None:
+    # As the core: the estimator's NIS, its dof and the gate's decision on a step whose sample went through the
+    # gate; 0, dof 0 at initialisation, on propagation-only steps and with the raw estimator.
+    q = axis_angle([1, 0, 0], 1.0)
+    # reference = the attitude held: no torque, so the held zero rate agrees with the MEKF's rate model
+    m = ref.ReferenceFsw(ref.table_with(estimator=estimator, q_ref=[float(x) for x in q]))
+    outs = [m.step(_st(k, q if k < 150 else quat.mul(q, axis_angle([0, 1, 0], 5.0)), tag=10_000 * (k - k % 50)),
+                   TACH) for k in range(151)]
+    for k, o in enumerate(outs):
+        gated = dof > 0 and k > 0 and k % 50 == 0
+        assert (o["nis_dof"], o["nis_rejected"] if gated else 0) == ((dof, int(k == 150)) if gated else (0, 0)), k
+        assert (o["nis"] > 0.0 or k < 150) if gated else o["nis"] == 0.0, k
+        assert (o["nis_scale"] > 0.0) == gated, k
+    if dof:
+        est = m.mekf if estimator == "mekf" else m.ekf
+        assert est.reject_count == 1 and outs[150]["nis"] > (22.46 if estimator == "mekf" else 18.47)
+
+
 def test_table_fields_configure_the_model() -> None:
     m = ref.ReferenceFsw(ref.table_with(estimator="ekf_as_published", kp=2.0, kd=0.5, wheel_torque_max_Nm=[1e-3] * 4,
                                         q_ref=[0.0, 0.0, 0.7071067811865476, 0.7071067811865476],

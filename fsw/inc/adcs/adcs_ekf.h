@@ -62,7 +62,9 @@ typedef struct {
 typedef struct {
     adcs_quat_t q_BN;       /**< [-] estimate after this step */
     adcs_cov_t P_diag[4];   /**< [-^2] covariance diagonal */
-    adcs_real_t nis;        /**< [-] normalised innovation squared of this step's sample (0 if none) */
+    adcs_real_t nis;        /**< [-] normalised innovation squared of this step's sample (0 if none); 3 dof
+                                 (tangent form: nu_t^T S_t^-1 nu_t), 4 dof (as published: nu^T S^-1 nu) */
+    int32_t gated;          /**< [-] 1 = this step's sample went through the gate: nis is its NIS */
     int32_t updated;        /**< [-] 1 = measurement fused this step */
     int32_t rejected;       /**< [-] 1 = measurement rejected by the gate this step */
     int32_t reinitialized;  /**< [-] 1 = (re-)initialised from the measurement this step */

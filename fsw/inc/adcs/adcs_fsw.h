@@ -190,6 +190,13 @@ typedef struct {
     int32_t table_load_count;                    /**< [-] tables activated by adcs_fsw_table_load, cumulative */
     int32_t table_reject_count;                  /**< [-] tables refused by adcs_fsw_table_load, cumulative */
     int32_t table_scrub_count;                   /**< [-] completed scrub passes over the active table */
+    adcs_real_t nis;                             /**< [-] normalised innovation squared nu^T S^-1 nu of this
+                                                      step's star-tracker sample, the estimator's own (0: no
+                                                      sample went through the innovation gate this step) */
+    int32_t nis_dof;                             /**< [-] degrees of freedom of nis: 3 EKF (tangent innovation),
+                                                      4 EKF as published, 6 MEKF; 0 when nis is 0 (no sample
+                                                      gated this step, or the raw estimator) */
+    int32_t nis_rejected;                        /**< [-] 1 = the gate rejected that sample (nis > gate) */
 } adcs_fsw_out_t;
 
 /**

@@ -89,7 +89,8 @@ typedef struct {
     adcs_vec3_t w_BN_B;               /**< [rad/s] rate estimate (model) or w_gyro - b (gyro form) */
     adcs_vec3_t bias;                 /**< [rad/s] gyro bias estimate (0 in the model form) */
     adcs_cov_t P_diag[ADCS_MEKF_N];   /**< covariance diagonal [rad^2, (rad/s)^2] */
-    adcs_real_t nis;                  /**< [-] NIS of this step's sample (0 if none) */
+    adcs_real_t nis;                  /**< [-] NIS of this step's sample, 6 dof (0 if none) */
+    int32_t gated;                    /**< [-] 1 = this step's sample went through the gate: nis is its NIS */
     int32_t updated;                  /**< [-] 1 = sample fused */
     int32_t rejected;                 /**< [-] 1 = sample rejected by the gate */
     int32_t reinitialized;            /**< [-] 1 = (re-)initialised from the sample */

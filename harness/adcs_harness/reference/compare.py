@@ -40,6 +40,20 @@ steps: abs 1e4 LSB(cov) plus 1e-3 relative. The held rate is the quantised input
 reports `max_lsb` (the largest difference in LSBs of its format) and, for every variant, `snr_db`
 = 10 log10(sum ref^2 / sum d^2) (CMSIS-DSP style).
 
+NIS (nis, the normalised innovation squared of the sample the gate saw; 0 on every other step, where the
+recorded value must be exactly 0). NIS = nu^T S^-1 nu, so to first order
+  |d NIS| <= 2 sqrt(NIS) |S^-1/2 d nu| + |nu^T S^-1 dS S^-1 nu| <= 2 sqrt(NIS) s d_nu + NIS d_S
+with s = 1/sqrt(lambda_min(S)) of the gate's S (the tangent S_t of the default EKF), which the reference
+reports per step (`nis_scale`, 1.7e3..2.7e5 on uys1_pd_ekf: the radial R4 = 1.1e-11 enters S_t while the
+estimate is far from the identity), d_nu the innovation's difference and d_S the relative difference of S.
+The innovation is the sample (identical input) minus the prediction, so d_nu is the estimate's tolerance:
+EKF 2 tol_q (4 elements), MEKF sqrt(3 (2 tol_q)^2 + 3 tol_w) (dtheta = 2 dq, then the rate); S = P + R >= R,
+so d_S <= the relative P tolerance. Floors: f64/f32 8 unit roundoffs of the NIS (its own evaluation, folded
+into the relative term); fix: the NIS is a multiple of 2^-16 (the sum of squares is formed in Q23.40 before
+adcs_icov_form shifts it by 24 bits): 8 of those, and the fix core saturates it at 2^23, so the reference is
+compared clipped there. nis_dof (3 EKF tangent, 4 as published, 6 MEKF, 0 without a gated sample) and
+nis_rejected (the gate's decision) must match exactly (a flipped gate is not excused, see below).
+
 Discrete outputs (mode, fault_flags, est_initialized, wheel enabled, counters) must match exactly,
 except a fault bit whose deciding continuous quantity was, at that step, within the variant's
 threshold tolerance of its threshold (the reference reports these margins): torque clip and momentum
@@ -85,6 +99,8 @@ class Tol:
 _TORQUE_SCALE = 2.0e-3  # [N m] RW-0.03 torque limit
 FIX_LSB = 2.0 ** -40     # Q23.40 resolution (fix variant)
 FIX_COV_LSB = 2.0 ** -64  # covariance-class resolution (fix variant: Q23.40 of P * 2^24)
+FIX_NIS_LSB = 2.0 ** -16  # resolution of the fix variant's NIS (Q23.40 sum of squares of a 2^-24 form, shifted)
+FIX_MAX = 2.0 ** 23 - FIX_LSB  # largest Q23.40 value: the fix variant's NIS saturates there
 _P_SCALE = 1.0154e-5    # [-^2] largest R entry = largest P at initialisation
 
 
@@ -165,6 +181,8 @@ _DISCRETE = {
     "wheel_failed": ("ADCS_FSW_TLM", "wheel_failed"),
     "ua_axis": ("ADCS_FSW_TLM", "ua_axis"),
     "ua_kD": ("ADCS_FSW_TLM", "ua_kD"),
+    "nis_dof": ("ADCS_FSW_TLM", "nis_dof"),
+    "nis_rejected": ("ADCS_FSW_TLM", "nis_rejected"),
 }
 # mode-manager outputs: a mismatch is excused at a step where one of its deciding quantities (rate vs
 # rd_enter / rd_exit, FDIR |rf| vs its threshold, hybrid |1 - q4| vs eps) was within the threshold tolerance
@@ -331,6 +349,48 @@ def _law_torque(outs: list[dict[str, Any]], rec: Array, variant: str,
     }, amb
 
 
+# the NIS's own rounding, relative (8 unit roundoffs), and the fix variant's absolute floor (8 of its LSB)
+_NIS_ROUND = {"f64": 8 * 2.2e-16, "f32": 8 * 6.0e-8, "fix": 0.0}
+_NIS_FLOOR = {"f64": 0.0, "f32": 0.0, "fix": 8 * FIX_NIS_LSB}
+
+
+def _nis(outs: list[dict[str, Any]], rec: Array, variant: str, tol: dict[str, Tol], mekf: bool,
+         steps: NDArray[np.int64]) -> dict[str, Any]:
+    """nis against the reference's: |d| <= 2 sqrt(NIS) s d_nu + NIS (d_S + rel_round) + floor on a step whose
+    sample went through the gate (s the reference's nis_scale), exactly 0 elsewhere (module docstring)."""
+    refv = np.asarray([float(o["nis"]) for o in outs])
+    scale = np.asarray([float(o["nis_scale"]) for o in outs])
+    gated = np.asarray([int(o["nis_dof"]) > 0 for o in outs])
+    tq = tol["q_BN_est"].abs
+    d_nu = math.sqrt(3.0 * (2.0 * tq) ** 2 + 3.0 * tol["w_BN_B_est"].abs ** 2) if mekf else 2.0 * tq
+    d_s = tol["P_diag"].rel
+    ref_cmp = np.minimum(refv, FIX_MAX) if variant == "fix" else refv  # the fix core saturates at 2^23
+    rec = np.asarray(rec, dtype=np.float64).reshape(refv.shape)
+    d = np.abs(rec - ref_cmp)
+    d = np.where(np.isfinite(d), d, np.inf)
+    limit = np.where(gated, 2.0 * np.sqrt(np.maximum(ref_cmp, 0.0)) * scale * d_nu
+                     + ref_cmp * (d_s + _NIS_ROUND[variant]) + _NIS_FLOOR[variant], 0.0)
+    bad = d > limit
+    first = int(steps[int(np.argmax(bad))]) if bool(np.any(bad)) else None
+    used = np.where(gated, d / np.where(limit > 0.0, limit, 1.0), 0.0)
+    out = {
+        "max_abs": float(np.max(d)) if d.size else 0.0,
+        "max_rel": float(np.max(d[gated] / np.maximum(ref_cmp[gated], 1.0))) if np.any(gated) else 0.0,
+        "max_of_tolerance": float(np.max(used)) if used.size else 0.0,
+        "tolerance": {"d_nu": d_nu, "d_S": d_s, "rel_round": _NIS_ROUND[variant], "abs": _NIS_FLOOR[variant],
+                      "rule": "gated: |d| <= 2 sqrt(nis) nis_scale d_nu + nis (d_S + rel_round) + abs; else exactly 0"},
+        "first_exceed_step": first,
+        "n_exceed": int(np.sum(bad)),
+        "n_gated": int(np.sum(gated)),
+        "snr_db": _snr_db(ref_cmp, d),
+    }
+    if variant == "fix":
+        out["lsb"] = FIX_NIS_LSB
+        out["max_lsb"] = out["max_abs"] / FIX_NIS_LSB
+        out["tolerance_lsb"] = _NIS_FLOOR["fix"] / FIX_NIS_LSB
+    return out
+
+
 def _table_identity(config: Config, tables: dict[str, telemetry.Table], tlm: telemetry.Table,
                     steps: NDArray[np.int64]) -> dict[str, Any]:
     """The telemetry's table identity against the table the reference ran with, so that the core is known to have
@@ -447,6 +507,8 @@ def compare_tables(tables: dict[str, telemetry.Table], config: Config, variant: 
             "first_exceed_step": first,
             "n_exceed": int(np.sum(bad)),
         }
+    result["nis"] = _nis(outs, np.asarray(tlm["nis"], dtype=np.float64), variant, tol,
+                         params.estimator == ref.EST_MEKF, steps)
     result.update(_table_identity(config, tables, tlm, steps))
     verdict = "pass" if all(v["first_exceed_step"] is None for v in result.values()) else "fail"
     min_margins: dict[str, Any] = {}

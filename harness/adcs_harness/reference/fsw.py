@@ -403,6 +403,8 @@ class EkfResult:
     q: Array
     P_diag: Array
     nis: float = 0.0
+    gated: bool = False     # the sample went through the gate: nis is its NIS (3 dof tangent, 4 literal)
+    nis_scale: float = 0.0  # 1/sqrt(smallest eigenvalue of the gate's S): |d nis| <= 2 sqrt(nis) nis_scale |d nu|
     updated: bool = False
     rejected: bool = False
     reinitialized: bool = False
@@ -452,31 +454,34 @@ class ReferenceEkf:
         else:
             self.reset()
 
-    def _fuse(self, y: Array) -> tuple[str, float]:
-        """Gate, then K = P (P + R)^-1, q += K nu, Joseph P = (I-K) P (I-K)^T + K R K^T [2.39-2.41]."""
+    def _fuse(self, y: Array) -> tuple[str, float, float | None]:
+        """Gate, then K = P (P + R)^-1, q += K nu, Joseph P = (I-K) P (I-K)^T + K R K^T [2.39-2.41].
+        Returns the verdict, the NIS and 1/sqrt(min eig) of the gate's S (None: the gate was not reached)."""
         R = np.diag(self.p.R_diag)
         min_pivot = float(np.min(self.p.R_diag)) * EKF_PIVOT_FRACTION
         y = _aligned(y, self.q)  # against the estimate being updated (the prediction)
         nu = y - self.q
         S = self.P + R
         if not _spd_ok(S, min_pivot):
-            return "numeric", 0.0
+            return "numeric", 0.0, None
         if self.p.tangent:
             T = quat.xi(self.q)
             St = T.T @ S @ T
             if not _spd_ok(St, min_pivot):
-                return "numeric", 0.0
+                return "numeric", 0.0, None
             nut = T.T @ nu
             nis = float(nut @ np.linalg.solve(St, nut))
+            scale = 1.0 / math.sqrt(float(np.min(np.linalg.eigvalsh(St))))
         else:
             nis = float(nu @ np.linalg.solve(S, nu))
+            scale = 1.0 / math.sqrt(float(np.min(np.linalg.eigvalsh(S))))
         if not math.isfinite(nis) or nis > self.p.gate_nis:
-            return "gated", nis
+            return "gated", nis, scale
         K = np.linalg.solve(S, self.P).T  # P S^-1 (S, P symmetric)
         q = self.q + K @ nu
         IK = np.eye(4) - K
         self.P = IK @ self.P @ IK.T + K @ R @ K.T
-        return ("fused" if self._normalize(q) else "numeric"), nis
+        return ("fused" if self._normalize(q) else "numeric"), nis, scale
 
     def step(self, w: Array, y: Array, meas_new: bool) -> EkfResult:
         res = EkfResult(q=self.q, P_diag=np.diag(self.P).copy())
@@ -492,7 +497,8 @@ class ReferenceEkf:
             if not self._normalize(q_pred):
                 ok = False
             elif meas_new:
-                verdict, res.nis = self._fuse(y)
+                verdict, res.nis, scale = self._fuse(y)
+                res.gated, res.nis_scale = scale is not None, (scale or 0.0)
                 if verdict == "fused":
                     self.consecutive_rejects = 0
                     self.update_count += 1
@@ -905,7 +911,8 @@ class ReferenceFsw:
             "utime": utime, "step": self.step_count, "mode": MODE_STANDBY,
             "controller": self.active_ctrl, "estimator": self.p.estimator, "est_initialized": 0,
             "q_BN_est": quat.identity(), "w_BN_B_est": z3.copy(), "n_state": 0,
-            "P_diag": np.zeros(P_DIAG_MAX), "q_err": quat.identity(), "err_B_deg": z3.copy(),
+            "P_diag": np.zeros(P_DIAG_MAX), "nis": 0.0, "nis_dof": 0, "nis_rejected": 0, "nis_scale": 0.0,
+            "q_err": quat.identity(), "err_B_deg": z3.copy(),
             "err_angle_deg": 0.0, "torque_body_Nm": z3.copy(), "torque_wheel_Nm": np.zeros(WHEELS_MAX),
             "wheel_enabled": np.zeros(WHEELS_MAX, dtype=np.int64), "n_wheels": self.p.n_wheels,
             "fault_flags": 0, "margins": {}, "ua_kD": 0.0,
@@ -976,6 +983,9 @@ class ReferenceFsw:
                 faults[0] |= FAULT_EST_DIVERGED
             if r.nis > 0.0:
                 margins["gate"] = abs(r.nis - p.mekf.gate_nis) / p.mekf.gate_nis
+            if r.gated:  # the NIS of the sample the gate saw: attitude and rate residual, 6 dof
+                out["nis"], out["nis_dof"], out["nis_rejected"] = r.nis, 6, int(r.rejected)
+                out["nis_scale"] = r.nis_scale
             out["q_BN_est"] = r.q
             out["n_state"] = 6
             out["P_diag"][:6] = r.P_diag
@@ -991,6 +1001,9 @@ class ReferenceFsw:
                 faults[0] |= FAULT_EST_DIVERGED
             if r.nis > 0.0:
                 margins["gate"] = abs(r.nis - p.gate_nis) / p.gate_nis
+            if r.gated:  # tangent form: the 3 tangent components of the innovation; literal form: all 4
+                out["nis"], out["nis_dof"], out["nis_rejected"] = r.nis, (3 if p.tangent else 4), int(r.rejected)
+                out["nis_scale"] = r.nis_scale
             out["q_BN_est"] = r.q
             out["n_state"] = 4
             out["P_diag"][:4] = r.P_diag
@@ -1031,7 +1044,7 @@ class ReferenceFsw:
 
         finite = all(bool(np.all(np.isfinite(np.asarray(out[k], dtype=np.float64)))) for k in (
             "q_BN_est", "w_BN_B_est", "q_err", "err_B_deg", "err_angle_deg", "torque_body_Nm", "P_diag",
-            "torque_wheel_Nm"))
+            "torque_wheel_Nm", "nis"))
         if not finite:  # never emit NaN/Inf: safe output, estimator reset
             self.ekf.reset()
             self.mekf.reset()

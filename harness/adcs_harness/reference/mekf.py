@@ -13,6 +13,7 @@ with the mean rate, ``Φ = I + F T + (F T)²/2``, the discrete process noise) is
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -49,6 +50,8 @@ class MekfResult:
     bias: Array
     P_diag: Array
     nis: float = 0.0
+    gated: bool = False     # the sample went through the gate: nis is its NIS (6 dof)
+    nis_scale: float = 0.0  # 1/sqrt(smallest eigenvalue of S): |d nis| <= 2 sqrt(nis) nis_scale |d nu| + ...
     updated: bool = False
     rejected: bool = False
     reinitialized: bool = False
@@ -173,7 +176,8 @@ class ReferenceMekf:
         P = Phi @ self.P @ Phi.T + self._Qd()
         self.P = 0.5 * (P + P.T)
 
-    def _fuse(self, q_meas: Array, w_meas: Array) -> tuple[str, float]:
+    def _fuse(self, q_meas: Array, w_meas: Array) -> tuple[str, float, float]:
+        """Gate and update; (verdict, NIS, 1/sqrt(min eig S)), NIS 0 when the gate was not reached."""
         R = self._R()
         hsig = np.concatenate([np.ones(3), (-1.0 if self.gyro else 1.0) * np.ones(3)])
         H = np.diag(hsig)
@@ -182,13 +186,14 @@ class ReferenceMekf:
         try:
             L = np.linalg.cholesky(S)
         except np.linalg.LinAlgError:
-            return "numeric", 0.0
+            return "numeric", 0.0, 0.0
         if float(np.min(np.diag(L)) ** 2) <= 1e-2 * float(np.min(R)):
-            return "numeric", 0.0
+            return "numeric", 0.0, 0.0
         z = np.linalg.solve(L, nu)
         nis = float(z @ z)
+        scale = 1.0 / math.sqrt(float(np.min(np.linalg.eigvalsh(S))))
         if not np.isfinite(nis) or nis > self.p.gate_nis:
-            return "gated", nis
+            return "gated", nis, scale
         K = np.linalg.solve(S, H @ self.P).T  # P H^T S^-1 (S symmetric)
         dx = K @ nu
         A = np.eye(6) - K @ H
@@ -200,7 +205,7 @@ class ReferenceMekf:
             self.w = self.w - dx[3:]
         else:
             self.w = self.w + dx[3:]
-        return "fused", nis
+        return "fused", nis, scale
 
     def step(self, u: Array, h: Array, g: Array | None, q_meas: Array, w_meas: Array, meas_new: bool) -> MekfResult:
         r = MekfResult(self.q, self.w, self.b, np.diag(self.P).copy())
@@ -211,7 +216,8 @@ class ReferenceMekf:
             return self._fill(r)
         self._propagate(u, h, g)
         if meas_new:
-            what, r.nis = self._fuse(q_meas, w_meas)
+            what, r.nis, r.nis_scale = self._fuse(q_meas, w_meas)
+            r.gated = what != "numeric"
             if what == "fused":
                 self.consecutive = 0
                 r.updated = True
