@@ -52,7 +52,7 @@ def layout(type_name: str, lcm_dir: Path | None = None) -> np.dtype:
     return np.dtype(fields)
 
 
-def decode(type_name: str, payloads: list[bytes], fingerprint: int) -> dict[str, NDArray]:
+def decode(type_name: str, payloads: list[bytes] | list[memoryview], fingerprint: int) -> dict[str, NDArray]:
     """Decode equally typed payloads into columns (native byte order: int64 for integers, float64 for reals).
 
     Raises ValueError naming the first payload whose size or fingerprint is wrong."""
@@ -60,7 +60,15 @@ def decode(type_name: str, payloads: list[bytes], fingerprint: int) -> dict[str,
     for i, p in enumerate(payloads):
         if len(p) != dt.itemsize:
             raise ValueError(f"message {i} of {type_name}: {len(p)} bytes, the type has {dt.itemsize}")
-    arr = np.frombuffer(b"".join(payloads), dtype=dt)
+    return decode_joined(type_name, b"".join(payloads), len(payloads), fingerprint)
+
+
+def decode_joined(type_name: str, buf: bytes, n: int, fingerprint: int) -> dict[str, NDArray]:
+    """decode() of n payloads laid end to end in buf, all of one length (ValueError when that is not the type's)."""
+    dt = layout(type_name)
+    if n and len(buf) != n * dt.itemsize:
+        raise ValueError(f"message 0 of {type_name}: {len(buf) // n} bytes, the type has {dt.itemsize}")
+    arr = np.frombuffer(buf, dtype=dt)
     bad = np.flatnonzero(arr["fingerprint"] != np.uint64(fingerprint))
     if bad.size:
         raise ValueError(f"message {int(bad[0])} of {type_name}: fingerprint 0x{int(arr['fingerprint'][bad[0]]):016x}, "

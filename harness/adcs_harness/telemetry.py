@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -41,6 +42,88 @@ class Table:
         return Table(self.channel, {k: v[idx] for k, v in self.columns.items()})
 
 
+_EVENT_HEAD = struct.Struct(">IqqII")  # LCM log event: sync word, event number, timestamp, channel and data lengths
+_SYNC = 0xEDA1DA01
+
+
+def _events(path: Path) -> dict[str, tuple[list[bytes], list[int]]]:
+    """Payloads (and event numbers) of every channel of an LCM event log, read with struct from the file's bytes
+    (the log format of lcm-logger: docs of LCM's eventlog): about ten times faster than iterating
+    lcm.EventLog, which builds an object per event. A sync word out of place or a truncated last event is a
+    LogError naming the byte offset."""
+    data = Path(path).read_bytes()
+    view = memoryview(data)
+    head = _EVENT_HEAD.size
+    out: dict[str, tuple[list[bytes], list[int]]] = {}
+    names: dict[bytes, str] = {}
+    pos, end = 0, len(data)
+    unpack = _EVENT_HEAD.unpack_from
+    while pos < end:
+        if end - pos < head:
+            raise LogError(f"{path}: truncated at byte {pos} (an incomplete event header): the log was not written to the end")
+        sync, num, _ts, clen, dlen = unpack(data, pos)
+        if sync != _SYNC:
+            raise LogError(f"{path}: no event at byte {pos} (sync word 0x{sync:08x}): not an LCM log, or corrupt")
+        c0 = pos + head
+        d0 = c0 + clen
+        pos = d0 + dlen
+        if pos > end:
+            raise LogError(f"{path}: truncated at byte {c0 - head} (event {num} ends past the file): the log was not "
+                           "written to the end")
+        key = bytes(view[c0:d0])
+        ch = names.get(key)
+        if ch is None:
+            ch = names[key] = key.decode("utf-8", "replace")
+        slot = out.get(ch)
+        if slot is None:
+            slot = out[ch] = ([], [])
+        slot[0].append(view[d0:pos])
+        slot[1].append(num)
+    return out
+
+
+def _events_vectorised(data: bytes) -> dict[str, tuple[bytes, int, list[int]]] | None:
+    """The same as _events, without a Python loop over the events, for logs whose events chain up from byte 0:
+    every place the sync word appears is taken for an event start, and that is accepted only when each such event
+    ends exactly where the next starts and the last at the end of the file (a sync pattern inside a payload would
+    break the chain: then None, and the caller parses event by event). Per channel: the payloads laid end to end
+    (all of one length, else None), their count and event numbers."""
+    a = np.frombuffer(data, dtype=np.uint8)
+    head = _EVENT_HEAD.size
+    if a.size < head:
+        return None
+    c = np.flatnonzero(a[: a.size - head + 1] == 0xED)  # first byte of the sync word, then the other three
+    starts = c[(a[c + 1] == 0xA1) & (a[c + 2] == 0xDA) & (a[c + 3] == 0x01)]
+    if starts.size == 0 or starts[0] != 0:
+        return None
+
+    def field(off: int, size: int, dtype: str) -> NDArray[np.int64]:
+        b = np.ascontiguousarray(a[(starts + off)[:, None] + np.arange(size)])
+        return b.view(dtype).ravel().astype(np.int64)
+
+    clen, dlen = field(20, 4, ">u4"), field(24, 4, ">u4")
+    ends = starts + head + clen + dlen
+    if not (np.array_equal(ends[:-1], starts[1:]) and ends[-1] == a.size):
+        return None
+    nums = field(4, 8, ">i8")  # event numbers
+    width = int(clen.max())
+    if width > 256:
+        return None
+    cols = np.arange(width)
+    names = a[(starts + head)[:, None] + np.minimum(cols, clen[:, None] - 1)] * (cols < clen[:, None])
+    keys, inverse = np.unique(np.ascontiguousarray(names).view(f"V{width}").ravel(), return_inverse=True)
+    out: dict[str, tuple[bytes, int, list[int]]] = {}
+    for i, key in enumerate(keys):
+        sel = np.flatnonzero(inverse == i)
+        n = int(dlen[sel[0]])
+        if np.any(dlen[sel] != n):
+            return None
+        view = memoryview(data)
+        payload = b"".join([view[d:d + n] for d in (starts[sel] + head + clen[sel]).tolist()])
+        out[bytes(key).rstrip(b"\0").decode("utf-8", "replace")] = (payload, int(sel.size), nums[sel].tolist())
+    return out
+
+
 def read_log(path: Path) -> dict[str, Table]:
     """Read every message of an LCM event log, decoded with the contract's types, keyed by channel.
 
@@ -49,25 +132,28 @@ def read_log(path: Path) -> dict[str, Table]:
     if not Path(path).is_file():
         raise LogError(f"log {path} does not exist")
     adcs = lcmtypes.load()
-    payloads: dict[str, list[bytes]] = {}
-    events: dict[str, list[int]] = {}
-    log = lcm.EventLog(str(path), "r")
-    try:
-        for ev in log:
-            if ev.channel not in lcmtypes.CHANNELS:
-                continue  # foreign channel: not part of the contract
-            payloads.setdefault(ev.channel, []).append(ev.data)
-            events.setdefault(ev.channel, []).append(ev.eventnum)
-    finally:
-        log.close()
+    data = Path(path).read_bytes()
+    channels = _events_vectorised(data)
+    if channels is None:  # a log whose events do not chain up simply (or of varying sizes): event by event
+        channels = {}
+        for ch, (p, e) in _events(path).items():
+            sizes = {len(x) for x in p}
+            if len(sizes) > 1 and lcmtypes.CHANNELS.get(ch) is not None:
+                size = lcmdecode.layout(lcmtypes.CHANNELS[ch]).itemsize
+                i = next(k for k, x in enumerate(p) if len(x) != size)
+                raise LogError(f"{path}: event {e[i]} on {ch} does not decode: message {i} of "
+                               f"{lcmtypes.CHANNELS[ch]}: {len(p[i])} bytes, the type has {size}")
+            channels[ch] = (b"".join(p), len(p), e)
     out: dict[str, Table] = {}
-    for ch, data in payloads.items():
-        type_name = lcmtypes.CHANNELS[ch]
+    for ch, (payload, n, events) in channels.items():
+        type_name = lcmtypes.CHANNELS.get(ch)
+        if type_name is None:
+            continue  # foreign channel: not part of the contract
         try:
-            cols = lcmdecode.decode(type_name, data, lcmtypes.fingerprint(getattr(adcs, type_name)))
+            cols = lcmdecode.decode_joined(type_name, payload, n, lcmtypes.fingerprint(getattr(adcs, type_name)))
         except ValueError as exc:
             i = int(str(exc).split()[1]) if str(exc).startswith("message ") else 0
-            raise LogError(f"{path}: event {events[ch][i]} on {ch} does not decode: {exc}") from exc
+            raise LogError(f"{path}: event {events[i]} on {ch} does not decode: {exc}") from exc
         out[ch] = Table(ch, cols)
     return out
 
