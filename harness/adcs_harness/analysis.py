@@ -34,6 +34,10 @@ class RunSeries:
     fault_flags: NDArray[np.int64]
     mode: NDArray[np.int64]
     q_ref: NDArray[np.float64]
+    est_initialized: NDArray[np.int64]
+    mode_transition_count: NDArray[np.int64]
+    nis: NDArray[np.float64]        # NIS of the sample gated at each step (NaN: a log without it)
+    nis_dof: NDArray[np.int64]      # its degrees of freedom, 0 = no sample gated at that step
 
     @property
     def err_true(self) -> NDArray[np.float64]:
@@ -68,22 +72,28 @@ def run_q_ref(out_dir: Path) -> NDArray[np.float64]:
         return q_ref_from_table(tomllib.load(f))
 
 
+# Channels a run's metrics need: a log restricted to these (adcs_sim_node --log-channels, Monte Carlo cases) gives
+# the same metrics as the full log, bit for bit (the motor torque is read from the telemetry, which carries the same
+# doubles as the command).
+METRIC_CHANNELS = ("ADCS_TRUTH", "ADCS_FSW_TLM", "ADCS_WHEEL_TACH")
+
+
 def series(tables: dict[str, Table], q_ref: NDArray[np.float64]) -> RunSeries:
-    """Align truth, telemetry, command and tachometer by step. q_ref: the reference attitude the FSW ran with
-    (the run's fsw_table.toml: run_q_ref)."""
-    missing = [c for c in ("ADCS_TRUTH", "ADCS_FSW_TLM", "ADCS_WHEEL_CMD", "ADCS_WHEEL_TACH") if c not in tables]
+    """Align truth, telemetry and tachometer by step. q_ref: the reference attitude the FSW ran with (the run's
+    fsw_table.toml: run_q_ref)."""
+    missing = [c for c in METRIC_CHANNELS if c not in tables]
     if missing:
         raise ValueError(f"log lacks channels {missing}: not a complete closed-loop run")
     tr = tables["ADCS_TRUTH"].last_per_step()
     tl = tables["ADCS_FSW_TLM"].last_per_step()
-    cmd = tables["ADCS_WHEEL_CMD"].last_per_step()
     tach = tables["ADCS_WHEEL_TACH"].last_per_step()
-    n = min(len(tr), len(tl), len(cmd), len(tach))
+    n = min(len(tr), len(tl), len(tach))
     if n == 0:
         raise ValueError("log holds no complete step")
-    if not (np.array_equal(tr["step"][:n], tl["step"][:n]) and np.array_equal(tr["step"][:n], cmd["step"][:n])):
-        raise ValueError("truth, telemetry and command steps do not line up")
+    if not (np.array_equal(tr["step"][:n], tl["step"][:n]) and np.array_equal(tr["step"][:n], tach["step"][:n])):
+        raise ValueError("truth, telemetry and tachometer steps do not line up")
     nw = int(tr["n_wheels"][0])
+    cols = tl.columns
     return RunSeries(
         t_s=tr["utime"][:n] / 1e6,
         q_true=tr["q_BN"][:n],
@@ -92,11 +102,15 @@ def series(tables: dict[str, Table], q_ref: NDArray[np.float64]) -> RunSeries:
         q_est=tl["q_BN_est"][:n],
         P_diag=tl["P_diag"][:n],
         n_state=int(tl["n_state"][n - 1]),
-        torque_wheel=cmd["torque_Nm"][:n, :nw],
+        torque_wheel=tl["torque_wheel_Nm"][:n, :nw],
         wheel_speed=tach["speed_rad_s"][:n, :nw],
         fault_flags=tl["fault_flags"][:n].astype(np.int64),
         mode=tl["mode"][:n].astype(np.int64),
         q_ref=np.asarray(q_ref, dtype=np.float64),
+        est_initialized=tl["est_initialized"][:n].astype(np.int64),
+        mode_transition_count=tl["mode_transition_count"][:n].astype(np.int64),
+        nis=cols["nis"][:n] if "nis" in cols else np.full(n, np.nan),
+        nis_dof=cols["nis_dof"][:n].astype(np.int64) if "nis_dof" in cols else np.zeros(n, dtype=np.int64),
     )
 
 
@@ -105,6 +119,52 @@ def steady_window(t_s: NDArray[np.float64]) -> tuple[float, float]:
     t_end = float(t_s[-1])
     span = min(100.0, (t_end - float(t_s[0])) / 3.0)
     return t_end - span, t_end
+
+
+# fault_flags bits that are events of the FSW, not the wheel limits doing their job (fsw_telemetry_t FAULT_*)
+SATURATION_FLAGS = 16 | 32  # FAULT_TORQUE_SAT, FAULT_MOMENTUM_SAT
+CHI2_CONF = 0.95            # two-sided band of the per-step NEES / NIS consistency checks
+
+
+def _chi2_band(dof: int) -> tuple[float, float]:
+    from scipy.stats import chi2
+
+    return float(chi2.ppf((1.0 - CHI2_CONF) / 2.0, dof)), float(chi2.ppf((1.0 + CHI2_CONF) / 2.0, dof))
+
+
+def attitude_nees(s: RunSeries) -> NDArray[np.float64]:
+    """Per-step attitude NEES over 3 degrees of freedom, NaN where the estimator is not initialised.
+
+    MEKF (n_state 6): the small-angle attitude error of the estimate against the truth [rad], body axes, against
+    the attitude block of the covariance diagonal (P_diag[0:3], rad^2). EKF (n_state 4): the vector part of the
+    quaternion error q_est^-1 (x) q_true (q4 >= 0) against P_diag[0:3] of the quaternion covariance. The
+    off-diagonal terms are not in the telemetry: this is the diagonal approximation of e^T P^-1 e."""
+    n = s.t_s.shape[0]
+    out = np.full(n, np.nan)
+    if s.n_state not in (4, 6):
+        return out
+    dq = quat.error(s.q_est, s.q_true)  # rotation from the estimate to the truth
+    dq = np.where(dq[:, 3:4] < 0, -dq, dq)
+    e = 2.0 * dq[:, :3] if s.n_state == 6 else dq[:, :3]
+    p = s.P_diag[:, :3]
+    ok = (s.est_initialized != 0) & np.all(p > 0.0, axis=1)
+    out[ok] = np.sum(e[ok] ** 2 / p[ok], axis=1)
+    return out
+
+
+def consistency(values: NDArray[np.float64], dof: NDArray[np.int64] | int) -> tuple[float, float]:
+    """(mean of value / dof, fraction of samples within the two-sided chi-square band of their dof) over the
+    samples with dof > 0 and a finite value; (nan, nan) when there are none."""
+    d = np.broadcast_to(np.asarray(dof, dtype=np.int64), values.shape)
+    sel = (d > 0) & np.isfinite(values)
+    if not np.any(sel):
+        return math.nan, math.nan
+    inside = np.zeros(values.shape, dtype=bool)
+    for k in np.unique(d[sel]):
+        lo, hi = _chi2_band(int(k))
+        m = sel & (d == k)
+        inside[m] = (values[m] >= lo) & (values[m] <= hi)
+    return float(np.mean(values[sel] / d[sel])), float(np.mean(inside[sel]))
 
 
 def compute(s: RunSeries) -> dict[str, Any]:
@@ -118,6 +178,8 @@ def compute(s: RunSeries) -> dict[str, Any]:
     est_ang = quat.angle_deg(s.err_est)
     sel = (s.t_s >= t0) & (s.t_s <= t1)
     power = metrics.wheel_power_W(s.torque_wheel, s.wheel_speed)
+    nees_mean, nees_in = consistency(attitude_nees(s), 3)
+    nis_mean, nis_in = consistency(s.nis, s.nis_dof)
     out: dict[str, Any] = {
         "settling_time_s": settle,
         "settling_criterion": f"last exit of the true error angle from {REQUIREMENT_DEG} deg",
@@ -126,11 +188,20 @@ def compute(s: RunSeries) -> dict[str, Any]:
         "steady_state_angle_deg": band_angle,
         "final_error_deg": float(ang[-1]),
         "peak_wheel_momentum_Nms": float(np.max(np.abs(s.h_wheel))) if s.h_wheel.size else 0.0,
+        "peak_torque_Nm": float(np.max(np.abs(s.torque_wheel))) if s.torque_wheel.size else 0.0,
         "torque_saturation_fraction": metrics.time_fraction((s.fault_flags & TORQUE_SAT_FLAG) != 0),
         "estimate_error_rms_deg": float(np.sqrt(np.mean(est_ang[sel] ** 2))),
         "estimate_error_max_deg": float(np.max(est_ang[sel])),
         "wheel_power_mean_W": float(np.mean(power)),
         "wheel_power_max_W": float(np.max(power)),
+        "nees_mean": nees_mean,
+        "nees_in_bounds_fraction": nees_in,
+        "nis_mean": nis_mean,
+        "nis_in_bounds_fraction": nis_in,
+        "consistency_band": f"two-sided {CHI2_CONF:.0%} chi-square band per step (NEES: 3 dof; NIS: its dof)",
+        "mode_transitions": int(s.mode_transition_count[-1]),
+        "fault_steps": int(np.count_nonzero(s.fault_flags & ~SATURATION_FLAGS)),
+        "final_mode": int(s.mode[-1]),
         "requirement_deg": REQUIREMENT_DEG,
         "requirement_met": bool(math.isfinite(settle) and band_angle < REQUIREMENT_DEG),
     }

@@ -95,25 +95,56 @@ def _follow(proc: subprocess.Popen[str], on_progress: Callable[[int, int], None]
             on_progress(int(parts[1]), int(parts[2]))
 
 
-def _run_processes(cmd: list[str], out_dir: Path, on_progress: Callable[[int, int], None] | None) -> int:
-    """Run cmd in its own session; Ctrl-C or an error kills the whole group (no orphan processes)."""
+class RunTimeout(RunError):
+    """The run did not finish within its time limit; its processes were killed."""
+
+
+def _kill_group(proc: subprocess.Popen[str]) -> None:
+    os.killpg(proc.pid, signal.SIGTERM)
+    try:
+        proc.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def _run_processes(cmd: list[str], out_dir: Path, on_progress: Callable[[int, int], None] | None,
+                   timeout_s: float | None = None) -> int:
+    """Run cmd in its own session; Ctrl-C, an error or the time limit kills the whole group (no orphan
+    processes). RunTimeout when timeout_s passed before the run ended."""
+    import threading
+
     with open(out_dir / "sim_node.log", "w") as err:
         with subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=err, text=True, start_new_session=True) as proc:
+            timed_out = threading.Event()
+
+            def expire() -> None:
+                if proc.poll() is None:
+                    timed_out.set()
+                    _kill_group(proc)
+
+            timer = threading.Timer(timeout_s, expire) if timeout_s else None
+            if timer is not None:
+                timer.daemon = True
+                timer.start()
             try:
                 _follow(proc, on_progress)
-                return proc.wait()
+                rc = proc.wait()
             except BaseException:
-                os.killpg(proc.pid, signal.SIGTERM)
-                try:
-                    proc.wait(timeout=5)
-                except subprocess.TimeoutExpired:
-                    os.killpg(proc.pid, signal.SIGKILL)
+                _kill_group(proc)
                 raise
+            finally:
+                if timer is not None:
+                    timer.cancel()
+            if timed_out.is_set():
+                raise RunTimeout(f"run did not finish within {timeout_s:g} s: killed")
+            return rc
 
 
 def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lcm",
             build: Path | None = None, on_progress: Callable[[int, int], None] | None = None,
-            sim_args: list[str] | None = None, overrides: list[str] | tuple[str, ...] = ()) -> Path:
+            sim_args: list[str] | None = None, overrides: list[str] | tuple[str, ...] = (),
+            timeout_s: float | None = None) -> Path:
     """Run the closed loop on the resolved scenario (the scenario with `overrides`, "KEY=VALUE" of --set) and
     leave scenario.resolved.toml, fsw_table.toml, run.lcmlog (which starts with the table sent to the FSW and
     its answer) and sim_summary.json in out_dir."""
@@ -143,10 +174,9 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
         cmd = [str(repo_root() / "tools" / "netns-run"), sys.executable, "-m", "adcs_harness.launch",
                "--url", url, "--reply-url", reply_url, "--fsw", str(fsw_exe), "--sim", str(sim_exe), "--scenario", str(scenario),
                "--out", str(out_dir)]
-        for a in extra:
-            cmd += ["--sim-arg", a]
+        cmd += [f"--sim-arg={a}" for a in extra]  # "=": a value that starts with "--" is not taken for an option
         cmd += [f"--fsw-arg={a}" for a in fsw_extra]
-    rc = _run_processes(cmd, out_dir, on_progress)
+    rc = _run_processes(cmd, out_dir, on_progress, timeout_s)
     if link == "pil":
         pil.add_size(out_dir, build or build_dir())
     if rc != 0:
