@@ -127,7 +127,68 @@ def _cmd_regress(args: argparse.Namespace) -> int:
     return regress.main(Path(args.out) if args.out else None, args.update, Path(args.build) if args.build else None)
 
 
+def _parse_rate(text: str) -> tuple[float, float | None]:
+    """--require-pass-rate P or P@C (C: the confidence of the Clopper-Pearson lower bound)."""
+    p, _, c = text.partition("@")
+    try:
+        rate, conf = float(p), (float(c) if c else None)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected P or P@C with numbers in (0, 1), got {text!r}") from None
+    if not 0.0 < rate < 1.0 or (conf is not None and not 0.0 < conf < 1.0):
+        raise argparse.ArgumentTypeError(f"expected P or P@C with numbers in (0, 1), got {text!r}")
+    return rate, conf
+
+
+def _cmd_mc(args: argparse.Namespace) -> int:
+    from .mc import exec as mce
+    from .mc import stats
+
+    variants = tuple(v.strip() for v in args.variant.split(",") if v.strip())
+    bad = [v for v in variants if v not in ("f64", "f32", "fix")]
+    if bad or not variants or len(set(variants)) != len(variants):
+        raise ValueError(f"--variant: expected a comma-separated list of f64, f32, fix, got {args.variant!r}")
+    req = args.require_pass_rate
+    opts = mce.Options(out=Path(args.out), variants=variants, link=args.link, workers=args.workers,
+                       scheduler=args.scheduler, executor=args.executor, timeout_s=args.timeout,
+                       build=Path(args.build) if args.build else None, progress=not args.no_progress,
+                       requirement=(req[0], req[1] or 0.95) if req else (0.99, 0.95))
+    summary = mce.run_campaign(Path(args.campaign), opts, cases=args.cases, seed=args.seed)
+    o = summary["overall"] if "overall" in summary else summary
+    lo, hi = o["pass_rate_ci95"]
+
+    def f4(x: float | None) -> str:
+        return "n/a" if x is None else f"{x:.4f}"  # no case completed: no rate
+    print(f"campaign {Path(args.campaign).name}: {o['cases']} cases x {len(variants)} variant(s), {o['completed']} "
+          f"completed, {o['failed_runs']} failed runs, {o['passed']} passed: pass rate {f4(o['pass_rate'])} "
+          f"(95 % CI {f4(lo)} .. {f4(hi)}); {summary['execution']['wall_s']:.1f} s")
+    print(f"report: {Path(args.out) / 'report.html'}")
+    if o["failed_runs"]:
+        return 3  # the campaign is incomplete: some cases could not run
+    if req and not stats.pass_rate_meets(o, req[0], req[1]):
+        print(f"required pass rate {req[0]}{'' if req[1] is None else f' at {req[1]} confidence'} not met")
+        return 1
+    return 0
+
+
+def _cmd_mc_rerun(args: argparse.Namespace) -> int:
+    from .mc import rerun
+
+    res = rerun.rerun(Path(args.dir), args.case, Path(args.out), args.variant,
+                      Path(args.build) if args.build else None)
+    if res["identical"]:
+        print(f"case {res['case']} [{res['variant']}] rerun into {res['out']}: metrics identical to the campaign's row "
+              f"({len(res['compared'])} compared)")
+        return 0
+    print(f"case {res['case']} [{res['variant']}] rerun differs from the campaign's row:")
+    for k, d in res["differences"].items():
+        print(f"  {k}: campaign {d['campaign']}, rerun {d['rerun']}")
+    return 1
+
+
 def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:2] == ["mc", "rerun"]:  # `adcs mc rerun DIR ...` beside `adcs mc CAMPAIGN.toml ...`
+        argv = ["mc-rerun", *argv[2:]]
     ap = argparse.ArgumentParser(prog="adcs", description="ADCS prototype harness (docs/harness.md)")
     sub = ap.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="run a scenario closed loop, record it, write metrics and a report")
@@ -179,6 +240,33 @@ def main(argv: list[str] | None = None) -> int:
     es.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
     es.add_argument("--no-progress", action="store_true")
     es.set_defaults(func=_cmd_estimators)
+    mc = sub.add_parser("mc", help="Monte Carlo campaign of a dispersed scenario (docs/montecarlo.md); "
+                                   "`adcs mc rerun DIR --case K --out D2` reruns one case")
+    mc.add_argument("campaign", help="campaign file (TOML: [campaign], [disperse])")
+    mc.add_argument("--out", required=True, help="campaign folder (a restart with the same folder skips finished cases)")
+    mc.add_argument("--cases", type=int, help="number of cases (default: the file's)")
+    mc.add_argument("--seed", type=int, help="campaign seed (default: the file's)")
+    where = mc.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, help="local Dask workers (default: the number of cores)")
+    where.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask cluster, tcp://HOST:PORT")
+    mc.add_argument("--variant", default="f64", help="numeric variants, comma-separated: f64,f32,fix")
+    mc.add_argument("--link", default="inproc", choices=["inproc", "lcm"])
+    mc.add_argument("--timeout", type=float, metavar="S", help="seconds per case before it is killed and retried")
+    mc.add_argument("--require-pass-rate", type=_parse_rate, metavar="P[@C]",
+                    help="exit 1 unless the pass rate is at least P (with @C: its Clopper-Pearson lower bound at "
+                         "confidence C)")
+    mc.add_argument("--executor", default="dask", choices=["dask", "pool"],
+                    help="dask (default) or a plain process pool (the benchmark's baseline)")
+    mc.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
+    mc.add_argument("--no-progress", action="store_true")
+    mc.set_defaults(func=_cmd_mc)
+    mr = sub.add_parser("mc-rerun", help="(adcs mc rerun) one case of a campaign again, as a full run")
+    mr.add_argument("dir", help="the campaign folder")
+    mr.add_argument("--case", type=int, required=True)
+    mr.add_argument("--variant", help="variant of the row to compare with (default: the campaign's first)")
+    mr.add_argument("--out", required=True, help="folder of the full run")
+    mr.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
+    mr.set_defaults(func=_cmd_mc_rerun)
     args = ap.parse_args(argv)
     try:
         return int(args.func(args))
