@@ -172,7 +172,15 @@ def _executor(opts: Options) -> tuple[Callable[[list[Job]], Iterable[dict[str, A
     if opts.scheduler:
         client = Client(opts.scheduler, timeout="20s")
     else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
+        import dask
+
+        # The nanny starts each worker with MALLOC_TRIM_THRESHOLD_=65536, which also turns off glibc's dynamic mmap
+        # threshold: every large array a case decodes is then mmap'ed and unmapped again (8x the page faults,
+        # +35 % CPU per case, measured). The campaign's workers are short-lived; keep the other variables.
+        environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ").items()
+                   if k != "MALLOC_TRIM_THRESHOLD_"}
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None)
         client = Client(cluster)
 
     def run_dask(jobs: list[Job]) -> Iterable[dict[str, Any]]:
