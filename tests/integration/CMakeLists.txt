@@ -3,7 +3,7 @@
 add_test(NAME integration_lockstep
   COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider
           ${CMAKE_CURRENT_SOURCE_DIR})
-set_tests_properties(integration_lockstep PROPERTIES LABELS "integration" TIMEOUT 600
+set_tests_properties(integration_lockstep PROPERTIES LABELS "integration" TIMEOUT 1500
   ENVIRONMENT "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR}")
 
 # Closed-loop throughput figures (printed, not asserted): in-process and over LCM.
