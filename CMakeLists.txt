@@ -10,6 +10,7 @@ endif()
 option(ADCS_BUILD_TESTS "Build the unit and integration tests" ON)
 option(ADCS_BUILD_SIM "Build the C++ plant simulator" ON)
 option(ADCS_COVERAGE "Instrument for gcov coverage" OFF)
+option(ADCS_COVERAGE_MCDC "Instrument with clang source-based coverage and MC/DC (clang >= 18)" OFF)
 set(ADCS_SANITIZE "" CACHE STRING "Sanitizers, e.g. address,undefined (empty: none)")
 
 # Numeric variants of the flight core; every fsw test is registered once per variant in this list.
