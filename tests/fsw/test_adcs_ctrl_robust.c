@@ -112,35 +112,59 @@ static void test_pid_integrator_and_antiwindup(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-CTRL-04");
-#if defined(ADCS_REAL_FIX)
-    /* The hand vectors use q, w = 1e-13 (0.1 LSB of Q23.40) so the PID stays unclamped with gains of 1e9:
-     * not representable in fix; the fix integrator is exercised by the closed-loop and regress runs. */
-    skip();
-#endif
+    /* Unclamped hand vectors need |q|, |w| ~ 1e-13 with gains of ~1e6 / b2: 0.1 LSB of Q23.40, so the fix
+     * variant uses 4e-10 (440 LSB, u = 1.6 mNm, still below the clamp) and states its own resolution: one step
+     * of the integrator, dt q = 4.4 LSB, is rounded once (<= 0.5 LSB). */
+    const double sc = ADCS_TEST_PICK(1e-13, 1e-13, 4e-10);
     adcs_ctrl_robust_params_t p;
     adcs_ctrl_robust_params_default_pid(&p, 0.01);
     assert_int_equal(adcs_ctrl_robust_params_validate(&p), ADCS_OK);
     adcs_ctrl_robust_state_t s;
     adcs_ctrl_robust_init(&s);
-    /* unsaturated step: q = 1e-13 on x, w = 0: u = -(K q)/b2 (~4e-7 N m), eta = dt q after one step */
-    const double q[4] = {1e-13, 0.0, 0.0, 1.0};
+    /* unsaturated step: q = sc on x, w = 0: u = -(K q)/b2, eta = dt q after one step */
+    const double q[4] = {ADCS_TEST_D(adcs_r(sc)), 0.0, 0.0, 1.0}; /* the value the variant holds */
     const double w0[3] = {0.0, 0.0, 0.0};
     adcs_ctrl_pd_in_t in = make_in(q, w0);
     adcs_ctrl_robust_out_t out;
     (void)adcs_ctrl_robust_step(&p, &s, &in, &out);
     assert_int_equal(out.saturated, 0);
-    ADCS_ASSERT_NEAR(s.eta.v[0], 0.01 * 1e-13, 1e-6 * 1e-15);
+    const adcs_real_t u1 = out.torque_B.v[0];
+#if defined(ADCS_REAL_FIX)
+    const double lsb = 1.0 / 1099511627776.0;
+    assert_true(fabs(adcs_to_double(s.eta.v[0]) - 0.01 * q[0]) <= 0.5 * lsb * (1.0 + 1e-9));
+#else
+    ADCS_ASSERT_NEAR(s.eta.v[0], 0.01 * sc, 1e-6 * 0.01 * sc);
+#endif
+    const double eta1 = ADCS_TEST_D(s.eta.v[0]);
     (void)adcs_ctrl_robust_step(&p, &s, &in, &out);
     double u[3];
     ref_pd(&p, q, w0, u);
-    ADCS_ASSERT_NEAR(out.torque_B.v[0], u[0] - 13324.0 * 0.01 * 1e-13, 1e-6 * fabs(u[0]));
-    /* rate term of the integrand: q = 0 (q4 = 1), w = 1e-13 on y: eta' = b2/(2 b1) (2 - 1) w */
+    /* the second step differs from the first by the integral term alone: -k_i eta (k_i = 13324) */
+    ADCS_ASSERT_NEAR(out.torque_B.v[0], u[0] - 13324.0 * eta1, ADCS_TEST_PICK(1e-6 * fabs(u[0]), 1e-6 * fabs(u[0]),
+                                                                             1e-4 * fabs(u[0])));
+    const double du = ADCS_TEST_D(out.torque_B.v[0]) - ADCS_TEST_D(u1);
+    /* fix: the difference of two torques each rounded to 0.5 LSB, and k_i eta to 0.5 LSB */
+    if (!(fabs(du + 13324.0 * eta1) <= ADCS_TEST_PICK(1e-9, 1e-2, 1e-6) * 13324.0 * eta1 + ADCS_TEST_PICK(0.0, 0.0, 2.0e-12))) {
+        fail_msg("integral step %.9g, expected %.9g", du, -13324.0 * eta1);
+    }
+    /* rate term of the integrand: q = 0 (q4 = 1), w on y: eta' = b2/(2 b1) (2 - 1) w */
     adcs_ctrl_robust_init(&s);
     const double qz[4] = {0.0, 0.0, 0.0, 1.0};
-    const double wy[3] = {0.0, 1e-13, 0.0};
+    /* fix: 2e-10 (K_d1 w / b2 = 1 mNm; 4e-10 would reach the clamp and hold the integrator) */
+    const double wy[3] = {0.0, ADCS_TEST_D(adcs_r(ADCS_TEST_PICK(1e-13, 1e-13, 2e-10))), 0.0};
     in = make_in(qz, wy);
     (void)adcs_ctrl_robust_step(&p, &s, &in, &out);
-    ADCS_ASSERT_NEAR(s.eta.v[1], 0.01 * (265.8488 / (2.0 * 19.2771)) * 1e-13, 1e-6 * 6.9e-15);
+    assert_int_equal(out.saturated, 0);
+    const double eta_w = 0.01 * (265.8488 / (2.0 * 19.2771)) * wy[1];
+#if defined(ADCS_REAL_FIX)
+    /* the rate factor b2 / (2 b1) = 6.9 is rounded to 0.5 LSB, its product with w and dt once more each */
+    if (!(fabs(adcs_to_double(s.eta.v[1]) - eta_w) <= 1.5 * lsb + 1e-6 * eta_w)) {
+        fail_msg("eta_y %.9g, expected %.9g (%.2f LSB)", adcs_to_double(s.eta.v[1]), eta_w,
+                 (adcs_to_double(s.eta.v[1]) - eta_w) / lsb);
+    }
+#else
+    ADCS_ASSERT_NEAR(s.eta.v[1], eta_w, 1e-6 * eta_w);
+#endif
     /* saturated, integrand pushing further (q > 0 -> u < -u_max, eta' > 0 makes u more negative): frozen */
     adcs_ctrl_robust_init(&s);
     const double h = 0.5 * 5.0 * ADCS_TEST_PI / 180.0;
@@ -157,6 +181,43 @@ static void test_pid_integrator_and_antiwindup(void **state)
     in = make_in(qn, wp);
     for (int k = 0; k < 20000; ++k) { (void)adcs_ctrl_robust_step(&p, &s, &in, &out); }
     assert_true(fabs(adcs_to_double(s.eta.v[0]) * 13324.0) <= 2e-3 * (1.0 + 1e-6));
+}
+
+/* The anti-windup decision, each condition on its own: clamped high (u > u_max) with an integrand that
+ * would push further (d < 0) is held; clamped high with d >= 0 (a rate that unwinds) integrates; clamped low
+ * (u < -u_max) with d > 0 is held, with d <= 0 integrates. */
+static void test_pid_antiwindup_directions(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-CTRL-04");
+    adcs_ctrl_robust_params_t p;
+    adcs_ctrl_robust_params_default_pid(&p, 0.01);
+    const double h = 0.5 * 5.0 * ADCS_TEST_PI / 180.0;
+    /* sign of q, rate on x [rad/s]; d = q1 + 6.9 w1: (-, 0) -> d < 0; (-, 0.01) -> d > 0; (+, 0) -> d > 0;
+     * (+, -0.01) -> d < 0. The rate term K_d1 w / b2 (~ 6e2 w) stays far below K_p1 q / b2 (~ 5e3). */
+    const double sg[4] = {-1.0, -1.0, 1.0, 1.0};
+    const double wx[4] = {0.0, 0.01, 0.0, -0.01};
+    const int held[4] = {1, 0, 1, 0};
+    for (int c = 0; c < 4; ++c) {
+        adcs_ctrl_robust_state_t s;
+        adcs_ctrl_robust_init(&s);
+        const double q[4] = {sg[c] * sin(h), 0.0, 0.0, cos(h)};
+        const double w[3] = {wx[c], 0.0, 0.0};
+        adcs_ctrl_pd_in_t in = make_in(q, w);
+        adcs_ctrl_robust_out_t out;
+        (void)adcs_ctrl_robust_step(&p, &s, &in, &out);
+        ADCS_ASSERT_NEAR(out.torque_B.v[0], -sg[c] * 2e-3, 2e-3 * ADCS_TEST_EPS); /* clamped, restoring */
+        if (held[c] != 0) {
+            ADCS_ASSERT_NEAR(s.eta.v[0], 0.0, 0.0);
+        } else {
+            /* eta = dt d, d = q1 + b2/(2 b1) [(2 - q4) w1 - (q x w)_1] with q x w = 0 here, clamped to
+             * |eta| <= u_max / k_i (dt d = 2.5e-4 is beyond it) */
+            const double d = q[0] + (265.8488 / (2.0 * 19.2771)) * (2.0 - q[3]) * w[0];
+            const double eta_max = 2e-3 / 13324.0;
+            const double e = (fabs(0.01 * d) > eta_max) ? ((d > 0.0) ? eta_max : -eta_max) : 0.01 * d;
+            ADCS_ASSERT_NEAR(s.eta.v[0], e, 1e-5 * fabs(e));
+        }
+    }
 }
 
 static void test_params_validate(void **state)
@@ -190,6 +251,7 @@ int main(void)
         cmocka_unit_test(test_pd_hand_torque_unsaturated),
         cmocka_unit_test(test_pd_saturation_and_sign),
         cmocka_unit_test(test_pid_integrator_and_antiwindup),
+        cmocka_unit_test(test_pid_antiwindup_directions),
         cmocka_unit_test(test_params_validate),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
