@@ -13,12 +13,24 @@ function(adcs_variant_define variant out_var)
   endif()
 endfunction()
 
-# adcs_add_fsw_test(NAME <name> SOURCES <files...> [LABELS <labels...>])
+# adcs_add_fsw_test(NAME <name> SOURCES <files...> [LABELS <labels...>] [VARIANTS <variants...>])
 # Builds one CMocka runner per variant (<name>_<variant>) linked to adcs_fsw_<variant> and registers it
-# with ctest under the same name, labelled "fsw" and "<variant>".
+# with ctest under the same name, labelled "fsw" and "<variant>". VARIANTS restricts the runner to the
+# variants it applies to (default: every one of ADCS_VARIANTS). Every runner is a dependency of the target
+# adcs_fsw_tests (build them all: cmake --build <dir> --target adcs_fsw_tests).
+string(REPLACE ";" "|" ADCS_VARIANTS_REGEX "${ADCS_VARIANTS}")
+
 function(adcs_add_fsw_test)
-  cmake_parse_arguments(T "" "NAME" "SOURCES;LABELS" ${ARGN})
-  foreach(variant IN LISTS ADCS_VARIANTS)
+  cmake_parse_arguments(T "" "NAME" "SOURCES;LABELS;VARIANTS" ${ARGN})
+  if(NOT TARGET adcs_fsw_tests)
+    add_custom_target(adcs_fsw_tests)
+  endif()
+  set(variants ${ADCS_VARIANTS})
+  if(T_VARIANTS)
+    set(variants ${T_VARIANTS})
+    list(FILTER variants INCLUDE REGEX "^(${ADCS_VARIANTS_REGEX})$")
+  endif()
+  foreach(variant IN LISTS variants)
     set(exe ${T_NAME}_${variant})
     add_executable(${exe} ${T_SOURCES})
     target_link_libraries(${exe} PRIVATE adcs_fsw_${variant} PkgConfig::CMOCKA adcs_fsw_warnings m)
@@ -28,5 +40,6 @@ function(adcs_add_fsw_test)
     add_test(NAME ${exe} COMMAND ${exe})
     set_tests_properties(${exe} PROPERTIES LABELS "fsw;${variant};${T_LABELS}"
       ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+    add_dependencies(adcs_fsw_tests ${exe})
   endforeach()
 endfunction()

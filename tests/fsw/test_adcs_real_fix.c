@@ -4,13 +4,16 @@
  *        LSBs of Q23.40 and SNR (CMSIS-DSP style). Bounds (docs/fixed-point.md): sin/cos/atan2 <= 1 LSB,
  *        sqrt and div <= 0.5 LSB (+ the 2^-53 relative rounding of the double reference), mul exact to
  *        round-to-nearest (checked against __int128 on the host), saturation counted, NaN propagated.
- *        In f64 / f32 the cases are skipped (there is no fixed-point layer).
+ *        Built for the fix variant only (tests/fsw/CMakeLists.txt): f64 / f32 have no fixed-point layer.
  */
 #include "adcs_test.h"
 
 #include <math.h>
 
-#if defined(ADCS_REAL_FIX)
+#if !defined(ADCS_REAL_FIX)
+#error "test_adcs_real_fix tests the fixed-point layer: build it for the fix variant only"
+#endif
+
 /* __int128 is a GCC extension, used only as the exact host reference of the product (not flight code). */
 __extension__ typedef __int128 i128_t;
 #define LSB (1.0 / 1099511627776.0)
@@ -126,12 +129,6 @@ static void test_saturation_and_nan(void **state)
     ADCS_ASSERT_NEAR(adcs_cov_to_double(adcs_cov_r(1.3538e-12)), 1.3538e-12, 3e-20);
     ADCS_ASSERT_NEAR(adcs_hgain_to_double(adcs_hgain_r(1.1004e9)), 1.1004e9, 1e-9);
 }
-#else
-static void test_sin_cos(void **state) { (void)state; skip(); }
-static void test_atan2(void **state) { (void)state; skip(); }
-static void test_sqrt_div_mul(void **state) { (void)state; skip(); }
-static void test_saturation_and_nan(void **state) { (void)state; skip(); }
-#endif
 
 int main(void)
 {
