@@ -48,11 +48,15 @@ static void assert_out_safe_zero(const adcs_fsw_out_t *o)
 /* Wheel momentum the tachometers report: the commanded motor torques integrated over each 10 ms step (ideal
  * wheels), so that FDIR sees wheels that obey. */
 static double g_h[ADCS_WHEELS_MAX];
+static int g_stuck[ADCS_WHEELS_MAX]; /* 1 = that wheel ignores its command (its momentum stays) */
 
 static void fsw_init(const adcs_fsw_params_t *p)
 {
     assert_int_equal(adcs_fsw_init(&g_s, p), ADCS_OK);
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { g_h[j] = 0.0; }
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        g_h[j] = 0.0;
+        g_stuck[j] = 0;
+    }
 }
 
 /* One step on in (tach from g_h), then the wheels integrate its command. */
@@ -60,7 +64,9 @@ static adcs_status_t step_in(adcs_fsw_in_t *in, adcs_fsw_out_t *o)
 {
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { in->tach_h_Nms[j] = adcs_r(g_h[j]); }
     const adcs_status_t st = adcs_fsw_step(&g_s, in, o);
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { g_h[j] += adcs_to_double(o->torque_wheel_Nm[j]) * 0.01; }
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        g_h[j] += (g_stuck[j] != 0) ? 0.0 : adcs_to_double(o->torque_wheel_Nm[j]) * 0.01;
+    }
     return st;
 }
 
@@ -224,6 +230,14 @@ static void test_mekf_numeric_faults(void **state)
     o = step_k(150, adcs_test_rot_x(1.0), ADCS_OK);
     assert_int_equal(o.mode, ADCS_MODE_POINTING);
     assert_int_equal(o.fault_flags, 0);
+    /* an infinite variance before a sample: not a usable pivot either */
+    for (int k = 151; k < 200; ++k) { o = step_k(k, adcs_test_rot_x(1.0), ADCS_OK); }
+    g_s.mekf.P.m[0][0] = adcs_cov_r(INFINITY);
+    o = step_k(200, adcs_test_rot_x(1.0), ADCS_OK);
+    assert_int_equal(o.fault_flags, ADCS_FAULT_EST_DIVERGED);
+    assert_int_equal(o.est_initialized, 1);
+    assert_int_equal(o.est_reinit_count, 3);
+    assert_out_finite(&o);
 }
 
 /* The numeric guard of the step (raw estimator, nothing else checks the held sample): a hit held star-tracker
@@ -451,6 +465,43 @@ static void test_table_changes_actuation(void **state)
     assert_int_equal(o.table_load_count, 2);
 }
 
+/* Two wheels configured (x, y: UNDERACTUATED about z), then FDIR declares x failed: one wheel cannot hold the
+ * underactuated law, the mode becomes RATE_DAMPING (REASON_WHEEL_FAILED) and stays there however long the rate
+ * is low (no mode the remaining actuation allows but damping); the failed wheel is never commanded again. */
+static void test_rate_damping_with_no_pointing_left(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-FDIR-03, FSW-MODE-02, FSW-MODE-04");
+    adcs_fsw_params_t p = adcs_test_uys1();
+    p.controller = ADCS_CTRL_UNDERACTUATED;
+    p.ua_axis = 2;
+    p.wheels.enabled[2] = 0;
+    fsw_init(&p);
+    adcs_fsw_out_t o = step_k(0, adcs_test_rot_x(5.0), ADCS_OK);
+    assert_int_equal(o.mode, ADCS_MODE_UNDERACTUATED);
+    assert_int_equal(o.mode_reason, ADCS_REASON_WHEEL_FAILED);
+    g_stuck[0] = 1;
+    int failed_at = -1;
+    for (int k = 1; k <= 1500; ++k) {
+        o = step_k(k, adcs_test_rot_x(5.0), ADCS_OK);
+        if ((failed_at < 0) && (o.wheel_failed[0] != 0)) {
+            failed_at = k;
+            assert_int_equal(o.mode, ADCS_MODE_RATE_DAMPING);
+            assert_int_equal(o.mode_reason, ADCS_REASON_WHEEL_FAILED);
+        }
+        if (failed_at >= 0) {
+            assert_int_equal(o.mode, ADCS_MODE_RATE_DAMPING);
+            ADCS_ASSERT_NEAR(o.torque_wheel_Nm[0], 0.0, 0.0);
+            assert_int_equal(o.wheel_enabled[0], 0);
+            assert_true((o.fault_flags & ADCS_FAULT_WHEEL_FAILED) != 0);
+        }
+    }
+    print_message("[record] %s wheel x stuck from step 1: failed at step %d\n", ADCS_VARIANT_NAME, failed_at);
+    assert_true((failed_at > 50) && (failed_at < 200)); /* 2 mNm ignored: 0.57 s (FSW-FDIR-01) */
+    assert_true((1500 - failed_at) * 10000 > 2 * 5000000); /* twice rd_dwell with |w| = 0 < rd_exit */
+    assert_int_equal(o.mode_reason, ADCS_REASON_WHEEL_FAILED);
+}
+
 /* The robust PID law in POINTING: the FSW's torque is the law's own on the estimate (bit for bit, a fresh law
  * state stepped on the same input), the clamp counted in ctrl_sat_count. */
 static void test_robust_pid_in_the_step(void **state)
@@ -533,6 +584,7 @@ int main(void)
         cmocka_unit_test(test_gyro_rejection),
         cmocka_unit_test(test_wheels_without_h_safe),
         cmocka_unit_test(test_table_changes_actuation),
+        cmocka_unit_test(test_rate_damping_with_no_pointing_left),
         cmocka_unit_test(test_robust_pid_in_the_step),
         cmocka_unit_test(test_table_corrupt_in_rate_damping),
         cmocka_unit_test(test_scrub_state_hit_and_step_counter_end),
