@@ -228,12 +228,13 @@ static void test_params_validate(void **state)
     adcs_ctrl_robust_params_default_pid(&p, 0.01);
     assert_int_equal(adcs_ctrl_robust_params_validate(&p), ADCS_OK);
     assert_int_equal(adcs_ctrl_robust_params_validate(NULL), ADCS_E_NULL);
-    for (int c = 0; c < 7; ++c) {
+    for (int c = 0; c < 8; ++c) {
         adcs_ctrl_robust_params_default_pid(&p, 0.01);
         switch (c) {
         case 0: p.Kp1[0][1] = adcs_hgain_r(0.0); break; /* not symmetric */
         case 1: p.Kd1[0][0] = adcs_hgain_r(-1.0); break;
         case 2: p.kp2 = adcs_hgain_r(0.0); break;
+        case 7: p.kp2 = adcs_hgain_r(-1.0); break;     /* below the range [0, 1e12] itself */
         case 3: p.b1 = adcs_r(NAN); break;
         case 4: p.ki = adcs_r(0.0); break;      /* (3.21) for the PID */
         case 5: p.u_max_Nm = adcs_r(0.0); break;

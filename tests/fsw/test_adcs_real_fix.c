@@ -124,6 +124,11 @@ static void test_saturation_and_nan(void **state)
     assert_int_equal(adcs_isfinite(adcs_mul(n, adcs_r(1.0))), 0);
     assert_int_equal(adcs_isfinite(adcs_add(adcs_r(1.0), n)), 0);
     assert_int_equal(adcs_isfinite(adcs_sqrt(n)), 0);
+    /* each NaN operand of a division or atan2 alone gives NaN */
+    assert_true(adcs_div(n, adcs_r(2.0)) == ADCS_FIX_NAN);
+    assert_true(adcs_div(adcs_r(2.0), n) == ADCS_FIX_NAN);
+    assert_true(adcs_atan2(n, adcs_r(1.0)) == ADCS_FIX_NAN);
+    assert_true(adcs_atan2(adcs_r(1.0), n) == ADCS_FIX_NAN);
     assert_int_equal(adcs_isfinite(adcs_r(INFINITY)), 0);
     /* the class formats round-trip */
     ADCS_ASSERT_NEAR(adcs_cov_to_double(adcs_cov_r(1.3538e-12)), 1.3538e-12, 3e-20);
