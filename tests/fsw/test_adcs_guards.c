@@ -179,6 +179,14 @@ static void test_estimator_guards(void **state)
     assert_int_equal(adcs_ekf_step(&ep, &es, NULL, &eo), ADCS_E_NULL);
     assert_int_equal(adcs_ekf_step(&ep, &es, &ei, NULL), ADCS_E_NULL);
     assert_int_equal(es.initialized, 0);
+    /* a first sample with an infinite element (the FSW's input check refuses it; here straight to the filter):
+     * its norm is not finite, the filter stays uninitialised with the identity */
+    ei.q_BN_meas.q[0] = adcs_r(INFINITY);
+    assert_int_equal(adcs_ekf_step(&ep, &es, &ei, &eo), ADCS_OK);
+    assert_int_equal(es.initialized, 0);
+    assert_int_equal(eo.reinitialized, 0);
+    ADCS_ASSERT_NEAR(eo.q_BN.q[3], 1.0, 0.0);
+    ADCS_ASSERT_NEAR(eo.q_BN.q[0], 0.0, 0.0);
 
     adcs_mekf_params_default(NULL, 0.01);
     adcs_mekf_init(NULL);
@@ -209,6 +217,11 @@ static void test_estimator_guards(void **state)
     assert_int_equal(adcs_mekf_step(&mp, &ms, NULL, &mo), ADCS_E_NULL);
     assert_int_equal(adcs_mekf_step(&mp, &ms, &mi, NULL), ADCS_E_NULL);
     assert_int_equal(ms.initialized, 0);
+    mi.q_BN_meas.q[0] = adcs_r(INFINITY); /* the same for the MEKF: reset, not initialised */
+    assert_int_equal(adcs_mekf_step(&mp, &ms, &mi, &mo), ADCS_OK);
+    assert_int_equal(ms.initialized, 0);
+    assert_int_equal(mo.reinitialized, 0);
+    ADCS_ASSERT_NEAR(mo.q_BN.q[3], 1.0, 0.0);
     /* Euler's equation of the public helper: w = 0, h = 0 -> w' = J^-1 u */
     adcs_vec3_t u = adcs_v3_zero();
     u.v[2] = adcs_r(1.0e-3);
