@@ -116,6 +116,11 @@ def _pct(covered: int, total: int) -> float:
     return 100.0 if total == 0 else 100.0 * covered / total
 
 
+def _row_pct(covered: int, total: int) -> float | None:
+    """A function's percentage; None when it has nothing of that kind (no branch, no decision)."""
+    return None if total == 0 else round(100.0 * covered / total, 2)
+
+
 def gcov_functions(root: Path, build_dir: Path, variant: str) -> dict[tuple[str, str], FuncCov]:
     """Per-function line and branch counts of fsw/src for one variant (gcovr JSON of the library's objects)."""
     obj_dir = build_dir / "fsw" / "CMakeFiles" / f"adcs_fsw_{variant}.dir"
@@ -245,6 +250,8 @@ def _function_spans(export: dict[str, Any], root: Path) -> dict[str, list[tuple[
             continue
         fname = fn["filenames"][0]
         fname = fname[len(src_root):] if fname.startswith(src_root) else fname
+        if not fname.startswith(SRC_DIR + "/"):
+            continue  # inline functions of the headers, the configuration: outside the measured set
         name = fn["name"].split(":")[-1]  # static functions are "file.c:name"
         if (fname, name) in seen:
             continue
@@ -325,17 +332,18 @@ def variant_report(gcov: dict[tuple[str, str], FuncCov], mcdc: dict[tuple[str, s
         g = gcov.get(k)
         m = mcdc.get(k)
         first = g.first_line if g else m.first_line  # type: ignore[union-attr]
-        row: dict[str, Any] = {"file": k[0], "function": k[1], "first_line": first}
+        row: dict[str, Any] = {"file": k[0], "function": k[1], "first_line": first, "line": None, "branch": None,
+                               "mcdc": None, "uncovered_conditions": []}
         if g:
             lt += g.lines_total; lc += g.lines_covered; bt += g.branches_total; bc += g.branches_covered
-            row["line"] = round(_pct(g.lines_covered, g.lines_total), 2)
-            row["branch"] = round(_pct(g.branches_covered, g.branches_total), 2)
+            row["line"] = _row_pct(g.lines_covered, g.lines_total)
+            row["branch"] = _row_pct(g.branches_covered, g.branches_total)
             row["lines"] = [g.lines_covered, g.lines_total]
             row["branches"] = [g.branches_covered, g.branches_total]
             row["uncovered_lines"] = g.uncovered_lines
         if m:
             ct += m.conditions_total; cc += m.conditions_covered
-            row["mcdc"] = round(_pct(m.conditions_covered, m.conditions_total), 2)
+            row["mcdc"] = _row_pct(m.conditions_covered, m.conditions_total)
             row["conditions"] = [m.conditions_covered, m.conditions_total]
             row["uncovered_conditions"] = m.uncovered_conditions
         rows.append(row)
