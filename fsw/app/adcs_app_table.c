@@ -4,6 +4,7 @@
  */
 #include "adcs_app_table.h"
 
+#include <limits.h>
 #include <string.h>
 
 #include "adcs/adcs_params.h"
@@ -26,7 +27,7 @@ void adcs_app_table_to_msg(const adcs_table_image_t *img, int32_t version, int64
     msg->layout_version = ADCS_TABLE_LAYOUT_VERSION;
     msg->version = version;
     ADCS_TABLE_FIELDS(ADCS_AT_TO_MSG)
-    msg->crc32 = (int32_t)adcs_table_image_crc(img);
+    msg->crc32 = adcs_app_u32_bits(adcs_table_image_crc(img));
 }
 
 adcs_status_t adcs_app_table_from_msg(const adcs_fsw_table_t *msg, adcs_table_image_t *img, adcs_table_id_t *id,
@@ -50,8 +51,15 @@ adcs_status_t adcs_app_table_from_msg(const adcs_fsw_table_t *msg, adcs_table_im
 
 adcs_app_drop_t adcs_app_decode_table(const void *data, size_t size, adcs_fsw_table_t *msg)
 {
-    const int n = (size > 8U) ? adcs_fsw_table_t_decode(data, 0, (int)size, msg) : -1;
+    const int n = ((size > 8U) && (size <= (size_t)INT_MAX)) ? adcs_fsw_table_t_decode(data, 0, (int)size, msg) : -1;
     return adcs_app_check_decode(data, size, __adcs_fsw_table_t_get_hash(), n);
+}
+
+adcs_app_drop_t adcs_app_decode_table_status(const void *data, size_t size, adcs_fsw_table_status_t *msg)
+{
+    const int n = ((size > 8U) && (size <= (size_t)INT_MAX)) ? adcs_fsw_table_status_t_decode(data, 0, (int)size, msg)
+                                                             : -1;
+    return adcs_app_check_decode(data, size, __adcs_fsw_table_status_t_get_hash(), n);
 }
 
 adcs_status_t adcs_app_table_activate(adcs_fsw_state_t *fsw, adcs_fsw_params_t *inactive,
@@ -79,7 +87,7 @@ void adcs_app_table_status(const adcs_fsw_table_t *msg, int8_t status_code, cons
     st->rule = (int16_t)((diag != NULL) ? diag->rule : 0);
     st->value = (diag != NULL) ? diag->value : 0.0;
     st->active_version = fsw->tbl.id.version;
-    st->active_crc32 = (int32_t)fsw->tbl.id.crc;
+    st->active_crc32 = adcs_app_u32_bits(fsw->tbl.id.crc);
     st->load_count = fsw->tbl.load_count;
     st->reject_count = fsw->tbl.reject_count;
 }

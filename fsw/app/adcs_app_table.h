@@ -36,6 +36,8 @@ adcs_status_t adcs_app_table_from_msg(const adcs_fsw_table_t *msg, adcs_table_im
 
 /** Decode + check a received fsw_table_t payload (fingerprint, size); ADCS_APP_DROP_NONE when usable. */
 adcs_app_drop_t adcs_app_decode_table(const void *data, size_t size, adcs_fsw_table_t *msg);
+/** Decode + check a received fsw_table_status_t payload (the sim side). */
+adcs_app_drop_t adcs_app_decode_table_status(const void *data, size_t size, adcs_fsw_table_status_t *msg);
 
 /**
  * Load an image into the flight core: convert it into the caller's inactive buffer (adcs_params_from_image)

@@ -12,11 +12,20 @@
  * repeated step k is answered from the cache (the core is not stepped twice); older steps are dropped and
  * counted. Lockstep protocol: docs/icd.md.
  *
- * usage: adcs_fsw_node_<variant> --url LCM_URL [--reply-url LCM_URL] [--idle-timeout-s S]
+ * The run check (docs/security.md): the node boots without a run and takes the run nonce (run_id) of the first
+ * valid CMD_START; from then on it acts only on messages carrying that nonce and, for the sensors, the next step
+ * (or the last one again). Another nonce (a second CMD_START of another run, a CMD_STOP, a table or a sensor
+ * message of another run) and a step past the next one are refused and counted per reason (DROP_RUN_ID,
+ * DROP_SEQUENCE: foreign traffic), never acted on; the counters go out in every telemetry message.
+ *
+ * usage: adcs_fsw_node_<variant> --url LCM_URL [--reply-url LCM_URL] [--idle-timeout-s S] [--summary FILE]
  * --reply-url: publish telemetry and commands on a second URL (the sim listens there). Each process then
  *              receives only its peer's traffic, not its own multicast echoes: about half the packets.
+ * --summary:   at exit, write the node's counters as JSON (steps, repeats, run_id, drops per reason and the
+ *              foreign messages per channel), which cover traffic after the last telemetry too.
  * exit:  0 stopped by run control or signal, 2 usage error, 3 LCM error, 4 idle timeout
  */
+#include <inttypes.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,7 +35,6 @@
 
 #include "adcs_app_codec.h"
 #include "adcs_app_table.h"
-#include "adcs_run_control_t.h"
 
 #define EXIT_USAGE 2
 #define EXIT_LCM 3
@@ -40,6 +48,11 @@ static void on_signal(int sig)
     g_signalled = 1;
 }
 
+/* Channels the node listens to, for the per-channel count of foreign messages in the summary. */
+enum { CH_STAR_TRACKER, CH_WHEEL_TACH, CH_GYRO, CH_RUN_CONTROL, CH_TABLE, CH_N };
+static const char *const k_channels[CH_N] = {"ADCS_STAR_TRACKER", "ADCS_WHEEL_TACH", "ADCS_GYRO",
+                                             "ADCS_RUN_CONTROL", "ADCS_FSW_TABLE"};
+
 typedef struct {
     lcm_t *lcm;     /* sensors and run control in */
     lcm_t *lcm_tx;  /* telemetry and commands out (== lcm without --reply-url) */
@@ -49,7 +62,7 @@ typedef struct {
     adcs_table_id_t good_id;
     adcs_table_image_t rx;       /* table being received */
     long table_reloads;
-    int64_t last_step; /* last step run, -1 before the first */
+    adcs_app_run_t run; /* the run's nonce and the step sequence (last step run) */
     int have_st, have_tach, have_gyro;
     adcs_star_tracker_t st;
     adcs_wheel_tach_t tach;
@@ -57,16 +70,20 @@ typedef struct {
     int have_cache;
     adcs_wheel_cmd_t cmd;
     adcs_fsw_telemetry_t tlm;
-    int32_t drops[ADCS_APP_DROP_SLOTS];
+    int32_t drops[ADCS_APP_DROP_SLOTS]; /* since the node started (a run's CMD_START does not clear them) */
+    long foreign[CH_N];                 /* DROP_RUN_ID + DROP_SEQUENCE per channel */
     int stop;
     int activity; /* messages seen since the last idle check */
     long steps_run;
     long repeats;
+    long control_repeats; /* the run's CMD_START sent again (the sim re-sends it with each retry) */
+    long runs_started;
 } node_t;
 
-static void count_drop(node_t *n, adcs_app_drop_t r)
+static void count_drop(node_t *n, adcs_app_drop_t r, int channel)
 {
     if (r >= 0 && r < ADCS_APP_DROP_SLOTS && n->drops[r] < INT32_MAX) { n->drops[r]++; }
+    if (adcs_app_drop_is_foreign(r) != 0) { n->foreign[channel]++; }
 }
 
 static void publish_cache(node_t *n)
@@ -95,10 +112,10 @@ static void try_run(node_t *n)
             n->table_reloads++;
         }
     }
-    adcs_app_out_to_tlm(&out, k, n->st.utime, n->drops, &n->tlm);
-    adcs_app_out_to_cmd(&out, k, n->st.utime, &n->cmd);
+    adcs_app_out_to_tlm(&out, k, n->st.utime, n->run.run_id, n->drops, &n->tlm);
+    adcs_app_out_to_cmd(&out, k, n->st.utime, n->run.run_id, &n->cmd);
     n->have_cache = 1;
-    n->last_step = k;
+    adcs_app_run_answered(&n->run, k);
     n->have_st = 0;
     n->have_tach = 0;
     n->have_gyro = 0;
@@ -106,16 +123,19 @@ static void try_run(node_t *n)
     publish_cache(n);
 }
 
-/* Common step bookkeeping of a sensor message: 1 = store it as pending, 0 = handled (repeat or stale). */
-static int accept_step(node_t *n, int64_t step)
+/* Run check and step bookkeeping of a sensor message: 1 = store it as pending, 0 = handled (repeat, or dropped
+ * and counted: another run, no run yet, stale, out of sequence). */
+static int accept_step(node_t *n, int64_t run_id, int64_t step, int channel)
 {
-    if (step == n->last_step && n->have_cache) {
-        n->repeats++;
-        publish_cache(n); /* the sim re-published: our answer was lost */
+    int repeat = 0;
+    const adcs_app_drop_t r = adcs_app_run_check(&n->run, run_id, step, &repeat);
+    if (r != ADCS_APP_DROP_NONE) {
+        count_drop(n, r, channel);
         return 0;
     }
-    if (step <= n->last_step) {
-        count_drop(n, ADCS_APP_DROP_STALE_STEP);
+    if (repeat != 0) {
+        n->repeats++;
+        publish_cache(n); /* the sim re-published: our answer was lost */
         return 0;
     }
     return 1;
@@ -128,8 +148,8 @@ static void on_star_tracker(const lcm_recv_buf_t *rbuf, const char *channel, voi
     adcs_star_tracker_t msg;
     n->activity = 1;
     const adcs_app_drop_t r = adcs_app_decode_star_tracker(rbuf->data, rbuf->data_size, &msg);
-    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r); return; }
-    if (!accept_step(n, msg.step)) { return; }
+    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r, CH_STAR_TRACKER); return; }
+    if (!accept_step(n, msg.run_id, msg.step, CH_STAR_TRACKER)) { return; }
     n->st = msg;
     n->have_st = 1;
     if (n->have_tach && n->tach.step < msg.step) { n->have_tach = 0; } /* older half of a lost pair */
@@ -144,8 +164,8 @@ static void on_wheel_tach(const lcm_recv_buf_t *rbuf, const char *channel, void 
     adcs_wheel_tach_t msg;
     n->activity = 1;
     const adcs_app_drop_t r = adcs_app_decode_wheel_tach(rbuf->data, rbuf->data_size, &msg);
-    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r); return; }
-    if (!accept_step(n, msg.step)) { return; }
+    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r, CH_WHEEL_TACH); return; }
+    if (!accept_step(n, msg.run_id, msg.step, CH_WHEEL_TACH)) { return; }
     n->tach = msg;
     n->have_tach = 1;
     if (n->have_st && n->st.step < msg.step) { n->have_st = 0; }
@@ -159,10 +179,16 @@ static void on_gyro(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     node_t *n = (node_t *)user;
     adcs_gyro_t msg;
     n->activity = 1;
-    if (n->fsw.params.gyro == 0) { return; } /* no gyro in the active table: not an input */
     const adcs_app_drop_t r = adcs_app_decode_gyro(rbuf->data, rbuf->data_size, &msg);
-    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r); return; }
-    if (!accept_step(n, msg.step)) { return; }
+    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r, CH_GYRO); return; }
+    if (n->fsw.params.gyro == 0) {
+        /* no gyro in the active table: not an input (its step is not checked: the sim sends it after the pair
+         * that ran the step), but another run's message is still foreign traffic */
+        const adcs_app_drop_t f = adcs_app_run_accepts(&n->run, msg.run_id);
+        if (f != ADCS_APP_DROP_NONE) { count_drop(n, f, CH_GYRO); }
+        return;
+    }
+    if (!accept_step(n, msg.run_id, msg.step, CH_GYRO)) { return; }
     n->gyro = msg;
     n->have_gyro = 1;
     if (n->have_st && n->st.step < msg.step) { n->have_st = 0; }
@@ -170,7 +196,8 @@ static void on_gyro(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     try_run(n);
 }
 
-/* Boot (and CMD_START): the compiled-in UYS-1 table, the run's own table follows on ADCS_FSW_TABLE. */
+/* Boot (and the CMD_START that gives the node its run): the compiled-in UYS-1 table, the run's own table follows
+ * on ADCS_FSW_TABLE. The drop counters are kept: they count since the node started. */
 static int reinit(node_t *n)
 {
     adcs_table_diag_t diag;
@@ -179,9 +206,7 @@ static int reinit(node_t *n)
     n->good_id.crc = adcs_table_image_crc(&n->good);
     n->fsw.initialized = 0; /* a clean start, not a load in flight */
     const adcs_status_t s = adcs_app_table_activate(&n->fsw, &n->inactive, &n->good, &n->good_id, &diag);
-    n->last_step = -1;
     n->have_st = n->have_tach = n->have_gyro = n->have_cache = 0;
-    memset(n->drops, 0, sizeof n->drops);
     return (s == ADCS_OK) ? 0 : -1;
 }
 
@@ -192,8 +217,9 @@ static void on_table(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     static adcs_fsw_table_t msg;
     static adcs_fsw_table_status_t st;
     n->activity = 1;
-    const adcs_app_drop_t r = adcs_app_decode_table(rbuf->data, rbuf->data_size, &msg);
-    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r); return; }
+    adcs_app_drop_t r = adcs_app_decode_table(rbuf->data, rbuf->data_size, &msg);
+    if (r == ADCS_APP_DROP_NONE) { r = adcs_app_run_accepts(&n->run, msg.run_id); }
+    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r, CH_TABLE); return; } /* not answered: not our run's */
     adcs_table_id_t id;
     adcs_table_diag_t diag;
     int8_t code = ADCS_FSW_TABLE_STATUS_T_STATUS_ACCEPTED;
@@ -218,20 +244,52 @@ static void on_run_control(const lcm_recv_buf_t *rbuf, const char *channel, void
     node_t *n = (node_t *)user;
     adcs_run_control_t msg;
     n->activity = 1;
-    if (adcs_run_control_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) {
-        count_drop(n, ADCS_APP_DROP_TRUNCATED);
+    adcs_app_drop_t r = adcs_app_decode_run_control(rbuf->data, rbuf->data_size, &msg);
+    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r, CH_RUN_CONTROL); return; }
+    switch (adcs_app_run_control(&n->run, &msg, &r)) {
+    case ADCS_APP_CTL_START:
+        (void)reinit(n);
+        adcs_app_run_begin(&n->run, msg.run_id, msg.step);
+        n->runs_started++;
+        break;
+    case ADCS_APP_CTL_REPEAT:
+        n->control_repeats++;
+        break;
+    case ADCS_APP_CTL_STOP:
+        n->stop = 1;
+        break;
+    default:
+        count_drop(n, r, CH_RUN_CONTROL); /* another run's CMD_START / CMD_STOP is never acted on */
+        break;
+    }
+}
+
+static void write_summary(const node_t *n, const char *path)
+{
+    FILE *f = fopen(path, "w");
+    if (f == NULL) {
+        fprintf(stderr, "adcs_fsw_node: cannot write %s\n", path);
         return;
     }
-    if (msg.command == ADCS_RUN_CONTROL_T_CMD_START) {
-        (void)reinit(n);
-    } else if (msg.command == ADCS_RUN_CONTROL_T_CMD_STOP) {
-        n->stop = 1;
-    }
+    long foreign = 0;
+    for (int i = 0; i < CH_N; ++i) { foreign += n->foreign[i]; }
+    fprintf(f, "{\n  \"variant\": \"%s\",\n  \"run_id\": %" PRId64 ",\n  \"runs_started\": %ld,\n", ADCS_VARIANT_NAME,
+            n->run.run_id, n->runs_started);
+    fprintf(f, "  \"steps_run\": %ld,\n  \"repeats\": %ld,\n  \"control_repeats\": %ld,\n", n->steps_run, n->repeats,
+            n->control_repeats);
+    fprintf(f, "  \"table_version\": %d,\n  \"table_crc32\": %d,\n  \"table_reloads\": %ld,\n",
+            (int)n->fsw.tbl.id.version, (int)adcs_app_u32_bits(n->fsw.tbl.id.crc), n->table_reloads);
+    fprintf(f, "  \"link_drops\": [");
+    for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) { fprintf(f, "%s%d", i ? ", " : "", (int)n->drops[i]); }
+    fprintf(f, "],\n  \"foreign_messages\": %ld,\n  \"foreign_by_channel\": {", foreign);
+    for (int i = 0; i < CH_N; ++i) { fprintf(f, "%s\"%s\": %ld", i ? ", " : "", k_channels[i], n->foreign[i]); }
+    fprintf(f, "}\n}\n");
+    if (fclose(f) != 0) { fprintf(stderr, "adcs_fsw_node: cannot write %s\n", path); }
 }
 
 static void usage(const char *argv0)
 {
-    fprintf(stderr, "usage: %s --url LCM_URL [--reply-url LCM_URL] [--idle-timeout-s S]\n", argv0);
+    fprintf(stderr, "usage: %s --url LCM_URL [--reply-url LCM_URL] [--idle-timeout-s S] [--summary FILE]\n", argv0);
 }
 
 int main(int argc, char **argv)
@@ -239,6 +297,7 @@ int main(int argc, char **argv)
     static node_t n; /* static: the node state is large; one per process */
     const char *url = NULL;
     const char *reply_url = NULL;
+    const char *summary = NULL;
     double idle_timeout_s = 30.0;
     for (int i = 1; i < argc; ++i) {
         if (strcmp(argv[i], "--url") == 0 && i + 1 < argc) {
@@ -247,6 +306,8 @@ int main(int argc, char **argv)
             reply_url = argv[++i];
         } else if (strcmp(argv[i], "--idle-timeout-s") == 0 && i + 1 < argc) {
             idle_timeout_s = atof(argv[++i]);
+        } else if (strcmp(argv[i], "--summary") == 0 && i + 1 < argc) {
+            summary = argv[++i];
         } else {
             usage(argv[0]);
             return EXIT_USAGE;
@@ -256,6 +317,7 @@ int main(int argc, char **argv)
         usage(argv[0]);
         return EXIT_USAGE;
     }
+    adcs_app_run_reset(&n.run);
     if (reinit(&n) != 0) {
         fprintf(stderr, "adcs_fsw_node: the compiled-in table does not validate\n");
         return EXIT_USAGE;
@@ -301,6 +363,11 @@ int main(int argc, char **argv)
             (unsigned)n.fsw.tbl.id.crc, (int)n.fsw.tbl.load_count, (int)n.fsw.tbl.reject_count, n.table_reloads);
     for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) { fprintf(stderr, " %d", (int)n.drops[i]); }
     fprintf(stderr, "\n");
+    if (n.drops[ADCS_APP_DROP_RUN_ID] != 0 || n.drops[ADCS_APP_DROP_SEQUENCE] != 0) {
+        fprintf(stderr, "adcs_fsw_node: FOREIGN TRAFFIC refused: %d messages of another run, %d out of sequence\n",
+                (int)n.drops[ADCS_APP_DROP_RUN_ID], (int)n.drops[ADCS_APP_DROP_SEQUENCE]);
+    }
+    if (summary != NULL) { write_summary(&n, summary); }
     if (n.lcm_tx != n.lcm) { lcm_destroy(n.lcm_tx); }
     lcm_destroy(n.lcm);
     return rc;

@@ -144,8 +144,9 @@ int main(int argc, char **argv)
             adcs_app_sensors_to_in(&st, &tach, &in);
             if (need_gyro) { adcs_app_gyro_to_in(&gyro, &in); }
             (void)adcs_fsw_step(&fsw, &in, &out);
-            adcs_app_out_to_tlm(&out, st.step, st.utime, no_drops, &tlm_new);
-            adcs_app_out_to_cmd(&out, st.step, st.utime, &cmd_new);
+            /* tagged with the recorded sensors' run nonce, as the FSW node tags its answers */
+            adcs_app_out_to_tlm(&out, st.step, st.utime, st.run_id, no_drops, &tlm_new);
+            adcs_app_out_to_cmd(&out, st.step, st.utime, st.run_id, &cmd_new);
             have_st = have_tach = have_gyro = 0;
             have_new = 1;
             steps++;

@@ -8,6 +8,12 @@
 // both links, time-stamped with sim time, so an in-process log equals the LCM log byte for byte.
 // With a gyro configured (sensors.gyro) ADCS_GYRO is published with the sensors of every step and logged
 // right after ADCS_STAR_TRACKER.
+// Run nonce (docs/security.md): each run draws 63 random bits (getrandom, the kernel's CSPRNG; never 0) as its
+// run_id, sends it in CMD_START and the table, and tags every message with it. Over LCM an answer (command,
+// telemetry, table status) with another run_id, or for a step after the one awaited, is refused and counted as
+// foreign traffic (summary link_foreign); the FSW's own count comes with its telemetry (fsw_link_drops). Each
+// re-publication after a timeout also re-sends CMD_START with the same run_id and the step awaited: a running
+// FSW ignores it, a restarted one takes the run from it.
 //
 // usage: adcs_sim_node_<variant> SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]
 //          [--log-channels CH,...] [--summary FILE]
@@ -27,6 +33,7 @@
 //        step run.
 #include <lcm/lcm.h>
 #include <lcm/eventlog.h>
+#include <sys/random.h>
 
 #include <algorithm>
 #include <chrono>
@@ -118,6 +125,23 @@ std::string fmt_double(double v) {
 
 int64_t to_utime(double t) { return static_cast<int64_t>(std::llround(t * 1e6)); }
 
+// The run nonce: 63 bits from the kernel's CSPRNG (getrandom, else /dev/urandom), never 0 (0 = no run). 0 when
+// neither source answers: the caller refuses to run rather than use a guessable value.
+int64_t draw_run_id() {
+  for (int attempt = 0; attempt < 4; ++attempt) {
+    std::uint64_t v = 0;
+    bool ok = getrandom(&v, sizeof v, 0) == static_cast<ssize_t>(sizeof v);
+    if (!ok) {
+      std::ifstream f("/dev/urandom", std::ios::binary);
+      ok = static_cast<bool>(f.read(reinterpret_cast<char*>(&v), sizeof v));
+    }
+    if (!ok) return 0;
+    const auto id = static_cast<int64_t>(v & 0x7fffffffffffffffULL);
+    if (id != 0) return id;
+  }
+  return 0;
+}
+
 struct Messages {
   adcs_truth_t truth{};
   adcs_star_tracker_t st{};
@@ -126,11 +150,12 @@ struct Messages {
   adcs_gyro_t gyro{};
 };
 
-Messages make_messages(const adcs::sim::SensorFrame& s, const adcs::sim::TruthState& tr) {
+Messages make_messages(const adcs::sim::SensorFrame& s, const adcs::sim::TruthState& tr, int64_t run_id) {
   Messages m;
   const int64_t utime = to_utime(s.t);
   m.truth.utime = utime;
   m.truth.step = s.step;
+  m.truth.run_id = run_id;
   for (int i = 0; i < 4; ++i) m.truth.q_BN[i] = tr.q_BN(i);
   for (int i = 0; i < 3; ++i) {
     m.truth.w_BN_B[i] = tr.w_BN_B(i);
@@ -142,6 +167,7 @@ Messages make_messages(const adcs::sim::SensorFrame& s, const adcs::sim::TruthSt
 
   m.st.utime = utime;
   m.st.step = s.step;
+  m.st.run_id = run_id;
   m.st.sample_utime = to_utime(s.star.sample_time_s);
   for (int i = 0; i < 4; ++i) m.st.q_BN[i] = s.star.q_BN(i);
   for (int i = 0; i < 3; ++i) m.st.w_BN_B[i] = s.star.w_BN_B(i);
@@ -149,6 +175,7 @@ Messages make_messages(const adcs::sim::SensorFrame& s, const adcs::sim::TruthSt
 
   m.tach.utime = utime;
   m.tach.step = s.step;
+  m.tach.run_id = run_id;
   m.tach.n_wheels = static_cast<int8_t>(s.tach.n_wheels);
   for (int i = 0; i < adcs::sim::kMaxWheels; ++i) {
     const auto j = static_cast<size_t>(i);
@@ -160,6 +187,7 @@ Messages make_messages(const adcs::sim::SensorFrame& s, const adcs::sim::TruthSt
   m.has_gyro = s.gyro_enabled;
   m.gyro.utime = utime;
   m.gyro.step = s.step;
+  m.gyro.run_id = run_id;
   for (int i = 0; i < 3; ++i) m.gyro.w_BN_B[i] = s.gyro_w_B(i);
   m.gyro.status = ADCS_GYRO_T_STATUS_VALID;
   return m;
@@ -205,9 +233,12 @@ class Log {
   bool keep_[std::size(kLogChannels)] = {};
 };
 
-// Receiving side of the LCM link.
+// Receiving side of the LCM link: only answers of this run (run_id) for the step awaited are taken.
 struct Rx {
+  int64_t run_id = 0;
   int64_t want_step = -1;
+  bool have_fsw_drops = false;
+  int32_t fsw_drops[ADCS_APP_DROP_SLOTS] = {};  // the FSW's link_drop_count of its last telemetry taken
   bool have_cmd = false, have_tlm = false;
   adcs_wheel_cmd_t cmd{};
   adcs_fsw_telemetry_t tlm{};
@@ -216,14 +247,18 @@ struct Rx {
   int32_t want_table_crc = 0;
   int32_t drops[ADCS_APP_DROP_SLOTS] = {};
   void count(adcs_app_drop_t r) { if (r >= 0 && r < ADCS_APP_DROP_SLOTS) drops[r]++; }
+  long foreign() const { return static_cast<long>(drops[ADCS_APP_DROP_RUN_ID]) + drops[ADCS_APP_DROP_SEQUENCE]; }
+  long fsw_foreign() const {
+    return static_cast<long>(fsw_drops[ADCS_APP_DROP_RUN_ID]) + fsw_drops[ADCS_APP_DROP_SEQUENCE];
+  }
 };
 
 void on_cmd(const lcm_recv_buf_t* rbuf, const char*, void* user) {
   auto* rx = static_cast<Rx*>(user);
   adcs_wheel_cmd_t m;
-  const adcs_app_drop_t r = adcs_app_decode_wheel_cmd(rbuf->data, rbuf->data_size, &m);
+  adcs_app_drop_t r = adcs_app_decode_wheel_cmd(rbuf->data, rbuf->data_size, &m);
+  if (r == ADCS_APP_DROP_NONE) r = adcs_app_reply_check(rx->run_id, rx->want_step, m.run_id, m.step);
   if (r != ADCS_APP_DROP_NONE) { rx->count(r); return; }
-  if (m.step != rx->want_step) { if (m.step < rx->want_step) rx->count(ADCS_APP_DROP_STALE_STEP); return; }
   rx->cmd = m;
   rx->have_cmd = true;
 }
@@ -231,9 +266,9 @@ void on_cmd(const lcm_recv_buf_t* rbuf, const char*, void* user) {
 void on_tlm(const lcm_recv_buf_t* rbuf, const char*, void* user) {
   auto* rx = static_cast<Rx*>(user);
   adcs_fsw_telemetry_t m;
-  const int n = adcs_fsw_telemetry_t_decode(rbuf->data, 0, static_cast<int>(rbuf->data_size), &m);
-  if (n < 0 || static_cast<size_t>(n) != rbuf->data_size) { rx->count(ADCS_APP_DROP_FINGERPRINT); return; }
-  if (m.step != rx->want_step) { if (m.step < rx->want_step) rx->count(ADCS_APP_DROP_STALE_STEP); return; }
+  adcs_app_drop_t r = adcs_app_decode_telemetry(rbuf->data, rbuf->data_size, &m);
+  if (r == ADCS_APP_DROP_NONE) r = adcs_app_reply_check(rx->run_id, rx->want_step, m.run_id, m.step);
+  if (r != ADCS_APP_DROP_NONE) { rx->count(r); return; }
   rx->tlm = m;
   rx->have_tlm = true;
 }
@@ -241,19 +276,32 @@ void on_tlm(const lcm_recv_buf_t* rbuf, const char*, void* user) {
 void on_table_status(const lcm_recv_buf_t* rbuf, const char*, void* user) {
   auto* rx = static_cast<Rx*>(user);
   adcs_fsw_table_status_t m;
-  const int n = adcs_fsw_table_status_t_decode(rbuf->data, 0, static_cast<int>(rbuf->data_size), &m);
-  if (n < 0 || static_cast<size_t>(n) != rbuf->data_size) { rx->count(ADCS_APP_DROP_FINGERPRINT); return; }
+  adcs_app_drop_t r = adcs_app_decode_table_status(rbuf->data, rbuf->data_size, &m);
+  if (r == ADCS_APP_DROP_NONE && m.run_id != rx->run_id) r = ADCS_APP_DROP_RUN_ID;
+  if (r != ADCS_APP_DROP_NONE) { rx->count(r); return; }
   if (m.crc32 != rx->want_table_crc || m.version != kTableVersion) return;  // an answer to another table
   rx->table_status = m;
   rx->have_table_status = true;
 }
 
-// Send the run's table and wait for the FSW's answer, re-sending after each timeout as for steps.
+void publish_control(lcm_t* lcm, int8_t command, int64_t step, int64_t utime, int64_t run_id) {
+  adcs_run_control_t rc{};
+  rc.utime = utime;
+  rc.step = step;
+  rc.run_id = run_id;
+  rc.command = command;
+  rc.icd_version = ADCS_RUN_CONTROL_T_ICD_VERSION;
+  adcs_run_control_t_publish(lcm, "ADCS_RUN_CONTROL", &rc);
+}
+
+// Send the run's table and wait for the FSW's answer, re-sending after each timeout as for steps (each time after
+// CMD_START of the run, from next_step: a node that missed it, or restarted, takes the run from it).
 int load_table(lcm_t* lcm, lcm_t* lcm_rx, Rx& rx, const adcs_fsw_table_t& msg, const Options& opt,
-               const std::string& file) {
+               const std::string& file, int64_t next_step, int64_t utime) {
   rx.want_table_crc = msg.crc32;
   rx.have_table_status = false;
   for (int tries = 0; tries <= opt.retries && !rx.have_table_status; ++tries) {
+    if (tries > 0) publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_START, next_step, utime, msg.run_id);
     adcs_fsw_table_t_publish(lcm, "ADCS_FSW_TABLE", &msg);
     bool timed_out = false;
     while (!rx.have_table_status && !timed_out && !g_signalled) {
@@ -277,15 +325,6 @@ int load_table(lcm_t* lcm, lcm_t* lcm_rx, Rx& rx, const adcs_fsw_table_t& msg, c
     return kExitFswConfig;
   }
   return kExitOk;
-}
-
-void publish_control(lcm_t* lcm, int8_t command, int64_t step, int64_t utime, int64_t run_id) {
-  adcs_run_control_t rc{};
-  rc.utime = utime;
-  rc.step = step;
-  rc.run_id = run_id;
-  rc.command = command;
-  adcs_run_control_t_publish(lcm, "ADCS_RUN_CONTROL", &rc);
 }
 
 int parse_args(int argc, char** argv, Options& o) {
@@ -355,7 +394,11 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
   }
-  const int64_t run_id = static_cast<int64_t>(sc.seed & 0x7fffffffffffffffULL);
+  const int64_t run_id = draw_run_id();
+  if (run_id == 0) {
+    std::cerr << "adcs_sim_node: cannot draw the run nonce (getrandom and /dev/urandom failed)\n";
+    return kExitUsage;
+  }
 
   // The run's table, as it goes on the link, and the in-process flight core loaded with it exactly as the FSW
   // node loads it (boot on the compiled-in table, then this one): in this numeric variant, before anything runs,
@@ -394,6 +437,7 @@ int main(int argc, char** argv) {
   lcm_t* lcm = nullptr;     // sensors and run control out
   lcm_t* lcm_rx = nullptr;  // commands and telemetry in (== lcm without --reply-url)
   Rx rx;
+  rx.run_id = run_id;
   if (!inproc) {
     lcm = lcm_create(opt.url.c_str());
     lcm_rx = opt.reply_url.empty() ? lcm : lcm_create(opt.reply_url.c_str());
@@ -413,7 +457,7 @@ int main(int argc, char** argv) {
   adcs::sim::Simulation sim(sc);
   if (lcm) {
     publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_START, 0, 0, run_id);
-    const int trc = load_table(lcm, lcm_rx, rx, table_msg, opt, sc.file);
+    const int trc = load_table(lcm, lcm_rx, rx, table_msg, opt, sc.file, 0, 0);
     if (trc != kExitOk) {
       publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_STOP, 0, 0, run_id);
       return trc;
@@ -435,7 +479,7 @@ int main(int argc, char** argv) {
     if (g_signalled) { rc = kExitInterrupted; break; }
     const adcs::sim::SensorFrame& s = sim.sensors();
     const adcs::sim::TruthState tr = sim.truth();
-    const Messages m = make_messages(s, tr);
+    const Messages m = make_messages(s, tr, run_id);
     const int64_t k = s.step;
     adcs_wheel_cmd_t cmd{};
     adcs_fsw_telemetry_t tlm{};
@@ -445,8 +489,8 @@ int main(int argc, char** argv) {
       adcs_app_sensors_to_in(&m.st, &m.tach, &in);
       if (m.has_gyro) adcs_app_gyro_to_in(&m.gyro, &in);
       adcs_fsw_step(&fsw, &in, &out);
-      adcs_app_out_to_tlm(&out, k, m.st.utime, no_drops, &tlm);
-      adcs_app_out_to_cmd(&out, k, m.st.utime, &cmd);
+      adcs_app_out_to_tlm(&out, k, m.st.utime, run_id, no_drops, &tlm);
+      adcs_app_out_to_cmd(&out, k, m.st.utime, run_id, &cmd);
     } else {
       rx.want_step = k;
       rx.have_cmd = rx.have_tlm = false;
@@ -454,6 +498,9 @@ int main(int argc, char** argv) {
       bool dead = false;
       while (!(rx.have_cmd && rx.have_tlm)) {
         if (tries == 0 || !(rx.have_cmd && rx.have_tlm)) {
+          // a re-publication: CMD_START first, so that a restarted FSW node takes the run again (a running one
+          // ignores its own run's CMD_START)
+          if (tries > 0) publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_START, k, m.st.utime, run_id);
           if (opt.publish_truth) adcs_truth_t_publish(lcm, "ADCS_TRUTH", &m.truth);
           adcs_wheel_tach_t_publish(lcm, "ADCS_WHEEL_TACH", &m.tach);
           adcs_star_tracker_t_publish(lcm, "ADCS_STAR_TRACKER", &m.st);
@@ -482,6 +529,8 @@ int main(int argc, char** argv) {
       if (g_signalled) { rc = kExitInterrupted; break; }
       cmd = rx.cmd;
       tlm = rx.tlm;
+      std::copy(std::begin(tlm.link_drop_count), std::end(tlm.link_drop_count), std::begin(rx.fsw_drops));
+      rx.have_fsw_drops = true;
       if (tlm.table_crc32 != table_msg.crc32 || tlm.table_version != table_msg.version) {
         // The FSW answered step k on another table: a restarted FSW node is back on its boot table (or another
         // issuer loaded one). Re-load the run's table, as a ground loader would after a reboot, and count the
@@ -490,7 +539,7 @@ int main(int argc, char** argv) {
         std::cerr << "adcs_sim_node: the FSW's telemetry of step " << k << " reports table v" << tlm.table_version
                   << " crc " << tlm.table_crc32 << ", not the run's v" << table_msg.version << " crc "
                   << table_msg.crc32 << " (FSW node restarted?): re-loading the run's table\n";
-        const int trc = load_table(lcm, lcm_rx, rx, table_msg, opt, sc.file);
+        const int trc = load_table(lcm, lcm_rx, rx, table_msg, opt, sc.file, k + 1, m.st.utime);
         if (trc != kExitOk) {
           rc = (trc == kExitFswConfig) ? kExitTableMismatch : trc;
           break;
@@ -544,9 +593,16 @@ int main(int argc, char** argv) {
       << "  \"retries\": " << retries_total << ",\n  \"exit_code\": " << rc << ",\n"
       << "  \"table_crc32\": " << table_msg.crc32 << ",\n  \"table_version\": " << table_msg.version << ",\n"
       << "  \"steps_off_table\": " << steps_off_table << ",\n  \"table_reloads\": " << table_reloads << ",\n"
+      << "  \"run_id\": " << run_id << ",\n"
       << "  \"link_drops\": [";
     for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) f << (i ? ", " : "") << rx.drops[i];
-    f << "]\n}\n";
+    f << "],\n  \"link_foreign\": " << rx.foreign() << ",\n  \"fsw_link_drops\": [";
+    for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) f << (i ? ", " : "") << rx.fsw_drops[i];
+    f << "],\n  \"fsw_link_foreign\": " << rx.fsw_foreign() << "\n}\n";
+  }
+  if (rx.foreign() != 0 || rx.fsw_foreign() != 0) {
+    std::cerr << "adcs_sim_node: FOREIGN TRAFFIC refused on the link: " << rx.foreign() << " answer(s) here, "
+              << rx.fsw_foreign() << " message(s) by the FSW (another run's run_id, or out of sequence)\n";
   }
   std::cerr << "adcs_sim_node[" << opt.link << "]: " << steps << " of " << sim.total_steps() << " steps in "
             << wall_s << " s (" << (wall_s > 0 ? steps / wall_s : 0.0) << " steps/s), " << retries_total

@@ -13,14 +13,19 @@
  * restarts on its compiled-in table; the run's table follows). When the emulator exits or stops answering, the bridge says so (status and log
  * file), keeps its statistics and its log, stays on LCM without answering until the run ends (run control
  * STOP or idle timeout) and then exits with EXIT_EMULATOR.
+ * The run check is the host node's too (docs/security.md): the first valid CMD_START gives the bridge its run
+ * nonce; a message of another run, or a step past the next, is refused and counted (DROP_RUN_ID, DROP_SEQUENCE),
+ * never forwarded to the target. The target tags its telemetry and command with the nonce of the sensors.
  *
  * usage: adcs_pil_bridge --url LCM_URL [--reply-url LCM_URL] --image ELF [--idle-timeout-s S]
  *        [--qemu PROGRAM] [--icount-shift N] [--emulator-log FILE] [--stats FILE] [--reply-timeout-s S]
+ *        [--summary FILE]   (the FSW node's summary JSON: run_id, steps, drops per reason, foreign messages)
  * exit:  0 stopped by run control or signal, 2 usage error, 3 LCM error, 4 idle timeout,
  *        5 emulator exited or stopped answering during the run
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
+#include <inttypes.h>
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -36,12 +41,12 @@
 #include "adcs_app_codec.h"
 #include "adcs_app_table.h"
 #include "adcs_frame.h"
-#include "adcs_run_control_t.h"
 
 #define EXIT_USAGE 2
 #define EXIT_LCM 3
 #define EXIT_IDLE 4
 #define EXIT_EMULATOR 5
+#define REPLY_TIMEOUT_MAX_S 3600.0 /* [s] bound of --reply-timeout-s: the poll() timeout is an int of ms */
 
 static volatile sig_atomic_t g_signalled = 0;
 static void on_signal(int sig)
@@ -51,7 +56,7 @@ static void on_signal(int sig)
 }
 
 typedef struct {
-    const char *qemu, *image, *emu_log, *stats;
+    const char *qemu, *image, *emu_log, *stats, *summary;
     int icount_shift;
     double reply_timeout_s;
 } opts_t;
@@ -67,17 +72,18 @@ typedef struct {
     char emu_error[256];  /* first error about the emulator, "" while healthy */
     adcs_frame_rx_t rx;
     uint32_t seq;
-    /* lockstep, as the host node */
-    int64_t last_step;
+    /* lockstep and run check, as the host node */
+    adcs_app_run_t run;
     int have_st, have_tach, have_cache;
     uint8_t st[512], tach[512];
     size_t n_st, n_tach;
     int64_t st_step, tach_step;
     uint8_t tlm[1024], cmd[512];
     size_t n_tlm, n_cmd;
-    int32_t drops[ADCS_APP_DROP_SLOTS];
+    int32_t drops[ADCS_APP_DROP_SLOTS]; /* since the bridge started */
+    long foreign;                       /* DROP_RUN_ID + DROP_SEQUENCE */
     int stop, activity;
-    long steps_run, repeats, unanswered, error_frames;
+    long steps_run, repeats, unanswered, error_frames, control_repeats, runs_started;
     /* measurements */
     uint32_t *instr;
     size_t n_instr, cap_instr;
@@ -97,7 +103,7 @@ static double now_s(void)
 static void emu_failed(bridge_t *b, const char *what)
 {
     if (b->emu_error[0] == '\0') {
-        snprintf(b->emu_error, sizeof b->emu_error, "%s at step %lld", what, (long long)b->last_step + 1);
+        snprintf(b->emu_error, sizeof b->emu_error, "%s at step %lld", what, (long long)b->run.last_step + 1);
         fprintf(stderr, "pil_bridge: ERROR: %s; emulator log kept in %s; no further steps will be answered\n",
                 b->emu_error, b->o.emu_log);
     }
@@ -199,9 +205,9 @@ static int transact(bridge_t *b, uint8_t type, const uint8_t *payload, size_t n,
             fprintf(stderr, "pil_bridge: bad frame from the target (%d)\n", (int)s);
             continue;
         }
-        const double left = b->o.reply_timeout_s - (now_s() - t0);
+        const double left = b->o.reply_timeout_s - (now_s() - t0); /* <= REPLY_TIMEOUT_MAX_S: the int holds it */
         struct pollfd pfd = {b->from_emu, POLLIN, 0};
-        const int pr = (left > 0.0) ? poll(&pfd, 1, (int)(left * 1000.0) + 1) : 0;
+        const int pr = (left > 0.0 && left <= REPLY_TIMEOUT_MAX_S) ? poll(&pfd, 1, (int)(left * 1000.0) + 1) : 0;
         if (pr < 0 && errno == EINTR) {
             if (g_signalled) { return -1; }
             continue;
@@ -296,7 +302,7 @@ static void try_run(bridge_t *b)
     b->n_tlm = n_tlm;
     b->n_cmd = n_cmd;
     b->have_cache = 1;
-    b->last_step = k;
+    adcs_app_run_answered(&b->run, k);
     b->steps_run++;
     publish_cache(b);
 }
@@ -304,6 +310,7 @@ static void try_run(bridge_t *b)
 static void count_drop(bridge_t *b, adcs_app_drop_t r)
 {
     if (r >= 0 && r < ADCS_APP_DROP_SLOTS && b->drops[r] < INT32_MAX) { b->drops[r]++; }
+    if (adcs_app_drop_is_foreign(r) != 0) { b->foreign++; }
 }
 
 /* A table message: to the target in parts, its fsw_table_status_t answer back on LCM. */
@@ -314,8 +321,9 @@ static void on_table(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     static adcs_fsw_table_t msg;
     static uint8_t pl[ADCS_FRAME_MAX_PAYLOAD];
     b->activity = 1;
-    const adcs_app_drop_t r = adcs_app_decode_table(rbuf->data, rbuf->data_size, &msg);
-    if (r != ADCS_APP_DROP_NONE) { count_drop(b, r); return; }
+    adcs_app_drop_t r = adcs_app_decode_table(rbuf->data, rbuf->data_size, &msg);
+    if (r == ADCS_APP_DROP_NONE) { r = adcs_app_run_accepts(&b->run, msg.run_id); }
+    if (r != ADCS_APP_DROP_NONE) { count_drop(b, r); return; } /* not forwarded: not our run's */
     if (rbuf->data_size > ADCS_FRAME_TABLE_MAX) { count_drop(b, ADCS_APP_DROP_SIZE); return; }
     const size_t chunk = ADCS_FRAME_MAX_PAYLOAD - 4U;
     adcs_frame_t f;
@@ -335,15 +343,17 @@ static void on_table(const lcm_recv_buf_t *rbuf, const char *channel, void *user
     (void)lcm_publish(b->lcm_tx, "ADCS_FSW_TABLE_STATUS", f.payload, f.len);
 }
 
-static int accept_step(bridge_t *b, int64_t step)
+static int accept_step(bridge_t *b, int64_t run_id, int64_t step)
 {
-    if (step == b->last_step && b->have_cache) {
-        b->repeats++;
-        publish_cache(b);
+    int repeat = 0;
+    const adcs_app_drop_t r = adcs_app_run_check(&b->run, run_id, step, &repeat);
+    if (r != ADCS_APP_DROP_NONE) {
+        count_drop(b, r);
         return 0;
     }
-    if (step <= b->last_step) {
-        count_drop(b, ADCS_APP_DROP_STALE_STEP);
+    if (repeat != 0) {
+        b->repeats++;
+        publish_cache(b);
         return 0;
     }
     return 1;
@@ -358,7 +368,7 @@ static void on_star_tracker(const lcm_recv_buf_t *rbuf, const char *channel, voi
     const adcs_app_drop_t r = adcs_app_decode_star_tracker(rbuf->data, rbuf->data_size, &msg);
     if (r != ADCS_APP_DROP_NONE) { count_drop(b, r); return; }
     if (rbuf->data_size > sizeof b->st) { count_drop(b, ADCS_APP_DROP_SIZE); return; }
-    if (!accept_step(b, msg.step)) { return; }
+    if (!accept_step(b, msg.run_id, msg.step)) { return; }
     memcpy(b->st, rbuf->data, rbuf->data_size);
     b->n_st = rbuf->data_size;
     b->st_step = msg.step;
@@ -376,7 +386,7 @@ static void on_wheel_tach(const lcm_recv_buf_t *rbuf, const char *channel, void 
     const adcs_app_drop_t r = adcs_app_decode_wheel_tach(rbuf->data, rbuf->data_size, &msg);
     if (r != ADCS_APP_DROP_NONE) { count_drop(b, r); return; }
     if (rbuf->data_size > sizeof b->tach) { count_drop(b, ADCS_APP_DROP_SIZE); return; }
-    if (!accept_step(b, msg.step)) { return; }
+    if (!accept_step(b, msg.run_id, msg.step)) { return; }
     memcpy(b->tach, rbuf->data, rbuf->data_size);
     b->n_tach = rbuf->data_size;
     b->tach_step = msg.step;
@@ -391,19 +401,50 @@ static void on_run_control(const lcm_recv_buf_t *rbuf, const char *channel, void
     bridge_t *b = (bridge_t *)user;
     adcs_run_control_t msg;
     b->activity = 1;
-    if (adcs_run_control_t_decode(rbuf->data, 0, (int)rbuf->data_size, &msg) < 0) {
-        count_drop(b, ADCS_APP_DROP_TRUNCATED);
-        return;
-    }
-    if (msg.command == ADCS_RUN_CONTROL_T_CMD_START) {
+    adcs_app_drop_t r = adcs_app_decode_run_control(rbuf->data, rbuf->data_size, &msg);
+    if (r != ADCS_APP_DROP_NONE) { count_drop(b, r); return; }
+    switch (adcs_app_run_control(&b->run, &msg, &r)) {
+    case ADCS_APP_CTL_START:
         /* The host node re-initialises the core: the target does the same on a RESET frame. */
         (void)send_reset(b);
-        b->last_step = -1;
+        adcs_app_run_begin(&b->run, msg.run_id, msg.step);
         b->have_st = b->have_tach = b->have_cache = 0;
-        memset(b->drops, 0, sizeof b->drops);
-    } else if (msg.command == ADCS_RUN_CONTROL_T_CMD_STOP) {
+        b->runs_started++;
+        break;
+    case ADCS_APP_CTL_REPEAT:
+        b->control_repeats++;
+        break;
+    case ADCS_APP_CTL_STOP:
         b->stop = 1;
+        break;
+    default:
+        count_drop(b, r); /* another run's CMD_START / CMD_STOP is never acted on */
+        break;
     }
+}
+
+static void write_summary(const bridge_t *b)
+{
+    FILE *fp = fopen(b->o.summary, "w");
+    if (fp == NULL) { fprintf(stderr, "pil_bridge: cannot write %s\n", b->o.summary); return; }
+    fprintf(fp, "{\n  \"variant\": \"pil\",\n  \"run_id\": %" PRId64 ",\n  \"runs_started\": %ld,\n", b->run.run_id,
+            b->runs_started);
+    fprintf(fp, "  \"steps_run\": %ld,\n  \"repeats\": %ld,\n  \"control_repeats\": %ld,\n  \"link_drops\": [",
+            b->steps_run, b->repeats, b->control_repeats);
+    for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) { fprintf(fp, "%s%d", i ? ", " : "", (int)b->drops[i]); }
+    fprintf(fp, "],\n  \"foreign_messages\": %ld\n}\n", b->foreign);
+    fclose(fp);
+}
+
+/* A decimal integer option within [lo, hi]; 0 on success (atoi has no error report and is undefined on overflow). */
+static int parse_int(const char *s, long lo, long hi, int *out)
+{
+    char *end = NULL;
+    errno = 0;
+    const long v = strtol(s, &end, 10);
+    if (errno != 0 || end == s || *end != '\0' || v < lo || v > hi) { return -1; }
+    *out = (int)v;
+    return 0;
 }
 
 static int cmp_u32(const void *a, const void *c)
@@ -472,7 +513,7 @@ static void usage(const char *argv0)
 {
     fprintf(stderr,
             "usage: %s --url LCM_URL [--reply-url LCM_URL] --image ELF [--idle-timeout-s S] [--qemu PROGRAM]\n"
-            "       [--icount-shift N] [--emulator-log FILE] [--stats FILE] [--reply-timeout-s S]\n",
+            "       [--icount-shift N] [--emulator-log FILE] [--stats FILE] [--reply-timeout-s S] [--summary FILE]\n",
             argv0);
 }
 
@@ -487,7 +528,8 @@ int main(int argc, char **argv)
     b.o.stats = "pil_stats.json";
     b.o.icount_shift = 8;
     b.o.reply_timeout_s = 10.0;
-    b.last_step = -1;
+    adcs_app_run_reset(&b.run);
+    int bad_int = 0;
     for (int i = 1; i < argc; ++i) {
         const int more = i + 1 < argc;
         if (strcmp(argv[i], "--url") == 0 && more) { url = argv[++i]; }
@@ -496,7 +538,8 @@ int main(int argc, char **argv)
         else if (strcmp(argv[i], "--qemu") == 0 && more) { b.o.qemu = argv[++i]; }
         else if (strcmp(argv[i], "--emulator-log") == 0 && more) { b.o.emu_log = argv[++i]; }
         else if (strcmp(argv[i], "--stats") == 0 && more) { b.o.stats = argv[++i]; }
-        else if (strcmp(argv[i], "--icount-shift") == 0 && more) { b.o.icount_shift = atoi(argv[++i]); }
+        else if (strcmp(argv[i], "--summary") == 0 && more) { b.o.summary = argv[++i]; }
+        else if (strcmp(argv[i], "--icount-shift") == 0 && more) { bad_int |= parse_int(argv[++i], 0, 10, &b.o.icount_shift); }
         else if (strcmp(argv[i], "--reply-timeout-s") == 0 && more) { b.o.reply_timeout_s = atof(argv[++i]); }
         else if (strcmp(argv[i], "--idle-timeout-s") == 0 && more) { idle_timeout_s = atof(argv[++i]); }
         else {
@@ -505,7 +548,7 @@ int main(int argc, char **argv)
         }
     }
     if (url == NULL || b.o.image == NULL || !(idle_timeout_s > 0.0) || !(b.o.reply_timeout_s > 0.0) ||
-        b.o.icount_shift < 0 || b.o.icount_shift > 10) {
+        !(b.o.reply_timeout_s <= REPLY_TIMEOUT_MAX_S) || bad_int != 0 || b.o.icount_shift < 0 || b.o.icount_shift > 10) {
         usage(argv[0]);
         return EXIT_USAGE;
     }
@@ -565,6 +608,8 @@ int main(int argc, char **argv)
     }
     if (b.emu_error[0] != '\0') { rc = EXIT_EMULATOR; }
     write_stats(&b);
+    if (b.o.summary != NULL) { write_summary(&b); }
+    if (b.foreign != 0) { fprintf(stderr, "pil_bridge: FOREIGN TRAFFIC refused: %ld messages\n", b.foreign); }
     fprintf(stderr, "pil_bridge: %ld steps run on the target, %ld repeats answered, %ld unanswered, drops:",
             b.steps_run, b.repeats, b.unanswered);
     for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) { fprintf(stderr, " %d", (int)b.drops[i]); }

@@ -191,8 +191,8 @@ static int adcs_on_step(const adcs_frame_t *f)
     }
     const uint32_t step_stack = adcs_target_step_stack_used(sp);
     const uint32_t instr = adcs_ticks_to_instr(&adcs_t.calib, ticks);
-    adcs_app_out_to_tlm(&out, st.step, st.utime, drops, &tlm);
-    adcs_app_out_to_cmd(&out, st.step, st.utime, &cmd);
+    adcs_app_out_to_tlm(&out, st.step, st.utime, st.run_id, drops, &tlm);
+    adcs_app_out_to_cmd(&out, st.step, st.utime, st.run_id, &cmd);
     adcs_t.steps++;
     if (adcs_t.steps == 1U || instr < adcs_t.instr_min) { adcs_t.instr_min = instr; }
     if (instr > adcs_t.instr_max) { adcs_t.instr_max = instr; }
