@@ -16,6 +16,10 @@ from .telemetry import Table
 
 REQUIREMENT_DEG = 0.5  # pointing requirement of UYS-1 [001 1.3]
 TORQUE_SAT_FLAG = 16   # fsw_telemetry_t FAULT_TORQUE_SAT
+# fsw_telemetry_t DROP_* in slot order (link_drop_count, and the link_drops of the sim's and the FSW node's summaries)
+DROP_REASONS = ("fingerprint", "nonfinite", "size", "stale_step", "truncated", "run_id", "sequence", "no_run")
+# the reasons that mean foreign traffic: another run's nonce, or a step the run never sent (docs/security.md)
+FOREIGN_REASONS = ("run_id", "sequence")
 
 
 @dataclass
@@ -165,6 +169,41 @@ def consistency(values: NDArray[np.float64], dof: NDArray[np.int64] | int) -> tu
         m = sel & (d == k)
         inside[m] = (values[m] >= lo) & (values[m] <= hi)
     return float(np.mean(values[sel] / d[sel])), float(np.mean(inside[sel]))
+
+
+def _drops(values: Any) -> dict[str, int]:
+    v = [int(x) for x in (values or [])]
+    v += [0] * (len(DROP_REASONS) - len(v))
+    return dict(zip(DROP_REASONS, v))
+
+
+def link_metrics(sim_summary: Mapping[str, Any], fsw_summary: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Link anomalies of a run (docs/security.md): the messages each side refused, per DROP_* reason, and the
+    foreign ones among them (another run's nonce, or out of sequence). The sim's come from its summary; the FSW's
+    from the FSW node's own summary when the run has one (fsw_summary.json: it also covers traffic after the last
+    step), else from its last telemetry (the sim summary's fsw_link_drops). A summary of an older run without
+    these keys counts as clean."""
+    sim = _drops(sim_summary.get("link_drops"))
+    if fsw_summary is not None and "link_drops" in fsw_summary:
+        fsw, source = _drops(fsw_summary["link_drops"]), "fsw_summary.json"
+    else:
+        fsw, source = _drops(sim_summary.get("fsw_link_drops")), "telemetry"
+    foreign = sum(sim[r] + fsw[r] for r in FOREIGN_REASONS)
+    return {
+        "run_id": sim_summary.get("run_id"),
+        "fsw_link_drops": [fsw[r] for r in DROP_REASONS],
+        "link_anomalies": {"sim": sim, "fsw": fsw, "fsw_source": source},
+        "link_foreign_messages": foreign,
+        "link_clean": foreign == 0,
+    }
+
+
+def verdict(m: Mapping[str, Any]) -> str:
+    """The run's verdict: 'foreign traffic' when the link carried messages of another run (its numbers are not
+    evidence, whatever they are), else 'pass' or 'requirement not met'."""
+    if not m.get("link_clean", True):
+        return "foreign traffic"
+    return "pass" if m.get("requirement_met") else "requirement not met"
 
 
 def compute(s: RunSeries) -> dict[str, Any]:

@@ -8,6 +8,17 @@ from pathlib import Path
 
 from .paths import BuildNotFoundError
 
+EXIT_FOREIGN_TRAFFIC = 4  # adcs run: the link carried messages of another run (refused), the run is not a pass
+
+EXIT_CODES = """exit codes:
+  0    done (adcs run: whatever the pointing result; see requirement met / verdict)
+  1    a check failed: compare verdict fail, replay not bit-identical, mc pass rate not met, mc rerun differs
+  2    bad input, a missing build, or a run that could not complete (the message says which)
+  3    adcs mc: some cases could not run
+  4    adcs run: foreign traffic on the link: messages of another run (wrong run nonce) or out of sequence were
+       refused by the sim or the FSW; the numbers are not evidence (docs/security.md)
+  130  interrupted"""
+
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from . import runner
@@ -40,7 +51,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
     print(f"  settling (< {m['requirement_deg']} deg) {m['settling_time_s']:.2f} s, steady-state band "
           f"{', '.join(f'{b:.4f}' for b in m['steady_state_band_deg'])} deg, final error "
           f"{m['final_error_deg']:.4f} deg, requirement met: {m['requirement_met']}")
+    print(f"  verdict: {m.get('verdict', 'n/a')} (link: {m.get('link_foreign_messages', 0)} foreign message(s))")
     print(f"report: {res.report}")
+    if not m.get("link_clean", True):
+        a = m["link_anomalies"]
+        print(f"  FOREIGN TRAFFIC: {m['link_foreign_messages']} message(s) refused (sim: run_id "
+              f"{a['sim']['run_id']}, sequence {a['sim']['sequence']}; FSW: run_id {a['fsw']['run_id']}, sequence "
+              f"{a['fsw']['sequence']}): verdict {m['verdict']}, not a pass (exit {EXIT_FOREIGN_TRAFFIC})")
+        return EXIT_FOREIGN_TRAFFIC
     return 0
 
 
@@ -189,9 +207,11 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:2] == ["mc", "rerun"]:  # `adcs mc rerun DIR ...` beside `adcs mc CAMPAIGN.toml ...`
         argv = ["mc-rerun", *argv[2:]]
-    ap = argparse.ArgumentParser(prog="adcs", description="ADCS prototype harness (docs/harness.md)")
+    ap = argparse.ArgumentParser(prog="adcs", description="ADCS prototype harness (docs/harness.md)",
+                                 epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
-    r = sub.add_parser("run", help="run a scenario closed loop, record it, write metrics and a report")
+    r = sub.add_parser("run", help="run a scenario closed loop, record it, write metrics and a report",
+                       epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     r.add_argument("scenario")
     r.add_argument("--variant", default="f64", choices=["f64", "f32", "fix"])
     r.add_argument("--link", default="lcm", choices=["lcm", "inproc", "pil"])

@@ -31,7 +31,8 @@ def main(argv: list[str] | None = None) -> int:
 
     reply = ["--reply-url", args.reply_url] if args.reply_url else []
     # The FSW boots with its compiled-in table; the sim sends the run's table (ADCS_FSW_TABLE) before step 0.
-    fsw_cmd = [str(args.fsw), "--url", args.url, *reply, "--idle-timeout-s", "20", *args.fsw_arg]
+    fsw_cmd = [str(args.fsw), "--url", args.url, *reply, "--idle-timeout-s", "20",
+               "--summary", str(args.out / "fsw_summary.json"), *args.fsw_arg]
     sim_cmd = [str(args.sim), str(args.scenario), "--link", "lcm", "--url", args.url, *reply,
                "--log", str(args.out / "run.lcmlog"), "--summary", str(args.out / "sim_summary.json"),
                "--progress", *args.sim_arg]

@@ -78,3 +78,20 @@ def decode_joined(type_name: str, buf: bytes, n: int, fingerprint: int) -> dict[
         col = arr[name]
         out[name] = col.astype(np.float64 if col.dtype.kind == "f" else np.int64)
     return out
+
+
+def field_span(type_name: str, name: str) -> tuple[int, int]:
+    """(byte offset, byte size) of field name inside an encoded message of type_name (after the fingerprint)."""
+    dt = layout(type_name)
+    if name not in dt.names:
+        raise KeyError(f"{type_name} has no field {name}")
+    sub, off = dt.fields[name][:2]
+    return int(off), int(sub.itemsize)
+
+
+def mask_field(type_name: str, payload: bytes, name: str) -> bytes:
+    """payload with field name set to zero bytes (e.g. run_id, the per-run nonce, to compare two runs' messages)."""
+    off, size = field_span(type_name, name)
+    if len(payload) != layout(type_name).itemsize:
+        raise ValueError(f"{type_name}: {len(payload)} bytes, the type has {layout(type_name).itemsize}")
+    return payload[:off] + bytes(size) + payload[off + size:]

@@ -54,6 +54,14 @@ def binaries(variant: str, build: Path | None = None) -> tuple[Path, Path]:
 FSW_TABLE = fswtable.FILE_NAME  # the resolved FSW table (sim --print-fsw-table): what the flight core runs
 
 
+def lcm_urls(pid: int | None = None) -> tuple[str, str]:
+    """The private LCM URLs of a run launched by process pid (default: this one): sensors and run control, and the
+    FSW's answers. Own ports, ttl=0; execute() runs them inside the private network namespace of tools/netns-run
+    (a test that injects traffic into a run computes them with this function)."""
+    port = 7800 + 2 * ((os.getpid() if pid is None else pid) % 500)
+    return f"udpm://239.255.76.67:{port}?ttl=0", f"udpm://239.255.76.67:{port + 1}?ttl=0"
+
+
 def _first_line(p: subprocess.CompletedProcess[str], scenario: Path) -> str:
     err = p.stderr.strip()
     return err.splitlines()[0] if err else f"{scenario}: invalid scenario (sim exit {p.returncode})"
@@ -147,7 +155,7 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
             timeout_s: float | None = None) -> Path:
     """Run the closed loop on the resolved scenario (the scenario with `overrides`, "KEY=VALUE" of --set) and
     leave scenario.resolved.toml, fsw_table.toml, run.lcmlog (which starts with the table sent to the FSW and
-    its answer) and sim_summary.json in out_dir."""
+    its answer), sim_summary.json and (over LCM) the FSW node's fsw_summary.json in out_dir."""
     if link not in LINKS:
         raise ValueError(f"unknown link {link!r}: expected one of {', '.join(LINKS)}")
     scenario = Path(scenario).resolve()
@@ -158,7 +166,7 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
     fsw_extra: list[str] = []
     if link == "pil":  # processor in the loop (docs/pil.md): same LCM launch, the bridge as the FSW node
         fsw_exe, fsw_extra = pil.bridge_command(variant, build or build_dir(), out_dir)
-    for stale in ("run.lcmlog", "sim_summary.json", "compare.json"):
+    for stale in ("run.lcmlog", "sim_summary.json", "fsw_summary.json", "compare.json"):
         (out_dir / stale).unlink(missing_ok=True)
     scenario = prepare_scenario(sim_exe, scenario, out_dir, overrides)
     extra = sim_args or []
@@ -168,9 +176,7 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
     else:
         # Private URLs: own ports, ttl=0, inside a private network namespace (tools/netns-run). The FSW
         # answers on a second URL so neither process receives its own multicast echoes (docs/icd.md).
-        port = 7800 + 2 * (os.getpid() % 500)
-        url = f"udpm://239.255.76.67:{port}?ttl=0"
-        reply_url = f"udpm://239.255.76.67:{port + 1}?ttl=0"
+        url, reply_url = lcm_urls()
         cmd = [str(repo_root() / "tools" / "netns-run"), sys.executable, "-m", "adcs_harness.launch",
                "--url", url, "--reply-url", reply_url, "--fsw", str(fsw_exe), "--sim", str(sim_exe), "--scenario", str(scenario),
                "--out", str(out_dir)]
@@ -188,6 +194,8 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
 def analyse(out_dir: Path) -> RunResult:
     """Decode a run directory's log, write telemetry tables, metrics.json, plots and report.html."""
     summary = json.loads((out_dir / "sim_summary.json").read_text())
+    fsw_path = out_dir / "fsw_summary.json"
+    fsw_summary = json.loads(fsw_path.read_text()) if fsw_path.is_file() else None
     tables = telemetry.read_log(out_dir / "run.lcmlog")
     for ch, name in (("ADCS_FSW_TLM", "telemetry.csv"), ("ADCS_TRUTH", "truth.csv")):
         telemetry.write_csv(tables[ch].last_per_step(), out_dir / name)
@@ -209,12 +217,32 @@ def analyse(out_dir: Path) -> RunResult:
         "steps_off_table": summary.get("steps_off_table", 0),
         "table_reloads": summary.get("table_reloads", 0),
     }
+    m.update(analysis.link_metrics(summary, fsw_summary))  # foreign traffic refused by either side
     m.update(analysis.compute(s))
+    m["verdict"] = analysis.verdict(m)
     m.update(pil.metrics(out_dir))  # PIL runs only: instructions per step, stack (pil_stats.json)
     (out_dir / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
     figs = analysis.plot(s, out_dir)
     rep = write_report(out_dir, m, figs)
     return RunResult(out_dir, m, rep)
+
+
+def _verdict_text(m: dict[str, Any]) -> str:
+    if m.get("verdict") == "foreign traffic":
+        return (f"{m['link_foreign_messages']} message(s) of another run or out of sequence were refused on the link: "
+                "someone else published on the run's channels, so the run is not a pass whatever its numbers "
+                "(docs/security.md).")
+    return f"Pointing requirement ({m.get('requirement_deg')} deg) met: {m.get('requirement_met')}; the link was clean."
+
+
+def _link_text(m: dict[str, Any]) -> str:
+    a = m.get("link_anomalies")
+    if not a:
+        return "No link counters in this run's summary."
+    def nz(d: dict[str, int]) -> str:
+        return ", ".join(f"{k} {v}" for k, v in d.items() if v) or "none"
+    return (f"Every message carries the run nonce run_id and its step; refused by the sim: {nz(a['sim'])}; by the "
+            f"FSW (from {a['fsw_source']}): {nz(a['fsw'])}. Foreign: DROP_RUN_ID and DROP_SEQUENCE.")
 
 
 def _config_text(out_dir: Path, m: dict[str, Any]) -> str:
@@ -228,10 +256,14 @@ def _config_text(out_dir: Path, m: dict[str, Any]) -> str:
 def write_report(out_dir: Path, m: dict[str, Any], figs: list[str]) -> Path:
     compare_path = out_dir / "compare.json"
     sections = [
+        report.Section(f"Verdict: {m.get('verdict', 'n/a')}", text=_verdict_text(m)),
         report.Section("Run", rows=[(k, m[k]) for k in ("scenario", "scenario_source", "scenario_file", "variant",
                                                          "link", "steps", "wall_s", "steps_per_s", "retries",
                                                          "link_drops", "steps_off_table", "table_reloads") if k in m]
                        + [("overrides (--set)", ", ".join(m.get("overrides", [])) or "none")]),
+        report.Section("Link integrity", text=_link_text(m),
+                       rows=[(k, m[k]) for k in ("run_id", "link_clean", "link_foreign_messages", "fsw_link_drops")
+                             if k in m]),
         report.Section("Pointing", text=m["settling_criterion"] + "; steady state over the window shown.",
                        rows=[(k, m[k]) for k in ("requirement_met", "settling_time_s", "steady_state_window_s",
                                                   "steady_state_band_deg", "steady_state_angle_deg",

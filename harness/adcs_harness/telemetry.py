@@ -159,19 +159,41 @@ def read_log(path: Path) -> dict[str, Table]:
 
 
 def write_csv(table: Table, path: Path) -> None:
-    """Write a table as CSV; array fields are expanded into name[0], name[1], ..."""
+    """Write a table as CSV; array fields are expanded into name[0], name[1], ... Integer fields are written
+    exactly (a 63-bit run_id does not survive a trip through a double), reals as repr of the double (an
+    integral real as an integer)."""
     names: list[str] = []
-    cols: list[NDArray[np.float64]] = []
+    cols: list[list[object]] = []
     for name, arr in table.columns.items():
-        if arr.ndim == 1:
-            names.append(name)
-            cols.append(arr[:, None])
-        else:
-            names.extend(f"{name}[{i}]" for i in range(arr.shape[1]))
-            cols.append(arr)
-    data = np.hstack(cols) if cols else np.zeros((0, 0))
+        a = arr[:, None] if arr.ndim == 1 else arr
+        names.extend([name] if arr.ndim == 1 else [f"{name}[{i}]" for i in range(arr.shape[1])])
+        for j in range(a.shape[1]):
+            col = a[:, j]
+            if col.dtype.kind in "iu":
+                cols.append(col.tolist())
+            else:
+                cols.append([repr(x) if not x.is_integer() else int(x) for x in col.tolist()])
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(names)
-        for row in data:
-            w.writerow([repr(float(x)) if not float(x).is_integer() else int(x) for x in row])
+        w.writerows(zip(*cols))
+
+
+def log_events(path: Path, mask: tuple[str, ...] = ()) -> list[tuple[str, int, bytes]]:
+    """(channel, timestamp, payload) of every event of a log, in order, with the fields named in mask zeroed in
+    the messages of the contract's channels (mask=("run_id",): two runs' logs compare equal when everything but
+    their nonce is)."""
+    out: list[tuple[str, int, bytes]] = []
+    log = lcm.EventLog(str(path), "r")
+    try:
+        for ev in log:
+            data = bytes(ev.data)
+            type_name = lcmtypes.CHANNELS.get(ev.channel)
+            if type_name is not None:
+                for name in mask:
+                    if name in lcmdecode.layout(type_name).names:
+                        data = lcmdecode.mask_field(type_name, data, name)
+            out.append((ev.channel, ev.timestamp, data))
+    finally:
+        log.close()
+    return out

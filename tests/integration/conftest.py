@@ -17,6 +17,10 @@ import pytest
 from adcs_harness.paths import build_dir
 
 DATA = Path(__file__).parent / "data"
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "req(*ids): requirements verified")
 _ports = itertools.count(7900 + (os.getpid() % 50) * 20)
 
 

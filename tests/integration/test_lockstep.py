@@ -27,11 +27,27 @@ def run_sim(build: Path, variant: str, scenario: Path, out: Path, link: str, url
     return subprocess.run(cmd, capture_output=True, text=True, timeout=300)
 
 
+def assert_same_but_nonce(a: Path, b: Path, summary_a: Path, summary_b: Path) -> None:
+    """Two runs' logs are equal event for event, byte for byte, but for the run nonce (run_id, random per run), and
+    each log carries its own run's nonce in every message of every channel."""
+    ea = telemetry.log_events(a, mask=("run_id",))
+    eb = telemetry.log_events(b, mask=("run_id",))
+    assert len(ea) > 0 and ea == eb
+    ids = []
+    for log, summary in ((a, summary_a), (b, summary_b)):
+        rid = json.loads(summary.read_text())["run_id"]
+        assert 0 < rid < 2**63
+        for ch, t in telemetry.read_log(log).items():
+            assert np.all(t["run_id"] == rid), ch
+        ids.append(rid)
+    assert ids[0] != ids[1]  # a fresh nonce per run
+
+
 @pytest.mark.parametrize("variant,split", [("f64", False), ("f32", False), ("f64", True)])
 def test_lcm_run_equals_inproc_bit_for_bit(build: Path, url: str, tmp_path: Path, fsw_factory: list[Fsw],
                                             variant: str, split: bool) -> None:
     """REQ LINK-01: same scenario, seed and variant give byte-identical logs over LCM (one URL, or a split
-    reply URL) and in-process."""
+    reply URL) and in-process, but for the run nonce each run draws."""
     scenario = DATA / "short_pd_ekf.toml"
     (tmp_path / "lcm").mkdir()
     (tmp_path / "inproc").mkdir()
@@ -43,9 +59,8 @@ def test_lcm_run_equals_inproc_bit_for_bit(build: Path, url: str, tmp_path: Path
     assert r.returncode == 0, r.stderr
     r = run_sim(build, variant, scenario, tmp_path / "inproc", "inproc")
     assert r.returncode == 0, r.stderr
-    a = (tmp_path / "lcm" / "run.lcmlog").read_bytes()
-    b = (tmp_path / "inproc" / "run.lcmlog").read_bytes()
-    assert len(a) > 0 and a == b
+    assert_same_but_nonce(tmp_path / "lcm" / "run.lcmlog", tmp_path / "inproc" / "run.lcmlog",
+                          tmp_path / "lcm" / "summary.json", tmp_path / "inproc" / "summary.json")
     s = json.loads((tmp_path / "lcm" / "summary.json").read_text())
     assert s["steps"] == 500 and s["exit_code"] == 0
 
@@ -109,24 +124,43 @@ def test_restarted_fsw_resumes(build: Path, url: str, tmp_path: Path, fsw_factor
     assert off.size == 1 and off[0] >= 1200  # the one step the restarted node ran on its boot table
 
 
-class Peer:
-    """A hand-driven LCM peer that feeds the FSW node and collects its telemetry."""
+RUN_ID = 42  # the run nonce of the hand-driven peers (the sim draws a random one)
 
-    def __init__(self, url: str) -> None:
+
+def control_msg(adcs: object, command: int, run_id: int, step: int = 0) -> bytes:
+    """An encoded run_control_t of this interface version."""
+    rc = adcs.run_control_t()  # type: ignore[attr-defined]
+    rc.command, rc.run_id, rc.step, rc.icd_version = command, run_id, step, rc.ICD_VERSION
+    return rc.encode()
+
+
+class Peer:
+    """A hand-driven LCM peer that feeds the FSW node and collects its telemetry. It is the node's run: its
+    CMD_START (run_id) goes out before every sensor pair, as the sim re-sends it with each retry (the node takes
+    the first, ignores the repeats)."""
+
+    def __init__(self, url: str, run_id: int = RUN_ID) -> None:
         self.adcs = lcmtypes.load()
         self.lc = lcm.LCM(url)
+        self.run_id = run_id
         self.tlm: list = []
         self.lc.subscribe("ADCS_FSW_TLM", lambda ch, data: self.tlm.append(self.adcs.fsw_telemetry_t.decode(data)))
 
-    def sensors(self, step: int) -> tuple[bytes, bytes]:
+    def start(self) -> None:
+        self.send("ADCS_RUN_CONTROL", control_msg(self.adcs, self.adcs.run_control_t.CMD_START, self.run_id))
+
+    def sensors(self, step: int, run_id: int | None = None) -> tuple[bytes, bytes]:
+        """A valid star-tracker / tachometer pair of step (of this peer's run, or of run_id)."""
+        rid = self.run_id if run_id is None else run_id
         st = self.adcs.star_tracker_t()
         st.utime = st.sample_utime = 10_000 * step
         st.step = step
+        st.run_id = rid
         st.q_BN = [0.0, 0.0, 0.0, 1.0]
         st.w_BN_B = [0.0, 0.0, 0.0]
         st.status = 0
         tach = self.adcs.wheel_tach_t()
-        tach.utime, tach.step, tach.n_wheels = 10_000 * step, step, 3
+        tach.utime, tach.step, tach.n_wheels, tach.run_id = 10_000 * step, step, 3, rid
         tach.speed_rad_s = [0.0] * 4
         tach.h_Nms = [0.0] * 4
         tach.status = [0] * 4
@@ -139,6 +173,7 @@ class Peer:
         """Send a valid pair for step and wait for the telemetry answering it."""
         st, tach = self.sensors(step)
         for _ in range(20):
+            self.start()
             self.send("ADCS_STAR_TRACKER", st)
             self.send("ADCS_WHEEL_TACH", tach)
             deadline = time.monotonic() + 0.2

@@ -1,13 +1,12 @@
 """adcs_sim_node --log-channels: a log restricted to some channels holds exactly the events of those channels of
-the full log, byte for byte and in the same order (the table and its status always first), and decodes to the
-same tables; an unknown channel name is a usage error (docs/sim.md)."""
+the full log, byte for byte but for the run nonce and in the same order (the table and its status always first),
+and decodes to the same tables but for the nonce; an unknown channel name is a usage error (docs/sim.md)."""
 
 from __future__ import annotations
 
 import subprocess
 from pathlib import Path
 
-import lcm
 import numpy as np
 import pytest
 
@@ -19,10 +18,8 @@ ALWAYS = ("ADCS_FSW_TABLE", "ADCS_FSW_TABLE_STATUS")
 
 
 def events(path: Path) -> list[tuple[str, int, bytes]]:
-    log = lcm.EventLog(str(path), "r")
-    out = [(ev.channel, ev.timestamp, bytes(ev.data)) for ev in log]
-    log.close()
-    return out
+    """The log's events with the run nonce masked (each run draws its own: docs/security.md)."""
+    return telemetry.log_events(path, mask=("run_id",))
 
 
 def run(build: Path, scenario: Path, log: Path, link: str, url: str = "", channels: str | None = None,
@@ -55,7 +52,8 @@ def test_restricted_log_is_the_full_log_filtered(build: Path, tmp_path: Path, sc
     for ch in kept:
         assert list(ta[ch].columns) == list(tb[ch].columns)
         for col in ta[ch].columns:
-            np.testing.assert_array_equal(ta[ch][col], tb[ch][col], err_msg=f"{ch}.{col}")
+            if col != "run_id":
+                np.testing.assert_array_equal(ta[ch][col], tb[ch][col], err_msg=f"{ch}.{col}")
 
 
 def test_restricted_lcm_log_equals_restricted_inproc_log(build: Path, tmp_path: Path, url: str,
@@ -66,7 +64,7 @@ def test_restricted_lcm_log_equals_restricted_inproc_log(build: Path, tmp_path: 
     r = run(build, DATA / "short_pd_ekf.toml", a, "lcm", url=url, channels="ADCS_FSW_TLM,ADCS_TRUTH")
     assert r.returncode == 0, r.stderr
     assert run(build, DATA / "short_pd_ekf.toml", b, "inproc", channels="ADCS_FSW_TLM,ADCS_TRUTH").returncode == 0
-    assert a.read_bytes() == b.read_bytes()
+    assert len(events(a)) > 0 and events(a) == events(b)
 
 
 @pytest.mark.parametrize("channels", ["ADCS_FSW_TLM,ADCS_BOGUS", "", "ADCS_FSW_TLM,", "adcs_fsw_tlm",

@@ -1,5 +1,5 @@
 """MEKF end to end (issue [11/11]): one seed of the 2 Hz MEKF scenario (and its gyro form) over LCM is
-byte-identical to the in-process run, and the reference model's comparison passes on it."""
+byte-identical to the in-process run (but for the run nonce), and the reference model's comparison passes on it."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ import pytest
 from adcs_harness.reference.compare import compare_run
 
 from conftest import DATA, Fsw, exe
-from test_lockstep import run_sim
+from test_lockstep import assert_same_but_nonce, run_sim
 
 
 @pytest.mark.parametrize("variant,scenario", [("f64", "short_pd_mekf_2hz.toml"), ("f32", "short_pd_mekf_2hz.toml"),
@@ -29,9 +29,8 @@ def test_mekf_lcm_equals_inproc_and_compare_passes(build: Path, url: str, tmp_pa
     assert r.returncode == 0, r.stderr
     r = run_sim(build, variant, scen, tmp_path / "inproc", "inproc")
     assert r.returncode == 0, r.stderr
-    a = (tmp_path / "lcm" / "run.lcmlog").read_bytes()
-    b = (tmp_path / "inproc" / "run.lcmlog").read_bytes()
-    assert len(a) > 0 and a == b
+    assert_same_but_nonce(tmp_path / "lcm" / "run.lcmlog", tmp_path / "inproc" / "run.lcmlog",
+                          tmp_path / "lcm" / "summary.json", tmp_path / "inproc" / "summary.json")
     # reference-model comparison on the LCM run (the run folder layout of adcs run)
     run_dir = tmp_path / "lcm"
     table = subprocess.run([str(exe(build, "sim", variant)), str(scen), "--print-fsw-table"],

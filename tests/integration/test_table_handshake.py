@@ -19,7 +19,7 @@ import lcm
 from adcs_harness import fswtable, lcmtypes
 
 from conftest import DATA, Fsw, exe
-from test_lockstep import Peer
+from test_lockstep import RUN_ID, Peer, control_msg
 
 
 class TableSender:
@@ -35,8 +35,10 @@ class TableSender:
 
     def send(self, doc: dict[str, Any], utime: int, **kw: Any) -> Any:
         """Send the table of doc (tagged utime) until its answer comes; returns the answer."""
-        msg = fswtable.to_lcm(doc, self.reg, self.adcs, utime=utime, run_id=42, **kw)
+        msg = fswtable.to_lcm(doc, self.reg, self.adcs, utime=utime, run_id=RUN_ID, **kw)
+        start = control_msg(self.adcs, self.adcs.run_control_t.CMD_START, RUN_ID)
         for _ in range(20):
+            self.lc.publish("ADCS_RUN_CONTROL", start)  # the node's run (a repeat once it has it)
             self.lc.publish("ADCS_FSW_TABLE", msg.encode())
             deadline = time.monotonic() + 0.2
             while time.monotonic() < deadline:
