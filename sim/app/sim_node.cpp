@@ -237,7 +237,6 @@ class Log {
 struct Rx {
   int64_t run_id = 0;
   int64_t want_step = -1;
-  bool have_fsw_drops = false;
   int32_t fsw_drops[ADCS_APP_DROP_SLOTS] = {};  // the FSW's link_drop_count of its last telemetry taken
   bool have_cmd = false, have_tlm = false;
   adcs_wheel_cmd_t cmd{};
@@ -530,7 +529,6 @@ int main(int argc, char** argv) {
       cmd = rx.cmd;
       tlm = rx.tlm;
       std::copy(std::begin(tlm.link_drop_count), std::end(tlm.link_drop_count), std::begin(rx.fsw_drops));
-      rx.have_fsw_drops = true;
       if (tlm.table_crc32 != table_msg.crc32 || tlm.table_version != table_msg.version) {
         // The FSW answered step k on another table: a restarted FSW node is back on its boot table (or another
         // issuer loaded one). Re-load the run's table, as a ground loader would after a reboot, and count the

@@ -151,3 +151,28 @@ def test_fsw_node_acts_only_on_its_run(build: Path, url: str, fsw_factory: list[
     while node.proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert node.proc.returncode == 0
+
+
+@pytest.mark.req("LINK-SEC-02", "LINK-SEC-03")
+def test_link_metrics_and_verdict_from_the_summaries() -> None:
+    from adcs_harness import analysis
+
+    # a clean run: nothing foreign, the verdict is the pointing result's
+    sim = {"run_id": 5, "link_drops": [0, 0, 0, 2, 0, 0, 0, 0], "fsw_link_drops": [0] * 8}
+    m = analysis.link_metrics(sim, {"link_drops": [0, 0, 0, 0, 0, 0, 0, 1]})
+    assert m["link_clean"] is True and m["link_foreign_messages"] == 0
+    assert m["link_anomalies"]["sim"]["stale_step"] == 2 and m["link_anomalies"]["fsw"]["no_run"] == 1
+    assert analysis.verdict({**m, "requirement_met": True}) == "pass"
+    assert analysis.verdict({**m, "requirement_met": False}) == "requirement not met"
+    # foreign on either side: 3 + 4 of the sim's, 5 + 6 of the FSW's summary (not its last telemetry's 1 + 1)
+    sim = {"run_id": 5, "link_drops": [0, 0, 0, 0, 0, 3, 4, 0], "fsw_link_drops": [0, 0, 0, 0, 0, 1, 1, 0]}
+    m = analysis.link_metrics(sim, {"link_drops": [0, 0, 0, 0, 0, 5, 6, 9]})
+    assert m["link_foreign_messages"] == 3 + 4 + 5 + 6 and m["link_clean"] is False
+    assert m["link_anomalies"]["fsw_source"] == "fsw_summary.json" and m["fsw_link_drops"][7] == 9
+    assert analysis.verdict({**m, "requirement_met": True}) == "foreign traffic"
+    # no FSW summary (in process, or a node that did not write one): its last telemetry counts
+    m = analysis.link_metrics(sim, None)
+    assert m["link_foreign_messages"] == 3 + 4 + 1 + 1 and m["link_anomalies"]["fsw_source"] == "telemetry"
+    # a summary of a run from before the nonce: no counters, clean
+    m = analysis.link_metrics({"link_drops": [0, 0, 0, 0, 0]}, None)
+    assert m["link_clean"] is True and m["run_id"] is None and len(m["fsw_link_drops"]) == 8

@@ -34,6 +34,8 @@ def test_pil_equals_host_f32(tmp_path: Path) -> None:
     # 1. Replay: every recorded PIL output equals the host f32 core's, bit for bit.
     rep = runner.replay(pil_dir, "f32")
     assert rep["identical"] is True and rep["steps"] == 500, rep
+    assert res.metrics["link_clean"] is True and res.metrics["link_anomalies"]["fsw_source"] == "fsw_summary.json"
+    assert np.all(telemetry.read_log(pil_dir / "run.lcmlog")["ADCS_FSW_TLM"]["run_id"] == res.metrics["run_id"])
 
     # 2. The same scenario with the host f32 core in process: identical telemetry, commands and truth.
     runner.execute(SCENARIO, host_dir, "f32", "inproc")
@@ -42,8 +44,8 @@ def test_pil_equals_host_f32(tmp_path: Path) -> None:
         ta, tb = a[ch].last_per_step(), b[ch].last_per_step()
         assert len(ta) == len(tb) == 500, ch
         for col in ta.columns:
-            if col == "link_drop_count" or col.startswith("link_drop_count"):
-                continue
+            if col == "link_drop_count" or col.startswith("link_drop_count") or col == "run_id":
+                continue  # link properties: the drops, and the nonce each run draws
             assert np.array_equal(ta[col], tb[col], equal_nan=True), f"{ch}.{col} differs"
 
 
