@@ -71,7 +71,8 @@ def test_forged_traffic_is_refused_counted_and_fails_the_run(build: Path, tmp_pa
     assert ma["link_foreign_messages"] == forged == 15
     fsw_summary = json.loads((attacked / "fsw_summary.json").read_text())
     assert fsw_summary["foreign_by_channel"] == sent["fsw_by_channel"]
-    assert fsw_summary["runs_started"] == 1 and fsw_summary["run_id"] == ma["run_id"] == sent["nonce_read"]
+    assert fsw_summary["runs_started"] == 1 and fsw_summary["steps_run"] == 500
+    assert fsw_summary["run_id"] == ma["run_id"] == sent["nonce_read"]
     # ... and reached the FSW's telemetry while the run went on (the last step's counters hold them all)
     tlm = telemetry.read_log(attacked / "run.lcmlog")["ADCS_FSW_TLM"].last_per_step()
     last = tlm["link_drop_count"][-1]
