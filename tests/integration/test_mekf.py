@@ -1,4 +1,4 @@
-"""MEKF end to end (issue [11/11]): one seed of the 2 Hz MEKF scenario (and its gyro form) over LCM is
+"""MEKF end to end: one seed of the 2 Hz MEKF scenario (and its gyro form) over LCM is
 byte-identical to the in-process run (but for the run nonce), and the reference model's comparison passes on it."""
 
 from __future__ import annotations
