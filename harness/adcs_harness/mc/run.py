@@ -106,6 +106,9 @@ def run_once(job: Job, work: Path) -> tuple[dict[str, Any], tuple[list[float], l
     row = metric_columns(m)
     row["requirement_met"] = bool(m["requirement_met"])
     row["steps_off_table"] = int(summary.get("steps_off_table", 0))
+    fsw_summary = out / "fsw_summary.json"
+    link = analysis.link_metrics(summary, json.loads(fsw_summary.read_text()) if fsw_summary.is_file() else None)
+    row["link_foreign_messages"] = int(link["link_foreign_messages"])  # a case with foreign traffic is no evidence
     return row, _trace(s)
 
 
@@ -132,7 +135,8 @@ def run_job(job: Job) -> dict[str, Any]:
         else:
             base.update(row)
             base.update({"status": "ok", "attempts": attempt, "error": "", "wall_s": time.monotonic() - t0,
-                         "passed": bool(row["requirement_met"] and row["steps_off_table"] == 0),
+                         "passed": bool(row["requirement_met"] and row["steps_off_table"] == 0
+                                        and row["link_foreign_messages"] == 0),
                          "trace_t_s": trace[0], "trace_err_deg": trace[1]})
             return base
         finally:
