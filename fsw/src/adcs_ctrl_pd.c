@@ -12,28 +12,27 @@
 
 void adcs_ctrl_pd_params_default(adcs_ctrl_pd_params_t *p, const double J_B[3])
 {
-    if ((p == NULL) || (J_B == NULL)) {
-        return;
+    if ((p != NULL) && (J_B != NULL)) {
+        p->kp = adcs_r(1.0);
+        p->kd = adcs_r(2.5);
+        for (int i = 0; i < 3; ++i) { p->J_B[i] = adcs_r(J_B[i]); }
     }
-    p->kp = adcs_r(1.0);
-    p->kd = adcs_r(2.5);
-    for (int i = 0; i < 3; ++i) { p->J_B[i] = adcs_r(J_B[i]); }
 }
 
 adcs_status_t adcs_ctrl_pd_params_validate(const adcs_ctrl_pd_params_t *p)
 {
-    if (p == NULL) {
-        return ADCS_E_NULL;
-    }
-    if (!adcs_in_range(p->kp, 0.0, 1.0e3) || !adcs_in_range(p->kd, 0.0, 1.0e3)) {
-        return ADCS_E_PARAM;
-    }
-    for (int i = 0; i < 3; ++i) {
-        if (!adcs_in_range(p->J_B[i], 0.0, 1.0e6) || !(p->J_B[i] > adcs_r(0.0))) {
-            return ADCS_E_PARAM;
+    adcs_status_t st = ADCS_E_NULL;
+    if (p != NULL) {
+        int32_t bad = 0;
+        adcs_req_range(&bad, p->kp, 0.0, 1.0e3);
+        adcs_req_range(&bad, p->kd, 0.0, 1.0e3);
+        for (int i = 0; i < 3; ++i) {
+            adcs_req_range(&bad, p->J_B[i], 0.0, 1.0e6);
+            adcs_req_pos(&bad, p->J_B[i]);
         }
+        st = (bad == 0) ? ADCS_OK : ADCS_E_PARAM;
     }
-    return ADCS_OK;
+    return st;
 }
 
 adcs_status_t adcs_ctrl_pd_step(const adcs_ctrl_pd_params_t *p, const adcs_ctrl_pd_in_t *in,

@@ -28,28 +28,26 @@ static void robust_fill(adcs_ctrl_robust_params_t *p, double dt_s, double kp_d, 
 
 void adcs_ctrl_robust_params_default_pd(adcs_ctrl_robust_params_t *p, double dt_s)
 {
-    if (p == NULL) {
-        return;
+    if (p != NULL) {
+        /* [001 4.3] */
+        robust_fill(p, dt_s, 1.8721e6, -0.1969e6, 1.3787e6, 1.8261e6, 1.0435e6);
+        p->integral = 0;
+        p->b1 = adcs_r(1.0); /* not printed for the PD-type; unused by (3.11) */
+        p->b2 = adcs_r(16.1222);
+        p->ki = adcs_r(0.0);
     }
-    /* [001 4.3] */
-    robust_fill(p, dt_s, 1.8721e6, -0.1969e6, 1.3787e6, 1.8261e6, 1.0435e6);
-    p->integral = 0;
-    p->b1 = adcs_r(1.0); /* not printed for the PD-type; unused by (3.11) */
-    p->b2 = adcs_r(16.1222);
-    p->ki = adcs_r(0.0);
 }
 
 void adcs_ctrl_robust_params_default_pid(adcs_ctrl_robust_params_t *p, double dt_s)
 {
-    if (p == NULL) {
-        return;
+    if (p != NULL) {
+        /* [001 4.4] */
+        robust_fill(p, dt_s, 1.1004e9, -0.0968e9, 8.6713e8, 1.3318e9, 0.8636e9);
+        p->integral = 1;
+        p->b1 = adcs_r(19.2771);
+        p->b2 = adcs_r(265.8488);
+        p->ki = adcs_r(13324.0);
     }
-    /* [001 4.4] */
-    robust_fill(p, dt_s, 1.1004e9, -0.0968e9, 8.6713e8, 1.3318e9, 0.8636e9);
-    p->integral = 1;
-    p->b1 = adcs_r(19.2771);
-    p->b2 = adcs_r(265.8488);
-    p->ki = adcs_r(13324.0);
 }
 
 int adcs_ctrl_robust_gain_spd(const adcs_real_t m[3][3])
@@ -58,7 +56,7 @@ int adcs_ctrl_robust_gain_spd(const adcs_real_t m[3][3])
     adcs_real_t scale = adcs_r(0.0);
     for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) {
-            if (!adcs_in_range(m[r][c], -1.0e12, 1.0e12)) {
+            if (adcs_in_range(m[r][c], -1.0e12, 1.0e12) == 0) {
                 return 0;
             }
             a.m[r][c] = m[r][c];
@@ -77,43 +75,46 @@ int adcs_ctrl_robust_gain_spd(const adcs_real_t m[3][3])
 
 adcs_status_t adcs_ctrl_robust_params_validate(const adcs_ctrl_robust_params_t *p)
 {
-    if (p == NULL) {
-        return ADCS_E_NULL;
+    adcs_status_t st = ADCS_E_NULL;
+    if (p != NULL) {
+        int32_t bad = 0;
+        adcs_req_int(&bad, p->integral, 0, 1);
+        /* the gain tests do arithmetic: each only after the checks before it passed, as a chain of returns would */
+        if (bad == 0) {
+            adcs_req(&bad, adcs_ctrl_robust_gain_spd(p->Kp1));
+        }
+        if (bad == 0) {
+            adcs_req(&bad, adcs_ctrl_robust_gain_spd(p->Kd1));
+        }
+        adcs_req_range(&bad, p->kp2, 0.0, 1.0e12);
+        adcs_req_pos(&bad, p->kp2);
+        adcs_req_range(&bad, p->b1, 1.0e-9, 1.0e9);
+        adcs_req_range(&bad, p->b2, 1.0e-9, 1.0e9);
+        adcs_req_range(&bad, p->ki, 0.0, 1.0e12);
+        adcs_req_range(&bad, p->u_max_Nm, 1.0e-9, 10.0);
+        adcs_req_range(&bad, p->dt_s, 1.0e-6, 1.0);
+        if (p->integral == 1) {
+            adcs_req_pos(&bad, p->ki); /* (3.21) */
+        }
+        st = (bad == 0) ? ADCS_OK : ADCS_E_PARAM;
     }
-    if ((p->integral != 0) && (p->integral != 1)) {
-        return ADCS_E_PARAM;
-    }
-    if ((adcs_ctrl_robust_gain_spd(p->Kp1) == 0) || (adcs_ctrl_robust_gain_spd(p->Kd1) == 0)) {
-        return ADCS_E_PARAM;
-    }
-    if (!adcs_in_range(p->kp2, 0.0, 1.0e12) || !(p->kp2 > adcs_r(0.0)) ||
-        !adcs_in_range(p->b1, 1.0e-9, 1.0e9) || !adcs_in_range(p->b2, 1.0e-9, 1.0e9) ||
-        !adcs_in_range(p->ki, 0.0, 1.0e12) || !adcs_in_range(p->u_max_Nm, 1.0e-9, 10.0) ||
-        !adcs_in_range(p->dt_s, 1.0e-6, 1.0)) {
-        return ADCS_E_PARAM;
-    }
-    if ((p->integral == 1) && !(p->ki > adcs_r(0.0))) {
-        return ADCS_E_PARAM; /* (3.21) */
-    }
-    return ADCS_OK;
+    return st;
 }
 
 void adcs_ctrl_robust_init(adcs_ctrl_robust_state_t *s)
 {
-    if (s == NULL) {
-        return;
+    if (s != NULL) {
+        s->eta = adcs_v3_zero();
+        s->sat_count = 0;
+        s->aw_hold_count = 0;
     }
-    s->eta = adcs_v3_zero();
-    s->sat_count = 0;
-    s->aw_hold_count = 0;
 }
 
 void adcs_ctrl_robust_reset(adcs_ctrl_robust_state_t *s)
 {
-    if (s == NULL) {
-        return;
+    if (s != NULL) {
+        s->eta = adcs_v3_zero();
     }
-    s->eta = adcs_v3_zero();
 }
 
 /* out = (a I - S(q)) x = a x - q x x, with the operations of adcs_v3_scale, adcs_v3_cross and adcs_v3_sub */
@@ -132,6 +133,29 @@ static void robust_aI_minus_S(adcs_real_t a, const adcs_real_t q[3], const adcs_
  * argument or result is a 24-byte copy on the stack); every expression keeps the operations and their
  * order of the adcs_v3_* form it replaces, so the results are unchanged bit for bit.
  */
+/* The integrator of the PID-type law: eta' = q + b2/(2 b1) [(2 - q4) I - S(q)] w_e (3.20), frozen on an axis whose
+ * unclamped torque u is beyond u_max and which integrating would push further out (anti-windup), |k_i eta| <= u_max. */
+static void robust_integrate(const adcs_ctrl_robust_params_t *p, adcs_ctrl_robust_state_t *s, const adcs_real_t qv[3],
+                             const adcs_real_t we[3], adcs_real_t q4, const adcs_real_t u[3])
+{
+    adcs_real_t t[3];
+    const adcs_real_t w = adcs_div(p->b2, adcs_mul(adcs_r(2.0), p->b1));
+    robust_aI_minus_S(adcs_sub(adcs_r(2.0), q4), qv, we, t);
+    const adcs_real_t eta_max = adcs_div(p->u_max_Nm, p->ki);
+    for (int i = 0; i < 3; ++i) {
+        const adcs_real_t d = adcs_add(qv[i], adcs_mul(t[i], w));
+        /* the integral term is -k_i eta: integrating d moves u_i by -k_i dt d */
+        const int pushes_out = (((u[i] > p->u_max_Nm) && (d < adcs_r(0.0))) ||
+                                ((u[i] < adcs_neg(p->u_max_Nm)) && (d > adcs_r(0.0)))) ? (int)1 : (int)0;
+        if (pushes_out != 0) {
+            adcs_count_inc(&s->aw_hold_count);
+        } else {
+            const adcs_real_t e = adcs_mac(p->dt_s, d, s->eta.v[i]);
+            s->eta.v[i] = adcs_clamp(e, adcs_neg(eta_max), eta_max);
+        }
+    }
+}
+
 adcs_status_t adcs_ctrl_robust_step(const adcs_ctrl_robust_params_t *p, adcs_ctrl_robust_state_t *s,
                                     const adcs_ctrl_pd_in_t *in, adcs_ctrl_robust_out_t *out)
 {
@@ -176,22 +200,7 @@ adcs_status_t adcs_ctrl_robust_step(const adcs_ctrl_robust_params_t *p, adcs_ctr
         adcs_count_inc(&s->sat_count);
     }
     if (p->integral != 0) {
-        /* eta' = q + b2/(2 b1) [(2 - q4) I - S(q)] w_e   (3.20) */
-        const adcs_real_t w = adcs_div(p->b2, adcs_mul(adcs_r(2.0), p->b1));
-        robust_aI_minus_S(adcs_sub(adcs_r(2.0), q4), qv, we, t);
-        const adcs_real_t eta_max = adcs_div(p->u_max_Nm, p->ki);
-        for (int i = 0; i < 3; ++i) {
-            const adcs_real_t d = adcs_add(qv[i], adcs_mul(t[i], w));
-            /* the integral term is -k_i eta: integrating d moves u_i by -k_i dt d */
-            const int pushes_out = (((u[i] > p->u_max_Nm) && (d < adcs_r(0.0))) ||
-                                    ((u[i] < adcs_neg(p->u_max_Nm)) && (d > adcs_r(0.0)))) ? (int)1 : (int)0;
-            if (pushes_out != 0) {
-                adcs_count_inc(&s->aw_hold_count);
-            } else {
-                const adcs_real_t e = adcs_mac(p->dt_s, d, s->eta.v[i]);
-                s->eta.v[i] = adcs_clamp(e, adcs_neg(eta_max), eta_max);
-            }
-        }
+        robust_integrate(p, s, qv, we, q4, u);
     }
     return ADCS_OK;
 }

@@ -23,75 +23,61 @@ static adcs_real_t ua_sign(adcs_real_t x)
 
 void adcs_ctrl_ua_params_default(adcs_ctrl_ua_params_t *p, const double J_B[3], double dt_s)
 {
-    if ((p == NULL) || (J_B == NULL)) {
-        return;
+    if ((p != NULL) && (J_B != NULL)) {
+        /* [001 4.4] */
+        p->law = (int32_t)ADCS_UA_LAW_CNBQ;
+        p->saturate = 1;
+        p->k = adcs_r(0.4);
+        p->g = adcs_r(1.2);
+        for (int i = 0; i < 4; ++i) { p->a[i] = adcs_r(0.04); }
+        p->kD_prime = adcs_r(0.5);
+        p->hybrid_eps = adcs_r(1.0e-4);
+        p->K_rate[0] = adcs_r(10.0);
+        p->K_rate[1] = adcs_r(10.0);
+        p->den_min = adcs_r(1.0e-12);
+        for (int i = 0; i < 3; ++i) { p->J_B[i] = adcs_r(J_B[i]); }
+        p->u_max_Nm = adcs_r(2.0e-3);
+        p->dt_s = adcs_r(dt_s);
     }
-    /* [001 4.4] */
-    p->law = (int32_t)ADCS_UA_LAW_CNBQ;
-    p->saturate = 1;
-    p->k = adcs_r(0.4);
-    p->g = adcs_r(1.2);
-    for (int i = 0; i < 4; ++i) { p->a[i] = adcs_r(0.04); }
-    p->kD_prime = adcs_r(0.5);
-    p->hybrid_eps = adcs_r(1.0e-4);
-    p->K_rate[0] = adcs_r(10.0);
-    p->K_rate[1] = adcs_r(10.0);
-    p->den_min = adcs_r(1.0e-12);
-    for (int i = 0; i < 3; ++i) { p->J_B[i] = adcs_r(J_B[i]); }
-    p->u_max_Nm = adcs_r(2.0e-3);
-    p->dt_s = adcs_r(dt_s);
 }
 
 adcs_status_t adcs_ctrl_ua_params_validate(const adcs_ctrl_ua_params_t *p)
 {
-    if (p == NULL) {
-        return ADCS_E_NULL;
+    adcs_status_t st = ADCS_E_NULL;
+    if (p != NULL) {
+        int32_t bad = 0;
+        adcs_req_int(&bad, p->law, (int32_t)ADCS_UA_LAW_HORRI_PALMER, (int32_t)ADCS_UA_LAW_HYBRID);
+        adcs_req_int(&bad, p->saturate, 0, 1);
+        adcs_req_range(&bad, p->k, 1.0e-9, 1.0e3);
+        adcs_req_range(&bad, p->g, 1.0e-9, 1.0e3);
+        adcs_req_range(&bad, p->kD_prime, 0.0, 1.0e3);
+        adcs_req_range(&bad, p->hybrid_eps, 0.0, 1.0);
+        adcs_req_range(&bad, p->den_min, 1.0e-30, 1.0e-2);
+        adcs_req_range(&bad, p->u_max_Nm, 1.0e-9, 10.0);
+        adcs_req_range(&bad, p->dt_s, 1.0e-6, 1.0);
+        for (int i = 0; i < 4; ++i) { adcs_req_range(&bad, p->a[i], 1.0e-9, 1.0e6); }
+        for (int i = 0; i < 2; ++i) { adcs_req_range(&bad, p->K_rate[i], 1.0e-9, 1.0e4); }
+        for (int i = 0; i < 3; ++i) { adcs_req_range(&bad, p->J_B[i], 1.0e-9, 1.0e6); }
+        st = (bad == 0) ? ADCS_OK : ADCS_E_PARAM;
     }
-    if ((p->law < (int32_t)ADCS_UA_LAW_HORRI_PALMER) || (p->law > (int32_t)ADCS_UA_LAW_HYBRID) ||
-        ((p->saturate != 0) && (p->saturate != 1))) {
-        return ADCS_E_PARAM;
-    }
-    if (!adcs_in_range(p->k, 1.0e-9, 1.0e3) || !adcs_in_range(p->g, 1.0e-9, 1.0e3) ||
-        !adcs_in_range(p->kD_prime, 0.0, 1.0e3) || !adcs_in_range(p->hybrid_eps, 0.0, 1.0) ||
-        !adcs_in_range(p->den_min, 1.0e-30, 1.0e-2) || !adcs_in_range(p->u_max_Nm, 1.0e-9, 10.0) ||
-        !adcs_in_range(p->dt_s, 1.0e-6, 1.0)) {
-        return ADCS_E_PARAM;
-    }
-    for (int i = 0; i < 4; ++i) {
-        if (!adcs_in_range(p->a[i], 1.0e-9, 1.0e6)) {
-            return ADCS_E_PARAM;
-        }
-    }
-    for (int i = 0; i < 2; ++i) {
-        if (!adcs_in_range(p->K_rate[i], 1.0e-9, 1.0e4)) {
-            return ADCS_E_PARAM;
-        }
-    }
-    for (int i = 0; i < 3; ++i) {
-        if (!adcs_in_range(p->J_B[i], 1.0e-9, 1.0e6)) {
-            return ADCS_E_PARAM;
-        }
-    }
-    return ADCS_OK;
+    return st;
 }
 
 void adcs_ctrl_ua_reset(adcs_ctrl_ua_state_t *s)
 {
-    if (s == NULL) {
-        return;
+    if (s != NULL) {
+        s->w_d_prev = adcs_v3_zero();
+        s->have_prev = 0;
+        s->switched = 0;
     }
-    s->w_d_prev = adcs_v3_zero();
-    s->have_prev = 0;
-    s->switched = 0;
 }
 
 void adcs_ctrl_ua_init(adcs_ctrl_ua_state_t *s)
 {
-    if (s == NULL) {
-        return;
+    if (s != NULL) {
+        adcs_ctrl_ua_reset(s);
+        s->sat_count = 0;
     }
-    adcs_ctrl_ua_reset(s);
-    s->sat_count = 0;
 }
 
 /* x, or sat(x, a) of (3.42) when saturating */
@@ -103,21 +89,20 @@ static adcs_real_t ua_sat(const adcs_ctrl_ua_params_t *p, adcs_real_t x, adcs_re
 void adcs_ctrl_ua_desired_rates(const adcs_ctrl_ua_params_t *p, const adcs_real_t q[4], adcs_real_t kD,
                                 adcs_real_t *w_d1, adcs_real_t *w_d2)
 {
-    if ((p == NULL) || (q == NULL) || (w_d1 == NULL) || (w_d2 == NULL)) {
-        return;
+    if ((p != NULL) && (q != NULL) && (w_d1 != NULL) && (w_d2 != NULL)) {
+        const adcs_real_t n = adcs_max(adcs_mac(q[0], q[0], adcs_mul(q[1], q[1])), p->den_min);
+        const adcs_real_t r23 = adcs_div(adcs_mul(q[1], q[2]), n); /* q2 q3 / n */
+        const adcs_real_t r13 = adcs_div(adcs_mul(q[0], q[2]), n); /* q1 q3 / n */
+        const adcs_real_t hkd = adcs_mul(adcs_mul(p->g, kD), adcs_r(0.5)); /* g k_D / 2 */
+        /* (3.41) / (3.40) */
+        adcs_real_t w1 = adcs_mac(p->g, ua_sat(p, r23, p->a[0]), adcs_neg(adcs_mul(p->k, q[0])));
+        adcs_real_t w2 = adcs_sub(adcs_neg(adcs_mul(p->k, q[1])), adcs_mul(p->g, ua_sat(p, r13, p->a[1])));
+        /* + (g k_D / 2) sat(q1 q3 / n, a3), + (g k_D / 2) sat(q2 q3 / n, a4)   (3.49) / (3.48) */
+        w1 = adcs_mac(hkd, ua_sat(p, r13, p->a[2]), w1);
+        w2 = adcs_mac(hkd, ua_sat(p, r23, p->a[3]), w2);
+        *w_d1 = w1;
+        *w_d2 = w2;
     }
-    const adcs_real_t n = adcs_max(adcs_mac(q[0], q[0], adcs_mul(q[1], q[1])), p->den_min);
-    const adcs_real_t r23 = adcs_div(adcs_mul(q[1], q[2]), n); /* q2 q3 / n */
-    const adcs_real_t r13 = adcs_div(adcs_mul(q[0], q[2]), n); /* q1 q3 / n */
-    const adcs_real_t hkd = adcs_mul(adcs_mul(p->g, kD), adcs_r(0.5)); /* g k_D / 2 */
-    /* (3.41) / (3.40) */
-    adcs_real_t w1 = adcs_mac(p->g, ua_sat(p, r23, p->a[0]), adcs_neg(adcs_mul(p->k, q[0])));
-    adcs_real_t w2 = adcs_sub(adcs_neg(adcs_mul(p->k, q[1])), adcs_mul(p->g, ua_sat(p, r13, p->a[1])));
-    /* + (g k_D / 2) sat(q1 q3 / n, a3), + (g k_D / 2) sat(q2 q3 / n, a4)   (3.49) / (3.48) */
-    w1 = adcs_mac(hkd, ua_sat(p, r13, p->a[2]), w1);
-    w2 = adcs_mac(hkd, ua_sat(p, r23, p->a[3]), w2);
-    *w_d1 = w1;
-    *w_d2 = w2;
 }
 
 /*
@@ -125,19 +110,9 @@ void adcs_ctrl_ua_desired_rates(const adcs_ctrl_ua_params_t *p, const adcs_real_
  * copy on the stack); every expression keeps the operations and their order of the adcs_v3_* / adcs_quat_*
  * form it replaces, so the results are unchanged bit for bit.
  */
-adcs_status_t adcs_ctrl_ua_step(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_state_t *s, const adcs_ctrl_ua_in_t *in,
-                                adcs_ctrl_ua_out_t *out)
+/* q_BR = conj(q_e) in the hemisphere q4 >= 0 into out, and its elements relabelled (f+1, f+2, f, 4) into q. */
+static void ua_relabel(const adcs_ctrl_ua_in_t *in, int f, adcs_ctrl_ua_out_t *out, adcs_real_t q[4])
 {
-    if ((p == NULL) || (s == NULL) || (in == NULL) || (out == NULL)) {
-        return ADCS_E_NULL;
-    }
-    if ((in->failed_axis < 0) || (in->failed_axis > 2)) {
-        return ADCS_E_INPUT;
-    }
-    const int f = (int)in->failed_axis;
-    const int ia = (f + 1) % 3; /* thesis axis 1 */
-    const int ib = (f + 2) % 3; /* thesis axis 2 */
-    /* q_BR = conj(q_e), in the hemisphere q4 >= 0 */
     adcs_quat_t qr;
     adcs_quat_error_to(&in->q_BN_est, &in->q_BN_ref, &qr);
     for (int i = 0; i < 3; ++i) { qr.q[i] = adcs_neg(qr.q[i]); }
@@ -145,29 +120,34 @@ adcs_status_t adcs_ctrl_ua_step(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_sta
         for (int i = 0; i < 4; ++i) { qr.q[i] = adcs_neg(qr.q[i]); }
     }
     out->q_BR = qr;
-    adcs_real_t q[4];
-    q[0] = qr.q[ia];
-    q[1] = qr.q[ib];
+    q[0] = qr.q[(f + 1) % 3];
+    q[1] = qr.q[(f + 2) % 3];
     q[2] = qr.q[f];
     q[3] = qr.q[3];
+}
+
+/* k_D of (3.44) for the law; the hybrid law latches k_D = 0 at the first T_e [001 4.6]. */
+static adcs_real_t ua_kd(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_state_t *s, const adcs_real_t q[4])
+{
     adcs_real_t kD = adcs_r(0.0);
     if (p->law == (int32_t)ADCS_UA_LAW_HYBRID) {
         if (adcs_abs(adcs_sub(adcs_r(1.0), q[3])) <= p->hybrid_eps) {
-            s->switched = 1; /* [001 4.6]: latched at the first T_e */
+            s->switched = 1;
         }
     }
     if ((p->law == (int32_t)ADCS_UA_LAW_CNBQ) ||
         ((p->law == (int32_t)ADCS_UA_LAW_HYBRID) && (s->switched == 0))) {
         kD = adcs_mul(p->kD_prime, adcs_mul(ua_sign(q[2]), ua_sign(q[3]))); /* (3.44) */
     }
-    out->kD = kD;
-    adcs_real_t wd1 = adcs_r(0.0);
-    adcs_real_t wd2 = adcs_r(0.0);
-    adcs_ctrl_ua_desired_rates(p, q, kD, &wd1, &wd2);
-    for (int i = 0; i < 3; ++i) { out->w_d_B.v[i] = adcs_r(0.0); }
-    out->w_d_B.v[ia] = wd1;
-    out->w_d_B.v[ib] = wd2;
-    /* w_d' by backward difference (zero on the first step); then w_d becomes the memory */
+    return kD;
+}
+
+/* The rate loop (3.50) on the actuated axes ia, ib: u = J (-K (w - w_d) + w_d'), K = diag(K_a, K_b, 0) in the
+ * relabelled axes, w = w_est - w_ref; w_d' by backward difference (zero on the first step), then w_d becomes
+ * the memory. */
+static void ua_rate_loop(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_state_t *s, const adcs_ctrl_ua_in_t *in,
+                         int ia, int ib, adcs_ctrl_ua_out_t *out)
+{
     const adcs_real_t inv_dt = adcs_div(adcs_r(1.0), p->dt_s);
     adcs_real_t wd_dot[3];
     for (int i = 0; i < 3; ++i) {
@@ -175,7 +155,6 @@ adcs_status_t adcs_ctrl_ua_step(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_sta
         s->w_d_prev.v[i] = out->w_d_B.v[i];
     }
     s->have_prev = 1;
-    /* (3.50): u = J (-K (w - w_d) + w_d'), K = diag(K_a, K_b, 0) in the relabelled axes, w = w_est - w_ref */
     for (int i = 0; i < 3; ++i) { out->torque_unsat_B.v[i] = adcs_r(0.0); }
     const int ax[2] = {ia, ib};
     for (int j = 0; j < 2; ++j) {
@@ -184,6 +163,11 @@ adcs_status_t adcs_ctrl_ua_step(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_sta
         const adcs_real_t e = adcs_sub(w_e, out->w_d_B.v[i]);
         out->torque_unsat_B.v[i] = adcs_mul(p->J_B[i], adcs_mac(adcs_neg(p->K_rate[j]), e, wd_dot[i]));
     }
+}
+
+/* Per-axis clamp to u_max, counted. */
+static void ua_clamp(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_state_t *s, adcs_ctrl_ua_out_t *out)
+{
     out->saturated = 0;
     for (int i = 0; i < 3; ++i) {
         out->torque_B.v[i] = adcs_clamp(out->torque_unsat_B.v[i], adcs_neg(p->u_max_Nm), p->u_max_Nm);
@@ -194,5 +178,32 @@ adcs_status_t adcs_ctrl_ua_step(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_sta
     if (out->saturated > 0) {
         adcs_count_inc(&s->sat_count);
     }
-    return ADCS_OK;
+}
+
+adcs_status_t adcs_ctrl_ua_step(const adcs_ctrl_ua_params_t *p, adcs_ctrl_ua_state_t *s, const adcs_ctrl_ua_in_t *in,
+                                adcs_ctrl_ua_out_t *out)
+{
+    adcs_status_t st = ADCS_OK;
+    if ((p == NULL) || (s == NULL) || (in == NULL) || (out == NULL)) {
+        st = ADCS_E_NULL;
+    } else if ((in->failed_axis < 0) || (in->failed_axis > 2)) {
+        st = ADCS_E_INPUT;
+    } else {
+        const int f = (int)in->failed_axis;
+        const int ia = (f + 1) % 3; /* thesis axis 1 */
+        const int ib = (f + 2) % 3; /* thesis axis 2 */
+        adcs_real_t q[4];
+        ua_relabel(in, f, out, q);
+        const adcs_real_t kD = ua_kd(p, s, q);
+        out->kD = kD;
+        adcs_real_t wd1 = adcs_r(0.0);
+        adcs_real_t wd2 = adcs_r(0.0);
+        adcs_ctrl_ua_desired_rates(p, q, kD, &wd1, &wd2);
+        for (int i = 0; i < 3; ++i) { out->w_d_B.v[i] = adcs_r(0.0); }
+        out->w_d_B.v[ia] = wd1;
+        out->w_d_B.v[ib] = wd2;
+        ua_rate_loop(p, s, in, ia, ib, out);
+        ua_clamp(p, s, out);
+    }
+    return st;
 }

@@ -29,47 +29,43 @@
 
 void adcs_ekf_params_default(adcs_ekf_params_t *p, double dt_s)
 {
-    if (p == NULL) {
-        return;
+    if (p != NULL) {
+        /* [001 4.1] */
+        const double q_diag[4] = {1.3538e-12, 1.3538e-12, 2.1662e-11, 0.0};
+        /* [001 4.2] */
+        const double r_diag[4] = {3.3847e-7, 3.3847e-7, 1.0154e-5, 1.1458e-11};
+        for (int i = 0; i < 4; ++i) {
+            p->Q_diag[i] = adcs_cov_r(q_diag[i]);
+            p->R_diag[i] = adcs_cov_r(r_diag[i]);
+            p->P0_diag[i] = adcs_cov_r(r_diag[i]); /* initialised from one measurement: its covariance */
+        }
+        p->dt_s = adcs_r(dt_s);
+        p->gate_nis = adcs_r(18.47); /* chi-square, 4 degrees of freedom, 99.9 % */
+        p->max_consecutive_rejects = 10;
+        p->form = (int32_t)ADCS_EKF_FORM_TANGENT;
     }
-    /* [001 4.1] */
-    const double q_diag[4] = {1.3538e-12, 1.3538e-12, 2.1662e-11, 0.0};
-    /* [001 4.2] */
-    const double r_diag[4] = {3.3847e-7, 3.3847e-7, 1.0154e-5, 1.1458e-11};
-    for (int i = 0; i < 4; ++i) {
-        p->Q_diag[i] = adcs_cov_r(q_diag[i]);
-        p->R_diag[i] = adcs_cov_r(r_diag[i]);
-        p->P0_diag[i] = adcs_cov_r(r_diag[i]); /* initialised from one measurement: its covariance */
-    }
-    p->dt_s = adcs_r(dt_s);
-    p->gate_nis = adcs_r(18.47); /* chi-square, 4 degrees of freedom, 99.9 % */
-    p->max_consecutive_rejects = 10;
-    p->form = (int32_t)ADCS_EKF_FORM_TANGENT;
 }
 
 /* The same for a covariance-class entry (bounds in [state unit^2]). */
 adcs_status_t adcs_ekf_params_validate(const adcs_ekf_params_t *p)
 {
-    if (p == NULL) {
-        return ADCS_E_NULL;
-    }
-    for (int i = 0; i < 4; ++i) {
-        if (!adcs_cov_in_range(p->Q_diag[i], 0.0, 1.0) || !adcs_cov_in_range(p->R_diag[i], 1.0e-30, 1.0) ||
-            !adcs_cov_in_range(p->P0_diag[i], 1.0e-30, 1.0) || !(p->R_diag[i] > adcs_cov_r(0.0)) ||
-            !(p->P0_diag[i] > adcs_cov_r(0.0))) {
-            return ADCS_E_PARAM;
+    adcs_status_t st = ADCS_E_NULL;
+    if (p != NULL) {
+        int32_t bad = 0;
+        for (int i = 0; i < 4; ++i) {
+            adcs_req_cov_range(&bad, p->Q_diag[i], 0.0, 1.0);
+            adcs_req_cov_range(&bad, p->R_diag[i], 1.0e-30, 1.0);
+            adcs_req_cov_range(&bad, p->P0_diag[i], 1.0e-30, 1.0);
+            adcs_req_pos(&bad, p->R_diag[i]);
+            adcs_req_pos(&bad, p->P0_diag[i]);
         }
+        adcs_req_range(&bad, p->dt_s, 1.0e-6, 10.0);
+        adcs_req_range(&bad, p->gate_nis, 1.0e-3, 1.0e12);
+        adcs_req_int(&bad, p->max_consecutive_rejects, 1, 100000);
+        adcs_req_int(&bad, p->form, (int32_t)ADCS_EKF_FORM_TANGENT, (int32_t)ADCS_EKF_FORM_AS_PUBLISHED);
+        st = (bad == 0) ? ADCS_OK : ADCS_E_PARAM;
     }
-    if (!adcs_in_range(p->dt_s, 1.0e-6, 10.0) || !adcs_in_range(p->gate_nis, 1.0e-3, 1.0e12)) {
-        return ADCS_E_PARAM;
-    }
-    if ((p->max_consecutive_rejects < 1) || (p->max_consecutive_rejects > 100000)) {
-        return ADCS_E_PARAM;
-    }
-    if ((p->form != (int32_t)ADCS_EKF_FORM_TANGENT) && (p->form != (int32_t)ADCS_EKF_FORM_AS_PUBLISHED)) {
-        return ADCS_E_PARAM;
-    }
-    return ADCS_OK;
+    return st;
 }
 
 /* Back to "not initialised" (q = identity, P = 0), counters kept. */
@@ -85,21 +81,19 @@ static void ekf_clear(adcs_ekf_state_t *s)
 
 void adcs_ekf_reset(adcs_ekf_state_t *s)
 {
-    if (s == NULL) {
-        return;
+    if (s != NULL) {
+        ekf_clear(s);
     }
-    ekf_clear(s);
 }
 
 void adcs_ekf_init(adcs_ekf_state_t *s)
 {
-    if (s == NULL) {
-        return;
+    if (s != NULL) {
+        adcs_ekf_reset(s);
+        s->reject_count = 0;
+        s->reinit_count = 0;
+        s->update_count = 0;
     }
-    adcs_ekf_reset(s);
-    s->reject_count = 0;
-    s->reinit_count = 0;
-    s->update_count = 0;
 }
 
 /* A symmetric 4x4 matrix by its upper triangle, row by row: (0,0) (0,1) (0,2) (0,3) (1,1) ... (3,3); a
@@ -140,7 +134,7 @@ static adcs_status_t ekf_normalize(adcs_quat_t *q, adcs_real_t *n2)
     adcs_real_t ss = adcs_mul(q->q[0], q->q[0]);
     for (int k = 1; k < 4; ++k) { ss = adcs_mac(q->q[k], q->q[k], ss); }
     const adcs_real_t n = adcs_sqrt(ss);
-    if (!(n > adcs_r(ADCS_EKF_MIN_NORM)) || !adcs_isfinite(n)) {
+    if (!(n > adcs_r(ADCS_EKF_MIN_NORM)) || (adcs_isfinite(n) == 0)) {
         return ADCS_E_NUMERIC; /* also catches NaN */
     }
     const adcs_real_t inv = adcs_div(adcs_r(1.0), n);
@@ -399,14 +393,23 @@ static void ekf_inv_row(int i, ekf_sym_t *x)
 static adcs_status_t ekf_factor(const adcs_mat4_t *pm, const adcs_cov_t r[4], adcs_real_t min_pivot,
                                 ekf_sym_t *x)
 {
-    if ((ekf_chol_col(pm, r, min_pivot, 0, x) != ADCS_OK) || (ekf_chol_col(pm, r, min_pivot, 1, x) != ADCS_OK) ||
-        (ekf_chol_col(pm, r, min_pivot, 2, x) != ADCS_OK) || (ekf_chol_col(pm, r, min_pivot, 3, x) != ADCS_OK)) {
-        return ADCS_E_NUMERIC;
+    /* one column after the other, each only when the previous pivots passed (no side effect in an || operand) */
+    adcs_status_t st = ekf_chol_col(pm, r, min_pivot, 0, x);
+    if (st == ADCS_OK) {
+        st = ekf_chol_col(pm, r, min_pivot, 1, x);
     }
-    ekf_inv_row(1, x);
-    ekf_inv_row(2, x);
-    ekf_inv_row(3, x);
-    return ADCS_OK;
+    if (st == ADCS_OK) {
+        st = ekf_chol_col(pm, r, min_pivot, 2, x);
+    }
+    if (st == ADCS_OK) {
+        st = ekf_chol_col(pm, r, min_pivot, 3, x);
+    }
+    if (st == ADCS_OK) {
+        ekf_inv_row(1, x);
+        ekf_inv_row(2, x);
+        ekf_inv_row(3, x);
+    }
+    return st;
 }
 
 /* u = X v for the lower-triangular X of ekf_factor. */
@@ -494,7 +497,7 @@ static ekf_fuse_t ekf_gate(const adcs_ekf_params_t *p, const adcs_ekf_state_t *s
         return EKF_NUMERIC;
     }
     *nis = ekf_nis(p, &x, nu, &s->q_BN);
-    if (!adcs_isfinite(*nis) || (*nis > p->gate_nis)) {
+    if ((adcs_isfinite(*nis) == 0) || (*nis > p->gate_nis)) {
         return EKF_GATED;
     }
     ekf_gain_col(&x, p->R_diag, 0, am);
@@ -567,7 +570,7 @@ static int ekf_state_valid(const adcs_ekf_state_t *s)
             }
         }
     }
-    if (!adcs_isfinite(acc)) {
+    if (adcs_isfinite(acc) == 0) {
         return 0;
     }
     for (int i = 0; i < 4; ++i) {
@@ -657,7 +660,10 @@ adcs_status_t adcs_ekf_step(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, con
     } else {
         /* propagation only */
     }
-    if ((bad != 0) || (ekf_state_valid(s) == 0)) {
+    if (bad == 0) {
+        bad = (ekf_state_valid(s) == 0) ? (int)1 : (int)0; /* not in an || operand: fix counts saturations (13.5) */
+    }
+    if (bad != 0) {
         out->diverged = 1;
         ekf_clear(s);
         adcs_count_inc(&s->reinit_count);

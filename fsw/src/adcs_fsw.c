@@ -181,7 +181,7 @@ static int32_t estimate_mekf(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t 
     min->meas_new = meas_new;
     (void)adcs_mekf_step(&s->params.mekf, &s->mekf, min, mout);
     if (mout->diverged != 0) {
-        *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_EST_DIVERGED);
+        *faults = adcs_flag_set(*faults, (int32_t)ADCS_FAULT_EST_DIVERGED);
     }
     out->nis = mout->nis; /* 0, and rejected 0, when no sample went through the gate */
     out->nis_rejected = mout->rejected;
@@ -217,7 +217,7 @@ static int32_t estimate(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t u_app
     ein->meas_new = meas_new;
     (void)adcs_ekf_step(&s->params.ekf, &s->ekf, ein, eout);
     if (eout->diverged != 0) {
-        *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_EST_DIVERGED);
+        *faults = adcs_flag_set(*faults, (int32_t)ADCS_FAULT_EST_DIVERGED);
     }
     out->nis = eout->nis; /* 0, and rejected 0, when no sample went through the gate */
     out->nis_rejected = eout->rejected;
@@ -313,10 +313,10 @@ static void control(adcs_fsw_state_t *s, adcs_fsw_out_t *out, int32_t *faults)
     }
     s->u_prev_B = wout->torque_B_achieved;
     if (wout->clipped > 0) {
-        *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_TORQUE_SAT);
+        *faults = adcs_flag_set(*faults, (int32_t)ADCS_FAULT_TORQUE_SAT);
     }
     if (wout->momentum_limited > 0) {
-        *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_MOMENTUM_SAT);
+        *faults = adcs_flag_set(*faults, (int32_t)ADCS_FAULT_MOMENTUM_SAT);
     }
 }
 
@@ -383,20 +383,20 @@ static void fsw_numeric_guard(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, 
     out_clear_data(out); /* out_counters follows */
     out->utime_us = utime;
     out->step = state->step;
-    *faults = (int32_t)(*faults | (int32_t)ADCS_FAULT_EST_DIVERGED);
+    *faults = adcs_flag_set(*faults, (int32_t)ADCS_FAULT_EST_DIVERGED);
 }
 
 /* The fields every run step ends with: mode, counters, wheel-failure and table faults. */
 static void fsw_finish(adcs_fsw_state_t *state, adcs_fsw_out_t *out, int32_t faults)
 {
-    int32_t f = (int32_t)(faults | adcs_fsw_table_faults(state));
+    int32_t f = adcs_flag_set(faults, adcs_fsw_table_faults(state));
     adcs_fdir_command(&state->fdir, out->torque_wheel_Nm);
     out->mode = state->mode;
     out_counters(state, out);
     out->controller = state->active_ctrl;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         if (state->fdir.failed[j] != 0) {
-            f = (int32_t)(f | (int32_t)ADCS_FAULT_WHEEL_FAILED);
+            f = adcs_flag_set(f, (int32_t)ADCS_FAULT_WHEEL_FAILED);
         }
     }
     out->fault_flags = f;

@@ -29,21 +29,20 @@ static void table_restart(adcs_fsw_state_t *s)
 
 void adcs_fsw_table_init(adcs_fsw_state_t *state)
 {
-    if (state == NULL) {
-        return;
+    if (state != NULL) {
+        adcs_fsw_table_state_t *t = &state->tbl;
+        t->id.version = 0;
+        t->id.crc = 0U;
+        t->load_count = 0;
+        t->reject_count = 0;
+        t->scrub_count = 0;
+        t->rejected = 0;
+        t->last_diag.field = -1;
+        t->last_diag.element = -1;
+        t->last_diag.rule = ADCS_TABLE_RULE_NONE;
+        t->last_diag.value = 0.0;
+        table_restart(state);
     }
-    adcs_fsw_table_state_t *t = &state->tbl;
-    t->id.version = 0;
-    t->id.crc = 0U;
-    t->load_count = 0;
-    t->reject_count = 0;
-    t->scrub_count = 0;
-    t->rejected = 0;
-    t->last_diag.field = -1;
-    t->last_diag.element = -1;
-    t->last_diag.rule = ADCS_TABLE_RULE_NONE;
-    t->last_diag.value = 0.0;
-    table_restart(state);
 }
 
 /* In flight: candidate (validated) becomes the active table; what depends on it is rebuilt. */
@@ -153,7 +152,7 @@ int32_t adcs_fsw_table_faults(adcs_fsw_state_t *state)
 {
     int32_t f = (state->tbl.corrupt != 0) ? (int32_t)ADCS_FAULT_TABLE_CORRUPT : (int32_t)0;
     if (state->tbl.rejected != 0) {
-        f = (int32_t)(f | (int32_t)ADCS_FAULT_TABLE_REJECTED);
+        f = adcs_flag_set(f, (int32_t)ADCS_FAULT_TABLE_REJECTED);
         state->tbl.rejected = 0;
     }
     return f;

@@ -38,70 +38,65 @@ adcs_cov_t adcs_mekf_noise_sq(double sigma)
 
 void adcs_mekf_params_default(adcs_mekf_params_t *p, double dt_s)
 {
-    if (p == NULL) {
-        return;
-    }
-    /* Sinclair S3S [001 Table 3.1], datasheet values used as 1-sigma (as the sim's shipped scenarios). */
-    const double deg = 0.017453292519943295;
-    const double att_deg[3] = {0.002, 0.002, 0.02};
-    const double rate_deg_s[3] = {0.03, 0.03, 0.3};
-    p->dt_s = adcs_r(dt_s);
-    for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 3; ++c) {
-            p->J_B[r][c] = adcs_r(0.0);
-            p->J_inv[r][c] = adcs_r(0.0);
+    if (p != NULL) {
+        /* Sinclair S3S [001 Table 3.1], datasheet values used as 1-sigma (as the sim's shipped scenarios). */
+        const double deg = 0.017453292519943295;
+        const double att_deg[3] = {0.002, 0.002, 0.02};
+        const double rate_deg_s[3] = {0.03, 0.03, 0.3};
+        p->dt_s = adcs_r(dt_s);
+        for (int r = 0; r < 3; ++r) {
+            for (int c = 0; c < 3; ++c) {
+                p->J_B[r][c] = adcs_r(0.0);
+                p->J_inv[r][c] = adcs_r(0.0);
+            }
+            p->R_att[r] = adcs_cov_r((att_deg[r] * deg) * (att_deg[r] * deg));
+            p->R_rate[r] = adcs_cov_r((rate_deg_s[r] * deg) * (rate_deg_s[r] * deg));
         }
-        p->R_att[r] = adcs_cov_r((att_deg[r] * deg) * (att_deg[r] * deg));
-        p->R_rate[r] = adcs_cov_r((rate_deg_s[r] * deg) * (rate_deg_s[r] * deg));
+        p->J_B[0][0] = adcs_r(0.1521); /* replaced by the FSW's inertia at init */
+        p->J_B[1][1] = adcs_r(0.1521);
+        p->J_B[2][2] = adcs_r(0.0375);
+        p->J_inv[0][0] = adcs_r(1.0 / 0.1521);
+        p->J_inv[1][1] = adcs_r(1.0 / 0.1521);
+        p->J_inv[2][2] = adcs_r(1.0 / 0.0375);
+        p->use_gyro = 0;
+        /* 1e-5 N m over a 0.5 s star-tracker interval: 1e-5 * sqrt(0.5) = 7e-6 N m s^0.5 (docs/mekf.md) */
+        p->sigma_torque_sq = adcs_mekf_noise_sq(7.0e-6);
+        p->gyro_arw_sq = adcs_mekf_noise_sq(0.15 * deg / 60.0);           /* 0.15 deg/sqrt(h) */
+        p->gyro_rrw_sq = adcs_mekf_noise_sq(0.5 * deg / 3600.0 / 60.0);   /* 0.5 deg/h/sqrt(h) */
+        p->gyro_bias0_var = adcs_mekf_noise_sq(20.0 * deg / 3600.0);      /* 20 deg/h */
+        p->gate_nis = adcs_r(22.46); /* chi-square, 6 degrees of freedom, 99.9 % */
+        p->max_consecutive_rejects = 10;
     }
-    p->J_B[0][0] = adcs_r(0.1521); /* replaced by the FSW's inertia at init */
-    p->J_B[1][1] = adcs_r(0.1521);
-    p->J_B[2][2] = adcs_r(0.0375);
-    p->J_inv[0][0] = adcs_r(1.0 / 0.1521);
-    p->J_inv[1][1] = adcs_r(1.0 / 0.1521);
-    p->J_inv[2][2] = adcs_r(1.0 / 0.0375);
-    p->use_gyro = 0;
-    /* 1e-5 N m over a 0.5 s star-tracker interval: 1e-5 * sqrt(0.5) = 7e-6 N m s^0.5 (docs/mekf.md) */
-    p->sigma_torque_sq = adcs_mekf_noise_sq(7.0e-6);
-    p->gyro_arw_sq = adcs_mekf_noise_sq(0.15 * deg / 60.0);           /* 0.15 deg/sqrt(h) */
-    p->gyro_rrw_sq = adcs_mekf_noise_sq(0.5 * deg / 3600.0 / 60.0);   /* 0.5 deg/h/sqrt(h) */
-    p->gyro_bias0_var = adcs_mekf_noise_sq(20.0 * deg / 3600.0);      /* 20 deg/h */
-    p->gate_nis = adcs_r(22.46); /* chi-square, 6 degrees of freedom, 99.9 % */
-    p->max_consecutive_rejects = 10;
 }
 
 adcs_status_t adcs_mekf_params_validate(const adcs_mekf_params_t *p)
 {
-    if (p == NULL) {
-        return ADCS_E_NULL;
-    }
-    if (!adcs_in_range(p->dt_s, 1.0e-6, 10.0) || !adcs_in_range(p->gate_nis, 1.0e-3, 1.0e12)) {
-        return ADCS_E_PARAM;
-    }
-    for (int i = 0; i < 3; ++i) {
-        if (!adcs_cov_in_range(p->R_att[i], 1.0e-30, 1.0) || !adcs_cov_in_range(p->R_rate[i], 1.0e-30, 1.0) ||
-            !(p->R_att[i] > adcs_cov_r(0.0)) || !(p->R_rate[i] > adcs_cov_r(0.0))) {
-            return ADCS_E_PARAM;
-        }
-        for (int j = 0; j < 3; ++j) {
-            if (!adcs_in_range(p->J_B[i][j], -1.0e6, 1.0e6) || !adcs_in_range(p->J_inv[i][j], -1.0e9, 1.0e9)) {
-                return ADCS_E_PARAM;
+    adcs_status_t st = ADCS_E_NULL;
+    if (p != NULL) {
+        int32_t bad = 0;
+        adcs_req_range(&bad, p->dt_s, 1.0e-6, 10.0);
+        adcs_req_range(&bad, p->gate_nis, 1.0e-3, 1.0e12);
+        for (int i = 0; i < 3; ++i) {
+            adcs_req_cov_range(&bad, p->R_att[i], 1.0e-30, 1.0);
+            adcs_req_cov_range(&bad, p->R_rate[i], 1.0e-30, 1.0);
+            adcs_req_pos(&bad, p->R_att[i]);
+            adcs_req_pos(&bad, p->R_rate[i]);
+            for (int j = 0; j < 3; ++j) {
+                adcs_req_range(&bad, p->J_B[i][j], -1.0e6, 1.0e6);
+                adcs_req_range(&bad, p->J_inv[i][j], -1.0e9, 1.0e9);
             }
         }
+        /* squares of the former 1-sigma ranges [0, 1] and [1e-12, 1]; the bias variance must be > 0 */
+        adcs_req_cov_range(&bad, p->sigma_torque_sq, 0.0, 1.0);
+        adcs_req_cov_range(&bad, p->gyro_arw_sq, 0.0, 1.0);
+        adcs_req_cov_range(&bad, p->gyro_rrw_sq, 0.0, 1.0);
+        adcs_req_cov_range(&bad, p->gyro_bias0_var, 1.0e-24, 1.0);
+        adcs_req_pos(&bad, p->gyro_bias0_var);
+        adcs_req_int(&bad, p->use_gyro, 0, 1);
+        adcs_req_int(&bad, p->max_consecutive_rejects, 1, 100000);
+        st = (bad == 0) ? ADCS_OK : ADCS_E_PARAM;
     }
-    /* squares of the former 1-sigma ranges [0, 1] and [1e-12, 1]; the bias variance must be > 0 */
-    if (!adcs_cov_in_range(p->sigma_torque_sq, 0.0, 1.0) || !adcs_cov_in_range(p->gyro_arw_sq, 0.0, 1.0) ||
-        !adcs_cov_in_range(p->gyro_rrw_sq, 0.0, 1.0) || !adcs_cov_in_range(p->gyro_bias0_var, 1.0e-24, 1.0) ||
-        !(p->gyro_bias0_var > adcs_cov_r(0.0))) {
-        return ADCS_E_PARAM;
-    }
-    if ((p->use_gyro != 0) && (p->use_gyro != 1)) {
-        return ADCS_E_PARAM;
-    }
-    if ((p->max_consecutive_rejects < 1) || (p->max_consecutive_rejects > 100000)) {
-        return ADCS_E_PARAM;
-    }
-    return ADCS_OK;
+    return st;
 }
 
 /* ---- small private helpers -------------------------------------------------------------------------------
@@ -187,6 +182,35 @@ static void wdot(const adcs_mekf_params_t *p, const adcs_real_t w[3], const adcs
 }
 
 /* F (docs/mekf.md). Structure used by the propagation: F21 = 0, F12 = +-I. */
+/* The model form's d(w')/d(w) = J^-1 G, G = [(J w + h) x] - [w x] J = [(J w + h) x] + F11 J: [(J w + h) x] is
+ * written into the F22 block, G into the F21 block, then J^-1 G into the F22 block ([w x]_ii = 0: that term is
+ * left out of F11 J). */
+static void jacobian_model(const adcs_mekf_params_t *p, const adcs_real_t w[3], const adcs_real_t h[3], adcs_mat6_t *f)
+{
+    adcs_real_t hw[3];
+    adcs_m3a_mul_to(p->J_B, w, hw);
+    for (int i = 0; i < 3; ++i) { hw[i] = adcs_add(hw[i], h[i]); }
+    put_skew(hw, 3, 3, f);
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+            adcs_real_t acc = f->m[i + 3][j + 3];
+            for (int m = 0; m < 3; ++m) {
+                if (m != i) {
+                    acc = adcs_add(acc, adcs_mul(f->m[i][m], p->J_B[m][j]));
+                }
+            }
+            f->m[i + 3][j] = acc;
+        }
+    }
+    for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+            adcs_real_t acc = adcs_mul(p->J_inv[i][0], f->m[3][j]);
+            for (int m = 1; m < 3; ++m) { acc = adcs_mac(p->J_inv[i][m], f->m[m + 3][j], acc); }
+            f->m[i + 3][j + 3] = acc;
+        }
+    }
+}
+
 static void jacobian(const adcs_mekf_params_t *p, const adcs_real_t w[3], const adcs_real_t h[3], adcs_mat6_t *f)
 {
     const adcs_real_t mw[3] = {adcs_neg(w[0]), adcs_neg(w[1]), adcs_neg(w[2])};
@@ -196,31 +220,7 @@ static void jacobian(const adcs_mekf_params_t *p, const adcs_real_t w[3], const 
         for (int j = 0; j < 3; ++j) { f->m[i][j + 3] = (i == j) ? f12 : adcs_r(0.0); }
     }
     if (p->use_gyro == 0) {
-        /* d(w')/d(w) = J^-1 G, G = [(J w + h) x] - [w x] J = [(J w + h) x] + F11 J: [(J w + h) x] is written
-         * into the F22 block, G into the F21 block, then J^-1 G into the F22 block ([w x]_ii = 0: that term is
-         * left out of F11 J) */
-        adcs_real_t hw[3];
-        adcs_m3a_mul_to(p->J_B, w, hw);
-        for (int i = 0; i < 3; ++i) { hw[i] = adcs_add(hw[i], h[i]); }
-        put_skew(hw, 3, 3, f);
-        for (int i = 0; i < 3; ++i) {
-            for (int j = 0; j < 3; ++j) {
-                adcs_real_t acc = f->m[i + 3][j + 3];
-                for (int m = 0; m < 3; ++m) {
-                    if (m != i) {
-                        acc = adcs_add(acc, adcs_mul(f->m[i][m], p->J_B[m][j]));
-                    }
-                }
-                f->m[i + 3][j] = acc;
-            }
-        }
-        for (int i = 0; i < 3; ++i) {
-            for (int j = 0; j < 3; ++j) {
-                adcs_real_t acc = adcs_mul(p->J_inv[i][0], f->m[3][j]);
-                for (int m = 1; m < 3; ++m) { acc = adcs_mac(p->J_inv[i][m], f->m[m + 3][j], acc); }
-                f->m[i + 3][j + 3] = acc;
-            }
-        }
+        jacobian_model(p, w, h, f);
     } else {
         for (int i = 3; i < MEKF_N; ++i) {
             for (int j = 3; j < MEKF_N; ++j) { f->m[i][j] = adcs_r(0.0); }
@@ -287,36 +287,34 @@ static adcs_real_t hsign(adcs_real_t s, adcs_real_t x)
 
 void adcs_mekf_reset(adcs_mekf_state_t *s)
 {
-    if (s == NULL) {
-        return;
+    if (s != NULL) {
+        for (int i = 0; i < 3; ++i) {
+            s->q_BN.q[i] = adcs_r(0.0);
+            s->w_BN_B.v[i] = adcs_r(0.0);
+            s->bias.v[i] = adcs_r(0.0);
+            s->h_prev_B.v[i] = adcs_r(0.0);
+            s->w_gyro_prev.v[i] = adcs_r(0.0);
+        }
+        s->q_BN.q[3] = adcs_r(1.0);
+        m6_zero(&s->P);
+        s->initialized = 0;
+        s->consecutive_rejects = 0;
     }
-    for (int i = 0; i < 3; ++i) {
-        s->q_BN.q[i] = adcs_r(0.0);
-        s->w_BN_B.v[i] = adcs_r(0.0);
-        s->bias.v[i] = adcs_r(0.0);
-        s->h_prev_B.v[i] = adcs_r(0.0);
-        s->w_gyro_prev.v[i] = adcs_r(0.0);
-    }
-    s->q_BN.q[3] = adcs_r(1.0);
-    m6_zero(&s->P);
-    s->initialized = 0;
-    s->consecutive_rejects = 0;
 }
 
 void adcs_mekf_init(adcs_mekf_state_t *s)
 {
-    if (s == NULL) {
-        return;
+    if (s != NULL) {
+        adcs_mekf_reset(s);
+        for (int k = 0; k < ADCS_MEKF_NQ; ++k) { s->q_d[k] = adcs_cov_r(0.0); }
+        for (int i = 0; i < MEKF_N; ++i) { s->r_diag[i] = adcs_cov_r(0.0); }
+        s->min_pivot = adcs_cov_r(0.0);
+        m6_zero(&s->work_a);
+        m6_zero(&s->work_b);
+        s->reject_count = 0;
+        s->reinit_count = 0;
+        s->update_count = 0;
     }
-    adcs_mekf_reset(s);
-    for (int k = 0; k < ADCS_MEKF_NQ; ++k) { s->q_d[k] = adcs_cov_r(0.0); }
-    for (int i = 0; i < MEKF_N; ++i) { s->r_diag[i] = adcs_cov_r(0.0); }
-    s->min_pivot = adcs_cov_r(0.0);
-    m6_zero(&s->work_a);
-    m6_zero(&s->work_b);
-    s->reject_count = 0;
-    s->reinit_count = 0;
-    s->update_count = 0;
 }
 
 adcs_vec3_t adcs_mekf_wdot(const adcs_mekf_params_t *p, adcs_vec3_t w_B, adcs_vec3_t h_B, adcs_vec3_t u_B)
@@ -545,8 +543,8 @@ static void chol_bwd(const adcs_mat6_t *l, adcs_real_t x[MEKF_N])
  * 6-vector: C = P A^T row by row (row i of C needs row i of P only), the upper triangle of A C column by
  * column (column j needs column j of C only; only the rows up to the diagonal are written), then + K R K^T
  * (R diagonal: K R is a column scaling) and mirrored. */
-static void mekf_joseph(const adcs_cov_t r[MEKF_N], const adcs_mat6_t *k, adcs_real_t h, adcs_mat6_t *a,
-                        adcs_mat6_t *pm)
+/* Step 1 of mekf_joseph: A = I - K H (H = [I 0; 0 h I]). */
+static void mekf_i_minus_kh(const adcs_mat6_t *k, adcs_real_t h, adcs_mat6_t *a)
 {
     for (int i = 0; i < MEKF_N; ++i) {
         for (int j = 0; j < MEKF_N; ++j) {
@@ -554,6 +552,11 @@ static void mekf_joseph(const adcs_cov_t r[MEKF_N], const adcs_mat6_t *k, adcs_r
             a->m[i][j] = (j < 3) ? adcs_sub(id, k->m[i][j]) : adcs_sub(id, hsign(h, k->m[i][j]));
         }
     }
+}
+
+/* Step 2: P <- P A^T, row by row (each row of P is read before it is overwritten). */
+static void mekf_p_at(const adcs_mat6_t *a, adcs_mat6_t *pm)
+{
     adcs_cov_t v[MEKF_N];
     for (int i = 0; i < MEKF_N; ++i) {
         for (int m = 0; m < MEKF_N; ++m) { v[m] = pm->m[i][m]; }
@@ -563,6 +566,12 @@ static void mekf_joseph(const adcs_cov_t r[MEKF_N], const adcs_mat6_t *k, adcs_r
             pm->m[i][j] = acc;
         }
     }
+}
+
+/* Step 3: P <- A P, upper triangle, column by column. */
+static void mekf_a_p(const adcs_mat6_t *a, adcs_mat6_t *pm)
+{
+    adcs_cov_t v[MEKF_N];
     for (int j = 0; j < MEKF_N; ++j) {
         for (int m = 0; m < MEKF_N; ++m) { v[m] = pm->m[m][j]; }
         for (int i = 0; i < MEKF_N; ++i) {
@@ -573,6 +582,12 @@ static void mekf_joseph(const adcs_cov_t r[MEKF_N], const adcs_mat6_t *k, adcs_r
             }
         }
     }
+}
+
+/* Step 4: P <- P + K R K^T, upper triangle. */
+static void mekf_add_krk(const adcs_cov_t r[MEKF_N], const adcs_mat6_t *k, adcs_mat6_t *pm)
+{
+    adcs_cov_t v[MEKF_N];
     for (int i = 0; i < MEKF_N; ++i) {
         for (int m = 0; m < MEKF_N; ++m) { v[m] = adcs_mul(k->m[i][m], r[m]); }
         for (int j = 0; j < MEKF_N; ++j) {
@@ -583,6 +598,15 @@ static void mekf_joseph(const adcs_cov_t r[MEKF_N], const adcs_mat6_t *k, adcs_r
             }
         }
     }
+}
+
+static void mekf_joseph(const adcs_cov_t r[MEKF_N], const adcs_mat6_t *k, adcs_real_t h, adcs_mat6_t *a,
+                        adcs_mat6_t *pm)
+{
+    mekf_i_minus_kh(k, h, a);
+    mekf_p_at(a, pm);
+    mekf_a_p(a, pm);
+    mekf_add_krk(r, k, pm);
     m6_mirror_upper(pm);
 }
 
@@ -606,7 +630,7 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
     for (int i = 1; i < MEKF_N; ++i) { acc = adcs_mac(nu[i], nu[i], acc); }
     acc = adcs_icov_form(acc);
     *nis = acc;
-    if (!adcs_isfinite(acc) || (acc > p->gate_nis)) {
+    if ((adcs_isfinite(acc) == 0) || (acc > p->gate_nis)) {
         return MEKF_GATED;
     }
     /* dx = P H^T S^-1 nu = P H^T L^-T (L^-1 nu), moved at once into the reference quaternion and the rate
@@ -664,6 +688,31 @@ static void mekf_fill_out(const adcs_mekf_state_t *s, adcs_mekf_out_t *out)
     for (int i = 0; i < MEKF_N; ++i) { out->P_diag[i] = s->P.m[i][i]; }
 }
 
+/* A new sample on an initialised filter: gate and update; 1 when the filter must restart from the sample (too
+ * many consecutive rejects, or the numeric guard). */
+static int32_t mekf_measure(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in,
+                            adcs_mekf_out_t *out)
+{
+    int32_t reinit = 0;
+    const mekf_fuse_t r = mekf_fuse(p, s, in, &out->nis);
+    out->gated = (r != MEKF_NUMERIC) ? (int32_t)1 : (int32_t)0; /* NUMERIC: S not positive definite */
+    if (r == MEKF_FUSED) {
+        s->consecutive_rejects = 0;
+        adcs_count_inc(&s->update_count);
+        out->updated = 1;
+    } else if (r == MEKF_GATED) {
+        out->rejected = 1;
+        adcs_count_inc(&s->reject_count);
+        adcs_count_inc(&s->consecutive_rejects);
+        /* a wrong estimate must not lock out good data */
+        reinit = (s->consecutive_rejects >= p->max_consecutive_rejects) ? (int32_t)1 : (int32_t)0;
+    } else {
+        reinit = 1; /* numeric guard: the sample is valid, restart on it */
+        out->diverged = 1;
+    }
+    return reinit;
+}
+
 adcs_status_t adcs_mekf_step(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in,
                              adcs_mekf_out_t *out)
 {
@@ -683,22 +732,7 @@ adcs_status_t adcs_mekf_step(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
     } else {
         mekf_propagate(p, s, in);
         if (in->meas_new != 0) {
-            const mekf_fuse_t r = mekf_fuse(p, s, in, &out->nis);
-            out->gated = (r != MEKF_NUMERIC) ? (int32_t)1 : (int32_t)0; /* NUMERIC: S not positive definite */
-            if (r == MEKF_FUSED) {
-                s->consecutive_rejects = 0;
-                adcs_count_inc(&s->update_count);
-                out->updated = 1;
-            } else if (r == MEKF_GATED) {
-                out->rejected = 1;
-                adcs_count_inc(&s->reject_count);
-                adcs_count_inc(&s->consecutive_rejects);
-                /* a wrong estimate must not lock out good data */
-                reinit = (s->consecutive_rejects >= p->max_consecutive_rejects) ? (int32_t)1 : (int32_t)0;
-            } else {
-                reinit = 1; /* numeric guard: the sample is valid, restart on it */
-                out->diverged = 1;
-            }
+            reinit = mekf_measure(p, s, in, out);
         } else {
             /* propagation only (between samples, outages) */
         }
@@ -712,7 +746,11 @@ adcs_status_t adcs_mekf_step(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
             out->reinitialized = 1;
         }
     }
-    if ((was_initialized != 0) && (mekf_state_valid(s) == 0)) {
+    int invalid = 0;
+    if (was_initialized != 0) {
+        invalid = (mekf_state_valid(s) == 0) ? (int)1 : (int)0; /* not in an && operand (13.5) */
+    }
+    if (invalid != 0) {
         out->diverged = 1;
         adcs_mekf_reset(s);
         adcs_count_inc(&s->reinit_count);

@@ -24,20 +24,19 @@
 #define ADCS_PARAMS_PARALLEL 0.01        /* |a_i x a_j| below this: parallel axes (0.57 deg) */
 #define ADCS_PARAMS_SPAN_PIVOT 1.0e-3    /* Gram matrix pivots of the enabled axes for a 3-axis law */
 
-/* Element size of each kind in adcs_fsw_params_t (token-pasted from the kind name). */
-#define ADCS_PE_SIZE_ADCS_TK_REAL sizeof(adcs_real_t)
-#define ADCS_PE_SIZE_ADCS_TK_COV sizeof(adcs_cov_t)
-#define ADCS_PE_SIZE_ADCS_TK_HGAIN sizeof(adcs_real_t)
-#define ADCS_PE_SIZE_ADCS_TK_INT sizeof(int32_t)
-#define ADCS_PE_SIZE_ADCS_TK_BOOL sizeof(int32_t)
-#define ADCS_PE_SIZE_ADCS_TK_ENUM sizeof(int32_t)
-#define ADCS_PE_SIZE_ADCS_TK_TIME sizeof(int64_t)
+/* Element size of a kind in adcs_fsw_params_t (an integer constant expression). */
+#define ADCS_PE_SIZE(kind)                                                                                     \
+    (((kind) == ADCS_TK_TIME)                                                                                  \
+         ? sizeof(int64_t)                                                                                     \
+         : ((((kind) == ADCS_TK_REAL) || ((kind) == ADCS_TK_HGAIN))                                            \
+                ? sizeof(adcs_real_t)                                                                          \
+                : (((kind) == ADCS_TK_COV) ? sizeof(adcs_cov_t) : sizeof(int32_t))))
 
 /* Every registry field maps onto its member exactly: count elements of the kind's type (C99: a negative
  * array size stops the build). */
 #define ADCS_PE_SIZE_CHECK(name, member, kind, count, ...)                                                   \
     typedef char adcs_params_size_##name[(sizeof(((const adcs_fsw_params_t *)NULL)->member) ==                \
-                                          ((size_t)(count) * ADCS_PE_SIZE_##kind)) ? 1 : -1];
+                                          ((size_t)(count) * ADCS_PE_SIZE(kind))) ? 1 : -1];
 ADCS_TABLE_FIELDS(ADCS_PE_SIZE_CHECK)
 
 /* Place of every field in adcs_fsw_params_t, registry order. */
@@ -61,7 +60,7 @@ static void copy_bytes(unsigned char *to, const unsigned char *from, size_t n)
 }
 
 /* Element size in adcs_fsw_params_t. */
-static size_t elem_size(uint8_t kind)
+static size_t param_elem_size(uint8_t kind)
 {
     size_t n = sizeof(int32_t);
     if (kind_is_real(kind) != 0) {
@@ -77,7 +76,7 @@ static size_t elem_size(uint8_t kind)
 /* Element size in the image (doubles for the real kinds). */
 static size_t img_elem_size(uint8_t kind)
 {
-    return (kind_is_real(kind) != 0) ? sizeof(double) : elem_size(kind);
+    return (kind_is_real(kind) != 0) ? sizeof(double) : param_elem_size(kind);
 }
 
 /* A double of a real kind in the variant (the kind's conversion). */
@@ -146,7 +145,7 @@ static int32_t convert_elem(const adcs_table_image_t *img, adcs_fsw_params_t *p,
     const unsigned char *src = (const unsigned char *)img;
     unsigned char *dst = (unsigned char *)p;
     const size_t s_at = (size_t)f->offset + ((size_t)e * img_elem_size(f->kind));
-    const size_t d_at = (size_t)params_offset[i] + ((size_t)e * elem_size(f->kind));
+    const size_t d_at = (size_t)params_offset[i] + ((size_t)e * param_elem_size(f->kind));
     int32_t rule = ADCS_TABLE_RULE_NONE;
     if (kind_is_real(f->kind) != 0) {
         double x;
@@ -160,7 +159,7 @@ static int32_t convert_elem(const adcs_table_image_t *img, adcs_fsw_params_t *p,
         }
     } else {
         /* integers are stored as they travel (int32, or int64 for times) */
-        copy_bytes(&dst[d_at], &src[s_at], elem_size(f->kind));
+        copy_bytes(&dst[d_at], &src[s_at], param_elem_size(f->kind));
     }
     return rule;
 }
@@ -231,11 +230,11 @@ static int real_hi_ok(uint8_t kind, double hi, adcs_real_t x)
 }
 
 /* Rule broken by element e of field f at place off of p (ADCS_TABLE_RULE_NONE if none); *value its value. */
-static int32_t elem_rule(const adcs_fsw_params_t *p, const adcs_table_field_info_t *f, uint16_t off, uint32_t e,
+static int32_t param_elem_rule(const adcs_fsw_params_t *p, const adcs_table_field_info_t *f, uint16_t off, uint32_t e,
                          double *value)
 {
     const unsigned char *b = (const unsigned char *)p;
-    const size_t at = (size_t)off + ((size_t)e * elem_size(f->kind));
+    const size_t at = (size_t)off + ((size_t)e * param_elem_size(f->kind));
     const int open = ((f->flags & (uint8_t)ADCS_TF_LO_OPEN) != 0U) ? (int)1 : (int)0;
     int32_t rule = ADCS_TABLE_RULE_NONE;
     if (kind_is_real(f->kind) != 0) {
@@ -244,7 +243,9 @@ static int32_t elem_rule(const adcs_fsw_params_t *p, const adcs_table_field_info
         *value = real_to_double(f->kind, x);
         if (adcs_isfinite(x) == 0) {
             rule = ADCS_TABLE_RULE_NONFINITE;
-        } else if ((real_lo_ok(f->kind, f->lo, open, x) == 0) || (real_hi_ok(f->kind, f->hi, x) == 0)) {
+        } else if (real_lo_ok(f->kind, f->lo, open, x) == 0) {
+            rule = ADCS_TABLE_RULE_BOUND;
+        } else if (real_hi_ok(f->kind, f->hi, x) == 0) {
             rule = ADCS_TABLE_RULE_BOUND;
         } else {
             /* within its bounds */
@@ -278,7 +279,7 @@ static int32_t check_bounds(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
         const adcs_table_field_info_t *f = &adcs_table_field_info[i];
         for (uint32_t e = 0U; (rule == ADCS_TABLE_RULE_NONE) && (e < (uint32_t)f->count); ++e) {
             double v = 0.0;
-            rule = elem_rule(p, f, params_offset[i], e, &v);
+            rule = param_elem_rule(p, f, params_offset[i], e, &v);
             if (rule != ADCS_TABLE_RULE_NONE) {
                 d->field = (int32_t)i;
                 d->element = (int32_t)e;
@@ -329,7 +330,7 @@ static int32_t rule_inertia(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
     }
     for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) {
-            if (!adcs_in_range(ji.m[r][c], -ADCS_PARAMS_J_INV_MAX, ADCS_PARAMS_J_INV_MAX)) {
+            if (adcs_in_range(ji.m[r][c], -ADCS_PARAMS_J_INV_MAX, ADCS_PARAMS_J_INV_MAX) == 0) {
                 return refuse(d, ADCS_TF_ID_J_B, -1, ADCS_TABLE_RULE_INERTIA, adcs_to_double(ji.m[r][c]));
             }
         }
@@ -533,12 +534,11 @@ adcs_torque_t adcs_params_u_max(const adcs_wheels_params_t *w)
 
 void adcs_params_pd(const adcs_fsw_params_t *p, adcs_ctrl_pd_params_t *pd)
 {
-    if ((p == NULL) || (pd == NULL)) {
-        return;
+    if ((p != NULL) && (pd != NULL)) {
+        pd->kp = p->kp;
+        pd->kd = p->kd;
+        for (int i = 0; i < 3; ++i) { pd->J_B[i] = p->J_B[i][i]; }
     }
-    pd->kp = p->kp;
-    pd->kd = p->kd;
-    for (int i = 0; i < 3; ++i) { pd->J_B[i] = p->J_B[i][i]; }
 }
 
 /* The derived entries of each module table, from the table entries of p only (m may be p's own member). */
@@ -587,16 +587,15 @@ static void derive_ua(const adcs_fsw_params_t *p, adcs_ctrl_ua_params_t *m)
 
 void adcs_params_derive(adcs_fsw_params_t *p)
 {
-    if (p == NULL) {
-        return;
+    if (p != NULL) {
+        derive_ekf(p, &p->ekf);
+        (void)derive_mekf(p, &p->mekf); /* a table that passed adcs_params_check has an invertible J_B */
+        p->wheels.dt_s = p->dt_s;
+        derive_robust(p, &p->robust_pd, 0);
+        derive_robust(p, &p->robust_pid, 1);
+        derive_ua(p, &p->ua);
+        p->fdir.dt_s = p->dt_s;
     }
-    derive_ekf(p, &p->ekf);
-    (void)derive_mekf(p, &p->mekf); /* a table that passed adcs_params_check has an invertible J_B */
-    p->wheels.dt_s = p->dt_s;
-    derive_robust(p, &p->robust_pd, 0);
-    derive_robust(p, &p->robust_pid, 1);
-    derive_ua(p, &p->ua);
-    p->fdir.dt_s = p->dt_s;
 }
 
 /* ---- (c) the modules' own validation of the derived tables --------------------------------------------- */
@@ -606,10 +605,15 @@ static adcs_status_t check_estimators(const adcs_fsw_params_t *p)
     adcs_ekf_params_t e = p->ekf;
     adcs_mekf_params_t m = p->mekf;
     derive_ekf(p, &e);
-    const adcs_status_t st = derive_mekf(p, &m);
-    return ((st == ADCS_OK) && (adcs_ekf_params_validate(&e) == ADCS_OK) && (adcs_mekf_params_validate(&m) == ADCS_OK))
-               ? ADCS_OK
-               : ADCS_E_PARAM;
+    adcs_status_t st = derive_mekf(p, &m);
+    /* one check after the other (no call in an && operand: MISRA 13.5) */
+    if (st == ADCS_OK) {
+        st = adcs_ekf_params_validate(&e);
+    }
+    if (st == ADCS_OK) {
+        st = adcs_mekf_params_validate(&m);
+    }
+    return (st == ADCS_OK) ? ADCS_OK : ADCS_E_PARAM;
 }
 
 static adcs_status_t check_laws(const adcs_fsw_params_t *p)
@@ -622,10 +626,17 @@ static adcs_status_t check_laws(const adcs_fsw_params_t *p)
     derive_robust(p, &rpd, 0);
     derive_robust(p, &rpid, 1);
     derive_ua(p, &ua);
-    return ((adcs_ctrl_pd_params_validate(&pd) == ADCS_OK) && (adcs_ctrl_robust_params_validate(&rpd) == ADCS_OK) &&
-            (adcs_ctrl_robust_params_validate(&rpid) == ADCS_OK) && (adcs_ctrl_ua_params_validate(&ua) == ADCS_OK))
-               ? ADCS_OK
-               : ADCS_E_PARAM;
+    adcs_status_t st = adcs_ctrl_pd_params_validate(&pd);
+    if (st == ADCS_OK) {
+        st = adcs_ctrl_robust_params_validate(&rpd);
+    }
+    if (st == ADCS_OK) {
+        st = adcs_ctrl_robust_params_validate(&rpid);
+    }
+    if (st == ADCS_OK) {
+        st = adcs_ctrl_ua_params_validate(&ua);
+    }
+    return (st == ADCS_OK) ? ADCS_OK : ADCS_E_PARAM;
 }
 
 static adcs_status_t check_actuators(const adcs_fsw_params_t *p)
@@ -634,9 +645,24 @@ static adcs_status_t check_actuators(const adcs_fsw_params_t *p)
     adcs_fdir_params_t f = p->fdir;
     w.dt_s = p->dt_s;
     f.dt_s = p->dt_s;
-    return ((adcs_wheels_params_validate(&w) == ADCS_OK) && (adcs_fdir_params_validate(&f) == ADCS_OK))
-               ? ADCS_OK
-               : ADCS_E_PARAM;
+    adcs_status_t st = adcs_wheels_params_validate(&w);
+    if (st == ADCS_OK) {
+        st = adcs_fdir_params_validate(&f);
+    }
+    return (st == ADCS_OK) ? ADCS_OK : ADCS_E_PARAM;
+}
+
+/* ADCS_TABLE_RULE_MODULE when a module refuses its derived table, the modules in order. */
+static int32_t check_modules(const adcs_fsw_params_t *p)
+{
+    adcs_status_t st = check_estimators(p);
+    if (st == ADCS_OK) {
+        st = check_laws(p);
+    }
+    if (st == ADCS_OK) {
+        st = check_actuators(p);
+    }
+    return (st == ADCS_OK) ? ADCS_TABLE_RULE_NONE : ADCS_TABLE_RULE_MODULE;
 }
 
 /* ---- table load ---------------------------------------------------------------------------------------- */
@@ -663,7 +689,7 @@ int adcs_params_same_estimation(const adcs_fsw_params_t *a, const adcs_fsw_param
     for (uint32_t i = 0U; i < (uint32_t)ADCS_TABLE_N_FIELDS; ++i) {
         if (estimation_field(i) != 0) {
             const size_t at = (size_t)params_offset[i];
-            const size_t n = (size_t)adcs_table_field_info[i].count * elem_size(adcs_table_field_info[i].kind);
+            const size_t n = (size_t)adcs_table_field_info[i].count * param_elem_size(adcs_table_field_info[i].kind);
             for (size_t k = 0U; k < n; ++k) {
                 if (pa[at + k] != pb[at + k]) {
                     same = 0;
@@ -687,12 +713,14 @@ adcs_status_t adcs_params_check(const adcs_fsw_params_t *p, adcs_table_diag_t *d
         if (rule == ADCS_TABLE_RULE_NONE) {
             rule = check_rules(p, &d);
         }
-        if ((rule == ADCS_TABLE_RULE_NONE) &&
-            ((check_estimators(p) != ADCS_OK) || (check_laws(p) != ADCS_OK) || (check_actuators(p) != ADCS_OK))) {
-            rule = ADCS_TABLE_RULE_MODULE; /* no single field: a module refused the derived table */
-            d.field = -1;
-            d.element = -1;
-            d.value = 0.0;
+        if (rule == ADCS_TABLE_RULE_NONE) {
+            rule = check_modules(p);
+            if (rule != ADCS_TABLE_RULE_NONE) {
+                /* no single field: a module refused the derived table */
+                d.field = -1;
+                d.element = -1;
+                d.value = 0.0;
+            }
         }
         if (rule != ADCS_TABLE_RULE_NONE) {
             d.rule = rule;

@@ -25,7 +25,7 @@ adcs_status_t adcs_quat_normalize(adcs_quat_t *q, adcs_real_t min_norm)
         return ADCS_E_NULL;
     }
     const adcs_real_t n = adcs_quat_norm(*q);
-    if (!(n > min_norm) || !adcs_isfinite(n)) {
+    if (!(n > min_norm) || (adcs_isfinite(n) == 0)) {
         *q = adcs_quat_identity();
         return ADCS_E_NUMERIC;
     }

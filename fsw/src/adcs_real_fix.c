@@ -91,22 +91,11 @@ adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
     return fix_signed((ovf != 0) ? (FIX_UMAX + 1u) : m, neg);
 }
 
-adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
+/* Restoring long division of n = ua * 2^40 (104 bits: hi = ua >> 24, lo = ua << 40) by d != 0: the quotient,
+ * *rem the remainder, *ovf = 1 when the quotient needs more than 64 bits. The remainder stays below d < 2^64,
+ * so (rem << 1) | bit never loses a bit: track the carry. */
+static uint64_t fix_udiv_q40(uint64_t ua, uint64_t d, uint64_t *rem_out, int *ovf_out)
 {
-    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
-        return ADCS_FIX_NAN;
-    }
-    const int sa = (a < 0) ? (int)1 : (int)0;
-    const int sb = (b < 0) ? (int)1 : (int)0;
-    const int neg = (sa != sb) ? (int)1 : (int)0;
-    const uint64_t d = fix_mag(b);
-    if (d == 0u) {
-        adcs_fix_sat_note();
-        return (a < 0) ? -ADCS_FIX_MAX : ((a > 0) ? ADCS_FIX_MAX : 0);
-    }
-    /* Restoring long division of n = |a| * 2^40 (104 bits: hi = |a| >> 24, lo = |a| << 40) by d. The
-     * remainder stays below d < 2^64, so (rem << 1) | bit never loses a bit: track the carry. */
-    const uint64_t ua = fix_mag(a);
     const uint64_t nhi = ua >> (64u - (unsigned)ADCS_FIX_FRAC);
     const uint64_t nlo = ua << (unsigned)ADCS_FIX_FRAC;
     uint64_t rem = 0u;
@@ -134,6 +123,27 @@ adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
             q = q | 1u;
         }
     }
+    *rem_out = rem;
+    *ovf_out = ovf;
+    return q;
+}
+
+adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
+{
+    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
+        return ADCS_FIX_NAN;
+    }
+    const int sa = (a < 0) ? (int)1 : (int)0;
+    const int sb = (b < 0) ? (int)1 : (int)0;
+    const int neg = (sa != sb) ? (int)1 : (int)0;
+    const uint64_t d = fix_mag(b);
+    if (d == 0u) {
+        adcs_fix_sat_note();
+        return (a < 0) ? -ADCS_FIX_MAX : ((a > 0) ? ADCS_FIX_MAX : 0);
+    }
+    uint64_t rem = 0u;
+    int ovf = 0;
+    uint64_t q = fix_udiv_q40(fix_mag(a), d, &rem, &ovf);
     /* round to nearest: remainder >= d / 2 */
     if ((rem >= (d - rem)) && (ovf == 0)) {
         if (q == UINT64_MAX) {

@@ -68,7 +68,7 @@ int adcs_m3_is_spd(const adcs_mat3_t *a, adcs_real_t sym_tol, adcs_real_t min_pi
     }
     for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) {
-            if (!adcs_isfinite(a->m[i][j])) {
+            if (adcs_isfinite(a->m[i][j]) == 0) {
                 return 0;
             }
             if (adcs_abs(adcs_sub(a->m[i][j], a->m[j][i])) > sym_tol) {

@@ -38,23 +38,22 @@
 
 void adcs_wheels_params_default(adcs_wheels_params_t *p, double dt_s)
 {
-    if (p == NULL) {
-        return;
-    }
-    p->n_wheels = 3;
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        p->axis_B[j] = adcs_v3_zero();
-        if (j < 3) {
-            p->axis_B[j].v[j] = adcs_r(1.0);
+    if (p != NULL) {
+        p->n_wheels = 3;
+        for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+            p->axis_B[j] = adcs_v3_zero();
+            if (j < 3) {
+                p->axis_B[j].v[j] = adcs_r(1.0);
+            }
+            p->enabled[j] = (j < 3) ? (int32_t)1 : (int32_t)0;
         }
-        p->enabled[j] = (j < 3) ? (int32_t)1 : (int32_t)0;
+        for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+            p->torque_max_Nm[j] = adcs_r(2.0e-3);
+            p->h_max_Nms[j] = adcs_r(30.0e-3);
+        }
+        p->limit_mode = ADCS_WHEELS_LIMIT_CLIP;
+        p->dt_s = adcs_r(dt_s);
     }
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        p->torque_max_Nm[j] = adcs_r(2.0e-3);
-        p->h_max_Nms[j] = adcs_r(30.0e-3);
-    }
-    p->limit_mode = ADCS_WHEELS_LIMIT_CLIP;
-    p->dt_s = adcs_r(dt_s);
 }
 
 adcs_status_t adcs_wheels_params_validate(const adcs_wheels_params_t *p)
@@ -66,8 +65,8 @@ adcs_status_t adcs_wheels_params_validate(const adcs_wheels_params_t *p)
         return ADCS_E_PARAM;
     }
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        if (((p->enabled[j] != 0) && (p->enabled[j] != 1)) || !adcs_in_range(p->torque_max_Nm[j], 1.0e-9, 10.0) ||
-            !adcs_in_range(p->h_max_Nms[j], 1.0e-9, 1000.0)) {
+        if (((p->enabled[j] != 0) && (p->enabled[j] != 1)) || (adcs_in_range(p->torque_max_Nm[j], 1.0e-9, 10.0) == 0) ||
+            (adcs_in_range(p->h_max_Nms[j], 1.0e-9, 1000.0) == 0)) {
             return ADCS_E_PARAM;
         }
         if (j < p->n_wheels) {
@@ -81,7 +80,7 @@ adcs_status_t adcs_wheels_params_validate(const adcs_wheels_params_t *p)
         }
     }
     if (((p->limit_mode != ADCS_WHEELS_LIMIT_CLIP) && (p->limit_mode != ADCS_WHEELS_LIMIT_SCALE)) ||
-        !adcs_in_range(p->dt_s, 1.0e-6, 10.0)) {
+        (adcs_in_range(p->dt_s, 1.0e-6, 10.0) == 0)) {
         return ADCS_E_PARAM;
     }
     return ADCS_OK;
@@ -89,20 +88,19 @@ adcs_status_t adcs_wheels_params_validate(const adcs_wheels_params_t *p)
 
 void adcs_wheels_init(adcs_wheels_state_t *s)
 {
-    if (s == NULL) {
-        return;
-    }
-    s->torque_clip_count = 0;
-    s->momentum_limit_count = 0;
-    s->rank_deficient_count = 0;
-    s->cache_mask = ADCS_WHEELS_NO_CACHE; /* the first step (or adcs_wheels_prepare) builds the cache */
-    s->cache_rank_deficient = 0;
-    s->cache_null = 0;
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        for (int c = 0; c < 3; ++c) { s->W[j][c] = adcs_r(0.0); }
-        s->h_safe_Nms[j] = adcs_r(-1.0);
-        s->nv[j] = adcs_r(0.0);
-        s->nv_inv[j] = adcs_r(0.0);
+    if (s != NULL) {
+        s->torque_clip_count = 0;
+        s->momentum_limit_count = 0;
+        s->rank_deficient_count = 0;
+        s->cache_mask = ADCS_WHEELS_NO_CACHE; /* the first step (or adcs_wheels_prepare) builds the cache */
+        s->cache_rank_deficient = 0;
+        s->cache_null = 0;
+        for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+            for (int c = 0; c < 3; ++c) { s->W[j][c] = adcs_r(0.0); }
+            s->h_safe_Nms[j] = adcs_r(-1.0);
+            s->nv[j] = adcs_r(0.0);
+            s->nv_inv[j] = adcs_r(0.0);
+        }
     }
 }
 
@@ -340,7 +338,7 @@ static inline void wheels_one(const adcs_wheels_params_t *p, const adcs_wheels_s
         const adcs_torque_t h_hi = s->h_safe_Nms[j];
         if (!((h >= adcs_neg(h_hi)) && (h <= h_hi))) {
             const adcs_torque_t t = tl;
-            tl = adcs_isfinite(h) ? limit_momentum(t, h, p, j) : adcs_r(0.0);
+            tl = (adcs_isfinite(h) != 0) ? limit_momentum(t, h, p, j) : adcs_r(0.0);
             if (tl != t) {
                 a->n_mom = a->n_mom + 1;
             }
@@ -581,7 +579,7 @@ adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_
     }
     /* A non-finite u makes every tau non-finite (W is finite): refused here, counters untouched, as before */
     if ((a.non_finite != 0) &&
-        ((adcs_isfinite(a.u0) & adcs_isfinite(a.u1) & adcs_isfinite(a.u2)) == 0)) {
+        (adcs_v3_isfinite(in->torque_B) == 0)) {
         wheels_refuse(mask, out);
         return ADCS_E_INPUT;
     }

@@ -110,18 +110,17 @@ static void uys1_modes(adcs_table_image_t *t)
 
 void adcs_cfg_uys1_image(adcs_table_image_t *img)
 {
-    if (img == NULL) {
-        return;
+    if (img != NULL) {
+        (void)memset(img, 0, sizeof *img);
+        img->dt_s[0] = 0.01; /* [001 4.4] */
+        /* J = diag(0.1521, 0.1521, 0.0375) kg m^2 [001 3.1] */
+        img->J_B[0] = 0.1521;
+        img->J_B[4] = 0.1521;
+        img->J_B[8] = 0.0375;
+        img->q_ref[3] = 1.0; /* identity */
+        uys1_estimators(img);
+        uys1_wheels(img);
+        uys1_laws(img);
+        uys1_modes(img);
     }
-    (void)memset(img, 0, sizeof *img);
-    img->dt_s[0] = 0.01; /* [001 4.4] */
-    /* J = diag(0.1521, 0.1521, 0.0375) kg m^2 [001 3.1] */
-    img->J_B[0] = 0.1521;
-    img->J_B[4] = 0.1521;
-    img->J_B[8] = 0.0375;
-    img->q_ref[3] = 1.0; /* identity */
-    uys1_estimators(img);
-    uys1_wheels(img);
-    uys1_laws(img);
-    uys1_modes(img);
 }

@@ -18,14 +18,13 @@ const adcs_table_field_info_t adcs_table_field_info[ADCS_TABLE_N_FIELDS] = {ADCS
 /* The image must stay small enough for 16-bit offsets and 8-bit counts. */
 typedef char adcs_table_image_size_ok[(sizeof(adcs_table_image_t) < 65536U) ? 1 : -1];
 
-/* CRC-32 one nibble at a time: 16 entries (64 B of constants) and two lookups per byte. Entry i is the CRC
- * register after shifting the 4-bit value i through the reflected polynomial 0xEDB88320. */
-static const uint32_t adcs_crc_nib[16] = {
-    0x00000000U, 0x1DB71064U, 0x3B6E20C8U, 0x26D930ACU, 0x76DC4190U, 0x6B6B51F4U, 0x4DB26158U, 0x5005713CU,
-    0xEDB88320U, 0xF00F9344U, 0xD6D6A3E8U, 0xCB61B38CU, 0x9B64C2B0U, 0x86D3D2D4U, 0xA00AE278U, 0xBDBDF21CU};
-
 uint32_t adcs_crc32(uint32_t crc, const uint8_t *data, size_t n)
 {
+    /* CRC-32 one nibble at a time: 16 entries (64 B of constants) and two lookups per byte. Entry i is the CRC
+     * register after shifting the 4-bit value i through the reflected polynomial 0xEDB88320. */
+    static const uint32_t adcs_crc_nib[16] = {
+        0x00000000U, 0x1DB71064U, 0x3B6E20C8U, 0x26D930ACU, 0x76DC4190U, 0x6B6B51F4U, 0x4DB26158U, 0x5005713CU,
+        0xEDB88320U, 0xF00F9344U, 0xD6D6A3E8U, 0xCB61B38CU, 0x9B64C2B0U, 0x86D3D2D4U, 0xA00AE278U, 0xBDBDF21CU};
     uint32_t c = crc ^ 0xFFFFFFFFU;
     for (size_t i = 0U; i < n; ++i) {
         c ^= (uint32_t)data[i];
@@ -52,21 +51,23 @@ static size_t elem_size(uint8_t kind)
 /* Element e of field f as a double (integers exactly up to 2^53; the bounds of integer fields are below). */
 static double elem_value(const adcs_table_image_t *img, const adcs_table_field_info_t *f, uint32_t e, uint64_t *bits)
 {
-    const uint8_t *p = (const uint8_t *)img + f->offset + ((size_t)e * elem_size(f->kind));
+    const uint8_t *base = (const uint8_t *)img;
+    const uint8_t *p = &base[(size_t)f->offset + ((size_t)e * elem_size(f->kind))];
     double v;
+    /* byte copies between uint8_t views of both objects (memcpy of compatible pointer types, MISRA 21.15) */
     if (elem_size(f->kind) == sizeof(int32_t)) {
         int32_t i;
-        (void)memcpy(&i, p, sizeof i);
+        (void)memcpy((uint8_t *)&i, p, sizeof i);
         *bits = (uint64_t)(uint32_t)i;
         v = (double)i;
     } else if (f->kind == (uint8_t)ADCS_TK_TIME) {
         int64_t i;
-        (void)memcpy(&i, p, sizeof i);
+        (void)memcpy((uint8_t *)&i, p, sizeof i);
         *bits = (uint64_t)i;
         v = (double)i;
     } else {
-        (void)memcpy(&v, p, sizeof v);
-        (void)memcpy(bits, &v, sizeof v);
+        (void)memcpy((uint8_t *)&v, p, sizeof v);
+        (void)memcpy((uint8_t *)bits, (const uint8_t *)&v, sizeof v);
     }
     return v;
 }
@@ -74,12 +75,18 @@ static double elem_value(const adcs_table_image_t *img, const adcs_table_field_i
 static int32_t elem_rule(const adcs_table_field_info_t *f, double v)
 {
     int32_t rule = ADCS_TABLE_RULE_NONE;
-    const int lo_ok = ((f->flags & (uint8_t)ADCS_TF_LO_OPEN) != 0U) ? (v > f->lo) : (v >= f->lo);
+    int lo_ok;
+    if ((f->flags & (uint8_t)ADCS_TF_LO_OPEN) != 0U) {
+        lo_ok = (v > f->lo) ? (int)1 : (int)0;
+    } else {
+        lo_ok = (v >= f->lo) ? (int)1 : (int)0;
+    }
     if (isfinite(v) == 0) {
         rule = ADCS_TABLE_RULE_NONFINITE;
     } else if ((lo_ok == 0) || (v > f->hi)) {
-        rule = ((f->kind == (uint8_t)ADCS_TK_BOOL) || (f->kind == (uint8_t)ADCS_TK_ENUM)) ? ADCS_TABLE_RULE_NOT_INTEGER
-                                                                                        : ADCS_TABLE_RULE_BOUND;
+        rule = ((f->kind == (uint8_t)ADCS_TK_BOOL) || (f->kind == (uint8_t)ADCS_TK_ENUM))
+                   ? (int32_t)ADCS_TABLE_RULE_NOT_INTEGER
+                   : (int32_t)ADCS_TABLE_RULE_BOUND;
     } else {
         /* in range */
     }
