@@ -39,7 +39,7 @@ adcs_status_t adcs_ctrl_pd_step(const adcs_ctrl_pd_params_t *p, const adcs_ctrl_
                                 adcs_ctrl_pd_out_t *out)
 {
     if ((p == NULL) || (in == NULL) || (out == NULL)) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     adcs_quat_t qe;
     adcs_quat_error_to(&in->q_BN_est, &in->q_BN_ref, &qe);

@@ -57,14 +57,14 @@ int adcs_ctrl_robust_gain_spd(const adcs_real_t m[3][3])
     for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) {
             if (adcs_in_range(m[r][c], -1.0e12, 1.0e12) == 0) {
-                return 0;
+                return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
             }
             a.m[r][c] = m[r][c];
             scale = adcs_max(scale, adcs_abs(m[r][c]));
         }
     }
     if (!(scale > adcs_r(0.0))) {
-        return 0;
+        return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     /* relative test: divide by the largest entry so 1e9-sized gains are checked like 1-sized ones */
     for (int r = 0; r < 3; ++r) {
@@ -160,7 +160,7 @@ adcs_status_t adcs_ctrl_robust_step(const adcs_ctrl_robust_params_t *p, adcs_ctr
                                     const adcs_ctrl_pd_in_t *in, adcs_ctrl_robust_out_t *out)
 {
     if ((p == NULL) || (s == NULL) || (in == NULL) || (out == NULL)) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     adcs_quat_t qe;
     adcs_quat_error_to(&in->q_BN_est, &in->q_BN_ref, &qe);

@@ -86,6 +86,7 @@ static adcs_real_t ua_sat(const adcs_ctrl_ua_params_t *p, adcs_real_t x, adcs_re
     return (p->saturate != 0) ? adcs_clamp(x, adcs_neg(a), a) : x;
 }
 
+/* cppcheck-suppress misra-c2012-8.7 ; library API, docs/deviations.md */
 void adcs_ctrl_ua_desired_rates(const adcs_ctrl_ua_params_t *p, const adcs_real_t q[4], adcs_real_t kD,
                                 adcs_real_t *w_d1, adcs_real_t *w_d2)
 {

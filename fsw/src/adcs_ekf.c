@@ -135,6 +135,7 @@ static adcs_status_t ekf_normalize(adcs_quat_t *q, adcs_real_t *n2)
     for (int k = 1; k < 4; ++k) { ss = adcs_mac(q->q[k], q->q[k], ss); }
     const adcs_real_t n = adcs_sqrt(ss);
     if (!(n > adcs_r(ADCS_EKF_MIN_NORM)) || (adcs_isfinite(n) == 0)) {
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return ADCS_E_NUMERIC; /* also catches NaN */
     }
     const adcs_real_t inv = adcs_div(adcs_r(1.0), n);
@@ -191,12 +192,13 @@ static void ekf_project(const ekf_sym_t *c, const adcs_quat_t *q, adcs_real_t in
  * (the expansion of ekf_project with c = diag(P0), so v = P0 q), written straight into P. */
 static void ekf_init_from(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_quat_t *y)
 {
+    /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
     adcs_quat_t q = *y;
     adcs_real_t n2;
     s->consecutive_rejects = 0;
     if (ekf_normalize(&q, &n2) != ADCS_OK) {
         ekf_clear(s);
-        return;
+        return; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     s->q_BN = q;
     adcs_real_t v[4];
@@ -335,7 +337,7 @@ static adcs_status_t ekf_predict(const adcs_ekf_params_t *p, adcs_ekf_state_t *s
         q.q[i] = acc;
     }
     if (ekf_normalize(&q, &n2) != ADCS_OK) {
-        return ADCS_E_NUMERIC;
+        return ADCS_E_NUMERIC; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     if (p->form == (int32_t)ADCS_EKF_FORM_TANGENT) {
         adcs_real_t sq = adcs_mul(adcs_mul(q.q[0], q.q[0]), p->Q_diag[0]);
@@ -365,6 +367,7 @@ static adcs_status_t ekf_chol_col(const adcs_mat4_t *pm, const adcs_cov_t r[4], 
     adcs_real_t d = adcs_add(pm->m[j][j], r[j]);
     for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(ekf_sg(x, j, k), ekf_sg(x, j, k))); }
     if (!(d > min_pivot)) {
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return ADCS_E_NUMERIC; /* also catches NaN */
     }
     const adcs_real_t inv = adcs_div(adcs_r(1.0), adcs_sqrt(d));
@@ -494,11 +497,11 @@ static ekf_fuse_t ekf_gate(const adcs_ekf_params_t *p, const adcs_ekf_state_t *s
     adcs_real_t rmin = p->R_diag[0];
     for (int i = 1; i < 4; ++i) { rmin = adcs_min(rmin, p->R_diag[i]); }
     if (ekf_factor(&s->P, p->R_diag, adcs_mul(rmin, adcs_r(ADCS_EKF_PIVOT_FRACTION)), &x) != ADCS_OK) {
-        return EKF_NUMERIC;
+        return EKF_NUMERIC; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     *nis = ekf_nis(p, &x, nu, &s->q_BN);
     if ((adcs_isfinite(*nis) == 0) || (*nis > p->gate_nis)) {
-        return EKF_GATED;
+        return EKF_GATED; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     ekf_gain_col(&x, p->R_diag, 0, am);
     ekf_gain_col(&x, p->R_diag, 1, am);
@@ -513,6 +516,7 @@ static ekf_fuse_t ekf_update(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, co
                              const adcs_mat4_t *am)
 {
     ekf_sym_t c; /* P+ */
+    /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
     adcs_quat_t q = s->q_BN;
     adcs_real_t n2;
     for (int i = 0; i < 4; ++i) {
@@ -529,6 +533,7 @@ static ekf_fuse_t ekf_update(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, co
     ekf_joseph_row(am, p->R_diag, &s->P, 2, &c);
     ekf_joseph_row(am, p->R_diag, &s->P, 3, &c);
     if (ekf_normalize(&q, &n2) != ADCS_OK) {
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return EKF_NUMERIC_UPDATE; /* the caller restarts from the sample */
     }
     s->q_BN = q;
@@ -571,11 +576,11 @@ static int ekf_state_valid(const adcs_ekf_state_t *s)
         }
     }
     if (adcs_isfinite(acc) == 0) {
-        return 0;
+        return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     for (int i = 0; i < 4; ++i) {
         if (s->P.m[i][i] < adcs_r(0.0)) {
-            return 0;
+            return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
         }
     }
     return 1;
@@ -632,7 +637,7 @@ adcs_status_t adcs_ekf_step(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, con
                             adcs_ekf_out_t *out)
 {
     if ((p == NULL) || (s == NULL) || (in == NULL) || (out == NULL)) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     out->nis = adcs_r(0.0);
     out->gated = 0;
@@ -646,7 +651,7 @@ adcs_status_t adcs_ekf_step(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, con
             out->reinitialized = s->initialized;
         }
         ekf_fill_out(s, out);
-        return ADCS_OK;
+        return ADCS_OK; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     int bad = 0;
     if (ekf_predict(p, s, &in->w_BN_B) != ADCS_OK) {
@@ -654,6 +659,7 @@ adcs_status_t adcs_ekf_step(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, con
     } else if (in->meas_new != 0) {
         /* Align the sample with the *predicted* estimate (q and -q are the same attitude). Aligning before
          * the prediction is wrong near 180 deg: the prediction's normalisation (q4 >= 0) may flip q. */
+        /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
         adcs_quat_t y = in->q_BN_meas;
         ekf_align(&y, &s->q_BN);
         ekf_measure(p, s, &y, out);

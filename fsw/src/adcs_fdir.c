@@ -90,7 +90,7 @@ adcs_status_t adcs_fdir_step(const adcs_fdir_params_t *p, adcs_fdir_state_t *s, 
                              const adcs_fdir_in_t *in, adcs_fdir_out_t *out)
 {
     if ((p == NULL) || (s == NULL) || (in == NULL) || (out == NULL)) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     out->newly_failed = 0;
     const adcs_real_t alpha = adcs_div(p->dt_s, adcs_add(p->tau_f_s, p->dt_s));

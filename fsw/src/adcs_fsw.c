@@ -23,15 +23,15 @@
 adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *params)
 {
     if (state == NULL) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     state->initialized = 0;
     if (params == NULL) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     const adcs_status_t st = adcs_params_check(params, NULL);
     if (st != ADCS_OK) {
-        return st;
+        return st; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     adcs_num_sat_reset(); /* fix: the sticky arithmetic saturation counter starts with the run */
     state->params = *params;
@@ -83,6 +83,7 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
 /* Wheel momentum in body axes, sum of a_j h_j over the installed wheels (last good tach values). */
 static adcs_vec3_t wheel_momentum_B(const adcs_fsw_state_t *s)
 {
+    /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
     adcs_vec3_t h = adcs_v3_zero();
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         if (j < s->params.wheels.n_wheels) {
@@ -202,13 +203,14 @@ static int32_t estimate(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t u_app
                         int32_t *faults)
 {
     if (s->params.estimator == (int32_t)ADCS_EST_MEKF) {
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return estimate_mekf(s, meas_new, u_applied, out, faults);
     }
     if (s->params.estimator == (int32_t)ADCS_EST_RAW) {
         /* Raw sensor [001 4.1]: the last accepted measurement is the estimate, held between samples. */
         out->q_BN_est = s->q_BN_meas;
         out->n_state = 0;
-        return s->have_accepted;
+        return s->have_accepted; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     adcs_ekf_in_t *ein = &s->work.ekf.in;
     adcs_ekf_out_t *eout = &s->work.ekf.out;
@@ -293,10 +295,11 @@ static void control(adcs_fsw_state_t *s, adcs_fsw_out_t *out, int32_t *faults)
     out->q_err = cout->q_err;
     out->err_B_deg = adcs_v3_scale(cout->err_B, adcs_r(ADCS_FSW_RAD2DEG));
     out->err_angle_deg = adcs_mul(cout->err_angle, adcs_r(ADCS_FSW_RAD2DEG));
+    /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
     const adcs_vec3_t u = run_law(s, out);
     out->controller = s->active_ctrl;
     if (s->mode == (int32_t)ADCS_MODE_STANDBY) {
-        return;
+        return; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     out->torque_body_Nm = u;
     adcs_wheels_in_t *win = &s->work.ctl.law.wheels.in; /* the law's own outputs are no longer needed */
@@ -364,6 +367,7 @@ static void fsw_dead_reckon(adcs_fsw_state_t *state, int32_t meas_new)
     if (meas_new != 0) {
         state->w_dr = state->w_BN_B_meas;
     } else {
+        /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
         adcs_vec3_t a = adcs_v3_zero(); /* every element written below */
         const adcs_fsw_params_t *prm = &state->params; /* const: the table as adcs_m3a_mul_to takes it */
         adcs_m3a_mul_to(prm->mekf.J_inv, state->u_prev_B.v, a.v); /* J^-1 u (derived with the MEKF's table) */
@@ -408,16 +412,16 @@ static void fsw_finish(adcs_fsw_state_t *state, adcs_fsw_out_t *out, int32_t fau
 adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, adcs_fsw_out_t *out)
 {
     if (out == NULL) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     out_clear_data(out);
     if ((state == NULL) || (in == NULL)) {
         out_clear_counters(out);
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     if (state->initialized == 0) {
         out_clear_counters(out);
-        return ADCS_E_STATE;
+        return ADCS_E_STATE; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     int32_t faults = 0;
     out->utime_us = in->utime_us;
@@ -427,7 +431,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
         out_counters(state, out);
         out->mode = state->mode;
         out->fault_flags = (int32_t)(faults | adcs_fsw_table_faults(state));
-        return ADCS_E_INPUT;
+        return ADCS_E_INPUT; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     state->have_step = 1;
     state->last_utime_us = in->utime_us;
@@ -443,6 +447,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     }
     const int32_t newly_failed = fsw_fdir(state, tach_ok);
     fsw_dead_reckon(state, meas_new);
+    /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
     const adcs_vec3_t u_applied = state->u_prev_B; /* body torque of the last command, after wheel limits */
     state->u_prev_B = adcs_v3_zero();
 

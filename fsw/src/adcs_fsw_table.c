@@ -76,6 +76,7 @@ static void table_activate(adcs_fsw_state_t *s, const adcs_fsw_params_t *candida
     table_restart(s);
 }
 
+/* cppcheck-suppress misra-c2012-8.7 ; library API, docs/deviations.md */
 adcs_status_t adcs_fsw_table_refuse(adcs_fsw_state_t *state, const adcs_table_diag_t *diag)
 {
     if ((state != NULL) && (state->initialized != 0)) {

@@ -17,11 +17,12 @@ int32_t adcs_input_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, in
     const adcs_fsw_params_t *p = &s->params;
     const int64_t tag = in->st_sample_utime_us;
     if ((s->have_sample != 0) && (tag == s->last_seen_sample_us)) {
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return 0; /* no new sample */
     }
     if ((s->have_sample != 0) && (tag < s->last_seen_sample_us)) {
         adcs_input_reject(s, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, faults);
-        return 0;
+        return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     s->have_sample = 1;
     s->last_seen_sample_us = tag;
@@ -49,7 +50,7 @@ int32_t adcs_input_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, in
     }
     if (ok == 0) {
         adcs_input_reject(s, why, ADCS_FAULT_ST_INVALID, faults);
-        return 0;
+        return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     s->q_BN_meas = adcs_quat_unit(in->st_q_BN, n); /* |q| is within q_unit_tol <= 0.1 of 1 */
     s->w_BN_B_meas = in->st_w_BN_B;
@@ -83,20 +84,20 @@ void adcs_input_gyro(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, int32_t *faul
 {
     s->gyro_ok = 0;
     if (s->params.gyro == 0) {
-        return;
+        return; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     if (in->gyro_status != ADCS_GYRO_STATUS_VALID) {
         adcs_input_reject(s, ADCS_REJECT_STATUS, ADCS_FAULT_GYRO_INVALID, faults);
-        return;
+        return; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     if (adcs_v3_isfinite(in->gyro_w_B) == 0) {
         adcs_input_reject(s, ADCS_REJECT_NONFINITE, ADCS_FAULT_GYRO_INVALID, faults);
-        return;
+        return; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     for (int i = 0; i < 3; ++i) {
         if (adcs_abs(in->gyro_w_B.v[i]) > s->params.w_meas_max_rad_s) {
             adcs_input_reject(s, ADCS_REJECT_RANGE, ADCS_FAULT_GYRO_INVALID, faults);
-            return;
+            return; /* cppcheck-suppress misra-c2012-15.5 ; early return */
         }
     }
     s->w_gyro = in->gyro_w_B;

@@ -55,6 +55,7 @@ adcs_status_t adcs_m4_spd_inverse(const adcs_mat4_t *a, adcs_real_t min_pivot, a
         adcs_real_t d = a->m[j][j];
         for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(l.m[j][k], l.m[j][k])); }
         if (!(d > min_pivot)) {
+            /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
             return ADCS_E_NUMERIC; /* also catches NaN; out untouched */
         }
         l.m[j][j] = adcs_sqrt(d);

@@ -160,6 +160,7 @@ static void apply_dtheta(adcs_quat_t *q, const adcs_real_t dtheta[3])
     for (int i = 0; i < 3; ++i) { dq.q[i] = adcs_mul(adcs_r(0.5), dtheta[i]); }
     dq.q[3] = adcs_r(1.0);
     (void)adcs_quat_normalize(&dq, adcs_r(MEKF_MIN_NORM)); /* norm >= 1 */
+    /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
     const adcs_quat_t q0 = *q;
     adcs_quat_mul_to(q0.q, dq.q, q->q);
     (void)adcs_quat_normalize(q, adcs_r(MEKF_MIN_NORM));
@@ -247,7 +248,7 @@ static void mekf_qd(const adcs_mekf_params_t *p, adcs_cov_t q[ADCS_MEKF_NQ])
             q[ut_index(i, i + 3)] = adcs_neg(adcs_div(adcs_mul(su2, t2), adcs_r(2.0)));
             q[ut_index(i + 3, i + 3)] = adcs_mul(su2, t);
         }
-        return;
+        return; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     /* white disturbance torque: M = s^2 J^-1 J^-T; [M T^3/3, M T^2/2; M T^2/2, M T] */
     for (int i = 0; i < 3; ++i) {
@@ -351,7 +352,7 @@ static void mekf_init_from(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, co
     s->q_BN = in->q_BN_meas;
     if (adcs_quat_normalize(&s->q_BN, adcs_r(MEKF_MIN_NORM)) != ADCS_OK) {
         adcs_mekf_reset(s);
-        return;
+        return; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     s->h_prev_B = in->h_B;
     m6_zero(&s->P);
@@ -506,7 +507,7 @@ static adcs_status_t mekf_chol_s(const adcs_mekf_state_t *s, adcs_real_t h, adcs
         adcs_cov_t d = l->m[j][j];
         for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(l->m[j][k], l->m[j][k])); }
         if (!(d > s->min_pivot) || (adcs_isfinite(d) == 0)) {
-            return ADCS_E_NUMERIC;
+            return ADCS_E_NUMERIC; /* cppcheck-suppress misra-c2012-15.5 ; early return */
         }
         const adcs_real_t inv = adcs_div(adcs_r(1.0), adcs_sqrt(d));
         l->m[j][j] = inv;
@@ -621,7 +622,7 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
     }
     adcs_mat6_t *l = &s->work_a;
     if (mekf_chol_s(s, h, l) != ADCS_OK) {
-        return MEKF_NUMERIC;
+        return MEKF_NUMERIC; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     /* NIS = |L^-1 nu|^2 (nu overwritten by L^-1 nu); S is covariance class: L^-1 nu carries 2^-12, its
      * square the inverse scale */
@@ -631,7 +632,7 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
     acc = adcs_icov_form(acc);
     *nis = acc;
     if ((adcs_isfinite(acc) == 0) || (acc > p->gate_nis)) {
-        return MEKF_GATED;
+        return MEKF_GATED; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     /* dx = P H^T S^-1 nu = P H^T L^-T (L^-1 nu), moved at once into the reference quaternion and the rate
      * (bias); dx back to zero */
@@ -717,7 +718,7 @@ adcs_status_t adcs_mekf_step(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
                              adcs_mekf_out_t *out)
 {
     if ((p == NULL) || (s == NULL) || (in == NULL) || (out == NULL)) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     out->nis = adcs_r(0.0);
     out->gated = 0;

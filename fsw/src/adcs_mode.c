@@ -11,11 +11,13 @@
 /* The body axis within 8 deg of the normal of the plane of the usable axes (the widest pair of them), or -2. */
 static int32_t plane_axis(const adcs_wheels_params_t *wp, const int32_t use[ADCS_WHEELS_MAX])
 {
+    /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
     adcs_vec3_t best = adcs_v3_zero();
     adcs_real_t best_n = adcs_r(0.0);
     for (int a = 0; a < ADCS_WHEELS_MAX; ++a) {
         for (int b = a + 1; b < ADCS_WHEELS_MAX; ++b) {
             if ((use[a] != 0) && (use[b] != 0)) {
+                /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
                 const adcs_vec3_t c = adcs_v3_cross(wp->axis_B[a], wp->axis_B[b]);
                 const adcs_real_t n = adcs_v3_norm(c);
                 if (n > best_n) {
@@ -26,7 +28,7 @@ static int32_t plane_axis(const adcs_wheels_params_t *wp, const int32_t use[ADCS
         }
     }
     if (!(best_n > adcs_r(0.1))) {
-        return -2;
+        return -2; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     int32_t f = 0;
     for (int i = 1; i < 3; ++i) {
@@ -61,7 +63,7 @@ int32_t adcs_mode_unactuated_axis(const adcs_wheels_params_t *wp, const int32_t 
 void adcs_mode_set(adcs_fsw_state_t *s, int32_t mode, adcs_reason_t why, int64_t t_us, int force)
 {
     if ((mode == s->mode) && (force == 0)) {
-        return;
+        return; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     s->mode = mode;
     s->mode_reason = (int32_t)why;

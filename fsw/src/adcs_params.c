@@ -37,11 +37,13 @@
 #define ADCS_PE_SIZE_CHECK(name, member, kind, count, ...)                                                   \
     typedef char adcs_params_size_##name[(sizeof(((const adcs_fsw_params_t *)NULL)->member) ==                \
                                           ((size_t)(count) * ADCS_PE_SIZE(kind))) ? 1 : -1];
+/* cppcheck-suppress misra-c2012-2.3 ; compile-time check, docs/deviations.md */
 ADCS_TABLE_FIELDS(ADCS_PE_SIZE_CHECK)
 
 /* Place of every field in adcs_fsw_params_t, registry order. */
 #define ADCS_PE_OFFSET(name, member, ...) (uint16_t)offsetof(adcs_fsw_params_t, member),
 static const uint16_t params_offset[ADCS_TABLE_N_FIELDS] = {ADCS_TABLE_FIELDS(ADCS_PE_OFFSET)};
+/* cppcheck-suppress misra-c2012-2.3 ; compile-time check, docs/deviations.md */
 typedef char adcs_params_offsets_fit[(sizeof(adcs_fsw_params_t) < 65536U) ? 1 : -1];
 
 /* ---- elements ------------------------------------------------------------------------------------------ */
@@ -320,17 +322,20 @@ static int32_t rule_inertia(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
         for (int c = 0; c < 3; ++c) {
             j.m[r][c] = p->J_B[r][c];
             if (adcs_abs(adcs_sub(p->J_B[r][c], p->J_B[c][r])) > adcs_r(ADCS_PARAMS_J_SYM_TOL)) {
+                /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
                 return refuse(d, ADCS_TF_ID_J_B, (int32_t)((3 * r) + c), ADCS_TABLE_RULE_INERTIA,
                               adcs_to_double(p->J_B[r][c]));
             }
         }
     }
     if (adcs_m3_spd_inverse(&j, adcs_r(ADCS_PARAMS_J_MIN_PIVOT), &ji) != ADCS_OK) {
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return refuse(d, ADCS_TF_ID_J_B, -1, ADCS_TABLE_RULE_INERTIA, 0.0);
     }
     for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) {
             if (adcs_in_range(ji.m[r][c], -ADCS_PARAMS_J_INV_MAX, ADCS_PARAMS_J_INV_MAX) == 0) {
+                /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
                 return refuse(d, ADCS_TF_ID_J_B, -1, ADCS_TABLE_RULE_INERTIA, adcs_to_double(ji.m[r][c]));
             }
         }
@@ -342,6 +347,7 @@ static int32_t rule_q_unit(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
 {
     const adcs_real_t n = adcs_quat_norm(p->q_BN_ref);
     if (adcs_abs(adcs_sub(n, adcs_r(1.0))) > adcs_r(ADCS_PARAMS_Q_REF_TOL)) {
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return refuse(d, ADCS_TF_ID_q_ref, -1, ADCS_TABLE_RULE_Q_UNIT, adcs_to_double(n));
     }
     return ADCS_TABLE_RULE_NONE;
@@ -352,6 +358,7 @@ static int32_t rule_w_ref(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
 {
     for (int i = 0; i < 3; ++i) {
         if (adcs_abs(p->w_BN_B_ref.v[i]) > p->w_meas_max_rad_s) {
+            /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
             return refuse(d, ADCS_TF_ID_w_ref_rad_s, (int32_t)i, ADCS_TABLE_RULE_W_REF,
                           adcs_to_double(p->w_BN_B_ref.v[i]));
         }
@@ -366,6 +373,7 @@ static int32_t rule_axis_unit(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
         if (wheel_installed(w, j) != 0) {
             const adcs_real_t n = adcs_v3_norm(w->axis_B[j]);
             if (adcs_abs(adcs_sub(n, adcs_r(1.0))) > adcs_r(ADCS_PARAMS_AXIS_TOL)) {
+                /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
                 return refuse(d, ADCS_TF_ID_wheel_axis_B, (int32_t)(3 * j), ADCS_TABLE_RULE_AXIS_UNIT,
                               adcs_to_double(n));
             }
@@ -383,6 +391,7 @@ static int32_t rule_axis_parallel(const adcs_fsw_params_t *p, adcs_table_diag_t 
             if (wheel_installed(w, b) != 0) { /* then a < b is installed too */
                 const adcs_real_t c = adcs_v3_norm(adcs_v3_cross(w->axis_B[a], w->axis_B[b]));
                 if (c < adcs_r(ADCS_PARAMS_PARALLEL)) {
+                    /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
                     return refuse(d, ADCS_TF_ID_wheel_axis_B, (int32_t)(3 * b), ADCS_TABLE_RULE_AXIS_PARALLEL,
                                   adcs_to_double(c));
                 }
@@ -398,11 +407,13 @@ static int32_t rule_no_wheel(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
     int32_t n_used = 0;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         if ((wheel_installed(w, j) == 0) && (w->enabled[j] != 0)) {
+            /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
             return refuse(d, ADCS_TF_ID_wheel_enabled, (int32_t)j, ADCS_TABLE_RULE_NO_WHEEL, 1.0);
         }
         n_used = n_used + (int32_t)wheel_used(w, j);
     }
     if (n_used == 0) {
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return refuse(d, ADCS_TF_ID_wheel_enabled, -1, ADCS_TABLE_RULE_NO_WHEEL, 0.0);
     }
     return ADCS_TABLE_RULE_NONE;
@@ -453,6 +464,7 @@ static int32_t rule_h_meas(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
 {
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         if ((wheel_installed(&p->wheels, j) != 0) && (p->h_meas_max_Nms < p->wheels.h_max_Nms[j])) {
+            /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
             return refuse(d, ADCS_TF_ID_h_meas_max_Nms, 0, ADCS_TABLE_RULE_H_MEAS, adcs_to_double(p->h_meas_max_Nms));
         }
     }
@@ -480,6 +492,7 @@ static int32_t rule_gain_spd(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
 static int32_t rule_pid_ki(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
 {
     if (!(p->robust_pid.ki > adcs_r(0.0))) {
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return refuse(d, ADCS_TF_ID_robust_pid_ki, 0, ADCS_TABLE_RULE_PID_KI, adcs_to_double(p->robust_pid.ki));
     }
     return ADCS_TABLE_RULE_NONE;
@@ -488,6 +501,7 @@ static int32_t rule_pid_ki(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
 static int32_t rule_rd_hyst(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
 {
     if (!(p->rd_enter_rad_s > p->rd_exit_rad_s)) {
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return refuse(d, ADCS_TF_ID_rd_enter_rad_s, 0, ADCS_TABLE_RULE_RD_HYST, adcs_to_double(p->rd_enter_rad_s));
     }
     return ADCS_TABLE_RULE_NONE;
@@ -496,6 +510,7 @@ static int32_t rule_rd_hyst(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
 static int32_t rule_fallback(const adcs_fsw_params_t *p, adcs_table_diag_t *d)
 {
     if (p->st_fallback_us < p->st_outage_us) {
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return refuse(d, ADCS_TF_ID_st_fallback_us, 0, ADCS_TABLE_RULE_FALLBACK, (double)p->st_fallback_us);
     }
     return ADCS_TABLE_RULE_NONE;
@@ -563,7 +578,7 @@ static adcs_status_t derive_mekf(const adcs_fsw_params_t *p, adcs_mekf_params_t 
         }
     }
     if (adcs_m3_spd_inverse(&j, adcs_r(ADCS_PARAMS_J_MIN_PIVOT), &ji) != ADCS_OK) {
-        return ADCS_E_PARAM;
+        return ADCS_E_PARAM; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     for (int r = 0; r < 3; ++r) {
         for (int c = 0; c < 3; ++c) { m->J_inv[r][c] = ji.m[r][c]; }
@@ -602,6 +617,7 @@ void adcs_params_derive(adcs_fsw_params_t *p)
 
 static adcs_status_t check_estimators(const adcs_fsw_params_t *p)
 {
+    /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
     adcs_ekf_params_t e = p->ekf;
     adcs_mekf_params_t m = p->mekf;
     derive_ekf(p, &e);

@@ -22,12 +22,12 @@ adcs_quat_t adcs_quat_unit(adcs_quat_t q, adcs_real_t n)
 adcs_status_t adcs_quat_normalize(adcs_quat_t *q, adcs_real_t min_norm)
 {
     if (q == NULL) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     const adcs_real_t n = adcs_quat_norm(*q);
     if (!(n > min_norm) || (adcs_isfinite(n) == 0)) {
         *q = adcs_quat_identity();
-        return ADCS_E_NUMERIC;
+        return ADCS_E_NUMERIC; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     *q = adcs_quat_unit(*q, n);
     return ADCS_OK;

@@ -81,7 +81,7 @@ adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
     uint64_t lo;
     int ovf;
     if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     const int sa = (a < 0) ? (int)1 : (int)0;
     const int sb = (b < 0) ? (int)1 : (int)0;
@@ -131,7 +131,7 @@ static uint64_t fix_udiv_q40(uint64_t ua, uint64_t d, uint64_t *rem_out, int *ov
 adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
 {
     if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     const int sa = (a < 0) ? (int)1 : (int)0;
     const int sb = (b < 0) ? (int)1 : (int)0;
@@ -139,6 +139,7 @@ adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
     const uint64_t d = fix_mag(b);
     if (d == 0u) {
         adcs_fix_sat_note();
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return (a < 0) ? -ADCS_FIX_MAX : ((a > 0) ? ADCS_FIX_MAX : 0);
     }
     uint64_t rem = 0u;
@@ -158,13 +159,13 @@ adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
 adcs_real_t adcs_sqrt(adcs_real_t x)
 {
     if (x == ADCS_FIX_NAN) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     if (x <= 0) {
         if (x < 0) {
             adcs_fix_sat_note();
         }
-        return 0;
+        return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     /* Digit-by-digit integer square root of n = x * 2^40 (x < 2^63: 52 bit pairs, the low 20 zero). The
      * remainder is below 2 root + 1 < 2^54, so everything fits in 64 bits. */
@@ -293,7 +294,7 @@ adcs_real_t adcs_sin(adcs_real_t x)
     int64_t c;
     int64_t s;
     if (x == ADCS_FIX_NAN) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     fix_cordic_rot(fix_reduce(x, &flip), &c, &s);
     const int64_t r = fix_q61_to_q40(s);
@@ -306,7 +307,7 @@ adcs_real_t adcs_cos(adcs_real_t x)
     int64_t c;
     int64_t s;
     if (x == ADCS_FIX_NAN) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     fix_cordic_rot(fix_reduce(x, &flip), &c, &s);
     const int64_t r = fix_q61_to_q40(c);
@@ -316,12 +317,12 @@ adcs_real_t adcs_cos(adcs_real_t x)
 adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
 {
     if ((x == ADCS_FIX_NAN) || (y == ADCS_FIX_NAN)) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     uint64_t ux = fix_mag(x);
     uint64_t uy = fix_mag(y);
     if ((ux == 0u) && (uy == 0u)) {
-        return 0;
+        return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     /* Scale both magnitudes so the larger is in [2^58, 2^59): the CORDIC gain (1.65) times sqrt 2 keeps
      * the iterates below 2^61. atan2 does not depend on a common scale. */
@@ -366,7 +367,7 @@ adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
 static adcs_real_t fix_scale_up(adcs_real_t x, uint32_t shift)
 {
     if (x == ADCS_FIX_NAN) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     const uint64_t ulim = (uint64_t)ADCS_FIX_MAX >> shift;
     const uint64_t ufactor = (uint64_t)1U << shift;
@@ -396,5 +397,6 @@ adcs_real_t adcs_hgain_form(adcs_real_t x)
 
 #else
 /* ISO C forbids an empty translation unit. */
+/* cppcheck-suppress misra-c2012-2.3 ; compile-time check, docs/deviations.md */
 typedef int adcs_real_fix_unused_t;
 #endif /* ADCS_REAL_FIX */

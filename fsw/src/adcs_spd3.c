@@ -16,6 +16,7 @@ static adcs_status_t spd3_cholesky(const adcs_mat3_t *a, adcs_real_t min_pivot, 
         adcs_real_t d = a->m[j][j];
         for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(l->m[j][k], l->m[j][k])); }
         if (!(d > min_pivot)) {
+            /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
             return ADCS_E_NUMERIC; /* also catches NaN */
         }
         l->m[j][j] = adcs_sqrt(d);
@@ -31,13 +32,13 @@ static adcs_status_t spd3_cholesky(const adcs_mat3_t *a, adcs_real_t min_pivot, 
 adcs_status_t adcs_m3_spd_inverse(const adcs_mat3_t *a, adcs_real_t min_pivot, adcs_mat3_t *out)
 {
     if ((a == NULL) || (out == NULL)) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     adcs_mat3_t l;
     adcs_mat3_t linv;
     const adcs_status_t st = spd3_cholesky(a, min_pivot, &l);
     if (st != ADCS_OK) {
-        return st;
+        return st; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) { linv.m[i][j] = adcs_r(0.0); }
@@ -64,15 +65,15 @@ adcs_status_t adcs_m3_spd_inverse(const adcs_mat3_t *a, adcs_real_t min_pivot, a
 int adcs_m3_is_spd(const adcs_mat3_t *a, adcs_real_t sym_tol, adcs_real_t min_pivot)
 {
     if (a == NULL) {
-        return 0;
+        return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) {
             if (adcs_isfinite(a->m[i][j]) == 0) {
-                return 0;
+                return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
             }
             if (adcs_abs(adcs_sub(a->m[i][j], a->m[j][i])) > sym_tol) {
-                return 0;
+                return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
             }
         }
     }

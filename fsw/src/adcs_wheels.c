@@ -59,29 +59,29 @@ void adcs_wheels_params_default(adcs_wheels_params_t *p, double dt_s)
 adcs_status_t adcs_wheels_params_validate(const adcs_wheels_params_t *p)
 {
     if (p == NULL) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     if ((p->n_wheels < 1) || (p->n_wheels > ADCS_WHEELS_MAX)) {
-        return ADCS_E_PARAM;
+        return ADCS_E_PARAM; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         if (((p->enabled[j] != 0) && (p->enabled[j] != 1)) || (adcs_in_range(p->torque_max_Nm[j], 1.0e-9, 10.0) == 0) ||
             (adcs_in_range(p->h_max_Nms[j], 1.0e-9, 1000.0) == 0)) {
-            return ADCS_E_PARAM;
+            return ADCS_E_PARAM; /* cppcheck-suppress misra-c2012-15.5 ; early return */
         }
         if (j < p->n_wheels) {
             if (adcs_v3_isfinite(p->axis_B[j]) == 0) {
-                return ADCS_E_PARAM;
+                return ADCS_E_PARAM; /* cppcheck-suppress misra-c2012-15.5 ; early return */
             }
             const adcs_real_t n = adcs_v3_norm(p->axis_B[j]);
             if (adcs_abs(adcs_sub(n, adcs_r(1.0))) > adcs_r(ADCS_WHEELS_AXIS_TOL)) {
-                return ADCS_E_PARAM;
+                return ADCS_E_PARAM; /* cppcheck-suppress misra-c2012-15.5 ; early return */
             }
         }
     }
     if (((p->limit_mode != ADCS_WHEELS_LIMIT_CLIP) && (p->limit_mode != ADCS_WHEELS_LIMIT_SCALE)) ||
         (adcs_in_range(p->dt_s, 1.0e-6, 10.0) == 0)) {
-        return ADCS_E_PARAM;
+        return ADCS_E_PARAM; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     return ADCS_OK;
 }
@@ -263,7 +263,7 @@ adcs_status_t adcs_wheels_prepare(const adcs_wheels_params_t *p, adcs_wheels_sta
                                   const int32_t enabled[ADCS_WHEELS_MAX])
 {
     if ((p == NULL) || (s == NULL) || (enabled == NULL)) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     wheels_build(p, s, wheels_mask(p, enabled));
     return ADCS_OK;
@@ -274,11 +274,11 @@ static adcs_torque_t limit_momentum(adcs_torque_t tau, adcs_torque_t h, const ad
 {
     if (tau > adcs_r(0.0)) {
         const adcs_torque_t room = adcs_div(adcs_sub(p->h_max_Nms[j], h), p->dt_s);
-        return adcs_min(tau, adcs_max(room, adcs_r(0.0)));
+        return adcs_min(tau, adcs_max(room, adcs_r(0.0))); /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     if (tau < adcs_r(0.0)) {
         const adcs_torque_t room = adcs_div(adcs_sub(adcs_neg(p->h_max_Nms[j]), h), p->dt_s);
-        return adcs_max(tau, adcs_min(room, adcs_r(0.0)));
+        return adcs_max(tau, adcs_min(room, adcs_r(0.0))); /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     return tau;
 }
@@ -551,11 +551,12 @@ adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_
                                adcs_wheels_out_t *out)
 {
     if ((p == NULL) || (s == NULL) || (in == NULL) || (out == NULL)) {
-        return ADCS_E_NULL;
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     const uint32_t mask = wheels_mask(p, in->enabled);
     if (mask == 0U) {
         wheels_refuse(mask, out);
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return ADCS_OK; /* nothing to command */
     }
     if (mask != s->cache_mask) {
@@ -581,7 +582,7 @@ adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_
     if ((a.non_finite != 0) &&
         (adcs_v3_isfinite(in->torque_B) == 0)) {
         wheels_refuse(mask, out);
-        return ADCS_E_INPUT;
+        return ADCS_E_INPUT; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     if ((s->cache_rank_deficient == 0) && (a.n_clip == 0) && (a.n_mom == 0) && (a.limited == 0)) {
         /* exact allocation, nothing limited: -A tau = A A^T G^-1 u = u (bit for bit for wheels on the

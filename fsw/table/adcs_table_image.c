@@ -16,6 +16,7 @@
 const adcs_table_field_info_t adcs_table_field_info[ADCS_TABLE_N_FIELDS] = {ADCS_TABLE_FIELDS(ADCS_TI_INFO)};
 
 /* The image must stay small enough for 16-bit offsets and 8-bit counts. */
+/* cppcheck-suppress misra-c2012-2.3 ; compile-time check, docs/deviations.md */
 typedef char adcs_table_image_size_ok[(sizeof(adcs_table_image_t) < 65536U) ? 1 : -1];
 
 uint32_t adcs_crc32(uint32_t crc, const uint8_t *data, size_t n)
@@ -125,7 +126,7 @@ uint32_t adcs_table_image_crc(const adcs_table_image_t *img)
 {
     uint32_t crc = 0U;
     if (img == NULL) {
-        return crc;
+        return crc; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     for (uint32_t i = 0U; i < (uint32_t)ADCS_TABLE_N_FIELDS; ++i) {
         const adcs_table_field_info_t *f = &adcs_table_field_info[i];

@@ -31,6 +31,7 @@
 #include "adcs/adcs_quat.h"
 #include "adcs/adcs_status.h"
 
+/* cppcheck-suppress misra-c2012-2.4 ; interface enumeration, docs/deviations.md */
 typedef enum {
     ADCS_UA_LAW_HORRI_PALMER = 0, /**< (3.41), k_D = 0 */
     ADCS_UA_LAW_CNBQ = 1,         /**< proposed law (3.49) */

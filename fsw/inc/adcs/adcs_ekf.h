@@ -24,6 +24,7 @@
 #include "adcs/adcs_quat.h"
 #include "adcs/adcs_status.h"
 
+/* cppcheck-suppress misra-c2012-2.4 ; interface enumeration, docs/deviations.md */
 typedef enum {
     ADCS_EKF_FORM_TANGENT = 0,     /**< default: covariance kept consistent with |q| = 1 */
     ADCS_EKF_FORM_AS_PUBLISHED = 1 /**< literal [001 3.2.1]: q normalised, P not adjusted */

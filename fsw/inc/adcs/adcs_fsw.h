@@ -27,6 +27,7 @@
 #include "adcs/adcs_wheels.h"
 
 /* fsw_telemetry_t MODE_* */
+/* cppcheck-suppress misra-c2012-2.4 ; interface enumeration, docs/deviations.md */
 typedef enum {
     ADCS_MODE_STANDBY = 0,
     ADCS_MODE_RATE_DAMPING = 1,
@@ -35,6 +36,7 @@ typedef enum {
 } adcs_mode_t;
 
 /* fsw_telemetry_t CTRL_* */
+/* cppcheck-suppress misra-c2012-2.4 ; interface enumeration, docs/deviations.md */
 typedef enum {
     ADCS_CTRL_NONE = 0,
     ADCS_CTRL_PD_EMPIRICAL = 1,
@@ -59,6 +61,7 @@ typedef enum {
 } adcs_reason_t;
 
 /* fsw_telemetry_t EST_* */
+/* cppcheck-suppress misra-c2012-2.4 ; interface enumeration, docs/deviations.md */
 typedef enum {
     ADCS_EST_RAW = 0,
     ADCS_EST_EKF = 1,

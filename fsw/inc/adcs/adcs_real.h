@@ -21,6 +21,7 @@
 #include "adcs/adcs_real_fix.h"
 #elif defined(ADCS_REAL_F64)
 typedef double adcs_real_t;
+/* cppcheck-suppress misra-c2012-2.5 ; interface macro, docs/deviations.md */
 #define ADCS_VARIANT_NAME "f64"
 #elif defined(ADCS_REAL_F32)
 typedef float adcs_real_t;

@@ -22,15 +22,23 @@ extern "C" {
 #endif
 
 /** Layout version: the field set and order of ADCS_TABLE_FIELDS (also the fsw_table_t LCM fingerprint). */
+/* cppcheck-suppress misra-c2012-2.5 ; interface macro, docs/deviations.md */
 #define ADCS_TABLE_LAYOUT_VERSION 1
 
 /* Storage type of one element per kind (token-pasted from the kind name). */
+/* cppcheck-suppress misra-c2012-2.5 ; used through ##, docs/deviations.md */
 #define ADCS_TI_TYPE_ADCS_TK_REAL double
+/* cppcheck-suppress misra-c2012-2.5 ; used through ##, docs/deviations.md */
 #define ADCS_TI_TYPE_ADCS_TK_COV double
+/* cppcheck-suppress misra-c2012-2.5 ; used through ##, docs/deviations.md */
 #define ADCS_TI_TYPE_ADCS_TK_HGAIN double
+/* cppcheck-suppress misra-c2012-2.5 ; used through ##, docs/deviations.md */
 #define ADCS_TI_TYPE_ADCS_TK_INT int32_t
+/* cppcheck-suppress misra-c2012-2.5 ; used through ##, docs/deviations.md */
 #define ADCS_TI_TYPE_ADCS_TK_BOOL int32_t
+/* cppcheck-suppress misra-c2012-2.5 ; used through ##, docs/deviations.md */
 #define ADCS_TI_TYPE_ADCS_TK_ENUM int32_t
+/* cppcheck-suppress misra-c2012-2.5 ; used through ##, docs/deviations.md */
 #define ADCS_TI_TYPE_ADCS_TK_TIME int64_t
 
 #define ADCS_TI_MEMBER(name, member, kind, count, ...) ADCS_TI_TYPE_##kind name[count];
@@ -90,8 +98,11 @@ typedef struct {
 #define ADCS_TABLE_RULE_RD_HYST 15      /**< rd_enter_rad_s must exceed rd_exit_rad_s */
 #define ADCS_TABLE_RULE_FALLBACK 16     /**< st_fallback_us below st_outage_us */
 #define ADCS_TABLE_RULE_MODULE 17       /**< a module's own validation refused the derived table */
+/* cppcheck-suppress misra-c2012-2.5 ; interface macro, docs/deviations.md */
 #define ADCS_TABLE_RULE_LAYOUT 18       /**< image of another layout version */
+/* cppcheck-suppress misra-c2012-2.5 ; interface macro, docs/deviations.md */
 #define ADCS_TABLE_RULE_CRC 19          /**< image CRC does not match its content */
+/* cppcheck-suppress misra-c2012-2.5 ; interface macro, docs/deviations.md */
 #define ADCS_TABLE_N_RULES 20
 
 /** Identification of a table image: issuer's content version and the image CRC. */
