@@ -1,4 +1,7 @@
-"""Shared pytest configuration of the harness tests."""
+"""pytest configuration of the harness tests: the requirement marker (traceability, docs/requirements.md)."""
+
+from __future__ import annotations
+
 import pytest
 
 
