@@ -38,8 +38,8 @@
 #define ADCS_TEST_PICK(f64, f32, fix) (f32)
 #endif
 
-/** Traceability tag: prints the requirement ids (docs/requirements.md) a test case verifies. */
-#define ADCS_REQUIREMENT(ids) print_message("[REQ] %s\n", ids)
+/* Traceability tag ADCS_REQUIREMENT("ID, ID"): the requirement ids (docs/requirements.md) a case verifies. */
+#include "adcs_req.h"
 
 /* A flight scalar or a plain number to double: the fixed-point scalar is an integer code (tests are C11). */
 #if defined(ADCS_REAL_FIX)

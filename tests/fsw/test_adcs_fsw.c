@@ -453,6 +453,16 @@ static void test_null_and_uninitialised(void **state)
     assert_out_finite(&o);
 }
 
+/* The whole FSW state, every estimator and law included, fits the 4 KiB budget of one instance. */
+static void test_state_fits_its_budget(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("MIS-MEM-02");
+    const size_t budget_B = 4096u;
+    print_message("[mem] sizeof(adcs_fsw_state_t) = %zu B (budget %zu B)\n", sizeof(adcs_fsw_state_t), budget_B);
+    assert_true(sizeof(adcs_fsw_state_t) <= budget_B);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -468,6 +478,7 @@ int main(void)
         cmocka_unit_test(test_closed_loop_single_axis),
         cmocka_unit_test(test_nis_in_the_output),
         cmocka_unit_test(test_null_and_uninitialised),
+        cmocka_unit_test(test_state_fits_its_budget),
     };
     return cmocka_run_group_tests_name("adcs_fsw_" ADCS_VARIANT_NAME, tests, NULL, NULL);
 }

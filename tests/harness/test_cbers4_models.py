@@ -11,6 +11,8 @@ import pytest
 
 from adcs_harness.cbers4 import analysis, attitude, linear, model_published, params, printed, responses
 
+pytestmark = pytest.mark.req("HAR-05")
+
 
 @pytest.fixture(scope="module")
 def pub() -> analysis.ModelResult:

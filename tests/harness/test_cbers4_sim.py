@@ -10,6 +10,8 @@ import pytest
 from adcs_harness import paths
 from adcs_harness.cbers4 import analysis, simcompare
 
+pytestmark = pytest.mark.req("HAR-05")
+
 
 def test_sim_matches_first_principles_not_as_published(tmp_path: Path) -> None:
     try:

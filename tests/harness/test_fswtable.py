@@ -16,6 +16,8 @@ import pytest
 from adcs_harness import fswtable, lcmtypes
 from adcs_harness.paths import build_dir
 
+pytestmark = pytest.mark.req("TBL-07")
+
 ROOT = Path(__file__).resolve().parents[2]
 
 

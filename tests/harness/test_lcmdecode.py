@@ -7,6 +7,8 @@ import pytest
 
 from adcs_harness import lcmdecode, lcmtypes
 
+pytestmark = pytest.mark.req("LCM-03")
+
 
 def _filled(cls: type, k: int):  # type: ignore[no-untyped-def]
     """A message of cls with every field set to values that depend on the field and on k."""

@@ -7,6 +7,8 @@ import pytest
 from adcs_harness import lcmtypes
 from adcs_harness.paths import repo_root
 
+pytestmark = pytest.mark.req("LCM-03")
+
 
 def _golden() -> dict[str, int]:
     rows = (repo_root() / "tests" / "golden" / "lcm_fingerprints.txt").read_text().split("\n")

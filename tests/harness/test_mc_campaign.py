@@ -12,6 +12,8 @@ import pytest
 from adcs_harness import fswtable
 from adcs_harness.mc import campaign as mcc
 
+pytestmark = pytest.mark.req("MC-07")
+
 ROOT = Path(__file__).resolve().parents[2]
 UYS1 = ROOT / "scenarios" / "uys1_pd_mekf_2hz.toml"
 PYRAMID = ROOT / "scenarios" / "pyramid4_pd_mekf_2hz.toml"

@@ -22,6 +22,8 @@ from adcs_harness.mc import campaign as mcc
 from adcs_harness.mc import cases as mcases
 from adcs_harness.paths import build_dir
 
+pytestmark = pytest.mark.req("MC-11")
+
 ROOT = Path(__file__).resolve().parents[2]
 UYS1 = ROOT / "scenarios" / "uys1_pd_mekf_2hz.toml"
 PYRAMID = ROOT / "scenarios" / "pyramid4_pd_mekf_2hz.toml"

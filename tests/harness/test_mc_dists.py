@@ -18,6 +18,8 @@ from scipy import stats as sps
 from adcs_harness import quat
 from adcs_harness.mc import dists
 
+pytestmark = pytest.mark.req("MC-12")
+
 N = 4000
 SE = 5.0           # standard errors allowed on a mean, a sigma, a frequency
 KS_P = 1e-3        # smallest accepted KS p-value

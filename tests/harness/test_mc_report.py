@@ -16,6 +16,8 @@ from PIL import Image
 
 from adcs_harness.mc import report, stats
 
+pytestmark = pytest.mark.req("MC-14")
+
 EVIL = '<script>alert("x")</script><img src=http://evil.example/x.png>'
 
 METRICS = [

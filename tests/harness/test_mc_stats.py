@@ -11,6 +11,8 @@ import pytest
 
 from adcs_harness.mc import stats
 
+pytestmark = pytest.mark.req("MC-13")
+
 METRICS = ["final_error_deg", "settling_time_s", "peak_torque_Nm", "mode_transitions"]
 DISPERSED = ["initial.w_BN_B_deg_s[0]", "spacecraft.inertia_kg_m2[0][0]", "sensors.star_tracker.rate_hz",
              "faults.wheel.time_s", "sensors.gyro.model"]

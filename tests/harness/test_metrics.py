@@ -7,6 +7,8 @@ import pytest
 
 from adcs_harness import metrics, quat
 
+pytestmark = pytest.mark.req("HAR-02")
+
 
 def test_settling_of_exponential_decay_matches_closed_form() -> None:
     # e = A exp(-t/tau) leaves the band b for the last time at t = tau ln(A/b).

@@ -18,6 +18,8 @@ from adcs_harness.reference import compare
 from adcs_harness.reference import fsw as ref
 from adcs_harness.reference.runs import record_inproc_run
 
+pytestmark = pytest.mark.req("REF-01")
+
 DATA = Path(__file__).parent / "data"
 SHORT = DATA / "short_pd_ekf.toml"              # scenarios/uys1_pd_ekf.toml, 8 s (180 deg pitch error)
 SHORT_20 = DATA / "short_pd_ekf_20deg.toml"     # the same with a 20 deg pitch error

@@ -18,6 +18,8 @@ from adcs_harness.reference import compare, fdir, laws, quat
 from adcs_harness.reference import fsw as ref
 from adcs_harness.reference.runs import record_inproc_run
 
+pytestmark = pytest.mark.req("REF-02")
+
 ROOT = Path(__file__).resolve().parents[2]
 UMAX = 2.0e-3
 J = np.array([0.1521, 0.1521, 0.0375])

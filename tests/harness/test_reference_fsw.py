@@ -10,6 +10,8 @@ import pytest
 from adcs_harness.reference import fsw as ref
 from adcs_harness.reference import quat
 
+pytestmark = pytest.mark.req("REF-03")
+
 Q = np.array([1.3538e-12, 1.3538e-12, 2.1662e-11, 0.0])  # [001 4.1]
 R = np.array([3.3847e-7, 3.3847e-7, 1.0154e-5, 1.1458e-11])  # [001 4.2]
 

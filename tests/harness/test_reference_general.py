@@ -17,6 +17,8 @@ from adcs_harness.reference import fsw as ref
 from adcs_harness.reference import mekf as mk
 from adcs_harness.reference import quat
 
+pytestmark = pytest.mark.req("REF-04")
+
 TMAX = 2.0e-3
 S3 = math.sqrt(3.0)
 PYRAMID = np.vstack([np.eye(3), np.ones((1, 3)) / S3])  # x, y, z and a skew wheel on (1, 1, 1)/sqrt 3

@@ -10,6 +10,9 @@ import numpy as np
 from adcs_harness.reference import plant as rp
 from adcs_harness.reference import quat
 from adcs_harness.reference.runs import sim_binary
+import pytest
+
+pytestmark = pytest.mark.req("REF-05")
 
 DATA = Path(__file__).parent / "data"
 SCENARIO = DATA / "openloop_gyrostat.toml"

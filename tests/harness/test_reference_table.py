@@ -18,6 +18,8 @@ import pytest
 from adcs_harness.paths import build_dir
 from adcs_harness.reference import fsw as ref
 
+pytestmark = pytest.mark.req("REF-06")
+
 @pytest.fixture(scope="module")
 def default_toml() -> str:
     """The UYS-1 default image as the flight core prints it (the format of sim --print-fsw-table)."""

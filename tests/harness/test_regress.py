@@ -18,6 +18,7 @@ def _build() -> Path | None:
     return Path(b) if b else None
 
 
+@pytest.mark.req("MIS-POINT-01", "MIS-SETTLE-01", "MIS-VAR-01")
 def test_default_scenario_matches_golden(tmp_path: Path) -> None:
     # A missing golden file or build is a failure with the message that says what to do, never a skip.
     assert regress.golden_path().is_file(), f"{regress.golden_path()} missing: run 'adcs regress --update'"
@@ -30,6 +31,7 @@ def test_default_scenario_matches_golden(tmp_path: Path) -> None:
     assert fix["band_ratio_f64"] <= 1.5  # issue [8/11]: fix band within 1.5x of f64
 
 
+@pytest.mark.req("HAR-07")
 def test_check_detects_a_moved_metric() -> None:
     g = {"scenarios": {"s": {"fix": {"settling_time_s": 10.0, "steady_state_angle_deg": 0.1,
                                      "final_error_deg": 0.05, "peak_wheel_momentum_Nms": 0.01,

@@ -14,6 +14,8 @@ import pytest
 from adcs_harness import cli, runner
 from adcs_harness import scenario as scn
 
+pytestmark = pytest.mark.req("HAR-03")
+
 DATA = Path(__file__).parent / "data"
 SHORT = DATA / "short_pd_ekf.toml"
 DEFAULT_TOML = """# FSW parameter table

@@ -9,6 +9,8 @@ import pytest
 
 from adcs_harness import scenario as scn
 
+pytestmark = pytest.mark.req("HAR-03")
+
 ROOT = Path(__file__).resolve().parents[2]
 PD = ROOT / "scenarios" / "uys1_pd_ekf.toml"
 CBERS = ROOT / "scenarios" / "cbers4_open_loop.toml"

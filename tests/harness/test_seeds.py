@@ -21,6 +21,8 @@ from adcs_harness.seeds import runs, scenario_io
 sys.path.insert(0, str(repo_root() / "tools"))
 from synthesis import anneal, lmi  # noqa: E402
 
+pytestmark = pytest.mark.req("HAR-04")
+
 
 def _build() -> Path:
     try:

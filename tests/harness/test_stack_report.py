@@ -8,6 +8,8 @@ import pytest
 
 from adcs_harness.paths import repo_root
 
+pytestmark = pytest.mark.req("HAR-06")
+
 spec = importlib.util.spec_from_file_location("stack_report", repo_root() / "tools" / "stack_report.py")
 assert spec is not None and spec.loader is not None
 stack_report = importlib.util.module_from_spec(spec)

@@ -20,6 +20,10 @@ DATA = Path(__file__).parent / "data"
 _ports = itertools.count(7900 + (os.getpid() % 50) * 20)
 
 
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "req(*ids): requirements verified (docs/requirements.md)")
+
+
 @pytest.fixture
 def build() -> Path:
     return build_dir()

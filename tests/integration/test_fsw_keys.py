@@ -102,8 +102,8 @@ def _scenario(tmp_path: Path, fsw: str) -> Path:
     return path
 
 
+@pytest.mark.req("LINK-06")
 def test_every_fsw_key_reaches_the_core(build: Path, url: str, tmp_path: Path, fsw_factory: list[Fsw]) -> None:
-    """REQ LINK-06"""
     scen, keys = _every_key_scenario(build, tmp_path)
     assert len(keys) >= 50 and "wheel_disabled" in keys and "kd" in keys
     sim = exe(build, "sim", "f64")
@@ -134,8 +134,9 @@ def test_every_fsw_key_reaches_the_core(build: Path, url: str, tmp_path: Path, f
         assert int(st["status"][0]) == 0 and int(st["active_crc32"][0]) == fswtable.signed32(crc), link
 
 
+@pytest.mark.req("LINK-06")
 def test_out_of_range_table_names_the_entry(build: Path, tmp_path: Path) -> None:
-    """REQ LINK-06: a value the loader accepts but the core's table validation refuses is named."""
+    """A value the loader accepts but the core's table validation refuses is named."""
     r = subprocess.run([str(exe(build, "sim", "f64")),
                         str(_scenario(tmp_path, "[fsw]\nrobust_pd_Kd1 = [1.0, 5.0]\n")), "--link", "inproc"],
                        capture_output=True, text=True)
@@ -148,8 +149,8 @@ def test_out_of_range_table_names_the_entry(build: Path, tmp_path: Path) -> None
     ('[fsw]\nestimatr = "ekf"\n', "estimatr"), ('[fsw]\nestimator = "none"\n', "estimator"),
     ("[fsw]\nkp = -1.0\n", "kp"),
 ])
+@pytest.mark.req("LINK-06")
 def test_unknown_key_and_bad_value_name_the_key(build: Path, tmp_path: Path, fsw: str, key: str) -> None:
-    """REQ LINK-06"""
     r = subprocess.run([str(exe(build, "sim", "f64")), str(_scenario(tmp_path, fsw)), "--print-fsw-table"],
                        capture_output=True, text=True)
     assert r.returncode == 2, fsw
@@ -162,9 +163,9 @@ def test_unknown_key_and_bad_value_name_the_key(build: Path, tmp_path: Path, fsw
     ("[fsw]\ntorque_max_Nm = 2.0e-3\n", "[[actuators.wheel]]"),
     ("[fsw]\nh_max_Nms = 30.0e-3\n", "[[actuators.wheel]]"),
 ])
+@pytest.mark.req("LINK-06")
 def test_the_model_keys_left_fsw_and_the_message_says_where_they_are(build: Path, tmp_path: Path, fsw: str,
                                                                        where: str) -> None:
-    """REQ LINK-06"""
     r = subprocess.run([str(exe(build, "sim", "f64")), str(_scenario(tmp_path, fsw)), "--print-fsw-table"],
                        capture_output=True, text=True)
     assert r.returncode == 2, fsw
@@ -173,8 +174,9 @@ def test_the_model_keys_left_fsw_and_the_message_says_where_they_are(build: Path
     assert f"unknown key 'fsw.{key}'" in first and where in first and "fsw.model" in first, first
 
 
+@pytest.mark.req("LINK-06")
 def test_mekf_estimator_and_gyro_flag(build: Path, tmp_path: Path) -> None:
-    """REQ LINK-06: estimator = "mekf" with the gyro runs (the table and its status first in the log, then
+    """Estimator = "mekf" with the gyro runs (the table and its status first in the log, then
     ADCS_GYRO after ADCS_STAR_TRACKER); fsw.gyro = true without a simulated gyro is refused by the loader, naming
     the key."""
     sim = exe(build, "sim", "f64")

@@ -28,9 +28,10 @@ def run_sim(build: Path, variant: str, scenario: Path, out: Path, link: str, url
 
 
 @pytest.mark.parametrize("variant,split", [("f64", False), ("f32", False), ("f64", True)])
+@pytest.mark.req("LINK-01")
 def test_lcm_run_equals_inproc_bit_for_bit(build: Path, url: str, tmp_path: Path, fsw_factory: list[Fsw],
                                             variant: str, split: bool) -> None:
-    """REQ LINK-01: same scenario, seed and variant give byte-identical logs over LCM (one URL, or a split
+    """Same scenario, seed and variant give byte-identical logs over LCM (one URL, or a split
     reply URL) and in-process."""
     scenario = DATA / "short_pd_ekf.toml"
     (tmp_path / "lcm").mkdir()
@@ -59,9 +60,10 @@ def _progress_reached(proc: subprocess.Popen[str], steps: int) -> None:
     raise AssertionError("sim ended before the expected progress")
 
 
+@pytest.mark.req("LINK-02")
 def test_killed_fsw_gives_peer_dead_and_complete_log(build: Path, url: str, tmp_path: Path,
                                                      fsw_factory: list[Fsw]) -> None:
-    """REQ LINK-02: a dead FSW stops the sim with exit code 5 and a log complete up to the last step."""
+    """A dead FSW stops the sim with exit code 5 and a log complete up to the last step."""
     scenario = DATA / "long_pd_ekf.toml"
     fsw = Fsw(build, "f64", url)
     fsw_factory.append(fsw)
@@ -82,8 +84,9 @@ def test_killed_fsw_gives_peer_dead_and_complete_log(build: Path, url: str, tmp_
         assert np.array_equal(tables[ch]["step"], np.arange(k)), ch
 
 
+@pytest.mark.req("LINK-03")
 def test_restarted_fsw_resumes(build: Path, url: str, tmp_path: Path, fsw_factory: list[Fsw]) -> None:
-    """REQ LINK-03: a restarted FSW node picks up the run; the sim re-publishes until it answers, sees from its
+    """A restarted FSW node picks up the run; the sim re-publishes until it answers, sees from its
     telemetry that it is back on its boot table, re-loads the run's table and counts the steps answered on
     another table (a run that did not fly its table throughout must say so)."""
     scenario = DATA / "long_pd_ekf.toml"
@@ -154,8 +157,9 @@ class Peer:
             self.lc.handle_timeout(10)
 
 
+@pytest.mark.req("LINK-04")
 def test_every_malformed_kind_is_counted_and_dropped(build: Path, url: str, fsw_factory: list[Fsw]) -> None:
-    """REQ LINK-04: wrong fingerprint, truncated, NaN, wrong array size, oversize, stale: counted per reason."""
+    """Wrong fingerprint, truncated, NaN, wrong array size, oversize, stale: counted per reason."""
     fsw_factory.append(Fsw(build, "f64", url))  # the boot table
     peer = Peer(url)
     adcs = peer.adcs
@@ -193,8 +197,9 @@ def test_every_malformed_kind_is_counted_and_dropped(build: Path, url: str, fsw_
     assert again.step == 3 and list(again.q_BN_est) == list(tlm.q_BN_est)
 
 
+@pytest.mark.req("LINK-05")
 def test_replay_is_bit_exact_for_same_build_and_reports_other_variant(build: Path, tmp_path: Path) -> None:
-    """REQ LINK-05: replaying a log through the same core is bit-exact; another variant's first difference
+    """Replaying a log through the same core is bit-exact; another variant's first difference
     and magnitude are reported (f32 vs f64: float rounding, far below the 0.5 deg requirement)."""
     from adcs_harness import runner
 
@@ -209,9 +214,10 @@ def test_replay_is_bit_exact_for_same_build_and_reports_other_variant(build: Pat
 
 
 @pytest.mark.parametrize("variant", ["f64", "f32"])
+@pytest.mark.req("HAR-01")
 def test_cli_run_over_lcm_then_compare_passes(build: Path, tmp_path: Path, variant: str,
                                               monkeypatch: pytest.MonkeyPatch) -> None:
-    """REQ HAR-01: `adcs run --link lcm` + `adcs compare` end to end: metrics, report, passing verdict."""
+    """`adcs run --link lcm` + `adcs compare` end to end: metrics, report, passing verdict."""
     from adcs_harness import cli
 
     monkeypatch.setenv("ADCS_BUILD_DIR", str(build))

@@ -15,6 +15,8 @@ from adcs_harness import telemetry
 
 from conftest import DATA, Fsw, exe
 
+pytestmark = pytest.mark.req("LINK-07")
+
 ALWAYS = ("ADCS_FSW_TABLE", "ADCS_FSW_TABLE_STATUS")
 
 

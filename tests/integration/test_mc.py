@@ -37,8 +37,9 @@ def local(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+@pytest.mark.req("MC-01")
 def test_local_campaign_rows_and_summary(local: Path) -> None:
-    """REQ MC-01: one row per case with its status, seed, every dispersed value as applied (one column per
+    """One row per case with its status, seed, every dispersed value as applied (one column per
     component) and every metric; the summary counts and bounds the pass rate (Clopper-Pearson)."""
     df = _rows(local)
     assert len(df) == 6 and list(df["case"]) == list(range(6)) and set(df["status"]) == {"ok"}
@@ -57,8 +58,9 @@ def test_local_campaign_rows_and_summary(local: Path) -> None:
     assert "data:image/png;base64" in html and "http://" not in html and "https://" not in html
 
 
+@pytest.mark.req("MC-02")
 def test_distributed_run_gives_identical_rows(local: Path, tmp_path: Path) -> None:
-    """REQ MC-02: the same campaign on an existing Dask cluster (a scheduler and two worker processes started
+    """The same campaign on an existing Dask cluster (a scheduler and two worker processes started
     here) gives rows identical to the local run."""
     sched_file = tmp_path / "scheduler.json"
     procs = [subprocess.Popen([str(VENV_BIN / "dask"), "scheduler", "--scheduler-file", str(sched_file),
@@ -91,8 +93,9 @@ def test_distributed_run_gives_identical_rows(local: Path, tmp_path: Path) -> No
     assert json.loads((out / "summary.json").read_text())["execution"]["scheduler"] == address
 
 
+@pytest.mark.req("MC-03")
 def test_rerun_reproduces_a_case_bit_for_bit(local: Path, tmp_path: Path) -> None:
-    """REQ MC-03: `adcs mc rerun` of a case gives a full single run whose metrics equal the case's row."""
+    """`adcs mc rerun` of a case gives a full single run whose metrics equal the case's row."""
     assert cli.main(["mc", "rerun", str(local), "--case", "4", "--out", str(tmp_path / "r4")]) == 0
     res = json.loads((tmp_path / "r4" / "rerun.json").read_text())
     assert res["identical"] is True and len(res["compared"]) >= 20
@@ -100,8 +103,9 @@ def test_rerun_reproduces_a_case_bit_for_bit(local: Path, tmp_path: Path) -> Non
         assert (tmp_path / "r4" / f).is_file(), f
 
 
+@pytest.mark.req("MC-04")
 def test_restart_skips_finished_cases(local: Path, tmp_path: Path) -> None:
-    """REQ MC-04: restarting with the same --out runs only what is missing; a torn last line is not mixed in."""
+    """Restarting with the same --out runs only what is missing; a torn last line is not mixed in."""
     out = tmp_path / "restart"
     out.mkdir()
     (out / "campaign.json").write_text((local / "campaign.json").read_text())
@@ -114,8 +118,9 @@ def test_restart_skips_finished_cases(local: Path, tmp_path: Path) -> None:
     pd.testing.assert_frame_equal(_rows(out), _rows(local))
 
 
+@pytest.mark.req("MC-05")
 def test_hung_case_is_retried_then_failed(tmp_path: Path) -> None:
-    """REQ MC-05: a case over its time limit is killed, run once more, then recorded as failed with the reason;
+    """A case over its time limit is killed, run once more, then recorded as failed with the reason;
     the campaign completes and exits 3 (cases could not run), never 0."""
     out = tmp_path / "hung"
     assert _mc("--out", str(out), "--cases", "2", "--workers", "2", "--timeout", "0.05") == 3
@@ -126,8 +131,9 @@ def test_hung_case_is_retried_then_failed(tmp_path: Path) -> None:
     assert (s["completed"], s["failed_runs"], s["passed"]) == (0, 2, 0)
 
 
+@pytest.mark.req("MC-06")
 def test_required_pass_rate(local: Path, tmp_path: Path) -> None:
-    """REQ MC-06: --require-pass-rate decides the exit code: 6 cases cannot demonstrate 0.99 at 95 %, while an
+    """--require-pass-rate decides the exit code: 6 cases cannot demonstrate 0.99 at 95 %, while an
     observed rate the campaign reached is met."""
     s = json.loads((local / "summary.json").read_text())["overall"]
     assert s["passed"] >= 1, s  # the nominal is near the reference: most cases pass
@@ -143,9 +149,10 @@ def test_required_pass_rate(local: Path, tmp_path: Path) -> None:
     ('"spacecraft.mass_kg" = { dist = "uniform", low = 2.0, high = 1.0 }', ["spacecraft.mass_kg", "low"]),
     ('"spacecraft.mass_kg" = { dist = "gauss", sigma = 1.0 }', ["spacecraft.mass_kg", "gauss"]),
 ])
+@pytest.mark.req("MC-07")
 def test_bad_campaign_is_refused_before_anything_runs(text: str, words: list[str], tmp_path: Path,
                                                       capsys: pytest.CaptureFixture[str]) -> None:
-    """REQ MC-07: unknown key, wrong type for a key, invalid distribution parameters: one line naming the file
+    """Unknown key, wrong type for a key, invalid distribution parameters: one line naming the file
     and the key, exit 2, nothing run."""
     camp = tmp_path / "bad.toml"
     camp.write_text(f'[campaign]\nscenario = "{DATA / "short_pd_mekf_2hz.toml"}"\ncases = 2\nseed = 1\n'
@@ -157,8 +164,9 @@ def test_bad_campaign_is_refused_before_anything_runs(text: str, words: list[str
     assert not (out / "cases.jsonl").exists()
 
 
+@pytest.mark.req("MC-08")
 def test_variants_compared_as_distributions(tmp_path: Path) -> None:
-    """REQ MC-08: --variant f64,f32,fix runs the same cases under each and compares them: paired per-case
+    """--variant f64,f32,fix runs the same cases under each and compares them: paired per-case
     differences and a two-sample KS test per metric."""
     out = tmp_path / "var"
     assert _mc("--out", str(out), "--cases", "3", "--workers", "2", "--variant", "f64,f32,fix") == 0
@@ -172,8 +180,9 @@ def test_variants_compared_as_distributions(tmp_path: Path) -> None:
         assert fe["max_abs_diff"] < 0.05  # the variants fly the same cases to within a small fraction of 0.5 deg
 
 
+@pytest.mark.req("MC-09")
 def test_cases_over_lcm(tmp_path: Path) -> None:
-    """REQ MC-09: over LCM each case's nodes run in a network namespace of their own: the rows equal the in-process
+    """Over LCM each case's nodes run in a network namespace of their own: the rows equal the in-process
     ones (the link changes nothing in lockstep)."""
     a, b = tmp_path / "lcm", tmp_path / "inproc"
     assert _mc("--out", str(a), "--cases", "2", "--workers", "2", "--link", "lcm") == 0
@@ -181,8 +190,9 @@ def test_cases_over_lcm(tmp_path: Path) -> None:
     pd.testing.assert_frame_equal(_rows(a), _rows(b))
 
 
+@pytest.mark.req("MC-10")
 def test_campaign_folder_is_locked(local: Path) -> None:
-    """REQ MC-10: a folder in use by a campaign is refused to a second one."""
+    """A folder in use by a campaign is refused to a second one."""
     import fcntl
 
     with open(local / ".lock", "w") as f:

@@ -18,9 +18,9 @@ from test_lockstep import run_sim
 
 @pytest.mark.parametrize("variant,scenario", [("f64", "short_pd_mekf_2hz.toml"), ("f32", "short_pd_mekf_2hz.toml"),
                                               ("f64", "short_pd_mekf_gyro_2hz.toml")])
+@pytest.mark.req("LINK-01", "FSW-MEKF-06")
 def test_mekf_lcm_equals_inproc_and_compare_passes(build: Path, url: str, tmp_path: Path,
                                                    fsw_factory: list[Fsw], variant: str, scenario: str) -> None:
-    """REQ LINK-01, FSW-MEKF-06"""
     scen = DATA / scenario
     for d in ("lcm", "inproc"):
         (tmp_path / d).mkdir()

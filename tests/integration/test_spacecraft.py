@@ -20,8 +20,9 @@ VARIANTS = ("f64", "f32", "fix")
 
 @pytest.mark.parametrize("variant", VARIANTS)
 @pytest.mark.parametrize("name", ["pyramid4_pd_mekf_2hz", "uys1_permuted_x1p5_pd_mekf_2hz"])
+@pytest.mark.req("TBL-01", "MIS-POINT-01")
 def test_other_spacecraft_meet_the_requirement(name: str, variant: str, tmp_path: Path) -> None:
-    """REQ TBL-01: a 4-wheel pyramid with another inertia (products of inertia) and UYS-1 with permuted wheel
+    """A 4-wheel pyramid with another inertia (products of inertia) and UYS-1 with permuted wheel
     axes and 1.5 x the inertia meet 0.5 deg with PD + MEKF at 2 Hz, in every numeric variant."""
     res = runner.run_scenario(SCEN / f"{name}.toml", tmp_path, variant, "inproc")
     m = res.metrics
@@ -37,8 +38,9 @@ def test_other_spacecraft_meet_the_requirement(name: str, variant: str, tmp_path
     assert table["J_B"] == J
 
 
+@pytest.mark.req("TBL-02")
 def test_model_mismatch_is_only_what_the_scenario_asks(tmp_path: Path) -> None:
-    """REQ TBL-02: [fsw.model] overrides the FSW's model on purpose: the pyramid flown with the UYS-1 model (three
+    """[fsw.model] overrides the FSW's model on purpose: the pyramid flown with the UYS-1 model (three
     wheels on the body axes, UYS-1 inertia) does not point: the failure a compiled-in model used to cause."""
     ovs = ["fsw.model.inertia_kg_m2=[0.1521, 0.1521, 0.0375]",
            'fsw.model.wheel=[{axis_B = [1.0, 0.0, 0.0]}, {axis_B = [0.0, 1.0, 0.0]}, {axis_B = [0.0, 0.0, 1.0]}]',
@@ -49,8 +51,9 @@ def test_model_mismatch_is_only_what_the_scenario_asks(tmp_path: Path) -> None:
     assert tomllib.loads((tmp_path / "fsw_table.toml").read_text())["table"]["n_wheels"] == 3
 
 
+@pytest.mark.req("TBL-03")
 def test_set_kd_changes_the_run_and_is_recorded(tmp_path: Path) -> None:
-    """REQ TBL-03: --set fsw.kd=5 is validated like the file, changes the run and is recorded in the resolved
+    """--set fsw.kd=5 is validated like the file, changes the run and is recorded in the resolved
     scenario, the resolved table and the metrics."""
     base, kd5 = tmp_path / "base", tmp_path / "kd5"
     assert cli.main(["run", str(SCEN / "uys1_pd_mekf_2hz.toml"), "--link", "inproc", "--out", str(base),
@@ -80,9 +83,10 @@ BAD = {
 
 @pytest.mark.parametrize("variant", VARIANTS)
 @pytest.mark.parametrize("case", sorted(BAD))
+@pytest.mark.req("TBL-04")
 def test_bad_table_input_never_runs(case: str, variant: str, tmp_path: Path,
                                     capsys: pytest.CaptureFixture[str]) -> None:
-    """REQ TBL-04: a table field out of its bound, non-SPD inertia, zero or parallel wheel axes, axes that do not
+    """A table field out of its bound, non-SPD inertia, zero or parallel wheel axes, axes that do not
     span 3-D for a 3-axis law, wheel_disabled out of range, unknown keys: refused before the run, non-zero exit,
     one line naming the file and the key; no log is written."""
     ovs, words = BAD[case]
@@ -98,9 +102,10 @@ def test_bad_table_input_never_runs(case: str, variant: str, tmp_path: Path,
     assert not (out / "run.lcmlog").exists()
 
 
+@pytest.mark.req("TBL-05")
 def test_a_value_this_variant_cannot_represent_is_refused_by_it_alone(tmp_path: Path,
                                                                        capsys: pytest.CaptureFixture[str]) -> None:
-    """REQ TBL-05: the fixed-point core refuses a gain it cannot hold (robust gains beyond its high-gain range)
+    """The fixed-point core refuses a gain it cannot hold (robust gains beyond its high-gain range)
     with the field named, where the floating-point cores accept the same table: each variant validates the
     table it will fly."""
     ovs = ["fsw.robust_pid_Kp1=[5.0e10, 0.0]"]

@@ -48,8 +48,9 @@ class TableSender:
         raise AssertionError(f"no ADCS_FSW_TABLE_STATUS for the table sent at {utime}")
 
 
+@pytest.mark.req("FSW-PARAM-03")
 def test_table_load_refusal_corruption_and_repeat(build: Path, url: str, fsw_factory: list[Fsw]) -> None:
-    """REQ FSW-PARAM-03 (over the link)"""
+    """A table loaded, refused by a bound, refused for a corrupt CRC and sent again, over the link."""
     scen = DATA / "short_pd_mekf_2hz.toml"  # a table other than the boot one: its acceptance is a load
     text = subprocess.run([str(exe(build, "sim", "f64")), str(scen), "--print-fsw-table"], check=True,
                           capture_output=True, text=True).stdout

@@ -15,6 +15,7 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "adcs_req.h"
 #include "adcs_fsw_table_status_t.h"
 #include "adcs_fsw_table_t.h"
 #include "adcs_fsw_telemetry_t.h"
@@ -48,6 +49,7 @@ static const type_hash_t k_types[] = {
 static void test_star_tracker_roundtrip(void **state)
 {
     (void)state;
+    ADCS_REQUIREMENT("LCM-01");
     adcs_star_tracker_t in;
     memset(&in, 0, sizeof in);
     in.utime = 1234567;
@@ -76,6 +78,7 @@ static void test_star_tracker_roundtrip(void **state)
 static void test_gyro_roundtrip(void **state)
 {
     (void)state;
+    ADCS_REQUIREMENT("LCM-01");
     adcs_gyro_t in;
     memset(&in, 0, sizeof in);
     in.utime = 990000;
@@ -97,6 +100,7 @@ static void test_gyro_roundtrip(void **state)
 static void test_wheel_cmd_roundtrip_and_truncation(void **state)
 {
     (void)state;
+    ADCS_REQUIREMENT("LCM-01");
     adcs_wheel_cmd_t in;
     memset(&in, 0, sizeof in);
     in.utime = 10000; in.step = 1; in.n_wheels = 3;
@@ -122,6 +126,7 @@ static void test_wheel_cmd_roundtrip_and_truncation(void **state)
 static void test_telemetry_size_is_fixed(void **state)
 {
     (void)state;
+    ADCS_REQUIREMENT("LCM-01");
     /* Fixed-size arrays only: the encoded size does not depend on the content. */
     adcs_fsw_telemetry_t a, b;
     memset(&a, 0, sizeof a);
@@ -132,6 +137,7 @@ static void test_telemetry_size_is_fixed(void **state)
 static void test_fingerprints_match_golden(void **state)
 {
     (void)state;
+    ADCS_REQUIREMENT("LCM-01");
     assert_non_null(g_golden_path);
     FILE *f = fopen(g_golden_path, "r");
     assert_non_null(f);

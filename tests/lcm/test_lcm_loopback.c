@@ -11,6 +11,7 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "adcs_req.h"
 #include <lcm/lcm.h>
 #include "adcs_wheel_cmd_t.h"
 
@@ -33,6 +34,7 @@ static void on_cmd(const lcm_recv_buf_t *rbuf, const char *channel, const adcs_w
 static void test_publish_receive(void **state)
 {
     (void)state;
+    ADCS_REQUIREMENT("LCM-02");
     lcm_t *lcm = lcm_create(g_url);
     assert_non_null(lcm);
     rx_t rx;

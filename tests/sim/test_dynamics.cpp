@@ -37,6 +37,7 @@ double rel(double a, double b) { return std::fabs(a - b) / std::fabs(b); }
 
 // REQ: torque-free motion conserves inertial angular momentum and rotational energy (wheels locked) to 1e-10.
 TEST(Dynamics, TorqueFreeLockedWheelsConserveMomentumAndEnergy1000s) {
+  RecordProperty("req", "SIM-DYN-01");
   Plant pl(three_wheels(asym_inertia()));
   for (int i = 0; i < 3; ++i) {
     pl.set_condition(i, WheelCondition{WheelFailure::stuck, 0.0});
@@ -56,6 +57,7 @@ TEST(Dynamics, TorqueFreeLockedWheelsConserveMomentumAndEnergy1000s) {
 }
 
 TEST(Dynamics, FreeSpinningWheelsConserveMomentumAndEnergy1000s) {
+  RecordProperty("req", "SIM-DYN-01");
   PlantParams p = three_wheels(asym_inertia());
   p.wheels[0].h0_Nms = 0.01;
   p.wheels[1].h0_Nms = -0.02;
@@ -74,6 +76,7 @@ TEST(Dynamics, FreeSpinningWheelsConserveMomentumAndEnergy1000s) {
 }
 
 TEST(Dynamics, InternalTorquesConserveInertialMomentum) {
+  RecordProperty("req", "SIM-DYN-01");
   Plant pl(three_wheels(asym_inertia()));
   pl.set_rate(Vec3(0.02, 0.03, -0.01));
   pl.set_command({{1e-3, -2e-3, 5e-4, 0.0}});
@@ -86,6 +89,7 @@ TEST(Dynamics, InternalTorquesConserveInertialMomentum) {
 
 // REQ: RK4 error ratio ~16 when the step is halved.
 TEST(Dynamics, Rk4FourthOrderConvergence) {
+  RecordProperty("req", "SIM-DYN-01");
   auto run = [](double dt) {
     PlantParams p = three_wheels(asym_inertia());
     p.wheels[1].h0_Nms = 0.05;
@@ -109,6 +113,7 @@ TEST(Dynamics, Rk4FourthOrderConvergence) {
 
 // REQ: a constant wheel torque gives the closed-form spin-up.
 TEST(Dynamics, ConstantTorqueClosedFormSpinUp) {
+  RecordProperty("req", "SIM-DYN-01");
   PlantParams p = three_wheels(Mat3(Vec3(0.1521, 0.1521, 0.0375).asDiagonal()), 4.77e-5);
   Plant pl(p);
   const double tau = 1.5e-3;
@@ -128,6 +133,7 @@ TEST(Dynamics, ConstantTorqueClosedFormSpinUp) {
 }
 
 TEST(Dynamics, MotorLagClosedForm) {
+  RecordProperty("req", "SIM-DYN-01");
   PlantParams p = three_wheels(Mat3(Vec3(1.0, 1.0, 1.0).asDiagonal()));
   p.wheels[0].motor_tau_s = 0.2;
   Plant pl(p);
@@ -142,6 +148,7 @@ TEST(Dynamics, MotorLagClosedForm) {
 }
 
 TEST(Dynamics, TorqueLimitClipsCommand) {
+  RecordProperty("req", "SIM-DYN-01");
   Plant pl(three_wheels(asym_inertia()));
   pl.set_command({{5e-3, -7e-3, 1e-4, 0.0}});
   EXPECT_DOUBLE_EQ(pl.command()[0], 2e-3);
@@ -153,6 +160,7 @@ TEST(Dynamics, TorqueLimitClipsCommand) {
 }
 
 TEST(Dynamics, MomentumLimitStopsSpinUp) {
+  RecordProperty("req", "SIM-DYN-01");
   PlantParams p = three_wheels(asym_inertia());
   p.wheels[0].momentum_max = 3e-3;
   Plant pl(p);
@@ -168,6 +176,7 @@ TEST(Dynamics, MomentumLimitStopsSpinUp) {
 }
 
 TEST(Dynamics, BiasAddsToDriveTorque) {
+  RecordProperty("req", "SIM-DYN-01");
   Plant pl(three_wheels(asym_inertia()));
   pl.set_condition(1, WheelCondition{WheelFailure::none, 4e-4});
   pl.set_command({{0.0, 1e-3, 0.0, 0.0}});
@@ -176,6 +185,7 @@ TEST(Dynamics, BiasAddsToDriveTorque) {
 }
 
 TEST(Dynamics, NoTorqueFailureIgnoresCommandFrictionRemains) {
+  RecordProperty("req", "SIM-DYN-01");
   PlantParams p = three_wheels(asym_inertia());
   p.wheels[0].viscous_Nms = 1e-6;
   p.wheels[0].h0_Nms = 0.01;
@@ -187,6 +197,7 @@ TEST(Dynamics, NoTorqueFailureIgnoresCommandFrictionRemains) {
 }
 
 TEST(Dynamics, CoulombFrictionOpposesRelativeSpeed) {
+  RecordProperty("req", "SIM-DYN-01");
   PlantParams p = three_wheels(asym_inertia());
   p.wheels[2].coulomb_Nm = 1e-5;
   p.wheels[2].h0_Nms = -0.01;
@@ -195,6 +206,7 @@ TEST(Dynamics, CoulombFrictionOpposesRelativeSpeed) {
 }
 
 TEST(Dynamics, StuckWheelSeizesConservingMomentum) {
+  RecordProperty("req", "SIM-DYN-01");
   PlantParams p = three_wheels(asym_inertia());
   p.wheels[2].h0_Nms = 0.01;
   Plant pl(p);
@@ -243,6 +255,7 @@ PlantParams env_plant() {
 // Plant::step (incremental environment, scalar stage derivative) against a plain RK4 of derivative(t, x), which
 // evaluates the exact closed-form environment at every stage: same trajectory to rounding over 300 s.
 TEST(Dynamics, StepMatchesRk4WithExactEnvironment) {
+  RecordProperty("req", "SIM-DYN-01");
   Plant pl(env_plant());
   pl.set_attitude(quat_from_rotvec(Vec3(0.3, -0.5, 1.0)));
   pl.set_rate(Vec3(0.01, 0.035, -0.02));
@@ -271,6 +284,7 @@ TEST(Dynamics, StepMatchesRk4WithExactEnvironment) {
 // The scalar stage derivative against the vector form of the gyrostat equations (docs/sim.md, Dynamics),
 // with friction, motor lag, bias, a no-torque wheel and external torques.
 TEST(Dynamics, DerivativeMatchesVectorForm) {
+  RecordProperty("req", "SIM-DYN-01");
   PlantParams p = env_plant();
   p.inertia = asym_inertia();
   p.n_wheels = 4;

@@ -15,6 +15,7 @@ const double kR = kEarthRadius + 700e3;
 }  // namespace
 
 TEST(Orbit, CircularRadiusPeriodInclination) {
+  RecordProperty("req", "SIM-ENV-01");
   OrbitParams p;
   p.raan_rad = 0.4;
   const CircularOrbit o(p);
@@ -31,6 +32,7 @@ TEST(Orbit, CircularRadiusPeriodInclination) {
 
 // [001 2.42]: tau_g = 3 mu / (2 R^3) |J_big - J_small| sin(2 theta), theta between z and nadir.
 TEST(Disturbance, GravityGradientMatches242) {
+  RecordProperty("req", "SIM-ENV-01");
   for (double th_deg : {10.0, 30.0, 45.0, 60.0}) {
     const double th = th_deg * kDeg;
     const Vec3 r_B = kR * Vec3(std::sin(th), 0.0, std::cos(th));
@@ -46,6 +48,7 @@ TEST(Disturbance, GravityGradientMatches242) {
 
 // [001 2.43]: tau = Fs/c A (1+r) (c_ps - c_g) cos(alpha), arm perpendicular to the Sun line.
 TEST(Disturbance, SolarPressureMatches243) {
+  RecordProperty("req", "SIM-ENV-01");
   SrpParams p;
   p.enabled = true;
   p.area_m2 = 0.06;
@@ -64,6 +67,7 @@ TEST(Disturbance, SolarPressureMatches243) {
 }
 
 TEST(Disturbance, CylindricalShadow) {
+  RecordProperty("req", "SIM-ENV-01");
   const Vec3 s(1, 0, 0);
   EXPECT_TRUE(sunlit(Vec3(kR, 0, 0), s));
   EXPECT_FALSE(sunlit(Vec3(-kR, 0, 0), s));
@@ -73,6 +77,7 @@ TEST(Disturbance, CylindricalShadow) {
 
 // [001 2.44-2.45]: tau = D x B with |B| = 2M/R^3 at the pole and D perpendicular to B.
 TEST(Disturbance, ResidualDipoleMatches244) {
+  RecordProperty("req", "SIM-ENV-01");
   const Vec3 m_hat = dipole_axis(0.0, 0.0);
   const Vec3 B = dipole_field(Vec3(0, 0, kR), m_hat, kEarthDipole);
   EXPECT_NEAR(B.norm(), 2 * kEarthDipole / (kR * kR * kR), 1e-18);
@@ -89,6 +94,7 @@ TEST(Disturbance, ResidualDipoleMatches244) {
 
 // [001 2.46]: tau = 0.5 rho Cd A V^2 (c_pa - c_g), arm perpendicular to the velocity.
 TEST(Disturbance, DragMatches246) {
+  RecordProperty("req", "SIM-ENV-01");
   DragParams p;
   p.enabled = true;
   p.cp_minus_cg_B = Vec3(0, 0, 0.2);
@@ -102,6 +108,7 @@ TEST(Disturbance, DragMatches246) {
 }
 
 TEST(Disturbance, EnvironmentCombinesModelsInBodyFrame) {
+  RecordProperty("req", "SIM-ENV-01");
   EnvironmentParams p;
   p.gravity_gradient = true;
   p.magnetic.enabled = true;
@@ -118,6 +125,7 @@ TEST(Disturbance, EnvironmentCombinesModelsInBodyFrame) {
 }
 
 TEST(Disturbance, ScriptedProfiles) {
+  RecordProperty("req", "SIM-ENV-01");
   Profile c;
   c.amplitude_Nm = Vec3(1e-5, 2e-5, 3e-5);
   EXPECT_EQ(profile_torque(c, 12.0), c.amplitude_Nm);
@@ -254,6 +262,7 @@ void expect_within_bounds(const Environment& env, const MaxErr& m, double horizo
 // attitude-dependent torques within 1e-13 relative, the same eclipse flags. Stage spacing 50 ms keeps the
 // Debug run short; the bound does not depend on it (one rotation from an exact reference, |delta| <= 2^-4).
 TEST(EnvironmentTracker, MatchesExactOverOneOrbit) {
+  RecordProperty("req", "SIM-ENV-01");
   const Environment env(all_models());
   EnvironmentTracker trk = env.tracker();
   const double T = env.orbit().period();
@@ -271,6 +280,7 @@ TEST(EnvironmentTracker, MatchesExactOverOneOrbit) {
 
 // The 1 ms RK4 step of the shipped scenarios (stage spacing 0.5 ms).
 TEST(EnvironmentTracker, MatchesExactAtOneMillisecondSteps) {
+  RecordProperty("req", "SIM-ENV-01");
   const Environment env(all_models());
   EnvironmentTracker trk = env.tracker();
   const MaxErr m = run_stage_times(env, 0.001, 30.0, trk);
@@ -281,6 +291,7 @@ TEST(EnvironmentTracker, MatchesExactAtOneMillisecondSteps) {
 // far-apart times are as accurate as the regular sequence; a long horizon (1e6 s) stays at rounding level
 // relative to the exact evaluation (whose own argument rounding, ulp(n t), then dominates).
 TEST(EnvironmentTracker, AngleTrackerAnySequenceOfTimes) {
+  RecordProperty("req", "SIM-ENV-01");
   AngleTracker a;
   const double rate = 1.0e-3;
   const double th0 = 0.4;
@@ -313,6 +324,7 @@ TEST(EnvironmentTracker, AngleTrackerAnySequenceOfTimes) {
 }
 
 TEST(EnvironmentTracker, TorqueTotalEqualsBreakdownSum) {
+  RecordProperty("req", "SIM-ENV-01");
   const Environment env(all_models());
   for (double t : {0.0, 1000.0, 2500.0, 4000.0}) {
     const EnvironmentAtTime e = env.at(t);

@@ -95,6 +95,7 @@ const std::string kThreeAxes = "[[actuators.wheel]]\naxis_B = [0.0, 0.0, 1.0]";
 // Every shipped UYS-1 scenario resolves to the default image, bit for bit, except for the elements of the
 // fields its [fsw] keys set (expected values below); the FSW's model equals the default UYS-1 model.
 TEST(FswTableShipped, DefaultImageExceptTheKeysSet) {
+  RecordProperty("req", "SIM-TBL-01");
   using Overrides = std::map<std::string, std::vector<std::pair<int, double>>>;  // field -> (element, value)
   const double arw = 0.15 * (kD2R / 60.0);
   const double rrw = 0.5 * (kD2R / 3600.0 / 60.0);
@@ -158,6 +159,7 @@ TEST(FswTableShipped, DefaultImageExceptTheKeysSet) {
 }
 
 TEST(FswTableShipped, Uys1PdMekf2HzProvenance) {
+  RecordProperty("req", "SIM-TBL-01");
   const Scenario sc = load_scenario(kScen + "/uys1_pd_mekf_2hz.toml");
   const FswTable& t = *sc.fsw_table;
   EXPECT_EQ(t.get(F("estimator")), 3.0);  // mekf
@@ -179,6 +181,7 @@ TEST(FswTableShipped, Uys1PdMekf2HzProvenance) {
 }
 
 TEST(FswTableShipped, OpenLoopScenarioHasNoTable) {
+  RecordProperty("req", "SIM-TBL-01");
   const Scenario c = load_scenario(kScen + "/cbers4_open_loop.toml");
   EXPECT_FALSE(c.fsw_table.has_value());
   // With an [fsw] table the FSW's model is resolved: CBERS-4's 1000 N m wheels are beyond the table's bound.
@@ -189,6 +192,7 @@ TEST(FswTableShipped, OpenLoopScenarioHasNoTable) {
 // ---- the FSW's model from the plant description ------------------------------------------------------------
 
 TEST(FswTableModel, PyramidOfFourWithProductsOfInertia) {
+  RecordProperty("req", "SIM-TBL-01");
   const Scenario sc = load_scenario(kScen + "/pyramid4_pd_mekf_2hz.toml");
   ASSERT_TRUE(sc.fsw_table.has_value());
   const FswTable& t = *sc.fsw_table;
@@ -217,6 +221,7 @@ TEST(FswTableModel, PyramidOfFourWithProductsOfInertia) {
 }
 
 TEST(FswTableModel, PermutedWheelsAndScaledInertia) {
+  RecordProperty("req", "SIM-TBL-01");
   const Scenario sc = load_scenario(kScen + "/uys1_permuted_x1p5_pd_mekf_2hz.toml");
   ASSERT_TRUE(sc.fsw_table.has_value());
   const FswTable& t = *sc.fsw_table;
@@ -244,6 +249,7 @@ TEST(FswTableModel, PermutedWheelsAndScaledInertia) {
 }
 
 TEST(FswTableModel, UnnormalisedAxesAndLimitsFromTheActuators) {
+  RecordProperty("req", "SIM-TBL-01");
   std::string s = replace(base(), "axis_B = [0.0, 1.0, 0.0]", "axis_B = [0.0, 3.0, 4.0]");
   s = replace(s, "axis_B = [0.0, 0.0, 1.0]\nspin_inertia_kg_m2 = 4.77e-5\ntorque_max_Nm = 2.0e-3",
               "axis_B = [0.0, 0.0, 1.0]\nspin_inertia_kg_m2 = 4.77e-5\ntorque_max_Nm = 5.0e-3");
@@ -256,6 +262,7 @@ TEST(FswTableModel, UnnormalisedAxesAndLimitsFromTheActuators) {
 }
 
 TEST(FswTableModel, FullInertiaMatrixWithProductsOfInertia) {
+  RecordProperty("req", "SIM-TBL-01");
   const FswTable t = table_of(replace(base(), "inertia_kg_m2 = [0.1521, 0.1521, 0.0375]",
                                       "inertia_kg_m2 = [[0.1521, -0.002, 0.001], [-0.002, 0.1521, 0.0005], "
                                       "[0.001, 0.0005, 0.0375]]"));
@@ -268,6 +275,7 @@ TEST(FswTableModel, FullInertiaMatrixWithProductsOfInertia) {
 // ---- [fsw.model] ----------------------------------------------------------------------------------------
 
 TEST(FswTableModel, FswModelInertiaOnly) {
+  RecordProperty("req", "SIM-TBL-01");
   const Scenario sc = parse_scenario(base() + "[fsw.model]\ninertia_kg_m2 = [[0.2, 0.01, 0.0], [0.01, 0.18, 0.0], "
                                               "[0.0, 0.0, 0.05]]\n",
                                      kFile);
@@ -287,6 +295,7 @@ TEST(FswTableModel, FswModelInertiaOnly) {
 }
 
 TEST(FswTableModel, FswModelWheelsReplaceTheList) {
+  RecordProperty("req", "SIM-TBL-01");
   const FswTable t = with_fsw(
       "[fsw.model]\n"
       "[[fsw.model.wheel]]\naxis_B = [0.0, 1.0, 0.0]\ntorque_max_Nm = 1.0e-3\nmomentum_max_Nms = 20.0e-3\n"
@@ -314,6 +323,7 @@ TEST(FswTableModel, FswModelWheelsReplaceTheList) {
 }
 
 TEST(FswTableModel, FswModelFewerWheels) {
+  RecordProperty("req", "SIM-TBL-01");
   const FswTable t = with_fsw(
       "[fsw]\ncontroller = \"underactuated\"\n[fsw.model]\n"
       "[[fsw.model.wheel]]\naxis_B = [1.0, 0.0, 0.0]\n[[fsw.model.wheel]]\naxis_B = [0.0, 1.0, 0.0]\n");
@@ -329,6 +339,7 @@ TEST(FswTableModel, FswModelFewerWheels) {
 }
 
 TEST(FswTableModel, FswModelRefusals) {
+  RecordProperty("req", "SIM-TBL-01");
   using K = ScenarioError::Kind;
   expect_refused(base() + "[fsw.model]\ninertia = [1.0, 1.0, 1.0]\n", K::unknown_key, "fsw.model.inertia");
   expect_refused(base() + "[fsw.model]\n[[fsw.model.wheel]]\naxis_B = [1.0, 0.0, 0.0]\nspin = 1.0\n",
@@ -361,6 +372,7 @@ TEST(FswTableModel, FswModelRefusals) {
 // ---- conversions -------------------------------------------------------------------------------------------
 
 TEST(FswTableTransform, ScaleDegreesAndSeconds) {
+  RecordProperty("req", "SIM-TBL-01");
   const FswTable t = with_fsw(
       "[fsw]\nw_meas_max_deg_s = 20.0\nrd_enter_deg_s = 8\nw_ref_deg_s = [0.1, -0.2, 0.3]\n"
       "st_outage_s = 2.5\nrd_dwell_s = 1.0000004\nmode_min_dwell_s = 1.0000006\nst_fallback_s = 0.1234567\n");
@@ -376,6 +388,7 @@ TEST(FswTableTransform, ScaleDegreesAndSeconds) {
 }
 
 TEST(FswTableTransform, SquareOfOneSigma) {
+  RecordProperty("req", "SIM-TBL-01");
   const FswTable t = with_fsw(
       "[fsw]\nmekf_att_noise_deg = [0.01, 0.02, 0.03]\nmekf_torque_noise_Nm = 1.0e-5\n"
       "mekf_gyro_bias_sigma_deg_h = 10.0\n");
@@ -389,6 +402,7 @@ TEST(FswTableTransform, SquareOfOneSigma) {
 }
 
 TEST(FswTableTransform, StepsIndependentOfKeyOrder) {
+  RecordProperty("req", "SIM-TBL-01");
   const std::string keys_a = "[fsw]\nfdir_persist_s = 0.5\nkd = 3.0\nfdir_filter_s = 0.2\n";
   const std::string keys_b = "[fsw]\nfdir_filter_s = 0.2\nkd = 3.0\nfdir_persist_s = 0.5\n";
   const FswTable a = with_fsw(keys_a);
@@ -409,6 +423,7 @@ TEST(FswTableTransform, StepsIndependentOfKeyOrder) {
 }
 
 TEST(FswTableTransform, Sym2BothForms) {
+  RecordProperty("req", "SIM-TBL-01");
   const FswTable two = with_fsw("[fsw]\nrobust_pd_Kp1 = [2.0e6, -0.1e6]\n");
   const FswTable nine = with_fsw(
       "[fsw]\nrobust_pd_Kp1 = [2.0e6, -0.1e6, -0.1e6, -0.1e6, 2.0e6, -0.1e6, -0.1e6, -0.1e6, 2.0e6]\n");
@@ -432,6 +447,7 @@ TEST(FswTableTransform, Sym2BothForms) {
 }
 
 TEST(FswTableTransform, Broadcast) {
+  RecordProperty("req", "SIM-TBL-01");
   const FswTable one = with_fsw("[fsw]\nua_K = 3.0\n");
   EXPECT_EQ(one.get(F("ua_K"), 0), 3.0);
   EXPECT_EQ(one.get(F("ua_K"), 1), 3.0);
@@ -443,6 +459,7 @@ TEST(FswTableTransform, Broadcast) {
 }
 
 TEST(FswTableTransform, WheelOff) {
+  RecordProperty("req", "SIM-TBL-01");
   const FswTable t = with_fsw("[fsw]\ncontroller = \"underactuated\"\nwheel_disabled = 1\n");
   EXPECT_EQ(t.get(F("wheel_enabled"), 0), 1.0);
   EXPECT_EQ(t.get(F("wheel_enabled"), 1), 0.0);
@@ -462,6 +479,7 @@ TEST(FswTableTransform, WheelOff) {
 }
 
 TEST(FswTableTransform, ControllerShorthandsAndAliases) {
+  RecordProperty("req", "SIM-TBL-01");
   int32_t ua = -1;
   ASSERT_EQ(adcs_table_enum_value(F("controller"), "underactuated", &ua), 0);
   for (const char* law : {"horri_palmer", "proposed", "cnbq", "hybrid"}) {
@@ -494,6 +512,7 @@ TEST(FswTableTransform, ControllerShorthandsAndAliases) {
 }
 
 TEST(FswTableTransform, NamesBooleansAndIntegers) {
+  RecordProperty("req", "SIM-TBL-01");
   const FswTable t = with_fsw(
       "[fsw]\nestimator = \"ekf_as_published\"\nfdir_enabled = false\nua_axis = \"y\"\nekf_max_rejects = 7\n"
       "ekf_Q_diag = [1e-12, 2e-12, 3e-12, 0]\ntable_scrub_bytes = 64\n");
@@ -520,6 +539,7 @@ TEST(FswTableTransform, NamesBooleansAndIntegers) {
 // ---- refusals with file, key, value and bound ----------------------------------------------------------------
 
 TEST(FswTableRefusal, BoundsOfFswKeys) {
+  RecordProperty("req", "SIM-TBL-01");
   using K = ScenarioError::Kind;
   expect_refused(base() + "[fsw]\nkd = 2000.0\n", K::out_of_range, "fsw.kd", {"2000", "[0, 1000]", "1/s", "line"});
   expect_refused(base() + "[fsw]\nkp = -1.0\n", K::out_of_range, "fsw.kp", {"-1", "[0, 1000]"});
@@ -540,6 +560,7 @@ TEST(FswTableRefusal, BoundsOfFswKeys) {
 }
 
 TEST(FswTableRefusal, BoundsOfTheModel) {
+  RecordProperty("req", "SIM-TBL-01");
   using K = ScenarioError::Kind;
   // second wheel's torque beyond the table's 10 N m
   std::string s = base();
@@ -561,6 +582,7 @@ TEST(FswTableRefusal, BoundsOfTheModel) {
 }
 
 TEST(FswTableRefusal, WheelGeometry) {
+  RecordProperty("req", "SIM-TBL-01");
   using K = ScenarioError::Kind;
   // zero axis (the plant's own check)
   expect_refused(replace(base(), "axis_B = [0.0, 1.0, 0.0]", "axis_B = [0.0, 0.0, 0.0]"), K::out_of_range,
@@ -590,6 +612,7 @@ TEST(FswTableRefusal, WheelGeometry) {
 }
 
 TEST(FswTableRefusal, TachometerLimitBelowAWheelMomentum) {
+  RecordProperty("req", "SIM-TBL-01");
   using K = ScenarioError::Kind;
   const std::string big = replace(base(), "momentum_max_Nms = 30.0e-3", "momentum_max_Nms = 50.0e-3");
   expect_refused(big, K::invalid, "actuators.wheel[0].momentum_max_Nms", {"0.05", "h_meas_max_Nms = 0.036"});
@@ -599,6 +622,7 @@ TEST(FswTableRefusal, TachometerLimitBelowAWheelMomentum) {
 }
 
 TEST(FswTableRefusal, GyroFlagNeedsASimulatedGyro) {
+  RecordProperty("req", "SIM-TBL-01");
   expect_refused(base() + "[fsw]\ngyro = true\n", ScenarioError::Kind::invalid, "fsw.gyro",
                  {"sensors.gyro.enabled"});
   const std::string with_gyro = replace(base(), "[sensors.tachometer]", "[sensors.gyro]\nenabled = true\n\n"
@@ -607,6 +631,7 @@ TEST(FswTableRefusal, GyroFlagNeedsASimulatedGyro) {
 }
 
 TEST(FswTableRefusal, UnknownAndMovedKeys) {
+  RecordProperty("req", "SIM-TBL-01");
   using K = ScenarioError::Kind;
   expect_refused(base() + "[fsw]\nkp_gain = 1.0\n", K::unknown_key, "fsw.kp_gain", {"docs/table-reference.md"});
   expect_refused(base() + "[fsw]\ndt_s = 0.01\n", K::unknown_key, "fsw.dt_s");  // simulation.fsw_period_s
@@ -623,6 +648,7 @@ TEST(FswTableRefusal, UnknownAndMovedKeys) {
 // ---- the TOML of the table -------------------------------------------------------------------------------
 
 TEST(FswTableToml, WrittenImageReadsBack) {
+  RecordProperty("req", "SIM-TBL-01");
   const Scenario sc = load_scenario(kScen + "/pyramid4_pd_mekf_2hz.toml");
   const FswTable& t = *sc.fsw_table;
   const toml::table doc = toml::parse(t.toml(0));
@@ -650,6 +676,7 @@ int run_node(const std::string& args, std::string* out) {
 }  // namespace
 
 TEST(FswTableToml, SimNodePrintsTheResolvedTable) {
+  RecordProperty("req", "SIM-TBL-01");
   for (const char* name : {"uys1_pd_mekf_2hz", "pyramid4_pd_mekf_2hz", "uys1_permuted_x1p5_pd_mekf_2hz"}) {
     const std::string path = kScen + "/" + name + ".toml";
     std::string out;

@@ -13,6 +13,7 @@ Quat random_quat(Rng& r) {
 }  // namespace
 
 TEST(Quat, AttitudeMatrixOfRotationAboutZ) {
+  RecordProperty("req", "SIM-MATH-01");
   const double th = 0.3;
   const Mat3 A = attitude_matrix(quat_from_rotvec(Vec3(0, 0, th)));
   Mat3 ref;
@@ -21,6 +22,7 @@ TEST(Quat, AttitudeMatrixOfRotationAboutZ) {
 }
 
 TEST(Quat, CompositionIsFirstQThenQp) {
+  RecordProperty("req", "SIM-MATH-01");
   Rng r(7);
   for (int i = 0; i < 100; ++i) {
     const Quat q = random_quat(r);
@@ -32,6 +34,7 @@ TEST(Quat, CompositionIsFirstQThenQp) {
 }
 
 TEST(Quat, ConjugateIsInverseAndRotvecRoundTrips) {
+  RecordProperty("req", "SIM-MATH-01");
   Rng r(8);
   for (int i = 0; i < 100; ++i) {
     const Quat q = random_quat(r);
@@ -43,6 +46,7 @@ TEST(Quat, ConjugateIsInverseAndRotvecRoundTrips) {
 }
 
 TEST(Quat, KinematicsMatchesBodyIncrement) {
+  RecordProperty("req", "SIM-MATH-01");
   // q(t+dt) = q (x) dq(w dt) ([001 2.14-2.16]); its derivative is 0.5 Omega(w) q ([001 2.18]).
   Rng r(9);
   const Quat q = random_quat(r);
@@ -53,12 +57,14 @@ TEST(Quat, KinematicsMatchesBodyIncrement) {
 }
 
 TEST(Quat, SkewIsCrossProduct) {
+  RecordProperty("req", "SIM-MATH-01");
   const Vec3 a(1, 2, 3);
   const Vec3 b(-4, 5, 0.5);
   EXPECT_LT((skew(a) * b - a.cross(b)).norm(), 1e-15);
 }
 
 TEST(Rng, SameSeedSameStreamDifferentSeedDifferent) {
+  RecordProperty("req", "SIM-MATH-01");
   Rng a(42);
   Rng b(42);
   Rng c(43);
@@ -72,6 +78,7 @@ TEST(Rng, SameSeedSameStreamDifferentSeedDifferent) {
 }
 
 TEST(Rng, NormalMomentsAndUniformRange) {
+  RecordProperty("req", "SIM-MATH-01");
   Rng r(1);
   const int n = 200000;
   double s = 0.0;

@@ -52,6 +52,7 @@ int run(const std::string& cmd) {
 }  // namespace
 
 TEST(Scenario, Uys1PdEkfValues) {
+  RecordProperty("req", "SIM-SCN-01");
   const Scenario sc = load_scenario(kScen + "/uys1_pd_ekf.toml");
   EXPECT_EQ(sc.plant.n_wheels, 3);
   EXPECT_DOUBLE_EQ(sc.duration_s, 300.0);
@@ -73,6 +74,7 @@ TEST(Scenario, Uys1PdEkfValues) {
 }
 
 TEST(Scenario, AllShippedScenariosLoad) {
+  RecordProperty("req", "SIM-SCN-01");
   const Scenario s2 = load_scenario(kScen + "/uys1_pd_ekf_2hz.toml");
   EXPECT_DOUBLE_EQ(s2.star_tracker.rate_hz, 2.0);
   const Scenario p = load_scenario(kScen + "/uys1_perturbed.toml");
@@ -108,6 +110,7 @@ TEST(Scenario, AllShippedScenariosLoad) {
 
 // [001 4.5] check: the printed matrix against the half-dimension parallel-axis shift it claims.
 TEST(Scenario, MisalignedInertia45AgainstHalfDimensionShift) {
+  RecordProperty("req", "SIM-SCN-01");
   const Mat3 J = Vec3(0.1521, 0.1521, 0.0375).asDiagonal();
   const Mat3 shifted = parallel_axis(J, 10.0, Vec3(0.075, 0.075, 0.2));
   Mat3 printed;
@@ -131,33 +134,69 @@ TEST(Scenario, MisalignedInertia45AgainstHalfDimensionShift) {
 }
 
 // REQ: each kind of bad file gives its specific error.
-TEST(ScenarioValidation, UnknownKey) { expect_error("bad_unknown_key.toml", ScenarioError::Kind::unknown_key, "initial.w_BN_B_rad_s"); }
-TEST(ScenarioValidation, UnknownNestedKey) { expect_error("bad_nested_unknown.toml", ScenarioError::Kind::unknown_key, "environment.drag.area"); }
-TEST(ScenarioValidation, WrongType) { expect_error("bad_wrong_type.toml", ScenarioError::Kind::wrong_type, "simulation.duration_s"); }
+TEST(ScenarioValidation, UnknownKey) {
+  RecordProperty("req", "SIM-SCN-01");
+  expect_error("bad_unknown_key.toml", ScenarioError::Kind::unknown_key, "initial.w_BN_B_rad_s");
+}
+TEST(ScenarioValidation, UnknownNestedKey) {
+  RecordProperty("req", "SIM-SCN-01");
+  expect_error("bad_nested_unknown.toml", ScenarioError::Kind::unknown_key, "environment.drag.area");
+}
+TEST(ScenarioValidation, WrongType) {
+  RecordProperty("req", "SIM-SCN-01");
+  expect_error("bad_wrong_type.toml", ScenarioError::Kind::wrong_type, "simulation.duration_s");
+}
 TEST(ScenarioValidation, OutOfRange) {
+  RecordProperty("req", "SIM-SCN-01");
   expect_error("bad_out_of_range.toml", ScenarioError::Kind::out_of_range, "actuators.wheel[0].torque_max_Nm");
 }
-TEST(ScenarioValidation, MissingKey) { expect_error("bad_missing_key.toml", ScenarioError::Kind::missing_key, "spacecraft.inertia_kg_m2"); }
-TEST(ScenarioValidation, ParseError) { expect_error("bad_parse.toml", ScenarioError::Kind::parse, ""); }
-TEST(ScenarioValidation, NonUnitQuaternion) { expect_error("bad_quaternion.toml", ScenarioError::Kind::out_of_range, "initial.q_BN"); }
+TEST(ScenarioValidation, MissingKey) {
+  RecordProperty("req", "SIM-SCN-01");
+  expect_error("bad_missing_key.toml", ScenarioError::Kind::missing_key, "spacecraft.inertia_kg_m2");
+}
+TEST(ScenarioValidation, ParseError) {
+  RecordProperty("req", "SIM-SCN-01");
+  expect_error("bad_parse.toml", ScenarioError::Kind::parse, "");
+}
+TEST(ScenarioValidation, NonUnitQuaternion) {
+  RecordProperty("req", "SIM-SCN-01");
+  expect_error("bad_quaternion.toml", ScenarioError::Kind::out_of_range, "initial.q_BN");
+}
 TEST(ScenarioValidation, NonPhysicalInertia) {
+  RecordProperty("req", "SIM-SCN-01");
   expect_error("bad_inertia_triangle.toml", ScenarioError::Kind::invalid, "spacecraft.inertia_kg_m2");
 }
-TEST(ScenarioValidation, FswEnumValue) { expect_error("bad_fsw_estimator.toml", ScenarioError::Kind::out_of_range, "fsw.estimator"); }
-TEST(ScenarioValidation, FswUnknownKey) { expect_error("bad_fsw_unknown.toml", ScenarioError::Kind::unknown_key, "fsw.kp_gain"); }
+TEST(ScenarioValidation, FswEnumValue) {
+  RecordProperty("req", "SIM-SCN-01");
+  expect_error("bad_fsw_estimator.toml", ScenarioError::Kind::out_of_range, "fsw.estimator");
+}
+TEST(ScenarioValidation, FswUnknownKey) {
+  RecordProperty("req", "SIM-SCN-01");
+  expect_error("bad_fsw_unknown.toml", ScenarioError::Kind::unknown_key, "fsw.kp_gain");
+}
 TEST(ScenarioValidation, WheelIndexOutOfRange) {
+  RecordProperty("req", "SIM-SCN-01");
   expect_error("bad_wheel_index.toml", ScenarioError::Kind::out_of_range, "faults.wheel[0].wheels");
 }
 TEST(ScenarioValidation, SimStepMustDivideFswPeriod) {
+  RecordProperty("req", "SIM-SCN-01");
   expect_error("bad_dt_not_divisor.toml", ScenarioError::Kind::out_of_range, "simulation.sim_dt_s");
 }
 TEST(ScenarioValidation, StarTrackerPeriodMustBeMultipleOfFswPeriod) {
+  RecordProperty("req", "SIM-SCN-01");
   expect_error("bad_star_rate.toml", ScenarioError::Kind::out_of_range, "sensors.star_tracker.rate_hz");
 }
-TEST(ScenarioValidation, MissingFile) { expect_error("does_not_exist.toml", ScenarioError::Kind::file_not_found, ""); }
-TEST(ScenarioValidation, MinimalIsValid) { EXPECT_NO_THROW((void)load_scenario(kData + "/minimal.toml")); }
+TEST(ScenarioValidation, MissingFile) {
+  RecordProperty("req", "SIM-SCN-01");
+  expect_error("does_not_exist.toml", ScenarioError::Kind::file_not_found, "");
+}
+TEST(ScenarioValidation, MinimalIsValid) {
+  RecordProperty("req", "SIM-SCN-01");
+  EXPECT_NO_THROW((void)load_scenario(kData + "/minimal.toml"));
+}
 
 TEST(TorqueTable, ParsesAndHoldsBetweenRows) {
+  RecordProperty("req", "SIM-OL-01");
   const TorqueTable t = TorqueTable::load(kData + "/torque_ok.csv", 1);
   ASSERT_EQ(t.rows().size(), 3U);
   EXPECT_DOUBLE_EQ(t.at(0.0)[0], 1e-3);
@@ -170,6 +209,7 @@ TEST(TorqueTable, ParsesAndHoldsBetweenRows) {
 }
 
 TEST(TorqueTable, BadFilesNameTheLine) {
+  RecordProperty("req", "SIM-OL-01");
   expect_csv_error("bad_columns.csv", 3, "columns");
   expect_csv_error("bad_number.csv", 3, "not a number");
   expect_csv_error("bad_time_order.csv", 4, "strictly increasing");
@@ -186,6 +226,7 @@ TEST(TorqueTable, BadFilesNameTheLine) {
 }
 
 TEST(OpenLoopCli, ExitCodesAndOutput) {
+  RecordProperty("req", "SIM-OL-01");
   const std::string exe = ADCS_OPENLOOP_EXE;
   const std::string out = ::testing::TempDir() + "/adcs_openloop_truth.csv";
   EXPECT_EQ(run(exe + " " + kScen + "/cbers4_open_loop.toml --out " + out), 0);

@@ -201,12 +201,14 @@ void check_echo(const Scenario& sc, const std::string& file) {
 }
 
 TEST(ScenarioEcho, EveryScenarioEchoesExactlyTheKeysTheLoaderRead) {
+  RecordProperty("req", "SIM-SCN-02");
   for (const std::string& file : scenario_files()) {
     check_echo(load_scenario(file), file);
   }
 }
 
 TEST(ScenarioEcho, KeysReadSayWhetherTheFileGaveThem) {
+  RecordProperty("req", "SIM-SCN-02");
   const Scenario sc = load_scenario(kData + "/minimal.toml");
   EXPECT_TRUE(sc.keys_read.at("simulation.duration_s").given);
   EXPECT_FALSE(sc.keys_read.at("simulation.seed").given);
@@ -221,6 +223,7 @@ TEST(ScenarioEcho, KeysReadSayWhetherTheFileGaveThem) {
 }
 
 TEST(ScenarioEcho, ValuesReadBackBitForBit) {
+  RecordProperty("req", "SIM-SCN-02");
   const Scenario sc = load_scenario(kEvery);
   const Json doc = echo_of(sc);
   const Json& k = doc["keys"];
@@ -298,6 +301,7 @@ TEST(ScenarioEcho, ValuesReadBackBitForBit) {
 }
 
 TEST(ScenarioEcho, DefaultsOfAShippedScenario) {
+  RecordProperty("req", "SIM-SCN-02");
   const Scenario sc = load_scenario(kScen + "/uys1_pd_ekf.toml");
   const Json doc = echo_of(sc);
   std::set<std::string> defaults;
@@ -312,6 +316,7 @@ TEST(ScenarioEcho, DefaultsOfAShippedScenario) {
 }
 
 TEST(ScenarioEcho, AConvertedValueChangedWithoutItsKeyIsRefused) {
+  RecordProperty("req", "SIM-SCN-02");
   Scenario sc = load_scenario(kScen + "/uys1_pd_ekf.toml");
   sc.w0_BN_B(1) *= 2.0;  // a dispersion applied to the model's value only: the echo must not hide it
   EXPECT_THROW((void)echo_json(sc), std::logic_error);
@@ -360,6 +365,7 @@ std::set<std::string> documented_keys() {
 }
 
 TEST(ScenarioEcho, DocsListEveryKeyTheLoaderReads) {
+  RecordProperty("req", "SIM-SCN-02");
   const std::set<std::string> docs = documented_keys();
   ASSERT_GT(docs.size(), 50U);
   const Scenario sc = load_scenario(kEvery);
@@ -396,6 +402,7 @@ int run_node(const std::string& args) {
 }
 
 TEST(ScenarioEcho, SimNodeWritesTheEchoOfTheScenarioItRuns) {
+  RecordProperty("req", "SIM-SCN-02");
   const std::string echo = ::testing::TempDir() + "/adcs_echo.json";
   for (const char* name : {"uys1_wheel_fail_fdir", "uys1_pd_mekf_gyro_2hz"}) {
     const std::string path = kScen + "/" + name + ".toml";

@@ -53,10 +53,17 @@ void check_noise(double datasheet_sigma) {
 }  // namespace
 
 // REQ: sample standard deviation per axis within 3 % of the configured value over 1e5 samples.
-TEST(StarTracker, NoiseStdPerSensorAxisDatasheetAs1Sigma) { check_noise(1.0); }
-TEST(StarTracker, NoiseStdPerSensorAxisDatasheetAs3Sigma) { check_noise(3.0); }
+TEST(StarTracker, NoiseStdPerSensorAxisDatasheetAs1Sigma) {
+  RecordProperty("req", "SIM-SENS-01");
+  check_noise(1.0);
+}
+TEST(StarTracker, NoiseStdPerSensorAxisDatasheetAs3Sigma) {
+  RecordProperty("req", "SIM-SENS-01");
+  check_noise(3.0);
+}
 
 TEST(StarTracker, NoiseOffIsExactThroughMount) {
+  RecordProperty("req", "SIM-SENS-01");
   StarTrackerParams p;
   p.noise_enabled = false;
   p.q_SB = quat_from_rotvec(Vec3(0.0, kPi / 2, 0.0));
@@ -68,6 +75,7 @@ TEST(StarTracker, NoiseOffIsExactThroughMount) {
 }
 
 TEST(StarTracker, MisalignmentBiasesTheMeasurement) {
+  RecordProperty("req", "SIM-SENS-01");
   StarTrackerParams p;
   p.noise_enabled = false;
   p.misalignment_rad = Vec3(0.1 * kDeg, 0.0, 0.0);
@@ -81,6 +89,7 @@ TEST(StarTracker, MisalignmentBiasesTheMeasurement) {
 
 // REQ: outages exactly where the exclusion rule says ([001 4.3]: pitch and yaw both in [0.5, 3] deg).
 TEST(StarTracker, ThesisExclusionBoxExactlyWhereTheRuleSays) {
+  RecordProperty("req", "SIM-SENS-01");
   StarTrackerParams p;
   p.box.enabled = true;
   StarTracker st(p, 1);
@@ -106,6 +115,7 @@ TEST(StarTracker, ThesisExclusionBoxExactlyWhereTheRuleSays) {
 }
 
 TEST(StarTracker, SunConeAndScriptedWindows) {
+  RecordProperty("req", "SIM-SENS-01");
   StarTrackerParams p;
   p.sun_exclusion_half_angle_rad = 30.0 * kDeg;
   p.outages.push_back(TimeWindow{10.0, 20.0});
@@ -122,6 +132,7 @@ TEST(StarTracker, SunConeAndScriptedWindows) {
 }
 
 TEST(Tachometer, QuantizationAndNoise) {
+  RecordProperty("req", "SIM-SENS-01");
   TachometerParams p;
   p.quantum_rad_s = 0.01;
   Tachometer t(p, 3);
@@ -142,6 +153,7 @@ TEST(Tachometer, QuantizationAndNoise) {
 }
 
 TEST(Gyro, ScaleFactorAndConstantBiasExactWithoutNoise) {
+  RecordProperty("req", "SIM-SENS-01");
   GyroParams p;
   p.enabled = true;
   p.noise_enabled = false;
@@ -157,6 +169,7 @@ TEST(Gyro, ScaleFactorAndConstantBiasExactWithoutNoise) {
 }
 
 TEST(Gyro, AngleRandomWalkAndBiasRandomWalkStatistics) {
+  RecordProperty("req", "SIM-SENS-01");
   GyroParams p;
   p.enabled = true;
   p.arw_rad_rt_s = 0.15 * kDeg / 60.0;  // 0.15 deg/sqrt(h)
@@ -184,6 +197,7 @@ TEST(Gyro, AngleRandomWalkAndBiasRandomWalkStatistics) {
 }
 
 TEST(Gyro, SameSeedSameStream) {
+  RecordProperty("req", "SIM-SENS-01");
   GyroParams p;
   p.enabled = true;
   p.arw_rad_rt_s = 1e-4;

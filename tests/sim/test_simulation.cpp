@@ -50,6 +50,7 @@ std::vector<double> record(Scenario sc, int steps) {
 
 // REQ: same seed -> bit-identical trajectory.
 TEST(Simulation, SameSeedBitIdenticalDifferentSeedDiffers) {
+  RecordProperty("req", "SIM-RUN-01");
   const Scenario sc = load_scenario(kScen + "/uys1_bench_env.toml");
   const std::vector<double> a = record(sc, 500);
   const std::vector<double> b = record(sc, 500);
@@ -62,6 +63,7 @@ TEST(Simulation, SameSeedBitIdenticalDifferentSeedDiffers) {
 }
 
 TEST(Simulation, CommandHeldOverFswPeriodAndFaultAtTime) {
+  RecordProperty("req", "SIM-RUN-01");
   Scenario sc = load_scenario(kData + "/minimal.toml");
   sc.wheel_faults.push_back(WheelFaultEvent{0, 0.055, WheelFailure::no_torque});
   Simulation sim(sc);
@@ -85,6 +87,7 @@ TEST(Simulation, CommandHeldOverFswPeriodAndFaultAtTime) {
 }
 
 TEST(Simulation, StarTrackerRateAndLatency) {
+  RecordProperty("req", "SIM-RUN-01");
   Scenario sc = load_scenario(kData + "/minimal.toml");
   sc.duration_s = 2.0;
   sc.star_tracker.rate_hz = 2.0;
@@ -115,6 +118,7 @@ TEST(Simulation, StarTrackerRateAndLatency) {
 }
 
 TEST(Simulation, ScriptedOutageReportsSunBlind) {
+  RecordProperty("req", "SIM-RUN-01");
   Scenario sc = load_scenario(kData + "/minimal.toml");
   sc.star_tracker.rate_hz = 100.0;
   sc.star_tracker.outages.push_back(TimeWindow{0.2, 0.3});
@@ -128,6 +132,7 @@ TEST(Simulation, ScriptedOutageReportsSunBlind) {
 }
 
 TEST(Simulation, CbersOpenLoopConservesInertialMomentum) {
+  RecordProperty("req", "SIM-RUN-01");
   const Scenario sc = load_scenario(kScen + "/cbers4_open_loop.toml");
   Simulation sim(sc);
   const Vec3 H0 = sim.truth().H_N;
@@ -144,6 +149,7 @@ TEST(Simulation, CbersOpenLoopConservesInertialMomentum) {
 // docs/icd.md wheel_tach_t.h_Nms: the absolute axial momentum Js (Omega + a.w) (the truth's h, which the FSW's
 // momentum limit needs), not Js * relative speed; carries the tachometer's speed error.
 TEST(Simulation, TachReportsAbsoluteAxialMomentum) {
+  RecordProperty("req", "SIM-RUN-01");
   Scenario sc = load_scenario(kScen + "/uys1_bench_env.toml");
   sc.duration_s = 2.0;
   sc.w0_BN_B = Vec3(0.03, 0.5, -0.2);  // a large body rate makes Js a.w visible

@@ -10,6 +10,7 @@
 #include <string.h>
 #include <cmocka.h>
 
+#include "adcs_req.h"
 #include "adcs_frame.h"
 #include "adcs/adcs_table_image.h"
 
@@ -19,6 +20,7 @@ static const uint8_t payload[5] = {1, 2, 3, 0xAD, 0xC5}; /* contains the sync pa
 static void test_crc32_check_value(void **state)
 {
     (void)state;
+    ADCS_REQUIREMENT("PIL-01");
     const uint8_t s[9] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
     assert_int_equal(adcs_crc32(0U, s, 9U), 0xCBF43926U);
     /* Continuation: crc of a whole = crc of the second part continued from the first. */
@@ -28,6 +30,7 @@ static void test_crc32_check_value(void **state)
 static void test_round_trip_and_layout(void **state)
 {
     (void)state;
+    ADCS_REQUIREMENT("PIL-01");
     uint8_t buf[64];
     const size_t n = adcs_frame_encode(ADCS_FRAME_T_STEP, 0x01020304U, payload, sizeof payload, buf, sizeof buf);
     assert_int_equal(n, ADCS_FRAME_HEADER + sizeof payload + ADCS_FRAME_TRAILER);
@@ -51,6 +54,7 @@ static void test_round_trip_and_layout(void **state)
 static void test_bad_crc_every_bit(void **state)
 {
     (void)state;
+    ADCS_REQUIREMENT("PIL-01");
     uint8_t good[64], bad[64];
     const size_t n = adcs_frame_encode(ADCS_FRAME_T_STEP, 9U, payload, sizeof payload, good, sizeof good);
     for (size_t bit = 0U; bit < 8U * n; ++bit) {
@@ -67,6 +71,7 @@ static void test_bad_crc_every_bit(void **state)
 static void test_truncated(void **state)
 {
     (void)state;
+    ADCS_REQUIREMENT("PIL-01");
     uint8_t buf[64];
     const size_t n = adcs_frame_encode(ADCS_FRAME_T_STEP, 1U, payload, sizeof payload, buf, sizeof buf);
     for (size_t len = 0U; len < n; ++len) {
@@ -94,6 +99,7 @@ static void test_truncated(void **state)
 static void test_oversized(void **state)
 {
     (void)state;
+    ADCS_REQUIREMENT("PIL-01");
     static uint8_t big[ADCS_FRAME_MAX + 8U];
     static uint8_t data[ADCS_FRAME_MAX_PAYLOAD + 1U];
     /* The encoder refuses a payload above the maximum and a too small output buffer. */
@@ -118,6 +124,7 @@ static void test_oversized(void **state)
 static void test_stream_resync(void **state)
 {
     (void)state;
+    ADCS_REQUIREMENT("PIL-01");
     static adcs_frame_rx_t rx;
     static uint8_t stream[256];
     size_t at = 0U;

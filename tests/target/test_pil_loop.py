@@ -12,14 +12,18 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from adcs_harness import runner, telemetry
 from adcs_harness.paths import build_dir
+
+pytestmark = pytest.mark.req("PIL-03")
 
 DATA = Path(__file__).resolve().parents[1] / "integration" / "data"
 SCENARIO = DATA / "short_pd_ekf.toml"  # 5 s, PD + EKF
 
 
+@pytest.mark.req("MIS-TIME-01")
 def test_pil_equals_host_f32(tmp_path: Path) -> None:
     pil_dir, host_dir = tmp_path / "pil", tmp_path / "host"
     res = runner.run_scenario(SCENARIO, pil_dir, "f32", "pil")
@@ -28,6 +32,7 @@ def test_pil_equals_host_f32(tmp_path: Path) -> None:
     assert stats["steps_run"] == 500 and stats["emulator_error"] is None and stats["error_frames"] == 0
     ins = stats["instructions_per_step"]
     assert 0 < ins["min"] <= ins["median"] <= ins["max"] and len(stats["per_step"]) == 500
+    assert ins["max"] <= 3000, ins  # the step budget on the Cortex-M4F (EKF + PD, f32)
     assert 0 < stats["stack_worst_bytes"] < stats["target"]["stack_size_bytes"]
     assert stats["target"]["init_arena_bytes"] <= 4096 and stats["size"]["text"] > 0
 

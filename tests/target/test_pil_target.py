@@ -19,6 +19,8 @@ import pil_frames as pf
 from adcs_harness import fswtable, lcmtypes
 from adcs_harness.paths import build_dir
 
+pytestmark = pytest.mark.req("PIL-02")
+
 
 @pytest.fixture
 def target() -> Iterator[subprocess.Popen[bytes]]:
@@ -108,6 +110,7 @@ def _send_table(p: subprocess.Popen[bytes], msg: Any, seq: int) -> Any:
     return adcs.fsw_table_status_t.decode(pl)
 
 
+@pytest.mark.req("FSW-PARAM-03")
 def test_table_loaded_and_refused(target: subprocess.Popen[bytes]) -> None:
     adcs = lcmtypes.load()
     reg = fswtable.registry()

@@ -1,0 +1,9 @@
+"""Shared pytest configuration of the harness tests: the requirement marker (docs/requirements.md)."""
+
+from __future__ import annotations
+
+import pytest
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "req(*ids): requirements verified (docs/requirements.md)")
