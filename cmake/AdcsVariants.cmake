@@ -13,6 +13,24 @@ function(adcs_variant_define variant out_var)
   endif()
 endfunction()
 
+# CMocka results per case for the requirement trace (tools/trace, docs/review.md): with ADCS_TEST_JUNIT every
+# runner writes JUnit XML to build/<preset>/evidence/junit/cmocka/<runner>.xml (the failure messages go there,
+# not to the console); OFF gives the readable console output. CMocka never overwrites an existing XML file, so
+# the fixture adcs_junit_clean empties the folder before the runners of a ctest run.
+option(ADCS_TEST_JUNIT "CMocka runners write JUnit XML under build/<preset>/evidence/junit/cmocka" ON)
+set(ADCS_JUNIT_DIR ${CMAKE_BINARY_DIR}/evidence/junit CACHE INTERNAL "JUnit results of the test runs")
+
+# adcs_cmocka_test(<ctest name> <runner executable name>): output format of a CMocka ctest entry, label cmocka.
+function(adcs_cmocka_test test exe)
+  if(ADCS_TEST_JUNIT)
+    set_tests_properties(${test} PROPERTIES FIXTURES_REQUIRED adcs_junit
+      ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=XML;CMOCKA_XML_FILE=${ADCS_JUNIT_DIR}/cmocka/${exe}.xml")
+  else()
+    set_tests_properties(${test} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+  endif()
+  set_property(TEST ${test} APPEND PROPERTY LABELS cmocka)
+endfunction()
+
 # adcs_add_fsw_test(NAME <name> SOURCES <files...> [LABELS <labels...>])
 # Builds one CMocka runner per variant (<name>_<variant>) linked to adcs_fsw_<variant> and registers it
 # with ctest under the same name, labelled "fsw" and "<variant>".
@@ -26,7 +44,7 @@ function(adcs_add_fsw_test)
     # Tests (not flight code) are C11: adcs_test.h uses _Generic to read fixed-point scalars.
     set_target_properties(${exe} PROPERTIES C_STANDARD 11)
     add_test(NAME ${exe} COMMAND ${exe})
-    set_tests_properties(${exe} PROPERTIES LABELS "fsw;${variant};${T_LABELS}"
-      ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+    set_tests_properties(${exe} PROPERTIES LABELS "fsw;${variant};${T_LABELS}")
+    adcs_cmocka_test(${exe} ${exe})
   endforeach()
 endfunction()

@@ -40,6 +40,6 @@ foreach(variant IN LISTS ADCS_VARIANTS)
         --lib $<TARGET_FILE:adcs_fsw_${variant}>
         --su-dir ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/adcs_fsw_${variant}.dir
         --variant ${variant})
-    set_tests_properties(adcs_bench_fsw_${variant} PROPERTIES LABELS "bench;${variant}")
+    set_tests_properties(adcs_bench_fsw_${variant} PROPERTIES LABELS "bench;${variant};REQ:MIS-MEM-03")
   endif()
 endforeach()

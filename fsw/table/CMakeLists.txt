@@ -17,5 +17,5 @@ if(ADCS_BUILD_TESTS)
   # The committed files generated from the registry must be what it generates now (regenerate with
   # `adcs_table_tool --write <repo root>` and commit them).
   add_test(NAME table_generated_current COMMAND adcs_table_tool --check ${CMAKE_SOURCE_DIR})
-  set_tests_properties(table_generated_current PROPERTIES LABELS "table;static")
+  set_tests_properties(table_generated_current PROPERTIES LABELS "table;static;REQ:TBL-06")
 endif()

@@ -3,8 +3,8 @@
 add_test(NAME integration_lockstep
   COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider
           ${CMAKE_CURRENT_SOURCE_DIR})
-set_tests_properties(integration_lockstep PROPERTIES LABELS "integration" TIMEOUT 600
-  ENVIRONMENT "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR}")
+set_tests_properties(integration_lockstep PROPERTIES LABELS "integration;pytest" TIMEOUT 600
+  ENVIRONMENT "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR};PYTEST_ADDOPTS=--rootdir=${CMAKE_SOURCE_DIR} --junitxml=${ADCS_JUNIT_DIR}/pytest/integration_lockstep.xml")
 
 # Closed-loop throughput figures (printed, not asserted): in-process and over LCM.
 add_test(NAME bench_closed_loop COMMAND ${CMAKE_SOURCE_DIR}/tools/bench_loop ${CMAKE_BINARY_DIR})
@@ -13,4 +13,4 @@ set_tests_properties(bench_closed_loop PROPERTIES LABELS "bench" TIMEOUT 300)
 # Monte Carlo throughput (printed, not asserted but for the equality of the rows): a short campaign on Dask and on a
 # plain process pool in the same run, the Dask overhead between them. The 1000-case figure: tools/bench_mc (on demand).
 add_test(NAME bench_monte_carlo COMMAND ${CMAKE_SOURCE_DIR}/tools/bench_mc 40 ${CMAKE_BINARY_DIR})
-set_tests_properties(bench_monte_carlo PROPERTIES LABELS "bench" TIMEOUT 600)
+set_tests_properties(bench_monte_carlo PROPERTIES LABELS "bench;REQ:MC-02" TIMEOUT 600)

@@ -1,11 +1,15 @@
 # Interface-contract tests over the generated C bindings.
 add_executable(test_lcm_contract test_lcm_contract.c)
 target_link_libraries(test_lcm_contract PRIVATE adcs_lcmtypes_c PkgConfig::CMOCKA)
+target_include_directories(test_lcm_contract PRIVATE ${CMAKE_SOURCE_DIR}/tests/common)
 add_test(NAME lcm_contract COMMAND test_lcm_contract ${CMAKE_SOURCE_DIR}/tests/golden/lcm_fingerprints.txt)
 
 # Multicast over loopback in a private network namespace; each LCM test gets its own port (77xx).
 add_executable(test_lcm_loopback test_lcm_loopback.c)
 target_link_libraries(test_lcm_loopback PRIVATE adcs_lcmtypes_c PkgConfig::CMOCKA)
+target_include_directories(test_lcm_loopback PRIVATE ${CMAKE_SOURCE_DIR}/tests/common)
 add_test(NAME lcm_loopback COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run
          $<TARGET_FILE:test_lcm_loopback> "udpm://239.255.76.67:7701?ttl=0")
-set_tests_properties(lcm_contract lcm_loopback PROPERTIES LABELS "lcm" ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+set_tests_properties(lcm_contract lcm_loopback PROPERTIES LABELS "lcm")
+adcs_cmocka_test(lcm_contract test_lcm_contract)
+adcs_cmocka_test(lcm_loopback test_lcm_loopback)

@@ -3,8 +3,10 @@
 # ctest reports as "Skipped" (not run), never as passed.
 add_executable(test_adcs_frame test_adcs_frame.c)
 target_link_libraries(test_adcs_frame PRIVATE adcs_frame PkgConfig::CMOCKA adcs_host_warnings)
+target_include_directories(test_adcs_frame PRIVATE ${CMAKE_SOURCE_DIR}/tests/common)
 add_test(NAME test_adcs_frame COMMAND test_adcs_frame)
-set_tests_properties(test_adcs_frame PROPERTIES LABELS "pil;frame" ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+set_tests_properties(test_adcs_frame PROPERTIES LABELS "pil;frame")
+adcs_cmocka_test(test_adcs_frame test_adcs_frame)
 
 if(ADCS_PIL_IMAGE AND ADCS_QEMU_ARM AND ADCS_BUILD_SIM)
   set(pil_env "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR};ADCS_PIL_IMAGE=${ADCS_PIL_IMAGE};ADCS_QEMU=${ADCS_QEMU_ARM}")
@@ -19,8 +21,12 @@ add_test(NAME pil_target_frames
 add_test(NAME pil_closed_loop
   COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider
           ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_loop.py)
-set_tests_properties(pil_target_frames pil_closed_loop PROPERTIES LABELS "pil" TIMEOUT 600 SKIP_RETURN_CODE 77
-  ENVIRONMENT "${pil_env}")
+set_tests_properties(pil_target_frames pil_closed_loop PROPERTIES LABELS "pil;pytest" TIMEOUT 600 SKIP_RETURN_CODE 77)
+# Per-case results for the requirement trace (tools/trace): pytest's JUnit XML, one file per ctest entry.
+foreach(t pil_target_frames pil_closed_loop)
+  set_tests_properties(${t} PROPERTIES
+    ENVIRONMENT "${pil_env};PYTEST_ADDOPTS=--rootdir=${CMAKE_SOURCE_DIR} --junitxml=${ADCS_JUNIT_DIR}/pytest/${t}.xml")
+endforeach()
 
 # No floating-point operation in adcs_fsw_step of the fix build (issue [8/11], docs/fixed-point.md): the
 # core cross-built for Cortex-M3 soft-float with adcs_fsw_step as the only root links no __aeabi_f*/d*
@@ -31,11 +37,11 @@ if(ADCS_ARM_GCC)
   foreach(opt O2 Os)
     add_test(NAME nofloat_step_fix_${opt}
       COMMAND ${CMAKE_SOURCE_DIR}/tools/check_nofloat fix ${CMAKE_CURRENT_BINARY_DIR}/nofloat_${opt} -${opt})
-    set_tests_properties(nofloat_step_fix_${opt} PROPERTIES LABELS "nofloat;fix")
+    set_tests_properties(nofloat_step_fix_${opt} PROPERTIES LABELS "nofloat;fix;REQ:FSW-NUM-03")
   endforeach()
   add_test(NAME nofloat_control_f32
     COMMAND ${CMAKE_SOURCE_DIR}/tools/check_nofloat f32 ${CMAKE_CURRENT_BINARY_DIR}/nofloat_f32 -O2)
   # The control must fail for the right reason (helpers found), not because the check itself broke.
-  set_tests_properties(nofloat_control_f32 PROPERTIES LABELS "nofloat;f32"
+  set_tests_properties(nofloat_control_f32 PROPERTIES LABELS "nofloat;f32;REQ:FSW-NUM-03"
     PASS_REGULAR_EXPRESSION "[1-9][0-9]* floating-point helper\\(s\\) linked into adcs_fsw_step: __")
 endif()
