@@ -185,6 +185,21 @@ def _cmd_mc_rerun(args: argparse.Namespace) -> int:
     return 1
 
 
+def _cmd_review(args: argparse.Namespace) -> int:
+    from .evidence import review
+
+    from .paths import repo_root
+
+    evidence = Path(args.evidence) if args.evidence else repo_root() / "build" / "evidence"
+    try:
+        return review.main(Path(args.out), evidence, args.fuzz_seconds, Path(args.mc) if args.mc else None,
+                           Path(args.build) if args.build else None, Path(args.tools) if args.tools else None,
+                           not args.no_run)
+    except OSError as exc:
+        print(f"adcs review: error: {exc}", file=sys.stderr)
+        return review.EXIT_USAGE
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv[:2] == ["mc", "rerun"]:  # `adcs mc rerun DIR ...` beside `adcs mc CAMPAIGN.toml ...`
@@ -267,6 +282,27 @@ def main(argv: list[str] | None = None) -> int:
     mr.add_argument("--out", required=True, help="folder of the full run")
     mr.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
     mr.set_defaults(func=_cmd_mc_rerun)
+    rv = sub.add_parser(
+        "review", formatter_class=argparse.RawDescriptionHelpFormatter,
+        help="the flight-readiness review package: evidence, provenance, gates (docs/review.md)",
+        description="Gather the review evidence (coverage, fuzz, MISRA, complexity, requirements trace, memory, PIL, "
+                    "regression, Monte Carlo), produce what is missing or older than the current revision's commit, "
+                    "check every gate and write DIR/review.json and a self-contained DIR/index.html.",
+        epilog="exit codes:\n  0  every gate passes\n  1  at least one gate fails (all evidence present and readable)"
+               "\n  2  usage error, or the package cannot be written\n  3  evidence missing, not produced or "
+               "malformed (its gates fail; the package is still written)")
+    rv.add_argument("--out", required=True, help="package folder: review.json, index.html, logs/")
+    rv.add_argument("--evidence",
+                    help="evidence folder read and completed (default build/evidence)")
+    rv.add_argument("--fuzz-seconds", type=float, default=20.0, metavar="N",
+                    help="seconds per fuzz target when tools/fuzz runs (default 20)")
+    rv.add_argument("--mc", metavar="DIR", help="Monte Carlo campaign folder (its summary.json of `adcs mc`)")
+    rv.add_argument("--build", help="build tree for the memory, PIL and regression figures (default: build/release, "
+                                    "then build/dev)")
+    rv.add_argument("--tools", help=argparse.SUPPRESS)  # tests: another folder of producers
+    rv.add_argument("--no-run", action="store_true",
+                    help="produce nothing: review the evidence folder as it is (missing or stale files fail)")
+    rv.set_defaults(func=_cmd_review)
     args = ap.parse_args(argv)
     try:
         return int(args.func(args))
