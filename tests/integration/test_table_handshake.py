@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import lcm
+import pytest
 
 from adcs_harness import fswtable, lcmtypes
 
