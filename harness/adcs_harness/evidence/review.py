@@ -226,10 +226,12 @@ def _gate(name: str, value: Any, threshold: Any, ok: bool, op: str) -> dict[str,
 # producers run by this module
 
 def _bench_build(root: Path, build: Path | None) -> Path:
-    for b in ([build] if build else [root / "build" / "release", root / "build" / "dev"]):
-        if b is not None and (b / "CTestTestfile.cmake").is_file():
+    """The optimised tree when its benchmarks are built (stack figures of a Debug build mean little), else --build,
+    else build/dev."""
+    for b in (root / "build" / "release", build, root / "build" / "dev"):
+        if b is not None and (b / "CTestTestfile.cmake").is_file() and (b / "fsw" / "adcs_bench_fsw_f64").is_file():
             return b
-    raise EvidenceError("no configured build tree (build/release or build/dev): build it first")
+    raise EvidenceError("no build tree with the benchmarks adcs_bench_fsw_<variant> (build/release or build/dev)")
 
 
 def produce_memory(root: Path, build: Path | None, work: Path) -> dict[str, Any]:
