@@ -35,10 +35,10 @@ def _good() -> dict[str, Any]:
                               "matrix": [{"id": "MIS-X-01", "parent": None, "text": "x <b>bold</b>",
                                           "tests": [{"id": "t::a", "status": "pass"}], "children": [],
                                           "status": "pass"}], "pass": True},
+        "pil.json": {"instructions_per_step": {"min": 2500, "median": 2870, "max": 2951}, "identical_to_host": True},
         "memory.json": {"f64": {"host": {"stack": 888, "state": 4056, "ram": 4056, "flash": 40000, "heap": "none"}},
                         "f32": {"host": {"stack": 616, "state": 2256, "ram": 2256, "flash": 30000, "heap": "none"},
                                 "m4f": {"stack": 600, "ram": 9000, "flash": 60000}}},
-        "pil.json": {"instructions_per_step": {"min": 2500, "median": 2870, "max": 2951}, "identical_to_host": True},
         "regression.json": {"moved": [], "scenarios": ["uys1_pd_ekf"], "variants": ["f64"],
                             "requirement_met": {"uys1_pd_ekf": {"f64": True}}},
     }

@@ -12,6 +12,7 @@ from __future__ import annotations
 import base64
 import io
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -361,7 +362,9 @@ def review(out: Path, evidence: Path, *, root: Path | None = None, tools: Path |
     for p in producers(fuzz_seconds):
         path = evidence / p.file
         rec: dict[str, Any] = {"name": p.name, "file": p.file}
-        if path.is_file() and not _stale(path, commit_time):
+        newer_pil = (p.name == "memory" and path.is_file() and (evidence / "pil.json").is_file()
+                     and (evidence / "pil.json").stat().st_mtime > path.stat().st_mtime)  # target figures
+        if path.is_file() and not _stale(path, commit_time) and not (newer_pil and run_producers):
             rec["status"] = "present"
         elif not run_producers:
             rec.update(status="missing" if not path.is_file() else "stale",
@@ -373,6 +376,9 @@ def review(out: Path, evidence: Path, *, root: Path | None = None, tools: Path |
         else:
             log(f"review: producing {p.file} ...")
             t0 = time.monotonic()
+            saved = os.environ.get("ADCS_BUILD_DIR")
+            if build is not None:  # the harness finds its build tree (and LCM bindings) through this variable
+                os.environ["ADCS_BUILD_DIR"] = str(build.resolve())
             try:
                 doc = INTERNAL[p.name](root, build, evidence)
                 path.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
@@ -380,6 +386,11 @@ def review(out: Path, evidence: Path, *, root: Path | None = None, tools: Path |
             except Exception as exc:  # a producer's failure is evidence too: recorded, gate fails
                 rec.update(status="failed", message=f"{type(exc).__name__}: {exc}",
                            seconds=round(time.monotonic() - t0, 1))
+            finally:
+                if saved is None:
+                    os.environ.pop("ADCS_BUILD_DIR", None)
+                else:
+                    os.environ["ADCS_BUILD_DIR"] = saved
         if rec["status"] in ("present", "ran"):
             if rec["status"] == "ran" and path.is_file() and _stale(path, commit_time):
                 rec.update(status="failed", message=f"the producer left {p.file} older than the revision's commit")
