@@ -176,7 +176,7 @@ def test_the_model_keys_left_fsw_and_the_message_says_where_they_are(build: Path
 
 @pytest.mark.req("LINK-06")
 def test_mekf_estimator_and_gyro_flag(build: Path, tmp_path: Path) -> None:
-    """Estimator = "mekf" with the gyro runs (the table and its status first in the log, then
+    """With estimator = "mekf" and the gyro the run works (the table and its status first in the log, then
     ADCS_GYRO after ADCS_STAR_TRACKER); fsw.gyro = true without a simulated gyro is refused by the loader, naming
     the key."""
     sim = exe(build, "sim", "f64")
