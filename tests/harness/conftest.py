@@ -1,4 +1,4 @@
-"""pytest configuration of the harness tests: the requirement marker (traceability, docs/requirements.md)."""
+"""Shared pytest configuration of the harness tests: the requirement marker (docs/requirements.md)."""
 
 from __future__ import annotations
 
@@ -6,4 +6,4 @@ import pytest
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    config.addinivalue_line("markers", "req(*ids): requirements verified")
+    config.addinivalue_line("markers", "req(*ids): requirements verified (docs/requirements.md)")
