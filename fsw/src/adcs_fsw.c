@@ -17,6 +17,7 @@
 #include "adcs/adcs_input.h"
 #include "adcs/adcs_mode.h"
 #include "adcs/adcs_params.h"
+#include "adcs/adcs_time.h"
 
 #define ADCS_FSW_RAD2DEG 57.295779513082320876798
 
@@ -41,10 +42,13 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
     state->step = 0;
     state->last_utime_us = 0;
     state->have_step = 0;
+    state->resync_utime_us = 0;
+    state->resync_count = 0;
     state->last_seen_sample_us = 0;
     state->last_accepted_sample_us = 0;
     state->have_sample = 0;
     state->have_accepted = 0;
+    state->have_order = 0;
     state->q_BN_meas = adcs_quat_identity();
     state->w_BN_B_meas = adcs_v3_zero();
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { state->h_Nms[j] = adcs_r(0.0); }
@@ -405,6 +409,47 @@ static void fsw_finish(adcs_fsw_state_t *state, adcs_fsw_out_t *out, int32_t fau
     }
 }
 
+/* A time mark of the state moved to the time base of step time t: it keeps its distance to the last step time
+ * (a mark is never after the last step time, so it stays at or before t). */
+static int64_t fsw_rebased(const adcs_fsw_state_t *s, int64_t mark, int64_t t)
+{
+    return adcs_time_diff_us(t, adcs_time_diff_us(s->last_utime_us, mark));
+}
+
+/* The step-time guard (rules in adcs_input.h): 1 when the step runs at time t [us] (then s->last_utime_us = t),
+ * 0 when t is refused (counted). */
+static int32_t fsw_step_time(adcs_fsw_state_t *s, int64_t t, int32_t *faults)
+{
+    const int64_t lim = s->params.st_outage_us;
+    const int64_t dt = adcs_time_diff_us(t, s->last_utime_us);
+    int32_t run = 0;
+    if ((s->have_step == 0) || ((dt > 0) && (dt <= lim))) {
+        run = 1;
+    } else {
+        const int64_t dr = adcs_time_diff_us(t, s->resync_utime_us);
+        s->resync_count = ((s->resync_count > 0) && (dr > 0) && (dr <= lim)) ? (int32_t)(s->resync_count + 1)
+                                                                              : (int32_t)1;
+        s->resync_utime_us = t;
+        if (s->resync_count >= ADCS_FSW_RESYNC_STEPS) {
+            /* consistent step times in a row: the clock was set; carry the time marks to the new time base */
+            s->last_accepted_sample_us = fsw_rebased(s, s->last_accepted_sample_us, t);
+            s->mode_since_us = fsw_rebased(s, s->mode_since_us, t);
+            s->rd_low_since_us = fsw_rebased(s, s->rd_low_since_us, t);
+            s->have_sample = 0; /* the next sample is judged in the new time base */
+            s->have_order = 0;
+            run = 1;
+        } else {
+            adcs_input_reject(s, (dt > 0) ? ADCS_REJECT_FUTURE : ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, faults);
+        }
+    }
+    if (run != 0) {
+        s->have_step = 1;
+        s->last_utime_us = t;
+        s->resync_count = 0;
+    }
+    return run;
+}
+
 adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, adcs_fsw_out_t *out)
 {
     if (out == NULL) {
@@ -422,15 +467,12 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     int32_t faults = 0;
     out->utime_us = in->utime_us;
     out->step = state->step;
-    if ((state->have_step != 0) && (in->utime_us <= state->last_utime_us)) {
-        adcs_input_reject(state, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, &faults);
+    if (fsw_step_time(state, in->utime_us, &faults) == 0) {
         out_counters(state, out);
         out->mode = state->mode;
         out->fault_flags = (int32_t)(faults | adcs_fsw_table_faults(state));
         return ADCS_E_INPUT;
     }
-    state->have_step = 1;
-    state->last_utime_us = in->utime_us;
     adcs_fsw_table_scrub(state); /* before the mode manager: a corrupt table is acted on in this step */
 
     const int32_t meas_new = adcs_input_star_tracker(state, in, &faults);
@@ -438,7 +480,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     adcs_input_tach(state, in, &faults, tach_ok);
     adcs_input_gyro(state, in, &faults);
     if ((state->have_accepted != 0) &&
-        ((in->utime_us - state->last_accepted_sample_us) > state->params.st_outage_us)) {
+        (adcs_time_diff_us(in->utime_us, state->last_accepted_sample_us) > state->params.st_outage_us)) {
         faults = (int32_t)(faults | (int32_t)ADCS_FAULT_ST_OUTAGE);
     }
     const int32_t newly_failed = fsw_fdir(state, tach_ok);

@@ -5,6 +5,7 @@
 #include "adcs/adcs_input.h"
 
 #include "adcs/adcs_check.h"
+#include "adcs/adcs_time.h"
 
 void adcs_input_reject(adcs_fsw_state_t *s, adcs_reject_t why, adcs_fault_t fault, int32_t *faults)
 {
@@ -12,19 +13,40 @@ void adcs_input_reject(adcs_fsw_state_t *s, adcs_reject_t why, adcs_fault_t faul
     *faults = (int32_t)(*faults | (int32_t)fault);
 }
 
+/* The time checks of a new sample: its age at the step time t [us] (>= 0, bounded), or -1 when it is refused
+ * (counted). A future tag is not marked as seen: re-sent once the step time has reached it, it is judged again. */
+static int64_t sample_age_us(adcs_fsw_state_t *s, int64_t tag, int64_t t, int32_t *faults)
+{
+    const int64_t age = adcs_time_diff_us(t, tag); /* saturated: any pair of tags */
+    if (age < 0) {
+        adcs_input_reject(s, ADCS_REJECT_FUTURE, ADCS_FAULT_ST_INVALID, faults);
+        return -1;
+    }
+    s->have_sample = 1; /* judged once: a re-sent copy is "no new sample", not a second rejection */
+    s->last_seen_sample_us = tag;
+    if ((s->have_order != 0) && (tag < s->last_accepted_sample_us)) {
+        adcs_input_reject(s, ADCS_REJECT_NONMONOTONIC, ADCS_FAULT_ST_INVALID, faults);
+        return -1;
+    }
+    if (age > s->params.st_outage_us) {
+        adcs_input_reject(s, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, faults);
+        return -1;
+    }
+    return age;
+}
+
 int32_t adcs_input_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, int32_t *faults)
 {
     const adcs_fsw_params_t *p = &s->params;
     const int64_t tag = in->st_sample_utime_us;
-    if ((s->have_sample != 0) && (tag == s->last_seen_sample_us)) {
-        return 0; /* no new sample */
+    if (((s->have_sample != 0) && (tag == s->last_seen_sample_us)) ||
+        ((s->have_order != 0) && (tag == s->last_accepted_sample_us))) {
+        return 0; /* no new sample: a copy of the last sample judged, or of the last one accepted */
     }
-    if ((s->have_sample != 0) && (tag < s->last_seen_sample_us)) {
-        adcs_input_reject(s, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, faults);
+    const int64_t age_us = sample_age_us(s, tag, in->utime_us, faults);
+    if (age_us < 0) {
         return 0;
     }
-    s->have_sample = 1;
-    s->last_seen_sample_us = tag;
     int ok = 1;
     adcs_reject_t why = ADCS_REJECT_STATUS;
     const adcs_real_t n = adcs_quat_norm(in->st_q_BN); /* NaN for a non-finite q: rejected below first */
@@ -36,9 +58,6 @@ int32_t adcs_input_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, in
     } else if (adcs_abs(adcs_sub(n, adcs_r(1.0))) > p->q_unit_tol) {
         ok = 0;
         why = ADCS_REJECT_NOT_UNIT;
-    } else if (tag > in->utime_us) {
-        ok = 0;
-        why = ADCS_REJECT_RANGE;
     } else {
         for (int i = 0; i < 3; ++i) {
             if (adcs_abs(in->st_w_BN_B.v[i]) > p->w_meas_max_rad_s) {
@@ -53,8 +72,14 @@ int32_t adcs_input_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, in
     }
     s->q_BN_meas = adcs_quat_unit(in->st_q_BN, n); /* |q| is within q_unit_tol <= 0.1 of 1 */
     s->w_BN_B_meas = in->st_w_BN_B;
+    if (age_us > 0) {
+        /* the attitude of the tag carried to the step time with the measured rate: q (x) exp(w age / 2)
+         * (age <= st_outage_us, |w_i| <= w_meas_max); the rate is held as measured */
+        adcs_quat_propagate_to(&s->q_BN_meas, s->w_BN_B_meas.v, adcs_time_s(age_us));
+    }
     s->last_accepted_sample_us = tag;
     s->have_accepted = 1;
+    s->have_order = 1;
     return 1;
 }
 

@@ -7,6 +7,7 @@
 #include "adcs/adcs_check.h"
 #include "adcs/adcs_params.h"
 #include "adcs/adcs_spd3.h"
+#include "adcs/adcs_time.h"
 
 /* The body axis within 8 deg of the normal of the plane of the usable axes (the widest pair of them), or -2. */
 static int32_t plane_axis(const adcs_wheels_params_t *wp, const int32_t use[ADCS_WHEELS_MAX])
@@ -99,8 +100,8 @@ static adcs_real_t rate_metric(const adcs_fsw_state_t *s, const adcs_vec3_t *w)
 /* 1 when no sample was accepted for longer than st_fallback. */
 static int32_t outage_long(const adcs_fsw_state_t *s, int64_t t)
 {
-    return ((s->have_accepted != 0) && ((t - s->last_accepted_sample_us) > s->params.st_fallback_us)) ? (int32_t)1
-                                                                                                     : (int32_t)0;
+    const int64_t since_us = adcs_time_diff_us(t, s->last_accepted_sample_us); /* saturated: no overflow */
+    return ((s->have_accepted != 0) && (since_us > s->params.st_fallback_us)) ? (int32_t)1 : (int32_t)0;
 }
 
 /* From STANDBY once the estimate is ready. */
@@ -141,7 +142,8 @@ static void from_damping(adcs_fsw_state_t *s, int64_t t, int32_t newly_failed, a
     } else if (s->rd_low == 0) {
         s->rd_low = 1;
         s->rd_low_since_us = t;
-    } else if (((t - s->rd_low_since_us) >= s->params.rd_dwell_us) && (base != (int32_t)ADCS_MODE_RATE_DAMPING)) {
+    } else if ((adcs_time_diff_us(t, s->rd_low_since_us) >= s->params.rd_dwell_us) &&
+               (base != (int32_t)ADCS_MODE_RATE_DAMPING)) {
         adcs_mode_set(s, base, ADCS_REASON_RATE_LOW, t, 1);
     } else {
         /* keep damping */
@@ -170,7 +172,7 @@ void adcs_mode_update(adcs_fsw_state_t *s, int64_t t, int32_t est_ok, int32_t ne
             adcs_mode_set(s, (int32_t)ADCS_MODE_RATE_DAMPING, ADCS_REASON_ST_OUTAGE, t, 1);
         }
     } else if (s->mode_reason == (int32_t)ADCS_REASON_ST_OUTAGE) {
-        if ((t - s->mode_since_us) >= s->params.mode_min_dwell_us) {
+        if (adcs_time_diff_us(t, s->mode_since_us) >= s->params.mode_min_dwell_us) {
             adcs_mode_set(s, adcs_mode_base(s), ADCS_REASON_ST_RECOVERED, t, 1);
         }
     } else {

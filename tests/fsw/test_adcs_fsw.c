@@ -192,10 +192,10 @@ static void test_reject_star_tracker(void **state)
     check_rejection(in, ADCS_REJECT_RANGE, ADCS_FAULT_ST_INVALID, 1);
     in = adcs_test_good_in(100, adcs_quat_identity());
     in.st_sample_utime_us = in.utime_us + 1; /* sample from the future */
-    check_rejection(in, ADCS_REJECT_RANGE, ADCS_FAULT_ST_INVALID, 0);
+    check_rejection(in, ADCS_REJECT_FUTURE, ADCS_FAULT_ST_INVALID, 0);
     in = adcs_test_good_in(100, adcs_quat_identity());
     in.st_sample_utime_us = 0; /* older than the accepted 500000 us sample: time going backwards */
-    check_rejection(in, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, 0);
+    check_rejection(in, ADCS_REJECT_NONMONOTONIC, ADCS_FAULT_ST_INVALID, 0);
 }
 
 static void test_reject_step_time_backwards(void **state)

@@ -80,13 +80,17 @@ typedef enum {
     ADCS_FAULT_TABLE_REJECTED = 512  /**< the first step after a refused table load */
 } adcs_fault_t;
 
-/* fsw_telemetry_t REJECT_* (index into input_reject_count) */
+/* fsw_telemetry_t REJECT_* (index into input_reject_count; the time rules in adcs_input.h) */
 typedef enum {
     ADCS_REJECT_NONFINITE = 0,
     ADCS_REJECT_NOT_UNIT = 1,
-    ADCS_REJECT_STALE = 2,
+    ADCS_REJECT_STALE = 2,        /**< sample older than st_outage_us at the step time; step time not after
+                                       the last one */
     ADCS_REJECT_STATUS = 3,
-    ADCS_REJECT_RANGE = 4
+    ADCS_REJECT_RANGE = 4,
+    ADCS_REJECT_FUTURE = 5,       /**< sample tag later than the step time; step time more than st_outage_us
+                                       after the last one */
+    ADCS_REJECT_NONMONOTONIC = 6  /**< sample tag not after the last accepted sample's */
 } adcs_reject_t;
 #define ADCS_REJECT_SLOTS 8 /**< size of input_reject_count (fsw_telemetry_t.input_reject_count[8]) */
 
@@ -95,6 +99,12 @@ typedef enum {
 #define ADCS_TACH_STATUS_OK 0
 /* gyro_t STATUS_* */
 #define ADCS_GYRO_STATUS_VALID 0
+
+/** Step times in a row that the step-time rule refuses but that follow each other like steps (each 1 us ..
+ *  st_outage_us after the one before): the last of them is adopted as the new time base (a clock set
+ *  backwards or forwards), the ones before it are refused; a single absurd step time is refused and the next
+ *  normal one runs (adcs_input.h, step time). */
+#define ADCS_FSW_RESYNC_STEPS 3
 
 #define ADCS_FSW_P_DIAG_MAX 9 /**< size of P_diag (fsw_telemetry_t.P_diag[9]) */
 
@@ -263,10 +273,18 @@ typedef struct {
     int64_t step;                       /**< [-] steps run */
     int64_t last_utime_us;              /**< [us] time of the last accepted step */
     int32_t have_step;                  /**< [-] 1 after the first accepted step */
-    int64_t last_seen_sample_us;        /**< [us] tag of the newest star-tracker sample seen (any verdict) */
+    int64_t resync_utime_us;            /**< [us] the last refused step time (re-synchronisation candidate) */
+    int32_t resync_count;               /**< [-] refused step times in a row, each 1 us .. st_outage_us after
+                                             the one before (reaching ADCS_FSW_RESYNC_STEPS: adopted) */
+    int64_t last_seen_sample_us;        /**< [us] tag of the last star-tracker sample judged (any verdict but a
+                                             future tag): a re-sent copy is not counted again. Never decides
+                                             freshness: that is last_accepted_sample_us and the step time */
     int64_t last_accepted_sample_us;    /**< [us] tag of the newest accepted sample */
-    int32_t have_sample;                /**< [-] 1 after the first sample seen */
+    int32_t have_sample;                /**< [-] 1 after the first sample judged */
     int32_t have_accepted;              /**< [-] 1 after the first sample accepted */
+    int32_t have_order;                 /**< [-] 1 when a new tag must be after last_accepted_sample_us: set by
+                                             an accepted sample, cleared by a step-time re-synchronisation
+                                             (the next sample is judged in the new time base) */
     adcs_quat_t q_BN_meas;              /**< [-] last accepted measured attitude (raw estimator) */
     adcs_vec3_t w_BN_B_meas;            /**< [rad/s] last accepted measured rate (held) */
     adcs_torque_t h_Nms[ADCS_WHEELS_MAX]; /**< [N m s] last accepted tach momentum per wheel */
