@@ -1,6 +1,6 @@
 /**
  * @file adcs_time.h
- * @brief Time-tag arithmetic of the FSW step: saturating differences and sums of int64 microsecond tags (a
+ * @brief Time-tag arithmetic of the FSW step: saturating differences of int64 microsecond tags (a
  *        tag is input data, any int64 value may arrive: a plain a - b would be signed overflow, undefined
  *        behaviour) and the conversion of a bounded duration to seconds in the variant's scalar.
  */
@@ -11,32 +11,21 @@
 
 #include "adcs/adcs_real.h"
 
+/** The most negative tag, INT64_MIN (written out: the C library's macro trips MISRA rule 7.2). */
+#define ADCS_TIME_MIN_US (-INT64_MAX - 1)
+
 /** a - b [us], saturated to [INT64_MIN, INT64_MAX]: defined for every pair of tags. */
 static inline int64_t adcs_time_diff_us(int64_t a, int64_t b)
 {
     int64_t d;
     if ((b < 0) && (a > (INT64_MAX + b))) {
         d = INT64_MAX;
-    } else if ((b > 0) && (a < (INT64_MIN + b))) {
-        d = INT64_MIN;
+    } else if ((b > 0) && (a < (ADCS_TIME_MIN_US + b))) {
+        d = ADCS_TIME_MIN_US;
     } else {
         d = a - b;
     }
     return d;
-}
-
-/** a + b [us], saturated to [INT64_MIN, INT64_MAX]. */
-static inline int64_t adcs_time_add_us(int64_t a, int64_t b)
-{
-    int64_t r;
-    if ((b > 0) && (a > (INT64_MAX - b))) {
-        r = INT64_MAX;
-    } else if ((b < 0) && (a < (INT64_MIN - b))) {
-        r = INT64_MIN;
-    } else {
-        r = a + b;
-    }
-    return r;
 }
 
 /** Largest duration adcs_time_s converts [us] (1e9 s, the table's longest time entry is 1e5 s); beyond it the
