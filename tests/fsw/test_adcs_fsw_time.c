@@ -106,7 +106,7 @@ static void test_int64_min_tag(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-IN-09, FSW-IN-12");
-    for (int first = 0; first < 2; ++first) {
+    for (int first = 1; first >= 0; --first) { /* the first sample first: the original overflow */
         adcs_fsw_state_t s;
         adcs_fsw_out_t o;
         init_with(&s, ADCS_EST_EKF);
