@@ -272,8 +272,8 @@ typedef struct {
     int32_t mode;                       /**< [-] adcs_mode_t */
     int64_t step;                       /**< [-] steps run */
     int64_t last_utime_us;              /**< [us] time of the last accepted step */
-    int32_t have_step;                  /**< [-] 1 after the first accepted step */
     int64_t resync_utime_us;            /**< [us] the last refused step time (re-synchronisation candidate) */
+    int32_t have_step;                  /**< [-] 1 after the first accepted step */
     int32_t resync_count;               /**< [-] refused step times in a row, each 1 us .. st_outage_us after
                                              the one before (reaching ADCS_FSW_RESYNC_STEPS: adopted) */
     int64_t last_seen_sample_us;        /**< [us] tag of the last star-tracker sample judged (any verdict but a
