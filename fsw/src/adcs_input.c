@@ -13,6 +13,13 @@ void adcs_input_reject(adcs_fsw_state_t *s, adcs_reject_t why, adcs_fault_t faul
     *faults = (int32_t)(*faults | (int32_t)fault);
 }
 
+/* 1 when tag is a re-sent copy: of the last sample judged, or of the last one accepted ("no new sample"). */
+static int32_t sample_is_copy(const adcs_fsw_state_t *s, int64_t tag)
+{
+    return (((s->have_sample != 0) && (tag == s->last_seen_sample_us)) ||
+            ((s->have_order != 0) && (tag == s->last_accepted_sample_us))) ? (int32_t)1 : (int32_t)0;
+}
+
 /* The time checks of a new sample: its age at the step time t [us] (>= 0, bounded), or -1 when it is refused
  * (counted). A future tag is not marked as seen: re-sent once the step time has reached it, it is judged again. */
 static int64_t sample_age_us(adcs_fsw_state_t *s, int64_t tag, int64_t t, int32_t *faults)
@@ -39,9 +46,8 @@ int32_t adcs_input_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, in
 {
     const adcs_fsw_params_t *p = &s->params;
     const int64_t tag = in->st_sample_utime_us;
-    if (((s->have_sample != 0) && (tag == s->last_seen_sample_us)) ||
-        ((s->have_order != 0) && (tag == s->last_accepted_sample_us))) {
-        return 0; /* no new sample: a copy of the last sample judged, or of the last one accepted */
+    if (sample_is_copy(s, tag) != 0) {
+        return 0; /* no new sample */
     }
     const int64_t age_us = sample_age_us(s, tag, in->utime_us, faults);
     if (age_us < 0) {
