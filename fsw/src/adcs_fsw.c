@@ -474,7 +474,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     if (fsw_step_time(state, in->utime_us, &faults) == 0) {
         out_counters(state, out);
         out->mode = state->mode;
-        out->fault_flags = (int32_t)(faults | adcs_fsw_table_faults(state));
+        out->fault_flags = adcs_flag_set(faults, adcs_fsw_table_faults(state));
         return ADCS_E_INPUT; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     adcs_fsw_table_scrub(state); /* before the mode manager: a corrupt table is acted on in this step */
@@ -485,7 +485,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     adcs_input_gyro(state, in, &faults);
     if ((state->have_accepted != 0) &&
         (adcs_time_diff_us(in->utime_us, state->last_accepted_sample_us) > state->params.st_outage_us)) {
-        faults = (int32_t)(faults | (int32_t)ADCS_FAULT_ST_OUTAGE);
+        faults = adcs_flag_set(faults, (int32_t)ADCS_FAULT_ST_OUTAGE);
     }
     const int32_t newly_failed = fsw_fdir(state, tach_ok);
     fsw_dead_reckon(state, meas_new);
@@ -505,7 +505,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
         fsw_numeric_guard(state, in, out, &faults);
     }
     fsw_finish(state, out, faults);
-    const int32_t input_faults = (int32_t)(faults & ((int32_t)ADCS_FAULT_ST_INVALID | (int32_t)ADCS_FAULT_TACH_INVALID |
-                                                     (int32_t)ADCS_FAULT_GYRO_INVALID));
-    return (input_faults != 0) ? ADCS_E_INPUT : ADCS_OK;
+    const int32_t input_mask = (int32_t)ADCS_FAULT_ST_INVALID + (int32_t)ADCS_FAULT_TACH_INVALID +
+                               (int32_t)ADCS_FAULT_GYRO_INVALID; /* distinct single bits */
+    return (adcs_flag_any(faults, input_mask) != 0) ? ADCS_E_INPUT : ADCS_OK;
 }

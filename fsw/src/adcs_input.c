@@ -10,7 +10,7 @@
 void adcs_input_reject(adcs_fsw_state_t *s, adcs_reject_t why, adcs_fault_t fault, int32_t *faults)
 {
     adcs_count_inc(&s->input_reject_count[(int)why]);
-    *faults = (int32_t)(*faults | (int32_t)fault);
+    *faults = adcs_flag_set(*faults, (int32_t)fault);
 }
 
 /* 1 when tag is a re-sent copy: of the last sample judged, or of the last one accepted ("no new sample"). */
@@ -24,20 +24,22 @@ static int32_t sample_is_copy(const adcs_fsw_state_t *s, int64_t tag)
  * (counted). A future tag is not marked as seen: re-sent once the step time has reached it, it is judged again. */
 static int64_t sample_age_us(adcs_fsw_state_t *s, int64_t tag, int64_t t, int32_t *faults)
 {
-    const int64_t age = adcs_time_diff_us(t, tag); /* saturated: any pair of tags */
+    int64_t age = adcs_time_diff_us(t, tag); /* saturated: any pair of tags */
     if (age < 0) {
         adcs_input_reject(s, ADCS_REJECT_FUTURE, ADCS_FAULT_ST_INVALID, faults);
-        return -1;
-    }
-    s->have_sample = 1; /* judged once: a re-sent copy is "no new sample", not a second rejection */
-    s->last_seen_sample_us = tag;
-    if ((s->have_order != 0) && (tag < s->last_accepted_sample_us)) {
-        adcs_input_reject(s, ADCS_REJECT_NONMONOTONIC, ADCS_FAULT_ST_INVALID, faults);
-        return -1;
-    }
-    if (age > s->params.st_outage_us) {
-        adcs_input_reject(s, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, faults);
-        return -1;
+        age = -1;
+    } else {
+        s->have_sample = 1; /* judged once: a re-sent copy is "no new sample", not a second rejection */
+        s->last_seen_sample_us = tag;
+        if ((s->have_order != 0) && (tag < s->last_accepted_sample_us)) {
+            adcs_input_reject(s, ADCS_REJECT_NONMONOTONIC, ADCS_FAULT_ST_INVALID, faults);
+            age = -1;
+        } else if (age > s->params.st_outage_us) {
+            adcs_input_reject(s, ADCS_REJECT_STALE, ADCS_FAULT_ST_INVALID, faults);
+            age = -1;
+        } else {
+            /* accepted by the time checks: age in [0, st_outage_us] */
+        }
     }
     return age;
 }
@@ -47,11 +49,11 @@ int32_t adcs_input_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, in
     const adcs_fsw_params_t *p = &s->params;
     const int64_t tag = in->st_sample_utime_us;
     if (sample_is_copy(s, tag) != 0) {
-        return 0; /* no new sample */
+        return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return: no new sample */
     }
     const int64_t age_us = sample_age_us(s, tag, in->utime_us, faults);
     if (age_us < 0) {
-        return 0;
+        return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return: refused by the time checks */
     }
     int ok = 1;
     adcs_reject_t why = ADCS_REJECT_STATUS;
