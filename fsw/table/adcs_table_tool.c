@@ -247,12 +247,15 @@ int main(int argc, char **argv)
         gen_markdown(&md);
         int rc = check_or_write(argv[2], "lcmtypes/fsw_table_t.lcm", &lcm, write);
         rc |= check_or_write(argv[2], "docs/table-reference.md", &md, write);
+        free(lcm.buf);
+        free(md.buf);
         return rc;
     }
     if (argc == 2 && strcmp(argv[1], "--json") == 0) {
         gen_json(&js);
-        fwrite(js.buf, 1U, js.len, stdout);
-        return 0;
+        const size_t written = fwrite(js.buf, 1U, js.len, stdout);
+        free(js.buf);
+        return (written == js.len) ? 0 : 1;
     }
     if (argc == 2 && strcmp(argv[1], "--default-toml") == 0) {
         adcs_table_image_t d;
