@@ -81,18 +81,21 @@ def short(title: str) -> str:
     return title.rsplit(":", 1)[-1]
 
 
-def print_bound(tag: str, ci_dir: pathlib.Path) -> int:
-    """Print the step's call-graph bound (and init's, for information); 1 on recursion or no graph."""
+def print_bound(tag: str, ci_dir: pathlib.Path, assert_budget: bool = False) -> int:
+    """Print the step's call-graph bound (and init's, for information); 1 on recursion or no graph, and with
+    assert_budget when the step's bound is over STACK_TARGET_B."""
     frames, calls = parse_ci(ci_dir)
     if not frames:
         print(f"[stack] {tag}: no .ci files under {ci_dir} (compiler without -fcallgraph-info)")
         return 0
+    over = False
     try:
         for root in ("adcs_fsw_step", "adcs_fsw_init"):
             size, path, outside = deepest(root, frames, calls)
             verdict = ""
             if root == "adcs_fsw_step":
                 verdict = f" (target <= {STACK_TARGET_B} B: {'met' if size <= STACK_TARGET_B else 'NOT MET'})"
+                over = size > STACK_TARGET_B
             print(f"[stack] {tag} {root} deepest call path {size} B{verdict} = "
                   + " + ".join(f"{short(f)} {frames[f]}" for f in path))
             if outside:
@@ -103,6 +106,9 @@ def print_bound(tag: str, ci_dir: pathlib.Path) -> int:
         return 1
     except KeyError as e:
         print(f"[stack] {tag}: {e}")
+        return 1
+    if assert_budget and over:
+        print(f"[stack] {tag} FAIL: adcs_fsw_step over its {STACK_TARGET_B} B budget")
         return 1
     return 0
 
@@ -140,6 +146,8 @@ def main() -> int:
     ap.add_argument("--ci-dir", type=pathlib.Path, help="only print the call-graph bound of the .ci files here")
     ap.add_argument("--variant", default="")
     ap.add_argument("--top", type=int, default=8)
+    ap.add_argument("--assert-step-stack", action="store_true",
+                    help=f"fail when the step's deepest call path is over {STACK_TARGET_B} B")
     args = ap.parse_args()
     if args.ci_dir is not None:
         return print_bound(args.variant or str(args.ci_dir), args.ci_dir)
@@ -158,7 +166,7 @@ def main() -> int:
         print(f"[stack] {args.variant} largest frame: {name} {size} B ({qual})")
         for fname, (fsize, fqual) in worst[: args.top]:
             print(f"[stack] {args.variant}   {fname:32s} {fsize:5d} B {fqual}")
-        rc = print_bound(args.variant, args.su_dir) or rc
+        rc = print_bound(args.variant, args.su_dir, args.assert_step_stack) or rc
         dynamic = [f for f, (_, q) in su.items() if "dynamic" in q]
         print(f"[stack] {args.variant} functions with dynamic stack: {dynamic if dynamic else 'none'}")
 

@@ -424,6 +424,8 @@ def review(out: Path, evidence: Path, *, root: Path | None = None, tools: Path |
                         "message": f"{mc_summary} not found"})
         gates.append(_gate("evidence Monte Carlo summary.json", "missing", "present", False, "=="))
 
+    ncs = read_noncompliances(root / "docs" / "requirements.md")
+    gates += apply_noncompliances(gates, ncs)
     req = sections.get("requirements")
     doc: dict[str, Any] = {
         "provenance": prov,
@@ -439,12 +441,50 @@ def review(out: Path, evidence: Path, *, root: Path | None = None, tools: Path |
         "gates": gates,
         "producers": records,
         "evidence_dir": str(evidence),
-        "pass": bool(gates) and all(g["pass"] for g in gates),
+        "noncompliances": [{**nc, "waives": [g["name"] for g in gates if g.get("waived") == nc["id"]]} for nc in ncs],
+        "pass": bool(gates) and all(g["pass"] or g.get("waived") for g in gates),
+        "waived": sum(1 for g in gates if not g["pass"] and g.get("waived")),
     }
     doc["seconds"] = round(time.monotonic() - t_start, 1)
     (out / "review.json").write_text(json.dumps(doc, indent=1, default=str) + "\n", encoding="utf-8")
     (out / "index.html").write_text(render_html(doc, req), encoding="utf-8")
     return doc
+
+
+NONCOMPLIANCE_HEADING = "## Open non-compliances"
+
+
+def read_noncompliances(requirements_md: Path) -> list[dict[str, str]]:
+    """The open non-compliances of docs/requirements.md: rows | ID | Gate | Requirement not met | Why | Closed by | of the
+    table under NONCOMPLIANCE_HEADING. A failing gate named there is shown as failing and waived by that ID; the
+    review then passes with waivers. Nothing else is waived."""
+    text = requirements_md.read_text(encoding="utf-8") if requirements_md.is_file() else ""
+    if NONCOMPLIANCE_HEADING not in text:
+        return []
+    body = text.split(NONCOMPLIANCE_HEADING, 1)[1].split("\n## ", 1)[0]
+    rows = []
+    for line in body.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) < 5 or not line.startswith("| NC-"):
+            continue
+        rows.append({"id": cells[0], "gate": cells[1].strip("`"), "requirement": cells[2], "why": cells[3],
+                     "closed_by": cells[4]})
+    return rows
+
+
+def apply_noncompliances(gates: list[dict[str, Any]], ncs: list[dict[str, str]]) -> list[dict[str, Any]]:
+    """Mark each failing gate an open non-compliance names as waived (it stays failing). A non-compliance whose gate
+    passes, or does not exist, is itself a failing gate: the document must not keep a waiver it no longer needs."""
+    by_name = {g["name"]: g for g in gates}
+    extra = []
+    for nc in ncs:
+        g = by_name.get(nc["gate"])
+        if g is not None and not g["pass"] and g["value"] is not None:
+            g["waived"] = nc["id"]
+        else:
+            why = "its gate passes" if g is not None and g["pass"] else "no such gate (or no value)"
+            extra.append(_gate(f"non-compliance {nc['id']} still open", why, "a failing gate", False, "=="))
+    return extra
 
 
 def exit_code(doc: dict[str, Any]) -> int:
@@ -504,5 +544,8 @@ def main(out: Path, evidence: Path, fuzz_seconds: float, mc: Path | None, build:
         if r["status"] not in ("present", "ran"):
             print(f"  evidence {r['file']}: {r['status']}: {r.get('message', '')}")
     for g in failed:
-        print(f"  FAIL {g['name']}: {g['value']} (threshold {g['op']} {g['threshold']})")
+        waived = f" - waived by the open non-compliance {g['waived']} (docs/requirements.md)" if g.get("waived") else ""
+        print(f"  FAIL {g['name']}: {g['value']} (threshold {g['op']} {g['threshold']}){waived}")
+    if doc["pass"] and doc["waived"]:
+        print(f"review: passes with {doc['waived']} gate(s) failing under documented open non-compliances")
     return exit_code(doc)
