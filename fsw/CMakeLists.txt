@@ -16,8 +16,10 @@ foreach(variant IN LISTS ADCS_VARIANTS)
   # -fno-tree-loop-distribute-patterns: short zeroing/copy loops stay inline stores instead of becoming calls to
   # memset/memcpy (the step then needs no libc routine; newlib-nano's byte-wise memset cost 92 instructions
   # per step on the Cortex-M4F).
-  target_compile_options(adcs_fsw_${variant} PRIVATE -ffp-contract=off -fno-math-errno -fstack-usage
-                         -fno-tree-loop-distribute-patterns)
+  target_compile_options(adcs_fsw_${variant} PRIVATE -ffp-contract=off -fno-math-errno -fstack-usage)
+  if(CMAKE_C_COMPILER_ID STREQUAL "GNU") # GCC-only flags (clang builds: the fuzz preset)
+    target_compile_options(adcs_fsw_${variant} PRIVATE -fno-tree-loop-distribute-patterns)
+  endif()
   if(CMAKE_C_COMPILER_ID STREQUAL "GNU" AND CMAKE_C_COMPILER_VERSION VERSION_GREATER_EQUAL 10)
     target_compile_options(adcs_fsw_${variant} PRIVATE -fcallgraph-info=su)
   endif()
