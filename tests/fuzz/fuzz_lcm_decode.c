@@ -1,0 +1,239 @@
+/**
+ * @file fuzz_lcm_decode.c
+ * @brief libFuzzer target lcm_decode_<variant>: the LCM payload decoders of the FSW node, the PIL image and the
+ *        sim node on arbitrary bytes, and the codec's conversions around them (docs/fuzzing.md).
+ *
+ * Input: byte 0 selects the message, the rest is the payload as received on its channel:
+ *   0 star_tracker_t + 1 wheel_tach_t (adcs_app_decode_*, then adcs_app_sensors_to_in, one adcs_fsw_step,
+ *     adcs_app_out_to_tlm / _to_cmd, encoded and decoded again as the sim does), 2 gyro_t (+ adcs_app_gyro_to_in),
+ *   3 wheel_cmd_t (the sim's adcs_app_decode_wheel_cmd), 4 fsw_table_t (adcs_app_decode_table,
+ *   adcs_app_table_from_msg), 5 run_control_t (the node's decode), 6 fsw_telemetry_t and 7 fsw_table_status_t
+ *   (the sim node's decodes). For 0 and 1 the payload is split: u16 length of the star-tracker payload, that
+ *   payload, the tachometer payload.
+ * Invariants: a payload a decoder accepts re-encodes to exactly the bytes received (same size, fingerprint,
+ * every field) and has the properties the decoder promises (finite values, 1..4 wheels); the conversion to the
+ * core's inputs copies times and statuses and maps every finite value to a finite one (fix: saturating,
+ * within 2^-41 below 2^23); the command and telemetry the FSW answers with always pass the sim's decoders.
+ */
+#include <float.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "adcs_fuzz.h"
+#include "adcs_app_codec.h"
+#include "adcs_app_table.h"
+#include "adcs_cfg_uys1.h"
+#include "adcs_fsw_table_status_t.h"
+#include "adcs_run_control_t.h"
+
+#define ENC_MAX 4096
+
+/* Re-encode a decoded message and compare with the received payload. */
+#define ROUNDTRIP(type, msg, data, size)                                                                 \
+    do {                                                                                                 \
+        static uint8_t enc_[ENC_MAX];                                                                     \
+        const int n_ = type##_encoded_size(msg);                                                          \
+        ADCS_FUZZ_CHECK((n_ > 0) && ((size_t)n_ == (size)), #type ": accepted %zu bytes, encodes to %d",   \
+                        (size_t)(size), n_);                                                             \
+        ADCS_FUZZ_CHECK(type##_encode(enc_, 0, ENC_MAX, msg) == n_, #type ": re-encode failed");          \
+        ADCS_FUZZ_CHECK(memcmp(enc_, data, (size_t)n_) == 0, #type ": re-encoded bytes differ");         \
+    } while (0)
+
+/* The conversion of one message value to the core's scalar. */
+static void check_conv(double x, adcs_real_t r, const char *what)
+{
+#if defined(ADCS_REAL_FIX)
+    ADCS_FUZZ_CHECK(adcs_isfinite(r) != 0, "%s: finite %.17g became the NaN code", what, x);
+    if (fabs(x) < 8388607.0) {
+        ADCS_FUZZ_CHECK(fabs(adcs_to_double(r) - x) <= ldexp(1.0, -41), "%s: %.17g -> %.17g", what, x,
+                        adcs_to_double(r));
+    } else {
+        ADCS_FUZZ_CHECK((x > 0.0) ? (r >= adcs_r(8388607.0)) : (r <= adcs_r(-8388607.0)),
+                        "%s: %.17g saturated to %.17g", what, x, adcs_to_double(r));
+    }
+#elif defined(ADCS_REAL_F32)
+    if (fabs(x) <= (double)FLT_MAX) {
+        /* round to nearest: half an ulp, or half the smallest subnormal */
+        ADCS_FUZZ_CHECK(isfinite(r) && (fabs((double)r - x) <= fmax(fabs(x) * (double)FLT_EPSILON, 1.5e-45)),
+                        "%s: %.17g -> %.9g", what, x, (double)r);
+    } else {
+        /* beyond the float range: IEC 60559 (C99 Annex F) gives +-Inf (or +-FLT_MAX within half an ulp), which
+         * the core then rejects as non-finite */
+        ADCS_FUZZ_CHECK((fabs((double)r) >= (double)FLT_MAX) && ((x > 0.0) == (r > 0.0F)), "%s: %.17g -> %.9g",
+                        what, x, (double)r);
+    }
+#else
+    ADCS_FUZZ_CHECK(r == x, "%s: %.17g -> %.17g", what, x, r);
+#endif
+}
+
+/* Star tracker + tach of one step, through the core, and the answer through the sim's decoders. */
+static void sensors_step(const uint8_t *data, size_t size)
+{
+    static adcs_fsw_state_t fsw;
+    adcs_fuzz_rd_t r = adcs_fuzz_rd(data, size);
+    size_t n_st = adcs_fuzz_u16(&r);
+    const size_t off = (size < 2U) ? size : 2U;
+    if (n_st > (size - off)) { n_st = size - off; }
+    const uint8_t *p_st = data + off;
+    const uint8_t *p_tach = p_st + n_st;
+    const size_t n_tach = size - off - n_st;
+    adcs_star_tracker_t st;
+    adcs_wheel_tach_t tach;
+    const adcs_app_drop_t d_st = adcs_app_decode_star_tracker(p_st, n_st, &st);
+    const adcs_app_drop_t d_tach = adcs_app_decode_wheel_tach(p_tach, n_tach, &tach);
+    ADCS_FUZZ_CHECK((d_st >= ADCS_APP_DROP_NONE) && (d_st < ADCS_APP_DROP_SLOTS), "drop code %d", (int)d_st);
+    ADCS_FUZZ_CHECK((d_tach >= ADCS_APP_DROP_NONE) && (d_tach < ADCS_APP_DROP_SLOTS), "drop code %d", (int)d_tach);
+    if (d_st == ADCS_APP_DROP_NONE) {
+        ROUNDTRIP(adcs_star_tracker_t, &st, p_st, n_st);
+        for (int i = 0; i < 4; ++i) { ADCS_FUZZ_CHECK(isfinite(st.q_BN[i]), "accepted non-finite q"); }
+        for (int i = 0; i < 3; ++i) { ADCS_FUZZ_CHECK(isfinite(st.w_BN_B[i]), "accepted non-finite w"); }
+    }
+    if (d_tach == ADCS_APP_DROP_NONE) {
+        ROUNDTRIP(adcs_wheel_tach_t, &tach, p_tach, n_tach);
+        ADCS_FUZZ_CHECK((tach.n_wheels >= 1) && (tach.n_wheels <= 4), "accepted n_wheels %d", (int)tach.n_wheels);
+        for (int j = 0; j < 4; ++j) {
+            ADCS_FUZZ_CHECK(isfinite(tach.h_Nms[j]) && isfinite(tach.speed_rad_s[j]), "accepted non-finite tach");
+        }
+    }
+    if ((d_st != ADCS_APP_DROP_NONE) || (d_tach != ADCS_APP_DROP_NONE)) { return; }
+
+    adcs_fsw_in_t in;
+    adcs_app_sensors_to_in(&st, &tach, &in);
+    ADCS_FUZZ_CHECK((in.utime_us == st.utime) && (in.st_sample_utime_us == st.sample_utime) &&
+                    (in.st_status == st.status), "times / status not copied");
+    for (int i = 0; i < 4; ++i) { check_conv(st.q_BN[i], in.st_q_BN.q[i], "q_BN"); }
+    for (int i = 0; i < 3; ++i) { check_conv(st.w_BN_B[i], in.st_w_BN_B.v[i], "w_BN_B"); }
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        if (j < tach.n_wheels) {
+            check_conv(tach.h_Nms[j], in.tach_h_Nms[j], "h_Nms");
+            ADCS_FUZZ_CHECK(in.tach_status[j] == tach.status[j], "tach status not copied");
+        } else {
+            ADCS_FUZZ_CHECK((in.tach_h_Nms[j] == adcs_r(0.0)) && (in.tach_status[j] == ADCS_WHEEL_TACH_T_STATUS_NO_DATA),
+                            "wheel %d beyond n_wheels not NO_DATA", j);
+        }
+    }
+    ADCS_FUZZ_CHECK(in.gyro_status == ADCS_GYRO_T_STATUS_NO_DATA, "gyro not NO_DATA");
+
+    /* One step from a fresh boot on the default table, and the answer as the sim receives it. */
+    static adcs_fsw_params_t p;
+    adcs_cfg_uys1_fill(&p);
+    ADCS_FUZZ_CHECK(adcs_fsw_init(&fsw, &p) == ADCS_OK, "default table refused");
+    adcs_fsw_out_t out;
+    (void)adcs_fsw_step(&fsw, &in, &out);
+    static const int32_t drops[ADCS_APP_DROP_SLOTS] = {0};
+    adcs_wheel_cmd_t cmd;
+    adcs_fsw_telemetry_t tlm;
+    adcs_app_out_to_cmd(&out, st.step, st.utime, &cmd);
+    adcs_app_out_to_tlm(&out, st.step, st.utime, drops, &tlm);
+    static uint8_t buf[ENC_MAX];
+    const int n_cmd = adcs_wheel_cmd_t_encode(buf, 0, ENC_MAX, &cmd);
+    ADCS_FUZZ_CHECK(n_cmd > 0, "wheel_cmd_t does not encode");
+    adcs_wheel_cmd_t cmd2;
+    const adcs_app_drop_t d_cmd = adcs_app_decode_wheel_cmd(buf, (size_t)n_cmd, &cmd2);
+    ADCS_FUZZ_CHECK(d_cmd == ADCS_APP_DROP_NONE, "the sim drops the FSW's command (reason %d, n_wheels %d)",
+                    (int)d_cmd, (int)cmd.n_wheels);
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        ADCS_FUZZ_CHECK(fabs(cmd2.torque_Nm[j]) <= adcs_to_double(fsw.params.wheels.torque_max_Nm[j]),
+                        "command %.17g above the torque limit", cmd2.torque_Nm[j]);
+    }
+    const int n_tlm = adcs_fsw_telemetry_t_encode(buf, 0, ENC_MAX, &tlm);
+    ADCS_FUZZ_CHECK(n_tlm > 0, "fsw_telemetry_t does not encode");
+    adcs_fsw_telemetry_t tlm2;
+    ADCS_FUZZ_CHECK(adcs_fsw_telemetry_t_decode(buf, 0, n_tlm, &tlm2) == n_tlm, "telemetry does not decode");
+    ADCS_FUZZ_CHECK(isfinite(tlm2.nis) && isfinite(tlm2.err_angle_deg), "non-finite telemetry");
+}
+
+static void gyro(const uint8_t *data, size_t size)
+{
+    adcs_gyro_t g;
+    if (adcs_app_decode_gyro(data, size, &g) != ADCS_APP_DROP_NONE) { return; }
+    ROUNDTRIP(adcs_gyro_t, &g, data, size);
+    adcs_fsw_in_t in;
+    (void)memset(&in, 0, sizeof in);
+    adcs_app_gyro_to_in(&g, &in);
+    for (int i = 0; i < 3; ++i) { check_conv(g.w_BN_B[i], in.gyro_w_B.v[i], "gyro w_BN_B"); }
+    ADCS_FUZZ_CHECK(in.gyro_status == g.status, "gyro status not copied");
+}
+
+static void wheel_cmd(const uint8_t *data, size_t size)
+{
+    adcs_wheel_cmd_t c;
+    if (adcs_app_decode_wheel_cmd(data, size, &c) != ADCS_APP_DROP_NONE) { return; }
+    ROUNDTRIP(adcs_wheel_cmd_t, &c, data, size);
+    ADCS_FUZZ_CHECK((c.n_wheels >= 1) && (c.n_wheels <= 4), "accepted n_wheels %d", (int)c.n_wheels);
+    for (int j = 0; j < 4; ++j) { ADCS_FUZZ_CHECK(isfinite(c.torque_Nm[j]), "accepted non-finite torque"); }
+}
+
+static void table(const uint8_t *data, size_t size)
+{
+    static adcs_fsw_table_t msg;
+    static adcs_fsw_table_t back;
+    static adcs_table_image_t img;
+    if (adcs_app_decode_table(data, size, &msg) != ADCS_APP_DROP_NONE) { return; }
+    ROUNDTRIP(adcs_fsw_table_t, &msg, data, size);
+    adcs_table_id_t id;
+    adcs_table_diag_t diag;
+    const adcs_status_t st = adcs_app_table_from_msg(&msg, &img, &id, &diag);
+    ADCS_FUZZ_CHECK(id.version == msg.version, "version not copied");
+    if (st != ADCS_OK) {
+        ADCS_FUZZ_CHECK((diag.rule == ADCS_TABLE_RULE_LAYOUT) || (diag.rule == ADCS_TABLE_RULE_CRC),
+                        "refused on reception for rule %d", (int)diag.rule);
+        return;
+    }
+    ADCS_FUZZ_CHECK((msg.layout_version == ADCS_TABLE_LAYOUT_VERSION) && (id.crc == (uint32_t)msg.crc32),
+                    "accepted layout %d crc 0x%08x (content 0x%08x)", (int)msg.layout_version,
+                    (unsigned)msg.crc32, (unsigned)id.crc);
+    /* image -> message gives the message back */
+    adcs_app_table_to_msg(&img, msg.version, msg.utime, msg.run_id, &back);
+    static uint8_t enc[ENC_MAX];
+    const int n = adcs_fsw_table_t_encode(enc, 0, ENC_MAX, &back);
+    ADCS_FUZZ_CHECK((n > 0) && ((size_t)n == size) && (memcmp(enc, data, size) == 0),
+                    "image -> message differs from the message received");
+}
+
+static void run_control(const uint8_t *data, size_t size)
+{
+    adcs_run_control_t m;
+    const int n = adcs_run_control_t_decode(data, 0, (int)size, &m);
+    if (n < 0) { return; }
+    ADCS_FUZZ_CHECK((size_t)n <= size, "decoded %d of %zu bytes", n, size);
+    ROUNDTRIP(adcs_run_control_t, &m, data, (size_t)n);
+}
+
+static void telemetry(const uint8_t *data, size_t size)
+{
+    static adcs_fsw_telemetry_t m;
+    const int n = adcs_fsw_telemetry_t_decode(data, 0, (int)size, &m);
+    if ((n < 0) || ((size_t)n != size)) { return; }
+    ROUNDTRIP(adcs_fsw_telemetry_t, &m, data, size);
+}
+
+static void table_status(const uint8_t *data, size_t size)
+{
+    adcs_fsw_table_status_t m;
+    const int n = adcs_fsw_table_status_t_decode(data, 0, (int)size, &m);
+    if ((n < 0) || ((size_t)n != size)) { return; }
+    ROUNDTRIP(adcs_fsw_table_status_t, &m, data, size);
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    if ((size < 1U) || (size > (size_t)ENC_MAX)) { return 0; }
+    const uint8_t *p = data + 1;
+    const size_t n = size - 1U;
+    switch (data[0] % 8U) {
+    case 0:
+    case 1: sensors_step(p, n); break;
+    case 2: gyro(p, n); break;
+    case 3: wheel_cmd(p, n); break;
+    case 4: table(p, n); break;
+    case 5: run_control(p, n); break;
+    case 6: telemetry(p, n); break;
+    default: table_status(p, n); break;
+    }
+    return 0;
+}
