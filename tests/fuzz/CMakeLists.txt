@@ -32,6 +32,12 @@ function(adcs_fuzz_target name)
   set_property(GLOBAL APPEND PROPERTY ADCS_FUZZ_TARGETS ${name})
 endfunction()
 
+# The flight core without comparison tracing: on its numeric code trace-cmp cost ~60 % of the time of a step
+# (perf) and finds nothing the structured inputs do not reach; edge coverage stays.
+foreach(variant IN LISTS ADCS_VARIANTS)
+  target_compile_options(adcs_fsw_${variant} PRIVATE -fno-sanitize-coverage=trace-cmp)
+endforeach()
+
 foreach(variant IN LISTS ADCS_VARIANTS)
   adcs_fuzz_target(fsw_step_${variant} SOURCES fuzz_fsw_step.c LIBS adcs_fsw_${variant} m
     REQ FSW-IN-03 FSW-IN-08 FSW-IN-09 FSW-WHL-02)

@@ -42,6 +42,29 @@ static inline adcs_fuzz_rd_t adcs_fuzz_rd(const uint8_t *data, size_t size)
     return r;
 }
 
+/**
+ * Measuring mode, for findings already known and reported (docs/fuzzing.md, "Known findings"): with the
+ * environment variable ADCS_FUZZ_AVOID_KNOWN=1 (tools/fuzz --avoid-known) the targets steer their inputs away
+ * from the known triggers (time tags beyond +-2^61 us, sample tags later than their step), so that a campaign
+ * explores the rest instead of finding the same bug again. Off by default: ctest, CI and the regressions always
+ * run the real invariants on the real inputs.
+ */
+#define ADCS_FUZZ_TIME_LIMIT ((int64_t)1 << 61)
+static inline int adcs_fuzz_avoid_known(void)
+{
+    static int mode = -1;
+    if (mode < 0) {
+        const char *e = getenv("ADCS_FUZZ_AVOID_KNOWN");
+        mode = ((e != NULL) && (e[0] == '1')) ? 1 : 0;
+    }
+    return mode;
+}
+
+static inline int64_t adcs_fuzz_clamp_time(int64_t t)
+{
+    return (t > ADCS_FUZZ_TIME_LIMIT) ? ADCS_FUZZ_TIME_LIMIT : ((t < -ADCS_FUZZ_TIME_LIMIT) ? -ADCS_FUZZ_TIME_LIMIT : t);
+}
+
 static inline int adcs_fuzz_more(const adcs_fuzz_rd_t *r) { return (r->at < r->n) ? 1 : 0; }
 
 static inline uint8_t adcs_fuzz_u8(adcs_fuzz_rd_t *r)

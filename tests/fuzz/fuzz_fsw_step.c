@@ -366,6 +366,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if ((mask & 0x40U) != 0U) {
             for (int i = 0; i < 3; ++i) { in.gyro_w_B.v[i] = fuzz_real(&r); }
         }
+        if (adcs_fuzz_avoid_known() != 0) {
+            in.utime_us = adcs_fuzz_clamp_time(in.utime_us);
+            in.st_sample_utime_us = adcs_fuzz_clamp_time(in.st_sample_utime_us);
+            if (in.st_sample_utime_us > in.utime_us) { in.st_sample_utime_us = in.utime_us; }
+        }
         adcs_fsw_out_t out;
         const adcs_status_t st = adcs_fsw_step(&s, &in, &out);
         check_step(&s, &in, &out, st, &m);

@@ -116,6 +116,10 @@ static void sensors_step(const uint8_t *data, size_t size)
     }
     ADCS_FUZZ_CHECK(in.gyro_status == ADCS_GYRO_T_STATUS_NO_DATA, "gyro not NO_DATA");
 
+    if ((adcs_fuzz_avoid_known() != 0) && ((st.sample_utime > st.utime) || (st.utime != adcs_fuzz_clamp_time(st.utime)) ||
+                                           (st.sample_utime != adcs_fuzz_clamp_time(st.sample_utime)))) {
+        return;
+    }
     /* One step from a fresh boot on the default table, and the answer as the sim receives it. */
     static adcs_fsw_params_t p;
     adcs_cfg_uys1_fill(&p);
