@@ -20,8 +20,9 @@
  *     configured enabled or declared failed, and for every wheel in STANDBY;
  *   - mode, flags, counters within their documented sets.
  * Recovery (docs/fuzzing.md, "Recovery"): K steps with times continuing from the last step the FSW accepted,
- * each carrying a genuine sample of the reference attitude (tag = step time, valid status, zero rate) and a
- * tachometer that integrates the commanded torque (the wheel does what it is told, so FDIR's residual is 0);
+ * each carrying a genuine sample (tag = step time, valid status) of a simulated rigid body that starts at rest at
+ * the reference attitude and responds to the commanded torques, a perfect gyro and a tachometer that integrates
+ * the commanded torque (the wheel does what it is told, so FDIR's residual is 0);
  * K = FDIR settling + max_consecutive_rejects + 1 + the longer of rd_dwell and mode_min_dwell, in steps, + 2.
  * Then: no input rejected during the whole phase, estimator initialised, the last sample through the gate
  * and accepted, no outage / divergence flag, and the mode the actuation left allows: POINTING with no wheel
@@ -221,21 +222,98 @@ static int64_t recovery_steps(const adcs_fsw_params_t *p)
     return (int64_t)n_fdir + (int64_t)rejects + 1 + (int64_t)dwell + 2;
 }
 
+/* The body of the recovery phase: a rigid body (the table's J_B and wheel axes, double precision) that starts
+ * at rest at the reference attitude and responds to the commanded wheel torques, so that every sample, gyro
+ * rate and tach value is what a real spacecraft would report (a fixed attitude would not be: an estimator that
+ * models the applied torque, the MEKF, would see torque without motion). Vectors are body components;
+ * quaternions vector part first, scalar last, propagated with the exact discrete kinematics [001 2.19-2.21]. */
+typedef struct {
+    double J[3][3];
+    double Jinv[3][3];
+    double a[ADCS_WHEELS_MAX][3]; /* wheel axes */
+    double q[4];                  /* q_BN */
+    double w[3];                  /* [rad/s] w_BN_B */
+    double h[ADCS_WHEELS_MAX];    /* [N m s] wheel momenta */
+} fuzz_body_t;
+
+static void inv3(const double m[3][3], double r[3][3])
+{
+    const double c00 = (m[1][1] * m[2][2]) - (m[1][2] * m[2][1]);
+    const double c01 = (m[1][2] * m[2][0]) - (m[1][0] * m[2][2]);
+    const double c02 = (m[1][0] * m[2][1]) - (m[1][1] * m[2][0]);
+    const double det = (m[0][0] * c00) + (m[0][1] * c01) + (m[0][2] * c02);
+    r[0][0] = c00 / det;
+    r[1][0] = c01 / det;
+    r[2][0] = c02 / det;
+    r[0][1] = ((m[0][2] * m[2][1]) - (m[0][1] * m[2][2])) / det;
+    r[1][1] = ((m[0][0] * m[2][2]) - (m[0][2] * m[2][0])) / det;
+    r[2][1] = ((m[0][1] * m[2][0]) - (m[0][0] * m[2][1])) / det;
+    r[0][2] = ((m[0][1] * m[1][2]) - (m[0][2] * m[1][1])) / det;
+    r[1][2] = ((m[0][2] * m[1][0]) - (m[0][0] * m[1][2])) / det;
+    r[2][2] = ((m[0][0] * m[1][1]) - (m[0][1] * m[1][0])) / det;
+}
+
+/* One period dt [s] under the motor torques tau [N m]: the body gets -sum a_j tau_j (SPEC 3, FSW-WHL-01),
+ * J w' = T - w x (J w + h_B), the wheels h_j += tau_j dt. */
+static void body_step(fuzz_body_t *b, const adcs_torque_t tau[ADCS_WHEELS_MAX], double dt)
+{
+    double t_b[3] = {0.0, 0.0, 0.0};
+    double h_b[3] = {0.0, 0.0, 0.0};
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
+        for (int i = 0; i < 3; ++i) {
+            t_b[i] -= b->a[j][i] * adcs_to_double(tau[j]);
+            h_b[i] += b->a[j][i] * b->h[j];
+        }
+    }
+    double l[3];
+    for (int i = 0; i < 3; ++i) {
+        l[i] = h_b[i] + (b->J[i][0] * b->w[0]) + (b->J[i][1] * b->w[1]) + (b->J[i][2] * b->w[2]);
+    }
+    const double g[3] = {t_b[0] - ((b->w[1] * l[2]) - (b->w[2] * l[1])), t_b[1] - ((b->w[2] * l[0]) - (b->w[0] * l[2])),
+                         t_b[2] - ((b->w[0] * l[1]) - (b->w[1] * l[0]))};
+    /* attitude over the period with the rate held (the rate then changes by the torque) */
+    const double wn = sqrt((b->w[0] * b->w[0]) + (b->w[1] * b->w[1]) + (b->w[2] * b->w[2]));
+    const double c = cos(0.5 * wn * dt);
+    const double sk = (wn > 1e-15) ? (sin(0.5 * wn * dt) / wn) : (0.5 * dt);
+    const double *w = b->w;
+    const double q0 = b->q[0], q1 = b->q[1], q2 = b->q[2], q3 = b->q[3];
+    /* q' = (c I + sk Omega(w)) q, Omega(w) q = [q4 w - w x qv; -w . qv] */
+    double qn[4];
+    qn[0] = (c * q0) + (sk * ((q3 * w[0]) - ((w[1] * q2) - (w[2] * q1))));
+    qn[1] = (c * q1) + (sk * ((q3 * w[1]) - ((w[2] * q0) - (w[0] * q2))));
+    qn[2] = (c * q2) + (sk * ((q3 * w[2]) - ((w[0] * q1) - (w[1] * q0))));
+    qn[3] = (c * q3) - (sk * ((w[0] * q0) + (w[1] * q1) + (w[2] * q2)));
+    const double n = sqrt((qn[0] * qn[0]) + (qn[1] * qn[1]) + (qn[2] * qn[2]) + (qn[3] * qn[3]));
+    for (int i = 0; i < 4; ++i) { b->q[i] = qn[i] / n; }
+    for (int i = 0; i < 3; ++i) {
+        b->w[i] += ((b->Jinv[i][0] * g[0]) + (b->Jinv[i][1] * g[1]) + (b->Jinv[i][2] * g[2])) * dt;
+    }
+    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { b->h[j] += adcs_to_double(tau[j]) * dt; }
+}
+
 static void recover(adcs_fsw_state_t *s, fuzz_model_t *m)
 {
     const adcs_fsw_params_t *p = &s->params;
     const int64_t k_steps = recovery_steps(p);
     const int64_t dt_us = (int64_t)llround(adcs_to_double(p->dt_s) * 1.0e6);
+    const double dt = (double)dt_us * 1.0e-6;
     const int64_t t0 = (m->have_step != 0) ? m->t_acc : -dt_us;
     if (t0 > (INT64_MAX - ((k_steps + 1) * dt_us))) {
         /* the last accepted step time leaves no room for K later steps: time must increase (FSW-IN-03) */
         return;
     }
-    double h[ADCS_WHEELS_MAX];
+    static fuzz_body_t b;
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) { b.J[r][c] = adcs_to_double(p->J_B[r][c]); }
+    }
+    inv3(b.J, b.Jinv);
+    for (int i = 0; i < 4; ++i) { b.q[i] = adcs_to_double(p->q_BN_ref.q[i]); }
+    for (int i = 0; i < 3; ++i) { b.w[i] = 0.0; }
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        /* the wheel as the FSW last measured it, turned by the torque it was last told to give */
+        for (int i = 0; i < 3; ++i) { b.a[j][i] = (j < p->wheels.n_wheels) ? adcs_to_double(p->wheels.axis_B[j].v[i]) : 0.0; }
+        /* the wheel as the FSW last measured it, turned by the torque it was last told to give (FDIR residual 0) */
         const double h_prev = adcs_to_double((s->fdir.have_prev[j] != 0) ? s->fdir.h_prev[j] : s->h_Nms[j]);
-        h[j] = h_prev + (adcs_to_double(s->fdir.tau_prev[j]) * adcs_to_double(p->dt_s));
+        b.h[j] = h_prev + (adcs_to_double(s->fdir.tau_prev[j]) * dt);
     }
     int32_t rejects0[ADCS_REJECT_SLOTS];
     for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) { rejects0[i] = s->input_reject_count[i]; }
@@ -246,27 +324,28 @@ static void recover(adcs_fsw_state_t *s, fuzz_model_t *m)
         (void)memset(&in, 0, sizeof in);
         in.utime_us = t0 + (k * dt_us);
         in.st_sample_utime_us = in.utime_us;
-        in.st_q_BN = p->q_BN_ref;
-        in.st_w_BN_B = adcs_v3_zero();
+        for (int i = 0; i < 4; ++i) { in.st_q_BN.q[i] = adcs_r(b.q[i]); }
+        for (int i = 0; i < 3; ++i) {
+            in.st_w_BN_B.v[i] = adcs_r(b.w[i]);
+            in.gyro_w_B.v[i] = adcs_r(b.w[i]);
+        }
         in.st_status = ADCS_ST_STATUS_VALID;
         for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-            in.tach_h_Nms[j] = adcs_r(h[j]);
+            in.tach_h_Nms[j] = adcs_r(b.h[j]);
             in.tach_status[j] = ADCS_TACH_STATUS_OK;
         }
-        in.gyro_w_B = adcs_v3_zero();
         in.gyro_status = ADCS_GYRO_STATUS_VALID;
         st = adcs_fsw_step(s, &in, &out);
         check_step(s, &in, &out, st, m);
-        ADCS_FUZZ_CHECK(st == ADCS_OK, "recovery step %lld of %lld: an input was rejected (flags 0x%x)",
-                        (long long)k, (long long)k_steps, (unsigned)out.fault_flags);
         for (int i = 0; i < ADCS_REJECT_SLOTS; ++i) {
             ADCS_FUZZ_CHECK(out.input_reject_count[i] == rejects0[i],
-                            "recovery step %lld: genuine input rejected, reason %d (count %d -> %d)", (long long)k, i,
-                            (int)rejects0[i], (int)out.input_reject_count[i]);
+                            "recovery step %lld of %lld: genuine input rejected, reason %d (adcs_reject_t; count %d -> "
+                            "%d), sample tag %lld at step %lld", (long long)k, (long long)k_steps, i, (int)rejects0[i],
+                            (int)out.input_reject_count[i], (long long)in.st_sample_utime_us, (long long)in.utime_us);
         }
-        for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-            h[j] += adcs_to_double(out.torque_wheel_Nm[j]) * adcs_to_double(p->dt_s);
-        }
+        ADCS_FUZZ_CHECK(st == ADCS_OK, "recovery step %lld of %lld: an input was rejected (flags 0x%x)",
+                        (long long)k, (long long)k_steps, (unsigned)out.fault_flags);
+        body_step(&b, out.torque_wheel_Nm, dt);
     }
     ADCS_FUZZ_CHECK(out.est_initialized == 1, "estimator not initialised after %lld genuine samples",
                     (long long)k_steps);
