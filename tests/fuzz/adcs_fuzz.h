@@ -45,7 +45,8 @@ static inline adcs_fuzz_rd_t adcs_fuzz_rd(const uint8_t *data, size_t size)
 /**
  * Measuring mode, for findings already known and reported (docs/fuzzing.md, "Known findings"): with the
  * environment variable ADCS_FUZZ_AVOID_KNOWN=1 (tools/fuzz --avoid-known) the targets steer their inputs away
- * from the known triggers (time tags beyond +-2^61 us, sample tags later than their step), so that a campaign
+ * from the known triggers (time tags beyond +-2^61 us, sample tags later than their step; fix: the rounding of
+ * message values of magnitude 4096..8192), so that a campaign
  * explores the rest instead of finding the same bug again. Off by default: ctest, CI and the regressions always
  * run the real invariants on the real inputs.
  */

@@ -45,7 +45,9 @@ static void check_conv(double x, adcs_real_t r, const char *what)
 {
 #if defined(ADCS_REAL_FIX)
     ADCS_FUZZ_CHECK(adcs_isfinite(r) != 0, "%s: finite %.17g became the NaN code", what, x);
-    if (fabs(x) < 8388607.0) {
+    if ((adcs_fuzz_avoid_known() != 0) && (fabs(x) >= 4096.0) && (fabs(x) < 8192.0)) {
+        /* known: there x * 2^40 + 0.5 is a tie in double and rounds to even, up to 1 LSB off (docs/fuzzing.md) */
+    } else if (fabs(x) < 8388607.0) {
         ADCS_FUZZ_CHECK(fabs(adcs_to_double(r) - x) <= ldexp(1.0, -41), "%s: %.17g -> %.17g", what, x,
                         adcs_to_double(r));
     } else {
