@@ -1,7 +1,7 @@
 # libFuzzer targets (docs/fuzzing.md), built by the fuzz preset (clang-19, every library instrumented with
 # -fsanitize=fuzzer-no-link,address,undefined and -fno-sanitize-recover=all: ADCS_SANITIZE). Each target is an
 # executable linked with -fsanitize=fuzzer; tools/fuzz runs them. ctest (label fuzz) replays, without fuzzing,
-# the committed seed corpus (fuzz_corpus_<target>) and the minimised crash inputs (fuzz_regress_<target>).
+# the committed seed corpus (fuzz_corpus_<target>) and each minimised crash input (fuzz_regress_<target>_<file>).
 set(fuzz_dir ${CMAKE_CURRENT_SOURCE_DIR})
 
 # adcs_fuzz_target(<name> SOURCES <files> LIBS <libs> REQ <ids>)
@@ -16,18 +16,19 @@ function(adcs_fuzz_target name)
   foreach(id IN LISTS F_REQ)
     list(APPEND labels "REQ:${id}")
   endforeach()
-  foreach(kind corpus regress)
-    if(kind STREQUAL "corpus")
-      file(GLOB files CONFIGURE_DEPENDS ${fuzz_dir}/corpus/${name}/*)
-    else()
-      file(GLOB files CONFIGURE_DEPENDS ${fuzz_dir}/regressions/${name}/*)
-    endif()
-    if(files)
-      # Files, not directories: libFuzzer runs each once and fuzzes nothing.
-      add_test(NAME fuzz_${kind}_${name} COMMAND ${name} ${files})
-      set_tests_properties(fuzz_${kind}_${name} PROPERTIES LABELS "${labels}"
-        ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1")
-    endif()
+  set(env "ASAN_OPTIONS=detect_leaks=1:abort_on_error=1;UBSAN_OPTIONS=print_stacktrace=1")
+  # Files, not directories: libFuzzer runs each once and fuzzes nothing (and stops at the first crash, hence
+  # one test per regression file).
+  file(GLOB seeds CONFIGURE_DEPENDS ${fuzz_dir}/corpus/${name}/*)
+  if(seeds)
+    add_test(NAME fuzz_corpus_${name} COMMAND ${name} ${seeds})
+    set_tests_properties(fuzz_corpus_${name} PROPERTIES LABELS "${labels}" ENVIRONMENT "${env}")
+  endif()
+  file(GLOB regressions CONFIGURE_DEPENDS ${fuzz_dir}/regressions/${name}/*)
+  foreach(f IN LISTS regressions)
+    get_filename_component(case ${f} NAME)
+    add_test(NAME fuzz_regress_${name}_${case} COMMAND ${name} ${f})
+    set_tests_properties(fuzz_regress_${name}_${case} PROPERTIES LABELS "${labels}" ENVIRONMENT "${env}")
   endforeach()
   set_property(GLOBAL APPEND PROPERTY ADCS_FUZZ_TARGETS ${name})
 endfunction()
