@@ -10,6 +10,7 @@ endif()
 option(ADCS_BUILD_TESTS "Build the unit and integration tests" ON)
 option(ADCS_BUILD_SIM "Build the C++ plant simulator" ON)
 option(ADCS_COVERAGE "Instrument for gcov coverage" OFF)
+option(ADCS_COVERAGE_MCDC "Instrument with clang source-based coverage and MC/DC (clang >= 18)" OFF)
 # libFuzzer targets (tests/fuzz, docs/fuzzing.md): clang only; the fuzz preset also instruments every library
 # (ADCS_SANITIZE=fuzzer-no-link,address,undefined) so the fuzzer sees the coverage of the code under test.
 option(ADCS_BUILD_FUZZ "Build the libFuzzer targets and their regression replays (clang)" OFF)

@@ -17,8 +17,8 @@ foreach(variant IN LISTS ADCS_VARIANTS)
   # memset/memcpy (the step then needs no libc routine; newlib-nano's byte-wise memset cost 92 instructions
   # per step on the Cortex-M4F).
   target_compile_options(adcs_fsw_${variant} PRIVATE -ffp-contract=off -fno-math-errno -fstack-usage)
-  if(CMAKE_C_COMPILER_ID STREQUAL "GNU") # GCC-only flags (clang builds: the fuzz preset)
-    target_compile_options(adcs_fsw_${variant} PRIVATE -fno-tree-loop-distribute-patterns)
+  if(CMAKE_C_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(adcs_fsw_${variant} PRIVATE -fno-tree-loop-distribute-patterns) # GCC only (clang: mcdc)
   endif()
   if(CMAKE_C_COMPILER_ID STREQUAL "GNU" AND CMAKE_C_COMPILER_VERSION VERSION_GREATER_EQUAL 10)
     target_compile_options(adcs_fsw_${variant} PRIVATE -fcallgraph-info=su)
@@ -42,6 +42,6 @@ foreach(variant IN LISTS ADCS_VARIANTS)
         --lib $<TARGET_FILE:adcs_fsw_${variant}>
         --su-dir ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/adcs_fsw_${variant}.dir
         --variant ${variant})
-    set_tests_properties(adcs_bench_fsw_${variant} PROPERTIES LABELS "bench;${variant}")
+    set_tests_properties(adcs_bench_fsw_${variant} PROPERTIES LABELS "bench;${variant};REQ:MIS-MEM-03")
   endif()
 endforeach()

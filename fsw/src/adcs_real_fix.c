@@ -81,7 +81,7 @@ adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
     uint64_t lo;
     int ovf;
     if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     const int sa = (a < 0) ? (int)1 : (int)0;
     const int sb = (b < 0) ? (int)1 : (int)0;
@@ -91,22 +91,11 @@ adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
     return fix_signed((ovf != 0) ? (FIX_UMAX + 1u) : m, neg);
 }
 
-adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
+/* Restoring long division of n = ua * 2^40 (104 bits: hi = ua >> 24, lo = ua << 40) by d != 0: the quotient,
+ * *rem the remainder, *ovf = 1 when the quotient needs more than 64 bits. The remainder stays below d < 2^64,
+ * so (rem << 1) | bit never loses a bit: track the carry. */
+static uint64_t fix_udiv_q40(uint64_t ua, uint64_t d, uint64_t *rem_out, int *ovf_out)
 {
-    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
-        return ADCS_FIX_NAN;
-    }
-    const int sa = (a < 0) ? (int)1 : (int)0;
-    const int sb = (b < 0) ? (int)1 : (int)0;
-    const int neg = (sa != sb) ? (int)1 : (int)0;
-    const uint64_t d = fix_mag(b);
-    if (d == 0u) {
-        adcs_fix_sat_note();
-        return (a < 0) ? -ADCS_FIX_MAX : ((a > 0) ? ADCS_FIX_MAX : 0);
-    }
-    /* Restoring long division of n = |a| * 2^40 (104 bits: hi = |a| >> 24, lo = |a| << 40) by d. The
-     * remainder stays below d < 2^64, so (rem << 1) | bit never loses a bit: track the carry. */
-    const uint64_t ua = fix_mag(a);
     const uint64_t nhi = ua >> (64u - (unsigned)ADCS_FIX_FRAC);
     const uint64_t nlo = ua << (unsigned)ADCS_FIX_FRAC;
     uint64_t rem = 0u;
@@ -134,6 +123,28 @@ adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
             q = q | 1u;
         }
     }
+    *rem_out = rem;
+    *ovf_out = ovf;
+    return q;
+}
+
+adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
+{
+    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
+    }
+    const int sa = (a < 0) ? (int)1 : (int)0;
+    const int sb = (b < 0) ? (int)1 : (int)0;
+    const int neg = (sa != sb) ? (int)1 : (int)0;
+    const uint64_t d = fix_mag(b);
+    if (d == 0u) {
+        adcs_fix_sat_note();
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
+        return (a < 0) ? -ADCS_FIX_MAX : ((a > 0) ? ADCS_FIX_MAX : 0);
+    }
+    uint64_t rem = 0u;
+    int ovf = 0;
+    uint64_t q = fix_udiv_q40(fix_mag(a), d, &rem, &ovf);
     /* round to nearest: remainder >= d / 2 */
     if ((rem >= (d - rem)) && (ovf == 0)) {
         if (q == UINT64_MAX) {
@@ -148,13 +159,13 @@ adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
 adcs_real_t adcs_sqrt(adcs_real_t x)
 {
     if (x == ADCS_FIX_NAN) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     if (x <= 0) {
         if (x < 0) {
             adcs_fix_sat_note();
         }
-        return 0;
+        return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     /* Digit-by-digit integer square root of n = x * 2^40 (x < 2^63: 52 bit pairs, the low 20 zero). The
      * remainder is below 2 root + 1 < 2^54, so everything fits in 64 bits. */
@@ -283,7 +294,7 @@ adcs_real_t adcs_sin(adcs_real_t x)
     int64_t c;
     int64_t s;
     if (x == ADCS_FIX_NAN) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     fix_cordic_rot(fix_reduce(x, &flip), &c, &s);
     const int64_t r = fix_q61_to_q40(s);
@@ -296,7 +307,7 @@ adcs_real_t adcs_cos(adcs_real_t x)
     int64_t c;
     int64_t s;
     if (x == ADCS_FIX_NAN) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     fix_cordic_rot(fix_reduce(x, &flip), &c, &s);
     const int64_t r = fix_q61_to_q40(c);
@@ -306,12 +317,12 @@ adcs_real_t adcs_cos(adcs_real_t x)
 adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
 {
     if ((x == ADCS_FIX_NAN) || (y == ADCS_FIX_NAN)) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     uint64_t ux = fix_mag(x);
     uint64_t uy = fix_mag(y);
     if ((ux == 0u) && (uy == 0u)) {
-        return 0;
+        return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     /* Scale both magnitudes so the larger is in [2^58, 2^59): the CORDIC gain (1.65) times sqrt 2 keeps
      * the iterates below 2^61. atan2 does not depend on a common scale. */
@@ -356,7 +367,7 @@ adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
 static adcs_real_t fix_scale_up(adcs_real_t x, uint32_t shift)
 {
     if (x == ADCS_FIX_NAN) {
-        return ADCS_FIX_NAN;
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     const uint64_t ulim = (uint64_t)ADCS_FIX_MAX >> shift;
     const uint64_t ufactor = (uint64_t)1U << shift;
@@ -386,5 +397,6 @@ adcs_real_t adcs_hgain_form(adcs_real_t x)
 
 #else
 /* ISO C forbids an empty translation unit. */
+/* cppcheck-suppress misra-c2012-2.3 ; compile-time check, docs/deviations.md */
 typedef int adcs_real_fix_unused_t;
 #endif /* ADCS_REAL_FIX */

@@ -41,9 +41,9 @@ endforeach()
 
 foreach(variant IN LISTS ADCS_VARIANTS)
   adcs_fuzz_target(fsw_step_${variant} SOURCES fuzz_fsw_step.c LIBS adcs_fsw_${variant} m
-    REQ FSW-IN-03 FSW-IN-08 FSW-IN-09 FSW-WHL-02)
+    REQ FSW-IN-03 FSW-IN-08 FSW-IN-10 FSW-WHL-02)
   adcs_fuzz_target(lcm_decode_${variant} SOURCES fuzz_lcm_decode.c LIBS adcs_fsw_app_${variant} m
-    REQ FSW-LINK-01)
+    REQ FSW-LINK-01 LINK-CONV-01)
   adcs_fuzz_target(table_load_${variant} SOURCES fuzz_table_load.c LIBS adcs_fsw_app_${variant} m
     REQ FSW-PARAM-01 FSW-PARAM-03)
 endforeach()

@@ -7,13 +7,15 @@
  *   0 star_tracker_t + 1 wheel_tach_t (adcs_app_decode_*, then adcs_app_sensors_to_in, one adcs_fsw_step,
  *     adcs_app_out_to_tlm / _to_cmd, encoded and decoded again as the sim does), 2 gyro_t (+ adcs_app_gyro_to_in),
  *   3 wheel_cmd_t (the sim's adcs_app_decode_wheel_cmd), 4 fsw_table_t (adcs_app_decode_table,
- *   adcs_app_table_from_msg), 5 run_control_t (the node's decode), 6 fsw_telemetry_t and 7 fsw_table_status_t
- *   (the sim node's decodes). For 0 and 1 the payload is split: u16 length of the star-tracker payload, that
+ *   adcs_app_table_from_msg), 5 run_control_t (adcs_app_decode_run_control and the run decision
+ *   adcs_app_run_control), 6 fsw_telemetry_t (the sim's adcs_app_decode_telemetry) and 7 fsw_table_status_t. For 0 and 1 the payload is split: u16 length of the star-tracker payload, that
  *   payload, the tachometer payload.
  * Invariants: a payload a decoder accepts re-encodes to exactly the bytes received (same size, fingerprint,
  * every field) and has the properties the decoder promises (finite values, 1..4 wheels); the conversion to the
- * core's inputs copies times and statuses and maps every finite value to a finite one (fix: saturating,
- * within 2^-41 below 2^23); the command and telemetry the FSW answers with always pass the sim's decoders.
+ * core's inputs copies times and statuses and maps every value the variant holds to the nearest scalar (fix:
+ * within 2^-41) and every other to the core's NaN; a CMD_START is taken only without a run (valid nonce, step,
+ * interface version) and no message of another run is acted on mid-run; the command and telemetry the FSW
+ * answers with always pass the sim's decoders.
  */
 #include <float.h>
 #include <math.h>
@@ -40,31 +42,26 @@
         ADCS_FUZZ_CHECK(memcmp(enc_, data, (size_t)n_) == 0, #type ": re-encoded bytes differ");         \
     } while (0)
 
-/* The conversion of one message value to the core's scalar. */
+/* The conversion of one message value to the core's scalar: adcs_r(x) when the variant holds x, else the NaN
+ * the core rejects (adcs_app_real); never a conversion out of range. */
 static void check_conv(double x, adcs_real_t r, const char *what)
 {
+    if (adcs_r_no_overflow(x) == 0) {
+        ADCS_FUZZ_CHECK(adcs_isfinite(r) == 0, "%s: %.17g beyond the variant's range became a finite value", what, x);
+        return;
+    }
+    ADCS_FUZZ_CHECK(adcs_isfinite(r) != 0, "%s: representable %.17g became non-finite", what, x);
 #if defined(ADCS_REAL_FIX)
-    ADCS_FUZZ_CHECK(adcs_isfinite(r) != 0, "%s: finite %.17g became the NaN code", what, x);
     if ((adcs_fuzz_avoid_known() != 0) && (fabs(x) >= 4096.0) && (fabs(x) < 8192.0)) {
         /* known: there x * 2^40 + 0.5 is a tie in double and rounds to even, up to 1 LSB off (docs/fuzzing.md) */
-    } else if (fabs(x) < 8388607.0) {
+    } else {
         ADCS_FUZZ_CHECK(fabs(adcs_to_double(r) - x) <= ldexp(1.0, -41), "%s: %.17g -> %.17g", what, x,
                         adcs_to_double(r));
-    } else {
-        ADCS_FUZZ_CHECK((x > 0.0) ? (r >= adcs_r(8388607.0)) : (r <= adcs_r(-8388607.0)),
-                        "%s: %.17g saturated to %.17g", what, x, adcs_to_double(r));
     }
 #elif defined(ADCS_REAL_F32)
-    if (fabs(x) <= (double)FLT_MAX) {
-        /* round to nearest: half an ulp, or half the smallest subnormal */
-        ADCS_FUZZ_CHECK(isfinite(r) && (fabs((double)r - x) <= fmax(fabs(x) * (double)FLT_EPSILON, 1.5e-45)),
-                        "%s: %.17g -> %.9g", what, x, (double)r);
-    } else {
-        /* beyond the float range: IEC 60559 (C99 Annex F) gives +-Inf (or +-FLT_MAX within half an ulp), which
-         * the core then rejects as non-finite */
-        ADCS_FUZZ_CHECK((fabs((double)r) >= (double)FLT_MAX) && ((x > 0.0) == (r > 0.0F)), "%s: %.17g -> %.9g",
-                        what, x, (double)r);
-    }
+    /* round to nearest: half an ulp, or half the smallest subnormal */
+    ADCS_FUZZ_CHECK(fabs((double)r - x) <= fmax(fabs(x) * (double)FLT_EPSILON, 1.5e-45), "%s: %.17g -> %.9g", what,
+                    x, (double)r);
 #else
     ADCS_FUZZ_CHECK(r == x, "%s: %.17g -> %.17g", what, x, r);
 #endif
@@ -131,8 +128,8 @@ static void sensors_step(const uint8_t *data, size_t size)
     static const int32_t drops[ADCS_APP_DROP_SLOTS] = {0};
     adcs_wheel_cmd_t cmd;
     adcs_fsw_telemetry_t tlm;
-    adcs_app_out_to_cmd(&out, st.step, st.utime, &cmd);
-    adcs_app_out_to_tlm(&out, st.step, st.utime, drops, &tlm);
+    adcs_app_out_to_cmd(&out, st.step, st.utime, st.run_id, &cmd);
+    adcs_app_out_to_tlm(&out, st.step, st.utime, st.run_id, drops, &tlm);
     static uint8_t buf[ENC_MAX];
     const int n_cmd = adcs_wheel_cmd_t_encode(buf, 0, ENC_MAX, &cmd);
     ADCS_FUZZ_CHECK(n_cmd > 0, "wheel_cmd_t does not encode");
@@ -147,7 +144,7 @@ static void sensors_step(const uint8_t *data, size_t size)
     const int n_tlm = adcs_fsw_telemetry_t_encode(buf, 0, ENC_MAX, &tlm);
     ADCS_FUZZ_CHECK(n_tlm > 0, "fsw_telemetry_t does not encode");
     adcs_fsw_telemetry_t tlm2;
-    ADCS_FUZZ_CHECK(adcs_fsw_telemetry_t_decode(buf, 0, n_tlm, &tlm2) == n_tlm, "telemetry does not decode");
+    ADCS_FUZZ_CHECK(adcs_app_decode_telemetry(buf, (size_t)n_tlm, &tlm2) == ADCS_APP_DROP_NONE, "the sim drops the telemetry");
     ADCS_FUZZ_CHECK(isfinite(tlm2.nis) && isfinite(tlm2.err_angle_deg), "non-finite telemetry");
 }
 
@@ -199,20 +196,33 @@ static void table(const uint8_t *data, size_t size)
                     "image -> message differs from the message received");
 }
 
+/* The node's run-control decode and its decision (docs/security.md), from no run and from a run. */
 static void run_control(const uint8_t *data, size_t size)
 {
     adcs_run_control_t m;
-    const int n = adcs_run_control_t_decode(data, 0, (int)size, &m);
-    if (n < 0) { return; }
-    ADCS_FUZZ_CHECK((size_t)n <= size, "decoded %d of %zu bytes", n, size);
-    ROUNDTRIP(adcs_run_control_t, &m, data, (size_t)n);
+    if (adcs_app_decode_run_control(data, size, &m) != ADCS_APP_DROP_NONE) { return; }
+    ROUNDTRIP(adcs_run_control_t, &m, data, size);
+    adcs_app_run_t run;
+    adcs_app_run_reset(&run);
+    adcs_app_drop_t drop;
+    const adcs_app_ctl_t boot = adcs_app_run_control(&run, &m, &drop);
+    const int start_ok = (m.command == ADCS_RUN_CONTROL_T_CMD_START) && (m.icd_version == ADCS_RUN_CONTROL_T_ICD_VERSION) &&
+                         (m.step >= 0) && (m.run_id != 0);
+    ADCS_FUZZ_CHECK((boot == ADCS_APP_CTL_START) == start_ok, "no run: decision %d for command %d run_id %lld",
+                    (int)boot, (int)m.command, (long long)m.run_id);
+    ADCS_FUZZ_CHECK((boot != ADCS_APP_CTL_DROP) || (drop != ADCS_APP_DROP_NONE), "dropped without a reason");
+    adcs_app_run_begin(&run, 42, 0);
+    const adcs_app_ctl_t mid = adcs_app_run_control(&run, &m, &drop);
+    ADCS_FUZZ_CHECK(mid != ADCS_APP_CTL_START, "a second CMD_START taken mid-run (run_id %lld)", (long long)m.run_id);
+    if ((mid == ADCS_APP_CTL_STOP) || (mid == ADCS_APP_CTL_REPEAT)) {
+        ADCS_FUZZ_CHECK(m.run_id == 42, "run 42 acted on a message of run %lld", (long long)m.run_id);
+    }
 }
 
 static void telemetry(const uint8_t *data, size_t size)
 {
     static adcs_fsw_telemetry_t m;
-    const int n = adcs_fsw_telemetry_t_decode(data, 0, (int)size, &m);
-    if ((n < 0) || ((size_t)n != size)) { return; }
+    if (adcs_app_decode_telemetry(data, size, &m) != ADCS_APP_DROP_NONE) { return; }
     ROUNDTRIP(adcs_fsw_telemetry_t, &m, data, size);
 }
 

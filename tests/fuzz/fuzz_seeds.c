@@ -21,6 +21,7 @@
 #include "adcs_run_control_t.h"
 
 #define BUF_MAX 8192
+#define SEED_RUN_ID 0x2545F4914F6CDD1DLL /* a run nonce (63 bits, not 0) */
 
 static const char *g_out;
 static const char *const k_variants[3] = {"f64", "f32", "fix"};
@@ -56,6 +57,7 @@ static adcs_star_tracker_t st_msg(int64_t step)
     st.q_BN[3] = 0.96592582628906831;
     st.w_BN_B[2] = 0.01;
     st.status = ADCS_STAR_TRACKER_T_STATUS_VALID;
+    st.run_id = SEED_RUN_ID;
     return st;
 }
 
@@ -72,6 +74,7 @@ static adcs_wheel_tach_t tach_msg(int64_t step)
         t.status[j] = ADCS_WHEEL_TACH_T_STATUS_OK;
     }
     t.status[3] = ADCS_WHEEL_TACH_T_STATUS_NO_DATA;
+    t.run_id = SEED_RUN_ID;
     return t;
 }
 
@@ -145,6 +148,7 @@ static void seeds_lcm(void)
     g.step = 7;
     g.w_BN_B[0] = 0.001;
     g.status = ADCS_GYRO_T_STATUS_VALID;
+    g.run_id = SEED_RUN_ID;
     b[0] = 2U;
     n = adcs_gyro_t_encode(b, 1, BUF_MAX - 1, &g);
     put_variants("lcm_decode", "gyro", b, 1U + (size_t)n);
@@ -161,13 +165,13 @@ static void seeds_lcm(void)
     (void)adcs_fsw_step(&fsw, &in, &out);
     (void)adcs_fsw_step(&fsw, &in, &out);
     adcs_wheel_cmd_t cmd;
-    adcs_app_out_to_cmd(&out, 0, 0, &cmd);
+    adcs_app_out_to_cmd(&out, 0, 0, SEED_RUN_ID, &cmd);
     b[0] = 3U;
     n = adcs_wheel_cmd_t_encode(b, 1, BUF_MAX - 1, &cmd);
     put_variants("lcm_decode", "wheel_cmd", b, 1U + (size_t)n);
     static const int32_t drops[ADCS_APP_DROP_SLOTS] = {0, 1, 0, 2, 0, 0, 0, 0};
     static adcs_fsw_telemetry_t tlm;
-    adcs_app_out_to_tlm(&out, 0, 0, drops, &tlm);
+    adcs_app_out_to_tlm(&out, 0, 0, SEED_RUN_ID, drops, &tlm);
     b[0] = 6U;
     n = adcs_fsw_telemetry_t_encode(b, 1, BUF_MAX - 1, &tlm);
     put_variants("lcm_decode", "fsw_telemetry", b, 1U + (size_t)n);
@@ -188,7 +192,8 @@ static void seeds_lcm(void)
     /* 5: run control */
     adcs_run_control_t rc;
     memset(&rc, 0, sizeof rc);
-    rc.run_id = 12345;
+    rc.run_id = SEED_RUN_ID;
+    rc.icd_version = ADCS_RUN_CONTROL_T_ICD_VERSION;
     rc.command = ADCS_RUN_CONTROL_T_CMD_START;
     b[0] = 5U;
     n = adcs_run_control_t_encode(b, 1, BUF_MAX - 1, &rc);
