@@ -135,6 +135,26 @@ static void test_saturation_and_nan(void **state)
     ADCS_ASSERT_NEAR(adcs_hgain_to_double(adcs_hgain_r(1.1004e9)), 1.1004e9, 1e-9);
 }
 
+/* double -> Q23.40 rounds to nearest (half away from zero) in every binade: the code of x is round(x * 2^40).
+ * For 4096 <= |x| < 8192, x * 2^40 lies in [2^52, 2^53), where a double is an integer and x * 2^40 + 0.5 is a
+ * tie the FPU rounds to even: 7358.75 * 2^40 = 8091031190896640 exactly, and that is its code, not one LSB above
+ * (a finding of the LCM decoder fuzz target). */
+static void test_conversion_rounds_to_nearest(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-01");
+    assert_true(adcs_r(7358.75) == (adcs_real_t)8091031190896640LL);
+    assert_true(adcs_r(-7358.75) == -(adcs_real_t)8091031190896640LL);
+    assert_true(adcs_r(4096.0 + 1.0 / 1099511627776.0) == (adcs_real_t)4503599627370497LL); /* 2^52 + 1 */
+    assert_true(adcs_r(1.5 / 1099511627776.0) == (adcs_real_t)2); /* a half LSB rounds away from zero */
+    assert_true(adcs_r(-1.5 / 1099511627776.0) == (adcs_real_t)-2);
+    assert_true(adcs_r(1.25 / 1099511627776.0) == (adcs_real_t)1);
+    for (int k = 0; k < 4000; ++k) { /* odd codes in every binade from 2^-30 to 2^22, both signs */
+        const double x = ldexp(1.0 + (double)(2 * k + 1) / 8192.0, (k % 53) - 30) * (((k & 1) != 0) ? -1.0 : 1.0);
+        assert_true((double)adcs_r(x) == round(ldexp(x, 40))); /* libm round: exact, half away from zero */
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -142,6 +162,7 @@ int main(void)
         cmocka_unit_test(test_atan2),
         cmocka_unit_test(test_sqrt_div_mul),
         cmocka_unit_test(test_saturation_and_nan),
+        cmocka_unit_test(test_conversion_rounds_to_nearest),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

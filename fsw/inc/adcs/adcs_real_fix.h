@@ -75,6 +75,8 @@ static inline adcs_real_t adcs_r(double x)
         } else if (y <= -9.2233720368547748e18) {
             adcs_fix_sat_note();
             r = -ADCS_FIX_MAX;
+        } else if ((y >= 4503599627370496.0) || (y <= -4503599627370496.0)) {
+            r = (adcs_real_t)y; /* |y| >= 2^52: already an integer; y +- 0.5 would be a tie rounded to even */
         } else {
             const double h = (y < 0.0) ? -0.5 : 0.5;
             const double yr = y + h;
