@@ -308,7 +308,7 @@ def main(argv: list[str] | None = None) -> int:
         description="Gather the review evidence (coverage, fuzz, MISRA, complexity, requirements trace, memory, PIL, "
                     "regression, Monte Carlo), produce what is missing or older than the current revision's commit, "
                     "check every gate and write DIR/review.json and a self-contained DIR/index.html.",
-        epilog="exit codes:\n  0  every gate passes\n  1  at least one gate fails (all evidence present and readable)"
+        epilog="exit codes:\n  0  every gate passes, or fails under an open non-compliance of docs/requirements.md (shown waived)\n  1  at least one gate fails (all evidence present and readable)"
                "\n  2  usage error, or the package cannot be written\n  3  evidence missing, not produced or "
                "malformed (its gates fail; the package is still written)")
     rv.add_argument("--out", required=True, help="package folder: review.json, index.html, logs/")

@@ -353,8 +353,9 @@ def pytest_node_id(classname: str, name: str, pytest_files: dict[str, str]) -> s
 # the trace
 
 def collect_cases(root: Path, results: Path, build: Path | None,
-                  variants: Iterable[str] = VARIANTS_DEFAULT) -> list[TestCase]:
-    """Every test case (from the sources, the ctest entries and the results) with its tags and status."""
+                  variants: Iterable[str] = VARIANTS_DEFAULT, also: Iterable[Path] = ()) -> list[TestCase]:
+    """Every test case (from the sources, the ctest entries of build and of the other build trees `also`, and the
+    results) with its tags and status."""
     src = scan_sources(root, variants)
     pytest_files = {k: c.source for k, c in src.pytest_functions.items()}
     res = read_results(results, pytest_files)
@@ -369,6 +370,8 @@ def collect_cases(root: Path, results: Path, build: Path | None,
     # cases of their own; GoogleTest entries are the gtest cases (status from ctest when no gtest XML).
     gtest_ids = {k for k, c in cases.items() if c.kind == "gtest"}
     entries = ctest_entries(build, results)
+    for extra in also:  # e.g. the fuzz preset's tree: its regression replays are ctest entries there
+        entries += ctest_entries(extra, extra / "evidence" / "no-saved-list")
     for e in entries:
         name, labels = e["name"], e["labels"]
         if e["setup"] or "cmocka" in labels or "pytest" in labels or name in gtest_ids:
@@ -568,10 +571,10 @@ def update_doc(path: Path, cases: list[TestCase]) -> int:
 
 
 def run(root: Path, results: Path, build: Path | None, out_dir: Path,
-        variants: Iterable[str] = VARIANTS_DEFAULT) -> dict[str, Any]:
+        variants: Iterable[str] = VARIANTS_DEFAULT, also: Iterable[Path] = ()) -> dict[str, Any]:
     """Trace, and write requirements.json / .md / .html into out_dir."""
     reqs = parse_requirements(root / "docs" / "requirements.md")
-    cases = collect_cases(root, results, build, variants)
+    cases = collect_cases(root, results, build, variants, also)
     doc = trace(reqs, cases)
     doc["results"] = str(results)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -599,6 +602,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--results", type=Path, help="JUnit folder (default BUILD/evidence/junit)")
     ap.add_argument("--build", type=Path, default=repo_root() / "build" / "dev",
                     help="build tree whose ctest entries are traced (default build/dev)")
+    ap.add_argument("--also-build", type=Path, action="append", default=None,
+                    help="another build tree whose ctest entries are test cases too (repeatable; default: "
+                         "build/fuzz when it is configured, the fuzz regressions; their results must be in --results)")
     ap.add_argument("--out", type=Path, default=repo_root() / "build" / "evidence", help="default build/evidence")
     ap.add_argument("--update-doc", action="store_true",
                     help="rewrite the Tests column of docs/requirements.md from the tags, then trace")
@@ -611,12 +617,16 @@ def main(argv: list[str] | None = None) -> int:
         args.out = root / "build" / "evidence"
     build = args.build if args.build and args.build.is_dir() else None
     results = args.results or (args.build / "evidence" / "junit")
+    also = args.also_build
+    if also is None:
+        fuzz = root / "build" / "fuzz"
+        also = [fuzz] if (fuzz / "CTestTestfile.cmake").is_file() else []
     try:
         if args.update_doc:
-            cases = collect_cases(root, results, build, _variants(build))
+            cases = collect_cases(root, results, build, _variants(build), also)
             n = update_doc(root / "docs" / "requirements.md", cases)
             print(f"trace: docs/requirements.md: {n} rows of the Tests column rewritten")
-        doc = run(root, results, build, args.out, _variants(build))
+        doc = run(root, results, build, args.out, _variants(build), also)
     except TraceInputError as exc:
         print(f"trace: error: {exc}", file=sys.stderr)
         return 2
