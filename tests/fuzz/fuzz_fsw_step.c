@@ -14,7 +14,7 @@
  *   INT64_MIN / INT64_MAX, equal, backwards and future tags.
  *
  * Invariants of every step (abort on violation):
- *   - status OK or E_INPUT; a step whose time does not increase is refused (E_INPUT, zero commands);
+ *   - status OK or E_INPUT; a step the step-time rule refuses (model_runs) is refused (E_INPUT, zero commands);
  *   - every real output finite (commands, estimate, covariance, errors, NIS, k_D);
  *   - |torque_wheel_Nm[j]| <= torque_max_Nm[j] of the table; exactly 0 for a wheel not installed, not
  *     configured enabled or declared failed, and for every wheel in STANDBY;
@@ -131,13 +131,46 @@ typedef struct {
     int64_t t_acc;       /* [us] time of the last step it accepted */
     int64_t runs;        /* steps it ran */
     int32_t last_mode;
+    int64_t resync_t;    /* [us] the last refused step time */
+    int32_t resync_n;    /* refused step times in a row, each 1 us .. st_outage_us after the one before */
 } fuzz_model_t;
+
+/* a - b saturated to the int64 range (the model's own, no undefined behaviour) */
+static int64_t model_diff(int64_t a, int64_t b)
+{
+    int64_t d;
+    if (__builtin_sub_overflow(a, b, &d)) {
+        d = (b < 0) ? INT64_MAX : INT64_MIN;
+    }
+    return d;
+}
+
+/* The step-time rule (docs/icd.md): a step runs when its time is 1 us .. st_outage_us after the last step run;
+ * otherwise it is refused, unless it is the ADCS_FSW_RESYNC_STEPS-th refused time in a row, each 1 us ..
+ * st_outage_us after the previous refused one (the clock was set: adopted as the new time base). */
+static int model_runs(fuzz_model_t *m, int64_t t, int64_t lim)
+{
+    int run = 1;
+    if (m->have_step != 0) {
+        const int64_t dt = model_diff(t, m->t_acc);
+        if ((dt <= 0) || (dt > lim)) {
+            const int64_t dr = model_diff(t, m->resync_t);
+            m->resync_n = ((m->resync_n > 0) && (dr > 0) && (dr <= lim)) ? (m->resync_n + 1) : 1;
+            m->resync_t = t;
+            run = (m->resync_n >= ADCS_FSW_RESYNC_STEPS) ? 1 : 0;
+        }
+    }
+    if (run != 0) {
+        m->resync_n = 0;
+    }
+    return run;
+}
 
 /* The invariants of one step (see the file comment). */
 static void check_step(const adcs_fsw_state_t *s, const adcs_fsw_in_t *in, const adcs_fsw_out_t *out,
                        adcs_status_t st, fuzz_model_t *m)
 {
-    const int refused = (m->have_step != 0) && (in->utime_us <= m->t_acc);
+    const int refused = (model_runs(m, in->utime_us, (int64_t)s->params.st_outage_us) == 0);
     ADCS_FUZZ_CHECK((st == ADCS_OK) || (st == ADCS_E_INPUT), "status %d", (int)st);
     if (refused) {
         ADCS_FUZZ_CHECK(st == ADCS_E_INPUT, "step at t=%lld after t=%lld not refused", (long long)in->utime_us,
@@ -403,7 +436,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     static adcs_fsw_state_t s; /* static: the state is 4 KiB */
     adcs_fuzz_rd_t r = adcs_fuzz_rd(data, size);
     init_fsw(&s, &r);
-    fuzz_model_t m = {0, 0, 0, (int32_t)ADCS_MODE_STANDBY};
+    fuzz_model_t m = {0, 0, 0, (int32_t)ADCS_MODE_STANDBY, 0, 0};
     adcs_quat_t q_cur = s.params.q_BN_ref;
     adcs_fsw_in_t in;
     (void)memset(&in, 0, sizeof in);
