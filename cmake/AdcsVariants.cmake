@@ -1,5 +1,5 @@
 # Numeric variants: the flight core is compiled once per variant from the same sources.
-#   f64 -> ADCS_REAL_F64 (double), f32 -> ADCS_REAL_F32 (float), fix -> ADCS_REAL_FIX (integer, issue 8/11).
+#   f64 -> ADCS_REAL_F64 (double), f32 -> ADCS_REAL_F32 (float), fix -> ADCS_REAL_FIX (integer, docs/fixed-point.md).
 
 function(adcs_variant_define variant out_var)
   if(variant STREQUAL "f64")

@@ -1,6 +1,6 @@
 # Plant simulator (C++17, Eigen, toml++): models, scenario loader (which resolves the FSW table: adcs_table_meta),
 # open-loop driver and benchmark.
-# The closed-loop LCM node (app/sim_main.cpp) belongs to issue [4/11].
+# The closed-loop sim node (app/sim_node.cpp, one per flight-core variant) is built by app/node.cmake.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(tomlplusplus 3.3 REQUIRED)
 

@@ -22,7 +22,7 @@ import subprocess
 import sys
 
 HEAP = ("malloc", "calloc", "realloc", "free", "aligned_alloc", "posix_memalign")
-STACK_TARGET_B = 1024  # issue [2/11]: stack <= 1 KiB per step
+STACK_TARGET_B = 1024  # stack <= 1 KiB per step (docs/requirements.md MIS-MEM-01)
 NODE = re.compile(r'node: \{ title: "([^"]+)" label: "([^"]*)"')
 EDGE = re.compile(r'edge: \{ sourcename: "([^"]+)" targetname: "([^"]+)"')
 FRAME = re.compile(r"\\n(\d+) bytes \(([^)]*)\)")

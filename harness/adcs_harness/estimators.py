@@ -1,4 +1,4 @@
-"""Estimator comparison of issue [11/11] (docs/mekf.md, "Comparison"): the thesis EKF (as published and the
+"""Estimator comparison (docs/mekf.md, "Comparison"): the thesis EKF (as published and the
 default form), the MEKF and the raw sensor, at 2 Hz and at 100 Hz star-tracker rate, without and with a rate
 gyro, over N noise seeds of the default scenario (uys1_pd_mekf_2hz: 180 deg pitch error + 2 deg/s, PD
 kp 1 kd 2.5, no disturbance). In-process link, runs in parallel and cached (seeds/runs.py).

@@ -1,6 +1,6 @@
-"""Reference model of issue [6/11]: hand vectors of every control law, the q3' = -(g/2) q3 property
+"""Reference model of the controllers, FDIR and mode manager (docs/reference-model.md): hand vectors of every control law, the q3' = -(g/2) q3 property
 [001 3.46], FDIR, the unactuated-axis geometry, the mode manager; end to end: record an in-process run
-of every [6/11] scenario per variant and check that compare_run passes (and that it can fail)."""
+of every controller / FDIR / mode scenario per variant and check that compare_run passes (and that it can fail)."""
 
 from __future__ import annotations
 
@@ -306,7 +306,7 @@ def test_config_disabled_wheel_gives_underactuated_mode() -> None:
 
 
 # ---------------------------------------------------------------------------------------------------
-# End to end: every [6/11] scenario, per variant (shortened copies; the events stay inside the window)
+# End to end: every controller / FDIR / mode scenario, per variant (shortened copies; the events stay inside the window)
 
 # scenario -> duration [s] of the temporary copy and why it is long enough
 SCENARIOS = {

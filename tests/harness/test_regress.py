@@ -28,7 +28,7 @@ def test_default_scenario_matches_golden(tmp_path: Path) -> None:
     assert regress.check(t, g) == []
     fix = t["scenarios"]["uys1_pd_ekf"]["fix"]
     assert fix["requirement_met"]
-    assert fix["band_ratio_f64"] <= 1.5  # issue [8/11]: fix band within 1.5x of f64
+    assert fix["band_ratio_f64"] <= 1.5  # fix band within 1.5x of f64 (docs/fixed-point.md)
 
 
 @pytest.mark.req("HAR-07")

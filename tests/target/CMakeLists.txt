@@ -28,7 +28,7 @@ foreach(t pil_target_frames pil_closed_loop)
     ENVIRONMENT "${pil_env};PYTEST_ADDOPTS=--rootdir=${CMAKE_SOURCE_DIR} --junitxml=${ADCS_JUNIT_DIR}/pytest/${t}.xml")
 endforeach()
 
-# No floating-point operation in adcs_fsw_step of the fix build (issue [8/11], docs/fixed-point.md): the
+# No floating-point operation in adcs_fsw_step of the fix build (docs/fixed-point.md): the
 # core cross-built for Cortex-M3 soft-float with adcs_fsw_step as the only root links no __aeabi_f*/d*
 # helper at -O2 and -Os. Control: the f32 build linked the same way must pull them in (its report of the
 # helpers found is required), which shows the check can fail. Exit 2 (toolchain missing) is not mapped to skip: bootstrap --pil installs it.

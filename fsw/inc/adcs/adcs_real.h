@@ -3,7 +3,7 @@
  * @brief The numeric layer: the scalar type of the flight core and the few operations the algorithms use.
  *
  * The variant is chosen at compile time (one library per variant, same sources):
- *   ADCS_REAL_F64 -> double, ADCS_REAL_F32 -> float, ADCS_REAL_FIX -> integer fixed point (issue [8/11]).
+ *   ADCS_REAL_F64 -> double, ADCS_REAL_F32 -> float, ADCS_REAL_FIX -> integer fixed point (docs/fixed-point.md).
  * Algorithms never use a bare arithmetic operator on adcs_real_t values: they call the functions below, so
  * the fixed-point variant can map each to saturating integer arithmetic without touching the algorithms.
  * Signal-class aliases (unit-range, rate, torque, covariance) mark which format each value needs.

@@ -1,5 +1,5 @@
 """Reproduction of the CBERS-4 thesis [000]: Euler 3-1-3 model with three wheels, linearization, stability,
-transfer matrix, transition matrices, responses and Bode diagrams (issue [9/11], docs/cbers4.md).
+transfer matrix, transition matrices, responses and Bode diagrams (docs/cbers4.md).
 
 Modules: ``params`` (the thesis's parameters and inputs), ``symbols`` (shared sympy symbols and helpers),
 ``model_published`` (literal transcription of the thesis's Mathematica/Scilab code),

@@ -1,4 +1,4 @@
-"""Control laws of issue [6/11] in float64 numpy, transcribed from the equations.
+"""Control laws of docs/controllers.md in float64 numpy, transcribed from the equations.
 
 Sources: robust PD-type [001 3.11-3.12] and PID-type [001 3.20] with the gains of [001 4.3, 4.4];
 underactuated desired rates of Horri-Palmer (3.40/3.41), the proposed CNBQ (3.43-3.49) with

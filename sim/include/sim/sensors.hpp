@@ -94,7 +94,7 @@ class Tachometer {
   Rng rng_;
 };
 
-/// Rate gyro (issue [11/11]): w_meas = (I + diag(sf)) w + b0 + b_rw + b_gm + n_arw, sampled once per FSW
+/// Rate gyro (docs/sim.md, docs/mekf.md): w_meas = (I + diag(sf)) w + b0 + b_rw + b_gm + n_arw, sampled once per FSW
 /// step. n_arw: white, sigma = arw / sqrt(T) (angle random walk arw over the period T); b_rw: bias random
 /// walk, increment sigma = rrw sqrt(T); b_gm: bias instability as a first-order Gauss-Markov process with
 /// stationary sigma bias_instability and correlation time tau (starts at 0); b0 a constant bias. Always
