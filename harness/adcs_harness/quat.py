@@ -1,4 +1,4 @@
-"""Quaternion helpers in the convention of SPEC §3 (vector part first, scalar last), vectorised over rows."""
+"""Quaternion helpers in the convention of docs/sim.md (vector part first, scalar last), vectorised over rows."""
 
 from __future__ import annotations
 

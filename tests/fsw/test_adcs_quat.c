@@ -1,6 +1,6 @@
 /**
  * @file test_adcs_quat.c
- * @brief Quaternion identities of SPEC §3 / [001 2.9-2.22, 3.9-3.10], every numeric variant.
+ * @brief Quaternion identities of docs/sim.md / [001 2.9-2.22, 3.9-3.10], every numeric variant.
  */
 #include "adcs_test.h"
 #include "adcs/adcs_quat.h"

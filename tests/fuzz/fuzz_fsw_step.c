@@ -253,7 +253,7 @@ static void inv3(const double m[3][3], double r[3][3])
     r[2][2] = ((m[0][0] * m[1][1]) - (m[0][1] * m[1][0])) / det;
 }
 
-/* One period dt [s] under the motor torques tau [N m]: the body gets -sum a_j tau_j (SPEC 3, FSW-WHL-01),
+/* One period dt [s] under the motor torques tau [N m]: the body gets -sum a_j tau_j (docs/sim.md, FSW-WHL-01),
  * J w' = T - w x (J w + h_B), the wheels h_j += tau_j dt. */
 static void body_step(fuzz_body_t *b, const adcs_torque_t tau[ADCS_WHEELS_MAX], double dt)
 {

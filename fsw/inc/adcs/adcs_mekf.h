@@ -12,7 +12,7 @@
  *    propagated with the bias-corrected gyro rate w = w_gyro - b, Farrenkopf process noise from the gyro's
  *    angle random walk and bias random walk.
  * Truth and estimate are related by q_true = q_est (x) dq(dtheta), i.e. A(q_true) = A(dq) A(q_est): the error
- * is a rotation in body axes after the estimate (SPEC §3 product order). Each star-tracker sample updates
+ * is a rotation in body axes after the estimate (product order of docs/sim.md). Each star-tracker sample updates
  * attitude and rate (Joseph form, P symmetrised), then the correction is moved into q_est (multiplicatively),
  * w_est / b_est (additively) and the error state is reset to zero. The innovation is gated (NIS against
  * gate_nis, counters, re-initialisation after max_consecutive_rejects); without a sample the filter propagates.

@@ -1,6 +1,6 @@
 /**
  * @file adcs_quat.h
- * @brief Quaternions in the convention of SPEC §3 / [001 2.6-2.22]: q = [q1 q2 q3 q4], vector part first,
+ * @brief Quaternions in the convention of docs/sim.md / [001 2.6-2.22]: q = [q1 q2 q3 q4], vector part first,
  *        scalar last; A(q) maps reference (N) components to body (B) components, v_B = A(q_BN) v_N.
  */
 #ifndef ADCS_QUAT_H

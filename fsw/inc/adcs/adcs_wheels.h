@@ -4,7 +4,7 @@
  *        wheels, per-wheel torque and momentum limits (two modes), saturation counters, wheel exclusion.
  *
  * Sign: a motor torque tau_j along spin axis a_j changes the wheel momentum by hdot_j = tau_j and puts
- * -tau_j a_j on the body (u = -hdot, SPEC §3). With A = [a_1 .. a_N] (enabled wheels only), the body
+ * -tau_j a_j on the body (u = -hdot, docs/sim.md). With A = [a_1 .. a_N] (enabled wheels only), the body
  * torque is u = -A tau, so the allocation is tau = -pinv(A) u.
  *
  * The allocation matrix W (tau = -W u, 4x3, W = pinv(A) or its damped least-squares form) depends only on the

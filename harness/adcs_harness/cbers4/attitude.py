@@ -1,6 +1,6 @@
 """Body-rate + quaternion integration of [000 5.38] (no Euler singularity) and Euler 3-1-3 conversions.
 
-Quaternion convention of SPEC section 3 / [001 2.9]: q = [q1 q2 q3 q4] scalar last, A(q) maps N to B.
+Quaternion convention of docs/sim.md, Frames and conventions / [001 2.9]: q = [q1 q2 q3 q4] scalar last, A(q) maps N to B.
 The 3-1-3 angles are those of [000 5.32]: A = R3(phi) R1(theta) R3(psi).
 """
 
@@ -80,7 +80,7 @@ def quat_state_from_euler(x: np.ndarray) -> np.ndarray:
 
 
 def quat_rhs(s: np.ndarray, u: np.ndarray) -> np.ndarray:
-    """[000 5.38] in body rates with q' = 1/2 Omega(w) q (SPEC section 3); h the thesis's wheel momenta."""
+    """[000 5.38] in body rates with q' = 1/2 Omega(w) q (docs/sim.md); h the thesis's wheel momenta."""
     q, w, h = s[:4], s[4:7], s[7:10]
     I = np.array([params.IX, params.IY, params.IZ])
     dw = (np.array([(I[1] - I[2]) * w[1] * w[2], (I[2] - I[0]) * w[0] * w[2], (I[0] - I[1]) * w[0] * w[1]])

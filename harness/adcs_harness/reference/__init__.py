@@ -1,5 +1,5 @@
 """Independent numpy reference model of the FSW step and the plant, and the step-by-step comparison.
 
-See docs/reference-model.md. Modules: quat (conventions of SPEC §3), fsw (ReferenceFsw), plant
+See docs/reference-model.md. Modules: quat (conventions of docs/sim.md), fsw (ReferenceFsw), plant
 (ReferencePlant, RK4 gyrostat), compare (compare_run -> compare.json).
 """

@@ -1,4 +1,4 @@
-"""Reference model of one FSW step (SPEC §5) in float64 numpy, written from the equations.
+"""Reference model of one FSW step (docs/reference-model.md) in float64 numpy, written from the equations.
 
 Sources: [001 2.9-2.22] (quaternions, discrete kinematics), [001 2.31-2.41, 3.2.1] (EKF), [001 3.7-3.10]
 (PD-empirical), and the behaviour documented in fsw/inc/adcs/*.h, docs/ekf.md and the input rules at the

@@ -1,6 +1,6 @@
 """Reference multiplicative EKF (docs/mekf.md), float64 numpy, written from the equations.
 
-Markley & Crassidis (2014) formulation in the project's conventions (SPEC §3): the truth is
+Markley & Crassidis (2014) formulation in the project's conventions (docs/sim.md, Frames and conventions): the truth is
 ``q_true = q_est ⊗ δq(δθ)`` (``A(q_true) = A(δq) A(q_est)``, a body-frame error), error state
 ``[δθ, δω]`` (model form) or ``[δθ, δb]`` (gyro form), update with attitude and rate, Joseph form,
 multiplicative reset, gate on the 6-dof NIS, re-initialisation after repeated rejects.

@@ -1,6 +1,6 @@
-"""Reference plant: rigid body + reaction wheels (SPEC §3), RK4, numpy float64. No environment.
+"""Reference plant: rigid body + reaction wheels (docs/sim.md, Dynamics), RK4, numpy float64. No environment.
 
-Physics (written from first principles, SPEC §3 / [001 2.25-2.28] with the ordinary cross product):
+Physics (written from first principles, docs/sim.md / [001 2.25-2.28] with the ordinary cross product):
   state x = [q_BN (4), w_BN_B (3), h (n)], h_i the axial angular momentum of rotor i in the inertial
   sense, h_i = Js_i (Omega_i + a_i . w), Omega_i the rotor speed relative to the body;
   total momentum (body frame) H = J_b w + sum_i a_i h_i, with J_b = J - sum_i Js_i a_i a_i^T the inertia

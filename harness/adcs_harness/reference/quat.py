@@ -1,4 +1,4 @@
-"""Quaternion algebra of SPEC §3 / [001 2.6-2.22] in numpy (float64).
+"""Quaternion algebra of docs/sim.md / [001 2.6-2.22] in numpy (float64).
 
 q = [q1, q2, q3, q4]: vector part first, scalar last; A(q) maps N components to B components [001 2.9].
 Composition q'' = q (x) q' means "first q, then q'": A(q'') = A(q') A(q), computed as M(q') q with the

@@ -1,7 +1,7 @@
 // Small math layer of the plant simulator: Eigen fixed-size aliases, quaternion algebra written for the
 // sim (independent of the flight code in fsw/), and a bit-reproducible random number generator.
 //
-// Quaternion convention (SPEC section 3, [001 2.6-2.22]): q = [q1 q2 q3 q4], vector part first, scalar
+// Quaternion convention (docs/sim.md, Frames and conventions, [001 2.6-2.22]): q = [q1 q2 q3 q4], vector part first, scalar
 // last, unit norm. A(q_BN) maps N components to B components, v_B = A(q_BN) v_N [001 2.9].
 // Composition q'' = q (x) q' means "first q, then q'": A(q'') = A(q') A(q) [001 2.10-2.12].
 #pragma once

@@ -4,7 +4,7 @@
 //   h_i  [N m s] axial angular momentum of wheel i in the inertial sense, h_i = Js_i (Omega_i + a_i . w),
 //        Omega_i the rotor speed relative to the body;
 //   m_i  [N m]   lagged motor torque (first-order lag of the clipped command; equal to it if the lag is 0).
-// Equations (SPEC section 3, [001 2.25-2.28] with the ordinary cross product, not the S of [001 2.29]):
+// Equations (docs/sim.md, Dynamics, [001 2.25-2.28] with the ordinary cross product, not the S of [001 2.29]):
 //   J_w wdot = -w x (J_w w + sum a_i h_i) + u + tau_ext,   u = -sum a_i hdot_i,
 //   hdot_i = drive_i + friction_i,   qdot = 0.5 Omega(w) q [001 2.17-2.18],
 // where J_w = J_total - sum Js_i a_i a_i^T (J_total: inertia with the rotors locked, as given in scenarios).
