@@ -481,7 +481,7 @@ def run(out_dir: Path, jobs: int | None = None, reduced: bool = False, build: Pa
     wall = time.perf_counter() - t0
     doc = {
         "seed": "001",
-        "source": "UYS-1 thesis, chapter 4 (/work/shared/seeds/001_09bb90ecf5ddec8e.txt)",
+        "source": "UYS-1 thesis [001], chapter 4",
         "reduced": reduced,
         "build": str(b),
         "raw_estimator": raw_est,
