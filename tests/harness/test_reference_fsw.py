@@ -179,18 +179,19 @@ def test_step_input_rules_and_mode_logic() -> None:
     assert out["torque_wheel_Nm"][2] == pytest.approx(0.0375 * math.sin(math.radians(2.0)), rel=1e-12)
     out = m.step(_st(3, q, tag=20_000), TACH)  # same tag: no new sample, not a fault
     assert out["fault_flags"] == 0
-    out = m.step(_st(4, q, tag=10_000), TACH)  # tag going backwards
-    assert out["fault_flags"] == ref.FAULT_ST_INVALID and out["input_reject_count"][ref.REJECT_STALE] == 1
+    out = m.step(_st(4, q, tag=10_000), TACH)  # tag before the last accepted one
+    assert out["fault_flags"] == ref.FAULT_ST_INVALID and out["input_reject_count"][ref.REJECT_NONMONOTONIC] == 1
     out = m.step(_st(4, q), TACH)  # step time not increasing: step not run
-    assert out["input_reject_count"][ref.REJECT_STALE] == 2 and out["step"] == 5
+    assert out["input_reject_count"][ref.REJECT_STALE] == 1 and out["step"] == 5
     out = m.step(_st(5, q, w=np.array([0.6, 0.0, 0.0])), TACH)  # |w| > 0.5 rad/s
     assert out["input_reject_count"][ref.REJECT_RANGE] == 1
     bad_tach = {"n_wheels": 3, "h_Nms": np.array([0.0, 0.04, 0.0, 0.0]), "status": np.array([0, 0, 0, 1])}
     out = m.step(_st(6, q), bad_tach)
     assert out["fault_flags"] == ref.FAULT_TACH_INVALID
-    # outage: no accepted sample for more than 2 s
-    out = m.step(_st(6 + 201, q, tag=60_000), TACH)
-    assert out["fault_flags"] & ref.FAULT_ST_OUTAGE
+    # outage: no accepted sample for more than 2 s (steps of 10 ms: a 2.01 s jump would be a refused step time)
+    for k in range(7, 6 + 202):
+        out = m.step(_st(k, q, tag=60_000), TACH)
+        assert bool(out["fault_flags"] & ref.FAULT_ST_OUTAGE) == (k > 6 + 200), k
 
 
 @pytest.mark.parametrize("estimator,dof", [("ekf", 3), ("ekf_as_published", 4), ("mekf", 6), ("raw", 0)])

@@ -72,11 +72,24 @@ REJECT_NOT_UNIT = 1
 REJECT_STALE = 2
 REJECT_STATUS = 3
 REJECT_RANGE = 4
+REJECT_FUTURE = 5         # sample tag later than the step time; step time too far ahead (docs/icd.md)
+REJECT_NONMONOTONIC = 6   # sample tag before the last accepted one
 REJECT_SLOTS = 8
 ST_STATUS_VALID = 0
 TACH_STATUS_OK = 0
 WHEELS_MAX = 4
 P_DIAG_MAX = 9
+
+# Time tags and step times are int64 microseconds (docs/icd.md "Time checks of a star-tracker sample")
+INT64_MIN = -(2**63)
+INT64_MAX = 2**63 - 1
+RESYNC_STEPS = 3  # ADCS_FSW_RESYNC_STEPS: consecutive refused step times that make a new time base
+
+
+def time_diff_us(a: int, b: int) -> int:
+    """a - b [us] as the core computes it for int64 tags: the exact difference clamped to the int64 range."""
+    return min(max(int(a) - int(b), INT64_MIN), INT64_MAX)
+
 
 # relative rounding band used by the integrator's doubt bound (f32 level, a few unit roundoffs)
 AMBIGUOUS_REL = 1.0e-6
@@ -709,9 +722,11 @@ class ReferenceFsw:
         self.rd_low_since_us = 0
         self.active_ctrl = CTRL_NONE
         self.step_count = 0
-        self.last_utime: int | None = None
-        self.last_seen_sample: int | None = None
-        self.last_accepted_sample: int | None = None
+        self.last_utime: int | None = None          # step time of the last step run (None: none yet)
+        self.refused_times: list[int] = []          # refused step times in a row that follow like steps
+        self.last_seen_sample: int | None = None    # tag of the last sample judged (a future tag is not)
+        self.last_accepted_sample: int | None = None  # freshness reference: tag of the last accepted sample
+        self.order_from_accepted = False            # the order rule applies (False after a new time base)
         self.q_meas = quat.identity()
         self.w_meas = np.zeros(3)
         self.h = np.zeros(WHEELS_MAX)
@@ -760,13 +775,27 @@ class ReferenceFsw:
         faults[0] |= fault
 
     def _star_tracker(self, st: dict[str, Any], utime: int, faults: list[int], margins: dict[str, float]) -> bool:
+        """The sample of this step (docs/icd.md "Time checks of a star-tracker sample"): True when accepted.
+
+        A re-sent copy (tag of the last judged or of the last accepted sample) is no new sample. A new one is
+        judged by its age at the step time (future, before the last accepted, older than st_outage), then by
+        its content; only an accepted one changes q_meas / w_meas and the freshness reference."""
         tag = int(st["sample_utime"])
-        if self.last_seen_sample is not None and tag == self.last_seen_sample:
+        judged = self.last_seen_sample is not None and tag == self.last_seen_sample
+        resent = self.order_from_accepted and tag == self.last_accepted_sample
+        if judged or resent:
             return False
-        if self.last_seen_sample is not None and tag < self.last_seen_sample:
+        age = time_diff_us(utime, tag)
+        if age < 0:  # later than the step time: rejected and forgotten, judged again when re-sent in time
+            self._reject(REJECT_FUTURE, FAULT_ST_INVALID, faults)
+            return False
+        self.last_seen_sample = tag  # judged: a re-sent copy of it is not counted again
+        if self.order_from_accepted and self.last_accepted_sample is not None and tag < self.last_accepted_sample:
+            self._reject(REJECT_NONMONOTONIC, FAULT_ST_INVALID, faults)
+            return False
+        if age > self.p.st_outage_us:  # an outage on arrival
             self._reject(REJECT_STALE, FAULT_ST_INVALID, faults)
             return False
-        self.last_seen_sample = tag
         q = np.asarray(st["q_BN"], dtype=np.float64)
         w = np.asarray(st["w_BN_B"], dtype=np.float64)
         why: int | None = None
@@ -780,14 +809,52 @@ class ReferenceFsw:
             margins["w_range"] = float(np.min(np.abs(np.abs(w) - self.p.w_meas_max_rad_s))) / self.p.w_meas_max_rad_s
             if dev > self.p.q_unit_tol:
                 why = REJECT_NOT_UNIT
-            elif tag > utime or bool(np.any(np.abs(w) > self.p.w_meas_max_rad_s)):
+            elif bool(np.any(np.abs(w) > self.p.w_meas_max_rad_s)):
                 why = REJECT_RANGE
         if why is not None:
             self._reject(why, FAULT_ST_INVALID, faults)
             return False
-        self.q_meas = q / np.linalg.norm(q)
-        self.w_meas = w.copy()
+        q = q / np.linalg.norm(q)
+        if age > 0:  # attitude of the tag carried to the step time with the measured rate: q (x) exp(w age / 2)
+            q = quat.mul(q, quat.rotation(w, age / 1.0e6))
+            q = q / np.linalg.norm(q)
+        self.q_meas = q
+        self.w_meas = w.copy()  # the rate is held as measured
         self.last_accepted_sample = tag
+        self.order_from_accepted = True
+        return True
+
+    def _step_time(self, utime: int, faults: list[int]) -> bool:
+        """The step-time rule (docs/icd.md): True when the step runs at utime.
+
+        It runs when utime is 1 us .. st_outage_us after the last step run (the first always runs); else it is
+        refused, STALE when not later, FUTURE when too far ahead. RESYNC_STEPS refused step times in a row, each
+        1 us .. st_outage_us after the refused one before, are a clock that was set: the last of them runs as
+        the new time base, the time marks keeping their distance to the last step run."""
+        lim = self.p.st_outage_us
+        if self.last_utime is None or 1 <= time_diff_us(utime, self.last_utime) <= lim:
+            self.last_utime = utime
+            self.refused_times = []
+            return True
+        chain = self.refused_times
+        follows = bool(chain) and 1 <= time_diff_us(utime, chain[-1]) <= lim
+        self.refused_times = chain + [utime] if follows else [utime]
+        if len(self.refused_times) < RESYNC_STEPS:
+            why = REJECT_FUTURE if time_diff_us(utime, self.last_utime) > 0 else REJECT_STALE
+            self._reject(why, FAULT_ST_INVALID, faults)
+            return False
+
+        def carried(mark: int) -> int:  # same distance before utime as it was before the last step run
+            return time_diff_us(utime, time_diff_us(self.last_utime, mark))
+
+        if self.last_accepted_sample is not None:
+            self.last_accepted_sample = carried(self.last_accepted_sample)
+        self.mode_since_us = carried(self.mode_since_us)
+        self.rd_low_since_us = carried(self.rd_low_since_us)
+        self.last_seen_sample = None  # the next sample is judged in the new time base, without the order rule
+        self.order_from_accepted = False
+        self.last_utime = utime
+        self.refused_times = []
         return True
 
     def _tach(self, tach: dict[str, Any], faults: list[int], margins: dict[str, float]) -> NDArray[np.bool_]:
@@ -830,7 +897,8 @@ class ReferenceFsw:
 
     def _mode_update(self, t: int, est_ok: bool, newly_failed: int, w: Array, margins: dict[str, float]) -> None:
         p = self.p
-        outage = self.last_accepted_sample is not None and t - self.last_accepted_sample > p.st_fallback_us
+        outage = (self.last_accepted_sample is not None
+                  and time_diff_us(t, self.last_accepted_sample) > p.st_fallback_us)
         r = self._rate(w)
         margins["rate"] = min(abs(r - p.rd_enter_rad_s) / p.rd_enter_rad_s, abs(r - p.rd_exit_rad_s) / p.rd_exit_rad_s)
         base = self._base_mode()
@@ -852,7 +920,7 @@ class ReferenceFsw:
             if self.mode_reason != REASON_ST_OUTAGE:
                 self._set_mode(MODE_RATE_DAMPING, REASON_ST_OUTAGE, t, True)
         elif self.mode_reason == REASON_ST_OUTAGE:
-            if t - self.mode_since_us >= p.mode_min_dwell_us:
+            if time_diff_us(t, self.mode_since_us) >= p.mode_min_dwell_us:
                 self._set_mode(base, REASON_ST_RECOVERED, t, True)
         else:
             if newly_failed:
@@ -861,7 +929,7 @@ class ReferenceFsw:
                 self.rd_low = False
             elif not self.rd_low:
                 self.rd_low, self.rd_low_since_us = True, t
-            elif t - self.rd_low_since_us >= p.rd_dwell_us and base != MODE_RATE_DAMPING:
+            elif time_diff_us(t, self.rd_low_since_us) >= p.rd_dwell_us and base != MODE_RATE_DAMPING:
                 self._set_mode(base, REASON_RATE_LOW, t, True)
 
     # -- control --------------------------------------------------------------------------------------
@@ -946,18 +1014,16 @@ class ReferenceFsw:
         out = self._blank(utime)
         faults = [0]
         margins: dict[str, float] = {}
-        if self.last_utime is not None and utime <= self.last_utime:
-            self._reject(REJECT_STALE, FAULT_ST_INVALID, faults)
+        if not self._step_time(utime, faults):
             out["mode"] = self.mode
             out["fault_flags"] = faults[0]
             self._counters(out)
-            return out  # step not run, state unchanged, step counter not advanced
-        self.last_utime = utime
+            return out  # step not run: safe output, state unchanged, step counter not advanced
 
         meas_new = self._star_tracker(st, utime, faults, margins)
         tach_ok = self._tach(tach, faults, margins)
         gyro_ok = self._gyro(gyro, faults)
-        if self.last_accepted_sample is not None and utime - self.last_accepted_sample > p.st_outage_us:
+        if self.last_accepted_sample is not None and time_diff_us(utime, self.last_accepted_sample) > p.st_outage_us:
             faults[0] |= FAULT_ST_OUTAGE
 
         if "wheel_cmd_prev" in forced:  # the command the core really sent over the last period

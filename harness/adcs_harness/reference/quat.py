@@ -75,6 +75,17 @@ def transition(w: Array, dt: float) -> Array:
     return out
 
 
+def rotation(w: Array, tau: float) -> Array:
+    """exp(w tau / 2): the body rotation of a rate w [rad/s] held for tau [s], as a quaternion.
+
+    Angle |w| tau about w / |w|: [sin(|w| tau / 2) w / |w|, cos(|w| tau / 2)], written with np.sinc (exact at
+    w = 0, where it is the identity). q (x) rotation(w, tau) is q carried forward by tau with the body rate w.
+    """
+    w = np.asarray(w, dtype=np.float64)
+    half = 0.5 * float(np.linalg.norm(w)) * tau
+    return np.concatenate([(0.5 * tau * np.sinc(half / np.pi)) * w, [np.cos(half)]])
+
+
 def error(q_est: Array, q_ref: Array) -> Array:
     """Error quaternion q_e = q_est^-1 (x) q_ref [001 3.9]."""
     return mul(conj(q_est), q_ref)
