@@ -1,10 +1,10 @@
 """Reference model of one FSW step (docs/reference-model.md) in float64 numpy, written from the equations.
 
 Sources: [001 2.9-2.22] (quaternions, discrete kinematics), [001 2.31-2.41, 3.2.1] (EKF), [001 3.7-3.10]
-(PD-empirical), and the behaviour documented in fsw/inc/adcs/*.h, docs/ekf.md and the input rules at the
-top of fsw/src/adcs_fsw.c (validation order, gating, re-initialisation, sign alignment, mode logic, wheel
-allocation and limits). The structure is ours: a parameter dataclass, an EKF class, pure functions for
-the controller and the wheels, and ReferenceFsw.step() that chains them.
+(PD-empirical), and the behaviour documented in fsw/inc/adcs/*.h, docs/ekf.md and docs/icd.md (the
+star-tracker time checks and the step-time rule; validation order, gating, re-initialisation, sign
+alignment, mode logic, wheel allocation and limits). The structure is ours: a parameter dataclass, an EKF
+class, pure functions for the controller and the wheels, and ReferenceFsw.step() that chains them.
 
 Besides the outputs, every step reports `margins`: how close (relative) each discrete decision came to
 its threshold (torque clip, momentum limit, innovation gate, input checks). compare.py uses them to tell a
