@@ -21,6 +21,24 @@
 
 #define ADCS_FSW_RAD2DEG 57.295779513082320876798
 
+/* No step run and no star-tracker sample seen yet: the time marks and the held measurement. */
+static void fsw_init_time(adcs_fsw_state_t *state)
+{
+    state->step = 0;
+    state->last_utime_us = 0;
+    state->have_step = 0;
+    state->resync_utime_us = 0;
+    state->resync_count = 0;
+    state->last_seen_sample_us = 0;
+    state->last_accepted_sample_us = 0;
+    state->since_sample_us = 0;
+    state->have_sample = 0;
+    state->have_accepted = 0;
+    state->have_order = 0;
+    state->q_BN_meas = adcs_quat_identity();
+    state->w_BN_B_meas = adcs_v3_zero();
+}
+
 adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *params)
 {
     if (state == NULL) {
@@ -39,18 +57,7 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
     adcs_params_derive(&state->params);
     adcs_params_pd(&state->params, &state->pd);
     state->mode = (int32_t)ADCS_MODE_STANDBY;
-    state->step = 0;
-    state->last_utime_us = 0;
-    state->have_step = 0;
-    state->resync_utime_us = 0;
-    state->resync_count = 0;
-    state->last_seen_sample_us = 0;
-    state->last_accepted_sample_us = 0;
-    state->have_sample = 0;
-    state->have_accepted = 0;
-    state->have_order = 0;
-    state->q_BN_meas = adcs_quat_identity();
-    state->w_BN_B_meas = adcs_v3_zero();
+    fsw_init_time(state);
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { state->h_Nms[j] = adcs_r(0.0); }
     adcs_ekf_init(&state->ekf);
     adcs_mekf_init(&state->mekf);
@@ -483,8 +490,10 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     int32_t tach_ok[ADCS_WHEELS_MAX];
     adcs_input_tach(state, in, &faults, tach_ok);
     adcs_input_gyro(state, in, &faults);
-    if ((state->have_accepted != 0) &&
-        (adcs_time_diff_us(in->utime_us, state->last_accepted_sample_us) > state->params.st_outage_us)) {
+    if ((meas_new == 0) && (state->have_accepted != 0)) { /* a sample accepted this step set it (its age) */
+        state->since_sample_us = adcs_time_diff_us(in->utime_us, state->last_accepted_sample_us);
+    }
+    if ((state->have_accepted != 0) && (state->since_sample_us > state->params.st_outage_us)) {
         faults = adcs_flag_set(faults, (int32_t)ADCS_FAULT_ST_OUTAGE);
     }
     const int32_t newly_failed = fsw_fdir(state, tach_ok);
@@ -496,7 +505,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     out->w_BN_B_est = (state->params.gyro != 0) ? state->w_gyro : state->w_BN_B_meas;
     out->est_initialized = estimate(state, meas_new, u_applied, out, &faults);
     adcs_mode_update(state, in->utime_us, out->est_initialized, newly_failed, &out->w_BN_B_est);
-    if (adcs_mode_dead_reckoned(state, in->utime_us) != 0) {
+    if (adcs_mode_dead_reckoned(state) != 0) {
         out->w_BN_B_est = state->w_dr; /* fallback: the last good rate, propagated with our own torques */
     }
     control(state, out, &faults);

@@ -86,6 +86,7 @@ int32_t adcs_input_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, in
         adcs_quat_propagate_to(&s->q_BN_meas, s->w_BN_B_meas.v, adcs_time_s(age_us));
     }
     s->last_accepted_sample_us = tag;
+    s->since_sample_us = age_us; /* the step time minus this tag */
     s->have_accepted = 1;
     s->have_order = 1;
     return 1;

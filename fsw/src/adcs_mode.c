@@ -99,11 +99,10 @@ static adcs_real_t rate_metric(const adcs_fsw_state_t *s, const adcs_vec3_t *w)
     return adcs_sqrt(acc);
 }
 
-/* 1 when no sample was accepted for longer than st_fallback. */
-static int32_t outage_long(const adcs_fsw_state_t *s, int64_t t)
+/* 1 when no sample was accepted for longer than st_fallback (since_sample_us: formed by the step at t). */
+static int32_t outage_long(const adcs_fsw_state_t *s)
 {
-    const int64_t since_us = adcs_time_diff_us(t, s->last_accepted_sample_us); /* saturated: no overflow */
-    return ((s->have_accepted != 0) && (since_us > s->params.st_fallback_us)) ? (int32_t)1 : (int32_t)0;
+    return ((s->have_accepted != 0) && (s->since_sample_us > s->params.st_fallback_us)) ? (int32_t)1 : (int32_t)0;
 }
 
 /* From STANDBY once the estimate is ready. */
@@ -154,7 +153,7 @@ static void from_damping(adcs_fsw_state_t *s, int64_t t, int32_t newly_failed, a
 
 void adcs_mode_update(adcs_fsw_state_t *s, int64_t t, int32_t est_ok, int32_t newly_failed, const adcs_vec3_t *w)
 {
-    const int32_t outage = outage_long(s, t);
+    const int32_t outage = outage_long(s);
     const adcs_real_t r = rate_metric(s, w);
     if (est_ok == 0) {
         if (s->mode != (int32_t)ADCS_MODE_STANDBY) {
@@ -182,14 +181,14 @@ void adcs_mode_update(adcs_fsw_state_t *s, int64_t t, int32_t est_ok, int32_t ne
     }
 }
 
-int32_t adcs_mode_dead_reckoned(const adcs_fsw_state_t *s, int64_t t)
+int32_t adcs_mode_dead_reckoned(const adcs_fsw_state_t *s)
 {
     int32_t dr = 0;
     if (s->mode == (int32_t)ADCS_MODE_RATE_DAMPING) {
         if (s->mode_reason == (int32_t)ADCS_REASON_ST_OUTAGE) {
             dr = 1;
         } else if (s->mode_reason == (int32_t)ADCS_REASON_TABLE_CORRUPT) {
-            dr = outage_long(s, t);
+            dr = outage_long(s);
         } else {
             /* a measured rate */
         }

@@ -283,6 +283,8 @@ typedef struct {
                                              future tag): a re-sent copy is not counted again. Never decides
                                              freshness: that is last_accepted_sample_us and the step time */
     int64_t last_accepted_sample_us;    /**< [us] tag of the newest accepted sample */
+    int64_t since_sample_us;            /**< [us] this step's time minus last_accepted_sample_us (saturated),
+                                             formed once per step for the outage checks; 0 before any sample */
     int32_t have_sample;                /**< [-] 1 after the first sample judged */
     int32_t have_accepted;              /**< [-] 1 after the first sample accepted */
     int32_t have_order;                 /**< [-] 1 when a new tag must be after last_accepted_sample_us: set by

@@ -22,9 +22,9 @@ int32_t adcs_mode_base(const adcs_fsw_state_t *s);
 /** One step of the mode manager at step time t [us]: est_ok = estimate initialised, newly_failed = wheels
  *  FDIR declared failed this step, *w [rad/s] the rate the controller uses. */
 void adcs_mode_update(adcs_fsw_state_t *s, int64_t t, int32_t est_ok, int32_t newly_failed, const adcs_vec3_t *w);
-/** 1 when the control law must use the dead-reckoned rate: RATE_DAMPING for an outage beyond st_fallback (the
- *  ST_OUTAGE fallback, or the table-corrupt safe mode during such an outage). */
-int32_t adcs_mode_dead_reckoned(const adcs_fsw_state_t *s, int64_t t);
+/** 1 when the control law must use the dead-reckoned rate (after this step's inputs): RATE_DAMPING for an
+ *  outage beyond st_fallback (the ST_OUTAGE fallback, or the table-corrupt safe mode during such an outage). */
+int32_t adcs_mode_dead_reckoned(const adcs_fsw_state_t *s);
 /** Rate damping u = -rd_gain J w [N m], clamped per axis to the smallest wheel torque limit, zero on the axis
  *  without torque; counts the clamped steps. */
 void adcs_mode_rate_damping(adcs_fsw_state_t *s, const adcs_vec3_t *w, adcs_vec3_t *u);

@@ -12,18 +12,28 @@
 #include "adcs/adcs_real.h"
 
 /** The most negative tag, INT64_MIN (written out: the C library's macro trips MISRA rule 7.2). */
-#define ADCS_TIME_MIN_US (-INT64_MAX - 1)
+#define ADCS_TIME_MIN_US ((-INT64_MAX) - 1)
 
 /** a - b [us], saturated to [INT64_MIN, INT64_MAX]: defined for every pair of tags. */
 static inline int64_t adcs_time_diff_us(int64_t a, int64_t b)
 {
+    /* The difference in two's complement, without signed overflow: the unsigned difference wraps (defined), and
+     * it overflowed exactly when a and b differ in sign and the result's sign is not a's. Cheaper on a 32-bit core
+     * than two 64-bit range comparisons (a few instructions, one branch). */
+    const uint64_t ua = (uint64_t)a;
+    const uint64_t ub = (uint64_t)b;
+    const uint64_t ud = ua - ub;
+    const uint64_t signs_differ = ua ^ ub;
+    const uint64_t sign_changed = ua ^ ud;
+    const uint64_t overflow = (signs_differ & sign_changed) >> 63U;
     int64_t d;
-    if ((b < 0) && (a > (INT64_MAX + b))) {
-        d = INT64_MAX;
-    } else if ((b > 0) && (a < (ADCS_TIME_MIN_US + b))) {
-        d = ADCS_TIME_MIN_US;
+    if (overflow != 0U) {
+        d = (a < 0) ? ADCS_TIME_MIN_US : INT64_MAX;
+    } else if (ud > (uint64_t)INT64_MAX) {
+        const uint64_t m = ~ud; /* 2^64 - 1 - ud, at most INT64_MAX */
+        d = -(int64_t)m - 1;    /* = ud - 2^64, without an out-of-range conversion */
     } else {
-        d = a - b;
+        d = (int64_t)ud;
     }
     return d;
 }
