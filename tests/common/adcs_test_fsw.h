@@ -11,6 +11,24 @@
 #include "adcs/adcs_fsw.h"
 #include "adcs_cfg_uys1.h"
 
+/** Every real output of a step is finite (the step never passes a NaN or an infinity on). */
+static inline void adcs_test_assert_out_finite(const adcs_fsw_out_t *o)
+{
+    for (int i = 0; i < 4; ++i) {
+        assert_true(isfinite(adcs_to_double(o->q_BN_est.q[i])));
+        assert_true(isfinite(adcs_to_double(o->q_err.q[i])));
+        assert_true(isfinite(adcs_to_double(o->torque_wheel_Nm[i])));
+    }
+    for (int i = 0; i < 3; ++i) {
+        assert_true(isfinite(adcs_to_double(o->w_BN_B_est.v[i])));
+        assert_true(isfinite(adcs_to_double(o->err_B_deg.v[i])));
+        assert_true(isfinite(adcs_to_double(o->torque_body_Nm.v[i])));
+    }
+    for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { assert_true(isfinite(adcs_cov_to_double(o->P_diag[i]))); }
+    assert_true(isfinite(adcs_to_double(o->err_angle_deg)));
+    assert_true(isfinite(adcs_to_double(o->nis)));
+}
+
 /** The compiled-in UYS-1 table. */
 static inline adcs_fsw_params_t adcs_test_uys1(void)
 {

@@ -8,22 +8,6 @@
 #include "adcs/adcs_fsw.h"
 #include "adcs_cfg_uys1.h"
 
-static void assert_out_finite(const adcs_fsw_out_t *o)
-{
-    for (int i = 0; i < 4; ++i) {
-        assert_true(isfinite(adcs_to_double(o->q_BN_est.q[i])));
-        assert_true(isfinite(adcs_to_double(o->q_err.q[i])));
-        assert_true(isfinite(adcs_to_double(o->torque_wheel_Nm[i])));
-    }
-    for (int i = 0; i < 3; ++i) {
-        assert_true(isfinite(adcs_to_double(o->w_BN_B_est.v[i])));
-        assert_true(isfinite(adcs_to_double(o->err_B_deg.v[i])));
-        assert_true(isfinite(adcs_to_double(o->torque_body_Nm.v[i])));
-    }
-    for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { assert_true(isfinite(adcs_cov_to_double(o->P_diag[i]))); }
-    assert_true(isfinite(adcs_to_double(o->err_angle_deg)));
-}
-
 static void test_uys1_table_valid(void **state)
 {
     (void)state;
@@ -142,7 +126,7 @@ static void test_standby_then_pointing(void **state)
         assert_int_equal(o.wheel_enabled[0], 1);
         assert_int_equal(o.wheel_enabled[3], 0);
         assert_int_equal(o.n_wheels, 3);
-        assert_out_finite(&o);
+        adcs_test_assert_out_finite(&o);
     }
 }
 
@@ -159,7 +143,7 @@ static void check_rejection(adcs_fsw_in_t bad, adcs_reject_t why, int32_t fault,
     assert_int_equal(adcs_fsw_step(&s, &bad, &o), ADCS_E_INPUT);
     assert_int_equal(o.input_reject_count[why], before + 1);
     assert_true((o.fault_flags & fault) != 0);
-    assert_out_finite(&o);
+    adcs_test_assert_out_finite(&o);
     if (same_tag_second != 0) {
         /* re-sent unchanged: counted once only (no new sample) */
         bad.utime_us += 10000;
@@ -317,7 +301,7 @@ static void test_closed_loop_single_axis(void **state)
         }
         in.tach_h_Nms[0] = adcs_r(h);
         (void)adcs_fsw_step(&s, &in, &o);
-        assert_out_finite(&o);
+        adcs_test_assert_out_finite(&o);
         const double tau = adcs_to_double(o.torque_wheel_Nm[0]);
         const double u = -tau; /* body gets the opposite of the motor torque */
         th += w * 0.01 + 0.5 * (u / 0.1521) * 1e-4;
@@ -446,11 +430,11 @@ static void test_null_and_uninitialised(void **state)
     adcs_fsw_in_t in = adcs_test_good_in(0, adcs_quat_identity());
     assert_int_equal(adcs_fsw_step(&s, &in, NULL), ADCS_E_NULL);
     assert_int_equal(adcs_fsw_step(NULL, &in, &o), ADCS_E_NULL);
-    assert_out_finite(&o);
+    adcs_test_assert_out_finite(&o);
     assert_int_equal(adcs_fsw_step(&s, NULL, &o), ADCS_E_NULL);
     s.initialized = 0;
     assert_int_equal(adcs_fsw_step(&s, &in, &o), ADCS_E_STATE);
-    assert_out_finite(&o);
+    adcs_test_assert_out_finite(&o);
 }
 
 /* The whole FSW state, every estimator and law included, fits the 4 KiB budget of one instance. */

@@ -20,27 +20,10 @@
 
 static adcs_fsw_state_t g_s; /* 4 KiB: static, not on the test's stack */
 
-static void assert_out_finite(const adcs_fsw_out_t *o)
-{
-    for (int i = 0; i < 4; ++i) {
-        assert_true(isfinite(adcs_to_double(o->q_BN_est.q[i])));
-        assert_true(isfinite(adcs_to_double(o->q_err.q[i])));
-        assert_true(isfinite(adcs_to_double(o->torque_wheel_Nm[i])));
-    }
-    for (int i = 0; i < 3; ++i) {
-        assert_true(isfinite(adcs_to_double(o->w_BN_B_est.v[i])));
-        assert_true(isfinite(adcs_to_double(o->err_B_deg.v[i])));
-        assert_true(isfinite(adcs_to_double(o->torque_body_Nm.v[i])));
-    }
-    for (int i = 0; i < ADCS_FSW_P_DIAG_MAX; ++i) { assert_true(isfinite(adcs_cov_to_double(o->P_diag[i]))); }
-    assert_true(isfinite(adcs_to_double(o->err_angle_deg)));
-    assert_true(isfinite(adcs_to_double(o->nis)));
-}
-
 /* The safe output of a step that commands nothing: zero torques, identity estimate. */
 static void assert_out_safe_zero(const adcs_fsw_out_t *o)
 {
-    assert_out_finite(o);
+    adcs_test_assert_out_finite(o);
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { ADCS_ASSERT_NEAR(o->torque_wheel_Nm[j], 0.0, 0.0); }
     for (int i = 0; i < 3; ++i) { ADCS_ASSERT_NEAR(o->torque_body_Nm.v[i], 0.0, 0.0); }
 }
@@ -157,7 +140,7 @@ static void test_ekf_not_positive_definite_at_sample(void **state)
         const double h = 0.5 * 0.6 * ADCS_TEST_PI / 180.0;
         ADCS_ASSERT_NEAR(o.q_BN_est.q[0], sin(h), 10.0 * ADCS_TEST_EPS);
         ADCS_ASSERT_NEAR(adcs_cov_to_double(o.P_diag[1]), 3.3847e-7, 3.3847e-7 * 1e-4);
-        assert_out_finite(&o);
+        adcs_test_assert_out_finite(&o);
     }
 }
 
@@ -194,7 +177,7 @@ static void test_ekf_degenerate_update(void **state)
     const double c85m1 = cos(85.0 * ADCS_TEST_PI / 180.0) - 1.0;
     ADCS_ASSERT_NEAR(o.nis, s85 * s85 / 0.1 + c85m1 * c85m1 / 0.4, ADCS_TEST_PICK(1e-11, 1e-4, 1e-5)); /* fix: the inverse-covariance class rounds to ~2e-7 relative */
     ADCS_ASSERT_NEAR(o.q_BN_est.q[0], s85, 10.0 * ADCS_TEST_EPS); /* restarted on the sample */
-    assert_out_finite(&o);
+    adcs_test_assert_out_finite(&o);
 }
 
 /* MEKF: a negative variance before a sample (Cholesky of S fails: reinit, FAULT_EST_DIVERGED, still
@@ -237,7 +220,7 @@ static void test_mekf_numeric_faults(void **state)
     assert_int_equal(o.fault_flags, ADCS_FAULT_EST_DIVERGED);
     assert_int_equal(o.est_initialized, 1);
     assert_int_equal(o.est_reinit_count, 3);
-    assert_out_finite(&o);
+    adcs_test_assert_out_finite(&o);
 }
 
 /* The numeric guard of the step (raw estimator, nothing else checks the held sample): a hit held star-tracker
@@ -277,7 +260,7 @@ static void test_numeric_guard_pointing(void **state)
     assert_int_equal(o.mode, ADCS_MODE_POINTING);
     assert_int_equal(o.mode_reason, ADCS_REASON_EST_READY);
     assert_int_equal(o.fault_flags, 0);
-    assert_out_finite(&o);
+    adcs_test_assert_out_finite(&o);
     assert_true(adcs_to_double(o.torque_body_Nm.v[0]) < 0.0); /* restoring about +x */
 
     p.estimator = ADCS_EST_EKF;
@@ -316,7 +299,7 @@ static void test_numeric_guard_standby(void **state)
     o = step_k(50, adcs_test_rot_x(0.5), ADCS_OK); /* accepted sample: the held rate is replaced */
     assert_int_equal(o.fault_flags, 0);
     assert_int_equal(o.mode, ADCS_MODE_POINTING);
-    assert_out_finite(&o);
+    adcs_test_assert_out_finite(&o);
 }
 
 /* POINTING -> RATE_DAMPING (a sample above rd_enter) with u = -rd_gain J w clamped to 2 mNm, then back to
@@ -392,7 +375,7 @@ static void test_gyro_rejection(void **state)
         }
         for (int i = 0; i < 3; ++i) { ADCS_ASSERT_NEAR(o.w_BN_B_est.v[i], good.v[i], 0.0); } /* held */
         assert_int_equal(o.mode, ADCS_MODE_POINTING);
-        assert_out_finite(&o);
+        adcs_test_assert_out_finite(&o);
     }
 }
 

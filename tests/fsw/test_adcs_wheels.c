@@ -5,19 +5,7 @@
  */
 #include "adcs_test.h"
 #include "adcs/adcs_wheels.h"
-
-static adcs_wheels_in_t in_of(double ux, double uy, double uz)
-{
-    adcs_wheels_in_t in;
-    in.torque_B.v[0] = adcs_r(ux);
-    in.torque_B.v[1] = adcs_r(uy);
-    in.torque_B.v[2] = adcs_r(uz);
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        in.h_Nms[j] = adcs_r(0.0);
-        in.enabled[j] = 1;
-    }
-    return in;
-}
+#include "adcs_test_wheels.h"
 
 /* Body-axis wheels: A = I, so tau = -u exactly, and the body gets u back. */
 static void test_body_axes_allocation(void **state)
@@ -30,7 +18,7 @@ static void test_body_axes_allocation(void **state)
     adcs_wheels_params_default(&p, 0.01);
     assert_int_equal(adcs_wheels_params_validate(&p), ADCS_OK);
     adcs_wheels_init(&s);
-    const adcs_wheels_in_t in = in_of(1e-3, -0.5e-3, 0.2e-3);
+    const adcs_wheels_in_t in = adcs_test_wheels_in(1e-3, -0.5e-3, 0.2e-3);
     assert_int_equal(adcs_wheels_step(&p, &s, &in, &out), ADCS_OK);
     ADCS_ASSERT_NEAR(out.torque_Nm[0], -1e-3, 1e-3 * ADCS_TEST_EPS);
     ADCS_ASSERT_NEAR(out.torque_Nm[1], 0.5e-3, 1e-3 * ADCS_TEST_EPS);
@@ -61,7 +49,7 @@ static void test_four_wheel_pinv(void **state)
     p.axis_B[3].v[2] = adcs_r(k);
     assert_int_equal(adcs_wheels_params_validate(&p), ADCS_OK);
     adcs_wheels_init(&s);
-    const adcs_wheels_in_t in = in_of(1e-4, 1e-4, 1e-4);
+    const adcs_wheels_in_t in = adcs_test_wheels_in(1e-4, 1e-4, 1e-4);
     (void)adcs_wheels_step(&p, &s, &in, &out);
     for (int j = 0; j < 3; ++j) { ADCS_ASSERT_NEAR(out.torque_Nm[j], -0.5e-4, 1e-4 * 8.0 * ADCS_TEST_EPS); }
     ADCS_ASSERT_NEAR(out.torque_Nm[3], -0.5e-4 * sqrt(3.0), 1e-4 * 8.0 * ADCS_TEST_EPS);
@@ -79,7 +67,7 @@ static void test_torque_clip_counted(void **state)
     adcs_wheels_out_t out;
     adcs_wheels_params_default(&p, 0.01);
     adcs_wheels_init(&s);
-    const adcs_wheels_in_t in = in_of(5e-3, -3e-3, 1e-3);
+    const adcs_wheels_in_t in = adcs_test_wheels_in(5e-3, -3e-3, 1e-3);
     for (int k = 0; k < 3; ++k) { (void)adcs_wheels_step(&p, &s, &in, &out); }
     /* clipped values are the limit itself, exactly as stored in the variant */
     ADCS_ASSERT_NEAR(out.torque_Nm[0], -adcs_to_double(p.torque_max_Nm[0]), 0.0);
@@ -102,7 +90,7 @@ static void test_momentum_refusal(void **state)
     adcs_wheels_out_t out;
     adcs_wheels_params_default(&p, 0.01);
     adcs_wheels_init(&s);
-    adcs_wheels_in_t in = in_of(-2e-3, -2e-3, 2e-3); /* motor torques +2, +2, -2 mNm */
+    adcs_wheels_in_t in = adcs_test_wheels_in(-2e-3, -2e-3, 2e-3); /* motor torques +2, +2, -2 mNm */
     in.h_Nms[0] = adcs_r(29.99e-3);
     in.h_Nms[1] = adcs_r(30.0e-3);
     in.h_Nms[2] = adcs_r(-29.995e-3);
@@ -117,13 +105,13 @@ static void test_momentum_refusal(void **state)
     assert_int_equal(out.momentum_limited, 3);
     assert_int_equal(s.momentum_limit_count, 3);
     /* back toward zero is always allowed */
-    in = in_of(2e-3, 0.0, 0.0);
+    in = adcs_test_wheels_in(2e-3, 0.0, 0.0);
     in.h_Nms[0] = adcs_r(30.5e-3);
     (void)adcs_wheels_step(&p, &s, &in, &out);
     ADCS_ASSERT_NEAR(out.torque_Nm[0], -2e-3, 2e-3 * ADCS_TEST_EPS);
     assert_int_equal(out.momentum_limited, 0);
     /* beyond the limit, further out is refused entirely */
-    in = in_of(-1e-3, 0.0, 0.0);
+    in = adcs_test_wheels_in(-1e-3, 0.0, 0.0);
     in.h_Nms[0] = adcs_r(30.5e-3);
     (void)adcs_wheels_step(&p, &s, &in, &out);
     assert_true(adcs_to_double(out.torque_Nm[0]) == 0.0);
@@ -141,7 +129,7 @@ static void test_excluded_wheel_zero(void **state)
     adcs_wheels_out_t out;
     adcs_wheels_params_default(&p, 0.01);
     adcs_wheels_init(&s);
-    adcs_wheels_in_t in = in_of(1e-3, 1e-3, 1e-3);
+    adcs_wheels_in_t in = adcs_test_wheels_in(1e-3, 1e-3, 1e-3);
     in.enabled[2] = 0;
     (void)adcs_wheels_step(&p, &s, &in, &out);
     assert_true(adcs_to_double(out.torque_Nm[2]) == 0.0);
@@ -201,7 +189,7 @@ static void test_cache_follows_enabled_set(void **state)
     const int32_t rank_def[5] = {0, 0, 0, 1, 0};
     for (int k = 0; k < 5; ++k) {
         for (int rep = 0; rep < 2; ++rep) {
-            adcs_wheels_in_t in = in_of(0.7e-3, -0.4e-3, 0.9e-3);
+            adcs_wheels_in_t in = adcs_test_wheels_in(0.7e-3, -0.4e-3, 0.9e-3);
             for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { in.enabled[j] = sets[k][j]; }
             adcs_wheels_state_t fresh;
             adcs_wheels_init(&fresh);
@@ -227,7 +215,7 @@ static void test_cache_follows_enabled_set(void **state)
     assert_int_equal(run.rank_deficient_count, 2);
     /* the configuration flags take part in the set as well */
     p.enabled[1] = 0;
-    adcs_wheels_in_t in = in_of(0.7e-3, -0.4e-3, 0.9e-3);
+    adcs_wheels_in_t in = adcs_test_wheels_in(0.7e-3, -0.4e-3, 0.9e-3);
     adcs_wheels_state_t fresh;
     adcs_wheels_init(&fresh);
     adcs_wheels_out_t o_run;
@@ -257,7 +245,7 @@ static void test_prepare(void **state)
     assert_int_equal(adcs_wheels_prepare(&p, &prepared, all), ADCS_OK);
     assert_int_equal(prepared.cache_mask, 15);
     assert_int_equal(prepared.rank_deficient_count, 0);
-    adcs_wheels_in_t in = in_of(1e-4, 1e-4, 1e-4);
+    adcs_wheels_in_t in = adcs_test_wheels_in(1e-4, 1e-4, 1e-4);
     adcs_wheels_out_t o_p;
     adcs_wheels_out_t o_l;
     (void)adcs_wheels_step(&p, &prepared, &in, &o_p);
@@ -280,7 +268,7 @@ static void test_nonfinite_request_refused(void **state)
     four_wheel_params(&p);
     adcs_wheels_state_t s;
     adcs_wheels_init(&s);
-    adcs_wheels_in_t in = in_of(5e-3, 1e-3, 1e-3); /* would clip */
+    adcs_wheels_in_t in = adcs_test_wheels_in(5e-3, 1e-3, 1e-3); /* would clip */
     in.torque_B.v[1] = adcs_r(NAN);
     adcs_wheels_out_t out;
     assert_int_equal(adcs_wheels_step(&p, &s, &in, &out), ADCS_E_INPUT);
@@ -293,7 +281,7 @@ static void test_nonfinite_request_refused(void **state)
     assert_int_equal(s.torque_clip_count, 0);
     assert_int_equal(s.momentum_limit_count, 0);
     assert_int_equal(s.rank_deficient_count, 0);
-    in = in_of(1e-4, 1e-4, 1e-4);
+    in = adcs_test_wheels_in(1e-4, 1e-4, 1e-4);
     assert_int_equal(adcs_wheels_step(&p, &s, &in, &out), ADCS_OK);
     ADCS_ASSERT_NEAR(out.torque_Nm[3], -0.5e-4 * sqrt(3.0), 1e-4 * 8.0 * ADCS_TEST_EPS);
 }
@@ -317,7 +305,7 @@ static void test_coplanar_wheels_damped(void **state)
     assert_int_equal(adcs_wheels_params_validate(&p), ADCS_OK);
     adcs_wheels_state_t s;
     adcs_wheels_init(&s);
-    const adcs_wheels_in_t in = in_of(0.6e-3, -0.3e-3, 0.5e-3);
+    const adcs_wheels_in_t in = adcs_test_wheels_in(0.6e-3, -0.3e-3, 0.5e-3);
     adcs_wheels_out_t out;
     for (int k = 0; k < 3; ++k) { assert_int_equal(adcs_wheels_step(&p, &s, &in, &out), ADCS_OK); }
     assert_int_equal(out.rank_deficient, 1);
@@ -348,7 +336,7 @@ static void test_scale_triad(void **state)
     assert_int_equal(adcs_wheels_params_validate(&p), ADCS_OK);
     adcs_wheels_init(&s);
     /* tau0 = (-4, -1, 0.5) mNm, tmax 2 mNm: s = 2/4 = 0.5 */
-    const adcs_wheels_in_t in = in_of(4e-3, 1e-3, -0.5e-3);
+    const adcs_wheels_in_t in = adcs_test_wheels_in(4e-3, 1e-3, -0.5e-3);
     assert_int_equal(adcs_wheels_step(&p, &s, &in, &out), ADCS_OK);
     assert_int_equal(s.cache_null, 0);
     const double tol = 4e-3 * 4.0 * ADCS_TEST_EPS;
@@ -367,7 +355,7 @@ static void test_scale_triad(void **state)
     ADCS_ASSERT_NEAR(out.torque_Nm[2], 0.5e-3, tol);
     /* within the limits both modes give the allocation itself */
     p.limit_mode = ADCS_WHEELS_LIMIT_SCALE;
-    const adcs_wheels_in_t small = in_of(1e-3, -0.5e-3, 0.2e-3);
+    const adcs_wheels_in_t small = adcs_test_wheels_in(1e-3, -0.5e-3, 0.2e-3);
     (void)adcs_wheels_step(&p, &s, &small, &out);
     ADCS_ASSERT_NEAR(out.torque_Nm[0], -1e-3, 1e-3 * ADCS_TEST_EPS);
     for (int c = 0; c < 3; ++c) { assert_true(out.torque_B_achieved.v[c] == small.torque_B.v[c]); }
@@ -386,7 +374,7 @@ static void test_per_wheel_limits(void **state)
     p.torque_max_Nm[1] = adcs_r(0.5e-3);
     p.h_max_Nms[2] = adcs_r(10e-3);
     adcs_wheels_init(&s);
-    adcs_wheels_in_t in = in_of(1e-3, 1e-3, 0.0);
+    adcs_wheels_in_t in = adcs_test_wheels_in(1e-3, 1e-3, 0.0);
     const double tol = 1e-3 * 4.0 * ADCS_TEST_EPS;
     (void)adcs_wheels_step(&p, &s, &in, &out); /* clip: wheel y alone at its 0.5 mNm */
     ADCS_ASSERT_NEAR(out.torque_Nm[0], -1e-3, tol);
@@ -399,7 +387,7 @@ static void test_per_wheel_limits(void **state)
     ADCS_ASSERT_NEAR(out.torque_B_achieved.v[0], 0.5e-3, tol);
     ADCS_ASSERT_NEAR(out.torque_B_achieved.v[1], 0.5e-3, tol);
     /* wheel z at 9.995 of its own 10 mNms: 0.5 mNm of room; motor torque +1 mNm requested with x +2 mNm */
-    in = in_of(-2e-3, 0.0, -1e-3);
+    in = adcs_test_wheels_in(-2e-3, 0.0, -1e-3);
     in.h_Nms[2] = adcs_r(9.995e-3);
     (void)adcs_wheels_step(&p, &s, &in, &out);
     /* fix: the room (h_max - h)/dt is exact to 1e-10 (test_momentum_refusal) */
@@ -409,7 +397,7 @@ static void test_per_wheel_limits(void **state)
     assert_int_equal(out.clipped, 0);
     assert_int_equal(out.momentum_limited, 1);
     /* the same momentum on wheel x, whose limit is 30 mNms: nothing binds */
-    in = in_of(-2e-3, 0.0, -1e-3);
+    in = adcs_test_wheels_in(-2e-3, 0.0, -1e-3);
     in.h_Nms[0] = adcs_r(9.995e-3);
     (void)adcs_wheels_step(&p, &s, &in, &out);
     ADCS_ASSERT_NEAR(out.torque_Nm[0], 2e-3, tol);
@@ -476,7 +464,7 @@ static void test_pyramid_null_space_meets_request(void **state)
     adcs_wheels_init(&s);
     const double c = 1.0 / sqrt(3.0);
     const double uz = 1.4e-3 / (0.75 * c);
-    const adcs_wheels_in_t in = in_of(0.0, 0.0, uz);
+    const adcs_wheels_in_t in = adcs_test_wheels_in(0.0, 0.0, uz);
     adcs_wheels_out_t out;
     assert_int_equal(adcs_wheels_step(&p, &s, &in, &out), ADCS_OK);
     const double tol = ADCS_TEST_PICK(1e-15, 2e-9, 1e-11);
@@ -504,7 +492,7 @@ static void test_pyramid_scaled_parallel(void **state)
     adcs_wheels_init(&s);
     const double c = 1.0 / sqrt(3.0);
     const double uz = 3.0e-3 / (0.75 * c);
-    adcs_wheels_in_t in = in_of(0.0, 0.0, uz);
+    adcs_wheels_in_t in = adcs_test_wheels_in(0.0, 0.0, uz);
     adcs_wheels_out_t out;
     (void)adcs_wheels_step(&p, &s, &in, &out);
     const double ds = 1.0 / 16777216.0; /* bisection resolution of s */
@@ -520,7 +508,7 @@ static void test_pyramid_scaled_parallel(void **state)
     /* any direction: the body torque stays parallel to u (|u x b| / (|u| |b|) small), its size s |u| */
     const double dirs[3][3] = {{1e-3, -2e-3, 3e-3}, {-5e-3, 1e-3, 0.5e-3}, {2e-3, 2e-3, -4e-3}};
     for (int k = 0; k < 3; ++k) {
-        in = in_of(dirs[k][0], dirs[k][1], dirs[k][2]);
+        in = adcs_test_wheels_in(dirs[k][0], dirs[k][1], dirs[k][2]);
         (void)adcs_wheels_step(&p, &s, &in, &out);
         double b[3];
         double un = 0.0;
@@ -541,7 +529,7 @@ static void test_pyramid_scaled_parallel(void **state)
         }
     }
     /* three of the four wheels (no null space): the closed form, also parallel */
-    in = in_of(1e-3, -2e-3, 3e-3);
+    in = adcs_test_wheels_in(1e-3, -2e-3, 3e-3);
     in.enabled[3] = 0;
     (void)adcs_wheels_step(&p, &s, &in, &out);
     assert_true(adcs_to_double(out.torque_Nm[3]) == 0.0);
@@ -560,7 +548,7 @@ static void test_pyramid_momentum(void **state)
     adcs_wheels_state_t s;
     adcs_wheels_init(&s);
     const double c = 1.0 / sqrt(3.0);
-    adcs_wheels_in_t in = in_of(0.0, 0.0, -1.0e-3 / (0.75 * c)); /* tau0 = +1 mNm on every wheel */
+    adcs_wheels_in_t in = adcs_test_wheels_in(0.0, 0.0, -1.0e-3 / (0.75 * c)); /* tau0 = +1 mNm on every wheel */
     in.h_Nms[2] = adcs_r(29.996e-3);                              /* wheel 3: 0.4 mNm of room */
     adcs_wheels_out_t out;
     (void)adcs_wheels_step(&p, &s, &in, &out);

@@ -6,19 +6,7 @@
  */
 #include "adcs_test.h"
 #include "adcs/adcs_wheels.h"
-
-static adcs_wheels_in_t in_of(double ux, double uy, double uz)
-{
-    adcs_wheels_in_t in;
-    in.torque_B.v[0] = adcs_r(ux);
-    in.torque_B.v[1] = adcs_r(uy);
-    in.torque_B.v[2] = adcs_r(uz);
-    for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
-        in.h_Nms[j] = adcs_r(0.0);
-        in.enabled[j] = 1;
-    }
-    return in;
-}
+#include "adcs_test_wheels.h"
 
 /* Three wheels on the body axes (W = I, no null space), wheel x at -29.99 mNms: its bounds are
  * [max(-2, (-30 + 29.99) / 0.01), 2] = [-1, 2] mNm. u_x = 1.5 mNm asks tau0_x = -1.5 mNm: the request is scaled
@@ -33,7 +21,7 @@ static void test_scale_momentum_bound(void **state)
     p.limit_mode = ADCS_WHEELS_LIMIT_SCALE;
     adcs_wheels_state_t s;
     adcs_wheels_init(&s);
-    adcs_wheels_in_t in = in_of(1.5e-3, 0.3e-3, 0.0);
+    adcs_wheels_in_t in = adcs_test_wheels_in(1.5e-3, 0.3e-3, 0.0);
     in.h_Nms[0] = adcs_r(-29.99e-3);
     adcs_wheels_out_t o;
     assert_int_equal(adcs_wheels_step(&p, &s, &in, &o), ADCS_OK);
@@ -47,7 +35,7 @@ static void test_scale_momentum_bound(void **state)
     assert_int_equal(o.clipped, 0);
     assert_int_equal(o.momentum_limited, 1);
     assert_int_equal(s.momentum_limit_count, 1);
-    in = in_of(-0.5e-3, 0.0, 0.0);
+    in = adcs_test_wheels_in(-0.5e-3, 0.0, 0.0);
     in.h_Nms[0] = adcs_r(29.99e-3);
     assert_int_equal(adcs_wheels_step(&p, &s, &in, &o), ADCS_OK);
     ADCS_ASSERT_NEAR(o.torque_Nm[0], adcs_neg(in.torque_B.v[0]), 0.0); /* W = I: tau0 = -u exactly */
@@ -74,7 +62,7 @@ static void test_scale_wheel_outside_the_null_space(void **state)
     adcs_wheels_init(&s);
     for (int c = 0; c < 2; ++c) {
         const double uz = (c == 0) ? 5.0e-3 : -5.0e-3;
-        adcs_wheels_in_t in = in_of(0.0, 0.0, uz);
+        adcs_wheels_in_t in = adcs_test_wheels_in(0.0, 0.0, uz);
         adcs_wheels_out_t o;
         assert_int_equal(adcs_wheels_step(&p, &s, &in, &o), ADCS_OK);
         assert_int_equal(s.cache_null, 1);
@@ -100,7 +88,7 @@ static void test_allocation_not_built(void **state)
     p.axis_B[1].v[1] = adcs_r(NAN);
     adcs_wheels_state_t s;
     adcs_wheels_init(&s);
-    adcs_wheels_in_t in = in_of(1e-3, 1e-3, 1e-3);
+    adcs_wheels_in_t in = adcs_test_wheels_in(1e-3, 1e-3, 1e-3);
     adcs_wheels_out_t o;
     assert_int_equal(adcs_wheels_step(&p, &s, &in, &o), ADCS_OK);
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
