@@ -54,7 +54,50 @@ def _evidence(tmp_path: Path, files: dict[str, Any]) -> Path:
 
 def _review(tmp_path: Path, ev: Path, **kw: Any) -> dict[str, Any]:
     kw.setdefault("run_producers", False)
+    kw.setdefault("requirements_doc", tmp_path / "no-requirements.md")  # no open non-compliance
     return review.review(tmp_path / "pkg", ev, tools=tmp_path / "no-tools", **kw)
+
+
+NC_DOC = """# Requirements
+
+## Open non-compliances
+
+| ID | Gate | Requirement not met | Why | Closed by |
+|---|---|---|---|---|
+| NC-01 | `stack of one step, fix host [B]` | MIS-MEM-01 | int64 containers | 32-bit formats |
+
+## Derived requirements
+"""
+
+
+def test_an_open_noncompliance_waives_its_failing_gate_only(tmp_path: Path) -> None:
+    files = _good()
+    files["memory.json"]["fix"] = {"host": {"stack": 1400, "state": 4072, "ram": 4072, "flash": 40000, "heap": "none"}}
+    doc_md = tmp_path / "requirements.md"
+    doc_md.write_text(NC_DOC)
+    doc = _review(tmp_path, _evidence(tmp_path, files), requirements_doc=doc_md)
+    gate = next(g for g in doc["gates"] if g["name"] == "stack of one step, fix host [B]")
+    assert gate["pass"] is False and gate["value"] == 1400 and gate["waived"] == "NC-01"  # still red, waived
+    assert doc["pass"] is True and doc["waived"] == 1 and review.exit_code(doc) == 0
+    assert doc["noncompliances"][0]["waives"] == ["stack of one step, fix host [B]"]
+    assert "PASS WITH 1 WAIVED GATE(S)" in (tmp_path / "pkg" / "index.html").read_text()
+    # another failing gate is not waived by it
+    files["coverage.json"]["f32"]["branch"] = 93.25
+    other = tmp_path / "other"
+    other.mkdir()
+    doc = _review(other, _evidence(other, files), requirements_doc=doc_md)
+    assert doc["pass"] is False and review.exit_code(doc) == 1
+
+
+def test_a_noncompliance_whose_gate_passes_fails_the_review(tmp_path: Path) -> None:
+    doc_md = tmp_path / "requirements.md"
+    doc_md.write_text(NC_DOC)
+    files = _good()
+    files["memory.json"]["fix"] = {"host": {"stack": 1000, "state": 4072, "ram": 4072, "flash": 40000, "heap": "none"}}
+    doc = _review(tmp_path, _evidence(tmp_path, files), requirements_doc=doc_md)
+    stale = [g for g in doc["gates"] if g["name"] == "non-compliance NC-01 still open"]
+    assert stale and stale[0]["pass"] is False and stale[0]["value"] == "its gate passes"
+    assert doc["pass"] is False and review.exit_code(doc) == 1
 
 
 def test_every_gate_passes_and_the_page_is_self_contained(tmp_path: Path) -> None:

@@ -345,8 +345,10 @@ def _run_tool(p: Producer, root: Path, tools: Path, evidence: Path, logs: Path) 
 
 def review(out: Path, evidence: Path, *, root: Path | None = None, tools: Path | None = None,
            build: Path | None = None, fuzz_seconds: float = 20.0, mc: Path | None = None,
-           run_producers: bool = True, log: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
-    """Gather (and produce what is missing or stale), check the gates, write review.json and index.html."""
+           run_producers: bool = True, log: Callable[[str], None] = lambda s: None,
+           requirements_doc: Path | None = None) -> dict[str, Any]:
+    """Gather (and produce what is missing or stale), check the gates, write review.json and index.html. The open
+    non-compliances come from requirements_doc (default: the tree's docs/requirements.md)."""
     root = root or repo_root()
     tools = tools or root / "tools"
     t_start = time.monotonic()
@@ -424,7 +426,7 @@ def review(out: Path, evidence: Path, *, root: Path | None = None, tools: Path |
                         "message": f"{mc_summary} not found"})
         gates.append(_gate("evidence Monte Carlo summary.json", "missing", "present", False, "=="))
 
-    ncs = read_noncompliances(root / "docs" / "requirements.md")
+    ncs = read_noncompliances(requirements_doc or root / "docs" / "requirements.md")
     gates += apply_noncompliances(gates, ncs)
     req = sections.get("requirements")
     doc: dict[str, Any] = {
