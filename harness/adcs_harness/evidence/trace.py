@@ -160,7 +160,12 @@ _GTEST_FN = re.compile(r"^TEST(?:_F)?\(\s*(\w+)\s*,\s*(\w+)\s*\)\s*\{", re.M)
 _GTEST_TAG = re.compile(r'RecordProperty\s*\(\s*"req"\s*,\s*"([^"]*)"\s*\)')
 
 
-def cmocka_cases(path: Path, rel: str, variants: Iterable[str]) -> list[TestCase]:
+def cmocka_cases(path: Path, rel: str, variants: Iterable[str], runners_seen: frozenset[str] = frozenset()
+                 ) -> list[TestCase]:
+    """The cases of one CMocka source. A file under tests/fsw is one runner per variant; another file is too when
+    the build defines its per-variant runners (runners_seen: the executables of the ctest entries labelled cmocka;
+    e.g. tests/lcm/test_app_codec.c), else it is one runner. With the build's list, only the variants it builds
+    count (the fixed-point primitives: fix only); a runner it builds without results has its cases "missing"."""
     src = path.read_text(encoding="utf-8")
     registered = _CMOCKA_REG.findall(src)
     if not registered:
@@ -170,7 +175,12 @@ def cmocka_cases(path: Path, rel: str, variants: Iterable[str]) -> list[TestCase
         ids = [i for t in _CMOCKA_TAG.findall(body) for i in _split_ids(t)]
         tags.setdefault(m.group(1), [])
         tags[m.group(1)] += [i for i in ids if i not in tags[m.group(1)]]
-    runners = [f"{path.stem}_{v}" for v in variants] if path.parent.name == "fsw" else [path.stem]
+    variants = tuple(variants)
+    per_variant = (path.parent.name == "fsw") or any(f"{path.stem}_{v}" in runners_seen for v in variants)
+    runners = [f"{path.stem}_{v}" for v in variants] if per_variant else [path.stem]
+    built = [r for r in runners if r in runners_seen]
+    if per_variant and built:
+        runners = built  # a runner the build defines for some variants only (the fixed-point primitives: fix)
     return [TestCase(f"{r}::{case}", "cmocka", list(tags.get(case, [])), rel)
             for r in runners for case in registered]
 
@@ -229,15 +239,16 @@ def _dedup(ids: list[str]) -> list[str]:
     return list(dict.fromkeys(ids))
 
 
-def scan_sources(root: Path, variants: Iterable[str] = VARIANTS_DEFAULT) -> SourceTags:
-    """Every test case the test sources define, with its tags."""
+def scan_sources(root: Path, variants: Iterable[str] = VARIANTS_DEFAULT,
+                 runners_seen: frozenset[str] = frozenset()) -> SourceTags:
+    """Every test case the test sources define, with its tags (runners_seen: the CMocka runners with results)."""
     tags = SourceTags()
     tests = root / "tests"
     variants = tuple(variants)
     for p in sorted(tests.rglob("*.c")):
         if "common" in p.relative_to(tests).parts:
             continue
-        for c in cmocka_cases(p, str(p.relative_to(root)), variants):
+        for c in cmocka_cases(p, str(p.relative_to(root)), variants, runners_seen):
             tags.cases[c.id] = c
     for p in sorted(tests.rglob("test_*.cpp")):
         for c in gtest_cases(p, str(p.relative_to(root))):
@@ -272,8 +283,9 @@ def ctest_entries(build: Path | None, results: Path) -> list[dict[str, Any]]:
     for t in doc.get("tests", []):
         props = {p["name"]: p["value"] for p in t.get("properties", [])}
         labels = props.get("LABELS", [])
+        cmd = t.get("command") or []
         out.append({"name": t["name"], "labels": labels if isinstance(labels, list) else [labels],
-                    "setup": "FIXTURES_SETUP" in props})
+                    "setup": "FIXTURES_SETUP" in props, "exe": Path(cmd[0]).name if cmd else ""})
     return out
 
 
@@ -356,7 +368,11 @@ def collect_cases(root: Path, results: Path, build: Path | None,
                   variants: Iterable[str] = VARIANTS_DEFAULT, also: Iterable[Path] = ()) -> list[TestCase]:
     """Every test case (from the sources, the ctest entries of build and of the other build trees `also`, and the
     results) with its tags and status."""
-    src = scan_sources(root, variants)
+    entries = ctest_entries(build, results)
+    for extra in also:  # e.g. the fuzz preset's tree: its regression replays are ctest entries there
+        entries += ctest_entries(extra, extra / "evidence" / "no-saved-list")
+    runners_seen = frozenset(e["exe"] for e in entries if "cmocka" in e["labels"] and e.get("exe"))
+    src = scan_sources(root, variants, runners_seen)
     pytest_files = {k: c.source for k, c in src.pytest_functions.items()}
     res = read_results(results, pytest_files)
     cases: dict[str, TestCase] = dict(src.cases)
@@ -369,9 +385,6 @@ def collect_cases(root: Path, results: Path, build: Path | None,
     # ctest: plain commands are test cases (tags: labels REQ:ID); CMocka runners and pytest entries hold
     # cases of their own; GoogleTest entries are the gtest cases (status from ctest when no gtest XML).
     gtest_ids = {k for k, c in cases.items() if c.kind == "gtest"}
-    entries = ctest_entries(build, results)
-    for extra in also:  # e.g. the fuzz preset's tree: its regression replays are ctest entries there
-        entries += ctest_entries(extra, extra / "evidence" / "no-saved-list")
     for e in entries:
         name, labels = e["name"], e["labels"]
         if e["setup"] or "cmocka" in labels or "pytest" in labels or name in gtest_ids:
