@@ -204,10 +204,21 @@ def read_regression(doc: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
 
 
 def read_montecarlo(doc: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """The headline of an `adcs mc` summary.json: its "overall" statistics (all variants' runs), with the
+    campaign's variants and per-variant pass rates when present (docs/montecarlo.md)."""
     keep = ("cases", "completed", "failed_runs", "passed", "pass_rate", "pass_rate_ci95")
-    if not isinstance(doc, dict) or "pass_rate" not in doc:
+    head = doc.get("overall", doc) if isinstance(doc, dict) else None
+    if not isinstance(head, dict) or "pass_rate" not in head:
         raise EvidenceError("summary.json (Monte Carlo): 'pass_rate' missing")
-    out = {k: doc.get(k) for k in keep}
+    out: dict[str, Any] = {k: head.get(k) for k in keep}
+    variants = doc.get("variants") if isinstance(doc.get("variants"), dict) else {}
+    if variants:
+        out["variants"] = {v: {k: d.get(k) for k in ("pass_rate", "pass_rate_ci95")} for v, d in variants.items()
+                           if isinstance(d, dict)}
+    if isinstance(doc.get("campaign"), dict):
+        camp = doc["campaign"]
+        out["campaign"] = {k: camp.get(k) for k in ("file", "scenario", "seed", "cases") if k in camp}
+    doc = head
     failed = doc.get("failed_runs", 0)
     failed_n = len(failed) if isinstance(failed, list) else int(failed or 0)
     return out, [_gate("Monte Carlo cases that could not run", failed_n, 0, failed_n == 0, "==")]
