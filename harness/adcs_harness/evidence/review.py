@@ -89,6 +89,25 @@ def read_coverage(doc: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     return out, gates
 
 
+def coverage_detail(doc: Any) -> dict[str, Any]:
+    """Per variant, the functions of fsw/src below full MC/DC and every condition without an independence pair
+    (file, line, function, condition, what is missing), from coverage.json's per-function records."""
+    out: dict[str, Any] = {}
+    for v in VARIANTS:
+        funcs = doc.get(v, {}).get("functions", []) if isinstance(doc, dict) else []
+        rows, conds = [], []
+        for f in funcs if isinstance(funcs, list) else []:
+            if not isinstance(f, dict):
+                continue
+            mcdc = f.get("mcdc")
+            if isinstance(mcdc, (int, float)) and mcdc < 100.0:
+                rows.append({k: f.get(k) for k in ("file", "function", "mcdc", "conditions")})
+            for c in f.get("uncovered_conditions") or []:
+                conds.append({"file": f.get("file"), "function": f.get("function"), **c})
+        out[v] = {"functions_below_full_mcdc": rows, "uncovered_conditions": conds}
+    return out
+
+
 def read_fuzz(doc: Any) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     if not isinstance(doc, list) or not doc:
         raise EvidenceError("fuzz.json: expected a non-empty list of fuzz targets")
@@ -437,12 +456,15 @@ def review(out: Path, evidence: Path, *, root: Path | None = None, tools: Path |
                         "message": f"{mc_summary} not found"})
         gates.append(_gate("evidence Monte Carlo summary.json", "missing", "present", False, "=="))
 
+    if sections.get("coverage") is not None:  # the package lists every condition MC/DC found uncovered
+        sections["coverage_detail"] = coverage_detail(_load(evidence / "coverage.json"))
     ncs = read_noncompliances(requirements_doc or root / "docs" / "requirements.md")
     gates += apply_noncompliances(gates, ncs)
     req = sections.get("requirements")
     doc: dict[str, Any] = {
         "provenance": prov,
         "coverage": sections.get("coverage"),
+        "coverage_detail": sections.get("coverage_detail"),
         "fuzz": sections.get("fuzz"),
         "misra": sections.get("misra"),
         "requirements": ({k: req[k] for k in ("total", "traced", "passing")} if req else None),
