@@ -187,8 +187,12 @@ def _executor(opts: Options) -> tuple[Callable[[list[Job]], Iterable[dict[str, A
         # retries=1: a worker lost in the middle of a case (killed, out of memory) gets its case run again elsewhere;
         # a case that crashes or hangs is retried by run_job itself.
         futures = client.map(run_job, jobs, pure=False, retries=1)
-        for fut in dask_completed(futures):
-            yield fut.result()
+        done = dask_completed(futures)
+        del futures  # only as_completed holds them: a result is released from its worker once taken
+        for fut in done:
+            row = fut.result()
+            fut.release()
+            yield row
 
     def close() -> None:
         client.close()
