@@ -19,6 +19,7 @@ from importlib.metadata import version
 from pathlib import Path
 
 from adcs_harness.evidence.flight import Function, functions
+from adcs_harness.evidence.mdtable import table_after
 
 THRESHOLD = 15
 MAX_LINES = 60
@@ -38,8 +39,11 @@ class Listed:
 def parse_listed(text: str, marker: str) -> dict[str, Listed]:
     """Rows | `file:function` | value | why | of the table that follows marker (empty if the marker is absent)."""
     rows: dict[str, Listed] = {}
-    if marker not in text:
-        return rows
+    for cells in table_after(text, marker) or []:
+        m = re.match(r"^`([^`]+)`$", cells[0])
+        if m and len(cells) >= 3 and cells[1].isdigit():
+            rows[m.group(1)] = Listed(m.group(1), int(cells[1]), cells[2])
+    return rows
     started = False
     for line in text.split(marker, 1)[1].splitlines():
         s = line.strip()

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from adcs_harness.evidence.flight import FLIGHT_UNITS, INCLUDE_DIRS, VARIANTS, FunctionIndex, flight_files, functions
+from adcs_harness.evidence.mdtable import table_after
 
 TABLE_MARKER = "<!-- misra-deviations -->"
 _MISRA_ID = re.compile(r"^misra-c2012-(\d+\.\d+)$")
@@ -139,18 +140,11 @@ def suppression_comments(root: Path, files: list[str]) -> list[tuple[str, str, i
 
 def parse_doc_table(text: str) -> dict[str, DocRow]:
     """The deviation table that follows TABLE_MARKER: | Rule | Count | Scope | Why |, one row per rule."""
-    if TABLE_MARKER not in text:
+    table = table_after(text, TABLE_MARKER)
+    if table is None:
         raise ValueError(f"docs/deviations.md: no {TABLE_MARKER} before the deviation table")
     rows: dict[str, DocRow] = {}
-    started = False
-    for line in text.split(TABLE_MARKER, 1)[1].splitlines():
-        s = line.strip()
-        if not s.startswith("|"):
-            if started:
-                break
-            continue
-        started = True
-        cells = [c.strip() for c in s.strip("|").split("|")]
+    for cells in table:
         m = re.match(r"^(\d+\.\d+)", cells[0])
         if not m or len(cells) < 4:
             continue  # header or separator

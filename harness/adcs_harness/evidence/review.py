@@ -24,6 +24,7 @@ from typing import Any, Callable
 
 from ..paths import repo_root
 from . import provenance
+from .mdtable import table_after
 
 EXIT_PASS, EXIT_GATE_FAILED, EXIT_USAGE, EXIT_EVIDENCE = 0, 1, 2, 3
 VARIANTS = ("f64", "f32", "fix")
@@ -494,14 +495,10 @@ def read_noncompliances(requirements_md: Path) -> list[dict[str, str]]:
     table under NONCOMPLIANCE_HEADING. A failing gate named there is shown as failing and waived by that ID; the
     review then passes with waivers. Nothing else is waived."""
     text = requirements_md.read_text(encoding="utf-8") if requirements_md.is_file() else ""
-    if NONCOMPLIANCE_HEADING not in text:
-        return []
-    body = text.split(NONCOMPLIANCE_HEADING, 1)[1].split("\n## ", 1)[0]
     rows = []
-    for line in body.splitlines():
-        cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        if len(cells) < 5 or not line.startswith("| NC-"):
-            continue
+    for cells in table_after(text, NONCOMPLIANCE_HEADING) or []:
+        if len(cells) < 5 or not cells[0].startswith("NC-"):
+            continue  # header or separator
         rows.append({"id": cells[0], "gate": cells[1].strip("`"), "requirement": cells[2], "why": cells[3],
                      "closed_by": cells[4]})
     return rows
