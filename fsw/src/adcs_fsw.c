@@ -6,7 +6,9 @@
  *        (adcs_mode) and the table services (adcs_fsw_table) are their own units.
  *
  * The output is checked last: any non-finite value zeroes the commands, resets the estimator and raises
- * FAULT_EST_DIVERGED, so the step never emits NaN/Inf.
+ * FAULT_EST_DIVERGED, so the step never emits NaN/Inf. In the fixed-point variant an arithmetic saturation
+ * during the step gets the same response with FAULT_NUM_SAT and REASON_NUM_SAT (a clipped value is a wrong
+ * value with no bound on its error, only not a visible one); the floating-point variants never saturate.
  */
 #include "adcs/adcs_fsw.h"
 
@@ -386,19 +388,39 @@ static void fsw_dead_reckon(adcs_fsw_state_t *state, int32_t meas_new)
     }
 }
 
-/* Last line of defence: never emit NaN/Inf (zero commands, estimator reset, STANDBY). */
-static void fsw_numeric_guard(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, adcs_fsw_out_t *out, int32_t *faults)
+/* Last line of defence: never emit NaN/Inf or a result computed from a saturated value (zero commands, estimator
+ * reset, STANDBY with reason why, fault bit raised). */
+static void fsw_numeric_guard(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, adcs_fsw_out_t *out, int32_t *faults,
+                              adcs_reason_t why, adcs_fault_t fault)
 {
     adcs_ekf_reset(&state->ekf);
     adcs_mekf_reset(&state->mekf);
-    adcs_mode_set(state, (int32_t)ADCS_MODE_STANDBY, ADCS_REASON_NUMERIC, in->utime_us, 0);
+    adcs_mode_set(state, (int32_t)ADCS_MODE_STANDBY, why, in->utime_us, 0);
     state->u_prev_B = adcs_v3_zero();
     state->w_dr = adcs_v3_zero();
     const int64_t utime = out->utime_us;
     out_clear_data(out); /* out_counters follows */
     out->utime_us = utime;
     out->step = state->step;
-    *faults = adcs_flag_set(*faults, (int32_t)ADCS_FAULT_EST_DIVERGED);
+    *faults = adcs_flag_set(*faults, (int32_t)fault);
+}
+
+/* 1 when the fixed-point arithmetic saturated since the count sat_before was taken (always 0 in f64 / f32). A
+ * counter stuck at its end can show no new event: it counts as one every step (fail-safe, a ground re-init). */
+static int32_t fsw_num_sat_new(int32_t sat_before)
+{
+    const int32_t n = adcs_num_sat_count();
+    return ((n != sat_before) || (n == INT32_MAX)) ? (int32_t)1 : (int32_t)0;
+}
+
+/* Saturation response: the numeric guard, and the law memories reset (an integrator may hold the clipped
+ * value; the law restarts from zero when it runs again). */
+static void fsw_num_sat_guard(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, adcs_fsw_out_t *out, int32_t *faults)
+{
+    fsw_numeric_guard(state, in, out, faults, ADCS_REASON_NUM_SAT, ADCS_FAULT_NUM_SAT);
+    adcs_ctrl_robust_reset(&state->robust);
+    adcs_ctrl_ua_reset(&state->ua);
+    state->active_ctrl = (int32_t)ADCS_CTRL_NONE;
 }
 
 /* The fields every run step ends with: mode, counters, wheel-failure and table faults. */
@@ -476,6 +498,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
         return ADCS_E_STATE; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     int32_t faults = 0;
+    const int32_t sat_before = adcs_num_sat_count(); /* saturations of this step: those after this point */
     out->utime_us = in->utime_us;
     out->step = state->step;
     if (fsw_step_time(state, in->utime_us, &faults) == 0) {
@@ -511,7 +534,14 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     control(state, out, &faults);
 
     if (out_finite(out) == 0) {
-        fsw_numeric_guard(state, in, out, &faults);
+        fsw_numeric_guard(state, in, out, &faults, ADCS_REASON_NUMERIC, ADCS_FAULT_EST_DIVERGED);
+        if (fsw_num_sat_new(sat_before) != 0) {
+            faults = adcs_flag_set(faults, (int32_t)ADCS_FAULT_NUM_SAT); /* the same response already taken */
+        }
+    } else if (fsw_num_sat_new(sat_before) != 0) {
+        fsw_num_sat_guard(state, in, out, &faults);
+    } else {
+        /* finite and not saturated: the step's results stand */
     }
     fsw_finish(state, out, faults);
     const int32_t input_mask = (int32_t)ADCS_FAULT_ST_INVALID + (int32_t)ADCS_FAULT_TACH_INVALID +

@@ -554,6 +554,85 @@ static void test_scrub_state_hit_and_step_counter_end(void **state)
     assert_true(g_s.step == INT64_MAX);
 }
 
+/* Saturation is a fault. A valid table for a large body (J = 1e4 kg m^2 per axis, kd = 100 1/s: kd J = 1e6 N m s
+ * fits Q23.40) and a valid sample at 9 rad/s (w_meas_max 10 rad/s): the PD torque kd J w_e = -9e6 N m is beyond
+ * Q23.40 (|x| < 2^23 = 8388608), so in the fix variant the arithmetic saturates in the step. That step and every
+ * step after it on the held 9 rad/s sample raise FAULT_NUM_SAT with the safe output (zero commands), the
+ * estimator reset and STANDBY (REASON_NUM_SAT); the next sample at rest re-initialises the estimator, and the FSW
+ * points again with no new saturation. f64 / f32 never raise the flag (count 0): the same sample puts them in
+ * RATE_DAMPING with a clamped torque. */
+static void test_saturation_is_a_fault(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-04, FSW-MODE-04");
+    const double J = 1.0e4;  /* [kg m^2] */
+    const double kd = 100.0; /* [1/s] */
+    const double w = 9.0;    /* [rad/s] */
+    adcs_fsw_params_t p = adcs_test_uys1();
+    p.estimator = ADCS_EST_EKF;
+    for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 3; ++c) { p.J_B[r][c] = adcs_r((r == c) ? J : 0.0); }
+    }
+    p.kd = adcs_r(kd);
+    p.w_meas_max_rad_s = adcs_r(10.0);
+    assert_int_equal(adcs_fsw_params_validate(&p), ADCS_OK); /* a table the validation accepts */
+    adcs_fsw_out_t o = run_to(&p, 99, adcs_quat_identity());
+    assert_int_equal(o.mode, ADCS_MODE_POINTING);
+    assert_int_equal(o.num_sat_count, 0); /* nothing saturates at rest */
+    assert_int_equal(o.fault_flags & ADCS_FAULT_NUM_SAT, 0);
+#if defined(ADCS_REAL_FIX)
+    const int fix = 1; /* 9e6 N m is beyond Q23.40 */
+#else
+    const int fix = 0;
+#endif
+    adcs_fsw_in_t in;
+    const int32_t side = ADCS_FAULT_TORQUE_SAT | ADCS_FAULT_MOMENTUM_SAT; /* the wheels' own limits, also allowed */
+    int32_t sat_last = 0;
+    for (int k = 100; k < 150; ++k) {
+        in = adcs_test_good_in(k, adcs_quat_identity());
+        in.st_w_BN_B.v[0] = adcs_r(w); /* the sample of step 100, re-sent until the next one */
+        assert_int_equal(step_in(&in, &o), ADCS_OK);
+        if (fix != 0) {
+            assert_true((o.fault_flags & ADCS_FAULT_NUM_SAT) != 0);
+            assert_int_equal(o.fault_flags & ~(side | ADCS_FAULT_NUM_SAT), 0);
+            assert_true(o.num_sat_count > sat_last); /* new saturations in every such step */
+            sat_last = o.num_sat_count;
+            assert_int_equal(o.mode, ADCS_MODE_STANDBY);
+            assert_int_equal(o.mode_reason, ADCS_REASON_NUM_SAT);
+            assert_int_equal(o.mode_since_utime_us, 1000000);  /* logged once, at the first step */
+            /* POINTING (step 0), RATE_DAMPING (the mode manager, step 100), STANDBY (the guard, same step) */
+            assert_int_equal(o.mode_transition_count, 3);
+            assert_int_equal(o.est_initialized, 0);
+            assert_int_equal(o.controller, ADCS_CTRL_NONE);
+            assert_out_safe_zero(&o);
+            ADCS_ASSERT_NEAR(o.q_BN_est.q[3], 1.0, 0.0); /* estimate cleared */
+            ADCS_ASSERT_NEAR(adcs_cov_to_double(o.P_diag[0]), 0.0, 0.0);
+        } else {
+            assert_int_equal(o.fault_flags & ADCS_FAULT_NUM_SAT, 0);
+            assert_int_equal(o.num_sat_count, 0);
+            assert_int_equal(o.mode, ADCS_MODE_RATE_DAMPING);
+            assert_int_equal(o.mode_reason, ADCS_REASON_RATE_HIGH);
+            assert_int_equal(o.est_initialized, 1);
+            /* u = -rd_gain J w clamped to the smallest wheel limit: non-zero, restoring about x */
+            assert_true(adcs_to_double(o.torque_body_Nm.v[0]) < 0.0);
+            adcs_test_assert_out_finite(&o);
+        }
+    }
+    /* the next sample at rest: no new saturation, the estimator starts from it */
+    o = step_k(150, adcs_quat_identity(), ADCS_OK);
+    assert_int_equal(o.fault_flags & ADCS_FAULT_NUM_SAT, 0);
+    assert_int_equal(o.num_sat_count, sat_last);
+    assert_int_equal(o.est_initialized, 1);
+    adcs_test_assert_out_finite(&o);
+    if (fix != 0) {
+        assert_int_equal(o.mode, ADCS_MODE_POINTING);
+        assert_int_equal(o.mode_reason, ADCS_REASON_EST_READY);
+        assert_int_equal(o.mode_transition_count, 4);
+        assert_int_equal(o.fault_flags, 0);
+        assert_int_equal(o.controller, ADCS_CTRL_PD_EMPIRICAL);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -571,6 +650,7 @@ int main(void)
         cmocka_unit_test(test_robust_pid_in_the_step),
         cmocka_unit_test(test_table_corrupt_in_rate_damping),
         cmocka_unit_test(test_scrub_state_hit_and_step_counter_end),
+        cmocka_unit_test(test_saturation_is_a_fault),
     };
     return cmocka_run_group_tests_name("adcs_fsw_faults_" ADCS_VARIANT_NAME, tests, NULL, NULL);
 }

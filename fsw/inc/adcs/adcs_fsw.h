@@ -57,7 +57,8 @@ typedef enum {
     ADCS_REASON_ST_OUTAGE = 6,    /**< no accepted star-tracker sample for st_fallback */
     ADCS_REASON_ST_RECOVERED = 7, /**< samples accepted again after an outage fallback */
     ADCS_REASON_NUMERIC = 8,      /**< non-finite output caught, estimator reset */
-    ADCS_REASON_TABLE_CORRUPT = 9 /**< the active table's bytes no longer match their CRC (scrub) */
+    ADCS_REASON_TABLE_CORRUPT = 9, /**< the active table's bytes no longer match their CRC (scrub) */
+    ADCS_REASON_NUM_SAT = 10      /**< fixed-point saturation in the step: commands zeroed, estimator reset */
 } adcs_reason_t;
 
 /* fsw_telemetry_t EST_* */
@@ -80,7 +81,9 @@ typedef enum {
     ADCS_FAULT_EST_DIVERGED = 64,
     ADCS_FAULT_GYRO_INVALID = 128,
     ADCS_FAULT_TABLE_CORRUPT = 256,  /**< every step while the scrub's CRC mismatch is latched */
-    ADCS_FAULT_TABLE_REJECTED = 512  /**< the first step after a refused table load */
+    ADCS_FAULT_TABLE_REJECTED = 512, /**< the first step after a refused table load */
+    ADCS_FAULT_NUM_SAT = 1024        /**< an arithmetic saturation in this step (fix variant only): the step's
+                                          commands are zeroed and the estimator is reset (REASON_NUM_SAT) */
 } adcs_fault_t;
 
 /* fsw_telemetry_t REJECT_* (index into input_reject_count; the time rules in adcs_input.h) */
