@@ -77,13 +77,15 @@ static inline int adcs_fin_ok(adcs_fin_t acc) { return (acc == (adcs_real_t)0) ?
 static inline adcs_real_t adcs_sqrt(adcs_real_t x) { return sqrt(x); }
 static inline adcs_real_t adcs_sin(adcs_real_t x) { return sin(x); }
 static inline adcs_real_t adcs_cos(adcs_real_t x) { return cos(x); }
-static inline adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x) { return atan2(y, x); }
 #else
 static inline adcs_real_t adcs_sqrt(adcs_real_t x) { return sqrtf(x); }
 static inline adcs_real_t adcs_sin(adcs_real_t x) { return sinf(x); }
 static inline adcs_real_t adcs_cos(adcs_real_t x) { return cosf(x); }
-static inline adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x) { return atan2f(y, x); }
 #endif
+/** atan2(y, x) in [-pi, pi] [rad] from +, -, *, / only (adcs_real.c), not libm's: the same bits on host and
+ *  target. Within 2 ulp of the exact value (f32 and f64, measured on a dense grid); IEEE special cases
+ *  (signed zeros, infinities, NaN) as atan2. */
+adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x);
 
 /* Class-aware operations. The fixed-point variant stores covariance-class values scaled by a fixed power
  * of two (docs/fixed-point.md); in the floating-point variants the scale is 1 and these are identities, so
