@@ -46,6 +46,10 @@ def _counts(out_dir: Path) -> dict[str, int]:
     for k in COUNTS:
         if k in tlm.columns:
             out[k] = int(np.asarray(tlm[k])[-1])
+    # the arithmetic saturation count is not telemetry: the in-process sim writes the core's final count
+    n_sat = json.loads((out_dir / "sim_summary.json").read_text()).get("fsw_num_sat_count")
+    if n_sat is not None:
+        out["num_sat_count"] = int(n_sat)
     return out
 
 

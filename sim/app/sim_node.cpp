@@ -474,6 +474,7 @@ int main(int argc, char** argv) {
   long steps_off_table = 0;  // steps the FSW answered on another table than the run's
   long table_reloads = 0;    // times the run's table was sent again (after a restart of the FSW node)
   const int32_t no_drops[ADCS_APP_DROP_SLOTS] = {};
+  long fsw_num_sat = -1;  // in-process core: its arithmetic saturation count (not in the telemetry); -1 over LCM
   while (!sim.done()) {
     if (g_signalled) { rc = kExitInterrupted; break; }
     const adcs::sim::SensorFrame& s = sim.sensors();
@@ -488,6 +489,7 @@ int main(int argc, char** argv) {
       adcs_app_sensors_to_in(&m.st, &m.tach, &in);
       if (m.has_gyro) adcs_app_gyro_to_in(&m.gyro, &in);
       adcs_fsw_step(&fsw, &in, &out);
+      fsw_num_sat = out.num_sat_count;
       adcs_app_out_to_tlm(&out, k, m.st.utime, run_id, no_drops, &tlm);
       adcs_app_out_to_cmd(&out, k, m.st.utime, run_id, &cmd);
     } else {
@@ -592,6 +594,8 @@ int main(int argc, char** argv) {
       << "  \"table_crc32\": " << table_msg.crc32 << ",\n  \"table_version\": " << table_msg.version << ",\n"
       << "  \"steps_off_table\": " << steps_off_table << ",\n  \"table_reloads\": " << table_reloads << ",\n"
       << "  \"run_id\": " << run_id << ",\n"
+      << "  \"fsw_num_sat_count\": " << (fsw_num_sat >= 0 ? std::to_string(fsw_num_sat) : std::string("null"))
+      << ",\n"
       << "  \"link_drops\": [";
     for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) f << (i ? ", " : "") << rx.drops[i];
     f << "],\n  \"link_foreign\": " << rx.foreign() << ",\n  \"fsw_link_drops\": [";

@@ -8,9 +8,11 @@ import json
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from adcs_harness import regress, runner
+from adcs_harness import regress, runner, telemetry
+from adcs_harness.reference import fsw as ref
 
 
 def _build() -> Path | None:
@@ -41,3 +43,15 @@ def test_check_detects_a_moved_metric() -> None:
     n["scenarios"]["s"]["fix"]["steady_state_angle_deg"] = 0.1 + 2e-4
     n["scenarios"]["s"]["fix"]["torque_clip_count"] = 103
     assert len(regress.check(n, g)) == 2
+
+
+@pytest.mark.req("FSW-NUM-06")
+@pytest.mark.parametrize("scenario", regress.SCENARIOS)
+def test_fix_never_saturates_in_the_regression_set(tmp_path: Path, scenario: str) -> None:
+    # The fixed-point core's final saturation count (in-process run) is 0, and no step raised FAULT_NUM_SAT.
+    row = regress.run_one(scenario, "fix", tmp_path, _build())
+    assert row["num_sat_count"] == 0, f"{scenario}: {row['num_sat_count']} saturation(s)"
+    tlm = telemetry.read_log(tmp_path / scenario / "fix" / "run.lcmlog")["ADCS_FSW_TLM"].last_per_step()
+    flags = np.asarray(tlm["fault_flags"])
+    assert len(flags) > 0
+    assert not np.any(flags & ref.FAULT_NUM_SAT), np.flatnonzero(flags & ref.FAULT_NUM_SAT)[:10]
