@@ -363,8 +363,8 @@ adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
     return (y < 0) ? -r : r;
 }
 
-/* x * 2^shift, saturating (with the counter); NaN stays NaN. Shared by the class conversions below. */
-static adcs_real_t fix_scale_up(adcs_real_t x, uint32_t shift)
+/* x * 2^shift, saturating (counted when count is 1); NaN stays NaN. Shared by the class conversions below. */
+static adcs_real_t fix_scale_up(adcs_real_t x, uint32_t shift, int32_t count)
 {
     if (x == ADCS_FIX_NAN) {
         return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
@@ -374,10 +374,14 @@ static adcs_real_t fix_scale_up(adcs_real_t x, uint32_t shift)
     const int64_t lim = (int64_t)ulim;
     adcs_real_t r;
     if (x > lim) {
-        adcs_fix_sat_note();
+        if (count != 0) {
+            adcs_fix_sat_note();
+        }
         r = ADCS_FIX_MAX;
     } else if (x < -lim) {
-        adcs_fix_sat_note();
+        if (count != 0) {
+            adcs_fix_sat_note();
+        }
         r = -ADCS_FIX_MAX;
     } else {
         r = x * (int64_t)ufactor;
@@ -385,14 +389,17 @@ static adcs_real_t fix_scale_up(adcs_real_t x, uint32_t shift)
     return r;
 }
 
+/* The quadratic form is a NIS, only ever compared with the innovation gate (tens) and reported: its top of range
+ * (8.39e6) is a designed limit of the value, like adcs_clamp, not an arithmetic fault, so it is not counted (an
+ * outlier after an outage reaches it; a count there would make every such sample a FAULT_NUM_SAT step). */
 adcs_real_t adcs_icov_form(adcs_real_t x)
 {
-    return fix_scale_up(x, (uint32_t)ADCS_FIX_COV_SHIFT);
+    return fix_scale_up(x, (uint32_t)ADCS_FIX_COV_SHIFT, 0);
 }
 
 adcs_real_t adcs_hgain_form(adcs_real_t x)
 {
-    return fix_scale_up(x, (uint32_t)ADCS_FIX_HGAIN_SHIFT);
+    return fix_scale_up(x, (uint32_t)ADCS_FIX_HGAIN_SHIFT, 1);
 }
 
 #else

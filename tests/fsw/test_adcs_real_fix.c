@@ -119,6 +119,14 @@ static void test_saturation_and_nan(void **state)
     assert_true(adcs_div(big, adcs_r(1e-6)) == ADCS_FIX_MAX);
     assert_true(adcs_r(1e9) == ADCS_FIX_MAX);
     assert_int_equal(adcs_num_sat_count(), 7);
+    /* the class shifts: the high-gain form saturates and counts; the NIS form clamps at the same top by design
+     * and does not count (a NIS that large only meets the gate) */
+    assert_true(adcs_hgain_form(big) == ADCS_FIX_MAX);
+    assert_int_equal(adcs_num_sat_count(), 8);
+    assert_true(adcs_icov_form(big) == ADCS_FIX_MAX);
+    assert_true(adcs_icov_form(adcs_neg(big)) == -ADCS_FIX_MAX);
+    assert_true(adcs_icov_form(adcs_r(0.25)) == adcs_r(0.25 * 16777216.0)); /* in range: exact shift by 24 */
+    assert_int_equal(adcs_num_sat_count(), 8);
     const adcs_real_t n = adcs_r(NAN);
     assert_int_equal(adcs_isfinite(n), 0);
     assert_int_equal(adcs_isfinite(adcs_mul(n, adcs_r(1.0))), 0);

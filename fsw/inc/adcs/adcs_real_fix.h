@@ -57,7 +57,8 @@ adcs_real_t adcs_sin(adcs_real_t x);
 adcs_real_t adcs_cos(adcs_real_t x);
 /** Q23.40 atan2 in [-pi, pi], error <= 1 LSB; atan2(0, 0) = 0. */
 adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x);
-/** Quadratic form with an inverse covariance (scaled 2^-24) to Q23.40: saturating shift left by 24. */
+/** Quadratic form with an inverse covariance (scaled 2^-24) to Q23.40: shift left by 24, clamped at the top of
+ *  Q23.40 without counting (a NIS: a designed limit, adcs_real_fix.c). */
 adcs_real_t adcs_icov_form(adcs_real_t x);
 
 /** double -> Q23.40 (round to nearest, saturating, NaN/Inf -> ADCS_FIX_NAN). Init and app boundary only:
