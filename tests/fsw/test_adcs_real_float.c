@@ -1,9 +1,9 @@
 /**
  * @file test_adcs_real_float.c
- * @brief adcs_atan2 of every variant against the long-double atan2l of the same (converted) arguments over a dense
- *        grid: f32 and f64 (the polynomial of adcs_real.c) within 2 ulp of the result, fix (CORDIC) within 2 LSB
- *        of Q23.40 (1 LSB stated, plus the rounding of the result to Q23.40); the IEEE special cases of the
- *        floating-point variants equal libm's.
+ * @brief adcs_atan2, adcs_sin and adcs_cos of every variant against the long-double atan2l / sinl / cosl of the same
+ *        (converted) arguments over dense grids: f32 and f64 (the polynomials of adcs_real.c) within 2 ulp of the
+ *        result, fix (CORDIC) within 2 LSB of Q23.40 (1 LSB stated, plus the rounding of the result to Q23.40);
+ *        the IEEE special cases of atan2 equal libm's; sin / cos NaN outside their domain.
  */
 #include <float.h>
 #include <math.h>
@@ -132,10 +132,70 @@ static void test_atan2_special_cases(void **state)
 }
 #endif
 
+/* sin and cos on x: error of each against sinl / cosl of the same (converted) argument. */
+static void check_trig(grid_err_t *g, double xd)
+{
+    const adcs_real_t x = adcs_r(xd);
+    const long double xl = (long double)adcs_to_double(x);
+    const adcs_real_t r[2] = {adcs_sin(x), adcs_cos(x)};
+    const long double ref[2] = {sinl(xl), cosl(xl)};
+    for (int i = 0; i < 2; ++i) {
+        const double e = err_units(r[i], ref[i]);
+        const double ea = (double)fabsl((long double)adcs_to_double(r[i]) - ref[i]);
+        g->worst = (e > g->worst) ? e : g->worst;
+        g->worst_abs = (ea > g->worst_abs) ? ea : g->worst_abs;
+        g->n += 1;
+    }
+}
+
+static void test_sin_cos_dense_grid(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-05");
+    grid_err_t g = {0.0, 0.0, 0};
+    /* 1. [-2 pi, 2 pi], 1,000,001 points */
+    for (long k = 0; k <= 1000000; ++k) { check_trig(&g, -2.0 * ADCS_TEST_PI + (4.0 * ADCS_TEST_PI * (double)k / 1.0e6)); }
+    /* 2. around the zeros and extrema k pi/2 (k up to 2000: 3142 rad), 200 points each side */
+    for (int k = -2000; k <= 2000; k += 7) {
+        for (int j = -200; j <= 200; ++j) { check_trig(&g, ((double)k * ADCS_TEST_PI / 2.0) + (1.0e-7 * (double)j)); }
+    }
+    /* 3. the flight's arguments: half rotation angles |w| dt / 2 from 1e-9 to 5 rad, log-spaced */
+    for (int k = 0; k <= 20000; ++k) { check_trig(&g, 1.0e-9 * pow(5.0e9, (double)k / 20000.0)); }
+#if !defined(ADCS_REAL_FIX)
+    /* 4. up to the domain limit (f32 6000 rad, f64 1e6 rad) */
+    const double xmax = (sizeof(adcs_real_t) == sizeof(float)) ? 6000.0 : 1.0e6;
+    for (long k = 0; k <= 200000; ++k) { check_trig(&g, -xmax + (2.0 * xmax * (double)k / 200000.0)); }
+#endif
+    print_message("adcs_sin/cos (%s): %ld values, worst %.3f ulp (f32/f64) or LSB (fix), worst |error| %.3e\n",
+                  ADCS_VARIANT_NAME, g.n, g.worst, g.worst_abs);
+    assert_true(g.n > 2000000);
+    assert_true(g.worst <= 2.0);
+#if defined(ADCS_REAL_F32)
+    assert_true(g.worst_abs <= 1.2e-7); /* 2 ulp at 1 */
+#elif defined(ADCS_REAL_F64)
+    assert_true(g.worst_abs <= 2.3e-16);
+#else
+    assert_true(g.worst_abs <= 2.0 * 9.0949470177292824e-13);
+#endif
+#if !defined(ADCS_REAL_FIX)
+    /* outside the domain and non-finite: NaN (the step's guards act on it), never a value out of [-1, 1] */
+    const adcs_real_t bad[4] = {(adcs_real_t)INFINITY, (adcs_real_t)-INFINITY, (adcs_real_t)NAN,
+                                (adcs_real_t)(2.0 * xmax)};
+    for (int i = 0; i < 4; ++i) {
+        assert_true(isnan(adcs_sin(bad[i])) != 0);
+        assert_true(isnan(adcs_cos(bad[i])) != 0);
+    }
+    /* exact at 0 (the sign of a zero argument is not kept: no caller needs it) */
+    assert_true(adcs_sin((adcs_real_t)0) == (adcs_real_t)0);
+    assert_true(adcs_cos((adcs_real_t)0) == (adcs_real_t)1);
+#endif
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_atan2_dense_grid),
+        cmocka_unit_test(test_sin_cos_dense_grid),
 #if !defined(ADCS_REAL_FIX)
         cmocka_unit_test(test_atan2_special_cases),
 #endif

@@ -75,13 +75,14 @@ static inline int adcs_fin_ok(adcs_fin_t acc) { return (acc == (adcs_real_t)0) ?
 
 #if defined(ADCS_REAL_F64)
 static inline adcs_real_t adcs_sqrt(adcs_real_t x) { return sqrt(x); }
-static inline adcs_real_t adcs_sin(adcs_real_t x) { return sin(x); }
-static inline adcs_real_t adcs_cos(adcs_real_t x) { return cos(x); }
 #else
 static inline adcs_real_t adcs_sqrt(adcs_real_t x) { return sqrtf(x); }
-static inline adcs_real_t adcs_sin(adcs_real_t x) { return sinf(x); }
-static inline adcs_real_t adcs_cos(adcs_real_t x) { return cosf(x); }
 #endif
+/** sin x, cos x from +, -, *, / only (adcs_real.c), not libm's: the same bits on host and target. Within 2 ulp
+ *  (and 1.2e-7 / 2.3e-16 absolute, f32 / f64) for |x| <= 6000 rad (f32) / 1e6 rad (f64), NaN beyond and for a
+ *  non-finite x; sin(-0) is +0. */
+adcs_real_t adcs_sin(adcs_real_t x);
+adcs_real_t adcs_cos(adcs_real_t x);
 /** atan2(y, x) in [-pi, pi] [rad] from +, -, *, / only (adcs_real.c), not libm's: the same bits on host and
  *  target. Within 2 ulp of the exact value (f32 and f64, measured on a dense grid); IEEE special cases
  *  (signed zeros, infinities, NaN) as atan2. */
