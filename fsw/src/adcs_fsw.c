@@ -413,14 +413,26 @@ static int32_t fsw_num_sat_new(int32_t sat_before)
     return ((n != sat_before) || (n == INT32_MAX)) ? (int32_t)1 : (int32_t)0;
 }
 
-/* Saturation response: the numeric guard, and the law memories reset (an integrator may hold the clipped
- * value; the law restarts from zero when it runs again). */
-static void fsw_num_sat_guard(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, adcs_fsw_out_t *out, int32_t *faults)
+/* The output checks after control: a non-finite output, or a saturation since the count sat_before (taken when
+ * the step started), gets the numeric guard. A saturation also resets the law memories (an integrator may hold
+ * the clipped value; the law restarts from zero when it runs again). */
+static void fsw_guards(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, adcs_fsw_out_t *out, int32_t *faults,
+                       int32_t sat_before)
 {
-    fsw_numeric_guard(state, in, out, faults, ADCS_REASON_NUM_SAT, ADCS_FAULT_NUM_SAT);
-    adcs_ctrl_robust_reset(&state->robust);
-    adcs_ctrl_ua_reset(&state->ua);
-    state->active_ctrl = (int32_t)ADCS_CTRL_NONE;
+    const int32_t sat = fsw_num_sat_new(sat_before);
+    if (out_finite(out) == 0) {
+        fsw_numeric_guard(state, in, out, faults, ADCS_REASON_NUMERIC, ADCS_FAULT_EST_DIVERGED);
+    } else if (sat != 0) {
+        fsw_numeric_guard(state, in, out, faults, ADCS_REASON_NUM_SAT, ADCS_FAULT_NUM_SAT);
+    } else {
+        /* finite and not saturated: the step's results stand */
+    }
+    if (sat != 0) {
+        *faults = adcs_flag_set(*faults, (int32_t)ADCS_FAULT_NUM_SAT); /* also with the NaN guard's response */
+        adcs_ctrl_robust_reset(&state->robust);
+        adcs_ctrl_ua_reset(&state->ua);
+        state->active_ctrl = (int32_t)ADCS_CTRL_NONE;
+    }
 }
 
 /* The fields every run step ends with: mode, counters, wheel-failure and table faults. */
@@ -533,16 +545,7 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     }
     control(state, out, &faults);
 
-    if (out_finite(out) == 0) {
-        fsw_numeric_guard(state, in, out, &faults, ADCS_REASON_NUMERIC, ADCS_FAULT_EST_DIVERGED);
-        if (fsw_num_sat_new(sat_before) != 0) {
-            faults = adcs_flag_set(faults, (int32_t)ADCS_FAULT_NUM_SAT); /* the same response already taken */
-        }
-    } else if (fsw_num_sat_new(sat_before) != 0) {
-        fsw_num_sat_guard(state, in, out, &faults);
-    } else {
-        /* finite and not saturated: the step's results stand */
-    }
+    fsw_guards(state, in, out, &faults, sat_before);
     fsw_finish(state, out, faults);
     const int32_t input_mask = (int32_t)ADCS_FAULT_ST_INVALID + (int32_t)ADCS_FAULT_TACH_INVALID +
                                (int32_t)ADCS_FAULT_GYRO_INVALID; /* distinct single bits */

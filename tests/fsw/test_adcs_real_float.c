@@ -154,7 +154,9 @@ static void test_sin_cos_dense_grid(void **state)
     ADCS_REQUIREMENT("FSW-NUM-05");
     grid_err_t g = {0.0, 0.0, 0};
     /* 1. [-2 pi, 2 pi], 1,000,001 points */
-    for (long k = 0; k <= 1000000; ++k) { check_trig(&g, -2.0 * ADCS_TEST_PI + (4.0 * ADCS_TEST_PI * (double)k / 1.0e6)); }
+    for (long k = 0; k <= 1000000; ++k) {
+        check_trig(&g, -2.0 * ADCS_TEST_PI + (4.0 * ADCS_TEST_PI * (double)k / 1.0e6));
+    }
     /* 2. around the zeros and extrema k pi/2 (k up to 2000: 3142 rad), 200 points each side */
     for (int k = -2000; k <= 2000; k += 7) {
         for (int j = -200; j <= 200; ++j) { check_trig(&g, ((double)k * ADCS_TEST_PI / 2.0) + (1.0e-7 * (double)j)); }
