@@ -189,7 +189,7 @@ static void check_step(const adcs_fsw_state_t *s, const adcs_fsw_in_t *in, const
     m->last_mode = out->mode;
     ADCS_FUZZ_CHECK((out->mode >= (int32_t)ADCS_MODE_STANDBY) && (out->mode <= (int32_t)ADCS_MODE_UNDERACTUATED),
                     "mode %d", (int)out->mode);
-    ADCS_FUZZ_CHECK((out->fault_flags & ~(int32_t)1023) == 0, "fault flags 0x%x", (unsigned)out->fault_flags);
+    ADCS_FUZZ_CHECK((out->fault_flags & ~(int32_t)2047) == 0, "fault flags 0x%x", (unsigned)out->fault_flags);
     ADCS_FUZZ_CHECK((out->est_initialized == 0) || (out->est_initialized == 1), "est_initialized %d",
                     (int)out->est_initialized);
     for (int i = 0; i < 4; ++i) {
@@ -389,7 +389,8 @@ static void recover(adcs_fsw_state_t *s, fuzz_model_t *m)
     }
     const int32_t bad = (int32_t)ADCS_FAULT_ST_INVALID | (int32_t)ADCS_FAULT_ST_OUTAGE |
                         (int32_t)ADCS_FAULT_TACH_INVALID | (int32_t)ADCS_FAULT_EST_DIVERGED |
-                        (int32_t)ADCS_FAULT_GYRO_INVALID | (int32_t)ADCS_FAULT_TABLE_CORRUPT;
+                        (int32_t)ADCS_FAULT_GYRO_INVALID | (int32_t)ADCS_FAULT_TABLE_CORRUPT |
+                        (int32_t)ADCS_FAULT_NUM_SAT;
     ADCS_FUZZ_CHECK((out.fault_flags & bad) == 0, "fault flags 0x%x after recovery", (unsigned)out.fault_flags);
     int n_failed = 0;
     int32_t failed_axis = -1;
