@@ -27,6 +27,8 @@ add_test(NAME pil_full_run
           ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_full_run.py)
 set_tests_properties(pil_target_frames pil_closed_loop pil_full_run PROPERTIES LABELS "pil;pytest" TIMEOUT 600
                      SKIP_RETURN_CODE 77)
+# Timed (run + replay under 60 s): alone, so that the other tests of a parallel ctest do not take its cores.
+set_tests_properties(pil_full_run PROPERTIES RUN_SERIAL TRUE)
 # Per-case results for the requirement trace (tools/trace): pytest's JUnit XML, one file per ctest entry.
 foreach(t pil_target_frames pil_closed_loop pil_full_run)
   set_tests_properties(${t} PROPERTIES
