@@ -91,9 +91,23 @@ void adcs_ctrl_ua_desired_rates(const adcs_ctrl_ua_params_t *p, const adcs_real_
                                 adcs_real_t *w_d1, adcs_real_t *w_d2)
 {
     if ((p != NULL) && (q != NULL) && (w_d1 != NULL) && (w_d2 != NULL)) {
-        const adcs_real_t n = adcs_max(adcs_mac(q[0], q[0], adcs_mul(q[1], q[1])), p->den_min);
-        const adcs_real_t r23 = adcs_div(adcs_mul(q[1], q[2]), n); /* q2 q3 / n */
-        const adcs_real_t r13 = adcs_div(adcs_mul(q[0], q[2]), n); /* q1 q3 / n */
+        const adcs_real_t n = adcs_mac(q[0], q[0], adcs_mul(q[1], q[1]));
+        adcs_real_t r23; /* q2 q3 / n */
+        adcs_real_t r13; /* q1 q3 / n */
+        if (n > p->den_min) {
+            /* Near the target q1, q2 -> 0 and n = q1^2 + q2^2 has few significant bits in fixed point (q1 = 1e-4
+             * gives n = 1e-8, about 1e4 LSB of Q23.40). With m = max(|q1|, |q2|), q1 = a m, q2 = b m:
+             * q2 q3 / n = b q3 / (m (a^2 + b^2)), where a^2 + b^2 is in [1, 2] and m keeps its own bits. */
+            const adcs_real_t m = adcs_max(adcs_abs(q[0]), adcs_abs(q[1]));
+            const adcs_real_t a = adcs_div(q[0], m);
+            const adcs_real_t b = adcs_div(q[1], m);
+            const adcs_real_t nm = adcs_mul(adcs_mac(a, a, adcs_mul(b, b)), m); /* n / m */
+            r23 = adcs_div(adcs_mul(b, q[2]), nm);
+            r13 = adcs_div(adcs_mul(a, q[2]), nm);
+        } else {
+            r23 = adcs_div(adcs_mul(q[1], q[2]), p->den_min);
+            r13 = adcs_div(adcs_mul(q[0], q[2]), p->den_min);
+        }
         const adcs_real_t hkd = adcs_mul(adcs_mul(p->g, kD), adcs_r(0.5)); /* g k_D / 2 */
         /* (3.41) / (3.40) */
         adcs_real_t w1 = adcs_mac(p->g, ua_sat(p, r23, p->a[0]), adcs_neg(adcs_mul(p->k, q[0])));

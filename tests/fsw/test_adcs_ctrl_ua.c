@@ -55,6 +55,29 @@ static void test_horri_palmer_hand(void **state)
     ADCS_ASSERT_NEAR(w2, -0.04 - 1.2 * 0.6 + 0.3 * 0.2, 10.0 * ADCS_TEST_EPS);
 }
 
+/* Near the target (q1, q2 ~ 1e-5) the ratios keep their precision: q = (3e-5, 4e-5, 2e-5, .), n = 2.5e-9,
+ * q2 q3/n = 0.32, q1 q3/n = 0.24; unsaturated, k_D = 0: w_d1 = -0.4*3e-5 + 1.2*0.32, w_d2 = -0.4*4e-5 - 1.2*0.24.
+ * In fixed point n is 2749 LSB of Q23.40, so dividing by n itself would be off by ~1.8e-4 relative (7e-5 here);
+ * the bound 2e-6 holds for every variant. At q1 = q2 = 0 the guard den_min applies and the ratios are 0. */
+static void test_ratio_near_target(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-UA-01, FSW-NUM-02");
+    adcs_ctrl_ua_params_t p;
+    adcs_ctrl_ua_params_default(&p, J_UYS1, 0.01);
+    p.saturate = 0;
+    const adcs_real_t q[4] = {adcs_r(3.0e-5), adcs_r(4.0e-5), adcs_r(2.0e-5), adcs_r(1.0)};
+    adcs_real_t w1;
+    adcs_real_t w2;
+    adcs_ctrl_ua_desired_rates(&p, q, adcs_r(0.0), &w1, &w2);
+    ADCS_ASSERT_NEAR(w1, -0.4 * 3.0e-5 + 1.2 * 0.32, 2.0e-6);
+    ADCS_ASSERT_NEAR(w2, -0.4 * 4.0e-5 - 1.2 * 0.24, 2.0e-6);
+    const adcs_real_t q0[4] = {adcs_r(0.0), adcs_r(0.0), adcs_r(0.3), adcs_r(0.954)};
+    adcs_ctrl_ua_desired_rates(&p, q0, adcs_r(0.5), &w1, &w2);
+    assert_true(adcs_to_double(w1) == 0.0);
+    assert_true(adcs_to_double(w2) == 0.0);
+}
+
 /* (3.46): with w3 = 0, q3' = (w_d2 q1 - w_d1 q2)/2 (3.39c) = -(g/2) q3 for any k, k_D and q (unsaturated). */
 static void test_q3_rate_property(void **state)
 {
@@ -236,6 +259,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_horri_palmer_hand),
+        cmocka_unit_test(test_ratio_near_target),
         cmocka_unit_test(test_q3_rate_property),
         cmocka_unit_test(test_q3_exponential_decay),
         cmocka_unit_test(test_step_kd_hybrid_rate_loop),
