@@ -108,6 +108,28 @@ def check(new: dict[str, Any], golden: dict[str, Any]) -> list[str]:
     return bad
 
 
+BAND_RATIO_LIMIT = 1.5  # a variant's steady-state band against f64's on the same scenario
+
+
+def accuracy(t: dict[str, Any], reference: str = "f64") -> list[str]:
+    """Where a variant falls short of the reference on a scenario the reference meets: the pointing
+    requirement missed, or a steady-state band above BAND_RATIO_LIMIT times the reference's (empty: pass)."""
+    bad = []
+    for sc, rows in t["scenarios"].items():
+        ref = rows.get(reference)
+        if ref is None or not ref.get("requirement_met"):
+            continue
+        for v, r in rows.items():
+            if v == reference:
+                continue
+            if not r.get("requirement_met"):
+                bad.append(f"{sc}/{v}: requirement missed ({reference} meets it)")
+            ratio = _num(r.get("band_ratio_f64"))
+            if not ratio <= BAND_RATIO_LIMIT:  # NaN fails too
+                bad.append(f"{sc}/{v}: steady-state band {ratio:.4g} x {reference}'s (limit {BAND_RATIO_LIMIT})")
+    return bad
+
+
 def format_table(t: dict[str, Any]) -> str:
     """Markdown table of the regress results."""
     hdr = ("| scenario | variant | settling s | band deg | band/f64 | final deg | peak h Nms | clip | mom | "
@@ -145,5 +167,9 @@ def main(out: Path | None, update: bool, build: Path | None = None) -> int:
     bad = check(t, json.loads(g.read_text()))
     for b in bad:
         print("REGRESSION", b)
+    short = accuracy(t)
+    for b in short:
+        print("ACCURACY", b)
     print("regress:", "pass" if not bad else f"fail ({len(bad)} metrics moved)")
-    return 0 if not bad else 1
+    print("accuracy against f64:", "pass" if not short else f"fail ({len(short)})")
+    return 0 if not (bad or short) else 1

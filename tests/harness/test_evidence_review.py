@@ -240,3 +240,25 @@ def test_monte_carlo_summary_when_given(tmp_path: Path) -> None:
     assert review.exit_code(doc) == 0
     doc = _review(tmp_path, ev, mc=tmp_path / "nowhere")
     assert review.exit_code(doc) == 3 and doc["montecarlo"] is None
+
+
+@pytest.mark.req("MIS-VAR-01")
+def test_monte_carlo_variant_comparison_gates(tmp_path: Path) -> None:
+    ev = _evidence(tmp_path, _good())
+    mc = tmp_path / "mc"
+    mc.mkdir()
+    head = {"cases": 40, "completed": 80, "failed_runs": 0, "passed": 40, "pass_rate": 1.0, "pass_rate_ci95": [0.9, 1.0]}
+    cmp_ok = {"reference": "f64", "variants": {"fix": {"requirement_lost": [],
+                                                       "band_ratio": {"limit": 1.5, "n": 40, "max": 1.01}}}}
+    (mc / "summary.json").write_text(json.dumps({"overall": head, "variant_comparison": cmp_ok}))
+    doc = _review(tmp_path, ev, mc=mc)
+    assert review.exit_code(doc) == 0
+    assert doc["montecarlo"]["variant_comparison"]["fix"]["band_ratio"]["max"] == 1.01
+    cmp_bad = {"reference": "f64", "variants": {"fix": {"requirement_lost": [7],
+                                                        "band_ratio": {"limit": 1.5, "n": 40, "max": 1.7}}}}
+    (mc / "summary.json").write_text(json.dumps({"overall": head, "variant_comparison": cmp_bad}))
+    doc = _review(tmp_path, ev, mc=mc)
+    red = [g["name"] for g in doc["gates"] if not g["pass"]]
+    assert red == ["Monte Carlo: fix meets the requirement in every case f64 meets it",
+                   "Monte Carlo: fix / f64 steady-state band, worst case"]
+    assert review.exit_code(doc) != 0

@@ -333,3 +333,23 @@ def test_compare_needs_the_reference():
     with pytest.raises(ValueError, match="reference"):
         stats.compare_variants(campaign(5, ("f32",)), METRICS)
     assert stats.compare_variants(campaign(5, ("f32",)), METRICS, reference="f32")["variants"] == {}
+
+
+def test_compare_band_ratio_and_requirement_lost():
+    df = campaign(20, ("f64", "fix"))
+    band = np.linspace(0.01, 0.2, 20)
+    df["steady_state_angle_deg"] = np.concatenate([band, band * 1.2])
+    # case 105: the fix band is 3x the f64 band; case 103: f64 passes, fix does not; case 119 in f64: 0 band
+    df.loc[(df["variant"] == "fix") & (df["case"] == 105), "steady_state_angle_deg"] = band[5] * 3.0
+    df.loc[(df["variant"] == "fix") & (df["case"] == 103), "passed"] = False
+    df.loc[(df["variant"] == "f64") & (df["case"] == 119), "steady_state_angle_deg"] = 0.0
+    c = stats.compare_variants(df, [*METRICS, "steady_state_angle_deg"])["variants"]["fix"]
+    assert c["requirement_lost"] == [103] and 103 in c["pass_disagreements"]
+    r = c["band_ratio"]
+    assert r["n"] == 19 and r["n_left_out"] == 1 and r["limit"] == 1.5
+    assert r["median"] == pytest.approx(1.2) and r["max"] == pytest.approx(3.0)
+    assert r["cases_over_limit"] == [105]
+    json.dumps(c, allow_nan=False)
+    # a variant that passes where the reference fails has lost nothing
+    df.loc[(df["variant"] == "f64") & (df["case"] == 103), "passed"] = False
+    assert stats.compare_variants(df, METRICS)["variants"]["fix"]["requirement_lost"] == []

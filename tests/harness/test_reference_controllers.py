@@ -346,8 +346,9 @@ def e2e(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, str], tuple
 
 
 # Measured bound of the one comparison the fixed-point band does not cover (docs/fixed-point.md): the fix
-# underactuated law on uys1_ua_hybrid, torque_body_Nm only, 1.74e-7 N m measured (8.7e-5 of u_max); bound 2.5e-7.
-FIX_HYBRID_TORQUE_BOUND_NM = 2.5e-7
+# underactuated law on uys1_ua_hybrid (83 s), torque_body_Nm only, 1.1e-9 N m measured (5.5e-7 of u_max; 1.74e-7
+# before the law's ratios were normalised); bound 2e-9.
+FIX_HYBRID_TORQUE_BOUND_NM = 2.0e-9
 
 
 @pytest.mark.parametrize("variant", VARIANTS)

@@ -41,3 +41,17 @@ def test_check_detects_a_moved_metric() -> None:
     n["scenarios"]["s"]["fix"]["steady_state_angle_deg"] = 0.1 + 2e-4
     n["scenarios"]["s"]["fix"]["torque_clip_count"] = 103
     assert len(regress.check(n, g)) == 2
+
+
+@pytest.mark.req("MIS-VAR-01")
+def test_accuracy_against_f64() -> None:
+    def row(met: bool, ratio: float) -> dict:
+        return {"requirement_met": met, "band_ratio_f64": ratio}
+    t = {"scenarios": {
+        "a": {"f64": row(True, 1.0), "f32": row(True, 1.0), "fix": row(True, 1.49)},
+        "b": {"f64": row(True, 1.0), "f32": row(True, 1.0), "fix": row(False, 1.94)},
+        "c": {"f64": row(False, 1.0), "fix": row(False, 9.0)},  # f64 misses it too: not a shortfall of fix
+        "d": {"f64": row(True, 1.0), "fix": row(True, float("nan"))}}}
+    bad = regress.accuracy(t)
+    assert bad == ["b/fix: requirement missed (f64 meets it)", "b/fix: steady-state band 1.94 x f64's (limit 1.5)",
+                   "d/fix: steady-state band nan x f64's (limit 1.5)"]

@@ -220,13 +220,19 @@ def read_regression(doc: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     if not isinstance(doc, dict) or not isinstance(doc.get("moved"), list):
         raise EvidenceError("regression.json: 'moved' missing (the metrics beyond their golden tolerance)")
     n = len(doc["moved"])
-    return doc, [_gate("regression: metrics moved from tests/golden/regress.json", n, 0, n == 0, "==")]
+    gates = [_gate("regression: metrics moved from tests/golden/regress.json", n, 0, n == 0, "==")]
+    if isinstance(doc.get("accuracy_shortfalls"), list):
+        k = len(doc["accuracy_shortfalls"])
+        gates.append(_gate("regression: f32 / fix meet the requirement where f64 does, band <= 1.5 x f64", k, 0,
+                           k == 0, "=="))
+    return doc, gates
 
 
 def read_montecarlo(doc: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """The headline of an `adcs mc` summary.json: its "overall" statistics (all variants' runs), with the
     campaign's variants and per-variant pass rates when present (docs/montecarlo.md)."""
     keep = ("cases", "completed", "failed_runs", "passed", "pass_rate", "pass_rate_ci95")
+    raw = doc
     head = doc.get("overall", doc) if isinstance(doc, dict) else None
     if not isinstance(head, dict) or "pass_rate" not in head:
         raise EvidenceError("summary.json (Monte Carlo): 'pass_rate' missing")
@@ -241,7 +247,22 @@ def read_montecarlo(doc: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     doc = head
     failed = doc.get("failed_runs", 0)
     failed_n = len(failed) if isinstance(failed, list) else int(failed or 0)
-    return out, [_gate("Monte Carlo cases that could not run", failed_n, 0, failed_n == 0, "==")]
+    gates = [_gate("Monte Carlo cases that could not run", failed_n, 0, failed_n == 0, "==")]
+    cmp_doc = raw.get("variant_comparison") if isinstance(raw, dict) else None
+    if isinstance(cmp_doc, dict) and isinstance(cmp_doc.get("variants"), dict):
+        ref = cmp_doc.get("reference", "f64")
+        out["variant_comparison"] = {}
+        for v, c in cmp_doc["variants"].items():
+            lost = len(c.get("requirement_lost", []))
+            gates.append(_gate(f"Monte Carlo: {v} meets the requirement in every case {ref} meets it", lost, 0,
+                               lost == 0, "=="))
+            br = c.get("band_ratio")
+            if isinstance(br, dict) and br.get("max") is not None:
+                mx = float(br["max"])
+                gates.append(_gate(f"Monte Carlo: {v} / {ref} steady-state band, worst case", mx, br["limit"],
+                                   mx <= float(br["limit"]), "<="))
+            out["variant_comparison"][v] = {"requirement_lost": c.get("requirement_lost", []), "band_ratio": br}
+    return out, gates
 
 
 READERS: dict[str, Callable[[Any], tuple[Any, list[dict[str, Any]]]]] = {
@@ -338,7 +359,9 @@ def produce_regression(root: Path, build: Path | None, work: Path) -> dict[str, 
     (work / "regress.json").write_text(json.dumps(t, indent=1) + "\n", encoding="utf-8")
     met = {s: {v: t["scenarios"][s][v].get("requirement_met") for v in t["scenarios"][s]} for s in t["scenarios"]}
     return {"golden": "tests/golden/regress.json", "scenarios": list(scenarios), "variants": list(runner.VARIANTS),
-            "moved": moved, "requirement_met": met}
+            "moved": moved, "requirement_met": met, "accuracy_shortfalls": regress.accuracy(t),
+            "band_ratio_f64": {s: {v: t["scenarios"][s][v].get("band_ratio_f64") for v in t["scenarios"][s]}
+                               for s in t["scenarios"]}}
 
 
 INTERNAL: dict[str, Callable[[Path, Path | None, Path], dict[str, Any]]] = {

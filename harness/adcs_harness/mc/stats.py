@@ -470,11 +470,40 @@ def compare_variants(df: pd.DataFrame, metric_columns: Sequence[str], reference:
             else:
                 entry["ks_statistic"] = entry["ks_p_value"] = None
             metrics[m] = entry
+        lost = common[(r["_passed"].to_numpy() & ~w["_passed"].to_numpy())]
         out["variants"][v] = {
             "cases_paired": int(len(common)),
             "pass_disagreements": [jsonable(c) for c in disagree],
+            "requirement_lost": [jsonable(c) for c in lost],
             "metrics": metrics,
         }
+        if BAND_METRIC in r.columns and BAND_METRIC in w.columns:
+            out["variants"][v]["band_ratio"] = band_ratio(_numeric(w[BAND_METRIC]), _numeric(r[BAND_METRIC]),
+                                                          common)
+    return out
+
+
+BAND_METRIC = "steady_state_angle_deg"
+BAND_RATIO_LIMIT = 1.5  # a variant's steady-state band against the reference's, case by case
+
+
+def band_ratio(variant: np.ndarray | None, reference: np.ndarray | None, cases: Sequence[Any],
+               limit: float = BAND_RATIO_LIMIT) -> dict[str, Any]:
+    """Paired ratio variant band / reference band over the cases of both (a pair with a non-finite value or a
+    zero reference band is left out and counted): median, p95 (inverted_cdf), max, and the cases above limit."""
+    if variant is None or reference is None:
+        raise TypeError(f"metric column {BAND_METRIC!r} is not numeric")
+    ok = np.isfinite(variant) & np.isfinite(reference) & (reference > 0.0)
+    ratio = variant[ok] / reference[ok]
+    idx = np.asarray(list(cases), dtype=object)[ok]
+    out: dict[str, Any] = {"limit": limit, "n": int(ratio.size), "n_left_out": int((~ok).sum())}
+    if ratio.size:
+        out.update({"median": encode_float(float(np.median(ratio))),
+                    "p95": encode_float(float(np.percentile(ratio, 95, method=PERCENTILE_METHOD))),
+                    "max": encode_float(float(np.max(ratio))),
+                    "cases_over_limit": [jsonable(c) for c in idx[ratio > limit]]})
+    else:
+        out.update({"median": None, "p95": None, "max": None, "cases_over_limit": []})
     return out
 
 
