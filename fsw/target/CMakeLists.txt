@@ -50,7 +50,7 @@ if(ADCS_PIL AND ADCS_ARM_GCC AND ADCS_ARM_SIZE AND "f32" IN_LIST ADCS_VARIANTS)
     BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR> --parallel 2 # shared CI cores
     INSTALL_COMMAND ""
     DEPENDS adcs_lcmgen_nopubsub
-    BUILD_BYPRODUCTS ${img_bin}/adcs_pil_f32.elf)
+    BUILD_BYPRODUCTS ${img_bin}/adcs_pil_f32.elf ${img_bin}/adcs_pil_f32_uart.elf ${img_bin}/adcs_pil_f32_board.elf)
   set(ADCS_PIL_IMAGE ${img_bin}/adcs_pil_f32.elf)
   message(STATUS "PIL: Cortex-M4F image enabled (${ADCS_ARM_GCC})")
 else()

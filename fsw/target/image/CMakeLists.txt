@@ -45,14 +45,23 @@ target_include_directories(adcs_codec_m4f PUBLIC ${ADCS_ROOT}/fsw/app)
 target_link_libraries(adcs_codec_m4f PUBLIC adcs_core_m4f adcs_lcm_m4f)
 target_compile_options(adcs_codec_m4f PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Werror -fstack-usage)
 
-add_executable(adcs_pil_${ADCS_PIL_VARIANT}.elf
-  adcs_target_startup.c adcs_target_bsp.c adcs_target_syscalls.c adcs_target_main.c ${ADCS_ROOT}/fsw/target/adcs_frame.c)
-target_include_directories(adcs_pil_${ADCS_PIL_VARIANT}.elf PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${ADCS_ROOT}/fsw/target)
-target_compile_options(adcs_pil_${ADCS_PIL_VARIANT}.elf PRIVATE ${strict} -fstack-usage)
-target_link_libraries(adcs_pil_${ADCS_PIL_VARIANT}.elf PRIVATE adcs_codec_m4f m)
-target_link_options(adcs_pil_${ADCS_PIL_VARIANT}.elf PRIVATE
-  -T${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld -Wl,-Map=adcs_pil_${ADCS_PIL_VARIANT}.map)
-set_target_properties(adcs_pil_${ADCS_PIL_VARIANT}.elf PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld)
-add_custom_command(TARGET adcs_pil_${ADCS_PIL_VARIANT}.elf POST_BUILD
-  COMMAND arm-none-eabi-size adcs_pil_${ADCS_PIL_VARIANT}.elf > adcs_pil_${ADCS_PIL_VARIANT}.size
-  VERBATIM)
+# One image per frame channel (docs/pil.md, "Transport"); the core and codec libraries are shared:
+#   adcs_pil_<v>.elf        semihosting stdin/stdout (QEMU; the bridge's pipes)
+#   adcs_pil_<v>_uart.elf   UART0 (QEMU -serial: a pty, a socket); exit status still reported by semihosting
+#   adcs_pil_<v>_board.elf  UART0 and no semihosting at all (no BKPT): a real board
+set(ADCS_PIL_BAUD 115200 CACHE STRING "[bit/s] UART baud rate of the UART images")
+function(adcs_pil_image name chan_uart semihosting)
+  add_executable(${name}.elf
+    adcs_target_startup.c adcs_target_bsp.c adcs_target_syscalls.c adcs_target_main.c ${ADCS_ROOT}/fsw/target/adcs_frame.c)
+  target_include_directories(${name}.elf PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${ADCS_ROOT}/fsw/target)
+  target_compile_definitions(${name}.elf PRIVATE ADCS_TARGET_CHAN_UART=${chan_uart}
+                             ADCS_TARGET_SEMIHOSTING=${semihosting} ADCS_TARGET_BAUD=${ADCS_PIL_BAUD}UL)
+  target_compile_options(${name}.elf PRIVATE ${strict} -fstack-usage)
+  target_link_libraries(${name}.elf PRIVATE adcs_codec_m4f m)
+  target_link_options(${name}.elf PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld -Wl,-Map=${name}.map)
+  set_target_properties(${name}.elf PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld)
+  add_custom_command(TARGET ${name}.elf POST_BUILD COMMAND arm-none-eabi-size ${name}.elf > ${name}.size VERBATIM)
+endfunction()
+adcs_pil_image(adcs_pil_${ADCS_PIL_VARIANT} 0 1)
+adcs_pil_image(adcs_pil_${ADCS_PIL_VARIANT}_uart 1 1)
+adcs_pil_image(adcs_pil_${ADCS_PIL_VARIANT}_board 1 0)

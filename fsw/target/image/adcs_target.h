@@ -17,17 +17,23 @@
 #define ADCS_TARGET_EXIT_UNEXPECTED_IRQ 12
 #define ADCS_TARGET_EXIT_HEAP 13          /* the init-time arena was used after the first step */
 
-/** Leave the emulator with a status (semihosting SYS_EXIT_EXTENDED). Does not return under QEMU. */
+/**
+ * Leave the emulator with a status (semihosting SYS_EXIT_EXTENDED). Does not return under QEMU. In a build
+ * without semihosting (ADCS_TARGET_SEMIHOSTING=0, a board) it parks the core with interrupts off.
+ */
 void adcs_semihost_exit(int status);
 
 /**
- * The byte channel the frames travel on (semihosting stdin/stdout here; a UART on hardware).
+ * The byte channel the frames travel on, chosen at build time: semihosting stdin/stdout
+ * (ADCS_TARGET_CHAN_UART=0) or UART0, a CMSDK APB UART (ADCS_TARGET_CHAN_UART=1, ADCS_TARGET_BAUD bit/s).
  * read: up to n bytes, blocking until at least one; returns the count, 0 at end of input, < 0 on error.
  * write: all n bytes; returns 0 or < 0 on error.
  */
 int adcs_chan_open(void);
 long adcs_chan_read(uint8_t *buf, size_t n);
 int adcs_chan_write(const uint8_t *buf, size_t n);
+/** Receive overruns of the UART so far (bytes lost; 0 on semihosting). */
+uint32_t adcs_chan_overruns(void);
 
 /** SysTick as a free-running 24-bit down-counter on the processor clock (no interrupt). */
 void adcs_systick_start(void);

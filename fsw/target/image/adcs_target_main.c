@@ -14,6 +14,11 @@
  * (or refused, the active table kept), and answered with an LCM fsw_table_status_t, exactly as the host FSW
  * node does. A scrub fault of the active table is recovered by re-loading the last accepted image.
  *
+ * Link recovery (docs/pil.md, "Transport"): the host sends a request again, with the same seq, when its answer
+ * was lost or corrupted. A STEP or TABLE request equal to the last one served (type, seq and CRC) is answered
+ * with the cached reply frame, so a step is never executed twice and a table part never stored twice; RESET and
+ * STATS are idempotent and simply served again.
+ *
  * Memory: everything static. Nothing allocates (the arena of adcs_target_syscalls.c is locked at the first
  * STEP and any later use exits the emulator).
  */
@@ -64,16 +69,30 @@ typedef struct {
     uint32_t bad_type;
     uint32_t bad_payload;
     uint32_t instr_min, instr_max;
+    uint32_t replays; /* requests answered from the reply cache */
 } adcs_target_t;
+
+/* The reply to the last STEP or TABLE request, sent again verbatim when that request is retransmitted. */
+typedef struct {
+    uint8_t frame[ADCS_FRAME_MAX];
+    size_t len;
+    uint8_t type;  /* request type */
+    uint32_t seq;  /* request seq */
+    uint32_t crc;  /* request CRC-32 */
+    int valid;
+} adcs_reply_cache_t;
 
 static adcs_target_t adcs_t;
 static adcs_frame_rx_t adcs_rx;
 static uint8_t adcs_tx[ADCS_FRAME_MAX];
+static size_t adcs_tx_len; /* bytes of the last frame sent */
+static adcs_reply_cache_t adcs_cache;
 static uint8_t adcs_pl[ADCS_FRAME_MAX_PAYLOAD];
 
 static int adcs_send(uint8_t type, uint32_t seq, const uint8_t *payload, size_t n)
 {
     const size_t len = adcs_frame_encode(type, seq, payload, n, adcs_tx, sizeof adcs_tx);
+    adcs_tx_len = len;
     return (len > 0U) ? adcs_chan_write(adcs_tx, len) : -1;
 }
 
@@ -99,8 +118,31 @@ static int adcs_reset(void)
     return adcs_t.initialised;
 }
 
+static uint32_t adcs_request_crc(const adcs_frame_t *f)
+{
+    return adcs_frame_get_u32(&f->payload[f->len]); /* the trailer follows the payload in the receive buffer */
+}
+
+static int adcs_is_retransmit(const adcs_frame_t *f)
+{
+    return (adcs_cache.valid != 0) && (f->type == adcs_cache.type) && (f->seq == adcs_cache.seq) &&
+           (adcs_request_crc(f) == adcs_cache.crc);
+}
+
+/* Keep the frame just sent (the answer to f) for a retransmission of f. */
+static void adcs_cache_reply(const adcs_frame_t *f)
+{
+    adcs_cache.valid = (adcs_tx_len > 0U) ? 1 : 0;
+    adcs_cache.len = adcs_tx_len;
+    adcs_cache.type = f->type;
+    adcs_cache.seq = f->seq;
+    adcs_cache.crc = adcs_request_crc(f);
+    (void)memcpy(adcs_cache.frame, adcs_tx, adcs_tx_len);
+}
+
 static int adcs_on_reset(const adcs_frame_t *f)
 {
+    adcs_cache.valid = 0; /* a new run: nothing before it is answered again */
     const uint8_t status = (uint8_t)((adcs_reset() != 0) ? 0U : 1U);
     return adcs_send((uint8_t)ADCS_FRAME_T_RESET_ACK, f->seq, &status, 1U);
 }
@@ -209,14 +251,16 @@ static int adcs_on_step(const adcs_frame_t *f)
     return (adcs_send((uint8_t)ADCS_FRAME_T_STEP_REPLY, f->seq, adcs_pl, at + 2U + (size_t)n_cmd) == 0) ? 0 : -1;
 }
 
-/* STATS reply: 14 u32 counters, in this order (docs/pil.md). */
+/* STATS reply: ADCS_STATS_N u32 counters, in this order (docs/pil.md). */
+#define ADCS_STATS_N 16U
 static int adcs_on_stats(const adcs_frame_t *f)
 {
-    const uint32_t v[14] = {adcs_rx.frames_ok, adcs_rx.bad_crc, adcs_rx.oversize, adcs_rx.sync_skipped,
+    const uint32_t v[ADCS_STATS_N] = {adcs_rx.frames_ok, adcs_rx.bad_crc, adcs_rx.oversize, adcs_rx.sync_skipped,
                             adcs_t.bad_type, adcs_t.bad_payload, adcs_t.steps, adcs_t.instr_min, adcs_t.instr_max,
                             adcs_target_stack_used(), adcs_target_stack_size(), adcs_target_arena_used(),
-                            adcs_t.calib.overhead_ticks, adcs_t.calib.ticks_1000};
-    for (size_t i = 0U; i < 14U; ++i) { adcs_frame_put_u32(&adcs_pl[4U * i], v[i]); }
+                            adcs_t.calib.overhead_ticks, adcs_t.calib.ticks_1000,
+                            adcs_t.replays, adcs_chan_overruns()};
+    for (size_t i = 0U; i < ADCS_STATS_N; ++i) { adcs_frame_put_u32(&adcs_pl[4U * i], v[i]); }
     return adcs_send((uint8_t)ADCS_FRAME_T_STATS_REPLY, f->seq, adcs_pl, sizeof v);
 }
 
@@ -240,6 +284,9 @@ int main(void)
             adcs_frame_rx_commit(&adcs_rx, (size_t)n);
         } else if (s != ADCS_FRAME_OK) {
             rc = adcs_send_error(0U, s); /* bad CRC or oversized: counted by the receiver */
+        } else if (adcs_is_retransmit(&f) != 0) {
+            adcs_t.replays++; /* the answer was lost: the same reply again, the request is not executed twice */
+            rc = adcs_chan_write(adcs_cache.frame, adcs_cache.len);
         } else if (f.type == ADCS_FRAME_T_RESET) {
             rc = adcs_on_reset(&f);
         } else if (f.type == ADCS_FRAME_T_TABLE) {
@@ -248,12 +295,14 @@ int main(void)
                 adcs_t.bad_payload++;
                 rc = adcs_send_error(f.seq, ADCS_FRAME_E_PAYLOAD);
             }
+            adcs_cache_reply(&f);
         } else if (f.type == ADCS_FRAME_T_STEP) {
             rc = adcs_on_step(&f);
             if (rc > 0) {
                 adcs_t.bad_payload++;
                 rc = adcs_send_error(f.seq, ADCS_FRAME_E_PAYLOAD);
             }
+            adcs_cache_reply(&f);
         } else if (f.type == ADCS_FRAME_T_STATS) {
             rc = adcs_on_stats(&f);
         } else if (f.type == ADCS_FRAME_T_HALT) {
