@@ -39,7 +39,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         res = runner.run_scenario(Path(args.scenario), out, args.variant, args.link,
                                   Path(args.build) if args.build else None, progress,
                                   ["--realtime", str(args.realtime)] if args.realtime else None,
-                                  args.set or [])
+                                  args.set or [], pil_port=args.port, pil_baud=args.baud)
     finally:
         if bar is not None:
             bar.close()
@@ -230,6 +230,10 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("scenario")
     r.add_argument("--variant", default="f64", choices=["f64", "f32", "fix"])
     r.add_argument("--link", default="lcm", choices=["lcm", "inproc", "pil"])
+    r.add_argument("--port", metavar="PATH|qemu",
+                   help="--link pil: frames on a serial device (a board, a pty) or, with 'qemu', on QEMU's UART over a "
+                        "pty, instead of QEMU's semihosting pipes (docs/pil.md)")
+    r.add_argument("--baud", type=int, metavar="N", help="--link pil --port: bit/s of the serial device (default 115200)")
     r.add_argument("--out", help="output folder (default out/<scenario name>)")
     r.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
     r.add_argument("--no-progress", action="store_true")

@@ -25,27 +25,35 @@ class PilError(RuntimeError):
     """The PIL link cannot run (variant not ported, toolchain or emulator missing)."""
 
 
-def image(build: Path, variant: str = "f32") -> Path:
-    return build / "fsw" / "target" / "image" / f"adcs_pil_{variant}.elf"
+def image(build: Path, variant: str = "f32", channel: str = "") -> Path:
+    """The PIL image: semihosting channel (channel ""), or "uart" (QEMU's UART on -serial) or "board"."""
+    return build / "fsw" / "target" / "image" / f"adcs_pil_{variant}{'_' + channel if channel else ''}.elf"
 
 
-def bridge_command(variant: str, build: Path, out_dir: Path) -> tuple[Path, list[str]]:
-    """(bridge executable, its extra arguments) for a run in out_dir; removes a stale pil_stats.json."""
+def bridge_command(variant: str, build: Path, out_dir: Path, port: str | None = None,
+                   baud: int | None = None) -> tuple[Path, list[str]]:
+    """(bridge executable, its extra arguments) for a run in out_dir; removes a stale pil_stats.json.
+    port: None (QEMU, frames on semihosting), "qemu" (QEMU, frames on its UART over a pty) or the path of a
+    serial device with a board (or a pty) on it; baud: its rate (bridge default 115200)."""
     if variant not in PIL_VARIANTS:
         raise PilError(f"--link pil runs the {', '.join(PIL_VARIANTS)} core only (got {variant})")
     bridge = build / "fsw" / "target" / "adcs_pil_bridge"
-    img = image(build, variant)
+    img = image(build, variant, "uart" if port == "qemu" else "")
     if not os.access(bridge, os.X_OK):
         raise BuildNotFoundError(f"{bridge} missing: build it with 'cmake --build {build} --target adcs_pil_bridge'")
     if not img.is_file():
         raise BuildNotFoundError(f"{img} missing: install the toolchain (tools/bootstrap --pil), re-run cmake and "
                                  f"build target adcs_pil_image")
     qemu = shutil.which("qemu-system-arm")
-    if qemu is None:
+    if qemu is None and (port is None or port == "qemu"):
         raise PilError("qemu-system-arm not found: tools/bootstrap --pil")
     (out_dir / STATS).unlink(missing_ok=True)
-    args = ["--image", str(img), "--qemu", qemu, "--stats", str(out_dir / STATS),
+    args = ["--image", str(img), "--qemu", qemu or "qemu-system-arm", "--stats", str(out_dir / STATS),
             "--emulator-log", str(out_dir / "emulator.log")]
+    if port is not None:
+        args += ["--port", port]
+    if baud is not None:
+        args += ["--baud", str(baud)]
     return bridge, args
 
 
@@ -67,7 +75,8 @@ def metrics(out_dir: Path) -> dict[str, Any]:
     s = json.loads(p.read_text())
     return {"link": "pil", "pil_instructions_per_step": s["instructions_per_step"],
             "pil_stack_worst_bytes": s["stack_worst_bytes"], "pil_steps_run": s["steps_run"],
-            "pil_round_trips_per_s": s["round_trips_per_s"], "pil_emulator_error": s["emulator_error"]}
+            "pil_round_trips_per_s": s["round_trips_per_s"], "pil_emulator_error": s["emulator_error"],
+            "pil_transport": s.get("transport"), "pil_link": s.get("link")}
 
 
 def report_sections(out_dir: Path) -> list[report.Section]:
@@ -86,7 +95,12 @@ def report_sections(out_dir: Path) -> list[report.Section]:
         ("round trips per second", s["round_trips_per_s"]),
         ("QEMU -icount shift", s["icount_shift"]),
         ("emulator error", s["emulator_error"] or "none"),
+        ("transport", f"{s.get('transport')}" + (f" {s['port']} at {s['baud']} bit/s" if s.get("port") else "")),
     ]
+    if s.get("link"):
+        rows.append(("link: retransmits / timeouts / bad CRC / damaged requests / duplicates / stale",
+                     " / ".join(str(s["link"][k]) for k in ("retransmits", "timeouts", "bad_crc", "peer_bad_crc",
+                                                             "duplicates", "stale"))))
     if s.get("size"):
         rows += [(f"image {k} [bytes]", v) for k, v in s["size"].items()]
     return [report.Section("Processor in the loop (Cortex-M4F, QEMU mps2-an386)",

@@ -152,12 +152,15 @@ def _run_processes(cmd: list[str], out_dir: Path, on_progress: Callable[[int, in
 def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lcm",
             build: Path | None = None, on_progress: Callable[[int, int], None] | None = None,
             sim_args: list[str] | None = None, overrides: list[str] | tuple[str, ...] = (),
-            timeout_s: float | None = None) -> Path:
+            timeout_s: float | None = None, pil_port: str | None = None, pil_baud: int | None = None) -> Path:
     """Run the closed loop on the resolved scenario (the scenario with `overrides`, "KEY=VALUE" of --set) and
     leave scenario.resolved.toml, fsw_table.toml, run.lcmlog (which starts with the table sent to the FSW and
-    its answer), sim_summary.json and (over LCM) the FSW node's fsw_summary.json in out_dir."""
+    its answer), sim_summary.json and (over LCM) the FSW node's fsw_summary.json in out_dir. pil_port, pil_baud:
+    the PIL bridge's --port (a serial device, or "qemu": QEMU's UART) and --baud (link "pil" only)."""
     if link not in LINKS:
         raise ValueError(f"unknown link {link!r}: expected one of {', '.join(LINKS)}")
+    if (pil_port is not None or pil_baud is not None) and link != "pil":
+        raise ValueError("a serial port (--port, --baud) is a setting of the pil link only")
     scenario = Path(scenario).resolve()
     if not scenario.is_file():
         raise RunError(f"scenario {scenario} does not exist")
@@ -165,7 +168,7 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
     out_dir.mkdir(parents=True, exist_ok=True)
     fsw_extra: list[str] = []
     if link == "pil":  # processor in the loop (docs/pil.md): same LCM launch, the bridge as the FSW node
-        fsw_exe, fsw_extra = pil.bridge_command(variant, build or build_dir(), out_dir)
+        fsw_exe, fsw_extra = pil.bridge_command(variant, build or build_dir(), out_dir, pil_port, pil_baud)
     for stale in ("run.lcmlog", "sim_summary.json", "fsw_summary.json", "compare.json"):
         (out_dir / stale).unlink(missing_ok=True)
     scenario = prepare_scenario(sim_exe, scenario, out_dir, overrides)
@@ -292,10 +295,12 @@ def write_report(out_dir: Path, m: dict[str, Any], figs: list[str]) -> Path:
 
 def run_scenario(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lcm",
                  build: Path | None = None, on_progress: Callable[[int, int], None] | None = None,
-                 sim_args: list[str] | None = None, overrides: list[str] | tuple[str, ...] = ()) -> RunResult:
+                 sim_args: list[str] | None = None, overrides: list[str] | tuple[str, ...] = (),
+                 pil_port: str | None = None, pil_baud: int | None = None) -> RunResult:
     """execute() then analyse(): the whole `adcs run` (overrides: the "KEY=VALUE" of --set, in order)."""
     t0 = time.monotonic()
-    execute(scenario, out_dir, variant, link, build, on_progress, sim_args, overrides)
+    execute(scenario, out_dir, variant, link, build, on_progress, sim_args, overrides, pil_port=pil_port,
+            pil_baud=pil_baud)
     res = analyse(out_dir)
     res.metrics["harness_wall_s"] = time.monotonic() - t0
     return res
