@@ -21,9 +21,14 @@ add_test(NAME pil_target_frames
 add_test(NAME pil_closed_loop
   COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider
           ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_loop.py)
-set_tests_properties(pil_target_frames pil_closed_loop PROPERTIES LABELS "pil;pytest" TIMEOUT 600 SKIP_RETURN_CODE 77)
+# Serial transport: the bridge on a pty behind a fault-injecting relay (counters, recovery, bit-identity, a dead
+# link), and the closed loop over QEMU's UART (--port qemu).
+add_test(NAME pil_serial
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider
+          ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_serial.py)
+set_tests_properties(pil_target_frames pil_closed_loop pil_serial PROPERTIES LABELS "pil;pytest" TIMEOUT 600 SKIP_RETURN_CODE 77)
 # Per-case results for the requirement trace (tools/trace): pytest's JUnit XML, one file per ctest entry.
-foreach(t pil_target_frames pil_closed_loop)
+foreach(t pil_target_frames pil_closed_loop pil_serial)
   set_tests_properties(${t} PROPERTIES
     ENVIRONMENT "${pil_env};PYTEST_ADDOPTS=--rootdir=${CMAKE_SOURCE_DIR} --junitxml=${ADCS_JUNIT_DIR}/pytest/${t}.xml")
 endforeach()

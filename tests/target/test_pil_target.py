@@ -48,7 +48,7 @@ def stats(p: subprocess.Popen[bytes], seq: int) -> tuple[int, ...]:
     send(p, pf.encode(pf.T_STATS, seq))
     t, s, pl = recv(p)
     assert (t, s) == (pf.T_STATS_REPLY, seq)
-    return struct.unpack(">14I", pl)
+    return struct.unpack(">16I", pl)
 
 
 def test_reset_and_bad_frames(target: subprocess.Popen[bytes]) -> None:
@@ -135,6 +135,38 @@ def test_table_loaded_and_refused(target: subprocess.Popen[bytes]) -> None:
     t, s, pl = recv(target)
     assert (t, s, pl[0]) == (pf.T_ERROR, 21, pf.E_PAYLOAD)
     send(target, pf.encode(pf.T_HALT, 30))
+    assert target.wait(timeout=10) == 0
+
+
+@pytest.mark.req("PIL-04")
+def test_retransmitted_table_part_answered_from_cache(target: subprocess.Popen[bytes]) -> None:
+    """A TABLE part sent again with the same seq (its answer was lost) gets the same answer, byte for byte,
+    and is not stored twice (which would put the assembly out of order): the table is still accepted."""
+    adcs = lcmtypes.load()
+    reg = fswtable.registry()
+    sim = build_dir() / "sim" / "adcs_sim_node_f32"
+    scen = Path(__file__).resolve().parents[1] / "integration" / "data" / "short_pd_ekf.toml"
+    doc = tomllib.loads(subprocess.run([str(sim), str(scen), "--print-fsw-table"], check=True,
+                                       capture_output=True, text=True).stdout)
+    frames = pf.table_frames(fswtable.to_lcm(doc, reg, adcs, utime=5, version=3).encode(), 40)
+    assert len(frames) >= 2
+    send(target, frames[0])
+    first = recv(target)
+    send(target, frames[0])  # the same request again
+    assert recv(target) == first and first[:2] == (pf.T_TABLE_PART, 40)
+    for fr in frames[1:]:
+        send(target, fr)
+        t, s, pl = recv(target)
+    assert (t, s) == (pf.T_TABLE_STATUS, 40 + len(frames) - 1)
+    st = adcs.fsw_table_status_t.decode(pl)
+    assert st.status == st.STATUS_ACCEPTED and st.active_version == 3
+    c = stats(target, 60)
+    assert (c[5], c[14]) == (0, 1)  # no bad payload, one request answered from the cache
+    # A new seq with the same bytes is a new request: executed (here: a first part again restarts the assembly).
+    send(target, pf.encode(pf.T_TABLE, 61, frames[0][10:-4]))
+    assert recv(target)[:2] == (pf.T_TABLE_PART, 61)
+    assert stats(target, 62)[14] == 1
+    send(target, pf.encode(pf.T_HALT, 63))
     assert target.wait(timeout=10) == 0
 
 
