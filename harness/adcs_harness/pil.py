@@ -57,6 +57,17 @@ def bridge_command(variant: str, build: Path, out_dir: Path, port: str | None = 
     return bridge, args
 
 
+def bridge_error(out_dir: Path) -> str | None:
+    """The bridge's one-line account of what broke the run (emulator exit, link lost), from fsw_node.log."""
+    log = out_dir / "fsw_node.log"
+    if not log.is_file():
+        return None
+    for line in log.read_text(errors="replace").splitlines():
+        if line.startswith("pil_bridge: ERROR:"):
+            return line
+    return None
+
+
 def size(build: Path, variant: str = "f32") -> dict[str, int] | None:
     """text/data/bss of the image (arm-none-eabi-size output written by the image build)."""
     p = image(build, variant).with_suffix(".size")

@@ -190,7 +190,9 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
         pil.add_size(out_dir, build or build_dir())
     if rc != 0:
         tail = (out_dir / "sim_node.log").read_text().strip().splitlines()[-3:]
-        raise RunError(f"sim node exited {rc} ({SIM_EXIT.get(rc, 'unexpected')}): {' | '.join(tail)}")
+        why = pil.bridge_error(out_dir) if link == "pil" else None  # e.g. the link to the target was lost
+        raise RunError(f"sim node exited {rc} ({SIM_EXIT.get(rc, 'unexpected')}): {' | '.join(tail)}"
+                       + (f" | {why}" if why else ""))
     return out_dir / "run.lcmlog"
 
 

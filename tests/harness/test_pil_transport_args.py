@@ -53,3 +53,15 @@ def test_port_refused_without_the_pil_link(tmp_path: Path, capsys: pytest.Captur
     rc = cli.main(["run", str(tmp_path / "none.toml"), "--variant", "f32", "--port", "/dev/ttyUSB0",
                    "--out", str(tmp_path / "o")])
     assert rc == 2 and "pil link only" in capsys.readouterr().err
+
+
+@pytest.mark.req("PIL-04")
+def test_the_bridge_error_line_is_reported(tmp_path: Path) -> None:
+    line = ("pil_bridge: ERROR: link lost: no valid answer to STEP seq 54 after 5 retransmissions (timeouts 6, "
+            "bad CRC 0, damaged requests 0) at step 49; no further steps will be answered")
+    assert pil.bridge_error(tmp_path) is None  # no log: nothing to report
+    (tmp_path / "fsw_node.log").write_text("pil_bridge: target on serial port /dev/pts/3 at 115200 bit/s\n"
+                                           f"{line}\npil_bridge: 49 steps run on the target; ERROR: link lost\n")
+    assert pil.bridge_error(tmp_path) == line
+    (tmp_path / "fsw_node.log").write_text("pil_bridge: 500 steps run on the target\n")
+    assert pil.bridge_error(tmp_path) is None
