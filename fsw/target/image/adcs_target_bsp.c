@@ -102,7 +102,7 @@ int adcs_chan_write(const uint8_t *buf, size_t n)
 }
 
 #else
-/* CMSDK APB UART (ARM DDI0479C; QEMU hw/char/cmsdk-apb-uart.c): a one-byte buffer each way. */
+/* CMSDK APB UART (ARM DDI0479C, as QEMU models it: cmsdk-apb-uart): a one-byte buffer each way. */
 #define UART0_BASE 0x40004000UL
 #define UART_DATA (*(volatile uint32_t *)(UART0_BASE + 0x00UL))
 #define UART_STATE (*(volatile uint32_t *)(UART0_BASE + 0x04UL))
