@@ -4,6 +4,7 @@
  */
 #include "adcs/adcs_ctrl_robust.h"
 #include "adcs/adcs_check.h"
+#include "adcs/adcs_range_probe.h"
 
 #include <stddef.h>
 
@@ -181,6 +182,8 @@ adcs_status_t adcs_ctrl_robust_step(const adcs_ctrl_robust_params_t *p, adcs_ctr
     robust_aI_minus_S(q4, qv, t, kq);
     adcs_m3a_mul_to(p->Kd1, we, t);
     const adcs_real_t k2 = adcs_mul(p->kp2, adcs_sub(adcs_r(1.0), q4));
+    ADCS_RANGE_PROBE_NOTE("robust.Kp_term", kq, 3);
+    ADCS_RANGE_PROBE_NOTE("robust.Kd_term", t, 3);
     /* K_p1, K_d1, k_p2 are high-gain class: the factor -1/b2 brings the sum back to a torque */
     const adcs_real_t g = adcs_hgain_form(adcs_neg(adcs_div(adcs_r(1.0), p->b2)));
     adcs_real_t u[3];

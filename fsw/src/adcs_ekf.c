@@ -17,6 +17,7 @@
  */
 #include "adcs/adcs_ekf.h"
 #include "adcs/adcs_check.h"
+#include "adcs/adcs_range_probe.h"
 
 #include <stddef.h>
 
@@ -496,9 +497,12 @@ static ekf_fuse_t ekf_gate(const adcs_ekf_params_t *p, const adcs_ekf_state_t *s
     ekf_sym_t x; /* L^-1 */
     adcs_real_t rmin = p->R_diag[0];
     for (int i = 1; i < 4; ++i) { rmin = adcs_min(rmin, p->R_diag[i]); }
+    ADCS_RANGE_PROBE_NOTE("ekf.P_prior", &s->P.m[0][0], 16); /* S = P- + R */
+    ADCS_RANGE_PROBE_NOTE("ekf.nu", nu, 4);
     if (ekf_factor(&s->P, p->R_diag, adcs_mul(rmin, adcs_r(ADCS_EKF_PIVOT_FRACTION)), &x) != ADCS_OK) {
         return EKF_NUMERIC; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
+    ADCS_RANGE_PROBE_NOTE("ekf.L_inv", x.e, 10);
     *nis = ekf_nis(p, &x, nu, &s->q_BN);
     if ((adcs_isfinite(*nis) == 0) || (*nis > p->gate_nis)) {
         return EKF_GATED; /* cppcheck-suppress misra-c2012-15.5 ; early return */
@@ -507,6 +511,7 @@ static ekf_fuse_t ekf_gate(const adcs_ekf_params_t *p, const adcs_ekf_state_t *s
     ekf_gain_col(&x, p->R_diag, 1, am);
     ekf_gain_col(&x, p->R_diag, 2, am);
     ekf_gain_col(&x, p->R_diag, 3, am);
+    ADCS_RANGE_PROBE_NOTE("ekf.A", &am->m[0][0], 16);
     return EKF_FUSED;
 }
 

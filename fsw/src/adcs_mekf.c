@@ -23,6 +23,7 @@
 #include <stddef.h>
 
 #include "adcs/adcs_check.h"
+#include "adcs/adcs_range_probe.h"
 
 #define MEKF_N ADCS_MEKF_N
 /* Cholesky pivots of S must exceed this fraction of min(R) (S >= R in exact arithmetic). */
@@ -487,6 +488,7 @@ static void mekf_propagate(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, co
     /* F into work_a, Phi into work_b, Phi P into work_a */
     jacobian(p, wm, hm, &s->work_a);
     mekf_phi(&s->work_a, t, &s->work_b);
+    ADCS_RANGE_PROBE_NOTE("mekf.Phi", &s->work_b.m[0][0], 36);
     mekf_cov_propagate(&s->work_b, s->q_d, &s->work_a, &s->P);
 }
 
@@ -621,12 +623,16 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
         nu[i + 3] = adcs_sub(in->w_BN_B_meas.v[i], s->w_BN_B.v[i]); /* w_pred: w (model) or g - b (gyro) */
     }
     adcs_mat6_t *l = &s->work_a;
+    ADCS_RANGE_PROBE_NOTE("mekf.P_prior", &s->P.m[0][0], 36); /* S = H P- H^T + R */
+    ADCS_RANGE_PROBE_NOTE("mekf.nu", nu, 6);
     if (mekf_chol_s(s, h, l) != ADCS_OK) {
         return MEKF_NUMERIC; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     /* NIS = |L^-1 nu|^2 (nu overwritten by L^-1 nu); S is covariance class: L^-1 nu carries 2^-12, its
      * square the inverse scale */
+    ADCS_RANGE_PROBE_NOTE("mekf.L", &l->m[0][0], 36); /* lower triangle, 1/l_jj on the diagonal */
     chol_fwd(l, nu);
+    ADCS_RANGE_PROBE_NOTE("mekf.L_inv_nu", nu, 6);
     adcs_real_t acc = adcs_mul(nu[0], nu[0]);
     for (int i = 1; i < MEKF_N; ++i) { acc = adcs_mac(nu[i], nu[i], acc); }
     acc = adcs_icov_form(acc);
@@ -637,6 +643,7 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
     /* dx = P H^T S^-1 nu = P H^T L^-T (L^-1 nu), moved at once into the reference quaternion and the rate
      * (bias); dx back to zero */
     chol_bwd(l, nu);
+    ADCS_RANGE_PROBE_NOTE("mekf.S_inv_nu", nu, 6);
     adcs_real_t dtheta[3];
     for (int i = 0; i < MEKF_N; ++i) {
         adcs_real_t d = adcs_mul(s->P.m[i][0], nu[0]);
@@ -650,6 +657,7 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
             s->w_BN_B.v[i - 3] = adcs_add(s->w_BN_B.v[i - 3], d);
         }
     }
+    ADCS_RANGE_PROBE_NOTE("mekf.dtheta", dtheta, 3);
     apply_dtheta(&s->q_BN, dtheta);
     /* K = P H^T S^-1: row c of K is S^-1 (H P) e_c (S symmetric), two substitutions per row, into work_b
      * (cov x inverse cov: unit class) */
@@ -659,6 +667,7 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
         chol_fwd(l, k->m[c]);
         chol_bwd(l, k->m[c]);
     }
+    ADCS_RANGE_PROBE_NOTE("mekf.K", &k->m[0][0], 36);
     mekf_joseph(s->r_diag, k, h, &s->work_a, &s->P); /* the factor is no longer needed: I - K H into work_a */
     return MEKF_FUSED;
 }
