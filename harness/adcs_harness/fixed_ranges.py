@@ -187,6 +187,11 @@ def describe(name: str, s: dict[str, Any]) -> dict[str, Any]:
         "dynamic_range_bits": math.log2(mx / qm),
         "fits_q31": math.log2(qm / res) >= NEED_BITS,
     })
+    if s["class"] == "cov" and name.endswith("_diag") and not name.endswith("offdiag"):
+        # a square-root (Cholesky / UD) form stores sqrt(x) of a variance: half the dynamic range, the same rules
+        # (its off-diagonal entries are measured as such: mekf.L_offdiag)
+        row["sqrt_dynamic_range_bits"] = row["dynamic_range_bits"] / 2
+        row["sqrt_fits_q31"] = row["sqrt_dynamic_range_bits"] <= Q31_BITS - HEADROOM_BITS - NEED_BITS
     return row
 
 
@@ -217,13 +222,16 @@ def markdown(ev: dict[str, Any]) -> str:
              f"the format's range; res. bits: bits of resolution below the smallest non-zero magnitude; "
              f"q{QUANTILE:g}: the {QUANTILE:g}-quantile of the non-zero magnitudes (power of two below); "
              f"proposed: q31 convention, >= {HEADROOM_BITS} bits headroom (normalised quaternions Q1.30); "
-             f"fits: >= {NEED_BITS} significant bits at q{QUANTILE:g}.",
+             f"fits: >= {NEED_BITS} significant bits at q{QUANTILE:g}; (√: ...) for a variance: whether its square root (half "
+             f"the dynamic range, as a square-root filter stores it) would fit.",
              "",
              "| signal | class | format | min \\|x\\| ≠ 0 | max \\|x\\| | headroom bits | res. bits | "
              f"q{QUANTILE:g} | dyn. range bits | proposed q31 | resolution | bits at q{QUANTILE:g} | bits at min | fits |",
              "|" + "---|" * 14]
     for name, r in ev["signals"].items():
         fits = "—" if r["fits_q31"] is None else ("yes" if r["fits_q31"] else "**no**")
+        if r.get("sqrt_fits_q31") is not None and not r["fits_q31"]:
+            fits += " (√: yes)" if r["sqrt_fits_q31"] else " (√: no)"
         lines.append(
             f"| `{name}` | {r['class']} | {r['format']} | {_g(r['min_nonzero'])} | {_g(r['max_abs'])} | "
             f"{_g(r['headroom_bits'], '.1f')} | {_g(r['resolution_bits'], '.1f')} | {_g(r['quantile_magnitude'])} | "

@@ -134,10 +134,10 @@ def _sig(cls: str, mx: float | None, mn: float | None, hist: dict[str, int], zer
 def test_merge_and_describe_by_the_stated_rules() -> None:
     a = _probe("s1", 1, {"h": _sig("torque", 0.03, 1e-4, {"-6": 3, "-14": 1}, zeros=2),
                          "q_err": _sig("unit", 1.0, 1e-3, {"-1": 4, "-10": 1}),
-                         "P": _sig("cov", 1e-5, 1e-12, {"-17": 1, "-40": 1})})
+                         "P_diag": _sig("cov", 1e-5, 1e-12, {"-17": 1, "-40": 1})})
     b = _probe("s2", 7, {"h": _sig("torque", 0.02, 2e-5, {"-6": 2, "-16": 1}),
                          "q_err": _sig("unit", 0.9, 5e-4, {"-1": 1, "-11": 1}),
-                         "P": _sig("cov", 2e-5, 3e-12, {"-16": 1, "-39": 1}),
+                         "P_diag": _sig("cov", 2e-5, 3e-12, {"-16": 1, "-39": 1}),
                          "z": _sig("rate", None, None, {}, zeros=5)})
     m = fr.raw([a, b])
     assert m["runs"] == 2 and m["scenarios"] == ["s1", "s2"] and m["seeds"] == [1, 7] and m["steps"] == 20
@@ -153,10 +153,13 @@ def test_merge_and_describe_by_the_stated_rules() -> None:
     assert r["quantile_magnitude"] == 2.0 ** -16  # the lowest bin holds the first 1 % of the 7 magnitudes
     assert r["proposed_bits_at_quantile"] == pytest.approx(34 - 16) and r["fits_q31"]
     assert ev["signals"]["q_err"]["proposed_q31"] == "Q1.30"  # a normalised quaternion element: bound 1, not measured
-    p = ev["signals"]["P"]
+    p = ev["signals"]["P_diag"]
     assert p["format"].startswith("Q(-1).64") and p["headroom_bits"] == pytest.approx(-1 - math.log2(2e-5))
     assert p["proposed_q31"] == "Q(-13).44"  # 2e-5 = 2^-15.6 -> ceil -15, + 2 bits of headroom
     assert p["dynamic_range_bits"] == pytest.approx(math.log2(2e-5) + 40) and not p["fits_q31"]  # 24 + 8 > 31
+    assert p["sqrt_dynamic_range_bits"] == pytest.approx(p["dynamic_range_bits"] / 2) and p["sqrt_fits_q31"]
+    assert "sqrt_fits_q31" not in r  # only the variances of the covariance class
+    assert "sqrt_fits_q31" not in fr.describe("P_offdiag", m["signals"]["P_diag"])
     assert ev["signals"]["z"]["proposed_q31"] is None and ev["signals"]["z"]["fits_q31"] is None
     with pytest.raises(fr.ProbeError, match="class"):
         fr.raw([a, _probe("s3", 2, {"h": _sig("rate", 1.0, 1.0, {"0": 1})})])
