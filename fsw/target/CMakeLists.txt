@@ -1,6 +1,6 @@
 # Processor-in-the-loop (docs/pil.md): framing library (host + target), host bridge, and, when the
-# arm-none-eabi toolchain is installed (tools/bootstrap --pil), the Cortex-M4F image as a separate
-# cross sub-build (ExternalProject with image/cortex-m4f.cmake). Without the toolchain the host build is
+# arm-none-eabi toolchain is installed (tools/bootstrap --pil), the Cortex-M4F and Cortex-M3 images as separate
+# cross sub-builds (ExternalProject with image/cortex-m4f.cmake or image/cortex-m3.cmake). Without the toolchain the host build is
 # unchanged and the pil tests report "not run".
 
 # Framing, shared with the target image (adcs_frame.c is compiled again there).
@@ -37,23 +37,37 @@ if(ADCS_PIL AND ADCS_ARM_GCC AND ADCS_ARM_SIZE AND "f32" IN_LIST ADCS_VARIANTS)
     COMMENT "lcm-gen --c-no-pubsub (PIL target)" VERBATIM)
   add_custom_target(adcs_lcmgen_nopubsub DEPENDS ${outs})
 
+  # One image per (variant, target), each a cross sub-build with its target's toolchain file, all at the same
+  # optimisation (CMAKE_BUILD_TYPE Release: -O3). The M4F runs f32 on its FPU; the M3 (no FPU) runs fix and
+  # f32/f64 in soft-float (docs/pil.md).
   include(ExternalProject)
-  set(img_bin ${CMAKE_CURRENT_BINARY_DIR}/image)
-  ExternalProject_Add(adcs_pil_image
-    SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/image
-    BINARY_DIR ${img_bin}
-    CMAKE_GENERATOR ${CMAKE_GENERATOR}
-    CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${CMAKE_CURRENT_SOURCE_DIR}/image/cortex-m4f.cmake
-               -DCMAKE_BUILD_TYPE=Release -DADCS_ROOT=${CMAKE_SOURCE_DIR} -DADCS_LCMGEN_NOPUBSUB=${nopubsub}
-               -DADCS_PIL_VARIANT=f32
-    BUILD_ALWAYS ON # the sub-build's own dependency scan decides what to rebuild
-    BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR> --parallel 2 # shared CI cores
-    INSTALL_COMMAND ""
-    DEPENDS adcs_lcmgen_nopubsub
-    BUILD_BYPRODUCTS ${img_bin}/adcs_pil_f32.elf)
-  set(ADCS_PIL_IMAGE ${img_bin}/adcs_pil_f32.elf)
-  message(STATUS "PIL: Cortex-M4F image enabled (${ADCS_ARM_GCC})")
+  set(ADCS_PIL_IMAGES "")
+  foreach(pair f32:cortex-m4f fix:cortex-m3 f32:cortex-m3 f64:cortex-m3)
+    string(REPLACE ":" ";" vt ${pair})
+    list(GET vt 0 v)
+    list(GET vt 1 t)
+    set(name ${v}_${t})
+    set(img_bin ${CMAKE_CURRENT_BINARY_DIR}/image/${name})
+    ExternalProject_Add(adcs_pil_image_${name}
+      SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/image
+      BINARY_DIR ${img_bin}
+      CMAKE_GENERATOR ${CMAKE_GENERATOR}
+      CMAKE_ARGS -DCMAKE_TOOLCHAIN_FILE=${CMAKE_CURRENT_SOURCE_DIR}/image/${t}.cmake
+                 -DCMAKE_BUILD_TYPE=Release -DADCS_ROOT=${CMAKE_SOURCE_DIR} -DADCS_LCMGEN_NOPUBSUB=${nopubsub}
+                 -DADCS_PIL_VARIANT=${v} -DADCS_PIL_TARGET=${t}
+      BUILD_ALWAYS ON # the sub-build's own dependency scan decides what to rebuild
+      BUILD_COMMAND ${CMAKE_COMMAND} --build <BINARY_DIR> --parallel 2 # shared CI cores
+      INSTALL_COMMAND ""
+      DEPENDS adcs_lcmgen_nopubsub
+      BUILD_BYPRODUCTS ${img_bin}/adcs_pil_${name}.elf)
+    list(APPEND ADCS_PIL_IMAGES ${img_bin}/adcs_pil_${name}.elf)
+  endforeach()
+  add_custom_target(adcs_pil_image DEPENDS adcs_pil_image_f32_cortex-m4f adcs_pil_image_fix_cortex-m3
+                                           adcs_pil_image_f32_cortex-m3 adcs_pil_image_f64_cortex-m3)
+  # The f32 Cortex-M4F image: the one the single-image tests (target frames, emulator exit) run.
+  set(ADCS_PIL_IMAGE ${CMAKE_CURRENT_BINARY_DIR}/image/f32_cortex-m4f/adcs_pil_f32_cortex-m4f.elf)
+  message(STATUS "PIL: Cortex-M4F and Cortex-M3 images enabled (${ADCS_ARM_GCC})")
 else()
-  message(STATUS "PIL: arm-none-eabi-gcc not found or ADCS_PIL=OFF, Cortex-M4F image skipped (tools/bootstrap --pil)")
+  message(STATUS "PIL: arm-none-eabi-gcc not found or ADCS_PIL=OFF, PIL images skipped (tools/bootstrap --pil)")
 endif()
 set(ADCS_PIL_IMAGE "${ADCS_PIL_IMAGE}" CACHE INTERNAL "PIL image (empty: toolchain absent)")

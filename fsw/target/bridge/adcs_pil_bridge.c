@@ -1,8 +1,8 @@
 /**
  * @file adcs_pil_bridge.c
- * @brief PIL bridge: takes the FSW node's place on LCM and runs the flight core on the emulated Cortex-M4F.
+ * @brief PIL bridge: takes the FSW node's place on LCM and runs the flight core on an emulated Cortex-M4F or M3.
  *
- * Starts QEMU (mps2-an386, -icount for deterministic instruction counts) with the PIL image, its
+ * Starts QEMU (mps2-an386 for --target cortex-m4f, mps2-an385 for cortex-m3; -icount for deterministic instruction counts) with the PIL image, its
  * semihosting stdin/stdout piped to this process, and moves frames (fsw/target/adcs_frame.h) between the
  * emulator and LCM. The lockstep bookkeeping is the host node's (fsw/app/adcs_fsw_node.c): one STEP frame
  * per new step k once both sensor messages of k are in, a repeated step is answered from the cache, older
@@ -19,6 +19,7 @@
  *
  * usage: adcs_pil_bridge --url LCM_URL [--reply-url LCM_URL] --image ELF [--idle-timeout-s S]
  *        [--qemu PROGRAM] [--icount-shift N] [--emulator-log FILE] [--stats FILE] [--reply-timeout-s S]
+ *        [--target cortex-m4f|cortex-m3] (default cortex-m4f: QEMU machine and cpu of the image)
  *        [--summary FILE]   (the FSW node's summary JSON: run_id, steps, drops per reason, foreign messages)
  * exit:  0 stopped by run control or signal, 2 usage error, 3 LCM error, 4 idle timeout,
  *        5 emulator exited or stopped answering during the run
@@ -57,6 +58,7 @@ static void on_signal(int sig)
 
 typedef struct {
     const char *qemu, *image, *emu_log, *stats, *summary;
+    const char *target, *machine, *cpu; /* --target and its QEMU -M and -cpu */
     int icount_shift;
     double reply_timeout_s;
 } opts_t;
@@ -141,7 +143,7 @@ static int launch(bridge_t *b)
     if (log_fd < 0) { fprintf(stderr, "pil_bridge: cannot write %s: %s\n", b->o.emu_log, strerror(errno)); return -1; }
     char icount[64];
     snprintf(icount, sizeof icount, "shift=%d,align=off,sleep=off", b->o.icount_shift);
-    char *const argv[] = {(char *)b->o.qemu, "-M", "mps2-an386", "-cpu", "cortex-m4", "-nodefaults",
+    char *const argv[] = {(char *)b->o.qemu, "-M", (char *)b->o.machine, "-cpu", (char *)b->o.cpu, "-nodefaults",
                           "-display", "none", "-monitor", "none", "-serial", "none", "-net", "none",
                           "-semihosting-config", "enable=on,target=native", "-icount", icount,
                           "-kernel", (char *)b->o.image, NULL};
@@ -163,8 +165,8 @@ static int launch(bridge_t *b)
     b->to_emu = in_p[1];
     b->from_emu = out_p[0];
     b->emu_alive = 1;
-    fprintf(stderr, "pil_bridge: emulator pid %d: %s -M mps2-an386 -icount %s -kernel %s\n", (int)pid, b->o.qemu,
-            icount, b->o.image);
+    fprintf(stderr, "pil_bridge: emulator pid %d: %s -M %s -cpu %s -icount %s -kernel %s\n", (int)pid, b->o.qemu,
+            b->o.machine, b->o.cpu, icount, b->o.image);
     return 0;
 }
 
@@ -480,8 +482,8 @@ static void write_stats(bridge_t *b)
         free(sorted);
     }
     const double wall = now_s() - b->t_start;
-    fprintf(fp, "{\n  \"image\": \"%s\",\n  \"emulator\": \"%s\",\n  \"machine\": \"mps2-an386\",\n", b->o.image,
-            b->o.qemu);
+    fprintf(fp, "{\n  \"image\": \"%s\",\n  \"emulator\": \"%s\",\n  \"machine\": \"%s\",\n  \"processor\": \"%s\",\n",
+            b->o.image, b->o.qemu, b->o.machine, b->o.target);
     fprintf(fp, "  \"icount_shift\": %d,\n  \"steps_run\": %ld,\n  \"repeats_answered\": %ld,\n", b->o.icount_shift,
             b->steps_run, b->repeats);
     fprintf(fp, "  \"steps_unanswered\": %ld,\n  \"error_frames\": %ld,\n", b->unanswered, b->error_frames);
@@ -513,7 +515,8 @@ static void usage(const char *argv0)
 {
     fprintf(stderr,
             "usage: %s --url LCM_URL [--reply-url LCM_URL] --image ELF [--idle-timeout-s S] [--qemu PROGRAM]\n"
-            "       [--icount-shift N] [--emulator-log FILE] [--stats FILE] [--reply-timeout-s S] [--summary FILE]\n",
+            "       [--icount-shift N] [--emulator-log FILE] [--stats FILE] [--reply-timeout-s S] [--summary FILE]\n"
+            "       [--target cortex-m4f|cortex-m3]\n",
             argv0);
 }
 
@@ -528,6 +531,7 @@ int main(int argc, char **argv)
     b.o.stats = "pil_stats.json";
     b.o.icount_shift = 8;
     b.o.reply_timeout_s = 10.0;
+    b.o.target = "cortex-m4f";
     adcs_app_run_reset(&b.run);
     int bad_int = 0;
     for (int i = 1; i < argc; ++i) {
@@ -542,10 +546,17 @@ int main(int argc, char **argv)
         else if (strcmp(argv[i], "--icount-shift") == 0 && more) { bad_int |= parse_int(argv[++i], 0, 10, &b.o.icount_shift); }
         else if (strcmp(argv[i], "--reply-timeout-s") == 0 && more) { b.o.reply_timeout_s = atof(argv[++i]); }
         else if (strcmp(argv[i], "--idle-timeout-s") == 0 && more) { idle_timeout_s = atof(argv[++i]); }
+        else if (strcmp(argv[i], "--target") == 0 && more) { b.o.target = argv[++i]; }
         else {
             usage(argv[0]);
             return EXIT_USAGE;
         }
+    }
+    if (strcmp(b.o.target, "cortex-m4f") == 0) { b.o.machine = "mps2-an386"; b.o.cpu = "cortex-m4"; }
+    else if (strcmp(b.o.target, "cortex-m3") == 0) { b.o.machine = "mps2-an385"; b.o.cpu = "cortex-m3"; }
+    else {
+        fprintf(stderr, "pil_bridge: unknown --target %s (cortex-m4f or cortex-m3)\n", b.o.target);
+        return EXIT_USAGE;
     }
     if (url == NULL || b.o.image == NULL || !(idle_timeout_s > 0.0) || !(b.o.reply_timeout_s > 0.0) ||
         !(b.o.reply_timeout_s <= REPLY_TIMEOUT_MAX_S) || bad_int != 0 || b.o.icount_shift < 0 || b.o.icount_shift > 10) {

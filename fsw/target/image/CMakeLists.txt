@@ -1,12 +1,15 @@
-# PIL image for QEMU mps2-an386 (Cortex-M4F): the flight core (f32), the host app's codec, the lcm-gen C
-# encoders without pub/sub, the framing and the project's own startup code. Configured by fsw/target with
-# the toolchain file cortex-m4f.cmake (never part of the host build itself).
+# PIL image for QEMU mps2-an386 (Cortex-M4F) or mps2-an385 (Cortex-M3): the flight core of one numeric variant,
+# the host app's codec compiled for that variant, the lcm-gen C encoders without pub/sub, the framing and the
+# project's own startup code. Configured by fsw/target once per (variant, target) with the target's toolchain
+# file (cortex-m4f.cmake or cortex-m3.cmake; never part of the host build itself). Output:
+# adcs_pil_<variant>_<target>.elf (and .map, .size).
 cmake_minimum_required(VERSION 3.25)
 project(adcs_pil_image LANGUAGES C)
 
 set(ADCS_ROOT "" CACHE PATH "repository root")
 set(ADCS_LCMGEN_NOPUBSUB "" CACHE PATH "lcm-gen --c-no-pubsub output (with lcm/lcm_coretypes.h)")
 set(ADCS_PIL_VARIANT f32 CACHE STRING "numeric variant of the core in the image")
+set(ADCS_PIL_TARGET cortex-m4f CACHE STRING "target processor: cortex-m4f or cortex-m3 (with its toolchain file)")
 set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
@@ -16,9 +19,15 @@ if(ADCS_PIL_VARIANT STREQUAL "f32")
   set(def ADCS_REAL_F32)
 elseif(ADCS_PIL_VARIANT STREQUAL "fix")
   set(def ADCS_REAL_FIX)
+elseif(ADCS_PIL_VARIANT STREQUAL "f64")
+  set(def ADCS_REAL_F64)
 else()
-  message(FATAL_ERROR "PIL image: variant ${ADCS_PIL_VARIANT} not supported (f32, fix)")
+  message(FATAL_ERROR "PIL image: variant ${ADCS_PIL_VARIANT} not supported (f32, fix, f64)")
 endif()
+if(NOT ADCS_PIL_TARGET MATCHES "^(cortex-m4f|cortex-m3)$")
+  message(FATAL_ERROR "PIL image: target ${ADCS_PIL_TARGET} not supported (cortex-m4f, cortex-m3)")
+endif()
+set(elf adcs_pil_${ADCS_PIL_VARIANT}_${ADCS_PIL_TARGET})
 
 # The table library (image check, CRC-32, UYS-1 default image) is part of the flight image too.
 file(GLOB core_srcs CONFIGURE_DEPENDS ${ADCS_ROOT}/fsw/src/*.c ${ADCS_ROOT}/fsw/cfg/*.c)
@@ -29,30 +38,30 @@ set(strict -Wall -Wextra -Wpedantic -Wshadow -Wdouble-promotion -Wconversion -Ws
     -Wmissing-prototypes -Wundef -Wcast-qual -Wvla -Werror)
 
 # Flight core: the host library's flags (fsw/CMakeLists.txt), cross-compiled.
-add_library(adcs_core_m4f STATIC ${core_srcs})
-target_include_directories(adcs_core_m4f PUBLIC ${ADCS_ROOT}/fsw/inc ${ADCS_ROOT}/fsw/cfg)
-target_compile_definitions(adcs_core_m4f PUBLIC ${def})
+add_library(adcs_core STATIC ${core_srcs})
+target_include_directories(adcs_core PUBLIC ${ADCS_ROOT}/fsw/inc ${ADCS_ROOT}/fsw/cfg)
+target_compile_definitions(adcs_core PUBLIC ${def})
 # -g: line tables for tools/pil_profile --lines (debug sections are not loaded: the code is the same).
-target_compile_options(adcs_core_m4f PRIVATE ${strict} -fno-math-errno -fno-tree-loop-distribute-patterns
+target_compile_options(adcs_core PRIVATE ${strict} -fno-math-errno -fno-tree-loop-distribute-patterns
                        -fstack-usage -fcallgraph-info=su -g)
-target_link_libraries(adcs_core_m4f PUBLIC m)
+target_link_libraries(adcs_core PUBLIC m)
 
 # Generated LCM encoders (not ours: default warnings) and the host app codec (messages and table).
-add_library(adcs_lcm_m4f STATIC ${lcm_srcs})
-target_include_directories(adcs_lcm_m4f SYSTEM PUBLIC ${ADCS_LCMGEN_NOPUBSUB})
-add_library(adcs_codec_m4f STATIC ${ADCS_ROOT}/fsw/app/adcs_app_codec.c ${ADCS_ROOT}/fsw/app/adcs_app_table.c)
-target_include_directories(adcs_codec_m4f PUBLIC ${ADCS_ROOT}/fsw/app)
-target_link_libraries(adcs_codec_m4f PUBLIC adcs_core_m4f adcs_lcm_m4f)
-target_compile_options(adcs_codec_m4f PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Werror -fstack-usage)
+add_library(adcs_lcm STATIC ${lcm_srcs})
+target_include_directories(adcs_lcm SYSTEM PUBLIC ${ADCS_LCMGEN_NOPUBSUB})
+add_library(adcs_codec STATIC ${ADCS_ROOT}/fsw/app/adcs_app_codec.c ${ADCS_ROOT}/fsw/app/adcs_app_table.c)
+target_include_directories(adcs_codec PUBLIC ${ADCS_ROOT}/fsw/app)
+target_link_libraries(adcs_codec PUBLIC adcs_core adcs_lcm)
+target_compile_options(adcs_codec PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Werror -fstack-usage)
 
-add_executable(adcs_pil_${ADCS_PIL_VARIANT}.elf
+add_executable(${elf}.elf
   adcs_target_startup.c adcs_target_bsp.c adcs_target_syscalls.c adcs_target_main.c ${ADCS_ROOT}/fsw/target/adcs_frame.c)
-target_include_directories(adcs_pil_${ADCS_PIL_VARIANT}.elf PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${ADCS_ROOT}/fsw/target)
-target_compile_options(adcs_pil_${ADCS_PIL_VARIANT}.elf PRIVATE ${strict} -fstack-usage)
-target_link_libraries(adcs_pil_${ADCS_PIL_VARIANT}.elf PRIVATE adcs_codec_m4f m)
-target_link_options(adcs_pil_${ADCS_PIL_VARIANT}.elf PRIVATE
-  -T${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld -Wl,-Map=adcs_pil_${ADCS_PIL_VARIANT}.map)
-set_target_properties(adcs_pil_${ADCS_PIL_VARIANT}.elf PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mps2_an386.ld)
-add_custom_command(TARGET adcs_pil_${ADCS_PIL_VARIANT}.elf POST_BUILD
-  COMMAND arm-none-eabi-size adcs_pil_${ADCS_PIL_VARIANT}.elf > adcs_pil_${ADCS_PIL_VARIANT}.size
+target_include_directories(${elf}.elf PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${ADCS_ROOT}/fsw/target)
+target_compile_options(${elf}.elf PRIVATE ${strict} -fstack-usage)
+target_link_libraries(${elf}.elf PRIVATE adcs_codec m)
+target_link_options(${elf}.elf PRIVATE
+  -T${CMAKE_CURRENT_SOURCE_DIR}/mps2.ld -Wl,-Map=${elf}.map)
+set_target_properties(${elf}.elf PROPERTIES LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mps2.ld)
+add_custom_command(TARGET ${elf}.elf POST_BUILD
+  COMMAND arm-none-eabi-size ${elf}.elf > ${elf}.size
   VERBATIM)

@@ -1,6 +1,6 @@
 /**
  * @file adcs_target_bsp.c
- * @brief Semihosting channel and SysTick of the PIL image (QEMU mps2-an386, run with
+ * @brief Semihosting channel and SysTick of the PIL image (QEMU mps2-an386 or mps2-an385, run with
  *        -semihosting-config enable=on,target=native).
  *
  * Semihosting on M profile: BKPT 0xAB with the operation in r0 and a pointer to its argument block in r1;

@@ -51,7 +51,6 @@ static uint32_t adcs_ticks_to_instr(const adcs_calib_t *c, uint32_t ticks)
 
 /* ---- state (static: no heap, nothing large on the stack) ---- */
 typedef struct {
-    adcs_fsw_state_t fsw;
     adcs_fsw_params_t inactive; /* table load buffer */
     adcs_table_image_t good;    /* last table accepted (boot default first): re-loaded after a scrub fault */
     adcs_table_id_t good_id;
@@ -67,6 +66,9 @@ typedef struct {
 } adcs_target_t;
 
 static adcs_target_t adcs_t;
+/* The core's state in an object of its own: its size in the image's symbol table (arm-none-eabi-nm -S) is
+ * sizeof(adcs_fsw_state_t) of this build, reported by the budgets benchmark (docs/pil.md). */
+static adcs_fsw_state_t adcs_fsw_state;
 static adcs_frame_rx_t adcs_rx;
 static uint8_t adcs_tx[ADCS_FRAME_MAX];
 static uint8_t adcs_pl[ADCS_FRAME_MAX_PAYLOAD];
@@ -92,9 +94,9 @@ static int adcs_reset(void)
     adcs_cfg_uys1_image(&adcs_t.good);
     adcs_t.good_id.version = 0;
     adcs_t.good_id.crc = adcs_table_image_crc(&adcs_t.good);
-    adcs_t.fsw.initialized = 0; /* a clean start, not a load in flight */
+    adcs_fsw_state.initialized = 0; /* a clean start, not a load in flight */
     adcs_t.tbl_fill = 0U;
-    const adcs_status_t st = adcs_app_table_activate(&adcs_t.fsw, &adcs_t.inactive, &adcs_t.good, &adcs_t.good_id, &diag);
+    const adcs_status_t st = adcs_app_table_activate(&adcs_fsw_state, &adcs_t.inactive, &adcs_t.good, &adcs_t.good_id, &diag);
     adcs_t.initialised = (st == ADCS_OK) ? 1 : 0;
     return adcs_t.initialised;
 }
@@ -116,16 +118,16 @@ static int adcs_table_done(const adcs_frame_t *f)
     if (adcs_app_decode_table(adcs_t.tbl, adcs_t.tbl_fill, &msg) != ADCS_APP_DROP_NONE) { return 1; }
     if (adcs_app_table_from_msg(&msg, &adcs_t.rx, &id, &diag) != ADCS_OK) {
         code = ADCS_FSW_TABLE_STATUS_T_STATUS_CORRUPT;
-        (void)adcs_fsw_table_refuse(&adcs_t.fsw, &diag);
-    } else if ((id.version == adcs_t.fsw.tbl.id.version) && (id.crc == adcs_t.fsw.tbl.id.crc)) {
+        (void)adcs_fsw_table_refuse(&adcs_fsw_state, &diag);
+    } else if ((id.version == adcs_fsw_state.tbl.id.version) && (id.crc == adcs_fsw_state.tbl.id.crc)) {
         /* already the active table (sent again because the answer was lost): answer, do not reload */
-    } else if (adcs_app_table_activate(&adcs_t.fsw, &adcs_t.inactive, &adcs_t.rx, &id, &diag) == ADCS_OK) {
+    } else if (adcs_app_table_activate(&adcs_fsw_state, &adcs_t.inactive, &adcs_t.rx, &id, &diag) == ADCS_OK) {
         adcs_t.good = adcs_t.rx;
         adcs_t.good_id = id;
     } else {
         code = ADCS_FSW_TABLE_STATUS_T_STATUS_REJECTED;
     }
-    adcs_app_table_status(&msg, code, (code == ADCS_FSW_TABLE_STATUS_T_STATUS_ACCEPTED) ? NULL : &diag, &adcs_t.fsw, &st);
+    adcs_app_table_status(&msg, code, (code == ADCS_FSW_TABLE_STATUS_T_STATUS_ACCEPTED) ? NULL : &diag, &adcs_fsw_state, &st);
     const int n = adcs_fsw_table_status_t_encode(adcs_pl, 0, (int)sizeof adcs_pl, &st);
     if (n < 0) { return 1; }
     return adcs_send((uint8_t)ADCS_FRAME_T_TABLE_STATUS, f->seq, adcs_pl, (size_t)n);
@@ -183,11 +185,11 @@ static int adcs_on_step(const adcs_frame_t *f)
     adcs_app_sensors_to_in(&st, &tach, &in);
     const uint32_t sp = adcs_target_step_stack_paint(); /* outside the timed window */
     const uint32_t t0 = adcs_systick_now();
-    (void)adcs_fsw_step(&adcs_t.fsw, &in, &out); /* rejected inputs are in out's flags and counters */
+    (void)adcs_fsw_step(&adcs_fsw_state, &in, &out); /* rejected inputs are in out's flags and counters */
     const uint32_t ticks = adcs_systick_since(t0);
     if ((out.fault_flags & ADCS_FAULT_TABLE_CORRUPT) != 0) {
         adcs_table_diag_t diag; /* scrub fault: re-load the last accepted image, effective next step */
-        (void)adcs_app_table_activate(&adcs_t.fsw, &adcs_t.inactive, &adcs_t.good, &adcs_t.good_id, &diag);
+        (void)adcs_app_table_activate(&adcs_fsw_state, &adcs_t.inactive, &adcs_t.good, &adcs_t.good_id, &diag);
     }
     const uint32_t step_stack = adcs_target_step_stack_used(sp);
     const uint32_t instr = adcs_ticks_to_instr(&adcs_t.calib, ticks);

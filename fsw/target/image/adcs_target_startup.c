@@ -1,8 +1,10 @@
 /**
  * @file adcs_target_startup.c
- * @brief Reset and fault handling of the PIL image (Cortex-M4F on QEMU mps2-an386), the project's own.
+ * @brief Reset and fault handling of the PIL image (Cortex-M4F on QEMU mps2-an386, Cortex-M3 on mps2-an385), the
+ * project's own.
  *
- * Reset: enable the FPU (before any floating-point instruction), copy .data from its load address, zero
+ * Reset: enable the FPU on the M4F (before any floating-point instruction; the M3 has none and its images are
+ * soft-float), copy .data from its load address, zero
  * .bss, paint the unused stack with a pattern (worst stack use = painted words overwritten), call main().
  * Faults exit the emulator through semihosting with a distinct status so the bridge reports them.
  */
@@ -10,7 +12,7 @@
 
 #include "adcs_target.h"
 
-/* Symbols of mps2_an386.ld. */
+/* Symbols of mps2.ld. */
 extern uint32_t __data_start[], __data_end[], __data_load[], __bss_start[], __bss_end[];
 extern uint32_t __stack_bottom[], __stack_top[];
 
@@ -23,9 +25,12 @@ void adcs_default_handler(void);
 
 void adcs_reset_handler(void)
 {
-    /* CP10 and CP11 (the FPv4-SP unit): full access. Nothing before this line may touch s0..s31. */
+#if defined(__ARM_FP)
+    /* Hard-float build (M4F): CP10 and CP11 (the FPv4-SP unit) full access. Nothing before this line may touch
+     * s0..s31. A soft-float build never touches the FPU, so the M3 (no coprocessors) skips this. */
     ADCS_SCB_CPACR |= (0xFUL << 20);
     __asm__ volatile("dsb\n\tisb" ::: "memory");
+#endif
 
     const uint32_t *src = __data_load;
     for (uint32_t *dst = __data_start; dst < __data_end; ++dst) { *dst = *src++; }

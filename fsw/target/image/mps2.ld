@@ -1,5 +1,6 @@
 /*
- * Linker script of the PIL image for QEMU's mps2-an386 (Cortex-M4F, AN386 FPGA image memory map).
+ * Linker script of the PIL images for QEMU's mps2-an386 (Cortex-M4F) and mps2-an385 (Cortex-M3): both FPGA
+ * images have the same memory map (checked by running both images).
  *   CODE  0x00000000, 4 MB  ZBT SSRAM1: vector table, code, read-only data, initial values of .data
  *   RAM   0x20000000, 4 MB  ZBT SSRAM2/3: .data, .bss, init-time arena, stack
  * QEMU loads the ELF sections at their load addresses and starts the core from the vector table at 0
