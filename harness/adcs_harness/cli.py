@@ -39,7 +39,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         res = runner.run_scenario(Path(args.scenario), out, args.variant, args.link,
                                   Path(args.build) if args.build else None, progress,
                                   ["--realtime", str(args.realtime)] if args.realtime else None,
-                                  args.set or [])
+                                  args.set or [], target=args.target or "cortex-m4f")
     finally:
         if bar is not None:
             bar.close()
@@ -230,6 +230,8 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("scenario")
     r.add_argument("--variant", default="f64", choices=["f64", "f32", "fix"])
     r.add_argument("--link", default="lcm", choices=["lcm", "inproc", "pil"])
+    r.add_argument("--target", choices=["cortex-m4f", "cortex-m3"],
+                   help="PIL processor (--link pil; default cortex-m4f: f32; cortex-m3: fix, f32, f64 soft-float)")
     r.add_argument("--out", help="output folder (default out/<scenario name>)")
     r.add_argument("--build", help="build tree (default: $ADCS_BUILD_DIR, build/release, build/dev)")
     r.add_argument("--no-progress", action="store_true")

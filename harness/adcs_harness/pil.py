@@ -1,7 +1,8 @@
 """Processor-in-the-loop link (`adcs run --link pil`, docs/pil.md).
 
-The PIL bridge (fsw/target/bridge) takes the FSW node's place on LCM and runs the flight core on the
-Cortex-M4F image under QEMU; to the sim it looks exactly like the host FSW node. The bridge writes
+The PIL bridge (fsw/target/bridge) takes the FSW node's place on LCM and runs the flight core on a target image
+under QEMU (--target cortex-m4f: f32 on the FPU, mps2-an386; cortex-m3: fix, or f32/f64 in soft-float,
+mps2-an385); to the sim it looks exactly like the host FSW node. The bridge writes
 ``pil_stats.json`` (instructions per step, stack, target counters) into the run directory; this module
 adds those figures to metrics.json and the report.
 """
@@ -11,47 +12,66 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import subprocess
 from pathlib import Path
 from typing import Any
 
 from . import report
 from .paths import BuildNotFoundError
 
-PIL_VARIANTS = ("f32",)
+DEFAULT_TARGET = "cortex-m4f"
+TARGETS = ("cortex-m4f", "cortex-m3")
+# The images fsw/target builds per target. The M4F's FPU runs f32 only (single precision); f64 would be soft-float
+# beside an FPU and fix ignores the FPU: neither is the M4F's flight configuration, so neither is built for it.
+# The M3 has no FPU: fix, and f32/f64 in soft-float (the honest competitors of fix on that processor).
+PIL_VARIANTS: dict[str, tuple[str, ...]] = {"cortex-m4f": ("f32",), "cortex-m3": ("fix", "f32", "f64")}
+# Display name and QEMU machine of each target (the bridge's --target chooses the machine and cpu).
+TARGET_NAMES = {"cortex-m4f": ("Cortex-M4F", "mps2-an386"), "cortex-m3": ("Cortex-M3", "mps2-an385")}
 STATS = "pil_stats.json"
 
 
 class PilError(RuntimeError):
-    """The PIL link cannot run (variant not ported, toolchain or emulator missing)."""
+    """The PIL link cannot run (variant not built for the target, toolchain or emulator missing)."""
 
 
-def image(build: Path, variant: str = "f32") -> Path:
-    return build / "fsw" / "target" / "image" / f"adcs_pil_{variant}.elf"
+def check_pair(variant: str, target: str) -> None:
+    """PilError with a one-line message unless an image of variant is built for target."""
+    if target not in PIL_VARIANTS:
+        raise PilError(f"unknown PIL target {target!r}: expected one of {', '.join(TARGETS)}")
+    if variant not in PIL_VARIANTS[target]:
+        ok = "; ".join(f"{t}: {', '.join(v)}" for t, v in PIL_VARIANTS.items())
+        raise PilError(f"--link pil --target {target} runs the {', '.join(PIL_VARIANTS[target])} core only "
+                       f"(got {variant}; images: {ok})")
 
 
-def bridge_command(variant: str, build: Path, out_dir: Path) -> tuple[Path, list[str]]:
+def image(build: Path, variant: str = "f32", target: str = DEFAULT_TARGET) -> Path:
+    name = f"{variant}_{target}"
+    return build / "fsw" / "target" / "image" / name / f"adcs_pil_{name}.elf"
+
+
+def bridge_command(variant: str, build: Path, out_dir: Path,
+                   target: str = DEFAULT_TARGET) -> tuple[Path, list[str]]:
     """(bridge executable, its extra arguments) for a run in out_dir; removes a stale pil_stats.json."""
-    if variant not in PIL_VARIANTS:
-        raise PilError(f"--link pil runs the {', '.join(PIL_VARIANTS)} core only (got {variant})")
+    check_pair(variant, target)
     bridge = build / "fsw" / "target" / "adcs_pil_bridge"
-    img = image(build, variant)
+    img = image(build, variant, target)
     if not os.access(bridge, os.X_OK):
         raise BuildNotFoundError(f"{bridge} missing: build it with 'cmake --build {build} --target adcs_pil_bridge'")
     if not img.is_file():
         raise BuildNotFoundError(f"{img} missing: install the toolchain (tools/bootstrap --pil), re-run cmake and "
-                                 f"build target adcs_pil_image")
+                                 f"build target adcs_pil_image_{variant}_{target}")
     qemu = shutil.which("qemu-system-arm")
     if qemu is None:
         raise PilError("qemu-system-arm not found: tools/bootstrap --pil")
     (out_dir / STATS).unlink(missing_ok=True)
     args = ["--image", str(img), "--qemu", qemu, "--stats", str(out_dir / STATS),
-            "--emulator-log", str(out_dir / "emulator.log")]
+            "--emulator-log", str(out_dir / "emulator.log"), "--target", target]
     return bridge, args
 
 
-def size(build: Path, variant: str = "f32") -> dict[str, int] | None:
+def size(build: Path, variant: str = "f32", target: str = DEFAULT_TARGET) -> dict[str, int] | None:
     """text/data/bss of the image (arm-none-eabi-size output written by the image build)."""
-    p = image(build, variant).with_suffix(".size")
+    p = image(build, variant, target).with_suffix(".size")
     if not p.is_file():
         return None
     lines = p.read_text().split("\n")
@@ -65,7 +85,8 @@ def metrics(out_dir: Path) -> dict[str, Any]:
     if not p.is_file():
         return {}
     s = json.loads(p.read_text())
-    return {"link": "pil", "pil_instructions_per_step": s["instructions_per_step"],
+    return {"link": "pil", "pil_target": s.get("processor", DEFAULT_TARGET),
+            "pil_instructions_per_step": s["instructions_per_step"],
             "pil_stack_worst_bytes": s["stack_worst_bytes"], "pil_steps_run": s["steps_run"],
             "pil_round_trips_per_s": s["round_trips_per_s"], "pil_emulator_error": s["emulator_error"]}
 
@@ -76,10 +97,13 @@ def report_sections(out_dir: Path) -> list[report.Section]:
         return []
     s = json.loads(p.read_text())
     ins = s["instructions_per_step"]
+    target = s.get("processor", DEFAULT_TARGET)
+    cpu, machine = TARGET_NAMES.get(target, (target, s.get("machine", "?")))
     rows: list[tuple[str, Any]] = [
         ("instructions per step min / median / max", f"{ins['min']} / {ins['median']} / {ins['max']}"),
         ("instructions per step mean", ins["mean"]),
-        ("budget (EKF + PD f32, 10 ms step)", "3000 instructions"),
+        ("target, QEMU machine", f"{cpu}, {s.get('machine', machine)}"),
+        ("budget (EKF + PD f32 on the Cortex-M4F, 10 ms step)", "3000 instructions"),
         ("worst stack of one adcs_fsw_step [bytes] (budget 1024)", s["stack_worst_bytes"]),
         ("worst stack of the whole image [bytes]", s.get("target", {}).get("stack_used_bytes", "n/a")),
         ("steps run on the target", s["steps_run"]),
@@ -89,15 +113,32 @@ def report_sections(out_dir: Path) -> list[report.Section]:
     ]
     if s.get("size"):
         rows += [(f"image {k} [bytes]", v) for k, v in s["size"].items()]
-    return [report.Section("Processor in the loop (Cortex-M4F, QEMU mps2-an386)",
+    return [report.Section(f"Processor in the loop ({cpu}, QEMU {s.get('machine', machine)})",
                            text="Instruction counts of adcs_fsw_step from SysTick under deterministic -icount "
                                 "(docs/pil.md); the per-step list is in pil_stats.json.", rows=rows)]
 
 
-def add_size(out_dir: Path, build: Path) -> None:
-    """Record the image's code size and static RAM in pil_stats.json (after the run)."""
+def state_bytes(elf: Path) -> int | None:
+    """sizeof(adcs_fsw_state_t) of the image's build: the size of its state object (arm-none-eabi-nm -S)."""
+    nm = shutil.which("arm-none-eabi-nm")
+    if nm is None or not elf.is_file():
+        return None
+    r = subprocess.run([nm, "-S", str(elf)], capture_output=True, text=True, check=False)
+    for line in r.stdout.splitlines():
+        f = line.split()
+        if len(f) == 4 and f[3] == "adcs_fsw_state":
+            return int(f[1], 16)
+    return None
+
+
+def add_size(out_dir: Path, build: Path, variant: str = "f32", target: str = DEFAULT_TARGET) -> None:
+    """Record the image's code size, static RAM and state size in pil_stats.json (after the run)."""
     p = out_dir / STATS
-    sz = size(build)
+    sz = size(build, variant, target)
+    if sz is not None:
+        st = state_bytes(image(build, variant, target))
+        if st is not None:
+            sz["state"] = st
     if p.is_file() and sz is not None:
         s = json.loads(p.read_text())
         s["size"] = sz

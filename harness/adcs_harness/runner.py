@@ -18,7 +18,7 @@ from . import scenario as scn
 from .paths import BuildNotFoundError, build_dir, repo_root
 
 VARIANTS = ("f64", "f32", "fix")
-LINKS = ("lcm", "inproc", "pil")  # pil: the bridge to the Cortex-M4F image takes the FSW node's place
+LINKS = ("lcm", "inproc", "pil")  # pil: the bridge to a target image (Cortex-M4F or M3) takes the FSW node's place
 
 # Exit codes of adcs_sim_node (sim/app/sim_node.cpp).
 SIM_EXIT = {2: "usage or scenario error", 3: "LCM error",
@@ -152,20 +152,25 @@ def _run_processes(cmd: list[str], out_dir: Path, on_progress: Callable[[int, in
 def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lcm",
             build: Path | None = None, on_progress: Callable[[int, int], None] | None = None,
             sim_args: list[str] | None = None, overrides: list[str] | tuple[str, ...] = (),
-            timeout_s: float | None = None) -> Path:
+            timeout_s: float | None = None, target: str = pil.DEFAULT_TARGET) -> Path:
     """Run the closed loop on the resolved scenario (the scenario with `overrides`, "KEY=VALUE" of --set) and
     leave scenario.resolved.toml, fsw_table.toml, run.lcmlog (which starts with the table sent to the FSW and
-    its answer), sim_summary.json and (over LCM) the FSW node's fsw_summary.json in out_dir."""
+    its answer), sim_summary.json and (over LCM) the FSW node's fsw_summary.json in out_dir. target: the PIL
+    processor (pil.TARGETS), --link pil only."""
     if link not in LINKS:
         raise ValueError(f"unknown link {link!r}: expected one of {', '.join(LINKS)}")
     scenario = Path(scenario).resolve()
     if not scenario.is_file():
         raise RunError(f"scenario {scenario} does not exist")
+    if link == "pil":
+        pil.check_pair(variant, target)  # before anything runs: a one-line error for a pair not built
+    elif target != pil.DEFAULT_TARGET:
+        raise ValueError(f"--target {target} applies to --link pil only (got --link {link})")
     sim_exe, fsw_exe = binaries(variant, build)
     out_dir.mkdir(parents=True, exist_ok=True)
     fsw_extra: list[str] = []
     if link == "pil":  # processor in the loop (docs/pil.md): same LCM launch, the bridge as the FSW node
-        fsw_exe, fsw_extra = pil.bridge_command(variant, build or build_dir(), out_dir)
+        fsw_exe, fsw_extra = pil.bridge_command(variant, build or build_dir(), out_dir, target)
     for stale in ("run.lcmlog", "sim_summary.json", "fsw_summary.json", "compare.json"):
         (out_dir / stale).unlink(missing_ok=True)
     scenario = prepare_scenario(sim_exe, scenario, out_dir, overrides)
@@ -184,7 +189,7 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
         cmd += [f"--fsw-arg={a}" for a in fsw_extra]
     rc = _run_processes(cmd, out_dir, on_progress, timeout_s)
     if link == "pil":
-        pil.add_size(out_dir, build or build_dir())
+        pil.add_size(out_dir, build or build_dir(), variant, target)
     if rc != 0:
         tail = (out_dir / "sim_node.log").read_text().strip().splitlines()[-3:]
         raise RunError(f"sim node exited {rc} ({SIM_EXIT.get(rc, 'unexpected')}): {' | '.join(tail)}")
@@ -292,10 +297,12 @@ def write_report(out_dir: Path, m: dict[str, Any], figs: list[str]) -> Path:
 
 def run_scenario(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lcm",
                  build: Path | None = None, on_progress: Callable[[int, int], None] | None = None,
-                 sim_args: list[str] | None = None, overrides: list[str] | tuple[str, ...] = ()) -> RunResult:
-    """execute() then analyse(): the whole `adcs run` (overrides: the "KEY=VALUE" of --set, in order)."""
+                 sim_args: list[str] | None = None, overrides: list[str] | tuple[str, ...] = (),
+                 target: str = pil.DEFAULT_TARGET) -> RunResult:
+    """execute() then analyse(): the whole `adcs run` (overrides: the "KEY=VALUE" of --set, in order; target: the
+    PIL processor of --link pil)."""
     t0 = time.monotonic()
-    execute(scenario, out_dir, variant, link, build, on_progress, sim_args, overrides)
+    execute(scenario, out_dir, variant, link, build, on_progress, sim_args, overrides, target=target)
     res = analyse(out_dir)
     res.metrics["harness_wall_s"] = time.monotonic() - t0
     return res
