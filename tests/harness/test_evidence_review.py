@@ -35,7 +35,11 @@ def _good() -> dict[str, Any]:
                               "matrix": [{"id": "MIS-X-01", "parent": None, "text": "x <b>bold</b>",
                                           "tests": [{"id": "t::a", "status": "pass"}], "children": [],
                                           "status": "pass"}], "pass": True},
-        "pil.json": {"instructions_per_step": {"min": 2500, "median": 2870, "max": 2951}, "identical_to_host": True},
+        "pil.json": {"instructions_per_step": {"min": 1500, "median": 1870, "max": 2951}, "identical_to_host": True,
+                     "targets": {k: {"instructions_per_step": {"min": 1000, "median": med, "max": med + 80},
+                                     "stack_worst_bytes": 600, "state_bytes": 2300, "identical_to_host": True}
+                                 for k, med in (("f32_cortex-m4f", 1870), ("fix_cortex-m3", 2500),
+                                                ("f32_cortex-m3", 5200))}},
         "memory.json": {"f64": {"host": {"stack": 888, "state": 4056, "ram": 4056, "flash": 40000, "heap": "none"}},
                         "f32": {"host": {"stack": 616, "state": 2256, "ram": 2256, "flash": 30000, "heap": "none"},
                                 "m4f": {"stack": 600, "ram": 9000, "flash": 60000}}},

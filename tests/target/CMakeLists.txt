@@ -21,9 +21,14 @@ add_test(NAME pil_target_frames
 add_test(NAME pil_closed_loop
   COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider
           ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_loop.py)
-set_tests_properties(pil_target_frames pil_closed_loop PROPERTIES LABELS "pil;pytest" TIMEOUT 600 SKIP_RETURN_CODE 77)
+# The fixed-point core on the emulated Cortex-M3 (mps2-an385): closed loop and its bit-exact replay.
+add_test(NAME pil_closed_loop_cortex-m3
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider
+          ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_m3.py)
+set_tests_properties(pil_target_frames pil_closed_loop pil_closed_loop_cortex-m3 PROPERTIES
+  LABELS "pil;pytest" TIMEOUT 600 SKIP_RETURN_CODE 77)
 # Per-case results for the requirement trace (tools/trace): pytest's JUnit XML, one file per ctest entry.
-foreach(t pil_target_frames pil_closed_loop)
+foreach(t pil_target_frames pil_closed_loop pil_closed_loop_cortex-m3)
   set_tests_properties(${t} PROPERTIES
     ENVIRONMENT "${pil_env};PYTEST_ADDOPTS=--rootdir=${CMAKE_SOURCE_DIR} --junitxml=${ADCS_JUNIT_DIR}/pytest/${t}.xml")
 endforeach()

@@ -26,8 +26,9 @@ SCENARIO = DATA / "short_pd_ekf.toml"  # 5 s, PD + EKF
 @pytest.mark.req("MIS-TIME-01")
 def test_pil_equals_host_f32(tmp_path: Path) -> None:
     pil_dir, host_dir = tmp_path / "pil", tmp_path / "host"
-    res = runner.run_scenario(SCENARIO, pil_dir, "f32", "pil")
-    assert res.metrics["link"] == "pil" and res.metrics["steps"] == 500
+    res = runner.run_scenario(SCENARIO, pil_dir, "f32", "pil")  # default target: cortex-m4f
+    assert res.metrics["link"] == "pil" and res.metrics["steps"] == 500 and res.metrics["pil_target"] == "cortex-m4f"
+    assert "Processor in the loop (Cortex-M4F, QEMU mps2-an386)" in res.report.read_text()
     stats = json.loads((pil_dir / "pil_stats.json").read_text())
     assert stats["steps_run"] == 500 and stats["emulator_error"] is None and stats["error_frames"] == 0
     ins = stats["instructions_per_step"]
@@ -90,8 +91,8 @@ def test_bridge_survives_emulator_exit(tmp_path: Path) -> None:
 
 def test_harness_refuses_other_variants(tmp_path: Path) -> None:
     try:
-        runner.execute(SCENARIO, tmp_path, "f64", "pil")
+        runner.execute(SCENARIO, tmp_path, "f64", "pil")  # default target: the Cortex-M4F runs f32 only
     except RuntimeError as e:
-        assert "f32" in str(e)
+        assert "cortex-m4f runs the f32 core only" in str(e)
     else:
         raise AssertionError("f64 over pil accepted")

@@ -213,7 +213,34 @@ def read_pil(doc: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     if "identical_to_host" in doc:
         gates.append(_gate("PIL outputs bit-identical to the host f32 core", doc["identical_to_host"], True,
                            doc["identical_to_host"] is True, "=="))
+    gates += _pil_target_gates(doc)
     return doc, gates
+
+
+def _pil_target_gates(doc: dict[str, Any]) -> list[dict[str, Any]]:
+    """The per-target budgets of tools/pil_budget (docs/pil.md): the fix ratios, the M4F median, stack and state of
+    every image, and the fix core on the Cortex-M3 bit-identical to the host fix core."""
+    from .. import pil_budget
+
+    targets = doc.get("targets")
+    if not isinstance(targets, dict) or not targets:
+        raise EvidenceError("pil.json: 'targets' missing (per-image figures of tools/pil_budget)")
+    for k, t in targets.items():
+        where = f"pil.json targets.{k}"
+        if not isinstance(t, dict) or not isinstance(t.get("instructions_per_step"), dict):
+            raise EvidenceError(f"{where}: 'instructions_per_step' missing")
+        _num(t["instructions_per_step"], "median", f"{where}.instructions_per_step")
+        for key in ("stack_worst_bytes", "state_bytes"):
+            if t.get(key) is not None:
+                _num(t, key, where)
+    _, rows = pil_budget.goals(targets)  # the benchmark's own goals, one definition
+    gates = [_gate(f"PIL {r['name']}", r["value"], r["threshold"], r["met"], r["op"]) for r in rows]
+    fix = targets.get("fix_cortex-m3")
+    if fix is not None:
+        same = fix.get("identical_to_host")
+        gates.append(_gate("PIL outputs bit-identical to the host fix core, fix_cortex-m3", same, True, same is True,
+                           "=="))
+    return gates
 
 
 def read_regression(doc: Any) -> tuple[dict[str, Any], list[dict[str, Any]]]:
@@ -311,20 +338,15 @@ def _text_size(lib: Path) -> int | None:
 
 
 def produce_pil(root: Path, build: Path | None, work: Path) -> dict[str, Any]:
-    """A PIL run of the short EKF + PD scenario (f32 core on the emulated Cortex-M4F) and its replay."""
-    from .. import runner
+    """The budgets benchmark (tools/pil_budget): every PIL image (f32 on the Cortex-M4F; fix, f32 and f64 soft-float
+    on the Cortex-M3) closed loop on the short EKF + PD scenario and a MEKF scenario, with the replay of each EKF
+    run through the host core; the f32 Cortex-M4F figures also under the keys of a single run."""
+    from .. import pil_budget
 
-    scenario = root / "tests" / "integration" / "data" / "short_pd_ekf.toml"
-    out = work / "pil_run"
+    out = work / "pil_runs"
     if out.exists():
         shutil.rmtree(out)
-    runner.run_scenario(scenario, out, "f32", "pil", build)
-    stats = json.loads((out / "pil_stats.json").read_text(encoding="utf-8"))
-    rep = runner.replay(out, "f32", build)
-    return {"scenario": str(scenario.relative_to(root)), "instructions_per_step": stats["instructions_per_step"],
-            "stack_worst_bytes": stats.get("stack_worst_bytes"), "steps_run": stats.get("steps_run"),
-            "icount_shift": stats.get("icount_shift"), "size": stats.get("size"),
-            "emulator_error": stats.get("emulator_error"), "identical_to_host": bool(rep.get("identical"))}
+    return pil_budget.run(out, build)
 
 
 def produce_regression(root: Path, build: Path | None, work: Path) -> dict[str, Any]:
