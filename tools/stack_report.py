@@ -11,7 +11,7 @@ Runs the bench binary (ns per adcs_fsw_step, sizeof state) and reports the stack
  - that the core library references no heap function (nm).
 Prints everything; exits non-zero only for recursion, a heap reference or a failed bench run (the stack and
 time targets are printed, not asserted). `--ci-dir DIR` alone prints the call-graph bound for another build
-(the Cortex-M4F image: fsw/target/image).
+(a PIL image: fsw/target/image/<variant>_<target>).
 """
 from __future__ import annotations
 
