@@ -9,7 +9,9 @@ set_tests_properties(test_adcs_frame PROPERTIES LABELS "pil;frame")
 adcs_cmocka_test(test_adcs_frame test_adcs_frame)
 
 if(ADCS_PIL_IMAGE AND ADCS_QEMU_ARM AND ADCS_BUILD_SIM)
-  set(pil_env "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR};ADCS_PIL_IMAGE=${ADCS_PIL_IMAGE};ADCS_QEMU=${ADCS_QEMU_ARM}")
+  # ADCS_PIL_IMAGES: every image, ":"-separated like PATH (a ";" would split the ENVIRONMENT list).
+  string(REPLACE ";" ":" pil_images "${ADCS_PIL_IMAGES}")
+  set(pil_env "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR};ADCS_PIL_IMAGE=${ADCS_PIL_IMAGE};ADCS_PIL_IMAGES=${pil_images};ADCS_QEMU=${ADCS_QEMU_ARM}")
 else()
   set(pil_env "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR};ADCS_PIL_SKIP=arm-none-eabi-gcc, qemu-system-arm or the sim not available (tools/bootstrap --pil)")
 endif()

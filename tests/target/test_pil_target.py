@@ -142,3 +142,35 @@ def test_end_of_input_exits(target: subprocess.Popen[bytes]) -> None:
     assert target.stdin is not None
     target.stdin.close()
     assert target.wait(timeout=10) == 0
+
+
+@pytest.mark.req("PIL-04")
+def test_cortex_m3_images_boot_on_the_an385() -> None:
+    """Every Cortex-M3 image (fix, f32 and f64 soft-float) boots on QEMU's mps2-an385 with the same memory map as the
+    AN386: it restarts its core on RESET, calibrates SysTick as on the M4F (25 MHz, 2^8 ns per instruction), reports
+    its stack and an unused arena, answers a bad frame and exits 0 on HALT."""
+    images = os.environ["ADCS_PIL_IMAGES"].split(os.pathsep)
+    m3 = [i for i in images if i.endswith("_cortex-m3.elf")]
+    assert len(m3) == 3, images
+    for img in m3:
+        cmd = [os.environ["ADCS_QEMU"], "-M", "mps2-an385", "-cpu", "cortex-m3", "-nodefaults", "-display", "none",
+               "-monitor", "none", "-serial", "none", "-net", "none", "-semihosting-config", "enable=on,target=native",
+               "-icount", "shift=8,align=off,sleep=off", "-kernel", img]
+        p = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        try:
+            send(p, pf.encode(pf.T_RESET, 1))
+            assert recv(p) == (pf.T_RESET_ACK, 1, b"\x00"), img
+            send(p, pf.encode(0x22, 2))  # unknown type
+            t, s, pl = recv(p)
+            assert (t, s, pl[0]) == (pf.T_ERROR, 2, pf.E_TYPE), img
+            v = stats(p, 3)
+            # frames_ok 3 (RESET, unknown, STATS), bad_type 1, no step, stack used < size, arena 0, calibration
+            assert (v[0], v[4], v[6]) == (3, 1, 0) and 0 < v[9] < v[10] == 16384 and v[11] == 0, (img, v)
+            # 25 MHz SysTick, 256 ns per instruction: 6.4 ticks per instruction, 32 ticks between two reads
+            assert (v[12], v[13]) == (32, 6400), (img, v)
+            send(p, pf.encode(pf.T_HALT, 4))
+            assert p.wait(timeout=10) == 0, img
+        finally:
+            if p.poll() is None:
+                p.kill()
+            p.wait(timeout=5)
