@@ -16,12 +16,12 @@ pytestmark = pytest.mark.req("PIL-05")
 def _build(tmp: Path) -> Path:
     """A build tree with the bridge and the three images (empty files: only their presence is checked)."""
     b = tmp / "build"
-    img = b / "fsw" / "target" / "image"
+    img = b / "fsw" / "target" / "image" / "f32_cortex-m4f"
     img.mkdir(parents=True)
     bridge = b / "fsw" / "target" / "adcs_pil_bridge"
     bridge.write_text("#!/bin/sh\n")
     bridge.chmod(0o755)
-    for name in ("adcs_pil_f32.elf", "adcs_pil_f32_uart.elf", "adcs_pil_f32_board.elf"):
+    for name in ("adcs_pil_f32_cortex-m4f.elf", "adcs_pil_f32_cortex-m4f_uart.elf", "adcs_pil_f32_cortex-m4f_board.elf"):
         (img / name).write_bytes(b"")
     return b
 
@@ -34,17 +34,17 @@ def test_port_and_baud_reach_the_bridge(tmp_path: Path) -> None:
     b, out = _build(tmp_path), tmp_path / "out"
     out.mkdir()
     device = "/dev/ttyUSB0"
-    _, args = pil.bridge_command("f32", b, out, device, 921600)
+    _, args = pil.bridge_command("f32", b, out, port=device, baud=921600)
     assert (_opt(args, "--port"), _opt(args, "--baud")) == (device, "921600")
-    assert _opt(args, "--image") == str(b / "fsw" / "target" / "image" / "adcs_pil_f32.elf")
+    assert _opt(args, "--image") == str(b / "fsw" / "target" / "image" / "f32_cortex-m4f" / "adcs_pil_f32_cortex-m4f.elf")
     if shutil.which("qemu-system-arm") is None:
         pytest.skip("qemu-system-arm absent: --port qemu needs it")  # the device case above ran without it
-    _, args = pil.bridge_command("f32", b, out, "qemu")
+    _, args = pil.bridge_command("f32", b, out, port="qemu")
     assert _opt(args, "--port") == "qemu" and _opt(args, "--baud") is None
-    assert _opt(args, "--image") == str(b / "fsw" / "target" / "image" / "adcs_pil_f32_uart.elf")
+    assert _opt(args, "--image") == str(b / "fsw" / "target" / "image" / "f32_cortex-m4f" / "adcs_pil_f32_cortex-m4f_uart.elf")
     _, args = pil.bridge_command("f32", b, out)
     assert "--port" not in args and "--baud" not in args
-    assert _opt(args, "--image") == str(b / "fsw" / "target" / "image" / "adcs_pil_f32.elf")
+    assert _opt(args, "--image") == str(b / "fsw" / "target" / "image" / "f32_cortex-m4f" / "adcs_pil_f32_cortex-m4f.elf")
 
 
 def test_port_refused_without_the_pil_link(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -9,7 +9,9 @@ set_tests_properties(test_adcs_frame PROPERTIES LABELS "pil;frame")
 adcs_cmocka_test(test_adcs_frame test_adcs_frame)
 
 if(ADCS_PIL_IMAGE AND ADCS_QEMU_ARM AND ADCS_BUILD_SIM)
-  set(pil_env "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR};ADCS_PIL_IMAGE=${ADCS_PIL_IMAGE};ADCS_QEMU=${ADCS_QEMU_ARM}")
+  # ADCS_PIL_IMAGES: every image, ":"-separated like PATH (a ";" would split the ENVIRONMENT list).
+  string(REPLACE ";" ":" pil_images "${ADCS_PIL_IMAGES}")
+  set(pil_env "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR};ADCS_PIL_IMAGE=${ADCS_PIL_IMAGE};ADCS_PIL_IMAGES=${pil_images};ADCS_QEMU=${ADCS_QEMU_ARM}")
 else()
   set(pil_env "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR};ADCS_PIL_SKIP=arm-none-eabi-gcc, qemu-system-arm or the sim not available (tools/bootstrap --pil)")
 endif()
@@ -26,9 +28,14 @@ add_test(NAME pil_closed_loop
 add_test(NAME pil_serial
   COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider
           ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_serial.py)
-set_tests_properties(pil_target_frames pil_closed_loop pil_serial PROPERTIES LABELS "pil;pytest" TIMEOUT 600 SKIP_RETURN_CODE 77)
+# The fixed-point core on the emulated Cortex-M3 (mps2-an385): closed loop and its bit-exact replay.
+add_test(NAME pil_closed_loop_cortex-m3
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/netns-run ${CMAKE_SOURCE_DIR}/.venv/bin/python -m pytest -q -p no:cacheprovider
+          ${CMAKE_CURRENT_SOURCE_DIR}/test_pil_m3.py)
+set(pil_tests pil_target_frames pil_closed_loop pil_serial pil_closed_loop_cortex-m3)
+set_tests_properties(${pil_tests} PROPERTIES LABELS "pil;pytest" TIMEOUT 600 SKIP_RETURN_CODE 77)
 # Per-case results for the requirement trace (tools/trace): pytest's JUnit XML, one file per ctest entry.
-foreach(t pil_target_frames pil_closed_loop pil_serial)
+foreach(t ${pil_tests})
   set_tests_properties(${t} PROPERTIES
     ENVIRONMENT "${pil_env};PYTEST_ADDOPTS=--rootdir=${CMAKE_SOURCE_DIR} --junitxml=${ADCS_JUNIT_DIR}/pytest/${t}.xml")
 endforeach()

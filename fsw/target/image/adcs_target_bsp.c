@@ -1,6 +1,7 @@
 /**
  * @file adcs_target_bsp.c
- * @brief Byte channel, exit and SysTick of the PIL image (QEMU mps2-an386 or a board with a CMSDK APB UART).
+ * @brief Byte channel, exit and SysTick of the PIL image (QEMU mps2-an386 / mps2-an385 or a board with a CMSDK APB
+ *        UART).
  *
  * Two channels for the frames, chosen at build time (docs/pil.md, "Transport"):
  * - ADCS_TARGET_CHAN_UART == 0: semihosting stdin/stdout (QEMU -semihosting-config enable=on,target=native;
