@@ -155,3 +155,140 @@ def test_iae_and_annealing_rule() -> None:
     assert res.best_iae <= res.lambda0_iae
     assert all(s.feasible or not s.accepted for s in res.steps[1:])
     assert res.steps[-1].trace_T == pytest.approx(sum(st.lambda0) / 3 * math.exp(-14 / st.decay))
+
+
+# ---------------------------------------------------------------------------------------------- 2 Hz hypothesis
+@pytest.mark.req("SEED-01")
+def test_held_pd_map_matches_hand_derivation() -> None:
+    from adcs_harness.seeds import sampled
+
+    kp, T = 1.0, 0.5
+    # kd = 0: over one period the held command a = -kp theta_0 gives theta_1 = theta_0 + T w_0 - kp T^2/2 theta_0,
+    # w_1 = w_0 - kp T theta_0: det = 1 + kp T^2/2 > 1 with complex poles, so |z| = sqrt(1 + kp T^2/2) = 1.0607
+    phi0 = sampled.held_pd_transition(kp, 0.0, T)
+    np.testing.assert_allclose(phi0, [[1 - kp * T * T / 2, T], [-kp * T, 1.0]], rtol=0, atol=1e-14)
+    assert sampled.spectral_radius(kp, 0.0, T) == pytest.approx(math.sqrt(1.0 + kp * T * T / 2.0), abs=1e-12)
+    for kp_, kd_, T_ in ((1.0, 2.5, 0.5), (2.0, 1.0, 0.3), (0.5, 7.0, 0.5)):
+        phi = sampled.held_pd_transition(kp_, kd_, T_)
+        # closed form of the map and of its characteristic polynomial
+        np.testing.assert_allclose(phi, [[1 - kp_ * T_**2 / 2, T_ - kd_ * T_**2 / 2], [-kp_ * T_, 1 - kd_ * T_]],
+                                   rtol=0, atol=1e-13)
+        np.testing.assert_allclose(np.poly(phi), sampled.charpoly(kp_, kd_, T_), rtol=0, atol=1e-13)
+        # the PD recomputed every 10 ms on the held sample is the same map (no state in the PD)
+        np.testing.assert_allclose(sampled.held_pd_transition(kp_, kd_, T_, substeps=50), phi, rtol=0, atol=1e-12)
+    # boundaries: bisection on the spectral radius vs the Jury bounds kp T/2 < kd < 2/T
+    for kp_, T_ in ((1.0, 0.5), (2.0, 0.3), (0.3, 0.1)):
+        lo, hi = sampled.jury_bounds(kp_, T_)
+        a = sampled.analysis(kp_, T_, [1.0])
+        assert a["kd_upper_bisection"] == pytest.approx(hi, abs=1e-8)
+        assert a["kd_lower_bisection"] == pytest.approx(lo, abs=1e-8)
+        assert sampled.spectral_radius(kp_, hi * 0.999, T_) < 1.0 < sampled.spectral_radius(kp_, hi * 1.001, T_)
+    assert sampled.jury_bounds(1.0, 0.5) == (0.25, 4.0)
+    with pytest.raises(ValueError):
+        sampled.held_pd_transition(1.0, 1.0, 0.0)
+    with pytest.raises(ValueError):
+        sampled.bisect_boundary(lambda kd: sampled.spectral_radius(1.0, kd, 0.5) - 1.0, 1.0, 2.0)  # no crossing
+
+
+@pytest.mark.req("SEED-01")
+def test_decay_classification_and_blocks() -> None:
+    from adcs_harness.seeds import sampled
+
+    t = np.arange(0.0, 500.0, 0.01)
+    assert sampled.decays(t, np.exp(-t / 50.0))  # ratio e^-2 per 100 s
+    assert sampled.growth_ratio(t, np.exp(-t / 50.0)) == pytest.approx(math.exp(-2.0), rel=1e-3)
+    assert not sampled.decays(t, 0.2 * np.sin(math.pi * t))  # steady limit cycle: ratio 1
+    assert not sampled.decays(t, 1e-3 * np.exp(t / 300.0) * np.sin(math.pi * t))
+    assert sampled.decays(t, 1e-12 * np.sin(math.pi * t))  # rounding-level error counts as decayed
+    u = np.repeat(np.arange(6.0), 50)[:, None]
+    assert sampled.piecewise_constant_blocks(u, 50) == (0.0, 5)
+    assert sampled.piecewise_constant_blocks(np.arange(300.0)[:, None], 50)[0] == 49.0
+
+
+@pytest.mark.req("SEED-01")
+def test_agreement_counts_per_hypothesis() -> None:
+    from adcs_harness.seeds import hypotheses as H
+
+    rows = [
+        {"id": "001:T4.1:kd=1:settling_s", "printed": 1.0, "agrees": True},
+        {"id": "001:T4.1:kd=2:settling_s", "printed": 1.0, "agrees": False},
+        {"id": "001:T4.1:kd=1:settling_s|st2hz", "printed": 1.0, "agrees": True},
+        {"id": "001:T4.1:kd=2:settling_s|st2hz", "printed": 1.0, "agrees": True},
+        {"id": "001:T4.1:kd=1:limit_cycle_pitch_deg|st2hz", "printed": None, "agrees": None},  # not counted
+        {"id": "001:T4.2:unstable_from_kd|st2hz", "printed": 7.0, "agrees": False},
+        {"id": "001:T4.2:kd=7:stable", "printed": False, "agrees": False},
+        {"id": "001:T4.1:kd=1:settling_s|st2hz_noise", "printed": 1.0, "agrees": False},
+        {"id": "001:S4.4:cnbq:settling_s", "printed": 80.0, "agrees": True},
+        {"id": "001:S4.4:cnbq:settling_s|q4tol1e-4", "printed": 80.0, "agrees": True},
+        {"id": "001:S4.3:robust_pd:mean_power_W", "printed": 0.43, "agrees": False},  # table not counted
+        {"id": "001:T4.1:kd=3:settling_s", "printed": 1.0, "agrees": None},  # no verdict: not counted
+    ]
+    c = H.agreement_counts(rows)
+    per = c["per_table"]
+    assert per["base"]["T4.1"] == {"agree": 1, "rows": 2}
+    assert per["base"]["T4.2"] == {"agree": 0, "rows": 1}
+    assert per["base"]["total"] == {"agree": 2, "rows": 4}
+    assert per["st2hz"]["T4.1"] == {"agree": 2, "rows": 2}
+    assert per["st2hz"]["T4.2"] == {"agree": 0, "rows": 1}
+    assert per["st2hz_noise"]["T4.1"] == {"agree": 0, "rows": 1}
+    assert per["q4tol1e-4"]["S4.4"] == {"agree": 1, "rows": 1}
+    assert "S4.3" not in per["base"]
+    # common rows of T4.1: only kd=1 is in all three hypotheses
+    assert c["common"]["T4.1"] == {"base": {"agree": 1, "rows": 1}, "st2hz": {"agree": 1, "rows": 1},
+                                   "st2hz_noise": {"agree": 0, "rows": 1}}
+    assert "T4.2" not in c["common"]  # no stem shared by two hypotheses there
+    v = H.verdict(c, None)
+    assert "1/1" in v and "0/1" in v and "tie" in v
+
+
+@pytest.mark.req("SEED-01", "HAR-04")
+def test_st2hz_rows_reduced(reduced: tuple[Path, dict]) -> None:
+    from adcs_harness.seeds import hypotheses as H
+
+    out, doc = reduced
+    r = _row(doc, "001:T4.1:kd=5:settling_s|st2hz")
+    assert r["printed"] == 24.17 and r["reproduced"] is not None
+    n = _row(doc, "001:T4.1:kd=5:settling_s|st2hz_noise")
+    ex = n["extra"]
+    assert ex["n_runs"] == doc["hypotheses"]["n_seeds_st2hz_noise"] == 2
+    assert ex["min"] <= n["reproduced"] <= ex["max"] and n["reproduced"] == pytest.approx(np.mean(ex["values"]))
+    # noise-free 2 Hz: kd = 1 decays (|z| = 0.79), kd = 5 and 10 hold a limit cycle growing with kd
+    lc = {kd: _row(doc, f"001:T4.1:kd={kd}:limit_cycle_pitch_deg|st2hz") for kd in (1, 5, 10)}
+    assert lc[1]["reproduced"] < 1e-9 and lc[1]["extra"]["decays"] is True
+    assert 0.05 < lc[5]["reproduced"] < lc[10]["reproduced"]
+    assert lc[5]["extra"]["decays"] is False and lc[5]["extra"]["growth_ratio_last_100s"] == pytest.approx(1.0, abs=1e-3)
+    # analytic boundary 2/T = 4; the reduced sweep (3.9, 4.1) brackets it
+    assert _row(doc, "001:T4.2:unstable_from_kd|st2hz")["reproduced"] == pytest.approx(4.0, abs=1e-8)
+    assert _row(doc, "001:T4.2:sim_unstable_from_kd|st2hz")["reproduced"] == 4.1
+    assert doc["sampled_analysis"]["sim_kd_decaying"] == 3.9
+    for law in ("horri_palmer", "cnbq"):
+        q = _row(doc, f"001:S4.4:{law}:settling_s|q4tol1e-4")
+        assert q["reproduced"] >= _row(doc, f"001:S4.4:{law}:settling_s")["reproduced"]  # 1e-4 < 2 % of 0.078
+    assert doc["agreement"] == H.agreement_counts(doc["rows"])
+    md = (out / "results_table.md").read_text()
+    assert "`001:T4.1:kd=5:settling_s\\|st2hz`" in md
+    assert (out / "seeds_st2hz_limit_cycle.png").is_file()
+
+
+@pytest.mark.req("SEED-01")
+def test_2hz_held_sample_makes_the_command_piecewise_constant(tmp_path: Path) -> None:
+    """The raw estimator holds the 2 Hz sample: the PD torque is constant over each 50-step (0.5 s) block and
+    changes at every block start; at 100 Hz it changes within the blocks."""
+    from adcs_harness import runner, telemetry
+    from adcs_harness.seeds import cases as C
+    from adcs_harness.seeds import sampled
+
+    b = _build()
+    u = {}
+    for rate in (2.0, 100.0):
+        sc = C._pd_raw("raw", 3.0, C.Q_PITCH_90, [0.0, 2.0, 0.0], 1.0, 2.5, f"hold_{rate:g}")
+        sc = scenario_io.derive(sc, {"sensors.star_tracker.rate_hz": rate})
+        p = scenario_io.write(sc, tmp_path / f"hold_{rate:g}.toml")
+        runner.execute(p, tmp_path / f"run_{rate:g}", "f64", "inproc", b)
+        tl = telemetry.read_log(tmp_path / f"run_{rate:g}" / "run.lcmlog")["ADCS_FSW_TLM"].last_per_step()
+        assert tl.columns["step"][0] == 0
+        u[rate] = tl.columns["torque_body_Nm"]
+    within, changes = sampled.piecewise_constant_blocks(u[2.0], 50)
+    assert within == 0.0
+    assert changes == u[2.0].shape[0] // 50 - 1
+    assert sampled.piecewise_constant_blocks(u[100.0], 50)[0] > 1e-6  # 10 ms samples: the command moves

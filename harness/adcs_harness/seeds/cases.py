@@ -195,3 +195,53 @@ def ua_cases() -> list[Case]:
                             [settle, A_ST, A_NOISE] + ([] if variant == "noise_only" else
                              ["orbital disturbance 5e-7 N m, 6000 s, on every body axis including the unactuated z"])))
     return out
+
+
+# ---------------------------------------------------------------------------------------------- 2 Hz hypothesis
+# Second hypothesis for the raw-measurement PD runs of [001 4.1]: the star tracker at its S3S datasheet rate,
+# the sample held between samples, the PD at 100 Hz on the held value.
+ST2HZ_RATE_HZ = 2.0
+ST2HZ_SEEDS = 5  # noise ensemble per case: the committed seed and the next four (keeps the full run ~10 min)
+ST2HZ_GROUPS = ("T4.1", "T4.2", "T4.3", "T4.4", "T4.5")
+# Fine sweep around the analytic boundary kd = 2/T = 4 (noise-free, Table 4.2 initial condition).
+ST2HZ_SWEEP_KD = (3.8, 3.9, 3.95, 3.98, 3.99, 4.0, 4.01, 4.02, 4.05, 4.1, 4.2, 4.5)
+A_ST2HZ = ("star tracker at 2 Hz (S3S datasheet): a sample every 0.5 s, held unchanged by the raw estimator "
+           "until the next one (zero-order hold of q and w: no latency, so no propagation), PD at 100 Hz on the "
+           "held value, so the torque command is constant over each 0.5 s")
+A_NOISE_FREE = "noise-free star tracker (deterministic run)"
+
+
+def _st2hz(c: Case, name: str, noise: bool, seed: int | None) -> Case:
+    ch: dict[str, Any] = {"meta.name": name.replace(":", "_").replace("|", "_").replace("#", "_"),
+                          "sensors.star_tracker.rate_hz": ST2HZ_RATE_HZ,
+                          "sensors.star_tracker.noise_enabled": noise}
+    if seed is not None:
+        ch["simulation.seed"] = seed
+    settings = {**c.settings, "star_tracker_rate_hz": ST2HZ_RATE_HZ, "noise": noise}
+    if seed is not None:
+        settings["seed"] = seed
+    ass = [a for a in c.assumptions if a not in (A_ST, A_NOISE)] + [A_ST2HZ, A_NOISE if noise else A_NOISE_FREE]
+    return Case(name, c.group, scenario_io.derive(c.scenario, ch), settings, ass)
+
+
+def st2hz_cases(raw_estimator: str, reduced: bool = False, n_seeds: int = ST2HZ_SEEDS) -> list[Case]:
+    """The raw-measurement PD runs again at 2 Hz: `<name>|st2hz` noise-free, `<name>|st2hz_noise#i` with the
+    noise and seed (committed seed + i), and the noise-free fine sweep `S2HZ:sweep:kd=K` around kd = 4."""
+    base = [c for c in pd_tuning_cases(raw_estimator, reduced) if c.group in ST2HZ_GROUPS]
+    seed0 = int(scenario_io.load("uys1_pd_ekf")["simulation"]["seed"])
+    out: list[Case] = []
+    for c in base:
+        out.append(_st2hz(c, f"{c.name}|st2hz", False, None))
+        if reduced and c.settings["kd"] != 5:
+            continue
+        for i in range(n_seeds):
+            out.append(_st2hz(c, f"{c.name}|st2hz_noise#{i}", True, seed0 + i))
+    sweep = (3.9, 4.1) if reduced else ST2HZ_SWEEP_KD
+    for kd in sweep:
+        name = f"S2HZ:sweep:kd={kd:g}"
+        c = Case(name, "S2HZ", _pd_raw(raw_estimator, PD_DURATION_S, Q_IDENTITY, [0.0, 2.0, 0.0], 1.0, kd,
+                                       name.replace(":", "_")),
+                 {"kp": 1.0, "kd": kd, "initial": "0 deg, 2 deg/s pitch", "duration_s": PD_DURATION_S,
+                  "estimator": raw_estimator}, [A_AXES])
+        out.append(_st2hz(c, name, False, None))
+    return out

@@ -193,8 +193,9 @@ def pd_rows(cs: dict[str, C.Case], S: dict[str, runs.Series], reduced: bool) -> 
             r.explanation = settle_expl(r, "+-0.35 deg band")
             if kd == 6 and r.reproduced is not None and (r.ratio() or 0) < 0.5:
                 r.explanation = (f"{_pct(r)}: the thesis's kd = 6 run is at the edge of its instability (kd >= 7) "
-                                 "and settles only after 350 s; here the loop is far from unstable (see the "
-                                 "kd >= 7 rows), so kd = 6 continues the trend of kd = 1..5")
+                                 "and settles only after 350 s; with a sample every 10 ms the loop is far from "
+                                 "unstable (see the kd >= 7 rows), so kd = 6 continues the trend of kd = 1..5 (the "
+                                 "2 Hz held-sample rows |st2hz test the sample rate as the cause)")
             rows.append(r)
         else:
             stable = bool(math.isfinite(st) and float(np.max(s.angle_deg[-1000:])) < 1.0)
@@ -205,7 +206,7 @@ def pd_rows(cs: dict[str, C.Case], S: dict[str, runs.Series], reduced: bool) -> 
                              "differs: stable here, as a PD with K = k J is for every kd > 0 (per axis "
                              "theta'' = -kp theta - kd theta', and kd dt = 0.07 << 2 at 10 ms); the thesis's "
                              "instability for kd >= 7 must come from something in its implementation it does not "
-                             "state (a loop delay, a different rate signal)")
+                             "state (a held 2 Hz sample is tested in the |st2hz rows)")
             rows.append(r)
     # Table 4.3 (+ kd = 2.7 in the text)
     for kd, (ts, py, ro) in list(TH.T43.items()) + [(TH.T43_KD27[0], (TH.T43_KD27[1], TH.T43_KD27[2], None))]:
@@ -356,6 +357,8 @@ def robust_rows(cs: dict[str, C.Case], S: dict[str, runs.Series]) -> list[Row]:
 
 
 def ua_rows(cs: dict[str, C.Case], S: dict[str, runs.Series]) -> list[Row]:
+    from . import hypotheses as H
+
     rows: list[Row] = []
     t = {}
     for sim, laws in ((1, ("horri_palmer", "cnbq")), (2, ("horri_palmer", "cnbq")), (3, ("hybrid",))):
@@ -386,6 +389,7 @@ def ua_rows(cs: dict[str, C.Case], S: dict[str, runs.Series]) -> list[Row]:
                     r.explanation += (f"; the switch |1 - q4| <= 1e-4 ({eps_deg:.2f} deg) is not held in the steady "
                                       "state with that residual, so the hybrid behaves as the CNBQ")
             rows.append(r)
+            rows.append(H.q4tol_row(r, s, c))
     for variant in ("noise_only", "all_axes"):
         for law in ("horri_palmer", "cnbq"):
             c = cs[f"S4.4:sim2_{variant}:{law}"]
@@ -439,8 +443,13 @@ def synthesis_rows(syn: dict[str, Any]) -> list[Row]:
 
 
 # ---------------------------------------------------------------------------------------------- driver
+def n_seeds_2hz(reduced: bool) -> int:
+    return 2 if reduced else C.ST2HZ_SEEDS
+
+
 def all_cases(raw_est: str, reduced: bool) -> list[C.Case]:
     out = C.pd_tuning_cases(raw_est, reduced)
+    out += C.st2hz_cases(raw_est, reduced, n_seeds_2hz(reduced))
     if not reduced:
         out += C.ekf_cases(raw_est) + C.robust_cases()
     out += C.ua_cases() if not reduced else [c for c in C.ua_cases() if c.name.startswith("S4.4:sim1")]
@@ -456,12 +465,20 @@ def run(out_dir: Path, jobs: int | None = None, reduced: bool = False, build: Pa
     b = (build or build_dir()).resolve()
     runner = runs.Runner(out_dir / "cache", b, jobs, progress and sys.stderr.isatty())
     raw_est, raw_note = probe_raw_estimator(b)
+    from . import hypotheses as H
+    from . import sampled
+
     cs = {c.name: c for c in all_cases(raw_est, reduced)}
     for c in cs.values():
-        scenario_io.write(c.scenario, out_dir / "scenarios" / f"{c.name.replace(':', '_')}.toml")
+        scenario_io.write(c.scenario, out_dir / "scenarios" / f"{scenario_file_stem(c.name)}.toml")
     S = runner.run([runs.job_from(c.name, c.scenario) for c in cs.values()], desc="seeds [001 ch. 4]")
     t_runs = time.perf_counter() - t0
-    rows = pd_rows(cs, S, reduced)
+    base = {n: c for n, c in cs.items() if "|" not in n and c.group != "S2HZ"}
+    rows = pd_rows(base, S, reduced)
+    rows += H.st2hz_rows(cs, S, reduced, n_seeds_2hz(reduced))
+    ana = sampled.analysis(1.0, H.T_SAMPLE_S, list(range(0, 11)))
+    brows, boundary = H.boundary_rows(cs, S, ana)
+    rows += brows
     if not reduced:
         rows += ekf_rows(cs, S) + robust_rows(cs, S)
     rows += ua_rows_reduced(cs, S) if reduced else ua_rows(cs, S)
@@ -491,6 +508,11 @@ def run(out_dir: Path, jobs: int | None = None, reduced: bool = False, build: Pa
         "runs": {"ran": runner.ran, "reused": runner.reused, "jobs": runner.jobs, "cases": len(cs)},
         "rows": [r.to_json() for r in rows],
     }
+    counts = H.agreement_counts(doc["rows"])
+    doc["agreement"] = counts
+    doc["sampled_analysis"] = boundary
+    doc["hypotheses"] = {"labels": H.labels(n_seeds_2hz(reduced)), "n_seeds_st2hz_noise": n_seeds_2hz(reduced),
+                         "verdict": H.verdict(counts, boundary, n_seeds_2hz(reduced))}
     (out_dir / "seeds.json").write_text(json.dumps(doc, indent=1, default=_json_default) + "\n")
     from . import report as R
 
@@ -499,6 +521,8 @@ def run(out_dir: Path, jobs: int | None = None, reduced: bool = False, build: Pa
 
 
 def ua_rows_reduced(cs: dict[str, C.Case], S: dict[str, runs.Series]) -> list[Row]:
+    from . import hypotheses as H
+
     rows = []
     for law in ("horri_palmer", "cnbq"):
         c = cs[f"S4.4:sim1:{law}"]
@@ -506,7 +530,13 @@ def ua_rows_reduced(cs: dict[str, C.Case], S: dict[str, runs.Series]) -> list[Ro
                 c.settings, _assume(c), kind="approx")
         r.explanation = "reduced set"
         rows.append(r)
+        rows.append(H.q4tol_row(r, S[c.name], c))
     return rows
+
+
+def scenario_file_stem(name: str) -> str:
+    """A case name as a file name: ':' '|' '#' become '_'."""
+    return name.replace(":", "_").replace("|", "_").replace("#", "_")
 
 
 def _json_default(o: Any) -> Any:

@@ -51,21 +51,27 @@ def _plot_settling(doc: dict[str, Any], out: Path) -> list[str]:
 
     names = []
     for grp in ("T4.1", "T4.2", "T4.3", "T4.4"):
-        pts = []
+        pts: dict[str, list[tuple[float, Any, Any]]] = {}
         for r in doc["rows"]:
-            if r["id"].startswith(f"001:{grp}:kd=") and r["id"].endswith(":settling_s"):
-                kd = float(r["id"].split(":")[2].split("=")[1])
-                pts.append((kd, r["printed"], r["reproduced"]))
-        if not pts:
+            stem, _, hyp = r["id"].partition("|")
+            if stem.startswith(f"001:{grp}:kd=") and stem.endswith(":settling_s"):
+                kd = float(stem.split(":")[2].split("=")[1])
+                pts.setdefault(hyp, []).append((kd, r["printed"], r["reproduced"]))
+        if not pts.get(""):
             continue
-        pts.sort()
         fig, ax = plt.subplots(figsize=(6, 3.2))
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", label="printed [001]")
-        ax.plot([p[0] for p in pts], [np.nan if p[2] is None else p[2] for p in pts], "s--", label="reproduced")
+        base = sorted(pts[""])
+        ax.plot([p[0] for p in base], [p[1] for p in base], "o-", label="printed [001]")
+        for hyp, style, lab in (("", "s--", "reproduced, star tracker 10 ms"),
+                                ("st2hz", "^:", "reproduced, 2 Hz held, noise-free"),
+                                ("st2hz_noise", "v:", "reproduced, 2 Hz held, noise (seed mean)")):
+            pp = sorted(pts.get(hyp, []))
+            if pp:
+                ax.plot([p[0] for p in pp], [np.nan if p[2] is None else p[2] for p in pp], style, label=lab)
         ax.set_xlabel("kd")
         ax.set_ylabel("settling time [s]")
         ax.set_title(f"[001 {grp.replace('T', 'Table ')}]")
-        ax.legend()
+        ax.legend(fontsize=7)
         fig.tight_layout()
         n = f"seeds_{grp.replace('.', '_')}.png"
         fig.savefig(out / n, dpi=90)
@@ -100,6 +106,115 @@ def _plot_series(S: dict[str, runs.Series], keys: list[tuple[str, str]], what: s
     return name
 
 
+LIMIT_CYCLE_KEYS = [("T4.2:kd=3|st2hz", "kd = 3"), ("S2HZ:sweep:kd=4.1", "kd = 4.1"), ("T4.2:kd=5|st2hz", "kd = 5"),
+                    ("T4.2:kd=7|st2hz", "kd = 7"), ("T4.2:kd=10|st2hz", "kd = 10")]
+LIMIT_CYCLE_KEYS_REDUCED = [("T4.1:kd=1|st2hz", "kd = 1"), ("T4.1:kd=5|st2hz", "kd = 5"),
+                            ("T4.1:kd=10|st2hz", "kd = 10")]
+
+
+def plot_limit_cycle(S: dict[str, runs.Series], out: Path, name: str = "seeds_st2hz_limit_cycle.png") -> str | None:
+    """Pitch error vs time of noise-free 2 Hz runs: the transient and the last 5 s (the steady limit cycle)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = [k for k in LIMIT_CYCLE_KEYS if k[0] in S] or [k for k in LIMIT_CYCLE_KEYS_REDUCED if k[0] in S]
+    if not keys:
+        return None
+    fig, (a0, a1) = plt.subplots(1, 2, figsize=(10, 3.6))
+    for k, lab in keys:
+        s = S[k]
+        pitch = s.axes_deg[:, 1]
+        sel = s.t <= 60.0
+        a0.plot(s.t[sel], pitch[sel], lw=0.8, label=lab)
+        sel = s.t >= float(s.t[-1]) - 5.0
+        a1.plot(s.t[sel], pitch[sel], lw=0.8, label=lab)
+    for a, ttl in ((a0, "transient"), (a1, "last 5 s: steady limit cycle above kd = 4")):
+        a.set_xlabel("t [s]")
+        a.set_ylabel("pitch error 2 q_e,2 q_e,4 [deg]")
+        a.set_title(ttl, fontsize=9)
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7)
+    fig.suptitle("star tracker 2 Hz, sample held, PD kp = 1, noise-free (Table 4.2 start: 2 deg/s pitch)",
+                 fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out / name, dpi=90)
+    plt.close(fig)
+    return name
+
+
+def hypothesis_section(doc: dict[str, Any], S: dict[str, runs.Series], out: Path) -> report.Section:
+    """Agreement counts per hypothesis and table (computed from the rows), the verdict, the stability sweep."""
+    ag = doc["agreement"]
+    lab = doc["hypotheses"]["labels"]
+    head = ["table"] + [f"{lab[h]}: agree / printed rows" for h in lab]
+    tabs = sorted({t for d in ag["per_table"].values() for t in d if t != "total"})
+    trows = []
+    for t in tabs + ["total"]:
+        row: list[Any] = [t]
+        for h in lab:
+            v = ag["per_table"].get(h, {}).get(t)
+            row.append("—" if v is None else f"{v['agree']} / {v['rows']}")
+        trows.append(row)
+    for t, d in ag["common"].items():
+        trows.append([f"{t}, common rows"] + [("—" if h not in d else f"{d[h]['agree']} / {d[h]['rows']}")
+                                             for h in lab])
+    sa = doc["sampled_analysis"]
+    sweep = "; ".join(f"kd {p['kd']:g}: {'decays' if p['decays'] else 'does not decay'} (ratio "
+                      f"{_md(p['growth_ratio_last_100s'])}, |z| {p['spectral_radius']:.4g}, amplitude "
+                      f"{p['pitch_amplitude_last_100s_deg']:.3g} deg)" for p in sa.get("sweep", []))
+    figs = [n for n in (plot_limit_cycle(S, out),) if n]
+    return report.Section(
+        "Hypotheses: 10 ms vs 2 Hz held star-tracker samples; 2 % vs 1e-4 q4 criterion",
+        text=(doc["hypotheses"]["verdict"] + " Agreement counts below are computed from the rows of this report "
+              "(rows with a printed value and a verdict; 'common rows' = the row stems every hypothesis of the "
+              f"table has). Noise ensemble: {doc['hypotheses']['n_seeds_st2hz_noise']} seeds. Simulated sweep "
+              f"(noise-free, 0 deg + 2 deg/s pitch, ratio = max |pitch| over the last 100 s / the 100 s before): "
+              f"{sweep}."),
+        table=(head, trows), figures=figs)
+
+
+def markdown_results(doc: dict[str, Any]) -> str:
+    """The results table of docs/seeds.md, generated from seeds.json."""
+    ag = doc["agreement"]["per_table"]
+    lab = doc["hypotheses"]["labels"]
+    n_agree = sum(1 for r in doc["rows"] if r["agrees"] is True)
+    n_rows = sum(1 for r in doc["rows"] if r["agrees"] is not None)
+    out = [f"Agreement rule: value rows agree within {100 * doc['agree_tolerance']:.0f} %; bounds and claims as "
+           f"stated. {n_agree} of {n_rows} rows agree; the rest are explained.", "",
+           "Printed rows reproduced within tolerance, per hypothesis (computed by `adcs seeds`):", "",
+           "| table | " + " | ".join(_esc(lab[h]) for h in lab) + " |", "|---|" + "---|" * len(lab)]
+    tabs = sorted({t for d in ag.values() for t in d if t != "total"})
+    for t in tabs + ["total"]:
+        cells = [("—" if ag.get(h, {}).get(t) is None else f"{ag[h][t]['agree']} / {ag[h][t]['rows']}") for h in lab]
+        out.append(f"| {t} | " + " | ".join(cells) + " |")
+    for t, d in doc["agreement"]["common"].items():
+        cells = [("—" if h not in d else f"{d[h]['agree']} / {d[h]['rows']}") for h in lab]
+        out.append(f"| {t}, rows every hypothesis has | " + " | ".join(cells) + " |")
+    out += ["", _esc(doc["hypotheses"]["verdict"]), "",
+            "| id | printed | reproduced | ratio | agrees | difference explained |", "|---|---|---|---|---|---|"]
+    for r in doc["rows"]:
+        out.append(f"| `{_esc(r['id'])}` | {_md(r['printed'])} | {_md(r['reproduced'])} | {_md(r['ratio'])} | "
+                   f"{_md(r['agrees'])} | {_esc(r['explanation'])} |")
+    return "\n".join(out) + "\n"
+
+
+def _esc(text: str) -> str:
+    """A Markdown table cell: '|' escaped so it does not split the cell."""
+    return text.replace("|", "\\|")
+
+
+def _md(v: Any) -> str:
+    if v is None:
+        return "None"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)
+
+
 def write(out: Path, doc: dict[str, Any], cs: dict[str, C.Case], S: dict[str, runs.Series],
           syn: dict[str, Any] | None) -> Path:
     rows = doc["rows"]
@@ -116,6 +231,9 @@ def write(out: Path, doc: dict[str, Any], cs: dict[str, C.Case], S: dict[str, ru
     ], text="Printed values are transcribed from the thesis (data); every reproduced value is computed from the "
             "runs of this report. Scenarios of every run: scenarios/ next to this report.")]
     figs = _plot_settling(doc, out)
+    if "agreement" in doc:
+        secs.append(hypothesis_section(doc, S, out))
+        (out / "results_table.md").write_text(markdown_results(doc))
     for grp, title in GROUPS:
         sel = [r for r in rows if _group(r["id"]) == grp]
         if not sel:
