@@ -260,7 +260,14 @@ def test_st2hz_rows_reduced(reduced: tuple[Path, dict]) -> None:
     # analytic boundary 2/T = 4; the reduced sweep (3.9, 4.1) brackets it
     assert _row(doc, "001:T4.2:unstable_from_kd|st2hz")["reproduced"] == pytest.approx(4.0, abs=1e-8)
     assert _row(doc, "001:T4.2:sim_unstable_from_kd|st2hz")["reproduced"] == 4.1
-    assert doc["sampled_analysis"]["sim_kd_decaying"] == 3.9
+    sa = doc["sampled_analysis"]
+    assert sa["sim_kd_decaying"] == 3.9
+    # the plant integrates the free-rotor inertia J - Js (docs/sim.md): the PD's gain is J / (J - Js) larger
+    assert sa["plant_gain_pitch"] == pytest.approx(0.1521 / (0.1521 - 4.77e-5), rel=1e-12)
+    assert sa["kd_upper_plant"] == pytest.approx(4.0 * (0.1521 - 4.77e-5) / 0.1521, rel=1e-12)
+    # in the small-signal regime the simulated decay per 100 s is the map's |z|max^200 (to 1e-6)
+    p39 = next(p for p in sa["sweep"] if p["kd"] == 3.9)
+    assert p39["growth_ratio_last_100s"] == pytest.approx(p39["growth_ratio_predicted"], rel=1e-6)
     for law in ("horri_palmer", "cnbq"):
         q = _row(doc, f"001:S4.4:{law}:settling_s|q4tol1e-4")
         assert q["reproduced"] >= _row(doc, f"001:S4.4:{law}:settling_s")["reproduced"]  # 1e-4 < 2 % of 0.078

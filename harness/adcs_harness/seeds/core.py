@@ -51,10 +51,15 @@ def probe_raw_estimator(build: Path) -> tuple[str, str]:
 
 
 # ---------------------------------------------------------------------------------------------- metrics
+MIN_INSIDE_S = 10.0  # a run settles only when it then stays inside for at least this long before its end
+
+
 def settle_axes(s: runs.Series, bands: tuple[float | None, float | None, float | None]) -> float:
-    """Last exit from the per-axis bands (None: axis not used), in seconds."""
+    """Last exit from the per-axis bands (None: axis not used), in seconds; inf when the run has not stayed
+    inside for MIN_INSIDE_S at its end (a limit cycle grazing the band is not settled)."""
     idx = [i for i, b in enumerate(bands) if b is not None]
-    return metrics.settling_time(s.t, s.axes_deg[:, idx], [bands[i] for i in idx])
+    st = metrics.settling_time(s.t, s.axes_deg[:, idx], [bands[i] for i in idx])
+    return st if st <= float(s.t[-1]) - MIN_INSIDE_S else math.inf
 
 
 def bands(s: runs.Series, window_s: float = 100.0, t0: float | None = None) -> tuple[float, float]:

@@ -101,13 +101,28 @@ def verdict(counts: dict[str, Any], boundary: dict[str, Any] | None, n_seeds: in
             f"Linear stability of the held loop (kp = 1, T = {T_SAMPLE_S:g} s): stable for "
             f"{boundary['kd_lower_bisection']:.4g} < kd < {boundary['kd_upper_bisection']:.6g} (bisection; "
             f"closed form kp T/2 = {boundary['kd_lower_closed_form']:g}, 2/T = {boundary['kd_upper_closed_form']:g}); "
+            f"with the plant's free-rotor inertia (J - Js, gain x {boundary.get('plant_gain_pitch', 1.0):.6g}) the "
+            f"boundary is kd = {boundary.get('kd_upper_plant', boundary['kd_upper_closed_form']):.6g}; "
             f"simulated (noise-free, 2 mNm limit): the smallest swept kd that does not decay is "
             f"{_g(boundary.get('sim_kd_not_decaying'))} (largest decaying {_g(boundary.get('sim_kd_decaying'))}); "
+            f"{_growth_note(boundary)}"
             f"the printed instability starts at kd = {TH.T42_UNSTABLE_FROM_KD}. Above the boundary the 2 mNm "
-            "limit turns the divergence into a limit cycle whose amplitude grows with kd; Table 4.2's own "
-            "test (settles into +-0.35 deg) first fails at kd = "
-            f"{_g(boundary.get('sim_kd_no_settling_t42'))} at 2 Hz.")
+            "limit turns the divergence into a limit cycle whose amplitude grows with kd" +
+            ("." if boundary.get("sim_kd_no_settling_t42") is None else
+             "; Table 4.2's own test (settles into +-0.35 deg) first fails at kd = "
+             f"{_g(boundary.get('sim_kd_no_settling_t42'))} at 2 Hz."))
     return " ".join(parts)
+
+
+def _growth_note(boundary: dict[str, Any]) -> str:
+    """Measured vs predicted decay per 100 s of the swept runs that stay small-signal (amplitude < 1e-3 deg)."""
+    lin = [p for p in boundary.get("sweep", []) if p["pitch_amplitude_last_100s_deg"] < 1e-3
+           and p["growth_ratio_last_100s"] is not None and p["growth_ratio_last_100s"] > 1e-6]
+    if not lin:
+        return ""
+    return ("small-signal runs, max |pitch| ratio per 100 s measured vs |z|max^200 of the map with the plant "
+            "gain: " + ", ".join(f"kd {p['kd']:g} {p['growth_ratio_last_100s']:.4g} vs {p['growth_ratio_predicted']:.4g}"
+                                 for p in lin) + "; ")
 
 
 def _g(v: Any) -> str:
@@ -281,19 +296,24 @@ def boundary_rows(cs: dict[str, C.Case], S: dict[str, runs.Series], ana: dict[st
     """The printed instability from kd = 7 against the analysis and the simulated sweep; returns the rows and
     the boundary summary (sweep table included)."""
     sweep = []
+    g = 1.0
     for n, c in sorted(((n, c) for n, c in cs.items() if c.group == "S2HZ"), key=lambda x: float(x[1].settings["kd"])):
         s = S[n]
         pitch = s.axes_deg[:, 1]
         kd = float(c.settings["kd"])
+        g = plant_gain(c.scenario, 1)
         sweep.append({"kd": kd, "decays": sampled.decays(s.t, pitch),
                       "growth_ratio_last_100s": _fin(sampled.growth_ratio(s.t, pitch)),
+                      "growth_ratio_predicted": sampled.spectral_radius(g, g * kd, T_SAMPLE_S) ** (100.0 / T_SAMPLE_S),
                       "pitch_amplitude_last_100s_deg": _lc_deg(s),
                       "spectral_radius": sampled.spectral_radius(1.0, kd, T_SAMPLE_S)})
     not_dec = [p["kd"] for p in sweep if not p["decays"]]
     dec = [p["kd"] for p in sweep if p["decays"] and (not not_dec or p["kd"] < min(not_dec))]
     no_settle = [float(c.settings["kd"]) for n, c in cs.items()
                  if c.group == "T4.2" and n.endswith("|st2hz") and not math.isfinite(settle_axes(S[n], (0.35, 0.35, None)))]
-    summary = {**ana, "sweep": sweep, "sim_kd_not_decaying": min(not_dec) if not_dec else None,
+    summary = {**ana, "sweep": sweep, "plant_gain_pitch": g,
+               "kd_upper_plant": ana["kd_upper_closed_form"] / g,
+               "sim_kd_not_decaying": min(not_dec) if not_dec else None,
                "sim_kd_decaying": max(dec) if dec else None,
                "sim_kd_no_settling_t42": min(no_settle) if no_settle else None}
     rows: list[Row] = []
@@ -315,7 +335,9 @@ def boundary_rows(cs: dict[str, C.Case], S: dict[str, runs.Series], ana: dict[st
                                     "that over the 100 s before"))
     r.explanation = (f"{_pct(r)}: the simulated loop (2 mNm limit, full dynamics) stops decaying between kd = "
                      f"{_g(summary['sim_kd_decaying'])} and {_g(summary['sim_kd_not_decaying'])}, where the "
-                     f"analysis puts the boundary ({ana['kd_upper_bisection']:.6g}); the printed kd = "
+                     f"analysis puts the boundary ({ana['kd_upper_bisection']:.6g}; "
+                     f"{summary['kd_upper_plant']:.6g} with the plant's free-rotor inertia J - Js, "
+                     f"{summary['plant_gain_pitch']:.6g} times the PD's gain); the printed kd = "
                      f"{TH.T42_UNSTABLE_FROM_KD} is not the sampled loop's boundary")
     rows.append(r)
     if not any(c.group == "T4.2" and n.endswith("|st2hz") for n, c in cs.items()):
@@ -327,6 +349,14 @@ def boundary_rows(cs: dict[str, C.Case], S: dict[str, runs.Series], ana: dict[st
                      "with kd and first exceeds the +-0.35 deg band at this kd")
     rows.append(r)
     return rows, summary
+
+
+def plant_gain(scenario: dict[str, Any], axis: int) -> float:
+    """J / (J - Js): the PD's torque per unit error on the plant's free-rotor inertia J_w = J - Js a a^T
+    (docs/sim.md) relative to the J the PD is built with, for a principal axis carrying one wheel."""
+    J = float(scenario["spacecraft"]["inertia_kg_m2"][axis])
+    js = sum(float(w["spin_inertia_kg_m2"]) * float(w["axis_B"][axis]) ** 2 for w in scenario["actuators"]["wheel"])
+    return J / (J - js)
 
 
 def q4tol_row(base: Row, s: runs.Series, c: C.Case) -> Row:
