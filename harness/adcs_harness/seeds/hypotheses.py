@@ -145,6 +145,8 @@ def _agg(vals: list[float]) -> tuple[float | None, dict[str, Any]]:
     mean = float(np.mean(fin)) if fin and len(fin) == len(vals) else None
     if len(vals) > 1:
         ex["mean"] = mean
+        if fin:
+            ex["median_finite"] = float(np.median(fin))
     return mean, ex
 
 
@@ -168,9 +170,19 @@ def _expl(r: Row, hyp: str, kd: float, what: str, lc: float | None) -> str:
         unsettled = "" if hyp == "st2hz" or r.extra is None else \
             f" ({r.extra['n_runs'] - r.extra['n_finite']} of {r.extra['n_runs']} seeds)"
         return f"does not settle into the {what}{unsettled}; {base}"
-    if r.agrees():
-        return f"agrees ({_pct(r)}); {base}"
-    return f"{_pct(r)}; {base}"
+    head = f"agrees ({_pct(r)})" if r.agrees() else _pct(r)
+    return f"{head}{_seed_note(r)}; {base}"
+
+
+def _seed_note(r: Row) -> str:
+    """For an ensemble row: the seed range and how many seeds alone are within the tolerance of the printed value."""
+    ex = r.extra
+    if not ex or ex.get("n_runs", 1) < 2 or "min" not in ex or not isinstance(r.printed, (int, float)):
+        return ""
+    ok = sum(1 for v in ex["values"] if v is not None and abs(v / float(r.printed) - 1.0) <= AGREE_TOL)
+    ex["n_runs_within_tolerance"] = ok
+    return (f"; seeds {ex['min']:.4g} .. {ex['max']:.4g}, {ok} of {ex['n_runs']} within "
+            f"{100 * AGREE_TOL:.0f} % of the printed value alone")
 
 
 def st2hz_rows(cs: dict[str, C.Case], S: dict[str, runs.Series], reduced: bool, n_seeds: int) -> list[Row]:
@@ -222,7 +234,7 @@ def _pd_hyp_rows(cs: dict[str, C.Case], S: dict[str, runs.Series], hyp: str, red
             note = _kd_note(kd)
             src = ("noise-free: the band is the limit cycle alone" if hyp == "st2hz" else
                    "the band is the noise through the held loop plus, above the boundary, the limit cycle")
-            r.explanation = f"{'agrees (' + _pct(r) + ')' if r.agrees() else _pct(r)}; {note}; {src}"
+            r.explanation = f"{'agrees (' + _pct(r) + ')' if r.agrees() else _pct(r)}{_seed_note(r)}; {note}; {src}"
             rows.append(r)
 
     for kd in sorted(int(c.settings["kd"]) for n, c in cs.items() if c.group == "T4.1" and "|" not in n):

@@ -182,7 +182,9 @@ def markdown_results(doc: dict[str, Any]) -> str:
     n_agree = sum(1 for r in doc["rows"] if r["agrees"] is True)
     n_rows = sum(1 for r in doc["rows"] if r["agrees"] is not None)
     out = [f"Agreement rule: value rows agree within {100 * doc['agree_tolerance']:.0f} %; bounds and claims as "
-           f"stated. {n_agree} of {n_rows} rows agree; the rest are explained.", "",
+           f"stated. {n_agree} of {n_rows} rows agree (" +
+           ", ".join(f"{_esc(lab[h])}: {a} of {n}" for h, (a, n) in _per_hyp(doc).items()) +
+           "); the rest are explained.", "",
            "Printed rows reproduced within tolerance, per hypothesis (computed by `adcs seeds`):", "",
            "| table | " + " | ".join(_esc(lab[h]) for h in lab) + " |", "|---|" + "---|" * len(lab)]
     tabs = sorted({t for d in ag.values() for t in d if t != "total"})
@@ -198,6 +200,19 @@ def markdown_results(doc: dict[str, Any]) -> str:
         out.append(f"| `{_esc(r['id'])}` | {_md(r['printed'])} | {_md(r['reproduced'])} | {_md(r['ratio'])} | "
                    f"{_md(r['agrees'])} | {_esc(r['explanation'])} |")
     return "\n".join(out) + "\n"
+
+
+def _per_hyp(doc: dict[str, Any]) -> dict[str, tuple[int, int]]:
+    """Rows with a verdict and how many agree, per hypothesis, over every table."""
+    from .hypotheses import hypothesis_of
+
+    out: dict[str, tuple[int, int]] = {}
+    for r in doc["rows"]:
+        if r["agrees"] is None:
+            continue
+        a, n = out.get(hypothesis_of(r["id"]), (0, 0))
+        out[hypothesis_of(r["id"])] = (a + int(bool(r["agrees"])), n + 1)
+    return out
 
 
 def _esc(text: str) -> str:
