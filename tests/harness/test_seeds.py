@@ -184,6 +184,9 @@ def test_held_pd_map_matches_hand_derivation() -> None:
         assert a["kd_lower_bisection"] == pytest.approx(lo, abs=1e-8)
         assert sampled.spectral_radius(kp_, hi * 0.999, T_) < 1.0 < sampled.spectral_radius(kp_, hi * 1.001, T_)
     assert sampled.jury_bounds(1.0, 0.5) == (0.25, 4.0)
+    # bang-bang orbit above the boundary: kd = 6, T = 0.5, kp = 1: a_max (6/4 - 1 + 1/32) = 0.53125 a_max
+    assert sampled.limit_cycle_amplitude(1.0, 6.0, 0.5, 0.01) == pytest.approx(0.0053125, abs=1e-15)
+    assert sampled.limit_cycle_amplitude(1.0, 3.9, 0.5, 0.01) == 0.0
     with pytest.raises(ValueError):
         sampled.held_pd_transition(1.0, 1.0, 0.0)
     with pytest.raises(ValueError):
@@ -221,14 +224,15 @@ def test_agreement_counts_per_hypothesis() -> None:
         {"id": "001:S4.4:cnbq:settling_s", "printed": 80.0, "agrees": True},
         {"id": "001:S4.4:cnbq:settling_s|q4tol1e-4", "printed": 80.0, "agrees": True},
         {"id": "001:S4.3:robust_pd:mean_power_W", "printed": 0.43, "agrees": False},  # table not counted
-        {"id": "001:T4.1:kd=3:settling_s", "printed": 1.0, "agrees": None},  # no verdict: not counted
+        {"id": "001:T4.1:kd=3:settling_s", "printed": 1.0, "reproduced": 2.0, "agrees": None},  # no verdict
+        {"id": "001:T4.1:kd=4:settling_s|st2hz", "printed": 1.0, "reproduced": None, "agrees": None},  # a miss
     ]
     c = H.agreement_counts(rows)
     per = c["per_table"]
     assert per["base"]["T4.1"] == {"agree": 1, "rows": 2}
     assert per["base"]["T4.2"] == {"agree": 0, "rows": 1}
     assert per["base"]["total"] == {"agree": 2, "rows": 4}
-    assert per["st2hz"]["T4.1"] == {"agree": 2, "rows": 2}
+    assert per["st2hz"]["T4.1"] == {"agree": 2, "rows": 3}
     assert per["st2hz"]["T4.2"] == {"agree": 0, "rows": 1}
     assert per["st2hz_noise"]["T4.1"] == {"agree": 0, "rows": 1}
     assert per["q4tol1e-4"]["S4.4"] == {"agree": 1, "rows": 1}
@@ -257,6 +261,8 @@ def test_st2hz_rows_reduced(reduced: tuple[Path, dict]) -> None:
     assert lc[1]["reproduced"] < 1e-9 and lc[1]["extra"]["decays"] is True
     assert 0.05 < lc[5]["reproduced"] < lc[10]["reproduced"]
     assert lc[5]["extra"]["decays"] is False and lc[5]["extra"]["growth_ratio_last_100s"] == pytest.approx(1.0, abs=1e-3)
+    for kd in (5, 10):  # the simulated orbit is the predicted bang-bang orbit (within 1 %: RK4, wheel dynamics)
+        assert lc[kd]["reproduced"] == pytest.approx(lc[kd]["extra"]["predicted_bang_bang_orbit_deg"], rel=0.01)
     # analytic boundary 2/T = 4; the reduced sweep (3.9, 4.1) brackets it
     assert _row(doc, "001:T4.2:unstable_from_kd|st2hz")["reproduced"] == pytest.approx(4.0, abs=1e-8)
     assert _row(doc, "001:T4.2:sim_unstable_from_kd|st2hz")["reproduced"] == 4.1

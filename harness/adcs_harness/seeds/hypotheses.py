@@ -46,7 +46,8 @@ def stem_of(rid: str) -> str:
 
 # ---------------------------------------------------------------------------------------------- counting
 def agreement_counts(rows: Iterable[dict[str, Any]], tables: Iterable[str] = COUNTED_TABLES) -> dict[str, Any]:
-    """Per hypothesis and table: printed rows (printed value and a verdict) and how many agree.
+    """Per hypothesis and table: printed rows and how many agree. A printed row counts when it has a verdict, or
+    when nothing was reproduced (e.g. a run that does not settle): that row is a miss.
 
     `common` counts, per table, only the row stems every hypothesis of that table has, so the hypotheses
     are compared on the same printed numbers."""
@@ -54,7 +55,7 @@ def agreement_counts(rows: Iterable[dict[str, Any]], tables: Iterable[str] = COU
     per: dict[str, dict[str, dict[str, int]]] = {}
     have: dict[tuple[str, str], dict[str, bool]] = {}
     for r in rows:
-        if r.get("printed") is None or r.get("agrees") is None:
+        if r.get("printed") is None or (r.get("agrees") is None and r.get("reproduced") is not None):
             continue
         tab = r["id"].split(":")[1]
         if tab not in tabs:
@@ -293,12 +294,19 @@ def limit_cycle_rows(cs: dict[str, C.Case], S: dict[str, runs.Series]) -> list[R
         kd = float(c.settings["kd"])
         pitch = s.axes_deg[:, 1]
         dec = sampled.decays(s.t, pitch)
+        a_max = accel_limit(c.scenario, 1)
+        pred = math.degrees(sampled.limit_cycle_amplitude(1.0, kd, T_SAMPLE_S, a_max))
+        pred_roll = math.degrees(sampled.limit_cycle_amplitude(1.0, kd, T_SAMPLE_S, accel_limit(c.scenario, 2)))
         r = Row(f"001:T4.1:kd={kd:g}:limit_cycle_pitch_deg|st2hz", None, _lc_deg(s), "deg", c.settings,
                 _assume(c, "amplitude = max |pitch| over the last 100 s of the noise-free run"), kind="info",
                 extra={"growth_ratio_last_100s": _fin(sampled.growth_ratio(s.t, pitch)), "decays": dec,
-                       "spectral_radius": sampled.spectral_radius(1.0, kd, T_SAMPLE_S)})
+                       "spectral_radius": sampled.spectral_radius(1.0, kd, T_SAMPLE_S),
+                       "predicted_bang_bang_orbit_deg": pred, "predicted_roll_orbit_deg": pred_roll})
         r.explanation = ("no number printed; " + _kd_note(kd) +
-                         ("; the run decays" if dec else "; the run does not decay (steady limit cycle)"))
+                         ("; the run decays" if dec else
+                          f"; the run does not decay: the torque alternates +-2 mNm every 0.5 s (period-1 s orbit), "
+                          f"predicted max |pitch| a_max ((kd T/2 - 1)/kp + T^2/8) = {pred:.4g} deg "
+                          f"(roll, if excited: {pred_roll:.3g} deg)"))
         rows.append(r)
     return rows
 
@@ -361,6 +369,14 @@ def boundary_rows(cs: dict[str, C.Case], S: dict[str, runs.Series], ana: dict[st
                      "with kd and first exceeds the +-0.35 deg band at this kd")
     rows.append(r)
     return rows, summary
+
+
+def accel_limit(scenario: dict[str, Any], axis: int) -> float:
+    """Largest body acceleration [rad/s^2] about a principal axis: the wheel torque limit over J - Js."""
+    J = float(scenario["spacecraft"]["inertia_kg_m2"][axis])
+    ws = [w for w in scenario["actuators"]["wheel"] if abs(float(w["axis_B"][axis])) == 1.0]
+    js = sum(float(w["spin_inertia_kg_m2"]) for w in ws)
+    return sum(float(w["torque_max_Nm"]) for w in ws) / (J - js)
 
 
 def plant_gain(scenario: dict[str, Any], axis: int) -> float:

@@ -179,11 +179,13 @@ def markdown_results(doc: dict[str, Any]) -> str:
     """The results table of docs/seeds.md, generated from seeds.json."""
     ag = doc["agreement"]["per_table"]
     lab = doc["hypotheses"]["labels"]
-    n_agree = sum(1 for r in doc["rows"] if r["agrees"] is True)
-    n_rows = sum(1 for r in doc["rows"] if r["agrees"] is not None)
+    per = _per_hyp(doc)
+    n_agree = sum(a for a, _ in per.values())
+    n_rows = sum(n for _, n in per.values())
     out = [f"Agreement rule: value rows agree within {100 * doc['agree_tolerance']:.0f} %; bounds and claims as "
-           f"stated. {n_agree} of {n_rows} rows agree (" +
-           ", ".join(f"{_esc(lab[h])}: {a} of {n}" for h, (a, n) in _per_hyp(doc).items()) +
+           f"stated; a printed row with nothing reproduced (a run that does not settle) counts as a miss. "
+           f"{n_agree} of {n_rows} printed rows agree (" +
+           ", ".join(f"{_esc(lab[h])}: {a} of {n}" for h, (a, n) in per.items()) +
            "); the rest are explained.", "",
            "Printed rows reproduced within tolerance, per hypothesis (computed by `adcs seeds`):", "",
            "| table | " + " | ".join(_esc(lab[h]) for h in lab) + " |", "|---|" + "---|" * len(lab)]
@@ -203,12 +205,13 @@ def markdown_results(doc: dict[str, Any]) -> str:
 
 
 def _per_hyp(doc: dict[str, Any]) -> dict[str, tuple[int, int]]:
-    """Rows with a verdict and how many agree, per hypothesis, over every table."""
+    """Printed rows and how many agree, per hypothesis, over every table (the counting rule of
+    hypotheses.agreement_counts)."""
     from .hypotheses import hypothesis_of
 
     out: dict[str, tuple[int, int]] = {}
     for r in doc["rows"]:
-        if r["agrees"] is None:
+        if r["printed"] is None or (r["agrees"] is None and r["reproduced"] is not None):
             continue
         a, n = out.get(hypothesis_of(r["id"]), (0, 0))
         out[hypothesis_of(r["id"])] = (a + int(bool(r["agrees"])), n + 1)

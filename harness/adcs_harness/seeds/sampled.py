@@ -109,6 +109,20 @@ def analysis(kp: float, T: float, kds: Sequence[float]) -> dict[str, object]:
     }
 
 
+def limit_cycle_amplitude(kp: float, kd: float, T: float, a_max: float) -> float:
+    """Largest |theta| [rad] of the period-2T bang-bang orbit of the held PD under the acceleration limit a_max
+    [rad/s^2], for kd > 2/T (None-free: 0 below the boundary, where the loop settles).
+
+    On the orbit the applied acceleration alternates +-a_max every sample, so the sampled rate alternates
+    +-omega_s with omega_s = a_max T / 2, and the attitude at the samples sits at theta_s where the command of
+    one phase is exactly at the limit, kp theta_s - kd omega_s = -a_max: |theta_s| = a_max (kd T/2 - 1) / kp.
+    Between samples theta moves on a parabola whose vertex is a_max T^2 / 8 beyond theta_s, so the largest
+    |theta| is a_max ((kd T / 2 - 1) / kp + T^2 / 8)."""
+    if kd * T <= 2.0:
+        return 0.0
+    return a_max * ((kd * T / 2.0 - 1.0) / kp + T * T / 8.0)
+
+
 # ---------------------------------------------------------------------------------------------- simulated loop
 def growth_ratio(t: NDArray[np.float64], err_deg: NDArray[np.float64], window_s: float = 100.0) -> float:
     """max |err| over the last window divided by max |err| over the window before it (1 = steady limit cycle,
