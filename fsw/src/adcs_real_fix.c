@@ -47,7 +47,7 @@ static int64_t fix_signed(uint64_t m, int neg)
 }
 
 /* 64 x 64 -> 128 unsigned product as (hi, lo), from four 32 x 32 -> 64 partial products. */
-static void fix_umul128(uint64_t a, uint64_t b, uint64_t *hi, uint64_t *lo)
+static inline void fix_umul128(uint64_t a, uint64_t b, uint64_t *hi, uint64_t *lo)
 {
     const uint64_t al = a & FIX_M32;
     const uint64_t ah = a >> 32;
@@ -63,7 +63,7 @@ static void fix_umul128(uint64_t a, uint64_t b, uint64_t *hi, uint64_t *lo)
 }
 
 /* (hi, lo) >> s, rounded to nearest (half up on the magnitude); saturates when the result needs > 63 bits. */
-static uint64_t fix_shr128_round(uint64_t hi, uint64_t lo, unsigned s, int *ovf)
+static inline uint64_t fix_shr128_round(uint64_t hi, uint64_t lo, unsigned s, int *ovf)
 {
     const unsigned sm1 = s - 1u;
     const unsigned cs = 64u - s;
@@ -91,41 +91,101 @@ adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
     return fix_signed((ovf != 0) ? (FIX_UMAX + 1u) : m, neg);
 }
 
-/* Restoring long division of n = ua * 2^40 (104 bits: hi = ua >> 24, lo = ua << 40) by d != 0: the quotient,
- * *rem the remainder, *ovf = 1 when the quotient needs more than 64 bits. The remainder stays below d < 2^64,
- * so (rem << 1) | bit never loses a bit: track the carry. */
-static uint64_t fix_udiv_q40(uint64_t ua, uint64_t d, uint64_t *rem_out, int *ovf_out)
+/* Number of leading zero bits of x != 0 (the CLZ instruction on ARMv7-M). */
+static inline unsigned fix_clz64(uint64_t x)
 {
-    const uint64_t nhi = ua >> (64u - (unsigned)ADCS_FIX_FRAC);
-    const uint64_t nlo = ua << (unsigned)ADCS_FIX_FRAC;
-    uint64_t rem = 0u;
-    uint64_t q = 0u;
-    int ovf = 0;
-    for (int i = 103; i >= 0; --i) {
-        const unsigned pos = (unsigned)i;
-        const uint64_t one = 1u;
-        uint64_t word;
-        if (pos >= 64u) {
-            const unsigned hpos = pos - 64u;
-            word = nhi >> hpos;
-        } else {
-            word = nlo >> pos;
-        }
-        const uint64_t bit = word & one;
-        const uint64_t carry = rem >> 63;
-        rem = (rem << 1) | bit;
-        if ((q >> 63) != 0u) {
-            ovf = 1;
-        }
-        q = q << 1;
-        if ((carry != 0u) || (rem >= d)) {
-            rem = rem - d;
-            q = q | 1u;
+#if defined(__GNUC__)
+    return (unsigned)__builtin_clzll(x);
+#else
+    unsigned n = 0u;
+    for (unsigned i = 0u; i < 63u; ++i) {
+        if ((x >> (63u - n)) == 0u) {
+            n = n + 1u;
         }
     }
-    *rem_out = rem;
-    *ovf_out = ovf;
+    return n;
+#endif
+}
+
+/* Knuth's test of a quotient digit estimate qh with remainder estimate rh (both may be up to 2 too big):
+ * decrement while qh * vlo > rh * base + ulo and rh < base. Knuth (TAOCP 4.3.1, Algorithm D, step D3): at most
+ * twice, and with the whole lower divisor digit vlo the result is the exact digit. */
+static inline void fix_digit_fix(uint64_t *qh, uint64_t *rh, uint64_t vhi, uint64_t vlo, uint64_t ulo, unsigned bits)
+{
+    const uint64_t base = (uint64_t)1 << bits;
+    for (int k = 0; k < 2; ++k) {
+        if ((*rh < base) && ((*qh >= base) || ((*qh * vlo) > ((*rh << bits) | ulo)))) {
+            *qh = *qh - 1u;
+            *rh = *rh + vhi;
+        }
+    }
+}
+
+/* The same test for 16-bit digits in 32-bit registers (qh < 2^17, rh < 2^16 on entry). */
+static inline uint32_t fix_digit_fix16(uint32_t qh, uint32_t rh, uint32_t vhi, uint32_t vlo, uint32_t ulo)
+{
+    uint32_t q = qh;
+    uint32_t r = rh;
+    for (int k = 0; k < 2; ++k) {
+        if ((r < 0x10000u) && ((q >= 0x10000u) || ((q * vlo) > ((r << 16) | ulo)))) {
+            q = q - 1u;
+            r = r + vhi;
+        }
+    }
     return q;
+}
+
+/* u / v for u < v * 2^32 and v >= 2^31 (normalised): the 32-bit quotient and *r the remainder, with two
+ * 32/32 divisions (UDIV) on 16-bit digits (Hacker's Delight, divlu). */
+static uint32_t fix_div64_32(uint64_t u, uint32_t v, uint32_t *r)
+{
+    const uint32_t vn1 = v >> 16;
+    const uint32_t vn0 = v & 0xFFFFu;
+    const uint32_t un32 = (uint32_t)(u >> 32);
+    const uint32_t un1 = (uint32_t)u >> 16;
+    const uint32_t un0 = (uint32_t)u & 0xFFFFu;
+    uint32_t q1 = un32 / vn1;
+    q1 = fix_digit_fix16(q1, un32 - (q1 * vn1), vn1, vn0, un1);
+    const uint32_t un21 = ((un32 << 16) | un1) - (q1 * v); /* < v: wraps to the exact value */
+    uint32_t q0 = un21 / vn1;
+    q0 = fix_digit_fix16(q0, un21 - (q0 * vn1), vn1, vn0, un0);
+    *r = ((un21 << 16) | un0) - (q0 * v);
+    return (q1 << 16) | q0;
+}
+
+/* (top * 2^32 + ulo) / v for top < v, v >= 2^63 (normalised): one 32-bit quotient digit, *rem the remainder. */
+static uint32_t fix_div_digit(uint64_t top, uint32_t ulo, uint64_t v, uint64_t *rem)
+{
+    const uint32_t v1 = (uint32_t)(v >> 32);
+    uint64_t qh;
+    uint64_t rh;
+    if ((uint32_t)(top >> 32) >= v1) { /* top < v: the high digits are equal, the digit estimate is base - 1 */
+        qh = (uint64_t)FIX_M32;
+        rh = top - (qh * (uint64_t)v1);
+    } else {
+        uint32_t r32;
+        qh = (uint64_t)fix_div64_32(top, v1, &r32);
+        rh = (uint64_t)r32;
+    }
+    fix_digit_fix(&qh, &rh, (uint64_t)v1, v & FIX_M32, (uint64_t)ulo, 32u);
+    *rem = ((top << 32) | (uint64_t)ulo) - (qh * v); /* < v: wraps to the exact value */
+    return (uint32_t)qh;
+}
+
+/* (nhi * 2^64 + nlo) / d for nhi < d (the quotient fits in 64 bits): Knuth's Algorithm D in base 2^32 after a
+ * CLZ normalisation of d; *rem the remainder. */
+static inline uint64_t fix_udiv128(uint64_t nhi, uint64_t nlo, uint64_t d, uint64_t *rem)
+{
+    const unsigned s = fix_clz64(d);
+    const uint64_t v = d << s;
+    const uint64_t spill = (s == 0u) ? 0u : (nlo >> (64u - s));
+    const uint64_t top = (nhi << s) | spill;
+    const uint64_t lo = nlo << s;
+    uint64_t r;
+    const uint32_t q1 = fix_div_digit(top, (uint32_t)(lo >> 32), v, &r);
+    const uint32_t q0 = fix_div_digit(r, (uint32_t)lo, v, &r);
+    *rem = r >> s;
+    return ((uint64_t)q1 << 32) | (uint64_t)q0;
 }
 
 adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
@@ -142,9 +202,16 @@ adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
         /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return (a < 0) ? -ADCS_FIX_MAX : ((a > 0) ? ADCS_FIX_MAX : 0);
     }
+    /* n = |a| * 2^40 as (nhi, nlo); a quotient of 64 bits or more saturates. */
+    const uint64_t ua = fix_mag(a);
+    const uint64_t nhi = ua >> (64u - (unsigned)ADCS_FIX_FRAC);
+    const uint64_t nlo = ua << (unsigned)ADCS_FIX_FRAC;
     uint64_t rem = 0u;
-    int ovf = 0;
-    uint64_t q = fix_udiv_q40(fix_mag(a), d, &rem, &ovf);
+    uint64_t q = 0u;
+    int ovf = (nhi >= d) ? (int)1 : (int)0;
+    if (ovf == 0) {
+        q = fix_udiv128(nhi, nlo, d, &rem);
+    }
     /* round to nearest: remainder >= d / 2 */
     if ((rem >= (d - rem)) && (ovf == 0)) {
         if (q == UINT64_MAX) {
@@ -154,6 +221,23 @@ adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
         }
     }
     return fix_signed((ovf != 0) ? (FIX_UMAX + 1u) : q, neg);
+}
+
+/* floor(sqrt(m)) for m < 2^32: digit-by-digit in 32-bit registers (16 bit pairs). */
+static uint32_t fix_isqrt32(uint32_t m)
+{
+    uint32_t root = 0u;
+    uint32_t rem = 0u;
+    for (unsigned i = 0u; i < 16u; ++i) {
+        rem = (rem << 2) | ((m >> (30u - (2u * i))) & 3u);
+        const uint32_t trial = (root << 2) | 1u;
+        root = root << 1;
+        if (rem >= trial) {
+            rem = rem - trial;
+            root = root | 1u;
+        }
+    }
+    return root;
 }
 
 adcs_real_t adcs_sqrt(adcs_real_t x)
@@ -167,23 +251,31 @@ adcs_real_t adcs_sqrt(adcs_real_t x)
         }
         return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
-    /* Digit-by-digit integer square root of n = x * 2^40 (x < 2^63: 52 bit pairs, the low 20 zero). The
-     * remainder is below 2 root + 1 < 2^54, so everything fits in 64 bits. */
+    /* Integer square root of n = x * 2^40 (41 .. 103 bits). Start: the root of the top 31 or 32 bits of n (an
+     * even shift sh >= 9), plus one, times 2^(sh/2): above sqrt(n) by at most 2^-14 relative. Two integer Newton
+     * steps r = (r + n / r) / 2 (each never below floor(sqrt(n)), the relative error squared) leave at most
+     * floor(sqrt(n)) + 1; the exact check r^2 > n then takes the excess off. */
     const uint64_t ux = (uint64_t)x;
-    uint64_t root = 0u;
-    uint64_t rem = 0u;
-    for (int i = 51; i >= 0; --i) {
-        const int sh = (2 * i) - ADCS_FIX_FRAC; /* position of the pair in x */
-        const uint64_t pair = (sh >= 0) ? ((ux >> (unsigned)sh) & 3u) : 0u;
-        rem = (rem << 2) | pair;
-        const uint64_t trial = (root << 2) | 1u;
-        root = root << 1;
-        if (rem >= trial) {
-            rem = rem - trial;
-            root = root | 1u;
-        }
+    const unsigned len = 104u - fix_clz64(ux); /* bits of n */
+    const unsigned sh = (len - 31u) & ~1u;
+    const uint32_t top = (uint32_t)((sh >= (unsigned)ADCS_FIX_FRAC) ? (ux >> (sh - (unsigned)ADCS_FIX_FRAC))
+                                                                   : (ux << ((unsigned)ADCS_FIX_FRAC - sh)));
+    const uint64_t nhi = ux >> (64u - (unsigned)ADCS_FIX_FRAC);
+    const uint64_t nlo = ux << (unsigned)ADCS_FIX_FRAC;
+    uint64_t root = ((uint64_t)fix_isqrt32(top) + 1u) << (sh / 2u);
+    for (int k = 0; k < 2; ++k) {
+        uint64_t rem;
+        root = (root + fix_udiv128(nhi, nlo, root, &rem)) >> 1;
+    }
+    uint64_t sq_hi;
+    uint64_t sq_lo;
+    fix_umul128(root, root, &sq_hi, &sq_lo);
+    if ((sq_hi > nhi) || ((sq_hi == nhi) && (sq_lo > nlo))) {
+        root = root - 1u;
+        sq_lo = sq_lo - ((root << 1) + 1u); /* (r - 1)^2 = r^2 - 2 (r - 1) - 1, low word: n - r^2 < 2^64 */
     }
     /* n - root^2 = rem; round up when n > (root + 1/2)^2, i.e. rem > root */
+    const uint64_t rem = nlo - sq_lo;
     if (rem > root) {
         root = root + 1u;
     }

@@ -155,6 +155,228 @@ static void test_conversion_rounds_to_nearest(void **state)
     }
 }
 
+/* ---- Equivalence with the previous algorithms -------------------------------------------------------------
+ * The reference implementations below are the former bit-serial ones (restoring long division, digit-by-digit
+ * square root), kept verbatim in arithmetic: the faster flight algorithms (normalised Knuth division, Newton
+ * square root) must give the same bits and the same saturation count on every input. */
+static int ref_sat; /* saturations counted by the reference */
+
+static uint64_t ref_mag(int64_t a) { return (a < 0) ? ((uint64_t)0 - (uint64_t)a) : (uint64_t)a; }
+
+static int64_t ref_signed(uint64_t m, int neg)
+{
+    if (m > (uint64_t)ADCS_FIX_MAX) {
+        ++ref_sat;
+        return neg ? -ADCS_FIX_MAX : ADCS_FIX_MAX;
+    }
+    return neg ? -(int64_t)m : (int64_t)m;
+}
+
+static int64_t ref_div(int64_t a, int64_t b)
+{
+    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) { return ADCS_FIX_NAN; }
+    const int neg = ((a < 0) != (b < 0));
+    const uint64_t d = ref_mag(b);
+    if (d == 0u) {
+        ++ref_sat;
+        return (a < 0) ? -ADCS_FIX_MAX : ((a > 0) ? ADCS_FIX_MAX : 0);
+    }
+    const uint64_t ua = ref_mag(a);
+    const uint64_t nhi = ua >> 24;
+    const uint64_t nlo = ua << 40;
+    uint64_t rem = 0u;
+    uint64_t q = 0u;
+    int ovf = 0;
+    for (int i = 103; i >= 0; --i) { /* restoring division, one quotient bit per step */
+        const uint64_t bit = ((i >= 64) ? (nhi >> (i - 64)) : (nlo >> i)) & 1u;
+        const uint64_t carry = rem >> 63;
+        rem = (rem << 1) | bit;
+        if ((q >> 63) != 0u) { ovf = 1; }
+        q = q << 1;
+        if ((carry != 0u) || (rem >= d)) {
+            rem = rem - d;
+            q = q | 1u;
+        }
+    }
+    if ((rem >= (d - rem)) && (ovf == 0)) {
+        if (q == UINT64_MAX) { ovf = 1; } else { q = q + 1u; }
+    }
+    return ref_signed((ovf != 0) ? ((uint64_t)ADCS_FIX_MAX + 1u) : q, neg);
+}
+
+static int64_t ref_sqrt(int64_t x)
+{
+    if (x == ADCS_FIX_NAN) { return ADCS_FIX_NAN; }
+    if (x <= 0) {
+        if (x < 0) { ++ref_sat; }
+        return 0;
+    }
+    const uint64_t ux = (uint64_t)x;
+    uint64_t root = 0u;
+    uint64_t rem = 0u;
+    for (int i = 51; i >= 0; --i) { /* digit by digit, one root bit per bit pair of x * 2^40 */
+        const int sh = (2 * i) - 40;
+        const uint64_t pair = (sh >= 0) ? ((ux >> sh) & 3u) : 0u;
+        rem = (rem << 2) | pair;
+        const uint64_t trial = (root << 2) | 1u;
+        root = root << 1;
+        if (rem >= trial) {
+            rem = rem - trial;
+            root = root | 1u;
+        }
+    }
+    if (rem > root) { root = root + 1u; }
+    return (int64_t)root;
+}
+
+static uint64_t rng_state = 0x2545F4914F6CDD1DULL;
+static uint64_t rng_next(void) /* splitmix64 */
+{
+    uint64_t z = (rng_state += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+}
+
+/* Operands of several shapes: uniform 64-bit, log-uniform magnitude (every bit length), sparse (1 to 3 bits
+ * set: exact quotients, ties of the rounding, perfect squares) and all-ones runs; random sign when sgn. */
+static int64_t rng_operand(int sgn)
+{
+    const uint64_t r = rng_next();
+    const uint64_t w = rng_next();
+    const unsigned len = (unsigned)(w % 64u);
+    uint64_t m;
+    switch ((r >> 60) & 3u) {
+    case 0u: m = r; break;
+    case 1u: m = (len == 0u) ? 0u : ((r >> (64u - len)) | (1ULL << (len - 1u))); break;
+    case 2u: m = (1ULL << (w & 63u)) | (((w >> 8) & 1u) ? (1ULL << ((w >> 16) & 63u)) : 0u)
+                 | (((w >> 9) & 1u) ? (1ULL << ((w >> 24) & 63u)) : 0u); break;
+    default: m = (len == 0u) ? 0u : ((~0ULL >> (64u - len)) ^ (((w >> 40) & 1u) ? 1u : 0u)); break;
+    }
+    m &= (uint64_t)ADCS_FIX_MAX;
+    const int64_t v = (int64_t)m;
+    return (sgn && ((r >> 62) & 1u)) ? -v : v;
+}
+
+/* Edge values: 0, +-1, +-2^k -1/0/+1 for every k, +-ADCS_FIX_MAX and the NaN code. */
+static int edge_values(int64_t *e)
+{
+    int n = 0;
+    e[n++] = 0;
+    e[n++] = ADCS_FIX_NAN;
+    for (int k = 0; k < 63; ++k) {
+        const int64_t p = (int64_t)(1ULL << k);
+        const int64_t c[3] = {p - 1, p, p + 1};
+        for (int j = 0; j < 3; ++j) {
+            if (c[j] > 0) {
+                e[n++] = c[j];
+                e[n++] = -c[j];
+            }
+        }
+    }
+    e[n++] = ADCS_FIX_MAX;
+    e[n++] = -ADCS_FIX_MAX;
+    e[n++] = ADCS_FIX_MAX - 1;
+    return n;
+}
+
+/* One division old vs new: same bits, same saturation count. */
+static long div_mismatch(int64_t a, int64_t b)
+{
+    ref_sat = 0;
+    const int64_t want = ref_div(a, b);
+    const int32_t before = adcs_num_sat_count();
+    const int64_t got = adcs_div(a, b);
+    const int32_t sat = adcs_num_sat_count() - before;
+    if ((got != want) || (sat != ref_sat)) {
+        print_error("div(%lld, %lld): %lld (sat %d), reference %lld (sat %d)\n", (long long)a, (long long)b,
+                    (long long)got, (int)sat, (long long)want, ref_sat);
+        return 1;
+    }
+    return 0;
+}
+
+static void test_div_equivalence(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-01, FSW-NUM-02");
+    adcs_num_sat_reset();
+    int64_t e[400];
+    const int ne = edge_values(e);
+    long bad = 0;
+    long n = 0;
+    for (int i = 0; i < ne; ++i) { /* every pair of edge values */
+        for (int j = 0; j < ne; ++j) {
+            bad += div_mismatch(e[i], e[j]);
+            ++n;
+        }
+    }
+    for (long k = 0; k < 3000000; ++k) { /* random operands of every shape */
+        bad += div_mismatch(rng_operand(1), rng_operand(1));
+        ++n;
+    }
+    for (long k = 0; k < 1000000; ++k) { /* quotients at the saturation limit 2^23 and at the rounding ties */
+        const int64_t b = rng_operand(1) >> (rng_next() % 24u);
+        const int64_t a = (int64_t)((uint64_t)ref_mag(b) << 23) + (int64_t)(rng_next() % 5u) - 2;
+        bad += div_mismatch((a > 0) ? a : 1, b);
+        const uint64_t d = 2u * ((rng_next() >> 24) | 1u); /* even divisor < 2^41: (q d + d/2) / 2^40 ties */
+        const uint64_t q = rng_next() >> 40;
+        const uint64_t nn = q * d + d / 2u;
+        bad += div_mismatch((int64_t)(nn >> 40), (int64_t)d);
+        n += 2;
+    }
+    print_message("[fix] div: %ld operand pairs, %ld different from the bit-serial reference\n", n, bad);
+    assert_int_equal(bad, 0);
+    assert_true(n > 4000000);
+}
+
+static long sqrt_mismatch(int64_t x)
+{
+    ref_sat = 0;
+    const int64_t want = ref_sqrt(x);
+    const int32_t before = adcs_num_sat_count();
+    const int64_t got = adcs_sqrt(x);
+    const int32_t sat = adcs_num_sat_count() - before;
+    if ((got != want) || (sat != ref_sat)) {
+        print_error("sqrt(%lld): %lld (sat %d), reference %lld (sat %d)\n", (long long)x, (long long)got, (int)sat,
+                    (long long)want, ref_sat);
+        return 1;
+    }
+    return 0;
+}
+
+static void test_sqrt_equivalence(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-01, FSW-NUM-02");
+    adcs_num_sat_reset();
+    int64_t e[400];
+    const int ne = edge_values(e);
+    long bad = 0;
+    long n = 0;
+    for (int i = 0; i < ne; ++i) {
+        bad += sqrt_mismatch(e[i]);
+        ++n;
+    }
+    for (long k = 0; k < 3000000; ++k) {
+        bad += sqrt_mismatch(rng_operand(1));
+        ++n;
+    }
+    for (long k = 0; k < 1000000; ++k) { /* x * 2^40 at and next to perfect squares, and roots near a half */
+        const uint64_t r = rng_next() >> (12u + (unsigned)(rng_next() % 40u)); /* root of x * 2^40 < 2^51.5 */
+        const uint64_t s = (r >> 20) * (r >> 20); /* x = s: x * 2^40 = (2^20 sqrt s)^2 */
+        const uint64_t t = (r >> 20) * ((r >> 20) + 1u); /* x = k (k + 1): the root just below k + 1/2 */
+        for (int dlt = -1; dlt <= 1; ++dlt) {
+            bad += sqrt_mismatch((int64_t)(s & (uint64_t)ADCS_FIX_MAX) + dlt);
+            bad += sqrt_mismatch((int64_t)(t & (uint64_t)ADCS_FIX_MAX) + dlt);
+        }
+        n += 6;
+    }
+    print_message("[fix] sqrt: %ld operands, %ld different from the digit-by-digit reference\n", n, bad);
+    assert_int_equal(bad, 0);
+    assert_true(n > 4000000);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -163,6 +385,8 @@ int main(void)
         cmocka_unit_test(test_sqrt_div_mul),
         cmocka_unit_test(test_saturation_and_nan),
         cmocka_unit_test(test_conversion_rounds_to_nearest),
+        cmocka_unit_test(test_div_equivalence),
+        cmocka_unit_test(test_sqrt_equivalence),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
