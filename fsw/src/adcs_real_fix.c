@@ -77,35 +77,46 @@ static inline uint64_t fix_shr128_round(uint64_t hi, uint64_t lo, unsigned s, in
 
 adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
 {
-    uint64_t hi;
-    uint64_t lo;
-    int ovf;
-    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
+    const uint64_t ua = fix_mag(a);
+    const uint64_t ub = fix_mag(b);
+    if (((ua | ub) >> 63) != 0u) { /* only the NaN code has the magnitude 2^63 */
         return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
-    const int sa = (a < 0) ? (int)1 : (int)0;
-    const int sb = (b < 0) ? (int)1 : (int)0;
-    const int neg = (sa != sb) ? (int)1 : (int)0;
-    fix_umul128(fix_mag(a), fix_mag(b), &hi, &lo);
-    const uint64_t m = fix_shr128_round(hi, lo, (unsigned)ADCS_FIX_FRAC, &ovf);
-    return fix_signed((ovf != 0) ? (FIX_UMAX + 1u) : m, neg);
+    const int neg = ((a < 0) != (b < 0)) ? (int)1 : (int)0;
+    /* p = ua * ub < 2^126 from 32 x 32 -> 64 partial products (UMULL). round(p / 2^40) = (p + 2^39) >> 40
+     * does not depend on the low 32 bits of p (2^39 is a multiple of 2^32), so only the partial sums from
+     * bit 32 up are formed: mid = (p >> 32) mod 2^64 - hh 2^32 < 2^64 (ah, bh < 2^31). */
+    const uint64_t al = ua & FIX_M32;
+    const uint64_t ah = ua >> 32;
+    const uint64_t bl = ub & FIX_M32;
+    const uint64_t bh = ub >> 32;
+    const uint64_t mid = ((al * bl) >> 32) + (al * bh) + (ah * bl);
+    const uint64_t hh = ah * bh;
+    uint64_t m = FIX_UMAX + 1u; /* the result is >= 2^63 when hh >= 2^39: saturates */
+    if (hh < ((uint64_t)1 << 39)) {
+        m = (hh << 24) + ((mid + 128u) >> 8);
+    }
+    return fix_signed(m, neg);
 }
 
-/* Number of leading zero bits of x != 0 (the CLZ instruction on ARMv7-M). */
+/* Number of leading zero bits of x != 0: the CLZ instruction on ARMv7-M (GCC, Clang), else a binary search. */
+#if defined(__GNUC__)
+static inline unsigned fix_clz64(uint64_t x) { return (unsigned)__builtin_clzll(x); }
+#else
 static inline unsigned fix_clz64(uint64_t x)
 {
-#if defined(__GNUC__)
-    return (unsigned)__builtin_clzll(x);
-#else
     unsigned n = 0u;
-    for (unsigned i = 0u; i < 63u; ++i) {
-        if ((x >> (63u - n)) == 0u) {
-            n = n + 1u;
+    uint64_t v = x;
+    for (unsigned w = 32u; w > 0u; w = w >> 1) { /* 32, 16, 8, 4, 2, 1 */
+        const unsigned rs = 64u - w;
+        if ((v >> rs) == 0u) {
+            n = n + w;
+            v = v << w;
         }
     }
     return n;
-#endif
 }
+#endif
 
 /* Knuth's test of a quotient digit estimate qh with remainder estimate rh (both may be up to 2 too big):
  * decrement while qh * vlo > rh * base + ulo and rh < base. Knuth (TAOCP 4.3.1, Algorithm D, step D3): at most
@@ -178,7 +189,8 @@ static inline uint64_t fix_udiv128(uint64_t nhi, uint64_t nlo, uint64_t d, uint6
 {
     const unsigned s = fix_clz64(d);
     const uint64_t v = d << s;
-    const uint64_t spill = (s == 0u) ? 0u : (nlo >> (64u - s));
+    const unsigned cs = 64u - s;
+    const uint64_t spill = (s == 0u) ? 0u : (nlo >> cs);
     const uint64_t top = (nhi << s) | spill;
     const uint64_t lo = nlo << s;
     uint64_t r;
@@ -258,11 +270,20 @@ adcs_real_t adcs_sqrt(adcs_real_t x)
     const uint64_t ux = (uint64_t)x;
     const unsigned len = 104u - fix_clz64(ux); /* bits of n */
     const unsigned sh = (len - 31u) & ~1u;
-    const uint32_t top = (uint32_t)((sh >= (unsigned)ADCS_FIX_FRAC) ? (ux >> (sh - (unsigned)ADCS_FIX_FRAC))
-                                                                   : (ux << ((unsigned)ADCS_FIX_FRAC - sh)));
-    const uint64_t nhi = ux >> (64u - (unsigned)ADCS_FIX_FRAC);
-    const uint64_t nlo = ux << (unsigned)ADCS_FIX_FRAC;
-    uint64_t root = ((uint64_t)fix_isqrt32(top) + 1u) << (sh / 2u);
+    const unsigned frac = (unsigned)ADCS_FIX_FRAC;
+    const unsigned hs = 64u - frac;
+    uint32_t top;
+    if (sh >= frac) {
+        const unsigned down = sh - frac;
+        top = (uint32_t)(ux >> down);
+    } else {
+        const unsigned up = frac - sh;
+        top = (uint32_t)(ux << up);
+    }
+    const uint64_t nhi = ux >> hs;
+    const uint64_t nlo = ux << frac;
+    const unsigned half_sh = sh / 2u;
+    uint64_t root = ((uint64_t)fix_isqrt32(top) + 1u) << half_sh;
     for (int k = 0; k < 2; ++k) {
         uint64_t rem;
         root = (root + fix_udiv128(nhi, nlo, root, &rem)) >> 1;

@@ -296,6 +296,85 @@ static long div_mismatch(int64_t a, int64_t b)
     return 0;
 }
 
+/* The former product: four full partial products, a 128-bit rounding shift. */
+static int64_t ref_mul(int64_t a, int64_t b)
+{
+    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) { return ADCS_FIX_NAN; }
+    const int neg = ((a < 0) != (b < 0));
+    const uint64_t ua = ref_mag(a);
+    const uint64_t ub = ref_mag(b);
+    const uint64_t al = ua & 0xFFFFFFFFu, ah = ua >> 32, bl = ub & 0xFFFFFFFFu, bh = ub >> 32;
+    const uint64_t ll = al * bl, lh = al * bh, hl = ah * bl, hh = ah * bh;
+    const uint64_t mid = (ll >> 32) + (lh & 0xFFFFFFFFu) + (hl & 0xFFFFFFFFu);
+    const uint64_t lo = (mid << 32) | (ll & 0xFFFFFFFFu);
+    const uint64_t hi = hh + (lh >> 32) + (hl >> 32) + (mid >> 32);
+    const uint64_t l = lo + (1ULL << 39);
+    const uint64_t h = hi + ((l < lo) ? 1u : 0u);
+    const int ovf = (h >> 39) != 0u;
+    const uint64_t m = (h << 24) | (l >> 40);
+    return ref_signed(ovf ? ((uint64_t)ADCS_FIX_MAX + 1u) : m, neg);
+}
+
+/* One product new vs old vs the exact 128-bit rounding (ties away from zero, saturating): same bits, same
+ * saturation count. */
+static long mul_mismatch(int64_t a, int64_t b)
+{
+    ref_sat = 0;
+    const int64_t want = ref_mul(a, b);
+    int64_t exact = ADCS_FIX_NAN;
+    if ((a != ADCS_FIX_NAN) && (b != ADCS_FIX_NAN)) {
+        const i128_t p = (i128_t)a * (i128_t)b;
+        const i128_t h = (i128_t)1 << 39;
+        const i128_t r = (p >= 0) ? ((p + h) >> 40) : -((-p + h) >> 40);
+        exact = (r > ADCS_FIX_MAX) ? ADCS_FIX_MAX : ((r < -ADCS_FIX_MAX) ? -ADCS_FIX_MAX : (int64_t)r);
+    }
+    const int32_t before = adcs_num_sat_count();
+    const int64_t got = adcs_mul(a, b);
+    const int32_t sat = adcs_num_sat_count() - before;
+    if ((got != want) || (got != exact) || (sat != ref_sat)) {
+        print_error("mul(%lld, %lld): %lld (sat %d), reference %lld (sat %d), exact %lld\n", (long long)a,
+                    (long long)b, (long long)got, (int)sat, (long long)want, ref_sat, (long long)exact);
+        return 1;
+    }
+    return 0;
+}
+
+static void test_mul_equivalence(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-01, FSW-NUM-02");
+    adcs_num_sat_reset();
+    int64_t e[400];
+    const int ne = edge_values(e);
+    long bad = 0;
+    long n = 0;
+    for (int i = 0; i < ne; ++i) {
+        for (int j = 0; j < ne; ++j) {
+            bad += mul_mismatch(e[i], e[j]);
+            ++n;
+        }
+    }
+    for (long k = 0; k < 4000000; ++k) {
+        bad += mul_mismatch(rng_operand(1), rng_operand(1));
+        ++n;
+    }
+    for (long k = 0; k < 1000000; ++k) { /* products at the saturation limit and at rounding ties */
+        const int64_t a = rng_operand(1);
+        const uint64_t ma = ref_mag(a);
+        const unsigned la = (ma == 0u) ? 0u : (64u - (unsigned)__builtin_clzll(ma));
+        const unsigned sh = 103u - ((la > 62u) ? 62u : ((la < 41u) ? 41u : la)); /* 41 .. 62 */
+        const int64_t b = (int64_t)(((uint64_t)1 << sh) / ((ma == 0u) ? 1u : ma))
+                          + (int64_t)(rng_next() % 5u) - 2; /* |a b| near 2^103 */
+        bad += mul_mismatch(a, b);
+        const int64_t t = (int64_t)(((rng_next() >> 34) << 1) | 1u) << (rng_next() % 20u); /* odd * 2^k */
+        bad += mul_mismatch(t, (int64_t)1 << (39 - (int)(rng_next() % 20u)));
+        n += 2;
+    }
+    print_message("[fix] mul: %ld operand pairs, %ld different from the four-product reference or exact\n", n, bad);
+    assert_int_equal(bad, 0);
+    assert_true(n > 5000000);
+}
+
 static void test_div_equivalence(void **state)
 {
     (void)state;
@@ -385,6 +464,7 @@ int main(void)
         cmocka_unit_test(test_sqrt_div_mul),
         cmocka_unit_test(test_saturation_and_nan),
         cmocka_unit_test(test_conversion_rounds_to_nearest),
+        cmocka_unit_test(test_mul_equivalence),
         cmocka_unit_test(test_div_equivalence),
         cmocka_unit_test(test_sqrt_equivalence),
     };
