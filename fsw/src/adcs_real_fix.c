@@ -440,18 +440,16 @@ adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
     /* Scale both magnitudes so the larger is in [2^58, 2^59): the CORDIC gain (1.65) times sqrt 2 keeps
      * the iterates below 2^61. atan2 does not depend on a common scale. */
     const uint64_t big = (ux > uy) ? ux : uy;
-    int up = 0;
-    int down = 0;
-    for (int i = 0; i < 64; ++i) {
-        if ((big << (unsigned)up) < ((uint64_t)1 << 58)) {
-            up = up + 1;
-        }
-        if ((big >> (unsigned)down) >= ((uint64_t)1 << 59)) {
-            down = down + 1;
-        }
+    const unsigned lz = fix_clz64(big); /* >= 1: big < 2^63; the top bit goes to position 58 */
+    if (lz >= 5u) {
+        const unsigned up = lz - 5u;
+        ux = ux << up;
+        uy = uy << up;
+    } else {
+        const unsigned down = 5u - lz;
+        ux = ux >> down;
+        uy = uy >> down;
     }
-    ux = (ux << (unsigned)up) >> (unsigned)down;
-    uy = (uy << (unsigned)up) >> (unsigned)down;
     /* Vectoring mode in the first quadrant: drive y to 0, accumulate the angle. */
     int64_t vx = (int64_t)ux;
     int64_t vy = (int64_t)uy;

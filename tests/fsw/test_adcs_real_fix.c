@@ -375,6 +375,93 @@ static void test_mul_equivalence(void **state)
     assert_true(n > 5000000);
 }
 
+/* The former atan2: magnitudes scaled by a 64-step search for the shift, then the same CORDIC vectoring. */
+static const int64_t ref_atan_q61[62] = {
+    1811004864519280711, 1069098597953152948, 564882337777596249, 286743094836456889, 143927976672616092,
+    72034151524184357, 36025865417378411, 18014032019027246, 9007153442175927, 4503593900760542,
+    2251799097857775, 1125899817364151, 562949942236502, 281474975312555, 140737488180565,
+    70368744155819, 35184372086101, 17592186044075, 8796093022165, 4398046511099,
+    2199023255551, 1099511627776, 549755813888, 274877906944, 137438953472,
+    68719476736, 34359738368, 17179869184, 8589934592, 4294967296,
+    2147483648, 1073741824, 536870912, 268435456, 134217728,
+    67108864, 33554432, 16777216, 8388608, 4194304,
+    2097152, 1048576, 524288, 262144, 131072,
+    65536, 32768, 16384, 8192, 4096,
+    2048, 1024, 512, 256, 128,
+    64, 32, 16, 8, 4,
+    2, 1};
+
+static int64_t ref_asr(int64_t v, int s)
+{
+    const uint64_t m = ref_mag(v) >> s;
+    return (v < 0) ? -(int64_t)m : (int64_t)m;
+}
+
+static int64_t ref_atan2(int64_t y, int64_t x)
+{
+    if ((x == ADCS_FIX_NAN) || (y == ADCS_FIX_NAN)) { return ADCS_FIX_NAN; }
+    uint64_t ux = ref_mag(x);
+    uint64_t uy = ref_mag(y);
+    if ((ux == 0u) && (uy == 0u)) { return 0; }
+    const uint64_t big = (ux > uy) ? ux : uy;
+    int up = 0;
+    int down = 0;
+    for (int i = 0; i < 64; ++i) {
+        if ((big << up) < (1ULL << 58)) { up = up + 1; }
+        if ((big >> down) >= (1ULL << 59)) { down = down + 1; }
+    }
+    ux = (ux << up) >> down;
+    uy = (uy << up) >> down;
+    int64_t vx = (int64_t)ux;
+    int64_t vy = (int64_t)uy;
+    int64_t z = 0;
+    for (int i = 0; i < 62; ++i) {
+        const int64_t dx = ref_asr(vy, i);
+        const int64_t dy = ref_asr(vx, i);
+        if (vy > 0) {
+            vx = vx + dx;
+            vy = vy - dy;
+            z = z + ref_atan_q61[i];
+        } else {
+            vx = vx - dx;
+            vy = vy + dy;
+            z = z - ref_atan_q61[i];
+        }
+    }
+    if (x < 0) { z = 7244019458077122842LL - z; } /* pi in Q61 */
+    const uint64_t m = ref_mag(z);
+    const int64_t r = (int64_t)((m + 1048576u) >> 21); /* Q61 -> Q40, half away from zero */
+    const int64_t rs = (z < 0) ? -r : r;
+    return (y < 0) ? -rs : rs;
+}
+
+static void test_atan2_equivalence(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-01");
+    int64_t e[400];
+    const int ne = edge_values(e);
+    long bad = 0;
+    long n = 0;
+    for (int i = 0; i < ne; ++i) {
+        for (int j = 0; j < ne; ++j) {
+            const int64_t got = adcs_atan2(e[i], e[j]);
+            const int64_t want = ref_atan2(e[i], e[j]);
+            bad += (got != want) ? 1 : 0;
+            ++n;
+        }
+    }
+    for (long k = 0; k < 300000; ++k) { /* every magnitude: the scale shift of each bit length */
+        const int64_t y = rng_operand(1);
+        const int64_t x = rng_operand(1);
+        bad += (adcs_atan2(y, x) != ref_atan2(y, x)) ? 1 : 0;
+        ++n;
+    }
+    print_message("[fix] atan2: %ld operand pairs, %ld different from the reference with the shift search\n", n, bad);
+    assert_int_equal(bad, 0);
+    assert_true(n > 400000);
+}
+
 static void test_div_equivalence(void **state)
 {
     (void)state;
@@ -466,6 +553,7 @@ int main(void)
         cmocka_unit_test(test_conversion_rounds_to_nearest),
         cmocka_unit_test(test_mul_equivalence),
         cmocka_unit_test(test_div_equivalence),
+        cmocka_unit_test(test_atan2_equivalence),
         cmocka_unit_test(test_sqrt_equivalence),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
