@@ -462,6 +462,65 @@ static void test_atan2_equivalence(void **state)
     assert_true(n > 400000);
 }
 
+/* The former saturating sum and difference: NaN test, then the two overflow tests, on every call. */
+static int64_t ref_add(int64_t a, int64_t b)
+{
+    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) { return ADCS_FIX_NAN; }
+    if ((b > 0) && (a > (ADCS_FIX_MAX - b))) { ++ref_sat; return ADCS_FIX_MAX; }
+    if ((b < 0) && (a < (-ADCS_FIX_MAX - b))) { ++ref_sat; return -ADCS_FIX_MAX; }
+    return a + b;
+}
+
+static int64_t ref_sub(int64_t a, int64_t b)
+{
+    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) { return ADCS_FIX_NAN; }
+    if ((b < 0) && (a > (ADCS_FIX_MAX + b))) { ++ref_sat; return ADCS_FIX_MAX; }
+    if ((b > 0) && (a < (-ADCS_FIX_MAX + b))) { ++ref_sat; return -ADCS_FIX_MAX; }
+    return a - b;
+}
+
+static long addsub_mismatch(int64_t a, int64_t b)
+{
+    ref_sat = 0;
+    const int64_t want_s = ref_add(a, b);
+    const int64_t want_d = ref_sub(a, b);
+    const int32_t before = adcs_num_sat_count();
+    const int64_t got_s = adcs_add(a, b);
+    const int64_t got_d = adcs_sub(a, b);
+    const int32_t sat = adcs_num_sat_count() - before;
+    if ((got_s != want_s) || (got_d != want_d) || (sat != ref_sat)) {
+        print_error("add/sub(%lld, %lld): %lld %lld (sat %d), reference %lld %lld (sat %d)\n", (long long)a,
+                    (long long)b, (long long)got_s, (long long)got_d, (int)sat, (long long)want_s,
+                    (long long)want_d, ref_sat);
+        return 1;
+    }
+    return 0;
+}
+
+static void test_add_sub_equivalence(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-02");
+    adcs_num_sat_reset();
+    int64_t e[400];
+    const int ne = edge_values(e);
+    long bad = 0;
+    long n = 0;
+    for (int i = 0; i < ne; ++i) { /* includes +-2^61 +-1, the bounds of the fast path, and +-2^62 */
+        for (int j = 0; j < ne; ++j) {
+            bad += addsub_mismatch(e[i], e[j]);
+            ++n;
+        }
+    }
+    for (long k = 0; k < 2000000; ++k) {
+        bad += addsub_mismatch(rng_operand(1), rng_operand(1));
+        ++n;
+    }
+    print_message("[fix] add/sub: %ld operand pairs, %ld different from the reference\n", n, bad);
+    assert_int_equal(bad, 0);
+    assert_true(n > 2000000);
+}
+
 static void test_div_equivalence(void **state)
 {
     (void)state;
@@ -551,6 +610,7 @@ int main(void)
         cmocka_unit_test(test_sqrt_div_mul),
         cmocka_unit_test(test_saturation_and_nan),
         cmocka_unit_test(test_conversion_rounds_to_nearest),
+        cmocka_unit_test(test_add_sub_equivalence),
         cmocka_unit_test(test_mul_equivalence),
         cmocka_unit_test(test_div_equivalence),
         cmocka_unit_test(test_atan2_equivalence),

@@ -129,10 +129,21 @@ static inline adcs_fin_t adcs_fin_add(adcs_fin_t acc, adcs_real_t x)
 }
 static inline int adcs_fin_ok(adcs_fin_t acc) { return (acc == 0) ? 1 : 0; }
 
+/* 1 when a and b are both in [-2^61, 2^61) (|x| < 2^21 in Q23.40, every signal of the step): neither is the NaN
+ * code and their sum or difference cannot saturate. One test on the high words (2^61 has a zero low word). */
+static inline int adcs_fix_small2(adcs_real_t a, adcs_real_t b)
+{
+    const uint64_t off = (uint64_t)1 << 61;
+    const uint64_t ua = (uint64_t)a + off;
+    const uint64_t ub = (uint64_t)b + off;
+    return (((ua | ub) >> 62) == 0u) ? 1 : 0;
+}
 static inline adcs_real_t adcs_add(adcs_real_t a, adcs_real_t b)
 {
     adcs_real_t r;
-    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
+    if (adcs_fix_small2(a, b) != 0) {
+        r = a + b; /* fast path: the result of the checks below, without them */
+    } else if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
         r = ADCS_FIX_NAN;
     } else if ((b > 0) && (a > (ADCS_FIX_MAX - b))) {
         adcs_fix_sat_note();
@@ -158,7 +169,9 @@ static inline adcs_real_t adcs_neg(adcs_real_t a)
 static inline adcs_real_t adcs_sub(adcs_real_t a, adcs_real_t b)
 {
     adcs_real_t r;
-    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
+    if (adcs_fix_small2(a, b) != 0) {
+        r = a - b;
+    } else if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) {
         r = ADCS_FIX_NAN;
     } else if ((b < 0) && (a > (ADCS_FIX_MAX + b))) {
         adcs_fix_sat_note();
