@@ -90,8 +90,12 @@ adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
     const uint64_t ah = ua >> 32;
     const uint64_t bl = ub & FIX_M32;
     const uint64_t bh = ub >> 32;
-    const uint64_t mid = ((al * bl) >> 32) + (al * bh) + (ah * bl);
-    const uint64_t hh = ah * bh;
+    uint64_t mid = ((al * bl) >> 32) + (ah * bl);
+    uint64_t hh = 0u;
+    if (bh != 0u) { /* |b| >= 2^32: covariance-class values and small signals skip two products */
+        mid = mid + (al * bh);
+        hh = ah * bh;
+    }
     uint64_t m = FIX_UMAX + 1u; /* the result is >= 2^63 when hh >= 2^39: saturates */
     if (hh < ((uint64_t)1 << 39)) {
         m = (hh << 24) + ((mid + 128u) >> 8);
