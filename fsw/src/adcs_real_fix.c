@@ -256,6 +256,34 @@ static uint32_t fix_isqrt32(uint32_t m)
     return root;
 }
 
+/* sqrt(n) for n = ux * 2^40 (ux > 0) to within 2^-29 relative plus 1: T = ux * 2^k (k even, the largest with
+ * T < 2^64) has 63 or 64 bits and sqrt(n) = sqrt(T) * 2^(20 - k/2). The 16-bit root s of the top word of T,
+ * S = s 2^16 + 2^16 - 1 (within 2^16 of sqrt(T) >= 2^31, and < 2^32), and one Newton step on 64/32 digits
+ * (S + T / S) / 2 leave an error of (2^16)^2 / (2 S) + 1 <= 2. */
+static uint64_t fix_sqrt_estimate(uint64_t ux)
+{
+    const unsigned k = fix_clz64(ux) & ~1u;
+    const uint64_t t = ux << k;
+    const uint32_t th = (uint32_t)(t >> 32);
+    const uint32_t sv = (fix_isqrt32(th) << 16) | 0xFFFFu;
+    uint32_t q = FIX_M32; /* T / S >= 2^32 only when T is within 2^32 of 2^64: S = 2^32 - 1 is then exact */
+    if (th < sv) {
+        uint32_t r32;
+        q = fix_div64_32(t, sv, &r32);
+    }
+    const uint64_t s1 = ((uint64_t)sv + (uint64_t)q) >> 1;
+    const unsigned hk = k / 2u;
+    uint64_t r;
+    if (hk <= 20u) {
+        const unsigned up = 20u - hk;
+        r = s1 << up;
+    } else {
+        const unsigned down = hk - 20u;
+        r = s1 >> down;
+    }
+    return r;
+}
+
 adcs_real_t adcs_sqrt(adcs_real_t x)
 {
     if (x == ADCS_FIX_NAN) {
@@ -267,31 +295,17 @@ adcs_real_t adcs_sqrt(adcs_real_t x)
         }
         return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
-    /* Integer square root of n = x * 2^40 (41 .. 103 bits). Start: the root of the top 31 or 32 bits of n (an
-     * even shift sh >= 9), plus one, times 2^(sh/2): above sqrt(n) by at most 2^-14 relative. Two integer Newton
-     * steps r = (r + n / r) / 2 (each never below floor(sqrt(n)), the relative error squared) leave at most
-     * floor(sqrt(n)) + 1; the exact check r^2 > n then takes the excess off. */
+    /* Integer square root of n = x * 2^40 (41 .. 103 bits): one integer Newton step r = (r + n / r) / 2 from the
+     * estimate gives at least floor(sqrt(n)) (AM-GM, also with the floors) and, as the estimate's error e
+     * satisfies e^2 / (2 r) < 1, at most floor(sqrt(n)) + 1; the exact check r^2 > n takes the excess off. */
     const uint64_t ux = (uint64_t)x;
-    const unsigned len = 104u - fix_clz64(ux); /* bits of n */
-    const unsigned sh = (len - 31u) & ~1u;
     const unsigned frac = (unsigned)ADCS_FIX_FRAC;
     const unsigned hs = 64u - frac;
-    uint32_t top;
-    if (sh >= frac) {
-        const unsigned down = sh - frac;
-        top = (uint32_t)(ux >> down);
-    } else {
-        const unsigned up = frac - sh;
-        top = (uint32_t)(ux << up);
-    }
     const uint64_t nhi = ux >> hs;
     const uint64_t nlo = ux << frac;
-    const unsigned half_sh = sh / 2u;
-    uint64_t root = ((uint64_t)fix_isqrt32(top) + 1u) << half_sh;
-    for (int k = 0; k < 2; ++k) {
-        uint64_t rem;
-        root = (root + fix_udiv128(nhi, nlo, root, &rem)) >> 1;
-    }
+    const uint64_t r1 = fix_sqrt_estimate(ux);
+    uint64_t rem;
+    uint64_t root = (r1 + fix_udiv128(nhi, nlo, r1, &rem)) >> 1;
     uint64_t sq_hi;
     uint64_t sq_lo;
     fix_umul128(root, root, &sq_hi, &sq_lo);
@@ -300,7 +314,7 @@ adcs_real_t adcs_sqrt(adcs_real_t x)
         sq_lo = sq_lo - ((root << 1) + 1u); /* (r - 1)^2 = r^2 - 2 (r - 1) - 1, low word: n - r^2 < 2^64 */
     }
     /* n - root^2 = rem; round up when n > (root + 1/2)^2, i.e. rem > root */
-    const uint64_t rem = nlo - sq_lo;
+    rem = nlo - sq_lo;
     if (rem > root) {
         root = root + 1u;
     }
