@@ -152,7 +152,7 @@ static inline uint32_t fix_digit_fix16(uint32_t qh, uint32_t rh, uint32_t vhi, u
 
 /* u / v for u < v * 2^32 and v >= 2^31 (normalised): the 32-bit quotient and *r the remainder, with two
  * 32/32 divisions (UDIV) on 16-bit digits (Hacker's Delight, divlu). */
-static uint32_t fix_div64_32(uint64_t u, uint32_t v, uint32_t *r)
+static inline uint32_t fix_div64_32(uint64_t u, uint32_t v, uint32_t *r)
 {
     const uint32_t vn1 = v >> 16;
     const uint32_t vn0 = v & 0xFFFFu;
