@@ -62,19 +62,6 @@ static inline void fix_umul128(uint64_t a, uint64_t b, uint64_t *hi, uint64_t *l
     *hi = hh + (lh >> 32) + (hl >> 32) + (mid >> 32);
 }
 
-/* (hi, lo) >> s, rounded to nearest (half up on the magnitude); saturates when the result needs > 63 bits. */
-static inline uint64_t fix_shr128_round(uint64_t hi, uint64_t lo, unsigned s, int *ovf)
-{
-    const unsigned sm1 = s - 1u;
-    const unsigned cs = 64u - s;
-    const uint64_t half = (uint64_t)1 << sm1;
-    uint64_t l = lo + half;
-    uint64_t h = hi + ((l < lo) ? 1u : 0u);
-    const uint64_t top = h >> sm1;
-    *ovf = (top != 0u) ? (int)1 : (int)0; /* result >= 2^63 */
-    return (h << cs) | (l >> s);
-}
-
 adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
 {
     const uint64_t ua = fix_mag(a);

@@ -542,7 +542,7 @@ static void test_div_equivalence(void **state)
     }
     for (long k = 0; k < 1000000; ++k) { /* quotients at the saturation limit 2^23 and at the rounding ties */
         const int64_t b = rng_operand(1) >> (rng_next() % 24u);
-        const int64_t a = (int64_t)((uint64_t)ref_mag(b) << 23) + (int64_t)(rng_next() % 5u) - 2;
+        const int64_t a = (int64_t)(((ref_mag(b) << 23) + (rng_next() % 5u) - 2u) & (uint64_t)ADCS_FIX_MAX);
         bad += div_mismatch((a > 0) ? a : 1, b);
         const uint64_t d = 2u * ((rng_next() >> 24) | 1u); /* even divisor < 2^41: (q d + d/2) / 2^40 ties */
         const uint64_t q = rng_next() >> 40;
