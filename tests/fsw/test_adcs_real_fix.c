@@ -155,6 +155,453 @@ static void test_conversion_rounds_to_nearest(void **state)
     }
 }
 
+/* ---- Equivalence with the previous algorithms -------------------------------------------------------------
+ * The reference implementations below are the former bit-serial ones (restoring long division, digit-by-digit
+ * square root), kept verbatim in arithmetic: the faster flight algorithms (normalised Knuth division, Newton
+ * square root) must give the same bits and the same saturation count on every input. */
+static int ref_sat; /* saturations counted by the reference */
+
+static uint64_t ref_mag(int64_t a) { return (a < 0) ? ((uint64_t)0 - (uint64_t)a) : (uint64_t)a; }
+
+static int64_t ref_signed(uint64_t m, int neg)
+{
+    if (m > (uint64_t)ADCS_FIX_MAX) {
+        ++ref_sat;
+        return neg ? -ADCS_FIX_MAX : ADCS_FIX_MAX;
+    }
+    return neg ? -(int64_t)m : (int64_t)m;
+}
+
+static int64_t ref_div(int64_t a, int64_t b)
+{
+    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) { return ADCS_FIX_NAN; }
+    const int neg = ((a < 0) != (b < 0));
+    const uint64_t d = ref_mag(b);
+    if (d == 0u) {
+        ++ref_sat;
+        return (a < 0) ? -ADCS_FIX_MAX : ((a > 0) ? ADCS_FIX_MAX : 0);
+    }
+    const uint64_t ua = ref_mag(a);
+    const uint64_t nhi = ua >> 24;
+    const uint64_t nlo = ua << 40;
+    uint64_t rem = 0u;
+    uint64_t q = 0u;
+    int ovf = 0;
+    for (int i = 103; i >= 0; --i) { /* restoring division, one quotient bit per step */
+        const uint64_t bit = ((i >= 64) ? (nhi >> (i - 64)) : (nlo >> i)) & 1u;
+        const uint64_t carry = rem >> 63;
+        rem = (rem << 1) | bit;
+        if ((q >> 63) != 0u) { ovf = 1; }
+        q = q << 1;
+        if ((carry != 0u) || (rem >= d)) {
+            rem = rem - d;
+            q = q | 1u;
+        }
+    }
+    if ((rem >= (d - rem)) && (ovf == 0)) {
+        if (q == UINT64_MAX) { ovf = 1; } else { q = q + 1u; }
+    }
+    return ref_signed((ovf != 0) ? ((uint64_t)ADCS_FIX_MAX + 1u) : q, neg);
+}
+
+static int64_t ref_sqrt(int64_t x)
+{
+    if (x == ADCS_FIX_NAN) { return ADCS_FIX_NAN; }
+    if (x <= 0) {
+        if (x < 0) { ++ref_sat; }
+        return 0;
+    }
+    const uint64_t ux = (uint64_t)x;
+    uint64_t root = 0u;
+    uint64_t rem = 0u;
+    for (int i = 51; i >= 0; --i) { /* digit by digit, one root bit per bit pair of x * 2^40 */
+        const int sh = (2 * i) - 40;
+        const uint64_t pair = (sh >= 0) ? ((ux >> sh) & 3u) : 0u;
+        rem = (rem << 2) | pair;
+        const uint64_t trial = (root << 2) | 1u;
+        root = root << 1;
+        if (rem >= trial) {
+            rem = rem - trial;
+            root = root | 1u;
+        }
+    }
+    if (rem > root) { root = root + 1u; }
+    return (int64_t)root;
+}
+
+static uint64_t rng_state = 0x2545F4914F6CDD1DULL;
+static uint64_t rng_next(void) /* splitmix64 */
+{
+    uint64_t z = (rng_state += 0x9E3779B97F4A7C15ULL);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBULL;
+    return z ^ (z >> 31);
+}
+
+/* Operands of several shapes: uniform 64-bit, log-uniform magnitude (every bit length), sparse (1 to 3 bits
+ * set: exact quotients, ties of the rounding, perfect squares) and all-ones runs; random sign when sgn. */
+static int64_t rng_operand(int sgn)
+{
+    const uint64_t r = rng_next();
+    const uint64_t w = rng_next();
+    const unsigned len = (unsigned)(w % 64u);
+    uint64_t m;
+    switch ((r >> 60) & 3u) {
+    case 0u: m = r; break;
+    case 1u: m = (len == 0u) ? 0u : ((r >> (64u - len)) | (1ULL << (len - 1u))); break;
+    case 2u: m = (1ULL << (w & 63u)) | (((w >> 8) & 1u) ? (1ULL << ((w >> 16) & 63u)) : 0u)
+                 | (((w >> 9) & 1u) ? (1ULL << ((w >> 24) & 63u)) : 0u); break;
+    default: m = (len == 0u) ? 0u : ((~0ULL >> (64u - len)) ^ (((w >> 40) & 1u) ? 1u : 0u)); break;
+    }
+    m &= (uint64_t)ADCS_FIX_MAX;
+    const int64_t v = (int64_t)m;
+    return (sgn && ((r >> 62) & 1u)) ? -v : v;
+}
+
+/* Edge values: 0, +-1, +-2^k -1/0/+1 for every k, +-ADCS_FIX_MAX and the NaN code. */
+static int edge_values(int64_t *e)
+{
+    int n = 0;
+    e[n++] = 0;
+    e[n++] = ADCS_FIX_NAN;
+    for (int k = 0; k < 63; ++k) {
+        const int64_t p = (int64_t)(1ULL << k);
+        const int64_t c[3] = {p - 1, p, p + 1};
+        for (int j = 0; j < 3; ++j) {
+            if (c[j] > 0) {
+                e[n++] = c[j];
+                e[n++] = -c[j];
+            }
+        }
+    }
+    e[n++] = ADCS_FIX_MAX;
+    e[n++] = -ADCS_FIX_MAX;
+    e[n++] = ADCS_FIX_MAX - 1;
+    return n;
+}
+
+/* One division old vs new: same bits, same saturation count. */
+static long div_mismatch(int64_t a, int64_t b)
+{
+    ref_sat = 0;
+    const int64_t want = ref_div(a, b);
+    const int32_t before = adcs_num_sat_count();
+    const int64_t got = adcs_div(a, b);
+    const int32_t sat = adcs_num_sat_count() - before;
+    if ((got != want) || (sat != ref_sat)) {
+        print_error("div(%lld, %lld): %lld (sat %d), reference %lld (sat %d)\n", (long long)a, (long long)b,
+                    (long long)got, (int)sat, (long long)want, ref_sat);
+        return 1;
+    }
+    return 0;
+}
+
+/* The former product: four full partial products, a 128-bit rounding shift. */
+static int64_t ref_mul(int64_t a, int64_t b)
+{
+    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) { return ADCS_FIX_NAN; }
+    const int neg = ((a < 0) != (b < 0));
+    const uint64_t ua = ref_mag(a);
+    const uint64_t ub = ref_mag(b);
+    const uint64_t al = ua & 0xFFFFFFFFu, ah = ua >> 32, bl = ub & 0xFFFFFFFFu, bh = ub >> 32;
+    const uint64_t ll = al * bl, lh = al * bh, hl = ah * bl, hh = ah * bh;
+    const uint64_t mid = (ll >> 32) + (lh & 0xFFFFFFFFu) + (hl & 0xFFFFFFFFu);
+    const uint64_t lo = (mid << 32) | (ll & 0xFFFFFFFFu);
+    const uint64_t hi = hh + (lh >> 32) + (hl >> 32) + (mid >> 32);
+    const uint64_t l = lo + (1ULL << 39);
+    const uint64_t h = hi + ((l < lo) ? 1u : 0u);
+    const int ovf = (h >> 39) != 0u;
+    const uint64_t m = (h << 24) | (l >> 40);
+    return ref_signed(ovf ? ((uint64_t)ADCS_FIX_MAX + 1u) : m, neg);
+}
+
+/* One product new vs old vs the exact 128-bit rounding (ties away from zero, saturating): same bits, same
+ * saturation count. */
+static long mul_mismatch(int64_t a, int64_t b)
+{
+    ref_sat = 0;
+    const int64_t want = ref_mul(a, b);
+    int64_t exact = ADCS_FIX_NAN;
+    if ((a != ADCS_FIX_NAN) && (b != ADCS_FIX_NAN)) {
+        const i128_t p = (i128_t)a * (i128_t)b;
+        const i128_t h = (i128_t)1 << 39;
+        const i128_t r = (p >= 0) ? ((p + h) >> 40) : -((-p + h) >> 40);
+        exact = (r > ADCS_FIX_MAX) ? ADCS_FIX_MAX : ((r < -ADCS_FIX_MAX) ? -ADCS_FIX_MAX : (int64_t)r);
+    }
+    const int32_t before = adcs_num_sat_count();
+    const int64_t got = adcs_mul(a, b);
+    const int32_t sat = adcs_num_sat_count() - before;
+    if ((got != want) || (got != exact) || (sat != ref_sat)) {
+        print_error("mul(%lld, %lld): %lld (sat %d), reference %lld (sat %d), exact %lld\n", (long long)a,
+                    (long long)b, (long long)got, (int)sat, (long long)want, ref_sat, (long long)exact);
+        return 1;
+    }
+    return 0;
+}
+
+static void test_mul_equivalence(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-01, FSW-NUM-02");
+    adcs_num_sat_reset();
+    int64_t e[400];
+    const int ne = edge_values(e);
+    long bad = 0;
+    long n = 0;
+    for (int i = 0; i < ne; ++i) {
+        for (int j = 0; j < ne; ++j) {
+            bad += mul_mismatch(e[i], e[j]);
+            ++n;
+        }
+    }
+    for (long k = 0; k < 4000000; ++k) {
+        bad += mul_mismatch(rng_operand(1), rng_operand(1));
+        ++n;
+    }
+    for (long k = 0; k < 1000000; ++k) { /* products at the saturation limit and at rounding ties */
+        const int64_t a = rng_operand(1);
+        const uint64_t ma = ref_mag(a);
+        const unsigned la = (ma == 0u) ? 0u : (64u - (unsigned)__builtin_clzll(ma));
+        const unsigned sh = 103u - ((la > 62u) ? 62u : ((la < 41u) ? 41u : la)); /* 41 .. 62 */
+        const int64_t b = (int64_t)(((uint64_t)1 << sh) / ((ma == 0u) ? 1u : ma))
+                          + (int64_t)(rng_next() % 5u) - 2; /* |a b| near 2^103 */
+        bad += mul_mismatch(a, b);
+        const int64_t t = (int64_t)(((rng_next() >> 34) << 1) | 1u) << (rng_next() % 20u); /* odd * 2^k */
+        bad += mul_mismatch(t, (int64_t)1 << (39 - (int)(rng_next() % 20u)));
+        n += 2;
+    }
+    print_message("[fix] mul: %ld operand pairs, %ld different from the four-product reference or exact\n", n, bad);
+    assert_int_equal(bad, 0);
+    assert_true(n > 5000000);
+}
+
+/* The former atan2: magnitudes scaled by a 64-step search for the shift, then the same CORDIC vectoring. */
+static const int64_t ref_atan_q61[62] = {
+    1811004864519280711, 1069098597953152948, 564882337777596249, 286743094836456889, 143927976672616092,
+    72034151524184357, 36025865417378411, 18014032019027246, 9007153442175927, 4503593900760542,
+    2251799097857775, 1125899817364151, 562949942236502, 281474975312555, 140737488180565,
+    70368744155819, 35184372086101, 17592186044075, 8796093022165, 4398046511099,
+    2199023255551, 1099511627776, 549755813888, 274877906944, 137438953472,
+    68719476736, 34359738368, 17179869184, 8589934592, 4294967296,
+    2147483648, 1073741824, 536870912, 268435456, 134217728,
+    67108864, 33554432, 16777216, 8388608, 4194304,
+    2097152, 1048576, 524288, 262144, 131072,
+    65536, 32768, 16384, 8192, 4096,
+    2048, 1024, 512, 256, 128,
+    64, 32, 16, 8, 4,
+    2, 1};
+
+static int64_t ref_asr(int64_t v, int s)
+{
+    const uint64_t m = ref_mag(v) >> s;
+    return (v < 0) ? -(int64_t)m : (int64_t)m;
+}
+
+static int64_t ref_atan2(int64_t y, int64_t x)
+{
+    if ((x == ADCS_FIX_NAN) || (y == ADCS_FIX_NAN)) { return ADCS_FIX_NAN; }
+    uint64_t ux = ref_mag(x);
+    uint64_t uy = ref_mag(y);
+    if ((ux == 0u) && (uy == 0u)) { return 0; }
+    const uint64_t big = (ux > uy) ? ux : uy;
+    int up = 0;
+    int down = 0;
+    for (int i = 0; i < 64; ++i) {
+        if ((big << up) < (1ULL << 58)) { up = up + 1; }
+        if ((big >> down) >= (1ULL << 59)) { down = down + 1; }
+    }
+    ux = (ux << up) >> down;
+    uy = (uy << up) >> down;
+    int64_t vx = (int64_t)ux;
+    int64_t vy = (int64_t)uy;
+    int64_t z = 0;
+    for (int i = 0; i < 62; ++i) {
+        const int64_t dx = ref_asr(vy, i);
+        const int64_t dy = ref_asr(vx, i);
+        if (vy > 0) {
+            vx = vx + dx;
+            vy = vy - dy;
+            z = z + ref_atan_q61[i];
+        } else {
+            vx = vx - dx;
+            vy = vy + dy;
+            z = z - ref_atan_q61[i];
+        }
+    }
+    if (x < 0) { z = 7244019458077122842LL - z; } /* pi in Q61 */
+    const uint64_t m = ref_mag(z);
+    const int64_t r = (int64_t)((m + 1048576u) >> 21); /* Q61 -> Q40, half away from zero */
+    const int64_t rs = (z < 0) ? -r : r;
+    return (y < 0) ? -rs : rs;
+}
+
+static void test_atan2_equivalence(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-01");
+    int64_t e[400];
+    const int ne = edge_values(e);
+    long bad = 0;
+    long n = 0;
+    for (int i = 0; i < ne; ++i) {
+        for (int j = 0; j < ne; ++j) {
+            const int64_t got = adcs_atan2(e[i], e[j]);
+            const int64_t want = ref_atan2(e[i], e[j]);
+            bad += (got != want) ? 1 : 0;
+            ++n;
+        }
+    }
+    for (long k = 0; k < 300000; ++k) { /* every magnitude: the scale shift of each bit length */
+        const int64_t y = rng_operand(1);
+        const int64_t x = rng_operand(1);
+        bad += (adcs_atan2(y, x) != ref_atan2(y, x)) ? 1 : 0;
+        ++n;
+    }
+    print_message("[fix] atan2: %ld operand pairs, %ld different from the reference with the shift search\n", n, bad);
+    assert_int_equal(bad, 0);
+    assert_true(n > 400000);
+}
+
+/* The former saturating sum and difference: NaN test, then the two overflow tests, on every call. */
+static int64_t ref_add(int64_t a, int64_t b)
+{
+    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) { return ADCS_FIX_NAN; }
+    if ((b > 0) && (a > (ADCS_FIX_MAX - b))) { ++ref_sat; return ADCS_FIX_MAX; }
+    if ((b < 0) && (a < (-ADCS_FIX_MAX - b))) { ++ref_sat; return -ADCS_FIX_MAX; }
+    return a + b;
+}
+
+static int64_t ref_sub(int64_t a, int64_t b)
+{
+    if ((a == ADCS_FIX_NAN) || (b == ADCS_FIX_NAN)) { return ADCS_FIX_NAN; }
+    if ((b < 0) && (a > (ADCS_FIX_MAX + b))) { ++ref_sat; return ADCS_FIX_MAX; }
+    if ((b > 0) && (a < (-ADCS_FIX_MAX + b))) { ++ref_sat; return -ADCS_FIX_MAX; }
+    return a - b;
+}
+
+static long addsub_mismatch(int64_t a, int64_t b)
+{
+    ref_sat = 0;
+    const int64_t want_s = ref_add(a, b);
+    const int64_t want_d = ref_sub(a, b);
+    const int32_t before = adcs_num_sat_count();
+    const int64_t got_s = adcs_add(a, b);
+    const int64_t got_d = adcs_sub(a, b);
+    const int32_t sat = adcs_num_sat_count() - before;
+    if ((got_s != want_s) || (got_d != want_d) || (sat != ref_sat)) {
+        print_error("add/sub(%lld, %lld): %lld %lld (sat %d), reference %lld %lld (sat %d)\n", (long long)a,
+                    (long long)b, (long long)got_s, (long long)got_d, (int)sat, (long long)want_s,
+                    (long long)want_d, ref_sat);
+        return 1;
+    }
+    return 0;
+}
+
+static void test_add_sub_equivalence(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-02");
+    adcs_num_sat_reset();
+    int64_t e[400];
+    const int ne = edge_values(e);
+    long bad = 0;
+    long n = 0;
+    for (int i = 0; i < ne; ++i) { /* includes +-2^61 +-1, the bounds of the fast path, and +-2^62 */
+        for (int j = 0; j < ne; ++j) {
+            bad += addsub_mismatch(e[i], e[j]);
+            ++n;
+        }
+    }
+    for (long k = 0; k < 2000000; ++k) {
+        bad += addsub_mismatch(rng_operand(1), rng_operand(1));
+        ++n;
+    }
+    print_message("[fix] add/sub: %ld operand pairs, %ld different from the reference\n", n, bad);
+    assert_int_equal(bad, 0);
+    assert_true(n > 2000000);
+}
+
+static void test_div_equivalence(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-01, FSW-NUM-02");
+    adcs_num_sat_reset();
+    int64_t e[400];
+    const int ne = edge_values(e);
+    long bad = 0;
+    long n = 0;
+    for (int i = 0; i < ne; ++i) { /* every pair of edge values */
+        for (int j = 0; j < ne; ++j) {
+            bad += div_mismatch(e[i], e[j]);
+            ++n;
+        }
+    }
+    for (long k = 0; k < 3000000; ++k) { /* random operands of every shape */
+        bad += div_mismatch(rng_operand(1), rng_operand(1));
+        ++n;
+    }
+    for (long k = 0; k < 1000000; ++k) { /* quotients at the saturation limit 2^23 and at the rounding ties */
+        const int64_t b = rng_operand(1) >> (rng_next() % 24u);
+        const int64_t a = (int64_t)(((ref_mag(b) << 23) + (rng_next() % 5u) - 2u) & (uint64_t)ADCS_FIX_MAX);
+        bad += div_mismatch((a > 0) ? a : 1, b);
+        const uint64_t d = 2u * ((rng_next() >> 24) | 1u); /* even divisor < 2^41: (q d + d/2) / 2^40 ties */
+        const uint64_t q = rng_next() >> 40;
+        const uint64_t nn = q * d + d / 2u;
+        bad += div_mismatch((int64_t)(nn >> 40), (int64_t)d);
+        n += 2;
+    }
+    print_message("[fix] div: %ld operand pairs, %ld different from the bit-serial reference\n", n, bad);
+    assert_int_equal(bad, 0);
+    assert_true(n > 4000000);
+}
+
+static long sqrt_mismatch(int64_t x)
+{
+    ref_sat = 0;
+    const int64_t want = ref_sqrt(x);
+    const int32_t before = adcs_num_sat_count();
+    const int64_t got = adcs_sqrt(x);
+    const int32_t sat = adcs_num_sat_count() - before;
+    if ((got != want) || (sat != ref_sat)) {
+        print_error("sqrt(%lld): %lld (sat %d), reference %lld (sat %d)\n", (long long)x, (long long)got, (int)sat,
+                    (long long)want, ref_sat);
+        return 1;
+    }
+    return 0;
+}
+
+static void test_sqrt_equivalence(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-01, FSW-NUM-02");
+    adcs_num_sat_reset();
+    int64_t e[400];
+    const int ne = edge_values(e);
+    long bad = 0;
+    long n = 0;
+    for (int i = 0; i < ne; ++i) {
+        bad += sqrt_mismatch(e[i]);
+        ++n;
+    }
+    for (long k = 0; k < 3000000; ++k) {
+        bad += sqrt_mismatch(rng_operand(1));
+        ++n;
+    }
+    for (long k = 0; k < 1000000; ++k) { /* x * 2^40 at and next to perfect squares, and roots near a half */
+        const uint64_t r = rng_next() >> (12u + (unsigned)(rng_next() % 40u)); /* root of x * 2^40 < 2^51.5 */
+        const uint64_t s = (r >> 20) * (r >> 20); /* x = s: x * 2^40 = (2^20 sqrt s)^2 */
+        const uint64_t t = (r >> 20) * ((r >> 20) + 1u); /* x = k (k + 1): the root just below k + 1/2 */
+        for (int dlt = -1; dlt <= 1; ++dlt) {
+            bad += sqrt_mismatch((int64_t)(s & (uint64_t)ADCS_FIX_MAX) + dlt);
+            bad += sqrt_mismatch((int64_t)(t & (uint64_t)ADCS_FIX_MAX) + dlt);
+        }
+        n += 6;
+    }
+    print_message("[fix] sqrt: %ld operands, %ld different from the digit-by-digit reference\n", n, bad);
+    assert_int_equal(bad, 0);
+    assert_true(n > 4000000);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -163,6 +610,11 @@ int main(void)
         cmocka_unit_test(test_sqrt_div_mul),
         cmocka_unit_test(test_saturation_and_nan),
         cmocka_unit_test(test_conversion_rounds_to_nearest),
+        cmocka_unit_test(test_add_sub_equivalence),
+        cmocka_unit_test(test_mul_equivalence),
+        cmocka_unit_test(test_div_equivalence),
+        cmocka_unit_test(test_atan2_equivalence),
+        cmocka_unit_test(test_sqrt_equivalence),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
