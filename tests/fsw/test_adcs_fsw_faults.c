@@ -564,7 +564,7 @@ static void test_scrub_state_hit_and_step_counter_end(void **state)
 static void test_saturation_is_a_fault(void **state)
 {
     (void)state;
-    ADCS_REQUIREMENT("FSW-NUM-04, FSW-MODE-04");
+    ADCS_REQUIREMENT("FSW-NUM-05, FSW-MODE-04");
     const double J = 1.0e4;  /* [kg m^2] */
     const double kd = 100.0; /* [1/s] */
     const double w = 9.0;    /* [rad/s] */

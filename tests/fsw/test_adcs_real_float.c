@@ -54,7 +54,7 @@ static void check_point(grid_err_t *g, double yd, double xd)
 static void test_atan2_dense_grid(void **state)
 {
     (void)state;
-    ADCS_REQUIREMENT("FSW-NUM-05");
+    ADCS_REQUIREMENT("FSW-NUM-06");
     grid_err_t g = {0.0, 0.0, 0};
     /* 1. every direction (400,001 angles over the circle) at radii from 1e-6 to 1e3 */
     const double radii[4] = {1.0e-6, 1.0e-2, 1.0, 1.0e3};
@@ -104,7 +104,7 @@ static void test_atan2_dense_grid(void **state)
 static void test_atan2_special_cases(void **state)
 {
     (void)state;
-    ADCS_REQUIREMENT("FSW-NUM-05");
+    ADCS_REQUIREMENT("FSW-NUM-06");
     const adcs_real_t z = (adcs_real_t)0;
     const adcs_real_t inf = (adcs_real_t)INFINITY;
     const adcs_real_t v[9] = {z, -z, (adcs_real_t)1, (adcs_real_t)-1, inf, -inf, (adcs_real_t)3, (adcs_real_t)-3,
@@ -151,7 +151,7 @@ static void check_trig(grid_err_t *g, double xd)
 static void test_sin_cos_dense_grid(void **state)
 {
     (void)state;
-    ADCS_REQUIREMENT("FSW-NUM-05");
+    ADCS_REQUIREMENT("FSW-NUM-06");
     grid_err_t g = {0.0, 0.0, 0};
     /* 1. [-2 pi, 2 pi], 1,000,001 points */
     for (long k = 0; k <= 1000000; ++k) {

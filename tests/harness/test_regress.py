@@ -45,7 +45,21 @@ def test_check_detects_a_moved_metric() -> None:
     assert len(regress.check(n, g)) == 2
 
 
-@pytest.mark.req("FSW-NUM-06")
+@pytest.mark.req("MIS-VAR-01")
+def test_accuracy_against_f64() -> None:
+    def row(met: bool, ratio: float) -> dict:
+        return {"requirement_met": met, "band_ratio_f64": ratio}
+    t = {"scenarios": {
+        "a": {"f64": row(True, 1.0), "f32": row(True, 1.0), "fix": row(True, 1.49)},
+        "b": {"f64": row(True, 1.0), "f32": row(True, 1.0), "fix": row(False, 1.94)},
+        "c": {"f64": row(False, 1.0), "fix": row(False, 9.0)},  # f64 misses it too: not a shortfall of fix
+        "d": {"f64": row(True, 1.0), "fix": row(True, float("nan"))}}}
+    bad = regress.accuracy(t)
+    assert bad == ["b/fix: requirement missed (f64 meets it)", "b/fix: steady-state band 1.94 x f64's (limit 1.5)",
+                   "d/fix: steady-state band nan x f64's (limit 1.5)"]
+
+
+@pytest.mark.req("FSW-NUM-07")
 @pytest.mark.parametrize("scenario", regress.SCENARIOS)
 def test_fix_never_saturates_in_the_regression_set(tmp_path: Path, scenario: str) -> None:
     # The fixed-point core's final saturation count (in-process run) is 0, and no step raised FAULT_NUM_SAT.

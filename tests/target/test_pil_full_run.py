@@ -17,7 +17,7 @@ import pytest
 from adcs_harness import telemetry
 from adcs_harness.paths import repo_root
 
-pytestmark = pytest.mark.req("PIL-04")
+pytestmark = pytest.mark.req("PIL-08")
 
 SCENARIO = repo_root() / "scenarios" / "uys1_pd_ekf.toml"  # the default scenario: 300 s at 100 Hz
 STEPS = 30000

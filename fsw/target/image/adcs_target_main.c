@@ -14,6 +14,11 @@
  * (or refused, the active table kept), and answered with an LCM fsw_table_status_t, exactly as the host FSW
  * node does. A scrub fault of the active table is recovered by re-loading the last accepted image.
  *
+ * Link recovery (docs/pil.md, "Transport"): the host sends a request again, with the same seq, when its answer
+ * was lost or corrupted. A STEP or TABLE request equal to the last one served (type, seq and CRC) is answered
+ * with the cached reply frame, so a step is never executed twice and a table part never stored twice; RESET and
+ * STATS are idempotent and simply served again.
+ *
  * Memory: everything static. Nothing allocates (the arena of adcs_target_syscalls.c is locked at the first
  * STEP and any later use exits the emulator).
  */
@@ -51,7 +56,6 @@ static uint32_t adcs_ticks_to_instr(const adcs_calib_t *c, uint32_t ticks)
 
 /* ---- state (static: no heap, nothing large on the stack) ---- */
 typedef struct {
-    adcs_fsw_state_t fsw;
     adcs_fsw_params_t inactive; /* table load buffer */
     adcs_table_image_t good;    /* last table accepted (boot default first): re-loaded after a scrub fault */
     adcs_table_id_t good_id;
@@ -64,16 +68,33 @@ typedef struct {
     uint32_t bad_type;
     uint32_t bad_payload;
     uint32_t instr_min, instr_max;
+    uint32_t replays; /* requests answered from the reply cache */
 } adcs_target_t;
 
+/* The reply to the last STEP or TABLE request, sent again verbatim when that request is retransmitted. */
+typedef struct {
+    uint8_t frame[ADCS_FRAME_MAX];
+    size_t len;
+    uint8_t type;  /* request type */
+    uint32_t seq;  /* request seq */
+    uint32_t crc;  /* request CRC-32 */
+    int valid;
+} adcs_reply_cache_t;
+
 static adcs_target_t adcs_t;
+/* The core's state in an object of its own: its size in the image's symbol table (arm-none-eabi-nm -S) is
+ * sizeof(adcs_fsw_state_t) of this build, reported by the budgets benchmark (docs/pil.md). */
+static adcs_fsw_state_t adcs_fsw_state;
 static adcs_frame_rx_t adcs_rx;
 static uint8_t adcs_tx[ADCS_FRAME_MAX];
+static size_t adcs_tx_len; /* bytes of the last frame sent */
+static adcs_reply_cache_t adcs_cache;
 static uint8_t adcs_pl[ADCS_FRAME_MAX_PAYLOAD];
 
 static int adcs_send(uint8_t type, uint32_t seq, const uint8_t *payload, size_t n)
 {
     const size_t len = adcs_frame_encode(type, seq, payload, n, adcs_tx, sizeof adcs_tx);
+    adcs_tx_len = len;
     return (len > 0U) ? adcs_chan_write(adcs_tx, len) : -1;
 }
 
@@ -92,15 +113,38 @@ static int adcs_reset(void)
     adcs_cfg_uys1_image(&adcs_t.good);
     adcs_t.good_id.version = 0;
     adcs_t.good_id.crc = adcs_table_image_crc(&adcs_t.good);
-    adcs_t.fsw.initialized = 0; /* a clean start, not a load in flight */
+    adcs_fsw_state.initialized = 0; /* a clean start, not a load in flight */
     adcs_t.tbl_fill = 0U;
-    const adcs_status_t st = adcs_app_table_activate(&adcs_t.fsw, &adcs_t.inactive, &adcs_t.good, &adcs_t.good_id, &diag);
+    const adcs_status_t st = adcs_app_table_activate(&adcs_fsw_state, &adcs_t.inactive, &adcs_t.good, &adcs_t.good_id, &diag);
     adcs_t.initialised = (st == ADCS_OK) ? 1 : 0;
     return adcs_t.initialised;
 }
 
+static uint32_t adcs_request_crc(const adcs_frame_t *f)
+{
+    return adcs_frame_get_u32(&f->payload[f->len]); /* the trailer follows the payload in the receive buffer */
+}
+
+static int adcs_is_retransmit(const adcs_frame_t *f)
+{
+    return (adcs_cache.valid != 0) && (f->type == adcs_cache.type) && (f->seq == adcs_cache.seq) &&
+           (adcs_request_crc(f) == adcs_cache.crc);
+}
+
+/* Keep the frame just sent (the answer to f) for a retransmission of f. */
+static void adcs_cache_reply(const adcs_frame_t *f)
+{
+    adcs_cache.valid = (adcs_tx_len > 0U) ? 1 : 0;
+    adcs_cache.len = adcs_tx_len;
+    adcs_cache.type = f->type;
+    adcs_cache.seq = f->seq;
+    adcs_cache.crc = adcs_request_crc(f);
+    (void)memcpy(adcs_cache.frame, adcs_tx, adcs_tx_len);
+}
+
 static int adcs_on_reset(const adcs_frame_t *f)
 {
+    adcs_cache.valid = 0; /* a new run: nothing before it is answered again */
     const uint8_t status = (uint8_t)((adcs_reset() != 0) ? 0U : 1U);
     return adcs_send((uint8_t)ADCS_FRAME_T_RESET_ACK, f->seq, &status, 1U);
 }
@@ -116,16 +160,16 @@ static int adcs_table_done(const adcs_frame_t *f)
     if (adcs_app_decode_table(adcs_t.tbl, adcs_t.tbl_fill, &msg) != ADCS_APP_DROP_NONE) { return 1; }
     if (adcs_app_table_from_msg(&msg, &adcs_t.rx, &id, &diag) != ADCS_OK) {
         code = ADCS_FSW_TABLE_STATUS_T_STATUS_CORRUPT;
-        (void)adcs_fsw_table_refuse(&adcs_t.fsw, &diag);
-    } else if ((id.version == adcs_t.fsw.tbl.id.version) && (id.crc == adcs_t.fsw.tbl.id.crc)) {
+        (void)adcs_fsw_table_refuse(&adcs_fsw_state, &diag);
+    } else if ((id.version == adcs_fsw_state.tbl.id.version) && (id.crc == adcs_fsw_state.tbl.id.crc)) {
         /* already the active table (sent again because the answer was lost): answer, do not reload */
-    } else if (adcs_app_table_activate(&adcs_t.fsw, &adcs_t.inactive, &adcs_t.rx, &id, &diag) == ADCS_OK) {
+    } else if (adcs_app_table_activate(&adcs_fsw_state, &adcs_t.inactive, &adcs_t.rx, &id, &diag) == ADCS_OK) {
         adcs_t.good = adcs_t.rx;
         adcs_t.good_id = id;
     } else {
         code = ADCS_FSW_TABLE_STATUS_T_STATUS_REJECTED;
     }
-    adcs_app_table_status(&msg, code, (code == ADCS_FSW_TABLE_STATUS_T_STATUS_ACCEPTED) ? NULL : &diag, &adcs_t.fsw, &st);
+    adcs_app_table_status(&msg, code, (code == ADCS_FSW_TABLE_STATUS_T_STATUS_ACCEPTED) ? NULL : &diag, &adcs_fsw_state, &st);
     const int n = adcs_fsw_table_status_t_encode(adcs_pl, 0, (int)sizeof adcs_pl, &st);
     if (n < 0) { return 1; }
     return adcs_send((uint8_t)ADCS_FRAME_T_TABLE_STATUS, f->seq, adcs_pl, (size_t)n);
@@ -183,11 +227,11 @@ static int adcs_on_step(const adcs_frame_t *f)
     adcs_app_sensors_to_in(&st, &tach, &in);
     const uint32_t sp = adcs_target_step_stack_paint(); /* outside the timed window */
     const uint32_t t0 = adcs_systick_now();
-    (void)adcs_fsw_step(&adcs_t.fsw, &in, &out); /* rejected inputs are in out's flags and counters */
+    (void)adcs_fsw_step(&adcs_fsw_state, &in, &out); /* rejected inputs are in out's flags and counters */
     const uint32_t ticks = adcs_systick_since(t0);
     if ((out.fault_flags & ADCS_FAULT_TABLE_CORRUPT) != 0) {
         adcs_table_diag_t diag; /* scrub fault: re-load the last accepted image, effective next step */
-        (void)adcs_app_table_activate(&adcs_t.fsw, &adcs_t.inactive, &adcs_t.good, &adcs_t.good_id, &diag);
+        (void)adcs_app_table_activate(&adcs_fsw_state, &adcs_t.inactive, &adcs_t.good, &adcs_t.good_id, &diag);
     }
     const uint32_t step_stack = adcs_target_step_stack_used(sp);
     const uint32_t instr = adcs_ticks_to_instr(&adcs_t.calib, ticks);
@@ -209,14 +253,16 @@ static int adcs_on_step(const adcs_frame_t *f)
     return (adcs_send((uint8_t)ADCS_FRAME_T_STEP_REPLY, f->seq, adcs_pl, at + 2U + (size_t)n_cmd) == 0) ? 0 : -1;
 }
 
-/* STATS reply: 14 u32 counters, in this order (docs/pil.md). */
+/* STATS reply: ADCS_STATS_N u32 counters, in this order (docs/pil.md). */
+#define ADCS_STATS_N 16U
 static int adcs_on_stats(const adcs_frame_t *f)
 {
-    const uint32_t v[14] = {adcs_rx.frames_ok, adcs_rx.bad_crc, adcs_rx.oversize, adcs_rx.sync_skipped,
+    const uint32_t v[ADCS_STATS_N] = {adcs_rx.frames_ok, adcs_rx.bad_crc, adcs_rx.oversize, adcs_rx.sync_skipped,
                             adcs_t.bad_type, adcs_t.bad_payload, adcs_t.steps, adcs_t.instr_min, adcs_t.instr_max,
                             adcs_target_stack_used(), adcs_target_stack_size(), adcs_target_arena_used(),
-                            adcs_t.calib.overhead_ticks, adcs_t.calib.ticks_1000};
-    for (size_t i = 0U; i < 14U; ++i) { adcs_frame_put_u32(&adcs_pl[4U * i], v[i]); }
+                            adcs_t.calib.overhead_ticks, adcs_t.calib.ticks_1000,
+                            adcs_t.replays, adcs_chan_overruns()};
+    for (size_t i = 0U; i < ADCS_STATS_N; ++i) { adcs_frame_put_u32(&adcs_pl[4U * i], v[i]); }
     return adcs_send((uint8_t)ADCS_FRAME_T_STATS_REPLY, f->seq, adcs_pl, sizeof v);
 }
 
@@ -240,6 +286,9 @@ int main(void)
             adcs_frame_rx_commit(&adcs_rx, (size_t)n);
         } else if (s != ADCS_FRAME_OK) {
             rc = adcs_send_error(0U, s); /* bad CRC or oversized: counted by the receiver */
+        } else if (adcs_is_retransmit(&f) != 0) {
+            adcs_t.replays++; /* the answer was lost: the same reply again, the request is not executed twice */
+            rc = adcs_chan_write(adcs_cache.frame, adcs_cache.len);
         } else if (f.type == ADCS_FRAME_T_RESET) {
             rc = adcs_on_reset(&f);
         } else if (f.type == ADCS_FRAME_T_TABLE) {
@@ -248,12 +297,14 @@ int main(void)
                 adcs_t.bad_payload++;
                 rc = adcs_send_error(f.seq, ADCS_FRAME_E_PAYLOAD);
             }
+            adcs_cache_reply(&f);
         } else if (f.type == ADCS_FRAME_T_STEP) {
             rc = adcs_on_step(&f);
             if (rc > 0) {
                 adcs_t.bad_payload++;
                 rc = adcs_send_error(f.seq, ADCS_FRAME_E_PAYLOAD);
             }
+            adcs_cache_reply(&f);
         } else if (f.type == ADCS_FRAME_T_STATS) {
             rc = adcs_on_stats(&f);
         } else if (f.type == ADCS_FRAME_T_HALT) {
