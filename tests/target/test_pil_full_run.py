@@ -22,8 +22,8 @@ pytestmark = pytest.mark.req("PIL-08")
 SCENARIO = repo_root() / "scenarios" / "uys1_pd_ekf.toml"  # the default scenario: 300 s at 100 Hz
 STEPS = 30000
 DEFAULT_TARGET = "cortex-m4f"  # the harness's PIL target when none is named
-PAIRS = [("f32", "cortex-m4f")]
-WALL_LIMIT_S = 60.0  # run + replay; the CI budget of this test
+PAIRS = [("f32", "cortex-m4f"), ("fix", "cortex-m3")]
+WALL_LIMIT_S = 60.0  # run + replay of one pair; the CI budget of this test
 
 
 def _adcs(*args: str) -> subprocess.CompletedProcess[str]:
