@@ -49,29 +49,31 @@ void adcs_m4_mul(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out)
 
 adcs_status_t adcs_m4_spd_inverse(const adcs_mat4_t *a, adcs_real_t min_pivot, adcs_mat4_t *out)
 {
-    adcs_mat4_t l; /* lower Cholesky factor, a = l l^T */
-    adcs_m4_zero(&l);
+    /* The lower Cholesky factor l (a = l l^T) lives in out, transposed in its strict upper triangle, and its
+     * diagonal in d: no 4x4 factor on the stack. Only the lower triangle of a is read, and it is read before
+     * out's lower triangle is written: a and out may be the same matrix. */
+    adcs_real_t d[4];
     for (int j = 0; j < 4; ++j) {
-        adcs_real_t d = a->m[j][j];
-        for (int k = 0; k < j; ++k) { d = adcs_sub(d, adcs_mul(l.m[j][k], l.m[j][k])); }
-        if (!(d > min_pivot)) {
+        adcs_real_t p = a->m[j][j];
+        for (int k = 0; k < j; ++k) { p = adcs_sub(p, adcs_mul(out->m[k][j], out->m[k][j])); }
+        if (!(p > min_pivot)) {
+            adcs_m4_zero(out); /* no partial factor is left behind */
             /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
-            return ADCS_E_NUMERIC; /* also catches NaN; out untouched */
+            return ADCS_E_NUMERIC; /* also catches NaN */
         }
-        l.m[j][j] = adcs_sqrt(d);
+        d[j] = adcs_sqrt(p);
         for (int i = j + 1; i < 4; ++i) {
             adcs_real_t s = a->m[i][j];
-            for (int k = 0; k < j; ++k) { s = adcs_sub(s, adcs_mul(l.m[i][k], l.m[j][k])); }
-            l.m[i][j] = adcs_div(s, l.m[j][j]);
+            for (int k = 0; k < j; ++k) { s = adcs_sub(s, adcs_mul(out->m[k][i], out->m[k][j])); }
+            out->m[j][i] = adcs_div(s, d[j]);
         }
     }
-    /* out <- l^-1 (lower triangular), column by column by forward substitution. */
-    adcs_m4_zero(out);
+    /* Lower triangle of out <- l^-1, column by column by forward substitution (l^T stays above it). */
     for (int c = 0; c < 4; ++c) {
         for (int i = c; i < 4; ++i) {
             adcs_real_t s = (i == c) ? adcs_r(1.0) : adcs_r(0.0);
-            for (int k = c; k < i; ++k) { s = adcs_sub(s, adcs_mul(l.m[i][k], out->m[k][c])); }
-            out->m[i][c] = adcs_div(s, l.m[i][i]);
+            for (int k = c; k < i; ++k) { s = adcs_sub(s, adcs_mul(out->m[k][i], out->m[k][c])); }
+            out->m[i][c] = adcs_div(s, d[i]);
         }
     }
     /* a^-1 = l^-T l^-1, in place: entry (i, j), i <= j, needs l^-1 at rows >= j of columns i and j, which

@@ -85,8 +85,9 @@ void adcs_m4_zero(adcs_mat4_t *out);
 /** out = a b (out may not alias a or b) */
 void adcs_m4_mul(const adcs_mat4_t *a, const adcs_mat4_t *b, adcs_mat4_t *out);
 /**
- * Inverse of a symmetric positive-definite 4x4 matrix by Cholesky factorisation.
- * @return ADCS_E_NUMERIC (out untouched) when a pivot is not above min_pivot.
+ * Inverse of a symmetric positive-definite 4x4 matrix by Cholesky factorisation. Only the lower triangle
+ * of a is read; a and out may be the same matrix (inverse in place).
+ * @return ADCS_E_NUMERIC (out zero) when a pivot is not above min_pivot.
  */
 adcs_status_t adcs_m4_spd_inverse(const adcs_mat4_t *a, adcs_real_t min_pivot, adcs_mat4_t *out);
 
