@@ -18,6 +18,7 @@
 #include "adcs/adcs_ekf.h"
 #include "adcs/adcs_check.h"
 #include "adcs/adcs_range_probe.h"
+#include "adcs/adcs_stage.h"
 
 #include <stddef.h>
 
@@ -314,7 +315,7 @@ static void ekf_gft_row(const ekf_omega_t *f, const adcs_mat4_t *g, int i, ekf_s
  * is and only Q needs it: N (F P+ F^T + Q) N^T = F P+ F^T + N Q N^T, and for the diagonal Q
  * (N Q N^T)_ij = Q_i delta_ij - q_i q_j (Q_i + Q_j - q^T Q q) (|q-|^2 = 1 up to rounding: no 1/|q-|^2 factor).
  * F P F^T is formed as G = F P column by column, then G F^T row by row (each pair once). */
-static adcs_status_t ekf_predict(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_vec3_t *w_BN_B)
+ADCS_STAGE static adcs_status_t ekf_predict(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_vec3_t *w_BN_B)
 {
     ekf_omega_t f;
     ekf_sym_t c; /* P- */
@@ -491,7 +492,7 @@ static void ekf_joseph_row(const adcs_mat4_t *am, const adcs_cov_t r[4], const a
 typedef enum { EKF_FUSED = 0, EKF_GATED = 1, EKF_NUMERIC = 2, EKF_NUMERIC_UPDATE = 3 } ekf_fuse_t;
 
 /* Cholesky factor of S = P- + R, the NIS and the gate; when the sample passes, A = R S^-1 (see ekf_fuse). */
-static ekf_fuse_t ekf_gate(const adcs_ekf_params_t *p, const adcs_ekf_state_t *s, const adcs_real_t nu[4],
+ADCS_STAGE static ekf_fuse_t ekf_gate(const adcs_ekf_params_t *p, const adcs_ekf_state_t *s, const adcs_real_t nu[4],
                            adcs_real_t *nis, adcs_mat4_t *am)
 {
     ekf_sym_t x; /* L^-1 */
@@ -517,7 +518,7 @@ static ekf_fuse_t ekf_gate(const adcs_ekf_params_t *p, const adcs_ekf_state_t *s
 
 /* q+ = q- + K nu [2.39] (K nu = nu - A nu, each row from K_ii = 1 - A_ii), the Joseph form [2.40], then
  * normalise q+ and (tangent form) project P+ with the norm of this normalisation. */
-static ekf_fuse_t ekf_update(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_real_t nu[4],
+ADCS_STAGE static ekf_fuse_t ekf_update(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_real_t nu[4],
                              const adcs_mat4_t *am)
 {
     ekf_sym_t c; /* P+ */
@@ -608,7 +609,7 @@ static void ekf_align(adcs_quat_t *y, const adcs_quat_t *q)
 }
 
 /* A new sample on an initialised filter: gate, update, or re-initialise after too many rejects. */
-static void ekf_measure(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_quat_t *y,
+ADCS_STAGE static void ekf_measure(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_quat_t *y,
                         adcs_ekf_out_t *out)
 {
     const ekf_fuse_t r = ekf_fuse(p, s, y, &out->nis);

@@ -24,6 +24,7 @@
 
 #include "adcs/adcs_check.h"
 #include "adcs/adcs_range_probe.h"
+#include "adcs/adcs_stage.h"
 
 #define MEKF_N ADCS_MEKF_N
 /* Cholesky pivots of S must exceed this fraction of min(R) (S >= R in exact arithmetic). */
@@ -347,7 +348,7 @@ adcs_quat_t adcs_mekf_apply(adcs_quat_t q, adcs_vec3_t dtheta)
 
 /* ---- filter ------------------------------------------------------------------------------------------- */
 
-static void mekf_init_from(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in)
+ADCS_STAGE static void mekf_init_from(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in)
 {
     s->consecutive_rejects = 0;
     s->q_BN = in->q_BN_meas;
@@ -380,7 +381,7 @@ static void mekf_init_from(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, co
 
 /* Phi = I + F T + F^2 T^2/2 with the structure of F (F21 = 0, F12 diagonal, A = F11, D = F22):
  * Phi11 = I + A T + A^2 T^2/2, Phi12 = F12 T + (A F12 + F12 D) T^2/2, Phi21 = 0, Phi22 = I + D T + D^2 T^2/2 */
-static void mekf_phi(const adcs_mat6_t *f, adcs_real_t t, adcs_mat6_t *phi)
+ADCS_STAGE static void mekf_phi(const adcs_mat6_t *f, adcs_real_t t, adcs_mat6_t *phi)
 {
     const adcs_real_t t2h = adcs_mul(adcs_mul(t, t), adcs_r(0.5));
     for (int i = 0; i < 3; ++i) {
@@ -403,7 +404,7 @@ static void mekf_phi(const adcs_mat6_t *f, adcs_real_t t, adcs_mat6_t *phi)
 
 /* P <- Phi P Phi^T + Q_d with Phi21 = 0: C = Phi P into c, then the upper triangle of C Phi^T + Q_d.
  * Row-major loops with constant bounds: one row of Phi (or C) is reused across the inner loops. */
-static void mekf_cov_propagate(const adcs_mat6_t *phi, const adcs_cov_t q_d[ADCS_MEKF_NQ], adcs_mat6_t *c,
+ADCS_STAGE static void mekf_cov_propagate(const adcs_mat6_t *phi, const adcs_cov_t q_d[ADCS_MEKF_NQ], adcs_mat6_t *c,
                                adcs_mat6_t *pm)
 {
     for (int i = 0; i < 3; ++i) {
@@ -441,7 +442,7 @@ static void mekf_cov_propagate(const adcs_mat6_t *phi, const adcs_cov_t q_d[ADCS
 
 /* Propagation over one step. Cannot fail: a non-finite rate or covariance is caught by mekf_state_valid (the
  * quaternion comes out of adcs_quat_normalize finite, the identity for a non-finite input). */
-static void mekf_propagate(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in)
+ADCS_STAGE static void mekf_propagate(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in)
 {
     const adcs_real_t t = p->dt_s;
     /* The step's vectors live in rows of work_b (free until Phi is formed): nothing of this on the stack. */
@@ -603,7 +604,7 @@ static void mekf_add_krk(const adcs_cov_t r[MEKF_N], const adcs_mat6_t *k, adcs_
     }
 }
 
-static void mekf_joseph(const adcs_cov_t r[MEKF_N], const adcs_mat6_t *k, adcs_real_t h, adcs_mat6_t *a,
+ADCS_STAGE static void mekf_joseph(const adcs_cov_t r[MEKF_N], const adcs_mat6_t *k, adcs_real_t h, adcs_mat6_t *a,
                         adcs_mat6_t *pm)
 {
     mekf_i_minus_kh(k, h, a);
@@ -675,7 +676,7 @@ static mekf_fuse_t mekf_fuse(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, 
 /* 1 when the state is finite and the variances are >= 0. A sum is non-finite when one of its terms is (the
  * magnitudes here are far from overflowing it): one check per class instead of one per entry; P is symmetric,
  * its upper triangle is summed. */
-static int mekf_state_valid(const adcs_mekf_state_t *s)
+ADCS_STAGE static int mekf_state_valid(const adcs_mekf_state_t *s)
 {
     adcs_real_t x = s->q_BN.q[3];
     for (int i = 0; i < 3; ++i) { x = adcs_add(adcs_add(adcs_add(x, s->q_BN.q[i]), s->w_BN_B.v[i]), s->bias.v[i]); }
@@ -700,7 +701,7 @@ static void mekf_fill_out(const adcs_mekf_state_t *s, adcs_mekf_out_t *out)
 
 /* A new sample on an initialised filter: gate and update; 1 when the filter must restart from the sample (too
  * many consecutive rejects, or the numeric guard). */
-static int32_t mekf_measure(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in,
+ADCS_STAGE static int32_t mekf_measure(const adcs_mekf_params_t *p, adcs_mekf_state_t *s, const adcs_mekf_in_t *in,
                             adcs_mekf_out_t *out)
 {
     int32_t reinit = 0;

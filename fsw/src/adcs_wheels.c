@@ -25,6 +25,7 @@
  */
 #include "adcs/adcs_wheels.h"
 #include "adcs/adcs_check.h"
+#include "adcs/adcs_stage.h"
 
 #include <stddef.h>
 
@@ -139,7 +140,7 @@ static adcs_real_t wheels_det3(adcs_vec3_t a, adcs_vec3_t b, adcs_vec3_t c)
  * first of equal ones) made positive. cache_null = 0 unless the exact allocation was built (ok, not damped) for
  * all 4 wheels and the cofactors do not vanish (the axes span 3-D).
  */
-static void wheels_null(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, uint32_t mask, int ok, int damped)
+ADCS_STAGE static void wheels_null(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, uint32_t mask, int ok, int damped)
 {
     const adcs_vec3_t *a = p->axis_B;
     adcs_real_t n[ADCS_WHEELS_MAX];
@@ -213,15 +214,14 @@ static void wheels_fill(const adcs_wheels_params_t *p, uint32_t mask, int damped
  * non-finite axes); rows of excluded wheels 0. */
 static void wheels_build(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, uint32_t mask)
 {
-    adcs_mat4_t m;  /* G padded with a unit fourth row and column, or M */
-    adcs_mat4_t a;  /* its inverse */
+    adcs_mat4_t a; /* G padded with a unit fourth row and column, or M; inverted in place */
     int damped = 0;
     int ok = 0;
     for (int pass = 0; (pass < 2) && (ok == 0); ++pass) {
         damped = pass;
-        wheels_fill(p, mask, damped, &m);
+        wheels_fill(p, mask, damped, &a);
         const adcs_real_t min_pivot = (damped == 0) ? adcs_r(ADCS_WHEELS_GRAM_MIN_PIVOT) : adcs_r(0.5 * ADCS_WHEELS_DAMPING);
-        ok = (adcs_m4_spd_inverse(&m, min_pivot, &a) == ADCS_OK) ? (int)1 : (int)0;
+        ok = (adcs_m4_spd_inverse(&a, min_pivot, &a) == ADCS_OK) ? (int)1 : (int)0;
     }
     /* W_ic = sum_k X_ik Y_kc: exact, X = A^T (a_i . column c of G^-1); damped, X = M^-1, Y = A^T */
     for (int i = 0; i < ADCS_WHEELS_MAX; ++i) {
