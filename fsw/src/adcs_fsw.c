@@ -19,6 +19,7 @@
 #include "adcs/adcs_input.h"
 #include "adcs/adcs_mode.h"
 #include "adcs/adcs_params.h"
+#include "adcs/adcs_stage.h"
 #include "adcs/adcs_time.h"
 
 #define ADCS_FSW_RAD2DEG 57.295779513082320876798
@@ -181,12 +182,11 @@ static void out_counters(const adcs_fsw_state_t *s, adcs_fsw_out_t *out)
 }
 
 /* MEKF (docs/mekf.md): attitude and rate for the controller. */
-static int32_t estimate_mekf(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t u_applied, adcs_fsw_out_t *out,
-                             int32_t *faults)
+ADCS_STAGE static int32_t estimate_mekf(adcs_fsw_state_t *s, int32_t meas_new, adcs_fsw_out_t *out, int32_t *faults)
 {
     adcs_mekf_in_t *min = &s->work.mekf.in;
     adcs_mekf_out_t *mout = &s->work.mekf.out;
-    min->u_B = u_applied;
+    min->u_B = s->u_prev_B; /* body torque of the last command, after wheel limits */
     min->h_B = wheel_momentum_B(s);
     min->w_gyro = s->w_gyro;
     min->gyro_valid = s->gyro_ok;
@@ -211,20 +211,9 @@ static int32_t estimate_mekf(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t 
     return s->mekf.initialized;
 }
 
-/* Estimation. Returns 1 when the estimate is initialised. */
-static int32_t estimate(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t u_applied, adcs_fsw_out_t *out,
-                        int32_t *faults)
+/* EKF (docs/ekf.md): attitude for the controller. */
+ADCS_STAGE static int32_t estimate_ekf(adcs_fsw_state_t *s, int32_t meas_new, adcs_fsw_out_t *out, int32_t *faults)
 {
-    if (s->params.estimator == (int32_t)ADCS_EST_MEKF) {
-        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
-        return estimate_mekf(s, meas_new, u_applied, out, faults);
-    }
-    if (s->params.estimator == (int32_t)ADCS_EST_RAW) {
-        /* Raw sensor [001 4.1]: the last accepted measurement is the estimate, held between samples. */
-        out->q_BN_est = s->q_BN_meas;
-        out->n_state = 0;
-        return s->have_accepted; /* cppcheck-suppress misra-c2012-15.5 ; early return */
-    }
     adcs_ekf_in_t *ein = &s->work.ekf.in;
     adcs_ekf_out_t *eout = &s->work.ekf.out;
     ein->w_BN_B = (s->params.gyro != 0) ? s->w_gyro : s->w_BN_B_meas; /* held sample, or the gyro */
@@ -244,6 +233,22 @@ static int32_t estimate(adcs_fsw_state_t *s, int32_t meas_new, adcs_vec3_t u_app
     out->n_state = 4;
     for (int i = 0; i < 4; ++i) { out->P_diag[i] = eout->P_diag[i]; }
     return s->ekf.initialized;
+}
+
+/* Estimation. Returns 1 when the estimate is initialised. */
+static int32_t estimate(adcs_fsw_state_t *s, int32_t meas_new, adcs_fsw_out_t *out, int32_t *faults)
+{
+    if (s->params.estimator == (int32_t)ADCS_EST_MEKF) {
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
+        return estimate_mekf(s, meas_new, out, faults);
+    }
+    if (s->params.estimator == (int32_t)ADCS_EST_RAW) {
+        /* Raw sensor [001 4.1]: the last accepted measurement is the estimate, held between samples. */
+        out->q_BN_est = s->q_BN_meas;
+        out->n_state = 0;
+        return s->have_accepted; /* cppcheck-suppress misra-c2012-15.5 ; early return */
+    }
+    return estimate_ekf(s, meas_new, out, faults);
 }
 
 /* The control law of the current mode; resets a law's memory when it is (re)selected. */
@@ -295,8 +300,8 @@ static adcs_vec3_t run_law(adcs_fsw_state_t *s, adcs_fsw_out_t *out)
     return u;
 }
 
-/* Control and wheel limits (STANDBY leaves the zero commands of out_clear_data). */
-static void control(adcs_fsw_state_t *s, adcs_fsw_out_t *out, int32_t *faults)
+/* Control: the errors and the law's body torque (STANDBY leaves the zero commands of out_clear_data). */
+ADCS_STAGE static void control(adcs_fsw_state_t *s, adcs_fsw_out_t *out)
 {
     adcs_ctrl_pd_in_t *cin = &s->work.ctl.in;
     const adcs_ctrl_pd_out_t *cout = &s->work.ctl.law.pd;
@@ -311,13 +316,21 @@ static void control(adcs_fsw_state_t *s, adcs_fsw_out_t *out, int32_t *faults)
     /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
     const adcs_vec3_t u = run_law(s, out);
     out->controller = s->active_ctrl;
+    if (s->mode != (int32_t)ADCS_MODE_STANDBY) {
+        out->torque_body_Nm = u;
+    }
+}
+
+/* Wheel limits: the body torque of control into wheel torques (none in STANDBY). A stage after control, not
+ * inside it: the law's frame is gone when the wheels' (the allocation rebuild) is on the stack. */
+ADCS_STAGE static void control_wheels(adcs_fsw_state_t *s, adcs_fsw_out_t *out, int32_t *faults)
+{
     if (s->mode == (int32_t)ADCS_MODE_STANDBY) {
         return; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
-    out->torque_body_Nm = u;
     adcs_wheels_in_t *win = &s->work.ctl.law.wheels.in; /* the law's own outputs are no longer needed */
     adcs_wheels_out_t *wout = &s->work.ctl.law.wheels.out;
-    win->torque_B = u;
+    win->torque_B = out->torque_body_Nm;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         win->h_Nms[j] = s->h_Nms[j];
         win->enabled[j] = (s->fdir.failed[j] == 0) ? (int32_t)1 : (int32_t)0; /* never command a failed wheel */
@@ -375,7 +388,7 @@ static int32_t fsw_fdir(adcs_fsw_state_t *state, const int32_t tach_ok[ADCS_WHEE
 }
 
 /* Rate dead-reckoned from the last accepted sample with the torques the wheels were told to give. */
-static void fsw_dead_reckon(adcs_fsw_state_t *state, int32_t meas_new)
+ADCS_STAGE static void fsw_dead_reckon(adcs_fsw_state_t *state, int32_t meas_new)
 {
     if (meas_new != 0) {
         state->w_dr = state->w_BN_B_meas;
@@ -416,7 +429,7 @@ static int32_t fsw_num_sat_new(int32_t sat_before)
 /* The output checks after control: a non-finite output, or a saturation since the count sat_before (taken when
  * the step started), gets the numeric guard. A saturation also resets the law memories (an integrator may hold
  * the clipped value; the law restarts from zero when it runs again). */
-static void fsw_guards(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, adcs_fsw_out_t *out, int32_t *faults,
+ADCS_STAGE static void fsw_guards(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, adcs_fsw_out_t *out, int32_t *faults,
                        int32_t sat_before)
 {
     const int32_t sat = fsw_num_sat_new(sat_before);
@@ -533,17 +546,15 @@ adcs_status_t adcs_fsw_step(adcs_fsw_state_t *state, const adcs_fsw_in_t *in, ad
     }
     const int32_t newly_failed = fsw_fdir(state, tach_ok);
     fsw_dead_reckon(state, meas_new);
-    /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
-    const adcs_vec3_t u_applied = state->u_prev_B; /* body torque of the last command, after wheel limits */
-    state->u_prev_B = adcs_v3_zero();
-
     out->w_BN_B_est = (state->params.gyro != 0) ? state->w_gyro : state->w_BN_B_meas;
-    out->est_initialized = estimate(state, meas_new, u_applied, out, &faults);
+    out->est_initialized = estimate(state, meas_new, out, &faults); /* the MEKF reads the last command u_prev_B */
+    state->u_prev_B = adcs_v3_zero(); /* until the wheels of this step set it */
     adcs_mode_update(state, in->utime_us, out->est_initialized, newly_failed, &out->w_BN_B_est);
     if (adcs_mode_dead_reckoned(state) != 0) {
         out->w_BN_B_est = state->w_dr; /* fallback: the last good rate, propagated with our own torques */
     }
-    control(state, out, &faults);
+    control(state, out);
+    control_wheels(state, out, &faults);
 
     fsw_guards(state, in, out, &faults, sat_before);
     fsw_finish(state, out, faults);
