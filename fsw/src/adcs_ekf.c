@@ -169,7 +169,7 @@ static adcs_real_t ekf_proj_entry(adcs_real_t cij, const adcs_quat_t *q, const a
 }
 
 /* P <- N c N^T (see ekf_proj_vectors), written to both triangles. */
-static void ekf_project(const ekf_sym_t *c, const adcs_quat_t *q, adcs_real_t inv_n2, adcs_mat4_t *pm)
+ADCS_STAGE static void ekf_project(const ekf_sym_t *c, const adcs_quat_t *q, adcs_real_t inv_n2, adcs_mat4_t *pm)
 {
     adcs_real_t v[4];
     adcs_real_t u[4];
@@ -516,15 +516,12 @@ ADCS_STAGE static ekf_fuse_t ekf_gate(const adcs_ekf_params_t *p, const adcs_ekf
     return EKF_FUSED;
 }
 
-/* q+ = q- + K nu [2.39] (K nu = nu - A nu, each row from K_ii = 1 - A_ii), the Joseph form [2.40], then
- * normalise q+ and (tangent form) project P+ with the norm of this normalisation. */
-ADCS_STAGE static ekf_fuse_t ekf_update(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_real_t nu[4],
-                             const adcs_mat4_t *am)
+/* q+ = q- + K nu [2.39] (K nu = nu - A nu, each row from K_ii = 1 - A_ii) into q and the Joseph form [2.40]
+ * into c: a stage of ekf_update, so that its row vectors are off the stack while q+ is normalised. */
+ADCS_STAGE static void ekf_update_terms(const adcs_ekf_params_t *p, const adcs_ekf_state_t *s, const adcs_real_t nu[4],
+                                        const adcs_mat4_t *am, adcs_quat_t *q, ekf_sym_t *c)
 {
-    ekf_sym_t c; /* P+ */
-    /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
-    adcs_quat_t q = s->q_BN;
-    adcs_real_t n2;
+    *q = s->q_BN;
     for (int i = 0; i < 4; ++i) {
         adcs_real_t acc = adcs_mul(adcs_sub(adcs_r(1.0), am->m[i][i]), nu[i]);
         for (int j = 0; j < 4; ++j) {
@@ -532,12 +529,23 @@ ADCS_STAGE static ekf_fuse_t ekf_update(const adcs_ekf_params_t *p, adcs_ekf_sta
                 acc = adcs_sub(acc, adcs_mul(am->m[i][j], nu[j]));
             }
         }
-        q.q[i] = adcs_add(q.q[i], acc);
+        q->q[i] = adcs_add(q->q[i], acc);
     }
-    ekf_joseph_row(am, p->R_diag, &s->P, 0, &c);
-    ekf_joseph_row(am, p->R_diag, &s->P, 1, &c);
-    ekf_joseph_row(am, p->R_diag, &s->P, 2, &c);
-    ekf_joseph_row(am, p->R_diag, &s->P, 3, &c);
+    ekf_joseph_row(am, p->R_diag, &s->P, 0, c);
+    ekf_joseph_row(am, p->R_diag, &s->P, 1, c);
+    ekf_joseph_row(am, p->R_diag, &s->P, 2, c);
+    ekf_joseph_row(am, p->R_diag, &s->P, 3, c);
+}
+
+/* The update terms (ekf_update_terms), then normalise q+ and (tangent form) project P+ with the norm of this
+ * normalisation. */
+ADCS_STAGE static ekf_fuse_t ekf_update(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const adcs_real_t nu[4],
+                                        const adcs_mat4_t *am)
+{
+    ekf_sym_t c; /* P+ */
+    adcs_quat_t q;
+    adcs_real_t n2;
+    ekf_update_terms(p, s, nu, am, &q, &c);
     if (ekf_normalize(&q, &n2) != ADCS_OK) {
         /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return EKF_NUMERIC_UPDATE; /* the caller restarts from the sample */
@@ -599,7 +607,7 @@ static void ekf_fill_out(const adcs_ekf_state_t *s, adcs_ekf_out_t *out)
 }
 
 /* y <- y or -y, whichever is closer to q (the same attitude either way). */
-static void ekf_align(adcs_quat_t *y, const adcs_quat_t *q)
+ADCS_STAGE static void ekf_align(adcs_quat_t *y, const adcs_quat_t *q)
 {
     adcs_real_t d = adcs_mul(y->q[0], q->q[0]);
     for (int i = 1; i < 4; ++i) { d = adcs_mac(y->q[i], q->q[i], d); }

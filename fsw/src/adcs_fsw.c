@@ -94,17 +94,17 @@ adcs_status_t adcs_fsw_init(adcs_fsw_state_t *state, const adcs_fsw_params_t *pa
     return ADCS_OK;
 }
 
-/* Wheel momentum in body axes, sum of a_j h_j over the installed wheels (last good tach values). */
-static adcs_vec3_t wheel_momentum_B(const adcs_fsw_state_t *s)
+/* Wheel momentum in body axes into h_B, sum of a_j h_j over the installed wheels (last good tach values);
+ * element by element (no vec3 temporaries in the caller's frame). */
+ADCS_STAGE static void wheel_momentum_B(const adcs_fsw_state_t *s, adcs_vec3_t *h_B)
 {
-    /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
-    adcs_vec3_t h = adcs_v3_zero();
+    adcs_real_t h[3] = {adcs_r(0.0), adcs_r(0.0), adcs_r(0.0)};
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {
         if (j < s->params.wheels.n_wheels) {
-            h = adcs_v3_add(h, adcs_v3_scale(s->params.wheels.axis_B[j], s->h_Nms[j]));
+            for (int i = 0; i < 3; ++i) { h[i] = adcs_add(h[i], adcs_mul(s->params.wheels.axis_B[j].v[i], s->h_Nms[j])); }
         }
     }
-    return h;
+    for (int i = 0; i < 3; ++i) { h_B->v[i] = h[i]; }
 }
 
 /* Safe output, the fields out_counters does not write: zero commands, identity attitudes. */
@@ -187,7 +187,7 @@ ADCS_STAGE static int32_t estimate_mekf(adcs_fsw_state_t *s, int32_t meas_new, a
     adcs_mekf_in_t *min = &s->work.mekf.in;
     adcs_mekf_out_t *mout = &s->work.mekf.out;
     min->u_B = s->u_prev_B; /* body torque of the last command, after wheel limits */
-    min->h_B = wheel_momentum_B(s);
+    wheel_momentum_B(s, &min->h_B);
     min->w_gyro = s->w_gyro;
     min->gyro_valid = s->gyro_ok;
     min->q_BN_meas = s->q_BN_meas;
@@ -212,7 +212,7 @@ ADCS_STAGE static int32_t estimate_mekf(adcs_fsw_state_t *s, int32_t meas_new, a
 }
 
 /* EKF (docs/ekf.md): attitude for the controller. */
-ADCS_STAGE static int32_t estimate_ekf(adcs_fsw_state_t *s, int32_t meas_new, adcs_fsw_out_t *out, int32_t *faults)
+static int32_t estimate_ekf(adcs_fsw_state_t *s, int32_t meas_new, adcs_fsw_out_t *out, int32_t *faults)
 {
     adcs_ekf_in_t *ein = &s->work.ekf.in;
     adcs_ekf_out_t *eout = &s->work.ekf.out;
@@ -371,7 +371,7 @@ static int out_finite(const adcs_fsw_out_t *out)
 
 /* FDIR: residual of the command held over the last period against the measured momentum rate; a newly failed
  * wheel changes the axis the remaining wheels cannot torque. Returns the wheels newly declared failed. */
-static int32_t fsw_fdir(adcs_fsw_state_t *state, const int32_t tach_ok[ADCS_WHEELS_MAX])
+ADCS_STAGE static int32_t fsw_fdir(adcs_fsw_state_t *state, const int32_t tach_ok[ADCS_WHEELS_MAX])
 {
     adcs_fdir_in_t *fin = &state->work.fdir.in;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) {

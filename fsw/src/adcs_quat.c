@@ -3,6 +3,7 @@
  * @brief Quaternion algebra, attitude matrix and exact discrete kinematics [001 2.9-2.22, 3.9-3.10].
  */
 #include "adcs/adcs_quat.h"
+#include "adcs/adcs_stage.h"
 
 #include <stddef.h>
 
@@ -105,7 +106,9 @@ void adcs_quat_transition(adcs_vec3_t w_BN_B, adcs_real_t dt_s, adcs_mat4_t *ome
     omega->m[3][3] = c;
 }
 
-void adcs_quat_propagate_to(adcs_quat_t *q, const adcs_real_t w_BN_B[3], adcs_real_t dt_s)
+/* r = Omega(w) q, not normalised: a stage of adcs_quat_propagate_to, so that its vectors are off the stack
+ * while the normalisation runs. */
+ADCS_STAGE static void quat_rotate(const adcs_quat_t *q, const adcs_real_t w_BN_B[3], adcs_real_t dt_s, adcs_quat_t *r)
 {
     /* Omega(w) q without forming Omega: the rows of adcs_quat_transition, the same products in the same
      * order (the matrix form adds exact zeros), so both give the same rounding. */
@@ -113,13 +116,24 @@ void adcs_quat_propagate_to(adcs_quat_t *q, const adcs_real_t w_BN_B[3], adcs_re
     adcs_vec3_t p;
     const adcs_unit_t c = quat_step_terms(w, dt_s, &p);
     const adcs_real_t *a = q->q;
+    r->q[0] = adcs_mac(p.v[0], a[3], adcs_mac(adcs_neg(p.v[1]), a[2], adcs_mac(p.v[2], a[1], adcs_mul(c, a[0]))));
+    r->q[1] = adcs_mac(p.v[1], a[3], adcs_mac(p.v[0], a[2], adcs_mac(c, a[1], adcs_mul(adcs_neg(p.v[2]), a[0]))));
+    r->q[2] = adcs_mac(p.v[2], a[3], adcs_mac(c, a[2], adcs_mac(adcs_neg(p.v[0]), a[1], adcs_mul(p.v[1], a[0]))));
+    r->q[3] = adcs_mac(c, a[3], adcs_mac(adcs_neg(p.v[2]), a[2],
+                                          adcs_mac(adcs_neg(p.v[1]), a[1], adcs_mul(adcs_neg(p.v[0]), a[0]))));
+}
+
+/* The normalisation after the step, the other stage (Omega is orthogonal: the norm only rounds). */
+ADCS_STAGE static void quat_renormalize(adcs_quat_t *q)
+{
+    (void)adcs_quat_normalize(q, adcs_r(1.0e-3));
+}
+
+void adcs_quat_propagate_to(adcs_quat_t *q, const adcs_real_t w_BN_B[3], adcs_real_t dt_s)
+{
     adcs_quat_t r;
-    r.q[0] = adcs_mac(p.v[0], a[3], adcs_mac(adcs_neg(p.v[1]), a[2], adcs_mac(p.v[2], a[1], adcs_mul(c, a[0]))));
-    r.q[1] = adcs_mac(p.v[1], a[3], adcs_mac(p.v[0], a[2], adcs_mac(c, a[1], adcs_mul(adcs_neg(p.v[2]), a[0]))));
-    r.q[2] = adcs_mac(p.v[2], a[3], adcs_mac(c, a[2], adcs_mac(adcs_neg(p.v[0]), a[1], adcs_mul(p.v[1], a[0]))));
-    r.q[3] = adcs_mac(c, a[3], adcs_mac(adcs_neg(p.v[2]), a[2],
-                                         adcs_mac(adcs_neg(p.v[1]), a[1], adcs_mul(adcs_neg(p.v[0]), a[0]))));
-    (void)adcs_quat_normalize(&r, adcs_r(1.0e-3)); /* Omega is orthogonal: the norm only rounds */
+    quat_rotate(q, w_BN_B, dt_s, &r);
+    quat_renormalize(&r);
     *q = r;
 }
 

@@ -13,7 +13,7 @@
  * wheels get exactly 0.
  *
  * W (tau = -W u, 4x3) depends only on the axes and the enabled set, so it is built once per enabled set and
- * cached in the state (wheels_build: on the first step or adcs_wheels_prepare, and on every change of the set,
+ * cached in the state (wheels_cache: on the first step or adcs_wheels_prepare, and on every change of the set,
  * e.g. a wheel excluded by FDIR). A step is then the product W u, two range tests per wheel (the full limits
  * run only for a wheel outside them) and the body torque. Both inverses are adcs_m4_spd_inverse (G padded with a
  * unit row and column has the pivots and the inverse of the 3x3 G, with the operations of adcs_m3_spd_inverse
@@ -212,7 +212,7 @@ static void wheels_fill(const adcs_wheels_params_t *p, uint32_t mask, int damped
 /* Fill the cache for the enabled set mask (bit j = wheel j): the exact allocation W = A^T G^-1 when the
  * enabled axes span 3-D, else the damped least squares W = M^-1 A^T (W = 0 if even M cannot be inverted,
  * non-finite axes); rows of excluded wheels 0. */
-static void wheels_build(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, uint32_t mask)
+ADCS_STAGE static int wheels_build(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, uint32_t mask)
 {
     adcs_mat4_t a; /* G padded with a unit fourth row and column, or M; inverted in place */
     int damped = 0;
@@ -243,7 +243,15 @@ static void wheels_build(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, 
     }
     s->cache_rank_deficient = (int32_t)damped;
     for (int j = 0; j < ADCS_WHEELS_MAX; ++j) { s->h_safe_Nms[j] = wheels_h_safe(p, j); }
-    wheels_null(p, s, mask, ok, damped);
+    return ok;
+}
+
+/* The cache of the enabled set mask: the allocation, then the null vector, each a stage of its own (the
+ * inverted matrix is off the stack when the null vector is formed). */
+static void wheels_cache(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, uint32_t mask)
+{
+    const int ok = wheels_build(p, s, mask);
+    wheels_null(p, s, mask, ok, (int)s->cache_rank_deficient);
     s->cache_mask = mask;
 }
 
@@ -265,7 +273,7 @@ adcs_status_t adcs_wheels_prepare(const adcs_wheels_params_t *p, adcs_wheels_sta
     if ((p == NULL) || (s == NULL) || (enabled == NULL)) {
         return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
-    wheels_build(p, s, wheels_mask(p, enabled));
+    wheels_cache(p, s, wheels_mask(p, enabled));
     return ADCS_OK;
 }
 
@@ -547,21 +555,11 @@ static void wheels_refuse(uint32_t mask, adcs_wheels_out_t *out)
     out->rank_deficient = 0;
 }
 
-adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, const adcs_wheels_in_t *in,
-                               adcs_wheels_out_t *out)
+/* The step with the cache of mask in place: a stage of adcs_wheels_step, so that the cache rebuild runs on a
+ * thin frame. */
+ADCS_STAGE static adcs_status_t wheels_run(const adcs_wheels_params_t *p, adcs_wheels_state_t *s,
+                                           const adcs_wheels_in_t *in, uint32_t mask, adcs_wheels_out_t *out)
 {
-    if ((p == NULL) || (s == NULL) || (in == NULL) || (out == NULL)) {
-        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
-    }
-    const uint32_t mask = wheels_mask(p, in->enabled);
-    if (mask == 0U) {
-        wheels_refuse(mask, out);
-        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
-        return ADCS_OK; /* nothing to command */
-    }
-    if (mask != s->cache_mask) {
-        wheels_build(p, s, mask); /* first step or the enabled set changed: the only costly step */
-    }
     wheels_acc_t a;
     a.u0 = in->torque_B.v[0];
     a.u1 = in->torque_B.v[1];
@@ -606,4 +604,22 @@ adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_
     wheels_count_add(&s->momentum_limit_count, a.n_mom);
     wheels_count_add(&s->rank_deficient_count, s->cache_rank_deficient);
     return ADCS_OK;
+}
+
+adcs_status_t adcs_wheels_step(const adcs_wheels_params_t *p, adcs_wheels_state_t *s, const adcs_wheels_in_t *in,
+                               adcs_wheels_out_t *out)
+{
+    if ((p == NULL) || (s == NULL) || (in == NULL) || (out == NULL)) {
+        return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
+    }
+    const uint32_t mask = wheels_mask(p, in->enabled);
+    if (mask == 0U) {
+        wheels_refuse(mask, out);
+        /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
+        return ADCS_OK; /* nothing to command */
+    }
+    if (mask != s->cache_mask) {
+        wheels_cache(p, s, mask); /* first step or the enabled set changed: the only costly step */
+    }
+    return wheels_run(p, s, in, mask, out);
 }
