@@ -36,22 +36,13 @@ foreach(variant IN LISTS ADCS_VARIANTS)
   target_link_libraries(adcs_bench_fsw_${variant} PRIVATE adcs_fsw_${variant} adcs_host_warnings m)
   if(ADCS_BUILD_TESTS)
     find_package(Python3 COMPONENTS Interpreter REQUIRED)
-    set(stack_assert --assert-step-stack)
-    if(variant STREQUAL "fix")
-      set(stack_assert "")
-    endif()
     add_test(NAME adcs_bench_fsw_${variant}
       COMMAND Python3::Interpreter ${CMAKE_SOURCE_DIR}/tools/stack_report.py
         --bench $<TARGET_FILE:adcs_bench_fsw_${variant}>
         --lib $<TARGET_FILE:adcs_fsw_${variant}>
         --su-dir ${CMAKE_CURRENT_BINARY_DIR}/CMakeFiles/adcs_fsw_${variant}.dir
-        --variant ${variant} ${stack_assert})
-    # The step's stack budget is asserted for f64 and f32 (MIS-MEM-01); fix is over it, an open non-compliance
-    # (docs/requirements.md), printed here and shown by the review.
-    if(variant STREQUAL "fix")
-      set_tests_properties(adcs_bench_fsw_${variant} PROPERTIES LABELS "bench;${variant};REQ:MIS-MEM-03")
-    else()
-      set_tests_properties(adcs_bench_fsw_${variant} PROPERTIES LABELS "bench;${variant};REQ:MIS-MEM-03;REQ:MIS-MEM-01")
-    endif()
+        --variant ${variant} --assert-step-stack)
+    # The step's stack budget is asserted for every variant (MIS-MEM-01).
+    set_tests_properties(adcs_bench_fsw_${variant} PROPERTIES LABELS "bench;${variant};REQ:MIS-MEM-03;REQ:MIS-MEM-01")
   endif()
 endforeach()
