@@ -62,7 +62,8 @@ static inline void fix_umul128(uint64_t a, uint64_t b, uint64_t *hi, uint64_t *l
     *hi = hh + (lh >> 32) + (hl >> 32) + (mid >> 32);
 }
 
-adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
+/* The full product (adcs_mul in adcs_real_fix.h takes the common case inline, with the same result). */
+adcs_real_t adcs_fix_mul_full(adcs_real_t a, adcs_real_t b)
 {
     const uint64_t ua = fix_mag(a);
     const uint64_t ub = fix_mag(b);
@@ -308,55 +309,74 @@ adcs_real_t adcs_sqrt(adcs_real_t x)
     return (adcs_real_t)root;
 }
 
-/* ---- CORDIC in Q2.61 ---------------------------------------------------------------------------------- */
-#define FIX_CORDIC_N 62
+/* ---- sin / cos / atan2: exact range reduction, then polynomial kernels in Q0.64 ----------------------------- */
 #define FIX_Q61_SHIFT 21u /* Q61 = Q40 << 21 */
 #define FIX_Q61_PER_Q40 ((int64_t)2097152) /* 2^21 */
 #define FIX_Q61_HALF_Q40 ((uint64_t)1048576u) /* 2^20: half a Q40 LSB in Q61 */
 
-/* atan(2^-i) in Q2.61, round to nearest (computed offline at 200-bit precision, tools/fix_tables.py). */
-static const int64_t fix_atan_q61[FIX_CORDIC_N] = {
-    1811004864519280711, 1069098597953152948, 564882337777596249, 286743094836456889, 143927976672616092,
-    72034151524184357, 36025865417378411, 18014032019027246, 9007153442175927, 4503593900760542,
-    2251799097857775, 1125899817364151, 562949942236502, 281474975312555, 140737488180565,
-    70368744155819, 35184372086101, 17592186044075, 8796093022165, 4398046511099,
-    2199023255551, 1099511627776, 549755813888, 274877906944, 137438953472,
-    68719476736, 34359738368, 17179869184, 8589934592, 4294967296,
-    2147483648, 1073741824, 536870912, 268435456, 134217728,
-    67108864, 33554432, 16777216, 8388608, 4194304,
-    2097152, 1048576, 524288, 262144, 131072,
-    65536, 32768, 16384, 8192, 4096,
-    2048, 1024, 512, 256, 128,
-    64, 32, 16, 8, 4,
-    2, 1};
-#define FIX_INV_K_Q61 1400229935014726477  /* prod 1/sqrt(1 + 2^-2i), i < 62 */
+/* Constants from tools/fix_tables.py (exact integer arithmetic, rounded to nearest once; --check verifies them). */
 #define FIX_PI_Q61 7244019458077122842     /* pi */
 #define FIX_HALF_PI_Q61 3622009729038561421 /* pi / 2 */
+#define FIX_QUARTER_PI_Q61 1811004864519280711 /* pi / 4 */
 #define FIX_TWO_PI_Q40 6908435304715       /* 2 pi in Q23.40 */
 #define FIX_TWO_PI_Q61_RESID 574005        /* 2 pi in Q61 minus FIX_TWO_PI_Q40 << 21 */
 #define FIX_PI_Q40 3454217652358           /* pi in Q23.40 */
+#define FIX_INV_TWO_PI_Q42 2734261102u     /* floor(2^42 / (2 pi 2^8)) */
+/* 1/n! for n = 3, 5, .., 13 (sine) and n = 2, 4, .., 14 (cosine), and 1/3, 1/5, 1/7 (arctangent), in Q0.64. */
+static const uint64_t fix_sin_q64[6] = {3074457345618258603u, 153722867280912930u, 3660068268593165u,
+                                        50834281508238u, 462129831893u, 2962370717u};
+static const uint64_t fix_cos_q64[7] = {9223372036854775808u, 768614336404564651u, 25620477880152155u,
+                                        457508533574146u, 5083428150824u, 38510819324u, 211597908u};
+static const uint64_t fix_atan_odd_q64[3] = {6148914691236517205u, 3689348814741910323u, 2635249153387078802u};
+/* atan(j / 16), j = 0 .. 16, in Q2.61. */
+static const int64_t fix_atan16_q61[17] = {
+    0, 143927976672616092, 286743094836456889, 427383274769662090, 564882337777596249, 698404956339037671,
+    827268841954310215, 950953733684067931, 1069098597953152948, 1181489655052292037, 1288042326236509171,
+    1388780066623175492, 1483812533132255525, 1573314858128709648, 1657509129440605134, 1736648616087014600,
+    1811004864519280711};
 
-/* v / 2^s rounded toward zero (defined for negative v, unlike >> on signed values). */
-static int64_t fix_asr(int64_t v, int s)
+/* High 64 bits of a * b for Q0.64 fractions, truncated, from three 32 x 32 -> 64 partial products (the low one
+ * and the low words of the cross products are left out): the result is low by less than 3 units of 2^-64. */
+static inline uint64_t fix_mulhi(uint64_t a, uint64_t b)
 {
-    const unsigned us = (unsigned)s;
-    const uint64_t m = fix_mag(v) >> us;
-    return (v < 0) ? -(int64_t)m : (int64_t)m;
+    const uint64_t al = a & FIX_M32;
+    const uint64_t ah = a >> 32;
+    const uint64_t bl = b & FIX_M32;
+    const uint64_t bh = b >> 32;
+    return (ah * bh) + ((ah * bl) >> 32) + ((al * bh) >> 32);
 }
 
-/* Q61 -> Q40, round to nearest (ties away from zero). */
-static int64_t fix_q61_to_q40(int64_t v)
+/* Q0.64 -> Q40, round to nearest. */
+static inline uint64_t fix_q64_to_q40(uint64_t v) { return (v >> 24) + ((v >> 23) & 1u); }
+
+/* sin a and cos a for a in [0, pi/4] (Q0.64): Taylor polynomials to a^13 and a^14 in Horner form on u = a^2,
+ * every nested term positive (1/(2k+1)! > u / (2k+3)!), so unsigned. The first omitted terms are
+ * a^15/15! <= 2.1e-14 (0.023 LSB of Q23.40) and a^16/16! <= 1.0e-15. Results in Q0.64; cos as 1 - c1. */
+static void fix_sincos_kernel(uint64_t a, uint64_t *s, uint64_t *c1)
 {
-    const uint64_t m = fix_mag(v);
-    const uint64_t r = (m + FIX_Q61_HALF_Q40) >> FIX_Q61_SHIFT;
-    return (v < 0) ? -(int64_t)r : (int64_t)r;
+    const uint64_t u = fix_mulhi(a, a);
+    uint64_t t = fix_sin_q64[5];
+    for (int i = 4; i >= 0; --i) {
+        t = fix_sin_q64[i] - fix_mulhi(u, t);
+    }
+    *s = a - fix_mulhi(a, fix_mulhi(u, t));
+    t = fix_cos_q64[6];
+    for (int i = 5; i >= 0; --i) {
+        t = fix_cos_q64[i] - fix_mulhi(u, t);
+    }
+    *c1 = fix_mulhi(u, t);
 }
 
 /* Reduce x (Q40) to r in [-pi/2, pi/2] (Q61) with x = r + k pi; *flip = k odd. Error of r: |k| * 2^-62. */
 static int64_t fix_reduce(adcs_real_t x, int *flip)
 {
-    /* k2 = round(x / 2 pi): x - k2 * 2pi_Q40 is exact; the 2 pi representation error is then corrected in Q61. */
-    const int64_t k2 = adcs_div(x, FIX_TWO_PI_Q40) / ADCS_FIX_ONE; /* truncated; k1 below completes it */
+    /* k2 = |x| / 2 pi from the high word of |x| (units of 2^-8 rad), rounded down: 0 .. 1.002 turns below the
+     * exact count, so one correction by 2 pi brings x - k2 * 2pi_Q40 (exact) into [-pi, pi]. The 2 pi
+     * representation error is then corrected in Q61. */
+    const uint64_t ux = fix_mag(x);
+    const uint64_t xh = ux >> 32; /* < 2^31 */
+    const int64_t k2m = (int64_t)((xh * (uint64_t)FIX_INV_TWO_PI_Q42) >> 42);
+    const int64_t k2 = (x < 0) ? -k2m : k2m;
     int64_t r40 = x - (k2 * FIX_TWO_PI_Q40);
     int64_t k1 = 0;
     if (r40 > FIX_PI_Q40) {
@@ -378,58 +398,48 @@ static int64_t fix_reduce(adcs_real_t x, int *flip)
         r = r + FIX_PI_Q61;
         *flip = 1;
     } else {
-        /* |r| <= pi/2: CORDIC converges (|r| <= 1.74) */
+        /* |r| <= pi/2 */
     }
     return r;
 }
 
-/* Rotation-mode CORDIC: (cos z, sin z) in Q61 for |z| <= pi/2. */
-static void fix_cordic_rot(int64_t z0, int64_t *c, int64_t *s)
+/* sin x (want_cos 0) or cos x (1), Q40, for x not NaN: r = x - k pi, then |r| > pi/4 is folded to pi/2 - |r|
+ * (exchanging sine and cosine), and the kernel runs on [0, pi/4]. */
+static adcs_real_t fix_sin_cos(adcs_real_t x, int want_cos)
 {
-    int64_t x = FIX_INV_K_Q61;
-    int64_t y = 0;
-    int64_t z = z0;
-    for (int i = 0; i < FIX_CORDIC_N; ++i) {
-        const int64_t dx = fix_asr(y, i);
-        const int64_t dy = fix_asr(x, i);
-        if (z >= 0) {
-            x = x - dx;
-            y = y + dy;
-            z = z - fix_atan_q61[i];
-        } else {
-            x = x + dx;
-            y = y - dy;
-            z = z + fix_atan_q61[i];
-        }
+    int flip;
+    const int64_t r = fix_reduce(x, &flip);
+    uint64_t a = fix_mag(r);
+    int co = want_cos;
+    if (a > (uint64_t)FIX_QUARTER_PI_Q61) {
+        a = (uint64_t)FIX_HALF_PI_Q61 - a;
+        co = 1 - co;
     }
-    *c = x;
-    *s = y;
+    uint64_t s;
+    uint64_t c1;
+    fix_sincos_kernel(a << 3, &s, &c1); /* Q61 -> Q0.64: a < 2^61 */
+    const uint64_t m = (co != 0) ? ((uint64_t)ADCS_FIX_ONE - fix_q64_to_q40(c1)) : fix_q64_to_q40(s);
+    int neg = flip;
+    if ((want_cos == 0) && (r < 0)) {
+        neg = 1 - neg; /* sine is odd, cosine even */
+    }
+    return (neg != 0) ? -(int64_t)m : (int64_t)m;
 }
 
 adcs_real_t adcs_sin(adcs_real_t x)
 {
-    int flip;
-    int64_t c;
-    int64_t s;
-    if (x == ADCS_FIX_NAN) {
-        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
-    }
-    fix_cordic_rot(fix_reduce(x, &flip), &c, &s);
-    const int64_t r = fix_q61_to_q40(s);
-    return (flip != 0) ? -r : r;
+    return (x == ADCS_FIX_NAN) ? ADCS_FIX_NAN : fix_sin_cos(x, 0);
 }
 
 adcs_real_t adcs_cos(adcs_real_t x)
 {
-    int flip;
-    int64_t c;
-    int64_t s;
-    if (x == ADCS_FIX_NAN) {
-        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
-    }
-    fix_cordic_rot(fix_reduce(x, &flip), &c, &s);
-    const int64_t r = fix_q61_to_q40(c);
-    return (flip != 0) ? -r : r;
+    return (x == ADCS_FIX_NAN) ? ADCS_FIX_NAN : fix_sin_cos(x, 1);
+}
+
+/* Q61 -> Q40, round to nearest (ties away from zero); v >= 0. */
+static int64_t fix_q61_to_q40(int64_t v)
+{
+    return (int64_t)(((uint64_t)v + FIX_Q61_HALF_Q40) >> FIX_Q61_SHIFT);
 }
 
 adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
@@ -442,10 +452,15 @@ adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
     if ((ux == 0u) && (uy == 0u)) {
         return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
-    /* Scale both magnitudes so the larger is in [2^58, 2^59): the CORDIC gain (1.65) times sqrt 2 keeps
-     * the iterates below 2^61. atan2 does not depend on a common scale. */
-    const uint64_t big = (ux > uy) ? ux : uy;
-    const unsigned lz = fix_clz64(big); /* >= 1: big < 2^63; the top bit goes to position 58 */
+    /* Octant: the larger magnitude is the denominator, t = small / big in [0, 1]. */
+    const int swap = (uy > ux) ? (int)1 : (int)0;
+    if (swap != 0) {
+        const uint64_t tmp = ux;
+        ux = uy;
+        uy = tmp;
+    }
+    /* Scale both so the larger is in [2^58, 2^59) (atan2 does not depend on a common scale). */
+    const unsigned lz = fix_clz64(ux); /* >= 1: ux < 2^63 */
     if (lz >= 5u) {
         const unsigned up = lz - 5u;
         ux = ux << up;
@@ -455,22 +470,27 @@ adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
         ux = ux >> down;
         uy = uy >> down;
     }
-    /* Vectoring mode in the first quadrant: drive y to 0, accumulate the angle. */
-    int64_t vx = (int64_t)ux;
-    int64_t vy = (int64_t)uy;
-    int64_t z = 0;
-    for (int i = 0; i < FIX_CORDIC_N; ++i) {
-        const int64_t dx = fix_asr(vy, i);
-        const int64_t dy = fix_asr(vx, i);
-        if (vy > 0) {
-            vx = vx + dx;
-            vy = vy - dy;
-            z = z + fix_atan_q61[i];
-        } else {
-            vx = vx - dx;
-            vy = vy + dy;
-            z = z - fix_atan_q61[i];
-        }
+    /* j = round(16 t) from the high words (one 32-bit division), then atan t = atan(j/16) + atan d with
+     * d = (t - j/16) / (1 + t j/16) = (16 uy - j ux) / (16 ux + j uy), formed exactly; |d| <= 1/32 + 2^-26. */
+    const uint32_t xh = (uint32_t)(ux >> 32); /* [2^26, 2^27) */
+    const uint32_t yh = (uint32_t)(uy >> 32); /* <= xh */
+    const uint32_t j = ((yh << 4) + (xh >> 1)) / xh; /* 0 .. 16 */
+    const uint64_t num_p = uy << 4;
+    const uint64_t num_m = ux * (uint64_t)j;
+    const uint64_t den = (ux << 4) + (uy * (uint64_t)j); /* < 2^63 + 2^63 */
+    const int dneg = (num_m > num_p) ? (int)1 : (int)0;
+    const uint64_t num = (dneg != 0) ? (num_m - num_p) : (num_p - num_m); /* < den / 30 */
+    uint64_t rem;
+    const uint64_t d = fix_udiv128(num, 0u, den, &rem); /* |d| in Q0.64, < 2^59.1 */
+    /* atan d = d - d v (1/3 - v (1/5 - v / 7)), v = d^2; the first omitted term d^9 / 9 < 3.1e-15 */
+    const uint64_t v = fix_mulhi(d, d);
+    uint64_t t = fix_atan_odd_q64[1] - fix_mulhi(v, fix_atan_odd_q64[2]);
+    t = fix_atan_odd_q64[0] - fix_mulhi(v, t);
+    const uint64_t ad = d - fix_mulhi(d, fix_mulhi(v, t));
+    const int64_t ad61 = (int64_t)((ad + 4u) >> 3); /* Q0.64 -> Q61 */
+    int64_t z = (dneg != 0) ? (fix_atan16_q61[j] - ad61) : (fix_atan16_q61[j] + ad61);
+    if (swap != 0) {
+        z = FIX_HALF_PI_Q61 - z;
     }
     if (x < 0) {
         z = FIX_PI_Q61 - z;

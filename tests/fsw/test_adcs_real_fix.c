@@ -35,6 +35,19 @@ static void acc(stats_t *s, double got, double ref)
 
 static double snr_db(const stats_t *s) { return (s->err > 0.0) ? 10.0 * log10(s->sig / s->err) : 999.0; }
 
+/* Error of a Q23.40 result against an exact long double reference (64-bit significand: the operands, at most
+ * 63 significant bits, convert exactly, and sinl/cosl/atan2l are accurate to a few 2^-64 relative). */
+static void acc_l(stats_t *s, adcs_real_t got, long double ref)
+{
+    const long double e = ((long double)got / 1099511627776.0L) - ref;
+    const double l = (double)(fabsl(e) * 1099511627776.0L);
+    if (l > s->max_lsb) { s->max_lsb = l; }
+    s->sig += (double)(ref * ref);
+    s->err += (double)(e * e);
+}
+
+static long double q40_ld(adcs_real_t x) { return (long double)x / 1099511627776.0L; }
+
 static void test_sin_cos(void **state)
 {
     (void)state;
@@ -42,22 +55,35 @@ static void test_sin_cos(void **state)
     stats_t ss = {0.0, 0.0, 0.0};
     stats_t sc = {0.0, 0.0, 0.0};
     stats_t sl = {0.0, 0.0, 0.0};
-    for (int k = -20000; k <= 20000; ++k) { /* [-2 pi, 2 pi] and the kinematics' tiny half-angles */
-        const adcs_real_t x = adcs_r(k * (2.0 * ADCS_TEST_PI / 20000.0) + 1e-7 * k);
-        const double xd = adcs_to_double(x);
-        acc(&ss, adcs_to_double(adcs_sin(x)), sin(xd));
-        acc(&sc, adcs_to_double(adcs_cos(x)), cos(xd));
+    for (int k = -200000; k <= 200000; ++k) { /* dense on [-2 pi, 2 pi] and the kinematics' tiny half-angles */
+        const adcs_real_t x = adcs_r(k * (2.0 * ADCS_TEST_PI / 200000.0) + 1e-8 * k);
+        acc_l(&ss, adcs_sin(x), sinl(q40_ld(x)));
+        acc_l(&sc, adcs_cos(x), cosl(q40_ld(x)));
     }
-    for (int k = 0; k < 2000; ++k) { /* large arguments, up to 8e6 rad: range reduction */
-        const adcs_real_t x = adcs_r(-8.0e6 + 8000.0 * k + 0.123 * k);
-        acc(&sl, adcs_to_double(adcs_sin(x)), sin(adcs_to_double(x)));
+    for (int o = -8; o <= 8; ++o) { /* both sides of every octant boundary k pi/4, LSB by LSB */
+        const adcs_real_t c = adcs_r(o * ADCS_TEST_PI / 4.0);
+        for (adcs_real_t d = -64; d <= 64; ++d) {
+            acc_l(&ss, adcs_sin(c + d), sinl(q40_ld(c + d)));
+            acc_l(&sc, adcs_cos(c + d), cosl(q40_ld(c + d)));
+        }
     }
+    for (int k = 0; k < 20000; ++k) { /* large arguments, up to 8e6 rad: range reduction */
+        const adcs_real_t x = adcs_r(-8.0e6 + 800.0 * k + 0.123 * k);
+        acc_l(&sl, adcs_sin(x), sinl(q40_ld(x)));
+        acc_l(&sl, adcs_cos(x), cosl(q40_ld(x)));
+    }
+    const adcs_real_t xmax = ADCS_FIX_MAX; /* the largest argument, 2^23 - 2^-40 */
+    acc_l(&sl, adcs_sin(xmax), sinl(q40_ld(xmax)));
+    acc_l(&sl, adcs_cos(-xmax), cosl(q40_ld(-xmax)));
     print_message("[fix] sin max %.3f LSB SNR %.1f dB, cos max %.3f LSB SNR %.1f dB, large |x| max %.3f LSB\n",
                   ss.max_lsb, snr_db(&ss), sc.max_lsb, snr_db(&sc), sl.max_lsb);
+    /* 0.5 (rounding) + 0.023 (the omitted Taylor terms) + the reduction, |k| 2^-62 (0.2 LSB at 8e6) */
     assert_true(ss.max_lsb <= 1.0);
     assert_true(sc.max_lsb <= 1.0);
-    assert_true(sl.max_lsb <= 1.0 + 1e-12 * 8e6 / LSB); /* + the double reference's own reduction error */
+    assert_true(sl.max_lsb <= 1.0);
     assert_true(snr_db(&ss) > 230.0);
+    assert_true(adcs_sin(0) == 0);
+    assert_true(adcs_cos(0) == ADCS_FIX_ONE);
 }
 
 static void test_atan2(void **state)
@@ -71,7 +97,7 @@ static void test_atan2(void **state)
             const double a = -ADCS_TEST_PI + (2.0 * ADCS_TEST_PI * k) / 4000.0 + 1e-4;
             const adcs_real_t y = adcs_r(mags[m] * sin(a));
             const adcs_real_t x = adcs_r(mags[m] * cos(a));
-            acc(&s, adcs_to_double(adcs_atan2(y, x)), atan2(adcs_to_double(y), adcs_to_double(x)));
+            acc_l(&s, adcs_atan2(y, x), atan2l(q40_ld(y), q40_ld(x)));
         }
     }
     print_message("[fix] atan2 max %.3f LSB SNR %.1f dB\n", s.max_lsb, snr_db(&s));
@@ -435,30 +461,46 @@ static int64_t ref_atan2(int64_t y, int64_t x)
     return (y < 0) ? -rs : rs;
 }
 
+/* Every pair of edge values and random operands of every bit length: within 1 LSB of the exact atan2l and of the
+ * former 62-iteration CORDIC (both round to nearest from errors well below 1 LSB). */
 static void test_atan2_equivalence(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-NUM-01");
     int64_t e[400];
     const int ne = edge_values(e);
-    long bad = 0;
+    stats_t s = {0.0, 0.0, 0.0};
+    long far = 0;
+    long differ = 0;
     long n = 0;
     for (int i = 0; i < ne; ++i) {
         for (int j = 0; j < ne; ++j) {
             const int64_t got = adcs_atan2(e[i], e[j]);
             const int64_t want = ref_atan2(e[i], e[j]);
-            bad += (got != want) ? 1 : 0;
+            if ((e[i] == ADCS_FIX_NAN) || (e[j] == ADCS_FIX_NAN)) {
+                far += (got != ADCS_FIX_NAN) ? 1 : 0;
+            } else {
+                acc_l(&s, got, atan2l(q40_ld(e[i]), q40_ld(e[j])));
+                far += ((got - want) > 1 || (want - got) > 1) ? 1 : 0;
+            }
+            differ += (got != want) ? 1 : 0;
             ++n;
         }
     }
     for (long k = 0; k < 300000; ++k) { /* every magnitude: the scale shift of each bit length */
         const int64_t y = rng_operand(1);
         const int64_t x = rng_operand(1);
-        bad += (adcs_atan2(y, x) != ref_atan2(y, x)) ? 1 : 0;
+        const int64_t got = adcs_atan2(y, x);
+        const int64_t want = ref_atan2(y, x);
+        acc_l(&s, got, atan2l(q40_ld(y), q40_ld(x)));
+        far += ((got - want) > 1 || (want - got) > 1) ? 1 : 0;
+        differ += (got != want) ? 1 : 0;
         ++n;
     }
-    print_message("[fix] atan2: %ld operand pairs, %ld different from the reference with the shift search\n", n, bad);
-    assert_int_equal(bad, 0);
+    print_message("[fix] atan2: %ld operand pairs, max %.3f LSB from atan2l, %ld differ from the CORDIC by 1 LSB, "
+                  "%ld by more\n", n, s.max_lsb, differ, far);
+    assert_true(s.max_lsb <= 1.0);
+    assert_int_equal(far, 0);
     assert_true(n > 400000);
 }
 

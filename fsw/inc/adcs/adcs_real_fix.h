@@ -17,7 +17,8 @@
  * validation of the floating-point variants works unchanged. Products use 64-bit partial products only
  * (no __int128: 32-bit ARM has none) and round to nearest, ties away from zero; division and sqrt round to
  * nearest. The H-infinity gains of [001 4.4] (up to 1.3e9) are stored scaled by 2^-10 (adcs_hgain_r).
- * sin/cos/atan2 are CORDIC in Q2.61 with a 62-entry integer table; error <= 1 LSB of Q23.40.
+ * sin/cos: exact reduction by 2 pi and pi/2, Taylor kernels on [0, pi/4] in Q0.64; atan2: octant, a 17-entry
+ * table of atan(j/16) and a Taylor kernel on the rest (|d| <= 1/32); error <= 1 LSB of Q23.40.
  */
 #ifndef ADCS_REAL_FIX_H
 #define ADCS_REAL_FIX_H
@@ -46,8 +47,9 @@ int32_t adcs_num_sat_count(void);
 /** Reset the saturation counter (done by adcs_fsw_init). */
 void adcs_num_sat_reset(void);
 
-/** Q23.40 product, round to nearest (ties away from zero), saturating; 64-bit partial products. */
-adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b);
+/** Q23.40 product, round to nearest (ties away from zero), saturating; 64-bit partial products (any operands;
+ * adcs_mul calls it outside its inline case). */
+adcs_real_t adcs_fix_mul_full(adcs_real_t a, adcs_real_t b);
 /** Q23.40 quotient, round to nearest, saturating (b == 0 saturates with the sign of a, counted). */
 adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b);
 /** Q23.40 square root, round to nearest (error <= 0.5 LSB); x < 0 gives 0 (counted). */
@@ -190,6 +192,29 @@ static inline adcs_real_t adcs_max(adcs_real_t a, adcs_real_t b) { return (a > b
 static inline adcs_real_t adcs_clamp(adcs_real_t x, adcs_real_t lo, adcs_real_t hi)
 {
     return adcs_min(adcs_max(x, lo), hi);
+}
+/** Q23.40 product, round to nearest (ties away from zero), saturating. Inline when |a|, |b| < 2^51 (|value| <
+ * 2048, every signal of the step except the high-gain class): then neither is the NaN code and the product
+ * (< 2^62 + 2^46) cannot saturate, and the partial products are those of adcs_fix_mul_full, so the result is
+ * the same bit for bit. */
+static inline adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
+{
+    const uint64_t ua = (a < 0) ? ((uint64_t)0 - (uint64_t)a) : (uint64_t)a;
+    const uint64_t ub = (b < 0) ? ((uint64_t)0 - (uint64_t)b) : (uint64_t)b;
+    const uint64_t ah = ua >> 32;
+    const uint64_t bh = ub >> 32;
+    adcs_real_t r;
+    if ((ah | bh) < ((uint64_t)1 << 19)) {
+        const uint64_t al = ua & 0xFFFFFFFFu;
+        const uint64_t bl = ub & 0xFFFFFFFFu;
+        /* round(p / 2^40) from the partial sums above bit 32 (adcs_real_fix.c): < 3 * 2^51, no carry lost */
+        const uint64_t mid = ((al * bl) >> 32) + (ah * bl) + (al * bh);
+        const uint64_t m = ((ah * bh) << 24) + ((mid + 128u) >> 8);
+        r = ((a < 0) != (b < 0)) ? -(int64_t)m : (int64_t)m;
+    } else {
+        r = adcs_fix_mul_full(a, b);
+    }
+    return r;
 }
 /** a*b + c, each step rounded and saturating (the same two roundings as the floating-point variants). */
 static inline adcs_real_t adcs_mac(adcs_real_t a, adcs_real_t b, adcs_real_t c) { return adcs_add(adcs_mul(a, b), c); }
