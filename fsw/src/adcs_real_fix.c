@@ -349,22 +349,27 @@ static inline uint64_t fix_mulhi(uint64_t a, uint64_t b)
 /* Q0.64 -> Q40, round to nearest. */
 static inline uint64_t fix_q64_to_q40(uint64_t v) { return (v >> 24) + ((v >> 23) & 1u); }
 
-/* sin a and cos a for a in [0, pi/4] (Q0.64): Taylor polynomials to a^13 and a^14 in Horner form on u = a^2,
- * every nested term positive (1/(2k+1)! > u / (2k+3)!), so unsigned. The first omitted terms are
- * a^15/15! <= 2.1e-14 (0.023 LSB of Q23.40) and a^16/16! <= 1.0e-15. Results in Q0.64; cos as 1 - c1. */
-static void fix_sincos_kernel(uint64_t a, uint64_t *s, uint64_t *c1)
+/* sin a (co 0) or cos a (co 1) for a in [0, pi/4] (Q0.64), as a Q40 magnitude: Taylor polynomials to a^13 and
+ * a^14 in Horner form on u = a^2, every nested term positive (1/(2k+1)! > u / (2k+3)!), so unsigned. The first
+ * omitted terms are a^15/15! <= 2.1e-14 (0.023 LSB of Q23.40) and a^16/16! <= 1.0e-15. */
+static uint64_t fix_sincos_kernel(uint64_t a, int co)
 {
     const uint64_t u = fix_mulhi(a, a);
-    uint64_t t = fix_sin_q64[5];
-    for (int i = 4; i >= 0; --i) {
-        t = fix_sin_q64[i] - fix_mulhi(u, t);
+    uint64_t r;
+    if (co == 0) {
+        uint64_t t = fix_sin_q64[5];
+        for (int i = 4; i >= 0; --i) {
+            t = fix_sin_q64[i] - fix_mulhi(u, t);
+        }
+        r = fix_q64_to_q40(a - fix_mulhi(a, fix_mulhi(u, t)));
+    } else {
+        uint64_t t = fix_cos_q64[6];
+        for (int i = 5; i >= 0; --i) {
+            t = fix_cos_q64[i] - fix_mulhi(u, t);
+        }
+        r = (uint64_t)ADCS_FIX_ONE - fix_q64_to_q40(fix_mulhi(u, t)); /* 1 - (1 - cos a) */
     }
-    *s = a - fix_mulhi(a, fix_mulhi(u, t));
-    t = fix_cos_q64[6];
-    for (int i = 5; i >= 0; --i) {
-        t = fix_cos_q64[i] - fix_mulhi(u, t);
-    }
-    *c1 = fix_mulhi(u, t);
+    return r;
 }
 
 /* Reduce x (Q40) to r in [-pi/2, pi/2] (Q61) with x = r + k pi; *flip = k odd. Error of r: |k| * 2^-62. */
@@ -415,10 +420,7 @@ static adcs_real_t fix_sin_cos(adcs_real_t x, int want_cos)
         a = (uint64_t)FIX_HALF_PI_Q61 - a;
         co = 1 - co;
     }
-    uint64_t s;
-    uint64_t c1;
-    fix_sincos_kernel(a << 3, &s, &c1); /* Q61 -> Q0.64: a < 2^61 */
-    const uint64_t m = (co != 0) ? ((uint64_t)ADCS_FIX_ONE - fix_q64_to_q40(c1)) : fix_q64_to_q40(s);
+    const uint64_t m = fix_sincos_kernel(a << 3, co); /* Q61 -> Q0.64: a < 2^61 */
     int neg = flip;
     if ((want_cos == 0) && (r < 0)) {
         neg = 1 - neg; /* sine is odd, cosine even */
