@@ -136,7 +136,7 @@ static double now_s(void)
 static void emu_failed(bridge_t *b, const char *what)
 {
     if (b->emu_error[0] == '\0') {
-        snprintf(b->emu_error, sizeof b->emu_error, "%s at step %lld", what, (long long)b->run.last_step + 1);
+        snprintf(b->emu_error, sizeof b->emu_error, "%.200s at step %lld", what, (long long)b->run.last_step + 1);
         if (b->pid > 0) {
             fprintf(stderr, "pil_bridge: ERROR: %s; emulator log kept in %s; no further steps will be answered\n",
                     b->emu_error, b->o.emu_log);
