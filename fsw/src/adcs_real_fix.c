@@ -227,21 +227,23 @@ adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b)
     return fix_signed((ovf != 0) ? (FIX_UMAX + 1u) : q, neg);
 }
 
-/* floor(sqrt(m)) for m < 2^32: digit-by-digit in 32-bit registers (16 bit pairs). */
+/* floor(sqrt(m)) for m in [2^30, 2^32): integer Newton steps x = (x + m / x) / 2 (one UDIV each) from above. The
+ * start, the tangent of sqrt at 2^31 plus 1.5, is above sqrt(m) (sqrt is concave) by at most 6.1 %; from any start
+ * >= floor(sqrt(m)) the steps decrease until the first that does not, and the last x is floor(sqrt(m)); the error
+ * goes 6.1 %, 0.18 %, 1.7e-6, and the fourth step finds no decrease (at most 8 are allowed). */
 static uint32_t fix_isqrt32(uint32_t m)
 {
-    uint32_t root = 0u;
-    uint32_t rem = 0u;
-    for (unsigned i = 0u; i < 16u; ++i) {
-        rem = (rem << 2) | ((m >> (30u - (2u * i))) & 3u);
-        const uint32_t trial = (root << 2) | 1u;
-        root = root << 1;
-        if (rem >= trial) {
-            rem = rem - trial;
-            root = root | 1u;
+    uint32_t x = 23172u + (m / 92682u); /* sqrt(2^31) / 2 + m / (2 sqrt(2^31)) + 1.5 */
+    int done = 0;
+    for (int i = 0; (i < 8) && (done == 0); ++i) {
+        const uint32_t y = (x + (m / x)) >> 1; /* < 2^17 + 2^17 */
+        if (y >= x) {
+            done = 1;
+        } else {
+            x = y;
         }
     }
-    return root;
+    return x;
 }
 
 /* sqrt(n) for n = ux * 2^40 (ux > 0) to within 2^-29 relative plus 1: T = ux * 2^k (k even, the largest with
