@@ -193,23 +193,27 @@ static inline adcs_real_t adcs_clamp(adcs_real_t x, adcs_real_t lo, adcs_real_t 
 {
     return adcs_min(adcs_max(x, lo), hi);
 }
-/** Q23.40 product, round to nearest (ties away from zero), saturating. Inline when |a|, |b| < 2^51 (|value| <
- * 2048, every signal of the step except the high-gain class): then neither is the NaN code and the product
- * (< 2^62 + 2^46) cannot saturate, and the partial products are those of adcs_fix_mul_full, so the result is
- * the same bit for bit. */
+/** Q23.40 product, round to nearest (ties away from zero), saturating. Inline when |a|, |b| < 2^48 (|value| <
+ * 256: every signal of the step except the high-gain class and the largest gains): then neither is the NaN code
+ * and, with the high words ah, bh < 2^16, the whole sum X = ah bh 2^32 + ah bl + al bh + floor(al bl / 2^32) + 2^7
+ * is below 2^64 - 2^16 (no carry lost, no saturation) and round(p / 2^40) = X >> 8 (the low 32 bits of p do not
+ * change it, adcs_real_fix.c): the result of adcs_fix_mul_full bit for bit, in one UMULL, two UMLAL and one MUL. */
 static inline adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
 {
     const uint64_t ua = (a < 0) ? ((uint64_t)0 - (uint64_t)a) : (uint64_t)a;
     const uint64_t ub = (b < 0) ? ((uint64_t)0 - (uint64_t)b) : (uint64_t)b;
-    const uint64_t ah = ua >> 32;
-    const uint64_t bh = ub >> 32;
+    const uint32_t ah = (uint32_t)(ua >> 32);
+    const uint32_t bh = (uint32_t)(ub >> 32);
     adcs_real_t r;
-    if ((ah | bh) < ((uint64_t)1 << 19)) {
-        const uint64_t al = ua & 0xFFFFFFFFu;
-        const uint64_t bl = ub & 0xFFFFFFFFu;
-        /* round(p / 2^40) from the partial sums above bit 32 (adcs_real_fix.c): < 3 * 2^51, no carry lost */
-        const uint64_t mid = ((al * bl) >> 32) + (ah * bl) + (al * bh);
-        const uint64_t m = ((ah * bh) << 24) + ((mid + 128u) >> 8);
+    if ((ah | bh) < 0x10000u) {
+        const uint32_t al = (uint32_t)ua;
+        const uint32_t bl = (uint32_t)ub;
+        const uint64_t ll = (uint64_t)al * bl;
+        uint64_t x = ((uint64_t)(ah * bh) << 32) | (ll >> 32); /* ah bh < 2^32: the high word, ll's the low */
+        x = x + ((uint64_t)ah * bl);
+        x = x + ((uint64_t)al * bh);
+        x = x + 128u;
+        const uint64_t m = x >> 8;
         r = ((a < 0) != (b < 0)) ? -(int64_t)m : (int64_t)m;
     } else {
         r = adcs_fix_mul_full(a, b);
