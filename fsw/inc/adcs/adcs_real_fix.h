@@ -193,6 +193,38 @@ static inline adcs_real_t adcs_clamp(adcs_real_t x, adcs_real_t lo, adcs_real_t 
 {
     return adcs_min(adcs_max(x, lo), hi);
 }
+/* X = ah bh 2^32 + ah bl + al bh + floor(al bl / 2^32) + 2^7 for magnitudes ua, ub < 2^48 (see adcs_mul). On
+ * ARMv7-M GCC does not keep the UMLAL chain once the product is inlined into a loop, so the chain is written out
+ * (the same sum; the PIL replay and tools/fix_bench compare the target's results with the host's bit for bit). */
+static inline uint64_t adcs_fix_mul_small(uint64_t ua, uint64_t ub)
+{
+    const uint32_t al = (uint32_t)ua;
+    const uint32_t ah = (uint32_t)(ua >> 32);
+    const uint32_t bl = (uint32_t)ub;
+    const uint32_t bh = (uint32_t)(ub >> 32);
+#if defined(__GNUC__) && (defined(__ARM_ARCH_7M__) || defined(__ARM_ARCH_7EM__))
+    uint32_t t;
+    uint32_t lo;
+    uint32_t hi;
+    __asm__("umull %[t], %[lo], %[al], %[bl]\n\t"
+            "mul %[hi], %[ah], %[bh]\n\t"
+            "umlal %[lo], %[hi], %[ah], %[bl]\n\t"
+            "umlal %[lo], %[hi], %[al], %[bh]\n\t"
+            "adds %[lo], %[lo], #128\n\t"
+            "adc %[hi], %[hi], #0"
+            : [t] "=&r"(t), [lo] "=&r"(lo), [hi] "=&r"(hi)
+            : [al] "r"(al), [ah] "r"(ah), [bl] "r"(bl), [bh] "r"(bh)
+            : "cc");
+    (void)t;
+    return ((uint64_t)hi << 32) | (uint64_t)lo;
+#else
+    const uint64_t ll = (uint64_t)al * bl;
+    uint64_t x = ((uint64_t)(ah * bh) << 32) | (ll >> 32); /* ah bh < 2^32: the high word, ll's the low */
+    x = x + ((uint64_t)ah * bl);
+    x = x + ((uint64_t)al * bh);
+    return x + 128u;
+#endif
+}
 /** Q23.40 product, round to nearest (ties away from zero), saturating. Inline when |a|, |b| < 2^48 (|value| <
  * 256: every signal of the step except the high-gain class and the largest gains): then neither is the NaN code
  * and, with the high words ah, bh < 2^16, the whole sum X = ah bh 2^32 + ah bl + al bh + floor(al bl / 2^32) + 2^7
@@ -206,14 +238,7 @@ static inline adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
     const uint32_t bh = (uint32_t)(ub >> 32);
     adcs_real_t r;
     if ((ah | bh) < 0x10000u) {
-        const uint32_t al = (uint32_t)ua;
-        const uint32_t bl = (uint32_t)ub;
-        const uint64_t ll = (uint64_t)al * bl;
-        uint64_t x = ((uint64_t)(ah * bh) << 32) | (ll >> 32); /* ah bh < 2^32: the high word, ll's the low */
-        x = x + ((uint64_t)ah * bl);
-        x = x + ((uint64_t)al * bh);
-        x = x + 128u;
-        const uint64_t m = x >> 8;
+        const uint64_t m = adcs_fix_mul_small(ua, ub) >> 8;
         r = ((a < 0) != (b < 0)) ? -(int64_t)m : (int64_t)m;
     } else {
         r = adcs_fix_mul_full(a, b);
