@@ -246,11 +246,15 @@ static uint32_t fix_isqrt32(uint32_t m)
     return x;
 }
 
-/* sqrt(n) for n = ux * 2^40 (ux > 0) to within 2^-29 relative plus 1: T = ux * 2^k (k even, the largest with
- * T < 2^64) has 63 or 64 bits and sqrt(n) = sqrt(T) * 2^(20 - k/2). The 16-bit root s of the top word of T,
- * S = s 2^16 + 2^16 - 1 (within 2^16 of sqrt(T) >= 2^31, and < 2^32), and one Newton step on 64/32 digits
- * (S + T / S) / 2 leave an error of (2^16)^2 / (2 S) + 1 <= 2. */
-static uint64_t fix_sqrt_estimate(uint64_t ux)
+/* One integer Newton step on n = ux * 2^40 (ux > 0): floor((r + n / r) / 2) from an estimate r within 2^-29
+ * relative plus 1 of sqrt(n). T = ux * 2^k (k even, the largest with T < 2^64) has 63 or 64 bits and
+ * sqrt(n) = sqrt(T) * 2^(20 - k/2). The 16-bit root s of the top word of T, S = s 2^16 + 2^16 - 1 (within 2^16
+ * of sqrt(T) >= 2^31, and < 2^32), and one Newton step on 64/32 digits s1 = (S + T / S) / 2 give
+ * floor(sqrt(T)) <= s1 <= sqrt(T) + 2. For k <= 40 the estimate is r = s1 2^u, u = 20 - k/2, and the step is
+ * r + floor((n - r^2) / (2 r)) = s1 2^u + floor((T - s1^2) 2^u / (2 s1)): |T - s1^2| <= 4 sqrt(T) + 4 < 2^35, so
+ * one 64/32 division (the quotient < 2^24) replaces the 128/64 one. For k > 40 (ux < 2^22) r = s1 / 2^(k/2 - 20)
+ * and the step divides n by r. */
+static uint64_t fix_sqrt_newton(uint64_t ux, uint64_t nhi, uint64_t nlo)
 {
     const unsigned k = fix_clz64(ux) & ~1u;
     const uint64_t t = ux << k;
@@ -261,17 +265,28 @@ static uint64_t fix_sqrt_estimate(uint64_t ux)
         uint32_t r32;
         q = fix_div64_32(t, sv, &r32);
     }
-    const uint64_t s1 = ((uint64_t)sv + (uint64_t)q) >> 1;
+    const uint32_t s1 = (uint32_t)(((uint64_t)sv + (uint64_t)q) >> 1); /* in [2^31, 2^32) */
     const unsigned hk = k / 2u;
-    uint64_t r;
+    uint64_t root;
     if (hk <= 20u) {
         const unsigned up = 20u - hk;
-        r = s1 << up;
+        const uint64_t sq = (uint64_t)s1 * (uint64_t)s1;
+        uint32_t r32;
+        if (t >= sq) {
+            const uint64_t m = (t - sq) << up;
+            root = ((uint64_t)s1 << up) + (uint64_t)fix_div64_32(m >> 1, s1, &r32);
+        } else {
+            /* floor(-m / (2 s1)) = -(floor((m - 1) / (2 s1)) + 1) */
+            const uint64_t m = (sq - t) << up;
+            root = ((uint64_t)s1 << up) - ((uint64_t)fix_div64_32((m - 1u) >> 1, s1, &r32) + 1u);
+        }
     } else {
         const unsigned down = hk - 20u;
-        r = s1 >> down;
+        const uint64_t r1 = (uint64_t)s1 >> down;
+        uint64_t rem;
+        root = (r1 + fix_udiv128(nhi, nlo, r1, &rem)) >> 1;
     }
-    return r;
+    return root;
 }
 
 adcs_real_t adcs_sqrt(adcs_real_t x)
@@ -293,9 +308,7 @@ adcs_real_t adcs_sqrt(adcs_real_t x)
     const unsigned hs = 64u - frac;
     const uint64_t nhi = ux >> hs;
     const uint64_t nlo = ux << frac;
-    const uint64_t r1 = fix_sqrt_estimate(ux);
-    uint64_t rem;
-    uint64_t root = (r1 + fix_udiv128(nhi, nlo, r1, &rem)) >> 1;
+    uint64_t root = fix_sqrt_newton(ux, nhi, nlo);
     uint64_t sq_hi;
     uint64_t sq_lo;
     fix_umul128(root, root, &sq_hi, &sq_lo);
@@ -304,7 +317,7 @@ adcs_real_t adcs_sqrt(adcs_real_t x)
         sq_lo = sq_lo - ((root << 1) + 1u); /* (r - 1)^2 = r^2 - 2 (r - 1) - 1, low word: n - r^2 < 2^64 */
     }
     /* n - root^2 = rem; round up when n > (root + 1/2)^2, i.e. rem > root */
-    rem = nlo - sq_lo;
+    const uint64_t rem = nlo - sq_lo;
     if (rem > root) {
         root = root + 1u;
     }
