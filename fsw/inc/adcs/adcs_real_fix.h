@@ -54,7 +54,7 @@ adcs_real_t adcs_fix_mul_full(adcs_real_t a, adcs_real_t b);
 adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b);
 /** Q23.40 square root, round to nearest (error <= 0.5 LSB); x < 0 gives 0 (counted). */
 adcs_real_t adcs_sqrt(adcs_real_t x);
-/** Q23.40 sine / cosine over the whole input range, error <= 1 LSB (CORDIC, Q2.61 internally). */
+/** Q23.40 sine / cosine over the whole input range, error <= 1 LSB (exact reduction, Taylor kernels in Q0.64). */
 adcs_real_t adcs_sin(adcs_real_t x);
 adcs_real_t adcs_cos(adcs_real_t x);
 /** Q23.40 atan2 in [-pi, pi], error <= 1 LSB; atan2(0, 0) = 0. */
