@@ -1,9 +1,10 @@
 /**
  * @file test_adcs_real_fix.c
- * @brief Fixed-point primitives (fix variant) against a float reference over their input range: error in
- *        LSBs of Q23.40 and SNR (CMSIS-DSP style). Bounds (docs/fixed-point.md): sin/cos/atan2 <= 1 LSB,
- *        sqrt and div <= 0.5 LSB (+ the 2^-53 relative rounding of the double reference), mul exact to
- *        round-to-nearest (checked against __int128 on the host), saturation counted, NaN propagated.
+ * @brief Fixed-point primitives (fix variant) against a double (sqrt, div) or long double (sin, cos, atan2)
+ *        reference over their input range: error in LSBs of Q23.40 and SNR (CMSIS-DSP style). Bounds
+ *        (docs/fixed-point.md): sin/cos/atan2 <= 1 LSB, sqrt and div <= 0.5 LSB (+ the 2^-53 relative
+ *        rounding of the double reference), mul exact to round-to-nearest (checked against __int128 on the
+ *        host), saturation counted, NaN propagated.
  *        Built for the fix variant only (tests/fsw/CMakeLists.txt): f64 / f32 have no fixed-point layer.
  */
 #include "adcs_test.h"
