@@ -337,18 +337,6 @@ adcs_real_t adcs_sqrt(adcs_real_t x)
 #define FIX_TWO_PI_Q61_RESID 574005        /* 2 pi in Q61 minus FIX_TWO_PI_Q40 << 21 */
 #define FIX_PI_Q40 3454217652358           /* pi in Q23.40 */
 #define FIX_INV_TWO_PI_Q42 2734261102u     /* floor(2^42 / (2 pi 2^8)) */
-/* 1/n! for n = 3, 5, .., 13 (sine) and n = 2, 4, .., 14 (cosine), and 1/3, 1/5, 1/7 (arctangent), in Q0.64. */
-static const uint64_t fix_sin_q64[6] = {3074457345618258603u, 153722867280912930u, 3660068268593165u,
-                                        50834281508238u, 462129831893u, 2962370717u};
-static const uint64_t fix_cos_q64[7] = {9223372036854775808u, 768614336404564651u, 25620477880152155u,
-                                        457508533574146u, 5083428150824u, 38510819324u, 211597908u};
-static const uint64_t fix_atan_odd_q64[3] = {6148914691236517205u, 3689348814741910323u, 2635249153387078802u};
-/* atan(j / 16), j = 0 .. 16, in Q2.61. */
-static const int64_t fix_atan16_q61[17] = {
-    0, 143927976672616092, 286743094836456889, 427383274769662090, 564882337777596249, 698404956339037671,
-    827268841954310215, 950953733684067931, 1069098597953152948, 1181489655052292037, 1288042326236509171,
-    1388780066623175492, 1483812533132255525, 1573314858128709648, 1657509129440605134, 1736648616087014600,
-    1811004864519280711};
 
 /* High 64 bits of a * b for Q0.64 fractions, truncated, from three 32 x 32 -> 64 partial products (the low one
  * and the low words of the cross products are left out): the result is low by less than 3 units of 2^-64. */
@@ -369,6 +357,12 @@ static inline uint64_t fix_q64_to_q40(uint64_t v) { return (v >> 24) + ((v >> 23
  * omitted terms are a^15/15! <= 2.1e-14 (0.023 LSB of Q23.40) and a^16/16! <= 1.0e-15. */
 static uint64_t fix_sincos_kernel(uint64_t a, int co)
 {
+    /* 1/n! for n = 3, 5, .., 13, in Q0.64 */
+    static const uint64_t fix_sin_q64[6] = {3074457345618258603u, 153722867280912930u, 3660068268593165u,
+                                            50834281508238u, 462129831893u, 2962370717u};
+    /* 1/n! for n = 2, 4, .., 14, in Q0.64 */
+    static const uint64_t fix_cos_q64[7] = {9223372036854775808u, 768614336404564651u, 25620477880152155u,
+                                            457508533574146u, 5083428150824u, 38510819324u, 211597908u};
     const uint64_t u = fix_mulhi(a, a);
     uint64_t r;
     if (co == 0) {
@@ -456,11 +450,21 @@ adcs_real_t adcs_cos(adcs_real_t x)
 /* Q61 -> Q40, round to nearest (ties away from zero); v >= 0. */
 static int64_t fix_q61_to_q40(int64_t v)
 {
-    return (int64_t)(((uint64_t)v + FIX_Q61_HALF_Q40) >> FIX_Q61_SHIFT);
+    const uint64_t r = ((uint64_t)v + FIX_Q61_HALF_Q40) >> FIX_Q61_SHIFT;
+    return (int64_t)r;
 }
 
 adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
 {
+    /* 1/3, 1/5, 1/7 in Q0.64 */
+    static const uint64_t fix_atan_odd_q64[3] = {6148914691236517205u, 3689348814741910323u,
+                                                 2635249153387078802u};
+    /* atan(j / 16), j = 0 .. 16, in Q2.61 */
+    static const int64_t fix_atan16_q61[17] = {
+        0, 143927976672616092, 286743094836456889, 427383274769662090, 564882337777596249, 698404956339037671,
+        827268841954310215, 950953733684067931, 1069098597953152948, 1181489655052292037, 1288042326236509171,
+        1388780066623175492, 1483812533132255525, 1573314858128709648, 1657509129440605134, 1736648616087014600,
+        1811004864519280711};
     if ((x == ADCS_FIX_NAN) || (y == ADCS_FIX_NAN)) {
         return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
@@ -496,7 +500,10 @@ adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
     const uint64_t num_m = ux * (uint64_t)j;
     const uint64_t den = (ux << 4) + (uy * (uint64_t)j); /* < 2^63 + 2^63 */
     const int dneg = (num_m > num_p) ? (int)1 : (int)0;
-    const uint64_t num = (dneg != 0) ? (num_m - num_p) : (num_p - num_m); /* < den / 30 */
+    uint64_t num = num_p - num_m; /* |num| < den / 30 */
+    if (dneg != 0) {
+        num = num_m - num_p;
+    }
     uint64_t rem;
     const uint64_t d = fix_udiv128(num, 0u, den, &rem); /* |d| in Q0.64, < 2^59.1 */
     /* atan d = d - d v (1/3 - v (1/5 - v / 7)), v = d^2; the first omitted term d^9 / 9 < 3.1e-15 */

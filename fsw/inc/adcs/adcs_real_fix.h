@@ -219,7 +219,8 @@ static inline uint64_t adcs_fix_mul_small(uint64_t ua, uint64_t ub)
     return ((uint64_t)hi << 32) | (uint64_t)lo;
 #else
     const uint64_t ll = (uint64_t)al * bl;
-    uint64_t x = ((uint64_t)(ah * bh) << 32) | (ll >> 32); /* ah bh < 2^32: the high word, ll's the low */
+    const uint32_t hh = ah * bh; /* < 2^32: the high word of the sum, ll's high word its low word */
+    uint64_t x = ((uint64_t)hh << 32) | (ll >> 32);
     x = x + ((uint64_t)ah * bl);
     x = x + ((uint64_t)al * bh);
     return x + 128u;
