@@ -17,7 +17,8 @@
  * validation of the floating-point variants works unchanged. Products use 64-bit partial products only
  * (no __int128: 32-bit ARM has none) and round to nearest, ties away from zero; division and sqrt round to
  * nearest. The H-infinity gains of [001 4.4] (up to 1.3e9) are stored scaled by 2^-10 (adcs_hgain_r).
- * sin/cos/atan2 are CORDIC in Q2.61 with a 62-entry integer table; error <= 1 LSB of Q23.40.
+ * sin/cos: exact reduction by 2 pi and pi/2, Taylor kernels on [0, pi/4] in Q0.64; atan2: octant, a 17-entry
+ * table of atan(j/16) and a Taylor kernel on the rest (|d| <= 1/32); error <= 1 LSB of Q23.40.
  */
 #ifndef ADCS_REAL_FIX_H
 #define ADCS_REAL_FIX_H
@@ -46,13 +47,14 @@ int32_t adcs_num_sat_count(void);
 /** Reset the saturation counter (done by adcs_fsw_init). */
 void adcs_num_sat_reset(void);
 
-/** Q23.40 product, round to nearest (ties away from zero), saturating; 64-bit partial products. */
-adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b);
+/** Q23.40 product, round to nearest (ties away from zero), saturating; 64-bit partial products (any operands;
+ * adcs_mul calls it outside its inline case). */
+adcs_real_t adcs_fix_mul_full(adcs_real_t a, adcs_real_t b);
 /** Q23.40 quotient, round to nearest, saturating (b == 0 saturates with the sign of a, counted). */
 adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b);
 /** Q23.40 square root, round to nearest (error <= 0.5 LSB); x < 0 gives 0 (counted). */
 adcs_real_t adcs_sqrt(adcs_real_t x);
-/** Q23.40 sine / cosine over the whole input range, error <= 1 LSB (CORDIC, Q2.61 internally). */
+/** Q23.40 sine / cosine over the whole input range, error <= 1 LSB (exact reduction, Taylor kernels in Q0.64). */
 adcs_real_t adcs_sin(adcs_real_t x);
 adcs_real_t adcs_cos(adcs_real_t x);
 /** Q23.40 atan2 in [-pi, pi], error <= 1 LSB; atan2(0, 0) = 0. */
@@ -191,6 +193,59 @@ static inline adcs_real_t adcs_max(adcs_real_t a, adcs_real_t b) { return (a > b
 static inline adcs_real_t adcs_clamp(adcs_real_t x, adcs_real_t lo, adcs_real_t hi)
 {
     return adcs_min(adcs_max(x, lo), hi);
+}
+/* X = ah bh 2^32 + ah bl + al bh + floor(al bl / 2^32) + 2^7 for magnitudes ua, ub < 2^48 (see adcs_mul). On
+ * ARMv7-M GCC does not keep the UMLAL chain once the product is inlined into a loop, so the chain is written out
+ * (the same sum; the PIL replay and tools/fix_bench compare the target's results with the host's bit for bit). */
+static inline uint64_t adcs_fix_mul_small(uint64_t ua, uint64_t ub)
+{
+    const uint32_t al = (uint32_t)ua;
+    const uint32_t ah = (uint32_t)(ua >> 32);
+    const uint32_t bl = (uint32_t)ub;
+    const uint32_t bh = (uint32_t)(ub >> 32);
+#if defined(__GNUC__) && (defined(__ARM_ARCH_7M__) || defined(__ARM_ARCH_7EM__))
+    uint32_t t;
+    uint32_t lo;
+    uint32_t hi;
+    __asm__("umull %[t], %[lo], %[al], %[bl]\n\t"
+            "mul %[hi], %[ah], %[bh]\n\t"
+            "umlal %[lo], %[hi], %[ah], %[bl]\n\t"
+            "umlal %[lo], %[hi], %[al], %[bh]\n\t"
+            "adds %[lo], %[lo], #128\n\t"
+            "adc %[hi], %[hi], #0"
+            : [t] "=&r"(t), [lo] "=&r"(lo), [hi] "=&r"(hi)
+            : [al] "r"(al), [ah] "r"(ah), [bl] "r"(bl), [bh] "r"(bh)
+            : "cc");
+    (void)t;
+    return ((uint64_t)hi << 32) | (uint64_t)lo;
+#else
+    const uint64_t ll = (uint64_t)al * bl;
+    const uint32_t hh = ah * bh; /* < 2^32: the high word of the sum, ll's high word its low word */
+    uint64_t x = ((uint64_t)hh << 32) | (ll >> 32);
+    x = x + ((uint64_t)ah * bl);
+    x = x + ((uint64_t)al * bh);
+    return x + 128u;
+#endif
+}
+/** Q23.40 product, round to nearest (ties away from zero), saturating. Inline when |a|, |b| < 2^48 (|value| <
+ * 256: every signal of the step except the high-gain class and the largest gains): then neither is the NaN code
+ * and, with the high words ah, bh < 2^16, the whole sum X = ah bh 2^32 + ah bl + al bh + floor(al bl / 2^32) + 2^7
+ * is below 2^64 - 2^16 (no carry lost, no saturation) and round(p / 2^40) = X >> 8 (the low 32 bits of p do not
+ * change it, adcs_real_fix.c): the result of adcs_fix_mul_full bit for bit, in one UMULL, two UMLAL and one MUL. */
+static inline adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
+{
+    const uint64_t ua = (a < 0) ? ((uint64_t)0 - (uint64_t)a) : (uint64_t)a;
+    const uint64_t ub = (b < 0) ? ((uint64_t)0 - (uint64_t)b) : (uint64_t)b;
+    const uint32_t ah = (uint32_t)(ua >> 32);
+    const uint32_t bh = (uint32_t)(ub >> 32);
+    adcs_real_t r;
+    if ((ah | bh) < 0x10000u) {
+        const uint64_t m = adcs_fix_mul_small(ua, ub) >> 8;
+        r = ((a < 0) != (b < 0)) ? -(int64_t)m : (int64_t)m;
+    } else {
+        r = adcs_fix_mul_full(a, b);
+    }
+    return r;
 }
 /** a*b + c, each step rounded and saturating (the same two roundings as the floating-point variants). */
 static inline adcs_real_t adcs_mac(adcs_real_t a, adcs_real_t b, adcs_real_t c) { return adcs_add(adcs_mul(a, b), c); }
