@@ -454,7 +454,8 @@ static int64_t fix_q61_to_q40(int64_t v)
     return (int64_t)r;
 }
 
-adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
+/* atan(uy / ux) in Q2.61 for 0 <= uy <= ux, ux != 0, both scaled so that ux is in [2^58, 2^59). */
+static int64_t fix_atan_octant(uint64_t ux, uint64_t uy)
 {
     /* 1/3, 1/5, 1/7 in Q0.64 */
     static const uint64_t fix_atan_odd_q64[3] = {6148914691236517205u, 3689348814741910323u,
@@ -465,6 +466,32 @@ adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
         827268841954310215, 950953733684067931, 1069098597953152948, 1181489655052292037, 1288042326236509171,
         1388780066623175492, 1483812533132255525, 1573314858128709648, 1657509129440605134, 1736648616087014600,
         1811004864519280711};
+    /* j = round(16 t) from the high words (one 32-bit division), then atan t = atan(j/16) + atan d with
+     * d = (t - j/16) / (1 + t j/16) = (16 uy - j ux) / (16 ux + j uy), formed exactly; |d| <= 1/32 + 2^-26. */
+    const uint32_t xh = (uint32_t)(ux >> 32); /* [2^26, 2^27) */
+    const uint32_t yh = (uint32_t)(uy >> 32); /* <= xh */
+    const uint32_t j = ((yh << 4) + (xh >> 1)) / xh; /* 0 .. 16 */
+    const uint64_t num_p = uy << 4;
+    const uint64_t num_m = ux * (uint64_t)j;
+    const uint64_t den = (ux << 4) + (uy * (uint64_t)j); /* < 2^63 + 2^63 */
+    const int dneg = (num_m > num_p) ? (int)1 : (int)0;
+    uint64_t num = num_p - num_m; /* |num| < den / 30 */
+    if (dneg != 0) {
+        num = num_m - num_p;
+    }
+    uint64_t rem;
+    const uint64_t d = fix_udiv128(num, 0u, den, &rem); /* |d| in Q0.64, < 2^59.1 */
+    /* atan d = d - d v (1/3 - v (1/5 - v / 7)), v = d^2; the first omitted term d^9 / 9 < 3.1e-15 */
+    const uint64_t v = fix_mulhi(d, d);
+    uint64_t t = fix_atan_odd_q64[1] - fix_mulhi(v, fix_atan_odd_q64[2]);
+    t = fix_atan_odd_q64[0] - fix_mulhi(v, t);
+    const uint64_t ad = d - fix_mulhi(d, fix_mulhi(v, t));
+    const int64_t ad61 = (int64_t)((ad + 4u) >> 3); /* Q0.64 -> Q61 */
+    return (dneg != 0) ? (fix_atan16_q61[j] - ad61) : (fix_atan16_q61[j] + ad61);
+}
+
+adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
+{
     if ((x == ADCS_FIX_NAN) || (y == ADCS_FIX_NAN)) {
         return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
@@ -491,28 +518,7 @@ adcs_real_t adcs_atan2(adcs_real_t y, adcs_real_t x)
         ux = ux >> down;
         uy = uy >> down;
     }
-    /* j = round(16 t) from the high words (one 32-bit division), then atan t = atan(j/16) + atan d with
-     * d = (t - j/16) / (1 + t j/16) = (16 uy - j ux) / (16 ux + j uy), formed exactly; |d| <= 1/32 + 2^-26. */
-    const uint32_t xh = (uint32_t)(ux >> 32); /* [2^26, 2^27) */
-    const uint32_t yh = (uint32_t)(uy >> 32); /* <= xh */
-    const uint32_t j = ((yh << 4) + (xh >> 1)) / xh; /* 0 .. 16 */
-    const uint64_t num_p = uy << 4;
-    const uint64_t num_m = ux * (uint64_t)j;
-    const uint64_t den = (ux << 4) + (uy * (uint64_t)j); /* < 2^63 + 2^63 */
-    const int dneg = (num_m > num_p) ? (int)1 : (int)0;
-    uint64_t num = num_p - num_m; /* |num| < den / 30 */
-    if (dneg != 0) {
-        num = num_m - num_p;
-    }
-    uint64_t rem;
-    const uint64_t d = fix_udiv128(num, 0u, den, &rem); /* |d| in Q0.64, < 2^59.1 */
-    /* atan d = d - d v (1/3 - v (1/5 - v / 7)), v = d^2; the first omitted term d^9 / 9 < 3.1e-15 */
-    const uint64_t v = fix_mulhi(d, d);
-    uint64_t t = fix_atan_odd_q64[1] - fix_mulhi(v, fix_atan_odd_q64[2]);
-    t = fix_atan_odd_q64[0] - fix_mulhi(v, t);
-    const uint64_t ad = d - fix_mulhi(d, fix_mulhi(v, t));
-    const int64_t ad61 = (int64_t)((ad + 4u) >> 3); /* Q0.64 -> Q61 */
-    int64_t z = (dneg != 0) ? (fix_atan16_q61[j] - ad61) : (fix_atan16_q61[j] + ad61);
+    int64_t z = fix_atan_octant(ux, uy);
     if (swap != 0) {
         z = FIX_HALF_PI_Q61 - z;
     }
