@@ -132,7 +132,12 @@ def test_every_gate_passes_and_the_page_is_self_contained(tmp_path: Path) -> Non
     assert 'src="data:image/png;base64,' in page  # the chart is inline
 
 
-def test_a_failing_gate_fails_the_review_with_its_number(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_failing_gate_fails_the_review_with_its_number(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    # through the CLI, without the tree's open non-compliances (their waivers are tested on NC_DOC below)
+    real = review.review
+    monkeypatch.setattr(review, "review",
+                        lambda *a, **kw: real(*a, **{**kw, "requirements_doc": tmp_path / "no-requirements.md"}))
     files = _good()
     files["coverage.json"]["f32"]["branch"] = 93.25
     files["memory.json"]["fix"] = {"host": {"stack": 1400, "state": 4056, "ram": 4056, "flash": 50000, "heap": "none"}}
