@@ -374,25 +374,33 @@ static long mul_mismatch(int64_t a, int64_t b)
     return 0;
 }
 
+/* Mismatches of a binary primitive against its reference over every pair of edge values and then `random` pairs
+ * of random operands of every shape; *n counts the pairs. */
+static long pairs_mismatch(long (*mismatch)(int64_t, int64_t), long random, long *n)
+{
+    int64_t e[400];
+    const int ne = edge_values(e);
+    long bad = 0;
+    for (int i = 0; i < ne; ++i) {
+        for (int j = 0; j < ne; ++j) {
+            bad += mismatch(e[i], e[j]);
+            ++*n;
+        }
+    }
+    for (long k = 0; k < random; ++k) {
+        bad += mismatch(rng_operand(1), rng_operand(1));
+        ++*n;
+    }
+    return bad;
+}
+
 static void test_mul_equivalence(void **state)
 {
     (void)state;
     ADCS_REQUIREMENT("FSW-NUM-01, FSW-NUM-02");
     adcs_num_sat_reset();
-    int64_t e[400];
-    const int ne = edge_values(e);
-    long bad = 0;
     long n = 0;
-    for (int i = 0; i < ne; ++i) {
-        for (int j = 0; j < ne; ++j) {
-            bad += mul_mismatch(e[i], e[j]);
-            ++n;
-        }
-    }
-    for (long k = 0; k < 4000000; ++k) {
-        bad += mul_mismatch(rng_operand(1), rng_operand(1));
-        ++n;
-    }
+    long bad = pairs_mismatch(mul_mismatch, 4000000, &n);
     for (long k = 0; k < 1000000; ++k) { /* products at the saturation limit and at rounding ties */
         const int64_t a = rng_operand(1);
         const uint64_t ma = ref_mag(a);
@@ -553,20 +561,9 @@ static void test_add_sub_equivalence(void **state)
     (void)state;
     ADCS_REQUIREMENT("FSW-NUM-02");
     adcs_num_sat_reset();
-    int64_t e[400];
-    const int ne = edge_values(e);
-    long bad = 0;
     long n = 0;
-    for (int i = 0; i < ne; ++i) { /* includes +-2^61 +-1, the bounds of the fast path, and +-2^62 */
-        for (int j = 0; j < ne; ++j) {
-            bad += addsub_mismatch(e[i], e[j]);
-            ++n;
-        }
-    }
-    for (long k = 0; k < 2000000; ++k) {
-        bad += addsub_mismatch(rng_operand(1), rng_operand(1));
-        ++n;
-    }
+    /* the edge values include +-2^61 +-1, the bounds of the fast path, and +-2^62 */
+    const long bad = pairs_mismatch(addsub_mismatch, 2000000, &n);
     print_message("[fix] add/sub: %ld operand pairs, %ld different from the reference\n", n, bad);
     assert_int_equal(bad, 0);
     assert_true(n > 2000000);
@@ -577,20 +574,8 @@ static void test_div_equivalence(void **state)
     (void)state;
     ADCS_REQUIREMENT("FSW-NUM-01, FSW-NUM-02");
     adcs_num_sat_reset();
-    int64_t e[400];
-    const int ne = edge_values(e);
-    long bad = 0;
     long n = 0;
-    for (int i = 0; i < ne; ++i) { /* every pair of edge values */
-        for (int j = 0; j < ne; ++j) {
-            bad += div_mismatch(e[i], e[j]);
-            ++n;
-        }
-    }
-    for (long k = 0; k < 3000000; ++k) { /* random operands of every shape */
-        bad += div_mismatch(rng_operand(1), rng_operand(1));
-        ++n;
-    }
+    long bad = pairs_mismatch(div_mismatch, 3000000, &n);
     for (long k = 0; k < 1000000; ++k) { /* quotients at the saturation limit 2^23 and at the rounding ties */
         const int64_t b = rng_operand(1) >> (rng_next() % 24u);
         const int64_t a = (int64_t)(((ref_mag(b) << 23) + (rng_next() % 5u) - 2u) & (uint64_t)ADCS_FIX_MAX);
