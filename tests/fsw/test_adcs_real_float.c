@@ -130,6 +130,30 @@ static void test_atan2_special_cases(void **state)
     assert_true(isnan(adcs_atan2((adcs_real_t)1, (adcs_real_t)NAN)) != 0);
     assert_true(isnan(adcs_atan2((adcs_real_t)NAN, -inf)) != 0);
 }
+#else
+/* The fixed-point special cases: the axes, the extremes of the range and the "not a number" code. */
+static void test_atan2_special_cases(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-06");
+    const adcs_real_t lsb = (adcs_real_t)1;
+    const adcs_real_t one = adcs_r(1.0);
+    assert_true(adcs_atan2(0, 0) == 0);
+    assert_true(adcs_atan2(0, one) == 0);
+    assert_true(adcs_atan2(0, ADCS_FIX_MAX) == 0);
+    const adcs_real_t pi = adcs_r(ADCS_TEST_PI);
+    const adcs_real_t half_pi = adcs_r(ADCS_TEST_PI / 2.0);
+    const adcs_real_t quarter_pi = adcs_r(ADCS_TEST_PI / 4.0);
+    assert_true(adcs_abs(adcs_sub(adcs_atan2(0, -one), pi)) <= lsb);
+    assert_true(adcs_abs(adcs_sub(adcs_atan2(one, 0), half_pi)) <= lsb);
+    assert_true(adcs_abs(adcs_add(adcs_atan2(-one, 0), half_pi)) <= lsb);
+    assert_true(adcs_abs(adcs_sub(adcs_atan2(ADCS_FIX_MAX, ADCS_FIX_MAX), quarter_pi)) <= lsb);
+    assert_true(adcs_abs(adcs_sub(adcs_atan2(lsb, lsb), quarter_pi)) <= lsb);
+    assert_true(adcs_abs(adcs_sub(adcs_atan2(-ADCS_FIX_MAX, -lsb), adcs_neg(half_pi))) <= lsb);
+    assert_true(adcs_atan2(ADCS_FIX_NAN, one) == ADCS_FIX_NAN);
+    assert_true(adcs_atan2(one, ADCS_FIX_NAN) == ADCS_FIX_NAN);
+    assert_true(adcs_atan2(ADCS_FIX_NAN, ADCS_FIX_NAN) == ADCS_FIX_NAN);
+}
 #endif
 
 /* sin and cos on x: error of each against sinl / cosl of the same (converted) argument. */
@@ -198,9 +222,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_atan2_dense_grid),
         cmocka_unit_test(test_sin_cos_dense_grid),
-#if !defined(ADCS_REAL_FIX)
         cmocka_unit_test(test_atan2_special_cases),
-#endif
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
