@@ -110,14 +110,19 @@ def _send_table(p: subprocess.Popen[bytes], msg: Any, seq: int) -> Any:
     return adcs.fsw_table_status_t.decode(pl)
 
 
+def _scenario_table(name: str) -> dict:
+    """The FSW table the sim resolves from a scenario of tests/integration/data (as a TOML document)."""
+    sim = build_dir() / "sim" / "adcs_sim_node_f32"
+    scen = Path(__file__).resolve().parents[1] / "integration" / "data" / name
+    return tomllib.loads(subprocess.run([str(sim), str(scen), "--print-fsw-table"], check=True,
+                                        capture_output=True, text=True).stdout)
+
+
 @pytest.mark.req("FSW-PARAM-03")
 def test_table_loaded_and_refused(target: subprocess.Popen[bytes]) -> None:
     adcs = lcmtypes.load()
     reg = fswtable.registry()
-    sim = build_dir() / "sim" / "adcs_sim_node_f32"
-    scen = Path(__file__).resolve().parents[1] / "integration" / "data" / "short_pd_mekf_2hz.toml"
-    doc = tomllib.loads(subprocess.run([str(sim), str(scen), "--print-fsw-table"], check=True,
-                                       capture_output=True, text=True).stdout)
+    doc = _scenario_table("short_pd_mekf_2hz.toml")
     crc = fswtable.signed32(fswtable.id_int(doc["id"]["crc32"]))
     st = _send_table(target, fswtable.to_lcm(doc, reg, adcs, utime=10, version=1), 1)
     assert st.status == st.STATUS_ACCEPTED and (st.utime, st.crc32, st.active_crc32) == (10, crc, crc)
@@ -144,10 +149,7 @@ def test_retransmitted_table_part_answered_from_cache(target: subprocess.Popen[b
     and is not stored twice (which would put the assembly out of order): the table is still accepted."""
     adcs = lcmtypes.load()
     reg = fswtable.registry()
-    sim = build_dir() / "sim" / "adcs_sim_node_f32"
-    scen = Path(__file__).resolve().parents[1] / "integration" / "data" / "short_pd_ekf.toml"
-    doc = tomllib.loads(subprocess.run([str(sim), str(scen), "--print-fsw-table"], check=True,
-                                       capture_output=True, text=True).stdout)
+    doc = _scenario_table("short_pd_ekf.toml")
     frames = pf.table_frames(fswtable.to_lcm(doc, reg, adcs, utime=5, version=3).encode(), 40)
     assert len(frames) >= 2
     send(target, frames[0])
