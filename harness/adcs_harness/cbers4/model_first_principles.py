@@ -22,7 +22,7 @@ IXs, IYs, IZs, Js = sp.symbols("I_x I_y I_z J", positive=True)
 
 
 def kinematics_matrix() -> sp.Matrix:
-    """M of omega_B = M(theta, phi) [dpsi, dtheta, dphi] [000 5.37]."""
+    """M of ``omega_B = M(theta, phi) [dpsi, dtheta, dphi]`` [000 5.37]."""
     return sp.Matrix([[sin(TH) * sin(PH), cos(PH), 0],
                       [sin(TH) * cos(PH), -sin(PH), 0],
                       [cos(TH), 0, 1]])

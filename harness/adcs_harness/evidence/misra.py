@@ -8,7 +8,7 @@ scope by scope (file:function, or the file for findings outside a function). The
 is left unsuppressed, when a suppression comment covers no finding or a rule or place the document does not
 list, or when a count differs. Writes build/evidence/misra.json.
 
-Command line: python -m adcs_harness.evidence.misra [--root DIR] [--table] (tools/static_check).
+Command line: ``python -m adcs_harness.evidence.misra [--root DIR] [--table]`` (tools/static_check).
 """
 
 from __future__ import annotations

@@ -92,7 +92,7 @@ def error(q_est: Array, q_ref: Array) -> Array:
 
 
 def small_angle(q_e: Array) -> Array:
-    """Phi_e,i = 2 q_e,i q_e,4 [001 3.10] [rad]."""
+    """Phi_e,i = 2 q_e,i q_e,4 [001 3.10], in rad."""
     return 2.0 * q_e[3] * q_e[:3]
 
 
