@@ -273,7 +273,7 @@ static int launch(bridge_t *b)
     return 0;
 }
 
-/* A board may hold part of a frame from an earlier session: bytes that are no sync pattern complete it (its
+/* A board may hold part of a frame from an earlier run: bytes that are no sync pattern complete it (its
  * CRC fails and the board resynchronises); whatever it answers is discarded before the first request. */
 static void flush_board(bridge_t *b)
 {
