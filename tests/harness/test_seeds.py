@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -65,6 +66,29 @@ def test_structure(reduced: tuple[Path, dict]) -> None:
         assert (out / f).is_file(), f
     html = (out / "report.html").read_text()
     assert "001:T4.1:kd=5:settling_s" in html and "24.17" in html
+
+
+@pytest.mark.req("HAR-04", "DOC-01")
+def test_outputs_name_no_absolute_path(reduced: tuple[Path, dict]) -> None:
+    """seeds.json, the report and the scenarios name the build relative to the output folder, no machine path."""
+    import re
+
+    out, doc = reduced
+    build = _build().resolve()
+    assert doc["build"] == os.path.relpath(build, out.resolve()) and not Path(doc["build"]).is_absolute()
+    absolute = re.compile(r"(?<![\w.~-])/(?:work|home|tmp|root|Users|mnt)/")
+    texts = [f for f in out.rglob("*") if f.is_file() and f.suffix in (".json", ".html", ".md", ".toml")]
+    assert len(texts) >= 4, [f.name for f in texts]
+    bad = []
+    for f in texts:
+        text = f.read_text(encoding="utf-8")
+        for needle in (str(build), str(out.resolve()), str(repo_root())):  # absolute: not the tail of a ../ path
+            if re.search(r"(?<![\w.~-])" + re.escape(needle), text):
+                bad.append(f"{f.relative_to(out)}: {needle}")
+        m = absolute.search(text)
+        if m:
+            bad.append(f"{f.relative_to(out)}: {text[max(0, m.start() - 40):m.end() + 40]!r}")
+    assert not bad, bad
 
 
 def test_key_values(reduced: tuple[Path, dict]) -> None:

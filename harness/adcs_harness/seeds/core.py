@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 import tempfile
 import time
@@ -24,6 +25,14 @@ from . import runs, scenario_io
 from . import thesis as TH
 
 AGREE_TOL = 0.25  # a reproduced value "agrees" when within 25 % of the printed one (stated in the report)
+
+
+def path_from(out_dir: Path, path: Path) -> str:
+    """``path`` relative to the output folder, as seeds.json and the report name it (``../build/release``).
+
+    A report is read on other machines and its folder is moved: it names no absolute path of this one.
+    """
+    return os.path.relpath(Path(path).resolve(), Path(out_dir).resolve())
 
 
 def probe_raw_estimator(build: Path) -> tuple[str, str]:
@@ -44,7 +53,9 @@ def probe_raw_estimator(build: Path) -> tuple[str, str]:
                 runner.execute(p, Path(td) / "run", "f64", "inproc", build)
                 return est, f"estimator '{est}' runs the FSW on the raw star-tracker measurements"
             except (runner.RunError, OSError) as exc:
-                tried.append(f"'{est}': {str(exc).splitlines()[0][:160]}")
+                # the message names the probe's temporary folder: keep only the names inside it
+                first = str(exc).splitlines()[0].replace(td + os.sep, "").replace(td, ".")
+                tried.append(f"'{est}': {first[:160]}")
     return "ekf", ("the raw-measurement mode cannot be run with this build (" + "; ".join(tried) +
                    "): the sim's [fsw] loader accepts estimator = none while the flight core's codec accepts "
                    "only raw; the [001 4.1] tuning runs and the raw arm of [001 4.2] use the EKF instead")
@@ -505,7 +516,7 @@ def run(out_dir: Path, jobs: int | None = None, reduced: bool = False, build: Pa
         "seed": "001",
         "source": "UYS-1 thesis [001], chapter 4",
         "reduced": reduced,
-        "build": str(b),
+        "build": path_from(out_dir, b),
         "raw_estimator": raw_est,
         "raw_estimator_note": raw_note,
         "agree_tolerance": AGREE_TOL,

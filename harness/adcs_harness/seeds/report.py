@@ -238,7 +238,7 @@ def write(out: Path, doc: dict[str, Any], cs: dict[str, C.Case], S: dict[str, ru
     rows = doc["rows"]
     rt = doc["runtime_s"]
     secs = [report.Section("Run", rows=[
-        ("source", doc["source"]), ("reduced set", doc["reduced"]), ("build", doc["build"]),
+        ("source", doc["source"]), ("reduced set", doc["reduced"]), ("build (relative to this folder)", doc["build"]),
         ("cases run", doc["runs"]["cases"]), ("runs executed / reused from cache",
                                                f"{doc['runs']['ran']} / {doc['runs']['reused']}"),
         ("parallel jobs", doc["runs"]["jobs"]),
