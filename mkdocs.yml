@@ -27,7 +27,7 @@ markdown_extensions:
   - toc:
       permalink: false
   - tables
-  - fenced_code
+  - pymdownx.superfences  # fenced code inside list items too (docs/models.md)
   - admonition
 
 plugins:
@@ -47,6 +47,8 @@ plugins:
             members_order: source
             filters: ["!^_"]
             show_if_no_docstring: false
+            show_signature_annotations: true
+            separate_signature: true
             heading_level: 2
 
 nav:
