@@ -220,7 +220,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         targets = parse_targets(args.targets)
         if args.regen_seeds:
             regen_seeds(ensure_built([SEED_WRITER]))
-            print(f"fuzz: seed corpora rewritten in {repo_root() / 'tests' / 'fuzz' / 'corpus'}")
+            print("fuzz: seed corpora rewritten in tests/fuzz/corpus/")
             return 0
         build = ensure_built(targets)
         results: list[TargetResult] = []
