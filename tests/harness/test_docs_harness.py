@@ -2,7 +2,7 @@
 stale silently: an option added to the CLI without a line in the doc fails here.
 
 The parser is taken from the CLI itself (``cli.build_parser()`` when the module has one, else the parser that
-``cli.main`` builds, caught at its ``parse_args``), so the check follows the CLI as it is, not a copy of it.
+``cli.main`` builds, caught when it parses), so the check follows the CLI as it is, not a copy of it.
 """
 
 from __future__ import annotations
@@ -38,6 +38,7 @@ def adcs_parser(monkeypatch: pytest.MonkeyPatch) -> argparse.ArgumentParser:
         raise _Caught(self)
 
     monkeypatch.setattr(argparse.ArgumentParser, "parse_args", catch)
+    monkeypatch.setattr(argparse.ArgumentParser, "parse_known_args", catch)
     with pytest.raises(_Caught) as info:
         cli.main(["run", "x.toml"])
     return info.value.parser
