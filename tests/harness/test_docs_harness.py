@@ -80,7 +80,9 @@ def global_section(text: str) -> str:
 
 def test_every_subcommand_has_its_section_listing_each_of_its_options(monkeypatch: pytest.MonkeyPatch) -> None:
     text = DOC.read_text(encoding="utf-8")
-    subs = subcommands(adcs_parser(monkeypatch))
+    parser = adcs_parser(monkeypatch)
+    subs = subcommands(parser)
+    shared = set(long_options(parser))  # global options a subcommand may accept too: the Global options section
     secs = sections(text)
     # not vacuous: the CLI has its commands and each has options
     assert {"run", "compare", "replay", "mc", "review"} <= set(subs)
@@ -92,7 +94,7 @@ def test_every_subcommand_has_its_section_listing_each_of_its_options(monkeypatc
             missing.append(f"adcs {name}: no '### `adcs {name}`' section")
             continue
         for opt in long_options(sp):
-            if opt == "--help":
+            if opt == "--help" or opt in shared:
                 continue
             checked += 1
             if not re.search(re.escape(opt) + r"(?![\w-])", secs[name]):
