@@ -18,6 +18,14 @@
 // usage: adcs_sim_node_<variant> SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]
 //          [--log-channels CH,...] [--summary FILE]
 //          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table] [--progress] [--echo FILE]
+//          [--allow-long-run] [--disk-margin-mb M]
+// --allow-long-run: accept a run of more than kMaxRunSteps FSW steps (10,000 s at 100 Hz; refused otherwise).
+// --disk-margin-mb M: free space kept on the log's file system (default 16 MiB). After step 0 the log's bytes
+//          per step give the size of the whole log: a run whose log would not fit with the margin is refused
+//          (exit 9) before step 1; during the run, free space under the margin stops it (exit 8).
+// Every write (log, summary, echo) is checked (fwrite, fflush, ferror, fclose): a write error (disk full, a file
+// size limit) stops the run with a one-line message and exit 8, never a truncated log behind exit 0. The node
+// dies with its parent (Linux: PR_SET_PDEATHSIG), so a killed harness leaves no sim behind.
 // --print-fsw-table: the FSW parameter table the scenario resolves to (docs/sim.md), validated by this
 //          variant's core as at the start of a run (exit 4 when it refuses it), as TOML on stdout
 //          (adcs_table_write_toml, id.version = the version it is sent with, id.crc32 = its CRC), then exit.
@@ -29,14 +37,19 @@
 // exit:  0 done, 2 usage or scenario error, 3 LCM error, 4 FSW table refused (this variant or the FSW node), 5 FSW peer dead,
 //        6 interrupted (SIGINT/SIGTERM), 7 the FSW runs another table than the run's and refuses it again (after a
 //        restart of the FSW node the run's table is re-loaded and the steps it answered on another table are
-//        counted: summary steps_off_table, table_reloads); the log and the summary are complete up to the last
-//        step run.
+//        counted: summary steps_off_table, table_reloads), 8 write error (or the disk nearly full), 9 not enough
+//        free disk for the run's log; the log and the summary are complete up to the last step run.
 #include <lcm/lcm.h>
 #include <lcm/eventlog.h>
 #include <sys/random.h>
+#include <sys/statvfs.h>
+#if defined(__linux__)
+#include <sys/prctl.h>
+#endif
 
 #include <algorithm>
 #include <chrono>
+#include <cerrno>
 #include <cinttypes>
 #include <cmath>
 #include <csignal>
@@ -71,6 +84,9 @@ constexpr int kExitFswConfig = 4;
 constexpr int kExitPeerDead = 5;
 constexpr int kExitInterrupted = 6;
 constexpr int kExitTableMismatch = 7;  // the FSW reported running another table than the run's (restarted node?)
+constexpr int kExitWrite = 8;          // a write failed (log, summary, echo) or the disk got nearly full
+constexpr int kExitNoSpace = 9;        // the run's log would not fit on its file system
+constexpr int64_t kDiskCheckEvery = 1000;  // steps between two free-space checks during a run
 constexpr std::int32_t kTableVersion = 1;  // content version of a scenario's table (the boot default is 0)
 
 volatile std::sig_atomic_t g_signalled = 0;
@@ -91,7 +107,55 @@ struct Options {
   bool progress = false;  // print "progress K N" lines on stdout (about 100 per run) for progress bars
   std::string echo_path;  // --echo: the applied values as JSON
   std::vector<std::string> log_channels;  // --log-channels: the channels logged (empty: all)
+  bool allow_long_run = false;  // --allow-long-run: more than kMaxRunSteps steps
+  double disk_margin_mb = 16.0;  // --disk-margin-mb: free space kept on the log's file system [MiB]
 };
+
+// s as a JSON string literal (quotes, backslashes and control characters escaped; UTF-8 passes through).
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (const char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\r': out += "\\r"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (c < 0x20 || c == 0x7f) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += ch;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+// Free bytes for an unprivileged writer on the file system holding path's folder; -1 when unknown.
+long long free_bytes(const std::string& path) {
+  const std::size_t slash = path.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+  struct statvfs v {};
+  if (statvfs(dir.c_str(), &v) != 0) return -1;
+  return static_cast<long long>(v.f_bavail) * static_cast<long long>(v.f_frsize);
+}
+
+// Write text to path, checking every step (open, write, flush, close); "" on success, else why it failed.
+std::string write_file(const std::string& path, const std::string& text) {
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) return std::strerror(errno);
+  errno = 0;
+  const bool wrote = std::fwrite(text.data(), 1, text.size(), f) == text.size() && std::fflush(f) == 0 &&
+                     !std::ferror(f);
+  const int err = errno;
+  const bool closed = std::fclose(f) == 0;
+  if (!wrote || !closed) return std::strerror(err != 0 ? err : (errno != 0 ? errno : EIO));
+  return "";
+}
 
 // The channels of the event log, in the order a step writes them; the table and its status are always logged.
 constexpr const char* kLogChannels[] = {"ADCS_FSW_TABLE", "ADCS_FSW_TABLE_STATUS", "ADCS_TRUTH", "ADCS_WHEEL_TACH",
@@ -206,9 +270,23 @@ class Log {
   }
   ~Log() { if (log_) lcm_eventlog_destroy(log_); }
   bool ok(const std::string& path) const { return path.empty() || log_ != nullptr; }
+  bool enabled() const { return log_ != nullptr; }
+  // The first write error (errno text); "" while every write succeeded.
+  const std::string& error() const { return error_; }
+  // Bytes written so far (buffered included).
+  long long bytes() const { return log_ ? static_cast<long long>(ftello(log_->f)) : 0; }
+  // Flush and close; false (error() says why) when any write or the flush failed.
+  bool finish() {
+    if (!log_) return error_.empty();
+    errno = 0;
+    if ((std::fflush(log_->f) != 0 || std::ferror(log_->f)) && error_.empty()) fail();
+    lcm_eventlog_destroy(log_);  // fclose: its result is not returned, hence the flush and check above
+    log_ = nullptr;
+    return error_.empty();
+  }
   template <typename T, typename Enc, typename Size>
   void write(const char* channel, int64_t utime, const T& msg, Enc encode, Size size) {
-    if (!log_ || !kept(channel)) return;
+    if (!log_ || !kept(channel) || !error_.empty()) return;
     const int n = size(&msg);
     buf_.resize(static_cast<size_t>(n));
     encode(buf_.data(), 0, n, &msg);
@@ -218,7 +296,8 @@ class Log {
     ev.datalen = n;
     ev.channel = const_cast<char*>(channel);
     ev.data = buf_.data();
-    lcm_eventlog_write_event(log_, &ev);
+    errno = 0;
+    if (lcm_eventlog_write_event(log_, &ev) != 0 || std::ferror(log_->f)) fail();
   }
 
  private:
@@ -228,7 +307,9 @@ class Log {
     }
     return true;
   }
+  void fail() { error_ = std::strerror(errno != 0 ? errno : EIO); }
   lcm_eventlog_t* log_ = nullptr;
+  std::string error_;
   std::vector<uint8_t> buf_;
   bool keep_[std::size(kLogChannels)] = {};
 };
@@ -346,20 +427,26 @@ int parse_args(int argc, char** argv, Options& o) {
     else if (a == "--echo") o.echo_path = next("--echo");
     else if (a == "--log-channels") o.log_channels = parse_channels(next("--log-channels"));
     else if (a == "--no-truth-bus") o.publish_truth = false;
+    else if (a == "--allow-long-run") o.allow_long_run = true;
+    else if (a == "--disk-margin-mb") o.disk_margin_mb = std::stod(next("--disk-margin-mb"));
     else if (!a.empty() && a[0] == '-') throw std::runtime_error("unknown option " + a);
     else if (o.scenario.empty()) o.scenario = a;
     else throw std::runtime_error("more than one scenario given: " + a);
   }
   if (o.scenario.empty()) throw std::runtime_error("no scenario given");
   if (o.link != "lcm" && o.link != "inproc") throw std::runtime_error("--link must be lcm or inproc");
-  if (o.timeout_ms <= 0 || o.retries < 0 || !(o.realtime >= 0.0))
-    throw std::runtime_error("--timeout-ms must be > 0, --retries >= 0, --realtime >= 0");
+  if (o.timeout_ms <= 0 || o.retries < 0 || !(o.realtime >= 0.0) || !(o.disk_margin_mb >= 0.0))
+    throw std::runtime_error("--timeout-ms must be > 0, --retries >= 0, --realtime >= 0, --disk-margin-mb >= 0");
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+#if defined(__linux__)
+  (void)prctl(PR_SET_PDEATHSIG, SIGKILL);  // die with the launcher: no sim outlives a killed harness
+#endif
+  std::signal(SIGXFSZ, SIG_IGN);  // a file size limit fails the write (EFBIG, reported) instead of killing us
   Options opt;
   adcs::sim::Scenario sc;
   try {
@@ -369,12 +456,19 @@ int main(int argc, char** argv) {
     std::cerr << "adcs_sim_node: " << e.what() << "\n"
               << "usage: adcs_sim_node SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]"
                  " [--log-channels CH,...] [--summary FILE] [--no-truth-bus] [--progress]"
-                 " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table] [--echo FILE]\n";
+                 " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table] [--echo FILE]"
+                 " [--allow-long-run] [--disk-margin-mb M]\n";
     return kExitUsage;
   }
   if (!sc.fsw_table) {
     std::cerr << "adcs_sim_node: " << sc.file << ": open-loop scenario ([openloop] without [fsw]): no FSW to run"
               << " (adcs_sim_openloop runs it)\n";
+    return kExitUsage;
+  }
+  if (sc.fsw_steps() > adcs::sim::kMaxRunSteps && !opt.allow_long_run) {
+    std::cerr << "adcs_sim_node: " << sc.file << ": simulation.duration_s = " << sc.duration_s << " s is "
+              << sc.fsw_steps() << " steps of " << sc.fsw_period_s << " s, above the maximum of "
+              << adcs::sim::kMaxRunSteps << " (10000 s at 100 Hz): shorten it or pass --allow-long-run\n";
     return kExitUsage;
   }
   if (!opt.echo_path.empty()) {
@@ -385,12 +479,10 @@ int main(int argc, char** argv) {
       std::cerr << "adcs_sim_node: " << e.what() << "\n";
       return kExitUsage;
     }
-    std::ofstream f(opt.echo_path, std::ios::binary);
-    f << json;
-    f.close();
-    if (!f) {
-      std::cerr << "adcs_sim_node: cannot write " << opt.echo_path << "\n";
-      return kExitUsage;
+    const std::string why = write_file(opt.echo_path, json);
+    if (!why.empty()) {
+      std::cerr << "adcs_sim_node: cannot write " << opt.echo_path << ": " << why << "\n";
+      return kExitWrite;
     }
   }
   const int64_t run_id = draw_run_id();
@@ -468,6 +560,8 @@ int main(int argc, char** argv) {
             adcs_fsw_table_status_t_encoded_size);
 
   const int64_t progress_every = std::max<int64_t>(1, sim.total_steps() / 100);
+  const long long margin_bytes = static_cast<long long>(opt.disk_margin_mb * 1024.0 * 1024.0);
+  const long long log_bytes0 = log.bytes();  // the table and its status: before step 0
   const auto wall0 = std::chrono::steady_clock::now();
   int rc = kExitOk;
   long retries_total = 0;
@@ -556,6 +650,32 @@ int main(int argc, char** argv) {
     if (m.has_gyro) log.write("ADCS_GYRO", m.gyro.utime, m.gyro, adcs_gyro_t_encode, adcs_gyro_t_encoded_size);
     log.write("ADCS_FSW_TLM", tlm.utime, tlm, adcs_fsw_telemetry_t_encode, adcs_fsw_telemetry_t_encoded_size);
     log.write("ADCS_WHEEL_CMD", cmd.utime, cmd, adcs_wheel_cmd_t_encode, adcs_wheel_cmd_t_encoded_size);
+    if (!log.error().empty()) {
+      std::cerr << "adcs_sim_node: cannot write log " << opt.log_path << " at step " << k << ": " << log.error()
+                << "\n";
+      rc = kExitWrite;
+      break;
+    }
+    if (log.enabled() && (k == 0 || k % kDiskCheckEvery == 0)) {
+      const long long free_b = free_bytes(opt.log_path);
+      // After step 0: its bytes times the steps left is the rest of the log (every step logs the same events).
+      const long long need = (k == 0) ? (log.bytes() - log_bytes0) * (sim.total_steps() - 1) : 0;
+      if (free_b >= 0 && k == 0 && need + margin_bytes > free_b) {
+        std::cerr << "adcs_sim_node: not enough disk for log " << opt.log_path << ": about " << need / 1048576.0
+                  << " MiB needed (" << (log.bytes() - log_bytes0) << " bytes x " << sim.total_steps()
+                  << " steps) + the margin of " << opt.disk_margin_mb << " MiB, " << free_b / 1048576.0
+                  << " MiB free: free space, shorten the run or log fewer channels (--log-channels)\n";
+        rc = kExitNoSpace;
+        break;
+      }
+      if (free_b >= 0 && k > 0 && free_b < margin_bytes) {
+        std::cerr << "adcs_sim_node: disk nearly full at step " << k << ": " << free_b / 1048576.0
+                  << " MiB free for log " << opt.log_path << ", under the margin of " << opt.disk_margin_mb
+                  << " MiB: run stopped\n";
+        rc = kExitWrite;
+        break;
+      }
+    }
 
     adcs::sim::WheelCommand wc;
     for (int i = 0; i < adcs::sim::kMaxWheels; ++i) {
@@ -582,11 +702,15 @@ int main(int argc, char** argv) {
     lcm_destroy(lcm);
   }
 
+  if (!log.finish() && rc == kExitOk) {
+    std::cerr << "adcs_sim_node: cannot write log " << opt.log_path << ": " << log.error() << "\n";
+    rc = kExitWrite;
+  }
   const long steps = static_cast<long>(sim.step());
   if (!opt.summary_path.empty()) {
-    std::ofstream f(opt.summary_path);
-    f << "{\n  \"scenario\": \"" << sc.name << "\",\n  \"scenario_file\": \"" << sc.file << "\",\n"
-      << "  \"link\": \"" << opt.link << "\",\n  \"variant\": \"" << ADCS_VARIANT_NAME << "\",\n"
+    std::ostringstream f;
+    f << "{\n  \"scenario\": " << json_string(sc.name) << ",\n  \"scenario_file\": " << json_string(sc.file)
+      << ",\n  \"link\": " << json_string(opt.link) << ",\n  \"variant\": \"" << ADCS_VARIANT_NAME << "\",\n"
       << "  \"steps\": " << steps << ",\n  \"steps_planned\": " << sim.total_steps() << ",\n"
       << "  \"wall_s\": " << fmt_double(wall_s) << ",\n"
       << "  \"steps_per_s\": " << fmt_double(wall_s > 0 ? steps / wall_s : 0.0) << ",\n"
@@ -601,6 +725,11 @@ int main(int argc, char** argv) {
     f << "],\n  \"link_foreign\": " << rx.foreign() << ",\n  \"fsw_link_drops\": [";
     for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) f << (i ? ", " : "") << rx.fsw_drops[i];
     f << "],\n  \"fsw_link_foreign\": " << rx.fsw_foreign() << "\n}\n";
+    const std::string why = write_file(opt.summary_path, f.str());
+    if (!why.empty()) {
+      std::cerr << "adcs_sim_node: cannot write summary " << opt.summary_path << ": " << why << "\n";
+      if (rc == kExitOk) rc = kExitWrite;
+    }
   }
   if (rx.foreign() != 0 || rx.fsw_foreign() != 0) {
     std::cerr << "adcs_sim_node: FOREIGN TRAFFIC refused on the link: " << rx.foreign() << " answer(s) here, "

@@ -5,10 +5,18 @@
 
 #include <toml++/toml.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+
+#if defined(__unix__) || defined(__APPLE__)
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#endif
 
 namespace adcs::sim {
 
@@ -373,14 +381,47 @@ Scenario parse_scenario(const std::string& text, const std::string& file) {
   return parse_root(root, file);
 }
 
-Scenario load_scenario(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) {
-    throw ScenarioError(Kind::file_not_found, path, "", "cannot open scenario file");
+std::string read_scenario_text(const std::string& path) {
+  const std::string limit = std::to_string(kMaxScenarioBytes / 1024) + " KiB";
+#if defined(__unix__) || defined(__APPLE__)
+  // O_NONBLOCK: a FIFO opens at once (and is then refused) instead of waiting for a writer.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) throw ScenarioError(Kind::file_not_found, path, "", "cannot open scenario file");
+  struct stat st {};
+  if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    ::close(fd);
+    throw ScenarioError(Kind::invalid, path, "", "not a regular file (a device, FIFO or folder is never read)");
   }
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_scenario(ss.str(), path);
+  std::string text;
+  char buf[65536];
+  while (true) {  // bounded: at most kMaxScenarioBytes + one buffer, whatever the file claims or grows to
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      throw ScenarioError(Kind::file_not_found, path, "", "cannot read scenario file: " + why);
+    }
+    if (n == 0) break;
+    text.append(buf, static_cast<std::size_t>(n));
+    if (text.size() > kMaxScenarioBytes) {
+      ::close(fd);
+      throw ScenarioError(Kind::invalid, path, "", "larger than " + limit + ": not a scenario");
+    }
+  }
+  ::close(fd);
+  return text;
+#else
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(Kind::file_not_found, path, "", "cannot open scenario file");
+  std::string text(kMaxScenarioBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxScenarioBytes) throw ScenarioError(Kind::invalid, path, "", "larger than " + limit);
+  return text;
+#endif
 }
+
+Scenario load_scenario(const std::string& path) { return parse_scenario(read_scenario_text(path), path); }
 
 }  // namespace adcs::sim

@@ -8,6 +8,7 @@
 #include "sim/plant.hpp"
 #include "sim/sensors.hpp"
 
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -132,7 +133,19 @@ struct Scenario {
   int substeps() const;
 };
 
-/// Load and validate a scenario file. Throws ScenarioError.
+/// Largest scenario file read (bytes): a scenario is a few KiB; anything larger (or a device linked as one) is
+/// refused before it can exhaust memory.
+constexpr std::size_t kMaxScenarioBytes = 1024 * 1024;
+
+/// Largest run without --allow-long-run (FSW steps): 10,000 s at 100 Hz. A longer run is refused up front,
+/// since its log grows by about 0.5 KiB a step.
+constexpr std::int64_t kMaxRunSteps = 1000000;
+
+/// The text of a scenario file: a regular file of at most kMaxScenarioBytes, read with that bound. Throws
+/// ScenarioError (file not found, not a regular file, too large).
+std::string read_scenario_text(const std::string& path);
+
+/// Load and validate a scenario file (read_scenario_text, then parse_scenario). Throws ScenarioError.
 Scenario load_scenario(const std::string& path);
 
 /// Parse scenario text; `file` is used in messages and to resolve relative paths.
