@@ -30,6 +30,9 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#if defined(__linux__)
+#include <sys/prctl.h>
+#endif
 
 #include <lcm/lcm.h>
 
@@ -295,6 +298,9 @@ static void usage(const char *argv0)
 int main(int argc, char **argv)
 {
     static node_t n; /* static: the node state is large; one per process */
+#if defined(__linux__)
+    (void)prctl(PR_SET_PDEATHSIG, SIGKILL); /* die with the launcher: no node outlives a killed harness */
+#endif
     const char *url = NULL;
     const char *reply_url = NULL;
     const char *summary = NULL;

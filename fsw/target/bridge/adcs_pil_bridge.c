@@ -35,6 +35,9 @@
 #define _DEFAULT_SOURCE /* cfmakeraw, CRTSCTS */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
+#if defined(__linux__)
+#include <sys/prctl.h>
+#endif
 #include <inttypes.h>
 #include <fcntl.h>
 #include <poll.h>
@@ -728,6 +731,9 @@ static void usage(const char *argv0)
 int main(int argc, char **argv)
 {
     static bridge_t b;
+#if defined(__linux__)
+    (void)prctl(PR_SET_PDEATHSIG, SIGKILL); /* die with the launcher: no node outlives a killed harness */
+#endif
     const char *url = NULL;
     const char *reply_url = NULL;
     double idle_timeout_s = 30.0;
