@@ -15,7 +15,9 @@ loader resolves them) and ``[meta] source`` / ``[meta] overrides`` recording whe
 from __future__ import annotations
 
 import copy
+import os
 import re
+import stat
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,7 +25,10 @@ from typing import Any, Sequence, Union
 
 import tomli_w
 
+from .errors import UsageError
+
 RESOLVED_NAME = "scenario.resolved.toml"
+MAX_BYTES = 1024 * 1024  # largest scenario file read (the sim's loader has the same bound: kMaxScenarioBytes)
 # Scenario keys holding a file path, resolved by the sim against the scenario file's folder (sim/src/scenario.cpp).
 PATH_KEYS: tuple[tuple[str, ...], ...] = (("openloop", "torque_csv"),)
 
@@ -153,13 +158,39 @@ def apply_overrides(doc: dict[str, Any], overrides: Sequence[str | Override]) ->
     return out
 
 
-def load(path: Path) -> dict[str, Any]:
-    """A scenario file as a dict (tomllib); ValueError naming the file when it is not TOML."""
+class ScenarioFileError(UsageError):
+    """A scenario path that is not a regular file of at most MAX_BYTES, or not TOML."""
+
+
+def read_text(path: Path) -> str:
+    """The text of a scenario file, read with a bound: ScenarioFileError for a device, FIFO or folder (never
+    read: a link to /dev/zero would never end), a file over MAX_BYTES, or text that is not UTF-8."""
     try:
-        with open(path, "rb") as f:
-            return tomllib.load(f)
+        # O_NONBLOCK: a FIFO opens at once (and is then refused) instead of waiting for a writer
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except OSError as exc:
+        raise ScenarioFileError(f"{path}: cannot open the scenario: {exc.strerror}") from None
+    with os.fdopen(fd, "rb") as f:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise ScenarioFileError(f"{path}: not a regular file (a device, FIFO or folder is never read as a "
+                                    "scenario)")
+        data = f.read(MAX_BYTES + 1)
+    if len(data) > MAX_BYTES:
+        raise ScenarioFileError(f"{path}: larger than {MAX_BYTES // 1024} KiB: not a scenario")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioFileError(f"{path}: not UTF-8 text ({exc})") from None
+
+
+def load(path: Path) -> dict[str, Any]:
+    """A scenario file as a dict (tomllib); ScenarioFileError (a ValueError) naming the file when it is not a
+    regular file of at most MAX_BYTES or not TOML."""
+    text = read_text(path)
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: TOML parse error: {exc}") from None
+        raise ScenarioFileError(f"{path}: TOML parse error: {exc}") from None
 
 
 def absolute_paths(doc: dict[str, Any], base: Path) -> dict[str, Any]:
