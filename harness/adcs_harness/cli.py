@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .errors import AdcsError
 from .paths import BuildNotFoundError
 
 EXIT_FOREIGN_TRAFFIC = 4  # adcs run: the link carried messages of another run (refused), the run is not a pass
@@ -40,7 +41,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
                                   Path(args.build) if args.build else None, progress,
                                   ["--realtime", str(args.realtime)] if args.realtime else None,
                                   args.set or [], target=args.target or "cortex-m4f", pil_port=args.port,
-                                  pil_baud=args.baud)
+                                  pil_baud=args.baud, allow_long_run=args.allow_long_run)
     finally:
         if bar is not None:
             bar.close()
@@ -64,10 +65,11 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
-    from . import runner
+    from . import rundir, runner
     from .reference import compare
 
     out = Path(args.dir)
+    rundir.require_complete(out, "a comparison")  # an incomplete run has no verdict to compare
     res = compare.compare_run(out)
     if (out / "metrics.json").is_file():
         runner.analyse(out)  # re-write the report with the comparison table
@@ -245,6 +247,8 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="override a scenario key (dotted TOML path, indices from 0: actuators.wheel[1].torque_max_Nm) "
                         "with a TOML literal (strings quoted: fsw.estimator='\"mekf\"'); repeatable, later wins")
+    r.add_argument("--allow-long-run", action="store_true",
+                   help="accept a run of more than 1e6 steps (10,000 s at 100 Hz), refused otherwise")
     r.set_defaults(func=_cmd_run)
     c = sub.add_parser("compare", help="replay a run's FSW inputs through the reference model")
     c.add_argument("dir")
@@ -333,6 +337,9 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         return int(args.func(args))
+    except AdcsError as exc:
+        print(f"adcs {args.cmd}: error: {exc}", file=sys.stderr)
+        return exc.exit_code
     except (BuildNotFoundError, FileNotFoundError, ValueError, RuntimeError) as exc:
         print(f"adcs {args.cmd}: error: {exc}", file=sys.stderr)
         return 2
