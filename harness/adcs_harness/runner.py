@@ -99,8 +99,8 @@ def prepare_scenario(sim_exe: Path, scenario: Path, out_dir: Path,
     table = out_dir / FSW_TABLE
     table.unlink(missing_ok=True)
     scn.write(scn.resolve(scenario, overrides), path)
-    p = subprocess.run([str(sim_exe), str(path), "--print-fsw-table", *(["--allow-long-run"] if allow_long_run else [])],
-                       capture_output=True, text=True)
+    long_run = ["--allow-long-run"] if allow_long_run else []
+    p = subprocess.run([str(sim_exe), str(path), "--print-fsw-table", *long_run], capture_output=True, text=True)
     if p.returncode != 0:
         msg = _first_line(p, path)
         named = [o for o in overrides if f"'{scn.parse_override(o).key}'" in msg
@@ -463,8 +463,8 @@ def replay(out_dir: Path, variant: str | None = None, build: Path | None = None)
         suffix = ""  # a partial log renamed by hand
     spath = out_dir / ("sim_summary.json" + suffix)
     if not spath.is_file() or not (out_dir / ("run.lcmlog" + suffix)).is_file():
-        raise rundir.IncompleteRun(f"{out_dir}: no log to replay (run.lcmlog, sim_summary.json)"
-                                   + ("" if complete else f"; the run is INCOMPLETE: {rec.get('reason') if rec else ''}"))
+        why = "" if complete else f"; the run is INCOMPLETE: {(rec or {}).get('reason')}"
+        raise rundir.IncompleteRun(f"{out_dir}: no log to replay (run.lcmlog, sim_summary.json){why}")
     try:
         summary = json.loads(spath.read_text())
     except ValueError as exc:

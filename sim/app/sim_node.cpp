@@ -23,9 +23,9 @@
 // --disk-margin-mb M: free space kept on the log's file system (default 16 MiB). After step 0 the log's bytes
 //          per step give the size of the whole log: a run whose log would not fit with the margin is refused
 //          (exit 9) before step 1; during the run, free space under the margin stops it (exit 8).
-// Every write (log, summary, echo) is checked (fwrite, fflush, ferror, fclose): a write error (disk full, a file
-// size limit) stops the run with a one-line message and exit 8, never a truncated log behind exit 0. The node
-// dies with its parent (Linux: PR_SET_PDEATHSIG), so a killed harness leaves no sim behind.
+// Every write (log, summary; --echo too, exit 2) is checked (fwrite, fflush, ferror, fclose): a write error (disk
+// full, a file size limit) stops the run with a one-line message and exit 8, never a truncated log behind exit 0.
+// The node dies with its parent (Linux: PR_SET_PDEATHSIG), so a killed harness leaves no sim behind.
 // --print-fsw-table: the FSW parameter table the scenario resolves to (docs/sim.md), validated by this
 //          variant's core as at the start of a run (exit 4 when it refuses it), as TOML on stdout
 //          (adcs_table_write_toml, id.version = the version it is sent with, id.crc32 = its CRC), then exit.
@@ -482,7 +482,7 @@ int main(int argc, char** argv) {
     const std::string why = write_file(opt.echo_path, json);
     if (!why.empty()) {
       std::cerr << "adcs_sim_node: cannot write " << opt.echo_path << ": " << why << "\n";
-      return kExitWrite;
+      return kExitUsage;  // --echo FILE is an option's value: a file that cannot be written is bad input
     }
   }
   const int64_t run_id = draw_run_id();
