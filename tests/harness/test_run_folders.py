@@ -277,3 +277,55 @@ def test_realtime_over_lcm_paces_the_run(tmp_path: Path) -> None:
     assert s["link"] == "lcm" and s["steps"] == 100
     assert s["wall_s"] >= 0.99 * (1.0 - 0.01) / 4  # step 99 is due at 0.99 s sim time: 0.2475 s of wall time
 
+
+
+@pytest.mark.req("HAR-09")
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_an_interrupted_run_is_marked_incomplete_and_exits_130(tmp_path: Path, sig: signal.Signals) -> None:
+    out = tmp_path / "run"
+    run = subprocess.Popen([sys.executable, "-m", "adcs_harness.cli", "run", str(SHORT), "--link", "inproc", "--out",
+                            str(out), "--no-progress", "--realtime", "1", "--set", "simulation.duration_s=30"],
+                           env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert _wait_for(lambda: (out / "run.lcmlog.part").is_file() and bool(_sims(out)))
+        time.sleep(0.5)
+        run.send_signal(sig)
+        _, err = run.communicate(timeout=60)
+    finally:
+        if run.poll() is None:
+            run.kill()
+    assert run.returncode == errors.EXIT_INTERRUPTED, err
+    assert "interrupted" in _one_line(err)
+    rec = json.loads((out / "run.json").read_text())
+    assert rec["complete"] is False and rec["reason"].startswith("interrupted")
+    assert rec["steps"] is not None and 0 < rec["steps"] < rec["steps_planned"] == 3000
+    assert not (out / "metrics.json").exists() and not (out / "run.lcmlog").exists()
+    assert "<title>ADCS run INCOMPLETE: " in (out / "report.html").read_text()
+    assert not _sims(out)
+
+
+@pytest.mark.req("HAR-09")
+def test_a_killed_fsw_node_fails_the_run_and_its_report_is_refused(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    run = subprocess.Popen([sys.executable, "-m", "adcs_harness.cli", "run", str(SHORT), "--out", str(out),
+                            "--no-progress", "--realtime", "1", "--set", "simulation.duration_s=30"],
+                           env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def fsw() -> list[int]:
+        return [p for p, c in _pids_with(str(out)).items() if "adcs_fsw_node" in c.split()[0]]
+    try:
+        assert _wait_for(lambda: (out / "run.lcmlog.part").is_file() and bool(fsw()))
+        time.sleep(0.5)
+        for pid in fsw():
+            os.kill(pid, signal.SIGKILL)
+        _, err = run.communicate(timeout=120)
+    finally:
+        if run.poll() is None:
+            run.kill()
+    assert run.returncode == errors.EXIT_RUN_FAILED
+    assert "sim node exited 5 (FSW peer dead" in _one_line(err)
+    rec = json.loads((out / "run.json").read_text())
+    assert rec["complete"] is False and rec["sim_exit_code"] == 5 and 0 < rec["steps"] < rec["steps_planned"]
+    assert not (out / "metrics.json").exists()
+    rep = _adcs("report", str(out))
+    assert rep.returncode == errors.EXIT_RUN_FAILED and "INCOMPLETE run" in _one_line(rep.stderr)
