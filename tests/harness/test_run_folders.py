@@ -163,6 +163,29 @@ def test_a_log_that_would_not_fit_is_refused_and_one_that_fits_runs(tmp_path: Pa
 
 
 @pytest.mark.req("HAR-10")
+def test_a_disk_filling_up_during_the_run_stops_it(tmp_path: Path) -> None:
+    unshare = shutil.which("unshare")
+    disk = tmp_path / "disk"
+    disk.mkdir()
+    probe = subprocess.run([unshare or "unshare", "-rm", "sh", "-c", f"mount -t tmpfs -o size=1m tmpfs {disk}"],
+                           capture_output=True)
+    if unshare is None or probe.returncode != 0:
+        pytest.skip("no unprivileged user+mount namespace here for a small tmpfs")
+    # 24 MiB: the 3,000-step log (3.2 MB) fits with the 16 MiB margin at the start; 9 MiB written by someone
+    # else 1 s into the run leave less than the margin, seen at the check of step 1000 (2 s at 5x wall clock)
+    script = (f"mount -t tmpfs -o size=24m tmpfs {disk} && "
+              f"{{ {sys.executable} -m adcs_harness.cli run {SHORT} --link inproc --no-progress --out {disk}/run "
+              f"--realtime 5 --set simulation.duration_s=30 & }}; pid=$!; sleep 1; "
+              f"head -c 9437184 /dev/zero > {disk}/filler; wait $pid; echo rc=$?; cat {disk}/run/run.json")
+    p = subprocess.run([unshare, "-rm", "sh", "-c", script], capture_output=True, text=True, env=ENV, timeout=300)
+    assert f"rc={errors.EXIT_RUN_FAILED}" in p.stdout, p.stdout + p.stderr
+    err = [ln for ln in p.stderr.splitlines() if ln.startswith("adcs run: error:")]
+    assert len(err) == 1 and "sim node exited 8" in err[0] and "disk nearly full at step 1000" in err[0]
+    rec = json.loads(p.stdout[p.stdout.index("{"):p.stdout.rindex("}") + 1])
+    assert rec["complete"] is False and rec["sim_exit_code"] == 8 and rec["steps"] == 1000
+
+
+@pytest.mark.req("HAR-10")
 def test_run_length_is_bounded_unless_allowed(tmp_path: Path) -> None:
     sim, _ = runner.binaries("f64")
     with pytest.raises(errors.UsageError) as exc:
