@@ -248,6 +248,9 @@ static int launch(bridge_t *b)
     const pid_t pid = fork();
     if (pid < 0) { perror("pil_bridge: fork"); return -1; }
     if (pid == 0) {
+#if defined(__linux__)
+        (void)prctl(PR_SET_PDEATHSIG, SIGKILL); /* QEMU goes with the bridge */
+#endif
         dup2(in_p[0], 0);
         dup2(qemu_serial ? log_fd : out_p[1], 1); /* QEMU names its pty on stdout */
         dup2(log_fd, 2);
