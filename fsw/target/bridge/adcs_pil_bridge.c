@@ -35,6 +35,9 @@
 #define _DEFAULT_SOURCE /* cfmakeraw, CRTSCTS */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
+#if defined(__linux__)
+#include <sys/prctl.h>
+#endif
 #include <inttypes.h>
 #include <fcntl.h>
 #include <poll.h>
@@ -245,6 +248,9 @@ static int launch(bridge_t *b)
     const pid_t pid = fork();
     if (pid < 0) { perror("pil_bridge: fork"); return -1; }
     if (pid == 0) {
+#if defined(__linux__)
+        (void)prctl(PR_SET_PDEATHSIG, SIGKILL); /* QEMU goes with the bridge */
+#endif
         dup2(in_p[0], 0);
         dup2(qemu_serial ? log_fd : out_p[1], 1); /* QEMU names its pty on stdout */
         dup2(log_fd, 2);
@@ -728,6 +734,9 @@ static void usage(const char *argv0)
 int main(int argc, char **argv)
 {
     static bridge_t b;
+#if defined(__linux__)
+    (void)prctl(PR_SET_PDEATHSIG, SIGKILL); /* die with the launcher: no node outlives a killed harness */
+#endif
     const char *url = NULL;
     const char *reply_url = NULL;
     double idle_timeout_s = 30.0;
