@@ -4,4 +4,4 @@ Importable functions under a thin CLI (``adcs``): locate the build, load the LCM
 build, run scenarios, compute metrics and write reports.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"

@@ -3,16 +3,68 @@
 from __future__ import annotations
 
 import os
+import subprocess
 from pathlib import Path
 
+from .errors import UsageError
 
-class BuildNotFoundError(RuntimeError):
+#: What makes a folder an ADCS checkout the harness can drive (tools/netns-run isolates the LCM runs).
+CHECKOUT_MARKERS = ("CMakeLists.txt", "harness", "tools/netns-run")
+
+
+class BuildNotFoundError(UsageError):
     """The build tree (or a component in it) is missing; the message says which command builds it."""
 
 
+def is_checkout(path: Path) -> bool:
+    """True when path holds CMakeLists.txt, harness/ and tools/netns-run (an ADCS repository checkout)."""
+    return all((path / m).exists() for m in CHECKOUT_MARKERS)
+
+
+def find_repo_root(cwd: Path | None = None) -> Path | None:
+    """The checkout the harness drives, or None: $ADCS_ROOT if it is a checkout, else the checkout holding this
+    package (editable install, PYTHONPATH=harness), else the first parent of cwd that is a checkout."""
+    env = os.environ.get("ADCS_ROOT")
+    if env:
+        root = Path(env).expanduser().resolve()
+        return root if is_checkout(root) else None
+    here = Path(__file__).resolve().parents[2]
+    if is_checkout(here):
+        return here
+    start = (cwd or Path.cwd()).resolve()
+    for d in (start, *start.parents):
+        if is_checkout(d):
+            return d
+    return None
+
+
 def repo_root() -> Path:
-    """Repository root (the folder holding CMakeLists.txt and harness/)."""
-    return Path(__file__).resolve().parents[2]
+    """Repository root (the folder holding CMakeLists.txt, harness/ and tools/netns-run); UsageError when the
+    harness runs outside any checkout (an installed package) and $ADCS_ROOT does not name one."""
+    root = find_repo_root()
+    if root is not None:
+        return root
+    env = os.environ.get("ADCS_ROOT")
+    if env:
+        raise UsageError(f"ADCS_ROOT={env} is not an ADCS checkout (no {', '.join(CHECKOUT_MARKERS)}): "
+                         "point it at the repository's top folder")
+    raise UsageError(f"no ADCS checkout found from {Path.cwd()} (none of its parents holds "
+                     f"{', '.join(CHECKOUT_MARKERS)}): run inside the repository or set ADCS_ROOT=/path/to/it")
+
+
+def git_revision(root: Path) -> tuple[str, bool] | None:
+    """(short commit, dirty) of the checkout at root, or None when it is not a git work tree or git is missing.
+    Dirty: tracked files differ from the commit (untracked files do not count)."""
+    try:
+        rev = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"], capture_output=True,
+                             text=True, timeout=10)
+        if rev.returncode != 0:
+            return None
+        st = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
+                            capture_output=True, text=True, timeout=30)
+    except (OSError, subprocess.TimeoutExpired):
+        return None
+    return rev.stdout.strip(), bool(st.stdout.strip())
 
 
 def build_dir(preset: str | None = None) -> Path:
@@ -21,7 +73,8 @@ def build_dir(preset: str | None = None) -> Path:
     if env:
         path = Path(env).resolve()
         if not path.is_dir():
-            raise BuildNotFoundError(f"ADCS_BUILD_DIR={env} is not a directory")
+            raise BuildNotFoundError(f"ADCS_BUILD_DIR={env} is not a directory: point it at a build tree "
+                                     "(cmake --preset release && cmake --build --preset release) or unset it")
         return path
     candidates = [preset] if preset else ["release", "dev"]
     for name in candidates:

@@ -12,6 +12,7 @@ from typing import Any, Callable
 import numpy as np
 import sympy as sp
 
+from .. import paths
 from . import linear, model_first_principles, model_published, params, printed, responses
 from .symbols import RhsFn, jacobians_hp, lambdify_rhs, to_numpy
 
@@ -280,7 +281,7 @@ def run_analysis(out: Path, with_sim: bool = True, build: Path | None = None,
         say("C++ sim")
         try:
             sim = sim_comparison(models, out, build)
-        except (RuntimeError, OSError) as exc:  # BuildNotFoundError is a RuntimeError
+        except (paths.BuildNotFoundError, RuntimeError, OSError) as exc:  # no sim build: the report says why
             sim_error = str(exc)
     say("model difference (sympy)")
     diff_rows = model_difference()
