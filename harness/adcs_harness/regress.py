@@ -19,7 +19,7 @@ import json
 import math
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -70,13 +70,18 @@ def _num(x: Any) -> float:
 
 
 def table(scenarios: tuple[str, ...] = SCENARIOS, variants: tuple[str, ...] = runner.VARIANTS,
-          build: Path | None = None, work: Path | None = None) -> dict[str, Any]:
-    """Run everything; {scenario: {variant: metrics + 'diff_f64'}}."""
+          build: Path | None = None, work: Path | None = None,
+          on_run: Callable[[str, str], None] | None = None) -> dict[str, Any]:
+    """Run everything; {scenario: {variant: metrics + 'diff_f64'}}. on_run(scenario, variant) after each run."""
     with tempfile.TemporaryDirectory() as tmp:
         w = work or Path(tmp)
         out: dict[str, Any] = {}
         for sc in scenarios:
-            rows = {v: run_one(sc, v, w, build) for v in variants}
+            rows = {}
+            for v in variants:
+                rows[v] = run_one(sc, v, w, build)
+                if on_run is not None:
+                    on_run(sc, v)
             base = rows.get("f64")
             for v, r in rows.items():
                 if base is not None:
@@ -152,10 +157,13 @@ def format_table(t: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(out: Path | None, update: bool, build: Path | None = None) -> int:
-    t = table(build=build)
+def main(out: Path | None, update: bool, build: Path | None = None, quiet: bool = False,
+         on_run: Callable[[str, str], None] | None = None) -> int:
+    """Run the set, print the table (not when quiet) and the verdict lines; 0 pass, 1 a metric moved."""
+    t = table(build=build, on_run=on_run)
     text = format_table(t)
-    print(text, end="")
+    if not quiet:
+        print(text, end="")
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "regress.json").write_text(json.dumps(t, indent=2) + "\n")

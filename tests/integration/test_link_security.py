@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from adcs_harness import cli, runner, telemetry
+from adcs_harness import cli, errors, runner, telemetry
 
 from conftest import DATA, Fsw
 from test_lockstep import Peer, control_msg
@@ -36,8 +36,10 @@ def _run(out: Path, build: Path) -> int:
 @pytest.mark.req("LINK-SEC-01", "LINK-SEC-02", "LINK-SEC-03")
 def test_forged_traffic_is_refused_counted_and_fails_the_run(build: Path, tmp_path: Path) -> None:
     clean, attacked = tmp_path / "clean", tmp_path / "attacked"
-    assert _run(clean, build) == 0
+    rc_clean = _run(clean, build)
     mc = json.loads((clean / "metrics.json").read_text())
+    # a clean 5 s run completes and misses the pointing requirement: exit 1 (foreign traffic would be 4)
+    assert mc["verdict"] == "requirement not met" and rc_clean == errors.EXIT_CHECK_FAILED, (rc_clean, mc["verdict"])
     assert mc["link_clean"] is True and mc["link_foreign_messages"] == 0 and mc["verdict"] != "foreign traffic"
 
     url, reply = runner.lcm_urls()  # the URLs the next run of this process gets
@@ -55,7 +57,7 @@ def test_forged_traffic_is_refused_counted_and_fails_the_run(build: Path, tmp_pa
     ma = json.loads((attacked / "metrics.json").read_text())
 
     # the verdict: foreign traffic, exit 4, distinct from a requirement miss (that one is the clean run's)
-    assert rc == cli.EXIT_FOREIGN_TRAFFIC == 4
+    assert rc == errors.EXIT_FOREIGN_TRAFFIC == 4
     assert ma["verdict"] == "foreign traffic" and ma["link_clean"] is False
     assert ma["requirement_met"] == mc["requirement_met"]
     assert "Verdict: foreign traffic" in (attacked / "report.html").read_text()

@@ -13,7 +13,7 @@ import lcm
 import numpy as np
 import pytest
 
-from adcs_harness import lcmtypes, telemetry
+from adcs_harness import errors, lcmtypes, telemetry
 
 from conftest import DATA, Fsw, exe
 
@@ -257,9 +257,11 @@ def test_cli_run_over_lcm_then_compare_passes(build: Path, tmp_path: Path, varia
 
     monkeypatch.setenv("ADCS_BUILD_DIR", str(build))
     out = tmp_path / variant
-    assert cli.main(["run", str(DATA / "short_pd_ekf.toml"), "--variant", variant, "--link", "lcm",
-                     "--out", str(out), "--no-progress"]) == 0
+    rc = cli.main(["run", str(DATA / "short_pd_ekf.toml"), "--variant", variant, "--link", "lcm",
+                   "--out", str(out), "--no-progress"])
     m = json.loads((out / "metrics.json").read_text())
+    # 5 s cannot settle a 180 deg error: the run completes and misses the requirement (exit 1, not 0)
+    assert m["verdict"] == "requirement not met" and rc == errors.EXIT_CHECK_FAILED, (rc, m["verdict"])
     for key in ("scenario", "variant", "link", "steps", "wall_s", "steps_per_s", "settling_time_s",
                 "steady_state_band_deg", "final_error_deg", "peak_wheel_momentum_Nms", "requirement_met"):
         assert key in m, key

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from adcs_harness import cli, runner
+from adcs_harness import cli, errors, runner
 from adcs_harness.paths import repo_root
 
 SCEN = repo_root() / "scenarios"
@@ -110,7 +110,10 @@ def test_a_value_this_variant_cannot_represent_is_refused_by_it_alone(tmp_path: 
     table it will fly."""
     ovs = ["fsw.robust_pid_Kp1=[5.0e10, 0.0]"]
     args = ["--link", "inproc", "--no-progress", "--set", ovs[0]]
-    assert cli.main(["run", str(SHORT), "--variant", "f64", "--out", str(tmp_path / "f64"), *args]) == 0
-    assert cli.main(["run", str(SHORT), "--variant", "fix", "--out", str(tmp_path / "fix"), *args]) != 0
+    # f64 runs it to the end (5 s cannot settle: exit 1, requirement missed); fix refuses the table (exit 2)
+    assert cli.main(["run", str(SHORT), "--variant", "f64", "--out", str(tmp_path / "f64"), *args]) == \
+        errors.EXIT_CHECK_FAILED
+    assert cli.main(["run", str(SHORT), "--variant", "fix", "--out", str(tmp_path / "fix"), *args]) not in \
+        (errors.EXIT_OK, errors.EXIT_CHECK_FAILED)
     err = capsys.readouterr().err
     assert "robust_pid_Kp1" in err and "representable" in err, err

@@ -19,7 +19,7 @@ from adcs_harness.paths import repo_root
 
 pytestmark = pytest.mark.req("PIL-08")
 
-SCENARIO = repo_root() / "scenarios" / "uys1_pd_ekf.toml"  # the default scenario: 300 s at 100 Hz
+SCENARIO = repo_root() / "scenarios" / "uys1_pd_ekf.toml"  # the thesis EKF scenario: 300 s at 100 Hz
 STEPS = 30000
 DEFAULT_TARGET = "cortex-m4f"  # the harness's PIL target when none is named
 PAIRS = [("f32", "cortex-m4f"), ("fix", "cortex-m3")]
@@ -39,7 +39,8 @@ def test_full_run_replays_bit_exact(tmp_path: Path, variant: str, target: str) -
     run = _adcs("run", str(SCENARIO), "--link", "pil", "--variant", variant, "--out", str(out), "--no-progress",
                 *([] if target == DEFAULT_TARGET else ["--target", target]))
     t_run = time.monotonic() - t0
-    assert run.returncode == 0, run.stdout + run.stderr
+    m = json.loads((out / "metrics.json").read_text())  # the full default run meets the requirement: exit 0
+    assert m["requirement_met"] and m["verdict"] == "pass" and run.returncode == 0, run.stdout + run.stderr
     t1 = time.monotonic()
     rep = _adcs("replay", str(out), "--variant", variant)
     t_replay = time.monotonic() - t1

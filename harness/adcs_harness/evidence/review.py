@@ -610,9 +610,9 @@ def render_html(doc: dict[str, Any], req: dict[str, Any] | None) -> str:
 
 
 def main(out: Path, evidence: Path, fuzz_seconds: float, mc: Path | None, build: Path | None,
-         tools: Path | None, run_producers: bool) -> int:
+         tools: Path | None, run_producers: bool, log: Callable[[str], None] | None = None) -> int:
     doc = review(out, evidence, tools=tools, build=build, fuzz_seconds=fuzz_seconds, mc=mc,
-                 run_producers=run_producers, log=lambda s: print(s, file=sys.stderr))
+                 run_producers=run_producers, log=log or (lambda s: print(s, file=sys.stderr)))
     failed = [g for g in doc["gates"] if not g["pass"]]
     print(f"review: {len(doc['gates']) - len(failed)}/{len(doc['gates'])} gates pass, revision "
           f"{(doc['provenance'].get('git_revision') or '?')[:12]}{' (dirty)' if doc['provenance'].get('dirty') else ''}"

@@ -468,7 +468,7 @@ def run(out_dir: Path, jobs: int | None = None, reduced: bool = False, build: Pa
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     b = (build or build_dir()).resolve()
-    runner = runs.Runner(out_dir / "cache", b, jobs, progress and sys.stderr.isatty())
+    runner = runs.Runner(out_dir / "cache", b, jobs, progress)  # the CLI decides (a terminal, or forced)
     raw_est, raw_note = probe_raw_estimator(b)
     from . import hypotheses as H
     from . import sampled
