@@ -1,7 +1,7 @@
-"""Regress golden check (adcs regress): the default scenario for every variant vs tests/golden/regress.json.
+"""Regress golden check (adcs regress): the thesis EKF scenario (uys1_pd_ekf) for every variant vs tests/golden/regress.json.
 
 The full set (6 scenarios x 3 variants, ~3 min) runs with `adcs regress`; this test keeps CI short with
-the default scenario and checks that the check itself can fail.
+that scenario and checks that the check itself can fail.
 """
 
 import json
