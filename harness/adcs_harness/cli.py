@@ -90,16 +90,19 @@ def resolve_scenario(text: str) -> Path:
         return p
     if p.is_dir():
         raise UsageError(f"scenario {p}: is a folder: give a scenario file (.toml)")
+    where = "scenarios/"
     if len(p.parts) == 1:  # a bare name: uys1_pd_ekf or uys1_pd_ekf.toml
         from .paths import find_repo_root
 
         root = find_repo_root()
-        if root is not None:
+        if root is None:
+            where = "scenarios/ of a checkout (none found here: run inside one or set ADCS_ROOT)"
+        else:
             cand = root / "scenarios" / (p.name if p.suffix == ".toml" else f"{p.name}.toml")
             if cand.is_file():
                 return cand
     raise UsageError(f"scenario {p} not found: give a scenario file (e.g. scenarios/uys1_pd_mekf_2hz.toml) or the "
-                     "name of one in scenarios/")
+                     f"name of one in {where}")
 
 
 def _build(args: argparse.Namespace) -> Path | None:
@@ -125,6 +128,10 @@ def _run_dir(option: str, text: str) -> Path:
 def _cmd_run(args: argparse.Namespace) -> int:
     from . import runner
 
+    if (args.port is not None or args.baud is not None) and args.link != "pil":  # options first, then files
+        raise UsageError("a serial port (--port, --baud) is a setting of the pil link only: add --link pil")
+    if args.target is not None and args.link != "pil":
+        raise UsageError(f"--target {args.target} applies to --link pil only (got --link {args.link})")
     scenario = resolve_scenario(args.scenario)
     out = check_out_dir("--out", Path(args.out) if args.out else Path("out") / scenario.stem)
     build = _build(args)
