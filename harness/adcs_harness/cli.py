@@ -178,14 +178,15 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
     out = _run_dir("DIR", args.dir)
     say = _say(args)
-    with _bar(args, "output", f"compare {out.name}", total=None) as bar:
-        if bar is not None:
-            bar.set_postfix_str("replaying the FSW inputs through the reference model")
-        res = compare.compare_run(out)
-        if bar is not None:
-            bar.total = len(res["outputs"])
-            bar.update(len(res["outputs"]))
-            bar.set_postfix_str("report")
+    with _bar(args, "step", f"compare {out.name}") as bar:
+        def progress(k: int, n: int) -> None:
+            if bar is not None:
+                if bar.total != n:
+                    bar.total = n
+                bar.n = k
+                bar.refresh()
+
+        res = compare.compare_run(out, on_step=progress)
         if (out / "metrics.json").is_file():
             runner.analyse(out)  # re-write the report with the comparison table
     for name, o in res["outputs"].items():

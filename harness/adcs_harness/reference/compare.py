@@ -73,7 +73,7 @@ import math
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 from numpy.typing import NDArray
@@ -234,8 +234,10 @@ def read_run_config(run_dir: Path) -> tuple[Config, str]:
         return tomllib.load(f), FSW_TABLE
 
 
-def replay(tables: dict[str, telemetry.Table], config: Config, forced: bool = True) -> list[dict[str, Any]]:
-    """Run the reference over the recorded inputs of every step; one output dict per step.
+def replay(tables: dict[str, telemetry.Table], config: Config, forced: bool = True,
+           on_step: Callable[[int, int], None] | None = None) -> list[dict[str, Any]]:
+    """Run the reference over the recorded inputs of every step; one output dict per step. on_step(k, n): progress,
+    every 100 steps and at the end.
 
     forced: drive each block with the recorded output of the block upstream (the control law with the
     recorded q_err and w_BN_B_est, the wheel allocation with the recorded torque_body_Nm, FDIR and the
@@ -266,6 +268,8 @@ def replay(tables: dict[str, telemetry.Table], config: Config, forced: bool = Tr
                 frc["wheel_cmd_prev"] = cmd["torque_Nm"][k - 1]
         gy_k = {f: gy[f][k] for f in ("w_BN_B", "status")} if gy is not None else None
         outs.append(model.step(st_k, tach_k, frc, gy_k))
+        if on_step is not None and ((k + 1) % 100 == 0 or k + 1 == len(st)):
+            on_step(k + 1, len(st))
     return outs
 
 
@@ -426,13 +430,14 @@ def _table_identity(config: Config, tables: dict[str, telemetry.Table], tlm: tel
     return out
 
 
-def compare_tables(tables: dict[str, telemetry.Table], config: Config, variant: str) -> dict[str, Any]:
+def compare_tables(tables: dict[str, telemetry.Table], config: Config, variant: str,
+                   on_step: Callable[[int, int], None] | None = None) -> dict[str, Any]:
     """Compare recorded outputs with the reference replay; the compare.json dictionary."""
     tol = tolerances(variant)
     params = ref.params_of(config)
     if params.estimator == ref.EST_MEKF:
         tol.update(mekf_tolerances(variant))
-    outs = replay(tables, config)
+    outs = replay(tables, config, on_step=on_step)
     tlm = tables["ADCS_FSW_TLM"].last_per_step()
     cmd = tables["ADCS_WHEEL_CMD"].last_per_step()
     steps = np.asarray(tlm["step"], dtype=np.int64)
@@ -529,7 +534,8 @@ def compare_tables(tables: dict[str, telemetry.Table], config: Config, variant: 
     }
 
 
-def compare_run(run_dir: Path, log_name: str = "run.lcmlog") -> dict[str, Any]:
+def compare_run(run_dir: Path, log_name: str = "run.lcmlog",
+                on_step: Callable[[int, int], None] | None = None) -> dict[str, Any]:
     """Compare the run in run_dir (run.lcmlog, fsw_table.toml, sim_summary.json) and write compare.json."""
     run_dir = Path(run_dir)
     summary_path = run_dir / "sim_summary.json"
@@ -539,7 +545,7 @@ def compare_run(run_dir: Path, log_name: str = "run.lcmlog") -> dict[str, Any]:
     variant = str(summary.get("variant", ""))
     config, source = read_run_config(run_dir)
     tables = telemetry.read_log(run_dir / log_name)
-    res = compare_tables(tables, config, variant)
+    res = compare_tables(tables, config, variant, on_step=on_step)
     res["config"] = source
     res["run_dir"] = str(run_dir)
     res["scenario_file"] = summary.get("scenario_file")
