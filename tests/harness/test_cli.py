@@ -150,6 +150,10 @@ def test_internal_error_is_one_line_and_debug_shows_the_traceback(
     monkeypatch.setattr(runner, "analyse", _raising(errors.RunFailed("sim node exited 3: disk full")))
     assert cli.main(["report", str(tmp_path)]) == errors.EXIT_RUN_FAILED
     assert _one_error_line(capsys.readouterr().err, "report").endswith("error: sim node exited 3: disk full")
+    from adcs_harness.mc import exec as mce
+    monkeypatch.setattr(runner, "analyse", _raising(mce.McError("out/mc is in use by another campaign")))
+    assert cli.main(["report", str(tmp_path)]) == errors.EXIT_USAGE  # an output folder in use: bad input
+    assert "in use by another campaign" in _one_error_line(capsys.readouterr().err, "report")
     monkeypatch.setattr(runner, "analyse", _raising(KeyboardInterrupt()))
     assert cli.main(["report", str(tmp_path)]) == errors.EXIT_INTERRUPTED == 130
     assert capsys.readouterr().err == "adcs report: interrupted\n"

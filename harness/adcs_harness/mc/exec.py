@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from .. import __version__
+from ..errors import UsageError
 from ..paths import build_dir, repo_root
 from . import campaign as cmp
 from . import cases as cs
@@ -36,8 +37,9 @@ JOURNAL = "cases.jsonl"
 EXECUTORS = ("dask", "pool")
 
 
-class McError(RuntimeError):
-    """The campaign cannot start or continue (the message says why and what to do)."""
+class McError(UsageError, RuntimeError):
+    """The campaign cannot start or continue (the message says why and what to do): a folder in use or holding
+    another campaign, a scenario the sim refuses, a rerun of a case that is not there; adcs exits 2."""
 
 
 @dataclass
