@@ -39,8 +39,9 @@ def test_full_run_replays_bit_exact(tmp_path: Path, variant: str, target: str) -
     run = _adcs("run", str(SCENARIO), "--link", "pil", "--variant", variant, "--out", str(out), "--no-progress",
                 *([] if target == DEFAULT_TARGET else ["--target", target]))
     t_run = time.monotonic() - t0
-    m = json.loads((out / "metrics.json").read_text())  # the full default run meets the requirement: exit 0
-    assert m["requirement_met"] and m["verdict"] == "pass" and run.returncode == 0, run.stdout + run.stderr
+    assert run.returncode == 0, run.stdout + run.stderr  # exit 0: completed, requirement met, verdict pass
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["requirement_met"] is True and m["verdict"] == "pass", m
     t1 = time.monotonic()
     rep = _adcs("replay", str(out), "--variant", variant)
     t_replay = time.monotonic() - t1
