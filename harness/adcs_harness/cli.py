@@ -5,8 +5,10 @@ from __future__ import annotations
 import argparse
 import errno
 import os
+import signal
 import sys
 import tempfile
+import threading
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Callable, Iterator
@@ -555,6 +557,10 @@ def _classify(exc: BaseException) -> tuple[str, int]:
             "traceback)"), EXIT_RUN_FAILED
 
 
+def _terminate(_signum: int, _frame: Any) -> None:
+    raise KeyboardInterrupt  # the run's process group is killed on the way out, the exit code is 130
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     i = next((k for k, a in enumerate(argv) if not a.startswith("-")), len(argv))  # the subcommand
@@ -564,6 +570,9 @@ def main(argv: list[str] | None = None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
     cmd = f"adcs {args.cmd}"
+    prev_term = None
+    if threading.current_thread() is threading.main_thread():  # SIGTERM stops a command as Ctrl-C does
+        prev_term = signal.signal(signal.SIGTERM, _terminate)
     try:
         return int(args.func(args))
     except KeyboardInterrupt:
@@ -577,6 +586,9 @@ def main(argv: list[str] | None = None) -> int:
         msg, code = _classify(exc)
         print(f"{cmd}: error: {msg}", file=sys.stderr)
         return code
+    finally:
+        if prev_term is not None:
+            signal.signal(signal.SIGTERM, prev_term)
 
 
 if __name__ == "__main__":

@@ -223,3 +223,29 @@ def test_repo_root_from_adcs_root_or_refused_with_one_line(tmp_path: Path, monke
     with pytest.raises(errors.UsageError, match=r"ADCS_ROOT=.* is not an ADCS checkout .*: point it at"):
         paths.repo_root()
     assert paths.find_repo_root() is None
+
+
+@pytest.mark.req("HAR-09")
+def test_sigterm_stops_a_run_with_exit_130_and_no_process_left(tmp_path: Path) -> None:
+    """SIGTERM during a run over LCM: the run's processes are killed, one line, exit 130."""
+    import os
+    import signal
+    import sys
+    import time
+
+    out = tmp_path / "o"
+    env = {**os.environ, "ADCS_BUILD_DIR": str(_build())}
+    proc = subprocess.Popen([sys.executable, "-m", "adcs_harness", "run", str(MAIN), "--link", "lcm", "--out",
+                             str(out), "--realtime", "1"], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while not (out / "sim_node.log").is_file() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(2.0)  # the nodes are up and stepping (300 s of sim time at 1x wall-clock time)
+    assert proc.poll() is None, proc.communicate()
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == errors.EXIT_INTERRUPTED, (stdout, stderr)
+    assert stderr.strip().splitlines()[-1] == "adcs run: interrupted", stderr
+    left = subprocess.run(["pgrep", "-f", str(out)], capture_output=True, text=True).stdout.split()
+    assert left == [], left  # no node of this run outlives the command
