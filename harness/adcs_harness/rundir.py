@@ -45,6 +45,10 @@ class IncompleteRun(RunFailed):
     """The folder's run did not complete (or its status record is missing): it has no verdict."""
 
 
+class NotARunFolder(UsageError):
+    """The folder given holds no run at all (no run.json, no sim_summary.json): bad input, not a failed run."""
+
+
 _held = threading.local()  # folders this thread holds the lock of: {resolved path: [fd, depth]}
 
 
@@ -185,8 +189,8 @@ def require_complete(out_dir: Path, what: str) -> dict[str, Any]:
     if rec is None:
         summ = out_dir / "sim_summary.json"
         if not summ.is_file():
-            raise IncompleteRun(f"{out_dir}: no run.json and no sim_summary.json: not a run folder, or its run "
-                                f"did not complete; {what} needs a complete run")
+            raise NotARunFolder(f"{out_dir}: no run.json and no sim_summary.json: not a run folder; {what} needs "
+                                "the folder of a complete `adcs run`")
         try:
             s = json.loads(summ.read_text())
         except ValueError as exc:

@@ -463,7 +463,10 @@ def replay(out_dir: Path, variant: str | None = None, build: Path | None = None)
         suffix = ""  # a partial log renamed by hand
     spath = out_dir / ("sim_summary.json" + suffix)
     if not spath.is_file() or not (out_dir / ("run.lcmlog" + suffix)).is_file():
-        why = "" if complete else f"; the run is INCOMPLETE: {(rec or {}).get('reason')}"
+        if rec is None:  # nothing of a run here: the folder named is wrong
+            raise rundir.NotARunFolder(f"{out_dir}: no log to replay (run.lcmlog, sim_summary.json): not a run "
+                                       "folder")
+        why = "" if complete else f"; the run is INCOMPLETE: {rec.get('reason')}"
         raise rundir.IncompleteRun(f"{out_dir}: no log to replay (run.lcmlog, sim_summary.json){why}")
     try:
         summary = json.loads(spath.read_text())

@@ -246,6 +246,7 @@ def test_sigterm_stops_a_run_with_exit_130_and_no_process_left(tmp_path: Path) -
     proc.send_signal(signal.SIGTERM)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == errors.EXIT_INTERRUPTED, (stdout, stderr)
-    assert stderr.strip().splitlines()[-1] == "adcs run: interrupted", stderr
+    last = stderr.strip().splitlines()[-1]  # one line: what stopped it and that the folder is incomplete
+    assert last.startswith("adcs run: ") and "interrupted" in last and "incomplete" in last, stderr
     left = subprocess.run(["pgrep", "-f", str(out)], capture_output=True, text=True).stdout.split()
     assert left == [], left  # no node of this run outlives the command

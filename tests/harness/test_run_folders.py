@@ -24,6 +24,9 @@ from adcs_harness.paths import repo_root
 DATA = Path(__file__).parent / "data"
 SHORT = DATA / "short_pd_ekf.toml"  # 8 s at 100 Hz: 800 steps, about 0.85 MB of log
 ENV = {**os.environ, "PYTHONPATH": str(repo_root() / "harness")}
+# SHORT completes in these tests but cannot settle in a few seconds: `adcs run` exits 1 (requirement missed), the
+# code of a completed run; a failed or incomplete one exits 3, bad input 2.
+DONE = errors.EXIT_CHECK_FAILED
 
 
 def _adcs(*args: str, limit_bytes: int | None = None, timeout: float = 120) -> subprocess.CompletedProcess[str]:
@@ -72,7 +75,7 @@ def test_write_error_makes_an_incomplete_run_without_verdict_and_clears_the_old_
     out = tmp_path / "run"
     ok = _adcs("run", str(SHORT), "--link", "inproc", "--out", str(out), "--no-progress",
                "--set", "simulation.duration_s=1")
-    assert ok.returncode == errors.EXIT_OK, ok.stderr
+    assert ok.returncode == DONE, ok.stderr
     first = json.loads((out / "run.json").read_text())
     assert first["complete"] is True and first["steps"] == first["steps_planned"] == 100
     assert first["sim_exit_code"] == 0 and first["sim_signal"] is None
@@ -125,7 +128,7 @@ def test_a_second_run_into_a_folder_in_use_fails_at_once(tmp_path: Path) -> None
         assert _adcs("report", str(out)).returncode in (errors.EXIT_USAGE, errors.EXIT_RUN_FAILED)
     finally:
         o, e = first.communicate(timeout=60)
-    assert first.returncode == errors.EXIT_OK, e
+    assert first.returncode == DONE, e
     assert json.loads((out / "metrics.json").read_text())["steps"] == 200
     # the lock went with the first run: a third run into the folder is accepted
     fd = os.open(out / ".lock", os.O_RDWR)
@@ -153,7 +156,7 @@ def test_a_log_that_would_not_fit_is_refused_and_one_that_fits_runs(tmp_path: Pa
               f"cat {disk}/big/run.json; ls {disk}/small")
     p = subprocess.run([unshare, "-rm", "sh", "-c", script], capture_output=True, text=True, env=ENV, timeout=300)
     rcs = [ln for ln in p.stdout.splitlines() if ln.startswith("rc=")]
-    assert rcs == [f"rc={errors.EXIT_USAGE}", f"rc={errors.EXIT_OK}"], p.stdout + p.stderr
+    assert rcs == [f"rc={errors.EXIT_USAGE}", f"rc={DONE}"], p.stdout + p.stderr
     err = [ln for ln in p.stderr.splitlines() if ln.startswith("adcs run: error:")]
     assert len(err) == 1 and "sim node exited 9 (not enough free disk" in err[0]
     assert "MiB needed" in err[0] and "x 30000 steps" in err[0]
@@ -284,7 +287,7 @@ def test_a_scenario_name_with_quote_backslash_and_newline_runs(tmp_path: Path) -
     literal = json.dumps(name)  # a JSON string is a TOML basic string here (\" \\ \n \t \u0001)
     p = _adcs("run", str(SHORT), "--link", "inproc", "--out", str(out), "--no-progress",
               "--set", "simulation.duration_s=0.5", "--set", f"meta.name={literal}")
-    assert p.returncode == errors.EXIT_OK, p.stderr
+    assert p.returncode == DONE, p.stderr
     summary = json.loads((out / "sim_summary.json").read_text())
     assert summary["scenario"] == name and summary["steps"] == 50
     assert json.loads((out / "metrics.json").read_text())["scenario"] == name
@@ -295,7 +298,7 @@ def test_realtime_over_lcm_paces_the_run(tmp_path: Path) -> None:
     out = tmp_path / "run"
     p = _adcs("run", str(SHORT), "--out", str(out), "--no-progress", "--realtime", "4",
               "--set", "simulation.duration_s=1")
-    assert p.returncode == errors.EXIT_OK, p.stderr
+    assert p.returncode == DONE, p.stderr
     s = json.loads((out / "sim_summary.json").read_text())
     assert s["link"] == "lcm" and s["steps"] == 100
     assert s["wall_s"] >= 0.99 * (1.0 - 0.01) / 4  # step 99 is due at 0.99 s sim time: 0.2475 s of wall time
