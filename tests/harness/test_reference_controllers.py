@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from adcs_harness import telemetry
-from adcs_harness.reference import compare, fdir, laws, quat
+from adcs_harness import quat
+from adcs_harness.reference import compare, fdir, laws
 from adcs_harness.reference import fsw as ref
 from adcs_harness.reference.runs import record_inproc_run
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from adcs_harness.reference import fsw as ref
-from adcs_harness.reference import quat
+from adcs_harness import quat
 
 pytestmark = pytest.mark.req("REF-03")
 

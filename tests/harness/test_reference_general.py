@@ -15,7 +15,7 @@ from scipy.spatial.transform import Rotation
 
 from adcs_harness.reference import fsw as ref
 from adcs_harness.reference import mekf as mk
-from adcs_harness.reference import quat
+from adcs_harness import quat
 
 pytestmark = pytest.mark.req("REF-04")
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from adcs_harness.reference import plant as rp
-from adcs_harness.reference import quat
+from adcs_harness import quat
 from adcs_harness.reference.runs import sim_binary
 import pytest
 

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from . import fdir as fd
 from . import laws
 from . import mekf as mk
-from . import quat
+from .. import quat
 
 Array = NDArray[np.float64]
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from . import quat
+from .. import quat
 
 Array = NDArray[np.float64]
 DEG = np.pi / 180.0

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from . import quat
+from .. import quat
 
 Array = NDArray[np.float64]
 
