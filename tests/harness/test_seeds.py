@@ -9,17 +9,15 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from adcs_harness.paths import BuildNotFoundError, build_dir, repo_root
+from adcs_harness.paths import BuildNotFoundError, build_dir
 from adcs_harness.seeds import runs, scenario_io
 
-sys.path.insert(0, str(repo_root() / "tools"))
-from synthesis import anneal, lmi  # noqa: E402
+from adcs_harness.synthesis import anneal, lmi
 
 pytestmark = pytest.mark.req("HAR-04")
 

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from .. import metrics
-from ..paths import build_dir, repo_root
+from ..paths import build_dir
 from . import cases as C
 from . import runs, scenario_io
 from . import thesis as TH
@@ -422,7 +422,7 @@ def ua_rows(cs: dict[str, C.Case], S: dict[str, runs.Series]) -> list[Row]:
 
 
 def synthesis_rows(syn: dict[str, Any]) -> list[Row]:
-    from synthesis import lmi  # type: ignore[import-not-found]
+    from ..synthesis import lmi
 
     rows: list[Row] = []
     for law, printed in (("robust_pd", lmi.PRINTED_PD), ("robust_pid", lmi.PRINTED_PID)):
@@ -490,10 +490,7 @@ def run(out_dir: Path, jobs: int | None = None, reduced: bool = False, build: Pa
     syn: dict[str, Any] | None = None
     t_syn = 0.0
     if synth:
-        tools = str(repo_root() / "tools")
-        if tools not in sys.path:
-            sys.path.insert(0, tools)
-        import synthesis  # type: ignore[import-not-found]
+        from .. import synthesis
 
         t1 = time.perf_counter()
         syn = synthesis.run(out_dir, reduced=reduced, cache_dir=out_dir / "cache", build=b,

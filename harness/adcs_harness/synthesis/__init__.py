@@ -2,7 +2,8 @@
 
 LMI feasibility (3.13, 3.15; 3.13, 3.21, 3.22) with cvxpy + Clarabel inside the simulated-annealing search
 over (b1, b2, gamma, sigma_eta, sigma_omega) with the settings of [001 Table 4.6] and the IAE (3.27).
-Importable: ``synthesis.run(out_dir, reduced=False)``; CLI: ``python -m synthesis --out DIR`` (from tools/).
+Importable: ``adcs_harness.synthesis.run(out_dir, reduced=False)``; CLI: ``tools/synthesis --out DIR``
+(or ``python -m adcs_harness.synthesis``).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ __all__ = ["anneal", "lmi", "run", "run_law"]
 
 def run_law(law: str, cache_dir: str, build: str | None, reduced: bool) -> dict[str, Any]:
     """One annealing chain (runs sequentially: each step depends on the last)."""
-    from adcs_harness.seeds import runs
+    from ..seeds import runs
 
     from .closed_loop import Evaluator
 

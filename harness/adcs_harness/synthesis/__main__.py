@@ -1,4 +1,4 @@
-"""CLI: python -m synthesis --out DIR [--reduced] [--jobs N] [--build DIR] (run from tools/)."""
+"""CLI: python -m adcs_harness.synthesis --out DIR [--reduced] [--jobs N] [--build DIR] (tools/synthesis)."""
 
 from __future__ import annotations
 

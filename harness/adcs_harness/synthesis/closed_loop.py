@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from adcs_harness.seeds import runs, scenario_io
+from ..seeds import runs, scenario_io
 
 from . import lmi
 from .anneal import Settings, iae
