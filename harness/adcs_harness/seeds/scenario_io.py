@@ -1,4 +1,4 @@
-"""Scenario templates: read a committed scenario (tomllib), change keys, write TOML back (the subset used)."""
+"""Scenario templates: read a committed scenario (tomllib), change keys, write TOML back (tomli-w)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ import math
 import tomllib
 from pathlib import Path
 from typing import Any
+
+import tomli_w
 
 from ..paths import repo_root
 
@@ -17,48 +19,23 @@ def load(name: str) -> dict[str, Any]:
         return tomllib.load(f)
 
 
-def _scalar(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            raise ValueError(f"non-finite number {v} cannot be written to a scenario")
-        return repr(v)
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_scalar(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
-
-
-def _is_table_array(v: Any) -> bool:
-    return isinstance(v, list) and len(v) > 0 and all(isinstance(x, dict) for x in v)
-
-
-def _emit(d: dict[str, Any], prefix: str, out: list[str]) -> None:
-    plain = {k: v for k, v in d.items() if not isinstance(v, dict) and not _is_table_array(v)}
-    for k, v in plain.items():
-        out.append(f"{k} = {_scalar(v)}")
-    for k, v in d.items():
-        name = f"{prefix}.{k}" if prefix else k
-        if isinstance(v, dict):
-            out.append("")
-            out.append(f"[{name}]")
-            _emit(v, name, out)
-        elif _is_table_array(v):
-            for item in v:
-                out.append("")
-                out.append(f"[[{name}]]")
-                _emit(item, name, out)
+def _check_finite(v: Any, key: str) -> None:
+    """A scenario holds no NaN or inf (the sim refuses them): ValueError naming the key."""
+    if isinstance(v, float) and not math.isfinite(v):
+        raise ValueError(f"non-finite number {v} at {key} cannot be written to a scenario")
+    if isinstance(v, dict):
+        for k, x in v.items():
+            _check_finite(x, f"{key}.{k}" if key else k)
+    elif isinstance(v, (list, tuple)):
+        for i, x in enumerate(v):
+            _check_finite(x, f"{key}[{i}]")
 
 
 def dumps(d: dict[str, Any]) -> str:
-    """TOML text of a scenario dict (tables, arrays of tables, numbers, strings, bools, nested arrays)."""
-    out: list[str] = []
-    _emit(d, "", out)
-    return "\n".join(out).lstrip("\n") + "\n"
+    """TOML text of a scenario dict (tomli-w: tables, arrays of tables, numbers, strings, bools, nested
+    arrays); tomllib reads back the same dict."""
+    _check_finite(d, "")
+    return tomli_w.dumps(d)
 
 
 def derive(base: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
