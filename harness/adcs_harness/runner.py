@@ -234,71 +234,8 @@ def analyse(out_dir: Path) -> RunResult:
     m.update(pil.metrics(out_dir))  # PIL runs only: instructions per step, stack (pil_stats.json)
     (out_dir / "metrics.json").write_text(json.dumps(m, indent=2) + "\n")
     figs = analysis.plot(s, out_dir)
-    rep = write_report(out_dir, m, figs)
+    rep = report.write_report(out_dir, m, figs, analysis.events(s))
     return RunResult(out_dir, m, rep)
-
-
-def _verdict_text(m: dict[str, Any]) -> str:
-    if m.get("verdict") == "foreign traffic":
-        return (f"{m['link_foreign_messages']} message(s) of another run or out of sequence were refused on the link: "
-                "someone else published on the run's channels, so the run is not a pass whatever its numbers "
-                "(docs/security.md).")
-    return f"Pointing requirement ({m.get('requirement_deg')} deg) met: {m.get('requirement_met')}; the link was clean."
-
-
-def _link_text(m: dict[str, Any]) -> str:
-    a = m.get("link_anomalies")
-    if not a:
-        return "No link counters in this run's summary."
-    def nz(d: dict[str, int]) -> str:
-        return ", ".join(f"{k} {v}" for k, v in d.items() if v) or "none"
-    return (f"Every message carries the run nonce run_id and its step; refused by the sim: {nz(a['sim'])}; by the "
-            f"FSW (from {a['fsw_source']}): {nz(a['fsw'])}. Foreign: DROP_RUN_ID and DROP_SEQUENCE.")
-
-
-def _config_text(out_dir: Path, m: dict[str, Any]) -> str:
-    """The table the FSW ran: the [id] of fsw_table.toml, and the overrides the scenario was resolved with."""
-    ident = fswtable.load(out_dir / FSW_TABLE).get("id", {})
-    overrides = ", ".join(m.get("overrides", [])) or "none"
-    return (f"Resolved table {FSW_TABLE}: layout {ident.get('layout_version', '?')}, version "
-            f"{ident.get('version', '?')}, CRC-32 {ident.get('crc32', '?')}; overrides (--set): {overrides}.")
-
-
-def write_report(out_dir: Path, m: dict[str, Any], figs: list[str]) -> Path:
-    compare_path = out_dir / "compare.json"
-    sections = [
-        report.Section(f"Verdict: {m.get('verdict', 'n/a')}", text=_verdict_text(m)),
-        report.Section("Run", rows=[(k, m[k]) for k in ("scenario", "scenario_source", "scenario_file", "variant",
-                                                         "link", "steps", "wall_s", "steps_per_s", "retries",
-                                                         "link_drops", "steps_off_table", "table_reloads") if k in m]
-                       + [("overrides (--set)", ", ".join(m.get("overrides", [])) or "none")]),
-        report.Section("Link integrity", text=_link_text(m),
-                       rows=[(k, m[k]) for k in ("run_id", "link_clean", "link_foreign_messages", "fsw_link_drops")
-                             if k in m]),
-        report.Section("Pointing", text=m["settling_criterion"] + "; steady state over the window shown.",
-                       rows=[(k, m[k]) for k in ("requirement_met", "settling_time_s", "steady_state_window_s",
-                                                  "steady_state_band_deg", "steady_state_angle_deg",
-                                                  "final_error_deg", "estimate_error_rms_deg",
-                                                  "estimate_error_max_deg")],
-                       figures=[f for f in figs if f in ("attitude_error.png", "estimate_error.png")]),
-        report.Section("Actuators", rows=[(k, m[k]) for k in ("peak_wheel_momentum_Nms", "torque_saturation_fraction",
-                                                               "wheel_power_mean_W", "wheel_power_max_W")],
-                       figures=[f for f in figs if f in ("wheels.png", "body_rate.png")]),
-        report.Section("FSW configuration", text=_config_text(out_dir, m)),
-    ]
-    sections += pil.report_sections(out_dir)
-    if compare_path.is_file():
-        c = json.loads(compare_path.read_text())
-        def tol(t: Any) -> str:
-            return t if isinstance(t, str) else ", ".join(
-                f"{k} {v:.1e}" for k, v in t.items() if isinstance(v, (int, float)))
-
-        rows = [(name, o["max_abs"], o["max_rel"], tol(o["tolerance"]), o["first_exceed_step"])
-                for name, o in c["outputs"].items()]
-        sections.append(report.Section(f"Reference-model comparison: {c['verdict']}",
-                                       table=(("output", "max abs", "max rel", "tolerance", "first exceed"), rows)))
-    return report.write_html(out_dir / "report.html", f"ADCS run: {m['scenario']} ({m['variant']}, {m['link']})",
-                             sections)
 
 
 def run_scenario(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lcm",

@@ -54,6 +54,28 @@ def cmake_flags(build_root: Path) -> dict[str, dict[str, str]]:
     return out
 
 
+_CC_KEYS = re.compile(r'^set\((CMAKE_C_COMPILER_ID|CMAKE_C_COMPILER_VERSION) "(.*)"\)$', re.M)
+
+
+def build_tree(build: Path) -> dict[str, str | None]:
+    """Build type and C compiler of one configured build tree: CMAKE_BUILD_TYPE and CMAKE_C_COMPILER of its
+    CMakeCache.txt, the compiler id and version CMake detected (CMakeFiles/<cmake version>/CMakeCCompiler.cmake).
+    A value the tree does not hold is None."""
+    out: dict[str, str | None] = {"build_dir": str(build), "build_type": None, "c_compiler": None,
+                                  "c_compiler_id": None, "c_compiler_version": None}
+    cache = build / "CMakeCache.txt"
+    if cache.is_file():
+        flags = {m.group(1): m.group(2) for m in _FLAG_KEYS.finditer(cache.read_text(encoding="utf-8",
+                                                                                       errors="replace"))}
+        out["build_type"] = flags.get("CMAKE_BUILD_TYPE") or None
+        out["c_compiler"] = flags.get("CMAKE_C_COMPILER") or None
+    for f in sorted((build / "CMakeFiles").glob("*/CMakeCCompiler.cmake")):
+        found = {m.group(1): m.group(2) for m in _CC_KEYS.finditer(f.read_text(encoding="utf-8", errors="replace"))}
+        out["c_compiler_id"] = found.get("CMAKE_C_COMPILER_ID") or None
+        out["c_compiler_version"] = found.get("CMAKE_C_COMPILER_VERSION") or None
+    return out
+
+
 def collect(root: Path, build_root: Path | None = None) -> dict[str, Any]:
     """The provenance block of review.json."""
     g = git_state(root)
