@@ -224,7 +224,27 @@ def write_report(out_dir: Path, m: dict[str, Any], figs: list[str],
     if extra:
         sections.append(Section("Other figures", figures=extra))
     return write_html(out_dir / "report.html", f"ADCS run: {m['scenario']} ({m['variant']}, {m['link']})",
-                      sections, run_provenance(out_dir, m, build))
+                      sections, _kept_provenance(out_dir, m, build))
+
+
+PROVENANCE = "provenance.json"
+
+
+def _kept_provenance(out_dir: Path, m: dict[str, Any], build: Path | None) -> list[tuple[str, Any]]:
+    """The run's provenance as first written (out_dir/provenance.json, right after the run), so that a report
+    written again later (`adcs report`, `adcs compare`) keeps the revision and build the run had; taken anew
+    when the folder holds another run (another run_id) or none."""
+    path = out_dir / PROVENANCE
+    if path.is_file():
+        try:
+            doc = json.loads(path.read_text())
+            if doc.get("run_id") == m.get("run_id") and isinstance(doc.get("rows"), list):
+                return [(str(k), v) for k, v in doc["rows"]]
+        except (json.JSONDecodeError, ValueError, TypeError):
+            pass  # unreadable: taken anew below
+    rows = run_provenance(out_dir, m, build)
+    path.write_text(json.dumps({"run_id": m.get("run_id"), "rows": rows}, indent=1) + "\n")
+    return rows
 
 
 def _run_events(out_dir: Path) -> list[analysis.Event]:
