@@ -3,7 +3,7 @@
 A short in-process run writes its report; the page must load without a console error, every <img> must decode
 (naturalWidth > 0: the embedded data: URIs are valid PNGs, no file next to the page is needed), and the
 provenance block must be visible and hold the revision git reports for this tree. The Monte Carlo report
-(from a small synthetic campaign table) gets the same checks.
+(from its synthetic campaign table) and the review package page (from its fixture evidence) get the same checks.
 
 Chromium refuses to start as root without --no-sandbox (this CI runs as root in a container) and /dev/shm of a
 container is small (--disable-dev-shm-usage); --headless=new is the headless mode of current chromium. A
@@ -126,3 +126,18 @@ def test_mc_report_opens_clean_with_images(browser: object, tmp_path: Path) -> N
     assert len(imgs) >= 3  # distributions, scatter, worst traces
     for i in imgs:
         assert i["scheme"] == "data" and i["complete"] and int(i["w"]) > 0, i
+
+
+def test_review_page_opens_clean_with_images_and_revision(browser: object, tmp_path: Path) -> None:
+    from selenium.webdriver.common.by import By
+    from test_evidence_review import _evidence, _good, _review  # the review package's own fixture evidence
+
+    doc = _review(tmp_path, _evidence(tmp_path, _good()))
+    severe = _open(browser, tmp_path / "pkg" / "index.html")
+    assert severe == [], f"console errors: {severe}"
+    imgs = _images(browser)
+    assert imgs, "the review page has its gate chart"
+    for i in imgs:
+        assert i["scheme"] == "data" and i["complete"] and int(i["w"]) > 0, i
+    rev = doc["provenance"]["git_revision"]
+    assert rev and rev in browser.find_element(By.TAG_NAME, "body").text  # type: ignore[attr-defined]
