@@ -56,13 +56,16 @@ class Options:
 
 
 def provenance(build: Path) -> dict[str, Any]:
-    """Where the numbers come from: revision (and whether the tree had changes), build, host, date."""
-    def git(*args: str) -> str:
-        p = subprocess.run(["git", "-C", str(repo_root()), *args], capture_output=True, text=True)
-        return p.stdout.strip() if p.returncode == 0 else ""
-    return {"git_revision": git("rev-parse", "HEAD") or "unknown",
-            "dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
-            "build": str(build), "host": platform.node(), "python": platform.python_version(),
+    """Where the numbers come from: revision (and whether the tree had changes), build (type, C compiler), host,
+    date; git and the build tree read by adcs_harness.evidence.provenance (the one provenance of the harness)."""
+    from ..evidence import provenance as prov
+
+    g = prov.git_state(repo_root())
+    b = prov.build_tree(build)
+    return {"git_revision": g.get("git_revision") or "unknown", "dirty": bool(g.get("dirty")),
+            "build": str(build), "build_type": b["build_type"],
+            "c_compiler": " ".join(x for x in (b["c_compiler_id"], b["c_compiler_version"]) if x) or None,
+            "host": platform.node(), "python": platform.python_version(),
             "harness": __version__, "date": datetime.now(timezone.utc).isoformat(timespec="seconds")}
 
 
