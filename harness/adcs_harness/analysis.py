@@ -263,9 +263,10 @@ class Event:
 
 
 def events(s: RunSeries) -> list[Event]:
-    """The mode / fault / FDIR timeline of a run from its telemetry: every mode transition (a change of mode or
-    of its reason, with the REASON_* code) and every step where fault flags were raised or cleared. A flag
-    that is raised and cleared every step (the torque or momentum limit at work) shows up as such pairs."""
+    """The mode / fault / FDIR timeline of a run from its telemetry: the mode at the first step, every mode
+    transition (a change of mode or of its reason, with the REASON_* code) and every step where fault flags
+    were raised or cleared. A flag that is raised and cleared every step (the torque or momentum limit at
+    work) shows up as such pairs."""
     out: list[Event] = []
     n = s.t_s.shape[0]
     if n == 0:
@@ -274,7 +275,7 @@ def events(s: RunSeries) -> list[Event]:
     for i in range(n):
         m, r, f = int(s.mode[i]), int(s.mode_reason[i]), int(s.fault_flags[i])
         if m != prev_mode or r != prev_reason:
-            came = "" if prev_mode is None else f" (from {MODE_NAMES.get(prev_mode, prev_mode)})"
+            came = " (at the first step)" if prev_mode is None else f" (from {MODE_NAMES.get(prev_mode, prev_mode)})"
             out.append(Event(float(s.t_s[i]), "mode", f"{MODE_NAMES.get(m, str(m))}{came}",
                              f"REASON_{REASON_NAMES[r]}" if r in REASON_NAMES else f"reason {r}"))
         if f != prev_flags:
@@ -491,6 +492,7 @@ def _plot_events(plt: Any, s: RunSeries, out_dir: Path) -> str:
     fig, ax = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True, gridspec_kw={"height_ratios": [1, 1.4]})
     ax[0].step(s.t_s, s.mode, where="post", label="mode")
     ax[0].set_yticks(list(MODE_NAMES), list(MODE_NAMES.values()))
+    ax[0].set_ylim(min(MODE_NAMES) - 0.5, max(MODE_NAMES) + 0.5)
     ax[0].set_ylabel("mode [-]")
     trans = [i for i in range(1, s.mode.shape[0]) if s.mode[i] != s.mode[i - 1] or s.mode_reason[i] != s.mode_reason[i - 1]]
     if trans:

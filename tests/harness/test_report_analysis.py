@@ -96,7 +96,7 @@ def test_events_list_mode_transitions_with_reasons_and_fault_edges() -> None:
     ev = analysis.events(_series(7, mode=mode, mode_reason=reason, fault_flags=flags))
     got = [(round(e.t_s, 2), e.kind, e.what, e.detail) for e in ev]
     assert got == [
-        (0.0, "mode", "STANDBY", "REASON_INIT"),
+        (0.0, "mode", "STANDBY (at the first step)", "REASON_INIT"),
         (0.02, "mode", "POINTING (from STANDBY)", "REASON_EST_READY"),
         (0.03, "fault", "raised: TORQUE_SAT", "cleared: -"),
         (0.04, "fault", "raised: WHEEL_FAILED", "cleared: -"),
