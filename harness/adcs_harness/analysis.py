@@ -494,8 +494,9 @@ def _plot_events(plt: Any, s: RunSeries, out_dir: Path) -> str:
     ax[0].set_yticks(list(MODE_NAMES), list(MODE_NAMES.values()))
     ax[0].set_ylim(min(MODE_NAMES) - 0.5, max(MODE_NAMES) + 0.5)
     ax[0].set_ylabel("mode [-]")
-    trans = [i for i in range(1, s.mode.shape[0]) if s.mode[i] != s.mode[i - 1] or s.mode_reason[i] != s.mode_reason[i - 1]]
-    if trans:
+    changed = (np.diff(s.mode) != 0) | (np.diff(s.mode_reason) != 0)
+    trans = np.flatnonzero(changed) + 1
+    if trans.size:
         ax[0].plot(s.t_s[trans], s.mode[trans], "kv", ms=5, label="transition (see the event table)")
     ax[0].legend(loc="upper right", fontsize=8)
     bits = list(FAULT_NAMES)

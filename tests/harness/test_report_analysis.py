@@ -195,3 +195,43 @@ def test_provenance_is_kept_for_the_same_run_and_taken_anew_for_another(tmp_path
     assert again[0] == ("git revision", "recorded-at-run-time") and again[1:] == [tuple(r) for r in first[1:]]
     other = report._kept_provenance(run, {"run_id": 6, "variant": "f32", "link": "inproc"}, tmp_path)
     assert other[0] == first[0] and dict(other)["variant"] == "f32"
+
+
+@pytest.mark.req("HAR-02")
+def test_every_figure_has_a_title_labelled_axes_with_units_and_a_legend(tmp_path: Path,
+                                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    from matplotlib.figure import Figure
+
+    n = 600
+    rng = np.random.default_rng(3)
+    q_est = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+    q_est[:, 0] = 1e-4 * rng.normal(size=n)
+    q_est /= np.linalg.norm(q_est, axis=1, keepdims=True)
+    s = _series(n, q_est=q_est, nis=rng.chisquare(6, size=n), nis_dof=np.full(n, 6),
+                torque_wheel=2e-3 * np.clip(rng.normal(size=(n, 3)), -1, 1),
+                fault_flags=np.where(np.arange(n) > 300, 16, 0), mode=np.where(np.arange(n) > 100, 2, 0))
+    seen: dict[str, list[str]] = {}
+    original = Figure.savefig
+
+    def checked(fig: Figure, fname: object, *a: object, **kw: object) -> None:
+        name = Path(str(fname)).name
+        problems = []
+        if not (fig._suptitle is not None and fig._suptitle.get_text()):  # noqa: SLF001
+            problems.append("no title")
+        for ax in fig.axes:
+            if not re.search(r"\[.+\]", ax.get_ylabel()):
+                problems.append(f"y label without unit: {ax.get_ylabel()!r}")
+            if ax.get_legend() is None:
+                problems.append(f"no legend on {ax.get_ylabel()!r}")
+        bottom = fig.axes[-1]
+        if not re.search(r"\[.+\]", bottom.get_xlabel()):
+            problems.append(f"x label without unit: {bottom.get_xlabel()!r}")
+        seen[name] = problems
+        original(fig, fname, *a, **kw)
+
+    monkeypatch.setattr(Figure, "savefig", checked)
+    names = analysis.plot(s, tmp_path)
+    assert sorted(names) == sorted(seen) == sorted(["attitude_error.png", "body_rate.png", "wheels.png",
+                                                    "estimate_error.png", "consistency.png", "modes.png"])
+    assert {k: v for k, v in seen.items() if v} == {}
+    assert all((tmp_path / f).stat().st_size > 5000 for f in names)
