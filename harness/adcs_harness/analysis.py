@@ -46,7 +46,6 @@ class RunSeries:
     # NaN: a log without it
     torque_max_Nm: NDArray[np.float64]
     mode_reason: NDArray[np.int64]  # REASON_* of the current mode (-1: a log without it)
-    nis_rejected: NDArray[np.int64]  # 1 = the innovation gate rejected this step's sample
 
     @property
     def err_true(self) -> NDArray[np.float64]:
@@ -126,8 +125,6 @@ def series(tables: dict[str, Table], q_ref: NDArray[np.float64]) -> RunSeries:
         nis_dof=cols["nis_dof"][:n].astype(np.int64) if "nis_dof" in cols else np.zeros(n, dtype=np.int64),
         torque_max_Nm=u_max,
         mode_reason=cols["mode_reason"][:n].astype(np.int64) if "mode_reason" in cols else np.full(n, -1),
-        nis_rejected=(cols["nis_rejected"][:n].astype(np.int64) if "nis_rejected" in cols
-                      else np.zeros(n, dtype=np.int64)),
     )
 
 
@@ -240,7 +237,7 @@ def torque_at_limit(s: RunSeries) -> NDArray[np.bool_]:
     return np.abs(s.torque_wheel) >= u_max * (1.0 - 1e-6)
 
 
-# Names of the fsw_telemetry_t constants (lcmtypes/fsw_telemetry_t.lcm; tests/harness/test_report_*.py checks
+# Names of the fsw_telemetry_t constants (lcmtypes/fsw_telemetry_t.lcm; tests/harness/test_report_analysis.py checks
 # them against that file).
 MODE_NAMES = {0: "STANDBY", 1: "RATE_DAMPING", 2: "POINTING", 3: "UNDERACTUATED"}
 REASON_NAMES = {0: "INIT", 1: "EST_READY", 2: "EST_LOST", 3: "RATE_HIGH", 4: "RATE_LOW", 5: "WHEEL_FAILED",
@@ -275,7 +272,8 @@ def events(s: RunSeries) -> list[Event]:
     for i in range(n):
         m, r, f = int(s.mode[i]), int(s.mode_reason[i]), int(s.fault_flags[i])
         if m != prev_mode or r != prev_reason:
-            came = " (at the first step)" if prev_mode is None else f" (from {MODE_NAMES.get(prev_mode, prev_mode)})"
+            came = (" (at the first step)" if prev_mode is None
+                    else f" (from {MODE_NAMES.get(prev_mode, str(prev_mode))})")
             out.append(Event(float(s.t_s[i]), "mode", f"{MODE_NAMES.get(m, str(m))}{came}",
                              f"REASON_{REASON_NAMES[r]}" if r in REASON_NAMES else f"reason {r}"))
         if f != prev_flags:

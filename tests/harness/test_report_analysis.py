@@ -31,7 +31,7 @@ def _series(n: int, nw: int = 3, **over: object) -> analysis.RunSeries:
         q_ref=np.array([0.0, 0.0, 0.0, 1.0]), est_initialized=np.ones(n, dtype=np.int64),
         mode_transition_count=np.zeros(n, dtype=np.int64), nis=np.full(n, np.nan),
         nis_dof=np.zeros(n, dtype=np.int64), torque_max_Nm=np.full(nw, 2e-3),
-        mode_reason=np.full(n, 1), nis_rejected=np.zeros(n, dtype=np.int64))
+        mode_reason=np.full(n, 1))
     fields.update(over)
     return analysis.RunSeries(**fields)  # type: ignore[arg-type]
 
