@@ -13,6 +13,7 @@ import datetime as dt
 import hashlib
 import json
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
@@ -78,7 +79,9 @@ def render_html(title: str, sections: Sequence[Section], base: Path,
 def write_html(path: Path, title: str, sections: Sequence[Section],
                provenance: Sequence[tuple[str, Any]] = ()) -> Path:
     """Write a self-contained HTML page (the figures, PNG files next to it, embedded as data URIs)."""
-    path.write_text(render_html(title, sections, path.parent, provenance), encoding="utf-8")
+    part = path.with_name(path.name + ".part")  # renamed when complete: never a half-written page
+    part.write_text(render_html(title, sections, path.parent, provenance), encoding="utf-8")
+    os.replace(part, path)
     return path
 
 

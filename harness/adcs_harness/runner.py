@@ -318,17 +318,18 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
     return out_dir / "run.lcmlog"
 
 
-def analyse(out_dir: Path) -> RunResult:
+def analyse(out_dir: Path, build: Path | None = None) -> RunResult:
     """Decode a run directory's log, write telemetry tables, metrics.json, plots and report.html (each under a
     temporary name, renamed when written). rundir.IncompleteRun (exit 3) for a folder whose run did not complete:
-    an incomplete run has no verdict."""
+    an incomplete run has no verdict. build: the build tree the run used, named in the report's provenance
+    (default: the one `adcs run` finds)."""
     out_dir = Path(out_dir)
     with rundir.locked(out_dir):
         rundir.require_complete(out_dir, "a report")
-        return _analyse(out_dir)
+        return _analyse(out_dir, build)
 
 
-def _analyse(out_dir: Path) -> RunResult:
+def _analyse(out_dir: Path, build: Path | None = None) -> RunResult:
     summary = json.loads((out_dir / "sim_summary.json").read_text())
     fsw_path = out_dir / "fsw_summary.json"
     fsw_summary = json.loads(fsw_path.read_text()) if fsw_path.is_file() else None
@@ -361,7 +362,7 @@ def _analyse(out_dir: Path) -> RunResult:
     m.update(pil.metrics(out_dir))  # PIL runs only: instructions per step, stack (pil_stats.json)
     rundir.write_atomic(out_dir / "metrics.json", json.dumps(m, indent=2) + "\n")
     figs = analysis.plot(s, out_dir)
-    rep = report.write_report(out_dir, m, figs, analysis.events(s))
+    rep = report.write_report(out_dir, m, figs, analysis.events(s), build=build)
     return RunResult(out_dir, m, rep)
 
 
@@ -381,7 +382,7 @@ def run_scenario(scenario: Path, out_dir: Path, variant: str = "f64", link: str 
         execute(scenario, out_dir, variant, link, build, on_progress,
                 [a for a in (sim_args or []) if a != "--allow-long-run"] or None, overrides, target=target,
                 pil_port=pil_port, pil_baud=pil_baud, allow_long_run=allow_long_run)
-        res = analyse(out_dir)
+        res = analyse(out_dir, build)
     res.metrics["harness_wall_s"] = time.monotonic() - t0
     return res
 
