@@ -10,15 +10,14 @@ from __future__ import annotations
 import json
 import math
 import os
-import sys
+import re
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from adcs_harness.paths import BuildNotFoundError, build_dir
+from adcs_harness.paths import BuildNotFoundError, build_dir, repo_root
 from adcs_harness.seeds import runs, scenario_io
-
 from adcs_harness.synthesis import anneal, lmi
 
 pytestmark = pytest.mark.req("HAR-04")
