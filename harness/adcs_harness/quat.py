@@ -127,7 +127,7 @@ def _angle_rad(q: ArrayLike) -> Array:
 
 
 def angle(q_e: ArrayLike) -> float:
-    """Total rotation angle 2 acos|q4| of one quaternion in [0, pi] [rad], written as 2 atan2(|q_v|, |q4|)
+    """Total rotation angle 2 acos|q4| of one quaternion, in rad, in [0, pi], written as 2 atan2(|q_v|, |q4|)
     (accurate near 0)."""
     return float(_angle_rad(q_e))
 
