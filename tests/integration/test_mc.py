@@ -122,8 +122,17 @@ def test_restart_skips_finished_cases(local: Path, tmp_path: Path) -> None:
 def test_hung_case_is_retried_then_failed(tmp_path: Path) -> None:
     """A case over its time limit is killed, run once more, then recorded as failed with the reason;
     the campaign completes and exits 3 (cases could not run), never 0."""
+    # The hang is real, not a race with a fast machine: the cases run 5,000 s of sim time (500,000 steps, seconds
+    # at any in-process speed measured here), far beyond the 0.05 s limit.
+    data = tmp_path / "data"
+    data.mkdir()
+    scen = (DATA / "short_pd_mekf_2hz_5deg.toml").read_text()
+    assert "duration_s = 30.0" in scen
+    (data / "short_pd_mekf_2hz_5deg.toml").write_text(scen.replace("duration_s = 30.0", "duration_s = 5000.0"))
+    (data / CAMPAIGN.name).write_text(CAMPAIGN.read_text())
     out = tmp_path / "hung"
-    assert _mc("--out", str(out), "--cases", "2", "--workers", "2", "--timeout", "0.05") == 3
+    assert cli.main(["mc", str(data / CAMPAIGN.name), "--no-progress", "--out", str(out), "--cases", "2",
+                     "--workers", "2", "--timeout", "0.05"]) == 3
     df = pd.read_parquet(out / "cases.parquet")
     assert set(df["status"]) == {"failed"} and set(df["attempts"]) == {2} and not df["passed"].any()
     assert df["error"].str.contains("did not finish within 0.05 s").all()
