@@ -67,6 +67,17 @@ def _bar(args: argparse.Namespace, unit: str, desc: str, total: int | None = Non
         bar.close()
 
 
+def _stepper(bar: Any) -> ProgressFn:
+    """A (k of n) progress callback that moves `bar` (nothing when it is None: progress off)."""
+    def progress(k: int, n: int) -> None:
+        if bar is not None:
+            if bar.total != n:
+                bar.total = n
+            bar.n = k
+            bar.refresh()
+    return progress
+
+
 # -- input checks that give one-line errors naming the option ----------------------------------------------------
 
 
@@ -139,13 +150,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     build = _build(args)
     say = _say(args)
     with _bar(args, "step", f"{scenario.stem} [{args.variant}, {args.link}]") as bar:
-        def progress(k: int, n: int) -> None:
-            if bar is not None:
-                if bar.total != n:
-                    bar.total = n
-                bar.n = k
-                bar.refresh()
-
+        progress = _stepper(bar)
         res = runner.run_scenario(scenario, out, args.variant, args.link, build, progress,
                                   ["--realtime", str(args.realtime)] if args.realtime else None,
                                   args.set or [], target=args.target or "cortex-m4f", pil_port=args.port,
@@ -182,13 +187,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     rundir.require_complete(out, "a comparison")  # an incomplete run has no verdict to compare
     say = _say(args)
     with _bar(args, "step", f"compare {out.name}") as bar:
-        def progress(k: int, n: int) -> None:
-            if bar is not None:
-                if bar.total != n:
-                    bar.total = n
-                bar.n = k
-                bar.refresh()
-
+        progress = _stepper(bar)
         res = compare.compare_run(out, on_step=progress)
         if (out / "metrics.json").is_file():
             runner.analyse(out)  # re-write the report with the comparison table

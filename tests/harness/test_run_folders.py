@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Callable
 
 import pytest
 
@@ -233,19 +234,8 @@ def test_scenario_files_are_read_with_a_bound_and_only_when_regular(tmp_path: Pa
 @pytest.mark.parametrize("link", ["lcm", "inproc"])
 def test_a_killed_sim_is_reported_by_its_signal(tmp_path: Path, link: str) -> None:
     out = tmp_path / link
-    run = subprocess.Popen([sys.executable, "-m", "adcs_harness.cli", "run", str(SHORT), "--link", link, "--out",
-                            str(out), "--no-progress", "--realtime", "1", "--set", "simulation.duration_s=30"],
-                           env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        assert _wait_for(lambda: (out / "run.lcmlog.part").is_file() and bool(_sims(out)))
-        time.sleep(0.3)
-        for pid in _sims(out):
-            os.kill(pid, signal.SIGKILL)
-        _, err = run.communicate(timeout=60)
-    finally:
-        if run.poll() is None:
-            run.kill()
-    assert run.returncode == errors.EXIT_RUN_FAILED
+    rc, err = _kill_mid_run(out, ["--link", link], lambda: _sims(out), 0.3, 60)
+    assert rc == errors.EXIT_RUN_FAILED
     assert _one_line(err).startswith("adcs run: error: sim node killed by signal SIGKILL")
     rec = json.loads((out / "run.json").read_text())
     assert rec["complete"] is False and rec["sim_signal"] == "SIGKILL" and rec["sim_exit_code"] is None
@@ -254,6 +244,25 @@ def test_a_killed_sim_is_reported_by_its_signal(tmp_path: Path, link: str) -> No
 
 def _sims(out: Path) -> list[int]:
     return [p for p, c in _pids_with(str(out)).items() if "adcs_sim_node" in c.split()[0]]
+
+
+def _kill_mid_run(out: Path, args: list[str], victims: Callable[[], list[int]], settle_s: float,
+                  timeout_s: float) -> tuple[int, str]:
+    """Start a 30 s real-time run of SHORT into out, SIGKILL the processes victims() names once it is logging
+    (after settle_s), and return the harness's exit code and stderr."""
+    run = subprocess.Popen([sys.executable, "-m", "adcs_harness.cli", "run", str(SHORT), *args, "--out", str(out),
+                            "--no-progress", "--realtime", "1", "--set", "simulation.duration_s=30"],
+                           env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert _wait_for(lambda: (out / "run.lcmlog.part").is_file() and bool(victims()))
+        time.sleep(settle_s)
+        for pid in victims():
+            os.kill(pid, signal.SIGKILL)
+        _, err = run.communicate(timeout=timeout_s)
+    finally:
+        if run.poll() is None:
+            run.kill()
+    return run.returncode, err
 
 
 @pytest.mark.req("HAR-10")
@@ -333,22 +342,11 @@ def test_an_interrupted_run_is_marked_incomplete_and_exits_130(tmp_path: Path, s
 @pytest.mark.req("HAR-09")
 def test_a_killed_fsw_node_fails_the_run_and_its_report_is_refused(tmp_path: Path) -> None:
     out = tmp_path / "run"
-    run = subprocess.Popen([sys.executable, "-m", "adcs_harness.cli", "run", str(SHORT), "--out", str(out),
-                            "--no-progress", "--realtime", "1", "--set", "simulation.duration_s=30"],
-                           env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
     def fsw() -> list[int]:
         return [p for p, c in _pids_with(str(out)).items() if "adcs_fsw_node" in c.split()[0]]
-    try:
-        assert _wait_for(lambda: (out / "run.lcmlog.part").is_file() and bool(fsw()))
-        time.sleep(0.5)
-        for pid in fsw():
-            os.kill(pid, signal.SIGKILL)
-        _, err = run.communicate(timeout=120)
-    finally:
-        if run.poll() is None:
-            run.kill()
-    assert run.returncode == errors.EXIT_RUN_FAILED
+    rc, err = _kill_mid_run(out, [], fsw, 0.5, 120)
+    assert rc == errors.EXIT_RUN_FAILED
     assert "sim node exited 5 (FSW peer dead" in _one_line(err)
     rec = json.loads((out / "run.json").read_text())
     assert rec["complete"] is False and rec["sim_exit_code"] == 5 and 0 < rec["steps"] < rec["steps_planned"]
