@@ -120,6 +120,32 @@ adcs_app_drop_t adcs_app_reply_check(int64_t run_id, int64_t want_step, int64_t 
     return (msg_step > want_step) ? ADCS_APP_DROP_SEQUENCE : ADCS_APP_DROP_NONE;
 }
 
+/* Field checks of a decoded message, shared by its own decoder and the one-message-per-step bundles. */
+static adcs_app_drop_t check_star_tracker(const adcs_star_tracker_t *msg)
+{
+    return (all_real(msg->q_BN, 4) && all_real(msg->w_BN_B, 3)) ? ADCS_APP_DROP_NONE : ADCS_APP_DROP_NONFINITE;
+}
+
+static adcs_app_drop_t check_wheel_tach(const adcs_wheel_tach_t *msg)
+{
+    if (msg->n_wheels < 1 || msg->n_wheels > ADCS_WHEEL_TACH_T_MAX_WHEELS) { return ADCS_APP_DROP_SIZE; }
+    /* the speed stays a double (logged, not an FSW input); the momentum goes into the core */
+    if (!all_finite(msg->speed_rad_s, 4) || !all_real(msg->h_Nms, 4)) { return ADCS_APP_DROP_NONFINITE; }
+    return ADCS_APP_DROP_NONE;
+}
+
+static adcs_app_drop_t check_gyro(const adcs_gyro_t *msg)
+{
+    return all_real(msg->w_BN_B, 3) ? ADCS_APP_DROP_NONE : ADCS_APP_DROP_NONFINITE;
+}
+
+static adcs_app_drop_t check_wheel_cmd(const adcs_wheel_cmd_t *msg)
+{
+    if (msg->n_wheels < 1 || msg->n_wheels > ADCS_WHEEL_TACH_T_MAX_WHEELS) { return ADCS_APP_DROP_SIZE; }
+    if (!all_finite(msg->torque_Nm, 4)) { return ADCS_APP_DROP_NONFINITE; }
+    return ADCS_APP_DROP_NONE;
+}
+
 /* Shared prelude: truncated / wrong type / decode result / trailing bytes. */
 adcs_app_drop_t adcs_app_check_decode(const void *data, size_t size, int64_t hash, int decoded)
 {
@@ -135,43 +161,60 @@ adcs_app_drop_t adcs_app_decode_star_tracker(const void *data, size_t size, adcs
 {
     const int len = decode_len(size);
     const int n = (len > 0) ? adcs_star_tracker_t_decode(data, 0, len, msg) : -1;
-    adcs_app_drop_t r = adcs_app_check_decode(data, size, __adcs_star_tracker_t_get_hash(), n);
-    if (r != ADCS_APP_DROP_NONE) { return r; }
-    if (!all_real(msg->q_BN, 4) || !all_real(msg->w_BN_B, 3)) { return ADCS_APP_DROP_NONFINITE; }
-    return ADCS_APP_DROP_NONE;
+    const adcs_app_drop_t r = adcs_app_check_decode(data, size, __adcs_star_tracker_t_get_hash(), n);
+    return (r != ADCS_APP_DROP_NONE) ? r : check_star_tracker(msg);
 }
 
 adcs_app_drop_t adcs_app_decode_wheel_tach(const void *data, size_t size, adcs_wheel_tach_t *msg)
 {
     const int len = decode_len(size);
     const int n = (len > 0) ? adcs_wheel_tach_t_decode(data, 0, len, msg) : -1;
-    adcs_app_drop_t r = adcs_app_check_decode(data, size, __adcs_wheel_tach_t_get_hash(), n);
-    if (r != ADCS_APP_DROP_NONE) { return r; }
-    if (msg->n_wheels < 1 || msg->n_wheels > ADCS_WHEEL_TACH_T_MAX_WHEELS) { return ADCS_APP_DROP_SIZE; }
-    /* the speed stays a double (logged, not an FSW input); the momentum goes into the core */
-    if (!all_finite(msg->speed_rad_s, 4) || !all_real(msg->h_Nms, 4)) { return ADCS_APP_DROP_NONFINITE; }
-    return ADCS_APP_DROP_NONE;
+    const adcs_app_drop_t r = adcs_app_check_decode(data, size, __adcs_wheel_tach_t_get_hash(), n);
+    return (r != ADCS_APP_DROP_NONE) ? r : check_wheel_tach(msg);
 }
 
 adcs_app_drop_t adcs_app_decode_gyro(const void *data, size_t size, adcs_gyro_t *msg)
 {
     const int len = decode_len(size);
     const int n = (len > 0) ? adcs_gyro_t_decode(data, 0, len, msg) : -1;
-    adcs_app_drop_t r = adcs_app_check_decode(data, size, __adcs_gyro_t_get_hash(), n);
-    if (r != ADCS_APP_DROP_NONE) { return r; }
-    if (!all_real(msg->w_BN_B, 3)) { return ADCS_APP_DROP_NONFINITE; }
-    return ADCS_APP_DROP_NONE;
+    const adcs_app_drop_t r = adcs_app_check_decode(data, size, __adcs_gyro_t_get_hash(), n);
+    return (r != ADCS_APP_DROP_NONE) ? r : check_gyro(msg);
 }
 
 adcs_app_drop_t adcs_app_decode_wheel_cmd(const void *data, size_t size, adcs_wheel_cmd_t *msg)
 {
     const int len = decode_len(size);
     const int n = (len > 0) ? adcs_wheel_cmd_t_decode(data, 0, len, msg) : -1;
-    adcs_app_drop_t r = adcs_app_check_decode(data, size, __adcs_wheel_cmd_t_get_hash(), n);
+    const adcs_app_drop_t r = adcs_app_check_decode(data, size, __adcs_wheel_cmd_t_get_hash(), n);
+    return (r != ADCS_APP_DROP_NONE) ? r : check_wheel_cmd(msg);
+}
+
+adcs_app_drop_t adcs_app_decode_sensors(const void *data, size_t size, adcs_fsw_sensors_t *msg)
+{
+    const int len = decode_len(size);
+    const int n = (len > 0) ? adcs_fsw_sensors_t_decode(data, 0, len, msg) : -1;
+    adcs_app_drop_t r = adcs_app_check_decode(data, size, __adcs_fsw_sensors_t_get_hash(), n);
     if (r != ADCS_APP_DROP_NONE) { return r; }
-    if (msg->n_wheels < 1 || msg->n_wheels > ADCS_WHEEL_TACH_T_MAX_WHEELS) { return ADCS_APP_DROP_SIZE; }
-    if (!all_finite(msg->torque_Nm, 4)) { return ADCS_APP_DROP_NONFINITE; }
-    return ADCS_APP_DROP_NONE;
+    if (msg->has_gyro != 0 && msg->has_gyro != 1) { return ADCS_APP_DROP_SIZE; }
+    /* one step of one run: parts that disagree were not made by one sim step */
+    if (msg->tach.step != msg->st.step || msg->tach.run_id != msg->st.run_id ||
+        (msg->has_gyro != 0 && (msg->gyro.step != msg->st.step || msg->gyro.run_id != msg->st.run_id))) {
+        return ADCS_APP_DROP_SIZE;
+    }
+    r = check_star_tracker(&msg->st);
+    if (r == ADCS_APP_DROP_NONE) { r = check_wheel_tach(&msg->tach); }
+    if (r == ADCS_APP_DROP_NONE && msg->has_gyro != 0) { r = check_gyro(&msg->gyro); }
+    return r;
+}
+
+adcs_app_drop_t adcs_app_decode_answer(const void *data, size_t size, adcs_fsw_answer_t *msg)
+{
+    const int len = decode_len(size);
+    const int n = (len > 0) ? adcs_fsw_answer_t_decode(data, 0, len, msg) : -1;
+    const adcs_app_drop_t r = adcs_app_check_decode(data, size, __adcs_fsw_answer_t_get_hash(), n);
+    if (r != ADCS_APP_DROP_NONE) { return r; }
+    if (msg->tlm.step != msg->cmd.step || msg->tlm.run_id != msg->cmd.run_id) { return ADCS_APP_DROP_SIZE; }
+    return check_wheel_cmd(&msg->cmd);
 }
 
 adcs_app_drop_t adcs_app_decode_telemetry(const void *data, size_t size, adcs_fsw_telemetry_t *msg)

@@ -13,6 +13,8 @@
 #include <stdint.h>
 
 #include "adcs/adcs_fsw.h"
+#include "adcs_fsw_answer_t.h"
+#include "adcs_fsw_sensors_t.h"
 #include "adcs_fsw_telemetry_t.h"
 #include "adcs_gyro_t.h"
 #include "adcs_run_control_t.h"
@@ -101,6 +103,14 @@ adcs_app_drop_t adcs_app_decode_wheel_tach(const void *data, size_t size, adcs_w
 adcs_app_drop_t adcs_app_decode_gyro(const void *data, size_t size, adcs_gyro_t *msg);
 /** Decode + validate a wheel command payload (used by the sim side: finite torques, n_wheels in 1..4). */
 adcs_app_drop_t adcs_app_decode_wheel_cmd(const void *data, size_t size, adcs_wheel_cmd_t *msg);
+/**
+ * Decode + validate a sensor bundle (ADCS_FSW_SENSORS, one per step): each part as its own decoder checks it (the
+ * gyro only with has_gyro = 1), has_gyro 0 or 1, and every part of one step and one run (SIZE otherwise).
+ */
+adcs_app_drop_t adcs_app_decode_sensors(const void *data, size_t size, adcs_fsw_sensors_t *msg);
+/** Decode + validate an answer bundle (ADCS_FSW_ANSWER, sim side): the command as adcs_app_decode_wheel_cmd checks
+ *  it, telemetry and command of one step and one run (SIZE otherwise). */
+adcs_app_drop_t adcs_app_decode_answer(const void *data, size_t size, adcs_fsw_answer_t *msg);
 /** Decode + check a telemetry payload (used by the sim side). */
 adcs_app_drop_t adcs_app_decode_telemetry(const void *data, size_t size, adcs_fsw_telemetry_t *msg);
 /** Decode + check a run-control payload. */

@@ -20,6 +20,12 @@ TYPE_NAMES = (
     "wheel_cmd_t",
     "wheel_tach_t",
 )
+# Types of the lockstep link only, never logged (one message per step each way, docs/icd.md): they nest the types
+# above, so the vectorised log decoder (lcmdecode) has no layout for them.
+LINK_TYPE_NAMES = (
+    "fsw_answer_t",
+    "fsw_sensors_t",
+)
 
 # Channel names of the interface contract (docs/icd.md).
 CHANNELS = {
@@ -36,12 +42,12 @@ CHANNELS = {
 
 
 def load(build: Path | None = None) -> ModuleType:
-    """Import and return the generated ``adcs`` package, with every type of TYPE_NAMES loaded."""
+    """Import and return the generated ``adcs`` package, with every type of TYPE_NAMES and LINK_TYPE_NAMES loaded."""
     path = str(lcmgen_python_dir(build))
     if path not in sys.path:
         sys.path.insert(0, path)
     pkg = importlib.import_module("adcs")
-    for name in TYPE_NAMES:
+    for name in TYPE_NAMES + LINK_TYPE_NAMES:
         importlib.import_module(f"adcs.{name}")
     return pkg
 

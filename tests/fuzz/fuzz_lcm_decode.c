@@ -8,14 +8,17 @@
  *     adcs_app_out_to_tlm / _to_cmd, encoded and decoded again as the sim does), 2 gyro_t (+ adcs_app_gyro_to_in),
  *   3 wheel_cmd_t (the sim's adcs_app_decode_wheel_cmd), 4 fsw_table_t (adcs_app_decode_table,
  *   adcs_app_table_from_msg), 5 run_control_t (adcs_app_decode_run_control and the run decision
- *   adcs_app_run_control), 6 fsw_telemetry_t (the sim's adcs_app_decode_telemetry) and 7 fsw_table_status_t. For 0 and 1 the payload is split: u16 length of the star-tracker payload, that
+ *   adcs_app_run_control), 6 fsw_telemetry_t (the sim's adcs_app_decode_telemetry), 7 fsw_table_status_t,
+ *   8 fsw_sensors_t (the FSW node's adcs_app_decode_sensors: one message per step) and 9 fsw_answer_t (the sim's
+ *   adcs_app_decode_answer). For 0 and 1 the payload is split: u16 length of the star-tracker payload, that
  *   payload, the tachometer payload.
  * Invariants: a payload a decoder accepts re-encodes to exactly the bytes received (same size, fingerprint,
  * every field) and has the properties the decoder promises (finite values, 1..4 wheels); the conversion to the
  * core's inputs copies times and statuses and maps every value the variant holds to the nearest scalar (fix:
  * within 2^-41) and every other to the core's NaN; a CMD_START is taken only without a run (valid nonce, step,
  * interface version) and no message of another run is acted on mid-run; the command and telemetry the FSW
- * answers with always pass the sim's decoders.
+ * answers with always pass the sim's decoders; a bundle (8, 9) is accepted only when each of its parts, sent on
+ * its own channel, would be, and all parts carry one step and one run.
  */
 #include <float.h>
 #include <math.h>
@@ -226,6 +229,46 @@ static void telemetry(const uint8_t *data, size_t size)
     ROUNDTRIP(adcs_fsw_telemetry_t, &m, data, size);
 }
 
+/* A part of an accepted bundle, encoded on its own, passes that part's own decoder. */
+#define PART_ACCEPTED(type, decode, part)                                                                \
+    do {                                                                                                 \
+        static uint8_t enc_[ENC_MAX];                                                                     \
+        static type back_;                                                                                \
+        const int n_ = type##_encode(enc_, 0, ENC_MAX, part);                                             \
+        ADCS_FUZZ_CHECK(n_ > 0, #type ": part does not encode");                                          \
+        ADCS_FUZZ_CHECK(decode(enc_, (size_t)n_, &back_) == ADCS_APP_DROP_NONE,                            \
+                        #type ": accepted in a bundle, refused on its own channel");                      \
+    } while (0)
+
+static void sensors_bundle(const uint8_t *data, size_t size)
+{
+    static adcs_fsw_sensors_t m;
+    const adcs_app_drop_t d = adcs_app_decode_sensors(data, size, &m);
+    ADCS_FUZZ_CHECK((d >= ADCS_APP_DROP_NONE) && (d < ADCS_APP_DROP_SLOTS), "drop code %d", (int)d);
+    if (d != ADCS_APP_DROP_NONE) { return; }
+    ROUNDTRIP(adcs_fsw_sensors_t, &m, data, size);
+    ADCS_FUZZ_CHECK((m.has_gyro == 0) || (m.has_gyro == 1), "accepted has_gyro %d", (int)m.has_gyro);
+    ADCS_FUZZ_CHECK((m.tach.step == m.st.step) && (m.tach.run_id == m.st.run_id), "tach of another step or run");
+    PART_ACCEPTED(adcs_star_tracker_t, adcs_app_decode_star_tracker, &m.st);
+    PART_ACCEPTED(adcs_wheel_tach_t, adcs_app_decode_wheel_tach, &m.tach);
+    if (m.has_gyro != 0) {
+        ADCS_FUZZ_CHECK((m.gyro.step == m.st.step) && (m.gyro.run_id == m.st.run_id), "gyro of another step or run");
+        PART_ACCEPTED(adcs_gyro_t, adcs_app_decode_gyro, &m.gyro);
+    }
+}
+
+static void answer(const uint8_t *data, size_t size)
+{
+    static adcs_fsw_answer_t m;
+    const adcs_app_drop_t d = adcs_app_decode_answer(data, size, &m);
+    ADCS_FUZZ_CHECK((d >= ADCS_APP_DROP_NONE) && (d < ADCS_APP_DROP_SLOTS), "drop code %d", (int)d);
+    if (d != ADCS_APP_DROP_NONE) { return; }
+    ROUNDTRIP(adcs_fsw_answer_t, &m, data, size);
+    ADCS_FUZZ_CHECK((m.tlm.step == m.cmd.step) && (m.tlm.run_id == m.cmd.run_id), "command of another step or run");
+    PART_ACCEPTED(adcs_wheel_cmd_t, adcs_app_decode_wheel_cmd, &m.cmd);
+    PART_ACCEPTED(adcs_fsw_telemetry_t, adcs_app_decode_telemetry, &m.tlm);
+}
+
 static void table_status(const uint8_t *data, size_t size)
 {
     adcs_fsw_table_status_t m;
@@ -241,7 +284,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if ((size < 1U) || (size > (size_t)ENC_MAX)) { return 0; }
     const uint8_t *p = data + 1;
     const size_t n = size - 1U;
-    switch (data[0] % 8U) {
+    switch (data[0] % 10U) {
     case 0:
     case 1: sensors_step(p, n); break;
     case 2: gyro(p, n); break;
@@ -249,7 +292,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     case 4: table(p, n); break;
     case 5: run_control(p, n); break;
     case 6: telemetry(p, n); break;
-    default: table_status(p, n); break;
+    case 7: table_status(p, n); break;
+    case 8: sensors_bundle(p, n); break;
+    default: answer(p, n); break;
     }
     return 0;
 }

@@ -205,6 +205,22 @@ static void seeds_lcm(void)
     b[0] = 7U;
     n = adcs_fsw_table_status_t_encode(b, 1, BUF_MAX - 1, &ts);
     put_variants("lcm_decode", "fsw_table_status", b, 1U + (size_t)n);
+    /* 8: one sensor message of a step (with a gyro), 9: the answer to it (the command and telemetry above) */
+    static adcs_fsw_sensors_t sens;
+    memset(&sens, 0, sizeof sens);
+    sens.st = st_msg(7);
+    sens.tach = tach_msg(7);
+    sens.has_gyro = 1;
+    sens.gyro = g;
+    b[0] = 8U;
+    n = adcs_fsw_sensors_t_encode(b, 1, BUF_MAX - 1, &sens);
+    put_variants("lcm_decode", "fsw_sensors", b, 1U + (size_t)n);
+    static adcs_fsw_answer_t ans;
+    ans.tlm = tlm;
+    ans.cmd = cmd;
+    b[0] = 9U;
+    n = adcs_fsw_answer_t_encode(b, 1, BUF_MAX - 1, &ans);
+    put_variants("lcm_decode", "fsw_answer", b, 1U + (size_t)n);
 }
 
 static void seeds_table(void)

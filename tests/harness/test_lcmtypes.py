@@ -18,8 +18,9 @@ def _golden() -> dict[str, int]:
 def test_python_fingerprints_match_golden() -> None:
     adcs = lcmtypes.load()
     golden = _golden()
-    assert set(golden) == {f"adcs.{n}" for n in lcmtypes.TYPE_NAMES}
-    for name in lcmtypes.TYPE_NAMES:
+    names = lcmtypes.TYPE_NAMES + lcmtypes.LINK_TYPE_NAMES
+    assert set(golden) == {f"adcs.{n}" for n in names}
+    for name in names:
         assert lcmtypes.fingerprint(getattr(adcs, name)) == golden[f"adcs.{name}"], name
 
 

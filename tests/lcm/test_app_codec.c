@@ -271,6 +271,118 @@ static void test_decode_drops_unrepresentable_fields(void **state)
     }
 }
 
+/* ---- one message per step each way (ICD 3) -------------------------------------------------------------- */
+
+static adcs_fsw_sensors_t good_sensors(int has_gyro)
+{
+    adcs_fsw_sensors_t b;
+    memset(&b, 0, sizeof b);
+    b.st = good_st();
+    b.tach = good_tach();
+    b.has_gyro = (int8_t)has_gyro;
+    b.gyro.utime = 10000;
+    b.gyro.step = 1;
+    b.gyro.run_id = 42;
+    b.gyro.w_BN_B[1] = 0.01;
+    return b;
+}
+
+static adcs_app_drop_t decode_sensors(const adcs_fsw_sensors_t *m, int trim, adcs_fsw_sensors_t *out)
+{
+    static uint8_t buf[1024];
+    const int n = adcs_fsw_sensors_t_encode(buf, 0, (int)sizeof buf, m);
+    assert_true(n > trim);
+    return adcs_app_decode_sensors(buf, (size_t)(n - trim), out);
+}
+
+/* The sensor bundle is accepted exactly when its parts would be on their own channels and all of them belong to
+ * one step of one run; the gyro part counts only with has_gyro = 1. */
+static void test_sensor_bundle_decode(void **state)
+{
+    ADCS_REQUIREMENT("LINK-08, FSW-LINK-01, LINK-CONV-01");
+    (void)state;
+    adcs_fsw_sensors_t out;
+    adcs_fsw_sensors_t b = good_sensors(1);
+    assert_int_equal(decode_sensors(&b, 0, &out), ADCS_APP_DROP_NONE);
+    assert_true(out.st.step == 1 && out.st.run_id == 42 && out.tach.n_wheels == 3 && out.has_gyro == 1);
+    assert_true(out.gyro.w_BN_B[1] == 0.01);
+    assert_int_equal(decode_sensors(&b, 3, &out), ADCS_APP_DROP_TRUNCATED);
+    b = good_sensors(0);
+    assert_int_equal(decode_sensors(&b, 0, &out), ADCS_APP_DROP_NONE);
+    /* each part's own checks */
+    b.st.q_BN[0] = NAN;
+    assert_int_equal(decode_sensors(&b, 0, &out), ADCS_APP_DROP_NONFINITE);
+    b = good_sensors(0);
+    b.tach.n_wheels = 5;
+    assert_int_equal(decode_sensors(&b, 0, &out), ADCS_APP_DROP_SIZE);
+    b = good_sensors(0);
+    b.tach.h_Nms[2] = INFINITY;
+    assert_int_equal(decode_sensors(&b, 0, &out), ADCS_APP_DROP_NONFINITE);
+    /* the gyro part only with has_gyro = 1 */
+    b = good_sensors(0);
+    b.gyro.w_BN_B[0] = NAN;
+    b.gyro.step = 99;
+    assert_int_equal(decode_sensors(&b, 0, &out), ADCS_APP_DROP_NONE);
+    b.has_gyro = 1;
+    b.gyro.step = 1;
+    assert_int_equal(decode_sensors(&b, 0, &out), ADCS_APP_DROP_NONFINITE);
+    b = good_sensors(0);
+    b.has_gyro = 2;
+    assert_int_equal(decode_sensors(&b, 0, &out), ADCS_APP_DROP_SIZE);
+    /* parts of another step or run */
+    b = good_sensors(1);
+    b.tach.step = 2;
+    assert_int_equal(decode_sensors(&b, 0, &out), ADCS_APP_DROP_SIZE);
+    b = good_sensors(1);
+    b.tach.run_id = 43;
+    assert_int_equal(decode_sensors(&b, 0, &out), ADCS_APP_DROP_SIZE);
+    b = good_sensors(1);
+    b.gyro.step = 0;
+    assert_int_equal(decode_sensors(&b, 0, &out), ADCS_APP_DROP_SIZE);
+    b = good_sensors(1);
+    b.gyro.run_id = 7;
+    assert_int_equal(decode_sensors(&b, 0, &out), ADCS_APP_DROP_SIZE);
+    /* a per-channel message on the bundle's channel is another type */
+    uint8_t buf[512];
+    const adcs_star_tracker_t st = good_st();
+    const int n = encode_st(&st, buf, (int)sizeof buf);
+    assert_int_equal(adcs_app_decode_sensors(buf, (size_t)n, &out), ADCS_APP_DROP_FINGERPRINT);
+}
+
+/* The answer bundle: the command as its own decoder checks it, telemetry and command of one step and run. */
+static void test_answer_bundle_decode(void **state)
+{
+    ADCS_REQUIREMENT("LINK-08, FSW-LINK-01");
+    (void)state;
+    static adcs_fsw_answer_t a;
+    static adcs_fsw_answer_t out;
+    static uint8_t buf[2048];
+    memset(&a, 0, sizeof a);
+    a.tlm.step = a.cmd.step = 5;
+    a.tlm.run_id = a.cmd.run_id = 42;
+    a.cmd.n_wheels = 3;
+    a.cmd.torque_Nm[0] = 1e-3;
+    int n = adcs_fsw_answer_t_encode(buf, 0, (int)sizeof buf, &a);
+    assert_int_equal(adcs_app_decode_answer(buf, (size_t)n, &out), ADCS_APP_DROP_NONE);
+    assert_true(out.cmd.step == 5 && out.tlm.run_id == 42 && out.cmd.torque_Nm[0] == 1e-3);
+    assert_int_equal(adcs_app_decode_answer(buf, (size_t)n - 1U, &out), ADCS_APP_DROP_TRUNCATED);
+    a.cmd.torque_Nm[1] = NAN;
+    n = adcs_fsw_answer_t_encode(buf, 0, (int)sizeof buf, &a);
+    assert_int_equal(adcs_app_decode_answer(buf, (size_t)n, &out), ADCS_APP_DROP_NONFINITE);
+    a.cmd.torque_Nm[1] = 0.0;
+    a.cmd.n_wheels = 0;
+    n = adcs_fsw_answer_t_encode(buf, 0, (int)sizeof buf, &a);
+    assert_int_equal(adcs_app_decode_answer(buf, (size_t)n, &out), ADCS_APP_DROP_SIZE);
+    a.cmd.n_wheels = 3;
+    a.tlm.step = 4;
+    n = adcs_fsw_answer_t_encode(buf, 0, (int)sizeof buf, &a);
+    assert_int_equal(adcs_app_decode_answer(buf, (size_t)n, &out), ADCS_APP_DROP_SIZE);
+    a.tlm.step = 5;
+    a.tlm.run_id = 41;
+    n = adcs_fsw_answer_t_encode(buf, 0, (int)sizeof buf, &a);
+    assert_int_equal(adcs_app_decode_answer(buf, (size_t)n, &out), ADCS_APP_DROP_SIZE);
+}
+
 /* A core on the boot table, as the FSW node's reinit loads it. */
 static void boot_core(adcs_fsw_state_t *fsw, adcs_fsw_params_t *inactive)
 {
@@ -376,6 +488,8 @@ int main(void)
         cmocka_unit_test(test_decode_drops_unrepresentable_fields),
         cmocka_unit_test(test_unrepresentable_input_is_a_core_reject_not_ub),
         cmocka_unit_test(test_crc_bits_and_run_id_tags),
+        cmocka_unit_test(test_sensor_bundle_decode),
+        cmocka_unit_test(test_answer_bundle_decode),
     };
     return cmocka_run_group_tests_name("app_codec_" ADCS_VARIANT_NAME, tests, NULL, NULL);
 }

@@ -16,6 +16,8 @@
 #include <cmocka.h>
 
 #include "adcs_req.h"
+#include "adcs_fsw_answer_t.h"
+#include "adcs_fsw_sensors_t.h"
 #include "adcs_fsw_table_status_t.h"
 #include "adcs_fsw_table_t.h"
 #include "adcs_fsw_telemetry_t.h"
@@ -34,6 +36,8 @@ typedef struct {
 } type_hash_t;
 
 static const type_hash_t k_types[] = {
+    {"adcs.fsw_answer_t", __adcs_fsw_answer_t_get_hash},
+    {"adcs.fsw_sensors_t", __adcs_fsw_sensors_t_get_hash},
     {"adcs.fsw_table_status_t", __adcs_fsw_table_status_t_get_hash},
     {"adcs.fsw_table_t", __adcs_fsw_table_t_get_hash},
     {"adcs.fsw_telemetry_t", __adcs_fsw_telemetry_t_get_hash},
