@@ -6,11 +6,12 @@
  * the link: every ADCS_FSW_TABLE message is checked (fingerprint, layout, CRC-32), converted into an inactive
  * buffer, validated completely by the core and activated between two steps, or refused with the active table
  * kept; each is answered on ADCS_FSW_TABLE_STATUS (docs/tables.md). A scrub fault of the active table is
- * recovered by re-loading the last table accepted. Subscribes to the sensor channels, runs adcs_fsw_step once
- * per new step k (when both the star-tracker and the tachometer messages of k are in, and the ADCS_GYRO message
- * of k when the active table says a gyro is installed), publishes telemetry and the wheel command tagged k. A
- * repeated step k is answered from the cache (the core is not stepped twice); older steps are dropped and
- * counted. Lockstep protocol: docs/icd.md.
+ * recovered by re-loading the last table accepted. Takes the sensors of step k as one ADCS_FSW_SENSORS message
+ * (ICD 3, what the sim sends) or on the per-channel sensor channels (the star-tracker and tachometer messages of
+ * k, and the ADCS_GYRO message of k when the active table says a gyro is installed), runs adcs_fsw_step once per
+ * new step and answers in the same form: one ADCS_FSW_ANSWER (telemetry + wheel command tagged k), or
+ * ADCS_FSW_TLM and ADCS_WHEEL_CMD. A repeated step k is answered from the cache (the core is not stepped twice);
+ * older steps are dropped and counted. Lockstep protocol: docs/icd.md.
  *
  * The run check (docs/security.md): the node boots without a run and takes the run nonce (run_id) of the first
  * valid CMD_START; from then on it acts only on messages carrying that nonce and, for the sensors, the next step
@@ -52,9 +53,9 @@ static void on_signal(int sig)
 }
 
 /* Channels the node listens to, for the per-channel count of foreign messages in the summary. */
-enum { CH_STAR_TRACKER, CH_WHEEL_TACH, CH_GYRO, CH_RUN_CONTROL, CH_TABLE, CH_N };
+enum { CH_STAR_TRACKER, CH_WHEEL_TACH, CH_GYRO, CH_RUN_CONTROL, CH_TABLE, CH_SENSORS, CH_N };
 static const char *const k_channels[CH_N] = {"ADCS_STAR_TRACKER", "ADCS_WHEEL_TACH", "ADCS_GYRO",
-                                             "ADCS_RUN_CONTROL", "ADCS_FSW_TABLE"};
+                                             "ADCS_RUN_CONTROL", "ADCS_FSW_TABLE", "ADCS_FSW_SENSORS"};
 
 typedef struct {
     lcm_t *lcm;     /* sensors and run control in */
@@ -71,8 +72,8 @@ typedef struct {
     adcs_wheel_tach_t tach;
     adcs_gyro_t gyro;
     int have_cache;
-    adcs_wheel_cmd_t cmd;
-    adcs_fsw_telemetry_t tlm;
+    int bundled; /* the step's sensors came as one ADCS_FSW_SENSORS message: answer with one ADCS_FSW_ANSWER */
+    adcs_fsw_answer_t ans; /* the answer of the last step run: telemetry and command (the cache) */
     int32_t drops[ADCS_APP_DROP_SLOTS]; /* since the node started (a run's CMD_START does not clear them) */
     long foreign[CH_N];                 /* DROP_RUN_ID + DROP_SEQUENCE per channel */
     int stop;
@@ -91,9 +92,13 @@ static void count_drop(node_t *n, adcs_app_drop_t r, int channel)
 
 static void publish_cache(node_t *n)
 {
-    /* Telemetry first: the sim logs it and then waits for the command of the same step. */
-    (void)adcs_fsw_telemetry_t_publish(n->lcm_tx, "ADCS_FSW_TLM", &n->tlm);
-    (void)adcs_wheel_cmd_t_publish(n->lcm_tx, "ADCS_WHEEL_CMD", &n->cmd);
+    if (n->bundled != 0) { /* one message per step (ICD 3): what the sim sends, and all it waits for */
+        (void)adcs_fsw_answer_t_publish(n->lcm_tx, "ADCS_FSW_ANSWER", &n->ans);
+        return;
+    }
+    /* Per-channel sensors (a PIL-era or test peer): telemetry first, then the command of the same step. */
+    (void)adcs_fsw_telemetry_t_publish(n->lcm_tx, "ADCS_FSW_TLM", &n->ans.tlm);
+    (void)adcs_wheel_cmd_t_publish(n->lcm_tx, "ADCS_WHEEL_CMD", &n->ans.cmd);
 }
 
 static void try_run(node_t *n)
@@ -115,8 +120,8 @@ static void try_run(node_t *n)
             n->table_reloads++;
         }
     }
-    adcs_app_out_to_tlm(&out, k, n->st.utime, n->run.run_id, n->drops, &n->tlm);
-    adcs_app_out_to_cmd(&out, k, n->st.utime, n->run.run_id, &n->cmd);
+    adcs_app_out_to_tlm(&out, k, n->st.utime, n->run.run_id, n->drops, &n->ans.tlm);
+    adcs_app_out_to_cmd(&out, k, n->st.utime, n->run.run_id, &n->ans.cmd);
     n->have_cache = 1;
     adcs_app_run_answered(&n->run, k);
     n->have_st = 0;
@@ -127,7 +132,8 @@ static void try_run(node_t *n)
 }
 
 /* Run check and step bookkeeping of a sensor message: 1 = store it as pending, 0 = handled (repeat, or dropped
- * and counted: another run, no run yet, stale, out of sequence). */
+ * and counted: another run, no run yet, stale, out of sequence). A message taken sets the form of the answer:
+ * one ADCS_FSW_ANSWER for a bundle, the two per-channel messages otherwise. */
 static int accept_step(node_t *n, int64_t run_id, int64_t step, int channel)
 {
     int repeat = 0;
@@ -136,6 +142,7 @@ static int accept_step(node_t *n, int64_t run_id, int64_t step, int channel)
         count_drop(n, r, channel);
         return 0;
     }
+    n->bundled = (channel == CH_SENSORS) ? 1 : 0;
     if (repeat != 0) {
         n->repeats++;
         publish_cache(n); /* the sim re-published: our answer was lost */
@@ -196,6 +203,25 @@ static void on_gyro(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
     n->have_gyro = 1;
     if (n->have_st && n->st.step < msg.step) { n->have_st = 0; }
     if (n->have_tach && n->tach.step < msg.step) { n->have_tach = 0; }
+    try_run(n);
+}
+
+static void on_sensors(const lcm_recv_buf_t *rbuf, const char *channel, void *user)
+{
+    (void)channel;
+    node_t *n = (node_t *)user;
+    static adcs_fsw_sensors_t msg; /* static: no large stack frame per message */
+    n->activity = 1;
+    const adcs_app_drop_t r = adcs_app_decode_sensors(rbuf->data, rbuf->data_size, &msg);
+    if (r != ADCS_APP_DROP_NONE) { count_drop(n, r, CH_SENSORS); return; }
+    if (!accept_step(n, msg.st.run_id, msg.st.step, CH_SENSORS)) { return; }
+    /* the whole step at once: what was pending of another step is replaced */
+    n->st = msg.st;
+    n->tach = msg.tach;
+    n->gyro = msg.gyro;
+    n->have_st = 1;
+    n->have_tach = 1;
+    n->have_gyro = msg.has_gyro;
     try_run(n);
 }
 
@@ -339,6 +365,7 @@ int main(int argc, char **argv)
         lcm_destroy(n.lcm);
         return EXIT_LCM;
     }
+    (void)lcm_subscribe(n.lcm, "ADCS_FSW_SENSORS", on_sensors, &n);
     (void)lcm_subscribe(n.lcm, "ADCS_STAR_TRACKER", on_star_tracker, &n);
     (void)lcm_subscribe(n.lcm, "ADCS_WHEEL_TACH", on_wheel_tach, &n);
     (void)lcm_subscribe(n.lcm, "ADCS_GYRO", on_gyro, &n);

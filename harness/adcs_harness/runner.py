@@ -273,6 +273,8 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
                                                         pil_baud)
             scenario = prepare_scenario(sim_exe, scenario, out_dir, overrides, allow_long_run)
             extra = list(sim_args or []) + (["--allow-long-run"] if allow_long_run else [])
+            if link == "pil":  # the PIL bridge takes the sensors on their own channels (docs/icd.md)
+                extra.append("--per-channel")
             part = {n: out_dir / (n + rundir.PART) for n in LOG_NAMES}
             if link == "inproc":
                 cmd = [str(sim_exe), str(scenario), "--link", "inproc", "--log", str(part["run.lcmlog"]),

@@ -1,7 +1,8 @@
 // Closed-loop sim node: loads a scenario, runs the plant in lockstep with the FSW and records every message.
 //
-// Step k: publish truth, tachometer and star tracker tagged k; obtain the FSW's telemetry and wheel command
-// tagged k (over LCM, or by calling the flight core in-process through the same codec as the FSW node);
+// Step k: publish the sensors tagged k (over LCM one ADCS_FSW_SENSORS message: star tracker, tachometer, gyro);
+// obtain the FSW's telemetry and wheel command tagged k (over LCM one ADCS_FSW_ANSWER, or ADCS_FSW_TLM and
+// ADCS_WHEEL_CMD from a per-channel peer; in-process by calling the flight core through the same codec);
 // apply the command over the FSW period; integrate to k+1. Over LCM a missing answer is re-requested by
 // re-publishing the sensors of step k after a timeout, and the run aborts with kExitPeerDead after the
 // configured number of retries. Every message of a step is written to the event log in the same order for
@@ -16,9 +17,12 @@
 // FSW ignores it, a restarted one takes the run from it.
 //
 // usage: adcs_sim_node_<variant> SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]
-//          [--log-channels CH,...] [--summary FILE]
+//          [--log-channels CH,...] [--summary FILE] [--truth-bus] [--per-channel]
 //          [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table] [--progress] [--echo FILE]
 //          [--allow-long-run] [--disk-margin-mb M]
+// --truth-bus: publish ADCS_TRUTH on the link too (off by default: truth is no FSW input, the log has it).
+// --per-channel: send the sensors of a step on ADCS_STAR_TRACKER, ADCS_WHEEL_TACH (and ADCS_GYRO) instead of one
+//          ADCS_FSW_SENSORS message (for the PIL bridge, which takes only those); answers are taken in either form.
 // --allow-long-run: accept a run of more than kMaxRunSteps FSW steps (10,000 s at 100 Hz; refused otherwise).
 // --disk-margin-mb M: free space kept on the log's file system (default 16 MiB). After step 0 the log's bytes
 //          per step give the size of the whole log: a run whose log would not fit with the margin is refused
@@ -40,7 +44,8 @@
 //        counted: summary steps_off_table, table_reloads), 8 write error (or the disk nearly full), 9 not enough
 //        free disk for the run's log; the log and the summary are complete up to the last step run.
 #include <lcm/lcm.h>
-#include <lcm/eventlog.h>
+#include <pthread.h>
+#include <signal.h>
 #include <sys/random.h>
 #include <sys/statvfs.h>
 #if defined(__linux__)
@@ -48,19 +53,23 @@
 #endif
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cerrno>
 #include <cinttypes>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <condition_variable>
 #include <cstring>
 #include <fstream>
 #include <iterator>
 #include <iostream>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 extern "C" {
@@ -103,7 +112,12 @@ struct Options {
   int retries = 25;
   double realtime = 0.0;  // 0: as fast as possible; X > 0: sim time runs X times wall time
   bool print_fsw_table = false;
-  bool publish_truth = true;  // --no-truth-bus: truth only in the log (saves two deliveries per step)
+  // --truth-bus: truth on the bus too (for a live listener). Off by default: truth is not an FSW input and the
+  // log gets it from the sim itself; on the bus it costs a send and a delivery per step.
+  bool publish_truth = false;
+  // --per-channel: the sensors on their own channels (ADCS_STAR_TRACKER, ADCS_WHEEL_TACH, ADCS_GYRO) instead of
+  // one ADCS_FSW_SENSORS message per step: for a peer that takes only those (the PIL bridge).
+  bool per_channel = false;
   bool progress = false;  // print "progress K N" lines on stdout (about 100 per run) for progress bars
   std::string echo_path;  // --echo: the applied values as JSON
   std::vector<std::string> log_channels;  // --log-channels: the channels logged (empty: all)
@@ -257,62 +271,213 @@ Messages make_messages(const adcs::sim::SensorFrame& s, const adcs::sim::TruthSt
   return m;
 }
 
+// The encoder of each logged message type (lcm-gen's, at offset 0), chosen by overload.
+int encode_msg(void* b, int n, const adcs_fsw_table_t* m) { return adcs_fsw_table_t_encode(b, 0, n, m); }
+int encode_msg(void* b, int n, const adcs_fsw_table_status_t* m) { return adcs_fsw_table_status_t_encode(b, 0, n, m); }
+int encode_msg(void* b, int n, const adcs_truth_t* m) { return adcs_truth_t_encode(b, 0, n, m); }
+int encode_msg(void* b, int n, const adcs_wheel_tach_t* m) { return adcs_wheel_tach_t_encode(b, 0, n, m); }
+int encode_msg(void* b, int n, const adcs_star_tracker_t* m) { return adcs_star_tracker_t_encode(b, 0, n, m); }
+int encode_msg(void* b, int n, const adcs_gyro_t* m) { return adcs_gyro_t_encode(b, 0, n, m); }
+int encode_msg(void* b, int n, const adcs_fsw_telemetry_t* m) { return adcs_fsw_telemetry_t_encode(b, 0, n, m); }
+int encode_msg(void* b, int n, const adcs_wheel_cmd_t* m) { return adcs_wheel_cmd_t_encode(b, 0, n, m); }
+int encoded_size(const adcs_fsw_table_t* m) { return adcs_fsw_table_t_encoded_size(m); }
+int encoded_size(const adcs_fsw_table_status_t* m) { return adcs_fsw_table_status_t_encoded_size(m); }
+int encoded_size(const adcs_truth_t* m) { return adcs_truth_t_encoded_size(m); }
+int encoded_size(const adcs_wheel_tach_t* m) { return adcs_wheel_tach_t_encoded_size(m); }
+int encoded_size(const adcs_star_tracker_t* m) { return adcs_star_tracker_t_encoded_size(m); }
+int encoded_size(const adcs_gyro_t* m) { return adcs_gyro_t_encoded_size(m); }
+int encoded_size(const adcs_fsw_telemetry_t* m) { return adcs_fsw_telemetry_t_encoded_size(m); }
+int encoded_size(const adcs_wheel_cmd_t* m) { return adcs_wheel_cmd_t_encoded_size(m); }
+
 // Event log writer; every event is stamped with sim time. With a channel list, the events of the other channels
-// are skipped (the table and its status are always written).
+// are skipped (the table and its status are always written). The stepping thread only copies each message (a
+// fixed-size C struct) into a chunk; a writer thread encodes the chunk's messages in LCM's event-log format
+// (big-endian: magic, event number, timestamp, channel and data lengths, channel, data: what
+// lcm_eventlog_write_event writes) and writes them in one checked fwrite per chunk. Encoding and the kernel's
+// page-cache copy (the cost of a run with a log) leave the stepping thread; no per-event library call,
+// allocation or stdio lock remains on it. At most kChunks chunks are in flight: a writer that falls behind holds
+// the loop back instead of growing memory. The first write error stops the writer; the loop sees it at its next
+// step (error()), a few chunks later at most; finish() writes the rest and checks the flush and the close.
 class Log {
  public:
+  static constexpr std::size_t kChunkBytes = 256 * 1024;  // about 200 steps of every channel
+  static constexpr int kChunks = 8;                        // 2 MiB in flight at most
   Log(const std::string& path, const std::vector<std::string>& channels) {
-    if (!path.empty()) log_ = lcm_eventlog_create(path.c_str(), "w");
+    if (!path.empty()) f_ = std::fopen(path.c_str(), "wb");
     for (int i = 0; i < static_cast<int>(std::size(kLogChannels)); ++i) {
       keep_[i] = channels.empty() || i < kAlwaysLogged ||
                  std::find(channels.begin(), channels.end(), kLogChannels[i]) != channels.end();
+      name_len_[i] = static_cast<int32_t>(std::strlen(kLogChannels[i]));
     }
+    if (!f_) return;
+    std::setvbuf(f_, nullptr, _IONBF, 0);  // out_ is the only buffer: each chunk is one write
+    for (auto& c : chunks_) {
+      c.reserve(kChunkBytes + 4096);  // a chunk is handed over once past kChunkBytes; a record is far smaller
+      free_.push_back(&c);
+    }
+    out_.reserve(2 * kChunkBytes);
+    cur_ = take_free();
+    writer_ = std::thread([this] {
+      sigset_t all;  // signals go to the stepping thread: its wait on the link is what SIGINT must interrupt
+      sigfillset(&all);
+      pthread_sigmask(SIG_BLOCK, &all, nullptr);
+      drain();
+    });
   }
-  ~Log() { if (log_) lcm_eventlog_destroy(log_); }
-  bool ok(const std::string& path) const { return path.empty() || log_ != nullptr; }
-  bool enabled() const { return log_ != nullptr; }
+  ~Log() {
+    stop_writer();
+    if (f_) std::fclose(f_);
+  }
+  Log(const Log&) = delete;
+  Log& operator=(const Log&) = delete;
+  bool ok(const std::string& path) const { return path.empty() || f_ != nullptr; }
+  bool enabled() const { return f_ != nullptr; }
   // The first write error (errno text); "" while every write succeeded.
-  const std::string& error() const { return error_; }
-  // Bytes written so far (buffered included).
-  long long bytes() const { return log_ ? static_cast<long long>(ftello(log_->f)) : 0; }
-  // Flush and close; false (error() says why) when any write or the flush failed.
-  bool finish() {
-    if (!log_) return error_.empty();
-    errno = 0;
-    if ((std::fflush(log_->f) != 0 || std::ferror(log_->f)) && error_.empty()) fail();
-    lcm_eventlog_destroy(log_);  // fclose: its result is not returned, hence the flush and check above
-    log_ = nullptr;
-    return error_.empty();
+  const std::string& error() {
+    if (error_.empty() && failed_.load(std::memory_order_acquire)) error_ = writer_error_;
+    return error_;
   }
-  template <typename T, typename Enc, typename Size>
-  void write(const char* channel, int64_t utime, const T& msg, Enc encode, Size size) {
-    if (!log_ || !kept(channel) || !error_.empty()) return;
-    const int n = size(&msg);
-    buf_.resize(static_cast<size_t>(n));
-    encode(buf_.data(), 0, n, &msg);
-    lcm_eventlog_event_t ev{};
-    ev.timestamp = utime;
-    ev.channellen = static_cast<int32_t>(std::strlen(channel));
-    ev.datalen = n;
-    ev.channel = const_cast<char*>(channel);
-    ev.data = buf_.data();
+  // Bytes of the log so far (those still to be written included).
+  long long bytes() const { return f_ ? logged_ : 0; }
+  // Write what is left, flush and close; false (error() says why) when any write, the flush or the close failed.
+  bool finish() {
+    if (!f_) return error().empty();
+    if (cur_ && !cur_->empty()) hand_over();
+    stop_writer();
     errno = 0;
-    if (lcm_eventlog_write_event(log_, &ev) != 0 || std::ferror(log_->f)) fail();
+    if ((std::fflush(f_) != 0 || std::ferror(f_)) && error().empty()) fail_here();
+    errno = 0;
+    if (std::fclose(f_) != 0 && error().empty()) fail_here();
+    f_ = nullptr;
+    return error().empty();
+  }
+  template <typename T>
+  void write(int channel, int64_t utime, const T& msg) {
+    static_assert(std::is_trivially_copyable<T>::value, "the log copies messages as bytes");
+    if (!f_ || !keep_[channel] || !error().empty()) return;
+    if (data_len_[channel] == 0) data_len_[channel] = encoded_size(&msg);  // fixed-size types: once per channel
+    const std::size_t at = cur_->size();
+    cur_->resize(at + sizeof(Record) + padded(sizeof(T)));
+    Record r{&encode_thunk<T>, utime, channel, data_len_[channel], static_cast<int64_t>(sizeof(T))};
+    std::memcpy(cur_->data() + at, &r, sizeof r);
+    std::memcpy(cur_->data() + at + sizeof(Record), &msg, sizeof(T));
+    logged_ += static_cast<long long>(kHeaderBytes) + name_len_[channel] + data_len_[channel];
+    if (cur_->size() >= kChunkBytes) hand_over();
   }
 
  private:
-  bool kept(const char* channel) const {
-    for (int i = 0; i < static_cast<int>(std::size(kLogChannels)); ++i) {
-      if (std::strcmp(channel, kLogChannels[i]) == 0) return keep_[i];
+  using Chunk = std::vector<uint8_t>;
+  using Encode = int (*)(void*, int, const void*);
+  struct Record {  // followed by the message's bytes, padded to 8 (the next record stays aligned)
+    Encode encode;
+    int64_t utime;
+    int32_t channel;
+    int32_t data_len;  // [B] encoded
+    int64_t raw_bytes;  // [B] the copy that follows (sizeof the struct)
+  };
+  static_assert(sizeof(Record) % 8 == 0, "records keep 8-byte alignment");
+  template <typename T>
+  static int encode_thunk(void* b, int n, const void* m) { return encode_msg(b, n, static_cast<const T*>(m)); }
+  static constexpr std::size_t padded(std::size_t n) { return (n + 7) & ~static_cast<std::size_t>(7); }
+  static constexpr uint32_t kMagic = 0xEDA1DA01u;  // LCM event-log sync word
+  static constexpr std::size_t kHeaderBytes = 4 + 8 + 8 + 4 + 4;
+  static uint8_t* put_be(uint8_t* p, uint64_t v, int bytes) {
+    for (int i = bytes - 1; i >= 0; --i) *p++ = static_cast<uint8_t>(v >> (8 * i));
+    return p;
+  }
+  Chunk* take_free() {  // waits for the writer when every chunk is in flight
+    std::unique_lock<std::mutex> lk(mu_);
+    cv_free_.wait(lk, [this] { return !free_.empty(); });
+    Chunk* c = free_.back();
+    free_.pop_back();
+    return c;
+  }
+  void hand_over() {
+    {
+      std::lock_guard<std::mutex> lk(mu_);
+      full_.push_back(cur_);
+    }
+    cv_full_.notify_one();
+    cur_ = take_free();
+  }
+  // Writer thread: encode a chunk's records into out_, in order, and write it; the messages are copies owned by
+  // the chunk (aligned: the chunk's storage comes from operator new, records are multiples of 8).
+  bool encode_chunk(const Chunk& c) {
+    out_.clear();
+    for (std::size_t at = 0; at < c.size();) {
+      Record r;
+      std::memcpy(&r, c.data() + at, sizeof r);
+      const std::size_t name_len = static_cast<std::size_t>(name_len_[r.channel]);
+      const std::size_t o = out_.size();
+      out_.resize(o + kHeaderBytes + name_len + static_cast<std::size_t>(r.data_len));
+      uint8_t* p = out_.data() + o;
+      p = put_be(p, kMagic, 4);
+      p = put_be(p, static_cast<uint64_t>(events_++), 8);
+      p = put_be(p, static_cast<uint64_t>(r.utime), 8);
+      p = put_be(p, name_len, 4);
+      p = put_be(p, static_cast<uint64_t>(r.data_len), 4);
+      std::memcpy(p, kLogChannels[r.channel], name_len);
+      p += name_len;
+      if (r.encode(p, r.data_len, c.data() + at + sizeof(Record)) != r.data_len) return false;  // a bug, not data
+      at += sizeof(Record) + padded(static_cast<std::size_t>(r.raw_bytes));
     }
     return true;
   }
-  void fail() { error_ = std::strerror(errno != 0 ? errno : EIO); }
-  lcm_eventlog_t* log_ = nullptr;
-  std::string error_;
-  std::vector<uint8_t> buf_;
+  void drain() {  // chunks in order, one fwrite each; after an error they are only recycled
+    std::unique_lock<std::mutex> lk(mu_);
+    while (true) {
+      cv_full_.wait(lk, [this] { return !full_.empty() || stopping_; });
+      if (full_.empty()) return;  // stopping, and everything handed over is written
+      Chunk* c = full_.front();
+      full_.erase(full_.begin());
+      lk.unlock();
+      if (!failed_.load(std::memory_order_relaxed)) {
+        errno = 0;
+        if (!encode_chunk(*c)) {
+          writer_error_ = "message encoding failed";
+          failed_.store(true, std::memory_order_release);
+        } else if (std::fwrite(out_.data(), 1, out_.size(), f_) != out_.size() || std::ferror(f_)) {
+          writer_error_ = std::strerror(errno != 0 ? errno : EIO);
+          failed_.store(true, std::memory_order_release);
+        }
+      }
+      c->clear();
+      lk.lock();
+      free_.push_back(c);
+      cv_free_.notify_one();
+    }
+  }
+  void stop_writer() {
+    if (!writer_.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lk(mu_);
+      stopping_ = true;
+    }
+    cv_full_.notify_one();
+    writer_.join();
+  }
+  void fail_here() { error_ = std::strerror(errno != 0 ? errno : EIO); }
+  std::FILE* f_ = nullptr;
+  std::string error_;         // the stepping thread's copy
+  std::string writer_error_;  // set by the writer before failed_
+  std::atomic<bool> failed_{false};
+  Chunk chunks_[kChunks];
+  Chunk* cur_ = nullptr;             // being filled by the stepping thread
+  std::vector<Chunk*> free_, full_;  // guarded by mu_; full_ in file order
+  std::mutex mu_;
+  std::condition_variable cv_free_, cv_full_;
+  bool stopping_ = false;
+  std::thread writer_;
+  Chunk out_;           // the writer's encoded chunk
+  int64_t events_ = 0;  // the writer's event counter
+  long long logged_ = 0;
   bool keep_[std::size(kLogChannels)] = {};
+  int32_t name_len_[std::size(kLogChannels)] = {};
+  int32_t data_len_[std::size(kLogChannels)] = {};
 };
+
+// Index of each channel in kLogChannels (Log::write takes the index: no name lookup per event).
+enum LogChannel { kChTable, kChTableStatus, kChTruth, kChTach, kChStarTracker, kChGyro, kChTlm, kChCmd };
 
 // Receiving side of the LCM link: only answers of this run (run_id) for the step awaited are taken.
 struct Rx {
@@ -351,6 +516,18 @@ void on_tlm(const lcm_recv_buf_t* rbuf, const char*, void* user) {
   if (r != ADCS_APP_DROP_NONE) { rx->count(r); return; }
   rx->tlm = m;
   rx->have_tlm = true;
+}
+
+// One message per step (ICD 3): telemetry and command of the step together.
+void on_answer(const lcm_recv_buf_t* rbuf, const char*, void* user) {
+  auto* rx = static_cast<Rx*>(user);
+  static adcs_fsw_answer_t m;  // static: the answer is large; one receiver per process
+  adcs_app_drop_t r = adcs_app_decode_answer(rbuf->data, rbuf->data_size, &m);
+  if (r == ADCS_APP_DROP_NONE) r = adcs_app_reply_check(rx->run_id, rx->want_step, m.cmd.run_id, m.cmd.step);
+  if (r != ADCS_APP_DROP_NONE) { rx->count(r); return; }
+  rx->cmd = m.cmd;
+  rx->tlm = m.tlm;
+  rx->have_cmd = rx->have_tlm = true;
 }
 
 void on_table_status(const lcm_recv_buf_t* rbuf, const char*, void* user) {
@@ -426,7 +603,9 @@ int parse_args(int argc, char** argv, Options& o) {
     else if (a == "--progress") o.progress = true;
     else if (a == "--echo") o.echo_path = next("--echo");
     else if (a == "--log-channels") o.log_channels = parse_channels(next("--log-channels"));
-    else if (a == "--no-truth-bus") o.publish_truth = false;
+    else if (a == "--no-truth-bus") o.publish_truth = false;  // the default; kept for older scripts
+    else if (a == "--truth-bus") o.publish_truth = true;
+    else if (a == "--per-channel") o.per_channel = true;
     else if (a == "--allow-long-run") o.allow_long_run = true;
     else if (a == "--disk-margin-mb") o.disk_margin_mb = std::stod(next("--disk-margin-mb"));
     else if (!a.empty() && a[0] == '-') throw std::runtime_error("unknown option " + a);
@@ -455,7 +634,7 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::cerr << "adcs_sim_node: " << e.what() << "\n"
               << "usage: adcs_sim_node SCENARIO [--link lcm|inproc] [--url URL] [--reply-url URL] [--log FILE]"
-                 " [--log-channels CH,...] [--summary FILE] [--no-truth-bus] [--progress]"
+                 " [--log-channels CH,...] [--summary FILE] [--truth-bus] [--per-channel] [--progress]"
                  " [--timeout-ms N] [--retries N] [--realtime X] [--print-fsw-table] [--echo FILE]"
                  " [--allow-long-run] [--disk-margin-mb M]\n";
     return kExitUsage;
@@ -536,6 +715,7 @@ int main(int argc, char** argv) {
       std::cerr << "adcs_sim_node: cannot open LCM URL " << (lcm ? opt.reply_url : opt.url) << "\n";
       return kExitLcm;
     }
+    lcm_subscribe(lcm_rx, "ADCS_FSW_ANSWER", on_answer, &rx);
     lcm_subscribe(lcm_rx, "ADCS_WHEEL_CMD", on_cmd, &rx);
     lcm_subscribe(lcm_rx, "ADCS_FSW_TLM", on_tlm, &rx);
     lcm_subscribe(lcm_rx, "ADCS_FSW_TABLE_STATUS", on_table_status, &rx);
@@ -555,9 +735,8 @@ int main(int argc, char** argv) {
     }
     table_status = rx.table_status;
   }
-  log.write("ADCS_FSW_TABLE", 0, table_msg, adcs_fsw_table_t_encode, adcs_fsw_table_t_encoded_size);
-  log.write("ADCS_FSW_TABLE_STATUS", 0, table_status, adcs_fsw_table_status_t_encode,
-            adcs_fsw_table_status_t_encoded_size);
+  log.write(kChTable, 0, table_msg);
+  log.write(kChTableStatus, 0, table_status);
 
   const int64_t progress_every = std::max<int64_t>(1, sim.total_steps() / 100);
   const long long margin_bytes = static_cast<long long>(opt.disk_margin_mb * 1024.0 * 1024.0);
@@ -568,6 +747,7 @@ int main(int argc, char** argv) {
   long steps_off_table = 0;  // steps the FSW answered on another table than the run's
   long table_reloads = 0;    // times the run's table was sent again (after a restart of the FSW node)
   const int32_t no_drops[ADCS_APP_DROP_SLOTS] = {};
+  static adcs_fsw_sensors_t sensors;  // the step's sensors as one message (reused: no per-step construction)
   long fsw_num_sat = -1;  // in-process core: its arithmetic saturation count (not in the telemetry); -1 over LCM
   while (!sim.done()) {
     if (g_signalled) { rc = kExitInterrupted; break; }
@@ -597,9 +777,17 @@ int main(int argc, char** argv) {
           // ignores its own run's CMD_START)
           if (tries > 0) publish_control(lcm, ADCS_RUN_CONTROL_T_CMD_START, k, m.st.utime, run_id);
           if (opt.publish_truth) adcs_truth_t_publish(lcm, "ADCS_TRUTH", &m.truth);
-          adcs_wheel_tach_t_publish(lcm, "ADCS_WHEEL_TACH", &m.tach);
-          adcs_star_tracker_t_publish(lcm, "ADCS_STAR_TRACKER", &m.st);
-          if (m.has_gyro) adcs_gyro_t_publish(lcm, "ADCS_GYRO", &m.gyro);
+          if (opt.per_channel) {
+            adcs_wheel_tach_t_publish(lcm, "ADCS_WHEEL_TACH", &m.tach);
+            adcs_star_tracker_t_publish(lcm, "ADCS_STAR_TRACKER", &m.st);
+            if (m.has_gyro) adcs_gyro_t_publish(lcm, "ADCS_GYRO", &m.gyro);
+          } else {  // one message for the whole step: a send here and a wake-up there instead of two or three
+            sensors.st = m.st;
+            sensors.tach = m.tach;
+            sensors.has_gyro = m.has_gyro ? 1 : 0;
+            sensors.gyro = m.has_gyro ? m.gyro : adcs_gyro_t{};
+            adcs_fsw_sensors_t_publish(lcm, "ADCS_FSW_SENSORS", &sensors);
+          }
         }
         // Wait for both answers; a timeout without them means a re-publish.
         bool timed_out = false;
@@ -639,17 +827,16 @@ int main(int argc, char** argv) {
           break;
         }
         ++table_reloads;
-        log.write("ADCS_FSW_TABLE", m.st.utime, table_msg, adcs_fsw_table_t_encode, adcs_fsw_table_t_encoded_size);
-        log.write("ADCS_FSW_TABLE_STATUS", m.st.utime, rx.table_status, adcs_fsw_table_status_t_encode,
-                  adcs_fsw_table_status_t_encoded_size);
+        log.write(kChTable, m.st.utime, table_msg);
+        log.write(kChTableStatus, m.st.utime, rx.table_status);
       }
     }
-    log.write("ADCS_TRUTH", m.truth.utime, m.truth, adcs_truth_t_encode, adcs_truth_t_encoded_size);
-    log.write("ADCS_WHEEL_TACH", m.tach.utime, m.tach, adcs_wheel_tach_t_encode, adcs_wheel_tach_t_encoded_size);
-    log.write("ADCS_STAR_TRACKER", m.st.utime, m.st, adcs_star_tracker_t_encode, adcs_star_tracker_t_encoded_size);
-    if (m.has_gyro) log.write("ADCS_GYRO", m.gyro.utime, m.gyro, adcs_gyro_t_encode, adcs_gyro_t_encoded_size);
-    log.write("ADCS_FSW_TLM", tlm.utime, tlm, adcs_fsw_telemetry_t_encode, adcs_fsw_telemetry_t_encoded_size);
-    log.write("ADCS_WHEEL_CMD", cmd.utime, cmd, adcs_wheel_cmd_t_encode, adcs_wheel_cmd_t_encoded_size);
+    log.write(kChTruth, m.truth.utime, m.truth);
+    log.write(kChTach, m.tach.utime, m.tach);
+    log.write(kChStarTracker, m.st.utime, m.st);
+    if (m.has_gyro) log.write(kChGyro, m.gyro.utime, m.gyro);
+    log.write(kChTlm, tlm.utime, tlm);
+    log.write(kChCmd, cmd.utime, cmd);
     if (!log.error().empty()) {
       std::cerr << "adcs_sim_node: cannot write log " << opt.log_path << " at step " << k << ": " << log.error()
                 << "\n";

@@ -68,7 +68,7 @@ def test_forged_traffic_is_refused_counted_and_fails_the_run(build: Path, tmp_pa
             assert a[side][reason] == sent[side][reason], (side, reason, a[side], sent[side])
         assert a[side]["no_run"] == a[side]["stale_step"] == a[side]["fingerprint"] == 0
     forged = sum(sent[s][r] for s in ("fsw", "sim") for r in ("run_id", "sequence"))
-    assert ma["link_foreign_messages"] == forged == 15
+    assert ma["link_foreign_messages"] == forged == 18
     fsw_summary = json.loads((attacked / "fsw_summary.json").read_text())
     assert fsw_summary["foreign_by_channel"] == sent["fsw_by_channel"]
     assert fsw_summary["runs_started"] == 1 and fsw_summary["steps_run"] == 500

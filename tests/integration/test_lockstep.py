@@ -169,6 +169,14 @@ class Peer:
         tach.status = [0] * 4
         return st.encode(), tach.encode()
 
+    def bundle(self, step: int, run_id: int | None = None) -> object:
+        """The valid pair of step as one fsw_sensors_t (no gyro), decoded: change a field, then encode()."""
+        st, tach = self.sensors(step, run_id)
+        b = self.adcs.fsw_sensors_t()
+        b.st, b.tach = self.adcs.star_tracker_t.decode(st), self.adcs.wheel_tach_t.decode(tach)
+        b.has_gyro = 0
+        return b
+
     def send(self, channel: str, data: bytes) -> None:
         self.lc.publish(channel, data)
 
@@ -230,6 +238,67 @@ def test_every_malformed_kind_is_counted_and_dropped(build: Path, url: str, fsw_
     # A repeated step is answered from the cache: same command, the core is not stepped again.
     again = peer.step(3)
     assert again.step == 3 and list(again.q_BN_est) == list(tlm.q_BN_est)
+
+
+@pytest.mark.req("LINK-08", "LINK-04")
+def test_one_message_per_step_each_way_and_malformed_bundles(build: Path, url: str, fsw_factory: list[Fsw]) -> None:
+    """The FSW node takes a step's sensors as one ADCS_FSW_SENSORS message and answers with one ADCS_FSW_ANSWER
+    (telemetry and command of that step, nothing on the per-channel answer channels); a malformed bundle is
+    refused and counted per reason as a per-channel message is; a per-channel pair is still answered per channel."""
+    fsw_factory.append(Fsw(build, "f64", url))
+    peer = Peer(url)
+    adcs = peer.adcs
+    answers: list = []
+    peer.lc.subscribe("ADCS_FSW_ANSWER", lambda ch, data: answers.append(adcs.fsw_answer_t.decode(data)))
+
+    def step(k: int) -> object:
+        data = peer.bundle(k).encode()
+        for _ in range(20):
+            peer.start()
+            peer.send("ADCS_FSW_SENSORS", data)
+            deadline = time.monotonic() + 0.2
+            while time.monotonic() < deadline:
+                peer.lc.handle_timeout(20)
+                if answers and answers[-1].cmd.step == k:
+                    return answers[-1]
+        raise AssertionError(f"no answer for step {k}")
+
+    step(0)
+    a1 = step(1)
+    assert a1.tlm.step == a1.cmd.step == 1 and a1.tlm.run_id == a1.cmd.run_id == RUN_ID
+    assert a1.cmd.n_wheels == 3 and all(math.isfinite(x) for x in a1.cmd.torque_Nm)
+    assert peer.tlm == []  # one message back per step: no ADCS_FSW_TLM beside it
+    truth = adcs.truth_t()
+    truth.q_BN, truth.w_BN_B, truth.h_wheel_Nms = [0, 0, 0, 1], [0, 0, 0], [0] * 4
+    truth.tau_ext_B, truth.H_N = [0, 0, 0], [0, 0, 0]
+    good = peer.bundle(2).encode()
+    peer.send("ADCS_FSW_SENSORS", truth.encode())                # wrong fingerprint
+    peer.send("ADCS_FSW_SENSORS", good[:-5])                     # truncated
+    nan = peer.bundle(2)
+    nan.st.q_BN = [math.nan, 0.0, 0.0, 1.0]
+    peer.send("ADCS_FSW_SENSORS", nan.encode())                  # NaN in a part
+    split = peer.bundle(2)
+    split.tach.step = 3
+    peer.send("ADCS_FSW_SENSORS", split.encode())                # parts of two steps
+    flag = peer.bundle(2)
+    flag.has_gyro = 2
+    peer.send("ADCS_FSW_SENSORS", flag.encode())                 # has_gyro neither 0 nor 1
+    peer.send("ADCS_FSW_SENSORS", peer.bundle(0).encode())       # stale step
+    peer.send("ADCS_FSW_SENSORS", peer.bundle(2, run_id=RUN_ID + 1).encode())  # another run
+    peer.send("ADCS_FSW_SENSORS", peer.bundle(7).encode())       # past the next step
+    peer.drain(200)
+    a2 = step(2)
+    drops = list(a2.tlm.link_drop_count)
+    d = adcs.fsw_telemetry_t
+    assert drops[d.DROP_FINGERPRINT] == 1 and drops[d.DROP_TRUNCATED] == 1 and drops[d.DROP_NONFINITE] == 1
+    assert drops[d.DROP_SIZE] == 2 and drops[d.DROP_STALE_STEP] == 1
+    assert drops[d.DROP_RUN_ID] == 1 and drops[d.DROP_SEQUENCE] == 1 and drops[d.DROP_NO_RUN] == 0
+    # a repeat is answered from the cache, in the bundle's form; a per-channel pair gets the per-channel answer
+    n = len(answers)
+    again = step(2)
+    assert len(answers) > n and list(again.tlm.q_BN_est) == list(a2.tlm.q_BN_est)
+    tlm = peer.step(3)
+    assert tlm.step == 3 and list(tlm.link_drop_count) == drops
 
 
 @pytest.mark.req("LINK-05")
