@@ -65,6 +65,7 @@
 #include <fstream>
 #include <iterator>
 #include <iostream>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -312,10 +313,10 @@ class Log {
     if (!f_) return;
     std::setvbuf(f_, nullptr, _IONBF, 0);  // out_ is the only buffer: each chunk is one write
     for (auto& c : chunks_) {
-      c.reserve(kChunkBytes + 4096);  // a chunk is handed over once past kChunkBytes; a record is far smaller
+      c.data.reset(new uint8_t[kChunkCapacity]);
       free_.push_back(&c);
     }
-    out_.reserve(2 * kChunkBytes);
+    out_.resize(2 * kChunkCapacity);  // grown by the writer if a chunk ever encodes larger
     cur_ = take_free();
     writer_ = std::thread([this] {
       sigset_t all;  // signals go to the stepping thread: its wait on the link is what SIGINT must interrupt
@@ -342,7 +343,7 @@ class Log {
   // Write what is left, flush and close; false (error() says why) when any write, the flush or the close failed.
   bool finish() {
     if (!f_) return error().empty();
-    if (cur_ && !cur_->empty()) hand_over();
+    if (cur_ && cur_->size != 0) hand_over();
     stop_writer();
     errno = 0;
     if ((std::fflush(f_) != 0 || std::ferror(f_)) && error().empty()) fail_here();
@@ -356,17 +357,23 @@ class Log {
     static_assert(std::is_trivially_copyable<T>::value, "the log copies messages as bytes");
     if (!f_ || !keep_[channel] || !error().empty()) return;
     if (data_len_[channel] == 0) data_len_[channel] = encoded_size(&msg);  // fixed-size types: once per channel
-    const std::size_t at = cur_->size();
-    cur_->resize(at + sizeof(Record) + padded(sizeof(T)));
-    Record r{&encode_thunk<T>, utime, channel, data_len_[channel], static_cast<int64_t>(sizeof(T))};
-    std::memcpy(cur_->data() + at, &r, sizeof r);
-    std::memcpy(cur_->data() + at + sizeof(Record), &msg, sizeof(T));
+    static_assert(sizeof(Record) + padded(sizeof(T)) <= kChunkCapacity - kChunkBytes, "a record fits a chunk");
+    uint8_t* at = cur_->data.get() + cur_->size;
+    const Record r{&encode_thunk<T>, utime, channel, data_len_[channel], static_cast<int64_t>(sizeof(T))};
+    std::memcpy(at, &r, sizeof r);
+    std::memcpy(at + sizeof(Record), &msg, sizeof(T));
+    cur_->size += sizeof(Record) + padded(sizeof(T));
     logged_ += static_cast<long long>(kHeaderBytes) + name_len_[channel] + data_len_[channel];
-    if (cur_->size() >= kChunkBytes) hand_over();
+    if (cur_->size >= kChunkBytes) hand_over();
   }
 
  private:
-  using Chunk = std::vector<uint8_t>;
+  // Records of copied messages; handed over once past kChunkBytes (a record is far smaller than the rest).
+  static constexpr std::size_t kChunkCapacity = kChunkBytes + 8192;
+  struct Chunk {
+    std::unique_ptr<uint8_t[]> data;  // operator new[]: aligned for any message struct
+    std::size_t size = 0;
+  };
   using Encode = int (*)(void*, int, const void*);
   struct Record {  // followed by the message's bytes, padded to 8 (the next record stays aligned)
     Encode encode;
@@ -403,14 +410,15 @@ class Log {
   // Writer thread: encode a chunk's records into out_, in order, and write it; the messages are copies owned by
   // the chunk (aligned: the chunk's storage comes from operator new, records are multiples of 8).
   bool encode_chunk(const Chunk& c) {
-    out_.clear();
-    for (std::size_t at = 0; at < c.size();) {
+    out_len_ = 0;
+    for (std::size_t at = 0; at < c.size;) {
       Record r;
-      std::memcpy(&r, c.data() + at, sizeof r);
+      std::memcpy(&r, c.data.get() + at, sizeof r);
       const std::size_t name_len = static_cast<std::size_t>(name_len_[r.channel]);
-      const std::size_t o = out_.size();
-      out_.resize(o + kHeaderBytes + name_len + static_cast<std::size_t>(r.data_len));
-      uint8_t* p = out_.data() + o;
+      const std::size_t event = kHeaderBytes + name_len + static_cast<std::size_t>(r.data_len);
+      if (out_len_ + event > out_.size()) out_.resize(2 * (out_len_ + event));
+      uint8_t* p = out_.data() + out_len_;
+      out_len_ += event;
       p = put_be(p, kMagic, 4);
       p = put_be(p, static_cast<uint64_t>(events_++), 8);
       p = put_be(p, static_cast<uint64_t>(r.utime), 8);
@@ -418,7 +426,7 @@ class Log {
       p = put_be(p, static_cast<uint64_t>(r.data_len), 4);
       std::memcpy(p, kLogChannels[r.channel], name_len);
       p += name_len;
-      if (r.encode(p, r.data_len, c.data() + at + sizeof(Record)) != r.data_len) return false;  // a bug, not data
+      if (r.encode(p, r.data_len, c.data.get() + at + sizeof(Record)) != r.data_len) return false;  // a bug
       at += sizeof(Record) + padded(static_cast<std::size_t>(r.raw_bytes));
     }
     return true;
@@ -436,12 +444,12 @@ class Log {
         if (!encode_chunk(*c)) {
           writer_error_ = "message encoding failed";
           failed_.store(true, std::memory_order_release);
-        } else if (std::fwrite(out_.data(), 1, out_.size(), f_) != out_.size() || std::ferror(f_)) {
+        } else if (std::fwrite(out_.data(), 1, out_len_, f_) != out_len_ || std::ferror(f_)) {
           writer_error_ = std::strerror(errno != 0 ? errno : EIO);
           failed_.store(true, std::memory_order_release);
         }
       }
-      c->clear();
+      c->size = 0;
       lk.lock();
       free_.push_back(c);
       cv_free_.notify_one();
@@ -468,7 +476,8 @@ class Log {
   std::condition_variable cv_free_, cv_full_;
   bool stopping_ = false;
   std::thread writer_;
-  Chunk out_;           // the writer's encoded chunk
+  std::vector<uint8_t> out_;  // the writer's encoded chunk: out_len_ bytes
+  std::size_t out_len_ = 0;
   int64_t events_ = 0;  // the writer's event counter
   long long logged_ = 0;
   bool keep_[std::size(kLogChannels)] = {};
