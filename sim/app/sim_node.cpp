@@ -326,8 +326,8 @@ class Log {
     });
   }
   ~Log() {
+    if (f_) (void)finish();  // an early return: what was logged still reaches the file
     stop_writer();
-    if (f_) std::fclose(f_);
   }
   Log(const Log&) = delete;
   Log& operator=(const Log&) = delete;
