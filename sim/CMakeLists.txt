@@ -26,5 +26,5 @@ add_executable(adcs_bench_sim app/bench_main.cpp)
 target_link_libraries(adcs_bench_sim PRIVATE adcs_sim adcs_host_warnings)
 # Bare LCM ping-pong with the lockstep link's message sizes: the transport's limit (tools/bench_loop).
 add_executable(adcs_bench_pingpong app/bench_pingpong.c)
-target_link_libraries(adcs_bench_pingpong PRIVATE adcs_lcmtypes_c)
+target_link_libraries(adcs_bench_pingpong PRIVATE adcs_lcmtypes_c adcs_host_warnings)
 include(app/node.cmake)
