@@ -73,7 +73,8 @@ def test_bridge_survives_emulator_exit(tmp_path: Path) -> None:
                            "--idle-timeout-s", "5"], stderr=subprocess.PIPE, text=True)
     try:
         s = subprocess.run([str(sim), str(SCENARIO), "--link", "lcm", "--url", url, "--log", str(tmp_path / "r.lcmlog"),
-                            "--summary", str(tmp_path / "s.json"), "--timeout-ms", "50", "--retries", "60"],
+                            "--summary", str(tmp_path / "s.json"), "--timeout-ms", "50", "--retries", "60",
+                            "--per-channel"],  # the PIL bridge speaks the per-channel form (docs/pil.md)
                            capture_output=True, text=True, timeout=60)
         assert s.returncode == 5, s.stderr  # the sim sees a dead peer after its retries, with its own message
         assert br.poll() is None or br.returncode == 5  # the bridge did not crash with the emulator

@@ -99,7 +99,8 @@ def test_dead_link_fails_loudly(tmp_path: Path) -> None:
     try:
         s = subprocess.run([str(b / "sim" / "adcs_sim_node_f32"), str(SCENARIO), "--link", "lcm", "--url", url,
                             "--log", str(tmp_path / "r.lcmlog"), "--summary", str(tmp_path / "s.json"),
-                            "--timeout-ms", "50", "--retries", "60"], capture_output=True, text=True, timeout=90)
+                            "--timeout-ms", "50", "--retries", "60", "--per-channel"],  # the bridge's form (docs/pil.md)
+                           capture_output=True, text=True, timeout=90)
         _, err = br.communicate(timeout=30)
     finally:
         if br.poll() is None:
