@@ -324,6 +324,46 @@ adcs_real_t adcs_sqrt(adcs_real_t x)
     return (adcs_real_t)root;
 }
 
+/* 1/sqrt(x) in one Newton step of the reciprocal root (docs/fixed-point.md, "Arithmetic"). For the raw X = x 2^40
+ * (>= 1) the result is Y = 2^60 / sqrt(X) <= 2^60 (never saturates). With T = X 2^k (k even, the largest with
+ * T < 2^64) Y = Z / 2^(34 - k/2), Z = 2^94 / sqrt(T). Start: s1 as in fix_sqrt_newton (floor(sqrt T) <= s1 <=
+ * sqrt(T) + 2, s1 >= 2^31) and q0 = floor(2^62 / s1) = z (1 + e), z = 2^62 / sqrt(T), -2^-29 <= e <= 2^-31 (one
+ * 64/32 division). Newton: z1 = q0 (1 + dl / 2), dl = 1 - T q0^2 / 2^124 = -2e - e^2, gives z (1 - 3e^2/2 - e^3/2).
+ * It is formed as Z = q0 2^32 + q0 d / 2^28 with d = dl 2^59 truncated (|d| < 2^31, so |q0 d| < 2^62; the two
+ * truncations cost < 0.22 2^-57 relative), so Z = 2^94 / sqrt(T) (1 + h), |h| < 2^-57, and the rounded shift
+ * gives Y within 0.5 LSB + 2^-57 Y: at most 0.532 LSB for x >= 2^-24 (Y <= 2^52), every use in the step. */
+adcs_real_t adcs_rsqrt(adcs_real_t x)
+{
+    if (x == ADCS_FIX_NAN) {
+        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
+    }
+    if (x <= 0) {
+        adcs_fix_sat_note(); /* 1/sqrt(0) is infinite, 1/sqrt(x < 0) not real: saturated, counted */
+        return ADCS_FIX_MAX; /* cppcheck-suppress misra-c2012-15.5 ; early return */
+    }
+    const uint64_t ux = (uint64_t)x;
+    const unsigned k = fix_clz64(ux) & ~1u;
+    const uint64_t t = ux << k; /* [2^62, 2^64) */
+    const uint32_t th = (uint32_t)(t >> 32);
+    const uint32_t sv = (fix_isqrt32(th) << 16) | 0xFFFFu;
+    uint32_t q = FIX_M32; /* as in fix_sqrt_newton */
+    uint32_t r32;
+    if (th < sv) {
+        q = fix_div64_32(t, sv, &r32);
+    }
+    const uint32_t s1 = (uint32_t)(((uint64_t)sv + (uint64_t)q) >> 1); /* [2^31, 2^32) */
+    const uint32_t q0 = fix_div64_32((uint64_t)1 << 62, s1, &r32);   /* [2^30, 2^31] */
+    uint64_t hi;
+    uint64_t lo;
+    fix_umul128(t, (uint64_t)q0 * (uint64_t)q0, &hi, &lo); /* T q0^2 = 2^124 (1 + e)^2, hi < 2^61 */
+    (void)lo;
+    const int64_t d = ((int64_t)((uint64_t)1 << 60) - (int64_t)hi) / 2; /* dl 2^59 */
+    const int64_t corr = ((int64_t)q0 * d) / (int64_t)268435456;           /* q0 d / 2^28 */
+    const uint64_t z = ((uint64_t)q0 << 32) + (uint64_t)corr; /* (2^62, 2^63 + 2^7]: mod 2^64, |corr| < 2^34 */
+    const unsigned sh = 34u - (k / 2u);                                     /* [3, 34] */
+    return (adcs_real_t)((z + ((uint64_t)1 << (sh - 1u))) >> sh);
+}
+
 /* ---- sin / cos / atan2: exact range reduction, then polynomial kernels in Q0.64 ----------------------------- */
 #define FIX_Q61_SHIFT 21u /* Q61 = Q40 << 21 */
 #define FIX_Q61_PER_Q40 ((int64_t)2097152) /* 2^21 */

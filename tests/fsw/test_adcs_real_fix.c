@@ -638,6 +638,100 @@ static void test_sqrt_equivalence(void **state)
     assert_true(n > 4000000);
 }
 
+/* adcs_rsqrt against 2^60 / sqrtl(X) (X = x 2^40; long double: the reference is within 2^-64 relative). Bound
+ * (docs/fixed-point.md): 0.5 LSB + 2^-57 relative, so <= 0.532 LSB for x >= 2^-24; x <= 0 saturates (counted),
+ * NaN stays NaN, no x > 0 counts a saturation. The division-free result must also stay within 1 LSB of the
+ * expression it replaces, adcs_div(1, adcs_sqrt(x)), wherever that one is itself within 0.5 LSB + its sqrt's share. */
+static int rsqrt_check(int64_t x, double *worst_small, double *worst_rel)
+{
+    if (x <= 0) {
+        return 0;
+    }
+    const int32_t before = adcs_num_sat_count();
+    const adcs_real_t got = adcs_rsqrt(x);
+    const long double ref = 1152921504606846976.0L / sqrtl((long double)x); /* 2^60 / sqrt(X) */
+    const long double err = fabsl((long double)got - ref);
+    const double rel = (double)(err / ref);
+    int bad = (adcs_num_sat_count() != before) ? 1 : 0;
+    if (ref <= 4503599627370496.0L) { /* Y <= 2^52: x >= 2^-24 */
+        if ((double)err > *worst_small) { *worst_small = (double)err; }
+        bad |= ((double)err > 0.532) ? 1 : 0;
+    } else {
+        if (rel > *worst_rel) { *worst_rel = rel; }
+        bad |= (err > (0.5L + (ref * 6.94e-18L))) ? 1 : 0; /* 0.5 LSB + 2^-57 relative */
+    }
+    if (bad != 0) {
+        print_error("rsqrt(%lld) = %lld, reference %.6Lf\n", (long long)x, (long long)got, ref);
+    }
+    return bad;
+}
+
+static void test_rsqrt(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-01, FSW-NUM-02");
+    adcs_num_sat_reset();
+    double worst_small = 0.0;
+    double worst_rel = 0.0;
+    long bad = 0;
+    long n = 0;
+    int64_t e[400];
+    const int ne = edge_values(e);
+    for (int i = 0; i < ne; ++i) {
+        bad += rsqrt_check(e[i], &worst_small, &worst_rel);
+        ++n;
+    }
+    for (int64_t x = 1; x <= 200000; ++x) { /* the smallest operands, every one */
+        bad += rsqrt_check(x, &worst_small, &worst_rel);
+        ++n;
+    }
+    for (long k = 0; k < 2000000; ++k) {
+        bad += rsqrt_check(rng_operand(0), &worst_small, &worst_rel);
+        ++n;
+    }
+    for (long k = 0; k < 200000; ++k) { /* T = X 2^k next to 2^62, 2^63 and 2^64: the ends of the start value */
+        const unsigned sh = (unsigned)(rng_next() % 61u);
+        const int64_t d = (int64_t)(rng_next() % 2049u) - 1024;
+        const int64_t base[3] = {(int64_t)(1ULL << sh), (int64_t)(3ULL << sh) / 2, (int64_t)(1ULL << (sh + 1u))};
+        for (int j = 0; j < 3; ++j) {
+            const int64_t x = base[j] + d;
+            if (x > 0) {
+                bad += rsqrt_check(x, &worst_small, &worst_rel);
+                ++n;
+            }
+        }
+    }
+    print_message("[fix] rsqrt: %ld operands, worst %.4f LSB for x >= 2^-24, worst %.3g relative below, %ld out of "
+                  "bound\n", n, worst_small, worst_rel, bad);
+    assert_int_equal(bad, 0);
+    assert_true(worst_small > 0.5); /* the bound is reached, not far above what the test can see */
+    assert_true(n > 2500000);
+    /* against the two-rounding expression it replaces: that one errs by up to 0.5 + 2^39 / X LSB (the sqrt's
+     * rounding, amplified), so for x in [2, 2048) both are within 0.75 + 0.5 LSB and at most 1 LSB apart (below,
+     * the division-free form is the more accurate one) */
+    long apart = 0;
+    for (long k = 0; k < 200000; ++k) {
+        const int64_t x = (int64_t)(rng_next() >> (13u + (unsigned)(rng_next() % 10u))) | (int64_t)(1ULL << 41);
+        const adcs_real_t a = adcs_rsqrt(x);
+        const adcs_real_t b = adcs_div(adcs_r(1.0), adcs_sqrt(x));
+        const int64_t dd = (a > b) ? (a - b) : (b - a);
+        if (dd > 1) {
+            ++apart;
+        }
+    }
+    assert_int_equal(apart, 0);
+    /* special operands */
+    const int32_t s0 = adcs_num_sat_count();
+    assert_int_equal(adcs_rsqrt(ADCS_FIX_NAN), ADCS_FIX_NAN);
+    assert_int_equal(adcs_num_sat_count(), s0);
+    assert_int_equal(adcs_rsqrt(0), ADCS_FIX_MAX);
+    assert_int_equal(adcs_rsqrt(-ADCS_FIX_ONE), ADCS_FIX_MAX);
+    assert_int_equal(adcs_num_sat_count(), s0 + 2);
+    assert_int_equal(adcs_rsqrt(ADCS_FIX_ONE), ADCS_FIX_ONE);          /* 1/sqrt(1) = 1 exactly */
+    assert_int_equal(adcs_rsqrt(4 * ADCS_FIX_ONE), ADCS_FIX_ONE / 2);  /* 1/sqrt(4) = 1/2 */
+    assert_int_equal(adcs_rsqrt(ADCS_FIX_ONE / 4), 2 * ADCS_FIX_ONE);  /* 1/sqrt(1/4) = 2 */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -651,6 +745,7 @@ int main(void)
         cmocka_unit_test(test_div_equivalence),
         cmocka_unit_test(test_atan2_equivalence),
         cmocka_unit_test(test_sqrt_equivalence),
+        cmocka_unit_test(test_rsqrt),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -78,6 +78,15 @@ static inline adcs_real_t adcs_sqrt(adcs_real_t x) { return sqrt(x); }
 #else
 static inline adcs_real_t adcs_sqrt(adcs_real_t x) { return sqrtf(x); }
 #endif
+/** 1/sqrt(x): here exactly 1 / sqrt(x) (two roundings, the bits of the expression it replaces); the fixed-point
+ *  variant forms it in one Newton step without a division (adcs_real_fix.h). */
+static inline adcs_real_t adcs_rsqrt(adcs_real_t x) { return adcs_div((adcs_real_t)1, adcs_sqrt(x)); }
+/** 1/x given r = adcs_rsqrt(x): here the division 1 / x (its bits); the fixed-point variant squares r. */
+static inline adcs_real_t adcs_inv_sq(adcs_real_t x, adcs_real_t r)
+{
+    (void)r;
+    return adcs_div((adcs_real_t)1, x);
+}
 /** sin x, cos x from +, -, *, / only (adcs_real.c), not libm's: the same bits on host and target. Within 2 ulp
  *  (and 1.2e-7 / 2.3e-16 absolute, f32 / f64) for |x| <= 6000 rad (f32) / 1e6 rad (f64), NaN beyond and for a
  *  non-finite x; sin(-0) is +0. */

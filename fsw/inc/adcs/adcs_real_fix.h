@@ -54,6 +54,9 @@ adcs_real_t adcs_fix_mul_full(adcs_real_t a, adcs_real_t b);
 adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b);
 /** Q23.40 square root, round to nearest (error <= 0.5 LSB); x < 0 gives 0 (counted). */
 adcs_real_t adcs_sqrt(adcs_real_t x);
+/** Q23.40 1/sqrt(x) in one Newton step, error <= 0.5 LSB + 2^-57 relative (<= 0.532 LSB for x >= 2^-24); x <= 0
+ *  saturates to ADCS_FIX_MAX (counted). Replaces adcs_div(1, adcs_sqrt(x)) (two roundings, one division). */
+adcs_real_t adcs_rsqrt(adcs_real_t x);
 /** Q23.40 sine / cosine over the whole input range, error <= 1 LSB (exact reduction, Taylor kernels in Q0.64). */
 adcs_real_t adcs_sin(adcs_real_t x);
 adcs_real_t adcs_cos(adcs_real_t x);
@@ -246,6 +249,13 @@ static inline adcs_real_t adcs_mul(adcs_real_t a, adcs_real_t b)
         r = adcs_fix_mul_full(a, b);
     }
     return r;
+}
+/** 1/x given r = adcs_rsqrt(x): r * r, one product instead of a division. Error <= 2 r 0.532 + 0.5 LSB (1.57 LSB
+ *  for x near 1, the squared norms it is used for; docs/fixed-point.md). */
+static inline adcs_real_t adcs_inv_sq(adcs_real_t x, adcs_real_t r)
+{
+    (void)x;
+    return adcs_mul(r, r);
 }
 /** a*b + c, each step rounded and saturating (the same two roundings as the floating-point variants). */
 static inline adcs_real_t adcs_mac(adcs_real_t a, adcs_real_t b, adcs_real_t c) { return adcs_add(adcs_mul(a, b), c); }
