@@ -15,6 +15,15 @@ void adcs_fdir_params_default(adcs_fdir_params_t *p, double dt_s)
         p->tau_f_s = adcs_r(0.1);
         p->n_persist = 50;
         p->dt_s = adcs_r(dt_s);
+        adcs_fdir_params_derive(p);
+    }
+}
+
+void adcs_fdir_params_derive(adcs_fdir_params_t *p)
+{
+    if (p != NULL) {
+        p->alpha = adcs_div(p->dt_s, adcs_add(p->tau_f_s, p->dt_s));
+        p->inv_dt_s = adcs_div(adcs_r(1.0), p->dt_s);
     }
 }
 
@@ -93,8 +102,8 @@ adcs_status_t adcs_fdir_step(const adcs_fdir_params_t *p, adcs_fdir_state_t *s, 
         return ADCS_E_NULL; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     out->newly_failed = 0;
-    const adcs_real_t alpha = adcs_div(p->dt_s, adcs_add(p->tau_f_s, p->dt_s));
-    const adcs_real_t inv_dt = adcs_div(adcs_r(1.0), p->dt_s);
+    const adcs_real_t alpha = p->alpha;   /* derived once per table */
+    const adcs_real_t inv_dt = p->inv_dt_s;
     /* loop invariants read once (stores to s could alias them otherwise); detection off examines no wheel */
     const int32_t n_use = (p->enabled != 0) ? n_wheels : 0;
     const int32_t n_persist = p->n_persist;

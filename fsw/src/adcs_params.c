@@ -610,6 +610,7 @@ void adcs_params_derive(adcs_fsw_params_t *p)
         derive_robust(p, &p->robust_pid, 1);
         derive_ua(p, &p->ua);
         p->fdir.dt_s = p->dt_s;
+        adcs_fdir_params_derive(&p->fdir);
     }
 }
 

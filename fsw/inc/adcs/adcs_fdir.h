@@ -26,10 +26,12 @@
 
 typedef struct {
     int32_t enabled;          /**< [-] 1 = detection active */
+    int32_t n_persist;        /**< [-] persistence count in steps (50 = 0.5 s at 100 Hz) */
     adcs_torque_t r_thr_Nm;   /**< [N m] threshold on |filtered residual| (1e-3: 2.5 x the 4e-4 bias) */
     adcs_real_t tau_f_s;      /**< [s] residual low-pass time constant (0.1) */
-    int32_t n_persist;        /**< [-] persistence count in steps (50 = 0.5 s at 100 Hz) */
     adcs_real_t dt_s;         /**< [s] FSW period */
+    adcs_real_t alpha;        /**< [-] derived (adcs_fdir_params_derive): low-pass gain dt / (tau_f + dt) */
+    adcs_real_t inv_dt_s;     /**< [1/s] derived (adcs_fdir_params_derive): 1 / dt */
 } adcs_fdir_params_t;
 
 typedef struct {
@@ -53,6 +55,10 @@ typedef struct {
 } adcs_fdir_out_t;
 
 void adcs_fdir_params_default(adcs_fdir_params_t *p, double dt_s);
+/** The derived fields (alpha, inv_dt_s) from tau_f_s and dt_s: once per table, not in every step (the same
+ *  operations as the step used to do, so the same bits). adcs_fdir_params_default calls it; so does the table's
+ *  derivation (adcs_params_derive); a caller that changes tau_f_s or dt_s calls it again. */
+void adcs_fdir_params_derive(adcs_fdir_params_t *p);
 adcs_status_t adcs_fdir_params_validate(const adcs_fdir_params_t *p);
 void adcs_fdir_init(adcs_fdir_state_t *s);
 /** Update with this step's tach; n_wheels limits the wheels examined. */
