@@ -104,12 +104,16 @@ void adcs_ekf_init(adcs_ekf_state_t *s)
  * symmetrisation pass, and a symmetric product costs 10 entries instead of 16. */
 typedef struct { adcs_real_t e[10]; } ekf_sym_t;
 
-/* Place of entry (i, j) = (j, i). The matrix products below are written as one call per row (or column)
- * with constant indices: the compiler then unrolls every inner loop and these lookups fold to constants. */
+/* Place of entry (i, j) = (j, i): with a = min(i, j), b = max(i, j), row a starts at 4a - a(a - 1)/2 - a
+ * (0, 4, 7, 9 for a = 0..3). The matrix products below are written as one call per row (or column) with
+ * constant indices: the compiler then unrolls every inner loop and this arithmetic folds to constants. It is
+ * arithmetic, not a table: a table lookup only folds when the loop is unrolled early, which the large inline
+ * products of the fixed-point variant prevent (there it cost a load and an address computation per operand). */
 static int ekf_si(int i, int j)
 {
-    static const int8_t index[4][4] = {{0, 1, 2, 3}, {1, 4, 5, 6}, {2, 5, 7, 8}, {3, 6, 8, 9}};
-    return (int)index[i][j];
+    const int a = (i < j) ? i : j;
+    const int b = (i < j) ? j : i;
+    return ((3 * a) - ((a * (a - 1)) / 2)) + b;
 }
 
 static adcs_real_t ekf_sg(const ekf_sym_t *a, int i, int j)
@@ -130,20 +134,23 @@ static void ekf_sym_to(const ekf_sym_t *a, adcs_mat4_t *m)
 }
 
 /* q <- q/|q| with q4 >= 0 (q and -q are the same attitude, this picks one; the norm floor and sign rule
- * of adcs_quat_normalize), *n2 = |q|^2. ADCS_E_NUMERIC (q untouched) on a degenerate or non-finite norm. */
-static adcs_status_t ekf_normalize(adcs_quat_t *q, adcs_real_t *n2)
+ * of adcs_quat_normalize), and, when inv_n2 is not NULL, *inv_n2 = 1/|q|^2 (adcs_inv_sq: the fixed-point variant
+ * squares 1/|q| instead of dividing). ADCS_E_NUMERIC (q untouched) on a degenerate or non-finite norm. */
+static adcs_status_t ekf_normalize(adcs_quat_t *q, adcs_real_t *inv_n2)
 {
     adcs_real_t ss = adcs_mul(q->q[0], q->q[0]);
     for (int k = 1; k < 4; ++k) { ss = adcs_mac(q->q[k], q->q[k], ss); }
-    const adcs_real_t n = adcs_sqrt(ss);
-    if (!(n > adcs_r(ADCS_EKF_MIN_NORM)) || (adcs_isfinite(n) == 0)) {
+    /* |q| > min norm as |q|^2 > min norm^2 (sqrt is monotonic), then 1/|q| in one operation */
+    if (!(ss > adcs_r(ADCS_EKF_MIN_NORM * ADCS_EKF_MIN_NORM)) || (adcs_isfinite(ss) == 0)) {
         /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return ADCS_E_NUMERIC; /* also catches NaN */
     }
-    const adcs_real_t inv = adcs_div(adcs_r(1.0), n);
+    const adcs_real_t inv = adcs_rsqrt(ss);
     const adcs_real_t sgn = (q->q[3] < adcs_r(0.0)) ? adcs_neg(inv) : inv;
     for (int i = 0; i < 4; ++i) { q->q[i] = adcs_mul(q->q[i], sgn); }
-    *n2 = ss;
+    if (inv_n2 != NULL) {
+        *inv_n2 = adcs_inv_sq(ss, inv);
+    }
     return ADCS_OK;
 }
 
@@ -162,7 +169,7 @@ static void ekf_proj_vectors(const adcs_real_t v_in[4], const adcs_quat_t *q, ad
 }
 
 /* Entry (i, j) of the projection: c_ij - q_i u_j - v_i q_j. */
-static adcs_real_t ekf_proj_entry(adcs_real_t cij, const adcs_quat_t *q, const adcs_real_t v[4],
+static inline adcs_real_t ekf_proj_entry(adcs_real_t cij, const adcs_quat_t *q, const adcs_real_t v[4],
                                   const adcs_real_t u[4], int i, int j)
 {
     return adcs_sub(adcs_sub(cij, adcs_mul(q->q[i], u[j])), adcs_mul(v[i], q->q[j]));
@@ -196,9 +203,9 @@ static void ekf_init_from(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const
 {
     /* cppcheck-suppress misra-c2012-9.3 ; struct copy, no partial initialiser, docs/deviations.md */
     adcs_quat_t q = *y;
-    adcs_real_t n2;
+    adcs_real_t inv_n2;
     s->consecutive_rejects = 0;
-    if (ekf_normalize(&q, &n2) != ADCS_OK) {
+    if (ekf_normalize(&q, &inv_n2) != ADCS_OK) {
         ekf_clear(s);
         return; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
@@ -207,7 +214,6 @@ static void ekf_init_from(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const
     adcs_real_t u[4];
     for (int i = 0; i < 4; ++i) { v[i] = adcs_mul(p->P0_diag[i], q.q[i]); }
     ekf_proj_vectors(v, &q, v, u);
-    const adcs_real_t inv_n2 = adcs_div(adcs_r(1.0), n2);
     for (int i = 0; i < 4; ++i) {
         for (int j = i; j < 4; ++j) {
             adcs_real_t e = (i == j) ? p->P0_diag[i] : adcs_r(0.0);
@@ -222,44 +228,39 @@ static void ekf_init_from(const adcs_ekf_params_t *p, adcs_ekf_state_t *s, const
 }
 
 /* F = Omega(w) of [001 2.19-2.21] = [[c I - S(psi), psi], [-psi^T, c]]: four numbers, o = (c, psi1, psi2,
- * psi3). Entry (i, k) of F is sign * o[index] with the tables below (rows (c, psi3, -psi2, psi1),
- * (-psi3, c, psi1, psi2), (psi2, -psi1, c, psi3), (-psi1, -psi2, -psi3, c)); the products index F with
- * constants only, so each entry is a register and each sign an add or a subtract. */
-typedef struct { adcs_real_t o[4]; } ekf_omega_t;
+ * psi3), rows (c, psi3, -psi2, psi1), (-psi3, c, psi1, psi2), (psi2, -psi1, c, psi3), (-psi1, -psi2, -psi3, c);
+ * n = (-psi1, -psi2, -psi3), negated once per step (negation is exact: the same values as negating each use). */
+typedef struct {
+    adcs_real_t o[4];
+    adcs_real_t n[3];
+} ekf_omega_t;
 
-static int ekf_fi(int i, int k)
+/* Row i of F times (x0, x1, x2, x3), summed left to right as F_i0 x0, then + F_ik x_k (a negative entry as the
+ * product of its negation: the same value as a subtraction). Written out per row, not read from index and sign
+ * tables: called with a constant row, each case folds to its four products whether or not the caller's loops
+ * are unrolled early (a table read only folds then; the large inline products of the fixed-point variant prevent
+ * it, and each read there cost a load and each sign a branch per product). */
+static inline adcs_real_t ekf_fdot(const ekf_omega_t *f, int i, adcs_real_t x0, adcs_real_t x1, adcs_real_t x2,
+                            adcs_real_t x3)
 {
-    static const int8_t index[4][4] = {{0, 3, 2, 1}, {3, 0, 1, 2}, {2, 1, 0, 3}, {1, 2, 3, 0}};
-    return (int)index[i][k];
-}
-
-static int ekf_fpos(int i, int k)
-{
-    static const int8_t sign[4][4] = {{1, 1, -1, 1}, {-1, 1, 1, 1}, {1, -1, 1, 1}, {-1, -1, -1, 1}};
-    return (sign[i][k] > 0) ? 1 : 0;
-}
-
-/* Entry (i, k) of F. ekf_fmac / ekf_fmul below form the same products with the sign as an add or a
- * subtract: the same values (negation is exact); each form is used where it compiles to fewer
- * instructions and a smaller frame (measured, docs/ekf.md). */
-static adcs_real_t ekf_fe(const ekf_omega_t *f, int i, int k)
-{
-    const adcs_real_t v = f->o[ekf_fi(i, k)];
-    return (ekf_fpos(i, k) != 0) ? v : adcs_neg(v);
-}
-
-/* F_ik x + acc: the sign of F_ik as an add or a subtract (no negated copies of psi). */
-static adcs_real_t ekf_fmac(const ekf_omega_t *f, int i, int k, adcs_real_t x, adcs_real_t acc)
-{
-    const adcs_real_t m = adcs_mul(f->o[ekf_fi(i, k)], x);
-    return (ekf_fpos(i, k) != 0) ? adcs_add(acc, m) : adcs_sub(acc, m);
-}
-
-/* F_ik x. */
-static adcs_real_t ekf_fmul(const ekf_omega_t *f, int i, int k, adcs_real_t x)
-{
-    const adcs_real_t m = adcs_mul(f->o[ekf_fi(i, k)], x);
-    return (ekf_fpos(i, k) != 0) ? m : adcs_neg(m);
+    const adcs_real_t c = f->o[0];
+    const adcs_real_t p1 = f->o[1];
+    const adcs_real_t p2 = f->o[2];
+    const adcs_real_t p3 = f->o[3];
+    const adcs_real_t n1 = f->n[0];
+    const adcs_real_t n2 = f->n[1];
+    const adcs_real_t n3 = f->n[2];
+    adcs_real_t e;
+    if (i == 0) {
+        e = adcs_mac(p1, x3, adcs_mac(n2, x2, adcs_mac(p3, x1, adcs_mul(c, x0))));
+    } else if (i == 1) {
+        e = adcs_mac(p2, x3, adcs_mac(p1, x2, adcs_mac(c, x1, adcs_mul(n3, x0))));
+    } else if (i == 2) {
+        e = adcs_mac(p3, x3, adcs_mac(c, x2, adcs_mac(n1, x1, adcs_mul(p2, x0))));
+    } else {
+        e = adcs_mac(c, x3, adcs_mac(n3, x2, adcs_mac(n2, x1, adcs_mul(n1, x0))));
+    }
+    return e;
 }
 
 /* c = cos(x), psi = (T/2) sinc(x) w with x = |w| T/2 (the half-angle of the rotation over the step). Both
@@ -286,27 +287,43 @@ static void ekf_transition(const adcs_vec3_t *w, adcs_real_t dt_s, ekf_omega_t *
         sinc = adcs_div(adcs_sin(x), x);
     }
     const adcs_real_t k = adcs_mul(half_dt, sinc);
-    for (int i = 0; i < 3; ++i) { f->o[i + 1] = adcs_mul(w->v[i], k); }
-}
-
-/* Column j of G = F P (it needs column j of P only). */
-static void ekf_fp_col(const ekf_omega_t *f, const adcs_mat4_t *pm, int j, adcs_mat4_t *g)
-{
-    for (int i = 0; i < 4; ++i) {
-        adcs_real_t e = adcs_mul(ekf_fe(f, i, 0), pm->m[0][j]);
-        for (int k = 1; k < 4; ++k) { e = adcs_mac(ekf_fe(f, i, k), pm->m[k][j], e); }
-        g->m[i][j] = e;
+    for (int i = 0; i < 3; ++i) {
+        f->o[i + 1] = adcs_mul(w->v[i], k);
+        f->n[i] = adcs_neg(f->o[i + 1]);
     }
 }
 
-/* Entries (i, j >= i) of G F^T = F P F^T into c. */
-static void ekf_gft_row(const ekf_omega_t *f, const adcs_mat4_t *g, int i, ekf_sym_t *c)
+/* Column j of G = F P (it needs column j of P only). The rows of F are written out, each with its constant
+ * row index (ekf_fdot). */
+static inline void ekf_fp_col(const ekf_omega_t *f, const adcs_mat4_t *pm, int j, adcs_mat4_t *g)
 {
-    for (int j = i; j < 4; ++j) {
-        adcs_real_t e = adcs_mul(ekf_fe(f, j, 0), g->m[i][0]);
-        for (int k = 1; k < 4; ++k) { e = adcs_mac(ekf_fe(f, j, k), g->m[i][k], e); }
-        ekf_ss(c, i, j, e);
+    const adcs_real_t x0 = pm->m[0][j];
+    const adcs_real_t x1 = pm->m[1][j];
+    const adcs_real_t x2 = pm->m[2][j];
+    const adcs_real_t x3 = pm->m[3][j];
+    g->m[0][j] = ekf_fdot(f, 0, x0, x1, x2, x3);
+    g->m[1][j] = ekf_fdot(f, 1, x0, x1, x2, x3);
+    g->m[2][j] = ekf_fdot(f, 2, x0, x1, x2, x3);
+    g->m[3][j] = ekf_fdot(f, 3, x0, x1, x2, x3);
+}
+
+/* Entries (i, j >= i) of G F^T = F P F^T into c (each row of F written out, as in ekf_fp_col). */
+static inline void ekf_gft_row(const ekf_omega_t *f, const adcs_mat4_t *g, int i, ekf_sym_t *c)
+{
+    const adcs_real_t x0 = g->m[i][0];
+    const adcs_real_t x1 = g->m[i][1];
+    const adcs_real_t x2 = g->m[i][2];
+    const adcs_real_t x3 = g->m[i][3];
+    if (i == 0) {
+        ekf_ss(c, i, 0, ekf_fdot(f, 0, x0, x1, x2, x3));
     }
+    if (i <= 1) {
+        ekf_ss(c, i, 1, ekf_fdot(f, 1, x0, x1, x2, x3));
+    }
+    if (i <= 2) {
+        ekf_ss(c, i, 2, ekf_fdot(f, 2, x0, x1, x2, x3));
+    }
+    ekf_ss(c, i, 3, ekf_fdot(f, 3, x0, x1, x2, x3));
 }
 
 /* Prediction [001 2.35, 2.36]: q- = Omega(w) q+, P- = F P+ F^T + Q (L = I4), then normalise q-.
@@ -320,7 +337,6 @@ ADCS_STAGE static adcs_status_t ekf_predict(const adcs_ekf_params_t *p, adcs_ekf
     ekf_omega_t f;
     ekf_sym_t c; /* P- */
     adcs_quat_t q;
-    adcs_real_t n2;
     ekf_transition(w_BN_B, p->dt_s, &f);
     {
         adcs_mat4_t g; /* F P */
@@ -333,12 +349,14 @@ ADCS_STAGE static adcs_status_t ekf_predict(const adcs_ekf_params_t *p, adcs_ekf
         ekf_gft_row(&f, &g, 2, &c);
         ekf_gft_row(&f, &g, 3, &c);
     }
-    for (int i = 0; i < 4; ++i) {
-        adcs_real_t acc = ekf_fmul(&f, i, 0, s->q_BN.q[0]);
-        for (int k = 1; k < 4; ++k) { acc = ekf_fmac(&f, i, k, s->q_BN.q[k], acc); }
-        q.q[i] = acc;
+    {
+        const adcs_real_t *qp = s->q_BN.q;
+        q.q[0] = ekf_fdot(&f, 0, qp[0], qp[1], qp[2], qp[3]);
+        q.q[1] = ekf_fdot(&f, 1, qp[0], qp[1], qp[2], qp[3]);
+        q.q[2] = ekf_fdot(&f, 2, qp[0], qp[1], qp[2], qp[3]);
+        q.q[3] = ekf_fdot(&f, 3, qp[0], qp[1], qp[2], qp[3]);
     }
-    if (ekf_normalize(&q, &n2) != ADCS_OK) {
+    if (ekf_normalize(&q, NULL) != ADCS_OK) { /* |q-| = 1 up to rounding: no 1/|q-|^2 (above) */
         return ADCS_E_NUMERIC; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
     if (p->form == (int32_t)ADCS_EKF_FORM_TANGENT) {
@@ -372,7 +390,7 @@ static adcs_status_t ekf_chol_col(const adcs_mat4_t *pm, const adcs_cov_t r[4], 
         /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return ADCS_E_NUMERIC; /* also catches NaN */
     }
-    const adcs_real_t inv = adcs_div(adcs_r(1.0), adcs_sqrt(d));
+    const adcs_real_t inv = adcs_rsqrt(d);
     ekf_ss(x, j, j, inv);
     for (int i = j + 1; i < 4; ++i) {
         adcs_real_t e = pm->m[j][i]; /* upper triangle: i > j */
@@ -420,11 +438,13 @@ static adcs_status_t ekf_factor(const adcs_mat4_t *pm, const adcs_cov_t r[4], ad
 /* u = X v for the lower-triangular X of ekf_factor. */
 static void ekf_lower_mul(const ekf_sym_t *x, const adcs_real_t v[4], adcs_real_t u[4])
 {
-    for (int i = 0; i < 4; ++i) {
-        adcs_real_t acc = adcs_mul(ekf_sg(x, i, 0), v[0]);
-        for (int k = 1; k <= i; ++k) { acc = adcs_mac(ekf_sg(x, i, k), v[k], acc); }
-        u[i] = acc;
-    }
+    /* row i sums k = 0 .. i left to right; written out (places of ekf_si): the row lengths differ, so the
+     * compiler does not unroll the loop, and the places were computed at run time */
+    const adcs_real_t *e = x->e;
+    u[0] = adcs_mul(e[0], v[0]);
+    u[1] = adcs_mac(e[4], v[1], adcs_mul(e[1], v[0]));
+    u[2] = adcs_mac(e[7], v[2], adcs_mac(e[5], v[1], adcs_mul(e[2], v[0])));
+    u[3] = adcs_mac(e[9], v[3], adcs_mac(e[8], v[2], adcs_mac(e[6], v[1], adcs_mul(e[3], v[0]))));
 }
 
 /* NIS from X = L^-1 (S = L L^T). Literal form: nu^T S^-1 nu = |a|^2, a = X nu. Tangent form: the NIS of
@@ -544,15 +564,16 @@ ADCS_STAGE static ekf_fuse_t ekf_update(const adcs_ekf_params_t *p, adcs_ekf_sta
 {
     ekf_sym_t c; /* P+ */
     adcs_quat_t q;
-    adcs_real_t n2;
+    adcs_real_t inv_n2 = adcs_r(1.0);
+    const int tangent = (p->form == (int32_t)ADCS_EKF_FORM_TANGENT) ? (int)1 : (int)0;
     ekf_update_terms(p, s, nu, am, &q, &c);
-    if (ekf_normalize(&q, &n2) != ADCS_OK) {
+    if (ekf_normalize(&q, (tangent != 0) ? &inv_n2 : NULL) != ADCS_OK) {
         /* cppcheck-suppress misra-c2012-15.5 ; early return, docs/deviations.md */
         return EKF_NUMERIC_UPDATE; /* the caller restarts from the sample */
     }
     s->q_BN = q;
-    if (p->form == (int32_t)ADCS_EKF_FORM_TANGENT) {
-        ekf_project(&c, &q, adcs_div(adcs_r(1.0), n2), &s->P); /* 1/|q|^2 from the sum of squares */
+    if (tangent != 0) {
+        ekf_project(&c, &q, inv_n2, &s->P); /* 1/|q|^2 of the sum of squares */
     } else {
         ekf_sym_to(&c, &s->P);
     }

@@ -57,7 +57,14 @@ int32_t adcs_input_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, in
     }
     int ok = 1;
     adcs_reject_t why = ADCS_REJECT_STATUS;
-    const adcs_real_t n = adcs_quat_norm(in->st_q_BN); /* NaN for a non-finite q: rejected below first */
+    const adcs_quat_t *qm = &in->st_q_BN;
+    const adcs_real_t ss = adcs_mac(qm->q[3], qm->q[3], adcs_mac(qm->q[2], qm->q[2], adcs_mac(qm->q[1], qm->q[1],
+                                                                                      adcs_mul(qm->q[0], qm->q[0]))));
+    /* 1/|q| and |q| = |q|^2 / |q| without a square root and a division; a norm at or below 1/2 is refused as not
+     * unit whatever its value (q_unit_tol <= 0.1), so it is not formed (0; NaN stays NaN: rejected below first) */
+    const int32_t big = (ss > adcs_r(0.25)) ? (int32_t)1 : (int32_t)0;
+    const adcs_real_t inv = (big != 0) ? adcs_rsqrt(ss) : adcs_r(0.0);
+    const adcs_real_t n = (big != 0) ? adcs_mul(ss, inv) : ((adcs_isfinite(ss) != 0) ? adcs_r(0.0) : ss);
     if (in->st_status != ADCS_ST_STATUS_VALID) {
         ok = 0;
     } else if ((adcs_quat_isfinite(in->st_q_BN) == 0) || (adcs_v3_isfinite(in->st_w_BN_B) == 0)) {
@@ -78,7 +85,7 @@ int32_t adcs_input_star_tracker(adcs_fsw_state_t *s, const adcs_fsw_in_t *in, in
         adcs_input_reject(s, why, ADCS_FAULT_ST_INVALID, faults);
         return 0; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
-    s->q_BN_meas = adcs_quat_unit(in->st_q_BN, n); /* |q| is within q_unit_tol <= 0.1 of 1 */
+    s->q_BN_meas = adcs_quat_unit_inv(in->st_q_BN, inv); /* |q| is within q_unit_tol <= 0.1 of 1 */
     s->w_BN_B_meas = in->st_w_BN_B;
     if (age_us > 0) {
         /* the attitude of the tag carried to the step time with the measured rate: q (x) exp(w age / 2)

@@ -512,7 +512,7 @@ static adcs_status_t mekf_chol_s(const adcs_mekf_state_t *s, adcs_real_t h, adcs
         if (!(d > s->min_pivot) || (adcs_isfinite(d) == 0)) {
             return ADCS_E_NUMERIC; /* cppcheck-suppress misra-c2012-15.5 ; early return */
         }
-        const adcs_real_t inv = adcs_div(adcs_r(1.0), adcs_sqrt(d));
+        const adcs_real_t inv = adcs_rsqrt(d);
         l->m[j][j] = inv;
         for (int i = j + 1; i < MEKF_N; ++i) {
             adcs_cov_t e = l->m[i][j];

@@ -12,7 +12,11 @@
 
 adcs_quat_t adcs_quat_unit(adcs_quat_t q, adcs_real_t n)
 {
-    const adcs_real_t inv = adcs_div(adcs_r(1.0), n);
+    return adcs_quat_unit_inv(q, adcs_div(adcs_r(1.0), n));
+}
+
+adcs_quat_t adcs_quat_unit_inv(adcs_quat_t q, adcs_real_t inv)
+{
     /* Keep the scalar part non-negative: q and -q are the same attitude, this picks one. */
     const adcs_real_t sgn = (q.q[3] < adcs_r(0.0)) ? adcs_neg(inv) : inv;
     adcs_quat_t r;
