@@ -47,7 +47,7 @@ adcs_status_t adcs_ctrl_pd_step(const adcs_ctrl_pd_params_t *p, const adcs_ctrl_
     /* The small-angle error, the rate error and the error angle are written out here with the operations of
      * adcs_quat_small_angle, adcs_v3_sub and adcs_quat_angle (same results, bit for bit): four calls and
      * their argument copies were most of this function's cost. */
-    const adcs_real_t two_q4 = adcs_mul(adcs_r(2.0), qe.q[3]);
+    const adcs_real_t two_q4 = adcs_add(qe.q[3], qe.q[3]); /* 2 q_e,4: exact, as the product by 2 */
     for (int i = 0; i < 3; ++i) {
         /* Phi_e,i = 2 q_e,i q_e,4 (3.10), w_e = w_ref - w_est */
         const adcs_real_t err = adcs_mul(two_q4, qe.q[i]);
@@ -61,6 +61,7 @@ adcs_status_t adcs_ctrl_pd_step(const adcs_ctrl_pd_params_t *p, const adcs_ctrl_
     /* |q_e,v|^2 in the order of adcs_v3_dot */
     const adcs_real_t vv = adcs_mac(qe.q[2], qe.q[2], adcs_mac(qe.q[1], qe.q[1], adcs_mul(qe.q[0], qe.q[0])));
     /* total error angle 2 atan2(|q_e,v|, |q_e,4|): exact at every angle (telemetry) */
-    out->err_angle = adcs_mul(adcs_r(2.0), adcs_atan2(adcs_sqrt(vv), adcs_abs(qe.q[3])));
+    const adcs_real_t half = adcs_atan2(adcs_sqrt(vv), adcs_abs(qe.q[3]));
+    out->err_angle = adcs_add(half, half);
     return ADCS_OK;
 }
