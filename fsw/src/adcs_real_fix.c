@@ -91,6 +91,11 @@ adcs_real_t adcs_fix_mul_full(adcs_real_t a, adcs_real_t b)
     return fix_signed(m, neg);
 }
 
+adcs_real_t adcs_fix_mac_full(adcs_real_t a, adcs_real_t b, adcs_real_t c)
+{
+    return adcs_add(adcs_mul(a, b), c);
+}
+
 /* Number of leading zero bits of x != 0: the CLZ instruction on ARMv7-M (GCC, Clang), else a binary search. */
 #if defined(__GNUC__)
 static inline unsigned fix_clz64(uint64_t x) { return (unsigned)__builtin_clzll(x); }
@@ -329,8 +334,8 @@ adcs_real_t adcs_sqrt(adcs_real_t x)
  * T < 2^64) Y = Z / 2^(34 - k/2), Z = 2^94 / sqrt(T). Start: s1 as in fix_sqrt_newton (floor(sqrt T) <= s1 <=
  * sqrt(T) + 2, s1 >= 2^31) and q0 = floor(2^62 / s1) = z (1 + e), z = 2^62 / sqrt(T), -2^-29 <= e <= 2^-31 (one
  * 64/32 division). Newton: z1 = q0 (1 + dl / 2), dl = 1 - T q0^2 / 2^124 = -2e - e^2, gives z (1 - 3e^2/2 - e^3/2).
- * It is formed as Z = q0 2^32 + q0 d / 2^28 with d = dl 2^59 truncated (|d| < 2^31, so |q0 d| < 2^62; the two
- * truncations cost < 0.22 2^-57 relative), so Z = 2^94 / sqrt(T) (1 + h), |h| < 2^-57, and the rounded shift
+ * It is formed as Z = q0 2^32 + floor(q0 d / 2^28) with d = floor(dl 2^59) (|d| < 2^31; the two floors cost
+ * < 0.22 2^-57 relative), so Z = 2^94 / sqrt(T) (1 + h), |h| < 2^-57, and the rounded shift
  * gives Y within 0.5 LSB + 2^-57 Y: at most 0.532 LSB for x >= 2^-24 (Y <= 2^52), every use in the step. */
 adcs_real_t adcs_rsqrt(adcs_real_t x)
 {
@@ -357,9 +362,11 @@ adcs_real_t adcs_rsqrt(adcs_real_t x)
     uint64_t lo;
     fix_umul128(t, (uint64_t)q0 * (uint64_t)q0, &hi, &lo); /* T q0^2 = 2^124 (1 + e)^2, hi < 2^61 */
     (void)lo;
-    const int64_t d = ((int64_t)((uint64_t)1 << 60) - (int64_t)hi) / 2; /* dl 2^59 */
-    const int64_t corr = ((int64_t)q0 * d) / (int64_t)268435456;           /* q0 d / 2^28 */
-    const uint64_t z = ((uint64_t)q0 << 32) + (uint64_t)corr; /* (2^62, 2^63 + 2^7]: mod 2^64, |corr| < 2^34 */
+    /* d = floor((2^60 - hi) / 2) = dl 2^59 in (-2^31, 2^31), carried with the offset 2^31 (du in [0, 2^32)) so that
+     * q0 d / 2^28 is one unsigned 32 x 32 product: floor(q0 du / 2^28) - q0 2^3 = floor(q0 d / 2^28) */
+    const uint32_t du = (uint32_t)((((uint64_t)1 << 60) + ((uint64_t)1 << 32) - hi) >> 1);
+    const uint64_t corr = ((uint64_t)q0 * (uint64_t)du) >> 28;
+    const uint64_t z = (((uint64_t)q0 << 32) + corr) - ((uint64_t)q0 << 3); /* (2^62, 2^63 + 2^7] */
     const unsigned sh = 34u - (k / 2u);                                     /* [3, 34] */
     return (adcs_real_t)((z + ((uint64_t)1 << (sh - 1u))) >> sh);
 }

@@ -732,6 +732,55 @@ static void test_rsqrt(void **state)
     assert_int_equal(adcs_rsqrt(ADCS_FIX_ONE / 4), 2 * ADCS_FIX_ONE);  /* 1/sqrt(1/4) = 2 */
 }
 
+/* adcs_mac against the two operations it stands for, adcs_add(adcs_mul(a, b), c): the same result and the same
+ * saturation count, bit for bit, on both of its paths (the inline shortcut when the product is inline and |c| <
+ * 2^61, the out-of-line one otherwise), including c at the edge of the shortcut's range, saturating sums and NaN. */
+static void test_mac_equivalence(void **state)
+{
+    (void)state;
+    ADCS_REQUIREMENT("FSW-NUM-01, FSW-NUM-02");
+    adcs_num_sat_reset();
+    int64_t e[400];
+    const int ne = edge_values(e);
+    long bad = 0;
+    long n = 0;
+    long shortcut = 0;
+    for (long k = 0; k < 3000000; ++k) {
+        const int64_t a = (k < (long)ne) ? e[k] : rng_operand(1);
+        const int64_t b = ((k % 3) == 0) ? e[(unsigned long)k % (unsigned long)ne] : rng_operand(1);
+        int64_t c = rng_operand(1);
+        if ((k % 5) == 0) { /* next to the ends of the shortcut's range, +-2^61 */
+            c = (int64_t)(1ULL << 61) + (int64_t)(rng_next() % 5u) - 2;
+            c = ((k % 10) == 0) ? -c : c;
+        } else if ((k % 7) == 0) { /* the edge values: 0, +-2^k +- 1, the NaN code, the largest magnitudes */
+            c = e[(unsigned long)(k / 7) % (unsigned long)ne];
+        }
+        const int32_t s0 = adcs_num_sat_count();
+        const adcs_real_t want = adcs_add(adcs_mul(a, b), c);
+        const int32_t s1 = adcs_num_sat_count();
+        const adcs_real_t got = adcs_mac(a, b, c);
+        const int32_t s2 = adcs_num_sat_count();
+        if ((got != want) || ((s2 - s1) != (s1 - s0))) {
+            if (bad < 5) {
+                print_error("mac(%lld, %lld, %lld) = %lld, add(mul) %lld\n", (long long)a, (long long)b,
+                            (long long)c, (long long)got, (long long)want);
+            }
+            ++bad;
+        }
+        const uint64_t ua = (a < 0) ? (0u - (uint64_t)a) : (uint64_t)a;
+        const uint64_t ub = (b < 0) ? (0u - (uint64_t)b) : (uint64_t)b;
+        if ((((ua | ub) >> 48) == 0u) && (c > -(int64_t)(1ULL << 61)) && (c < (int64_t)(1ULL << 61))) {
+            ++shortcut;
+        }
+        ++n;
+    }
+    print_message("[fix] mac: %ld operand triples (%ld on the inline shortcut), %ld different from add(mul)\n", n,
+                  shortcut, bad);
+    assert_int_equal(bad, 0);
+    assert_true(shortcut > 100000);
+    assert_true((n - shortcut) > 100000);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -746,6 +795,7 @@ int main(void)
         cmocka_unit_test(test_atan2_equivalence),
         cmocka_unit_test(test_sqrt_equivalence),
         cmocka_unit_test(test_rsqrt),
+        cmocka_unit_test(test_mac_equivalence),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

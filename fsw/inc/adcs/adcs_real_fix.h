@@ -50,6 +50,8 @@ void adcs_num_sat_reset(void);
 /** Q23.40 product, round to nearest (ties away from zero), saturating; 64-bit partial products (any operands;
  * adcs_mul calls it outside its inline case). */
 adcs_real_t adcs_fix_mul_full(adcs_real_t a, adcs_real_t b);
+/** adcs_add(adcs_mul(a, b), c): adcs_mac outside its inline case. */
+adcs_real_t adcs_fix_mac_full(adcs_real_t a, adcs_real_t b, adcs_real_t c);
 /** Q23.40 quotient, round to nearest, saturating (b == 0 saturates with the sign of a, counted). */
 adcs_real_t adcs_div(adcs_real_t a, adcs_real_t b);
 /** Q23.40 square root, round to nearest (error <= 0.5 LSB); x < 0 gives 0 (counted). */
@@ -257,7 +259,26 @@ static inline adcs_real_t adcs_inv_sq(adcs_real_t x, adcs_real_t r)
     (void)x;
     return adcs_mul(r, r);
 }
-/** a*b + c, each step rounded and saturating (the same two roundings as the floating-point variants). */
-static inline adcs_real_t adcs_mac(adcs_real_t a, adcs_real_t b, adcs_real_t c) { return adcs_add(adcs_mul(a, b), c); }
-
+/** a*b + c, each step rounded and saturating (the same two roundings as the floating-point variants): the result
+ * of adcs_add(adcs_mul(a, b), c) bit for bit. When the product takes the inline path its magnitude is below 2^56,
+ * so the sum cannot saturate and only c needs the range test of adcs_add's fast path (|c| < 2^61, not the NaN
+ * code): one test fewer per multiply-add. Otherwise the two operations as written, out of line (adcs_fix_mac_full:
+ * the inline body stays small enough for GCC to inline it everywhere). */
+static inline adcs_real_t adcs_mac(adcs_real_t a, adcs_real_t b, adcs_real_t c)
+{
+    const uint64_t ua = (a < 0) ? ((uint64_t)0 - (uint64_t)a) : (uint64_t)a;
+    const uint64_t ub = (b < 0) ? ((uint64_t)0 - (uint64_t)b) : (uint64_t)b;
+    const uint32_t ah = (uint32_t)(ua >> 32);
+    const uint32_t bh = (uint32_t)(ub >> 32);
+    const uint64_t uc = (uint64_t)c + ((uint64_t)1 << 61);
+    adcs_real_t r;
+    if (((ah | bh) < 0x10000u) && ((uc >> 62) == 0u)) {
+        const uint64_t m = adcs_fix_mul_small(ua, ub) >> 8; /* < 2^56 */
+        const int64_t p = ((a < 0) != (b < 0)) ? -(int64_t)m : (int64_t)m;
+        r = p + c;
+    } else {
+        r = adcs_fix_mac_full(a, b, c);
+    }
+    return r;
+}
 #endif /* ADCS_REAL_FIX_H */
