@@ -10,11 +10,6 @@
 /* Below this |w| T / 2 the sinc series 1 - x^2/6 is exact to rounding in double and float. */
 #define ADCS_QUAT_SINC_SERIES_X 1.0e-4
 
-adcs_quat_t adcs_quat_unit(adcs_quat_t q, adcs_real_t n)
-{
-    return adcs_quat_unit_inv(q, adcs_div(adcs_r(1.0), n));
-}
-
 adcs_quat_t adcs_quat_unit_inv(adcs_quat_t q, adcs_real_t inv)
 {
     /* Keep the scalar part non-negative: q and -q are the same attitude, this picks one. */
@@ -34,7 +29,7 @@ adcs_status_t adcs_quat_normalize(adcs_quat_t *q, adcs_real_t min_norm)
         *q = adcs_quat_identity();
         return ADCS_E_NUMERIC; /* cppcheck-suppress misra-c2012-15.5 ; early return */
     }
-    *q = adcs_quat_unit(*q, n);
+    *q = adcs_quat_unit_inv(*q, adcs_div(adcs_r(1.0), n));
     return ADCS_OK;
 }
 

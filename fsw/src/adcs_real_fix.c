@@ -339,36 +339,40 @@ adcs_real_t adcs_sqrt(adcs_real_t x)
  * gives Y within 0.5 LSB + 2^-57 Y: at most 0.532 LSB for x >= 2^-24 (Y <= 2^52), every use in the step. */
 adcs_real_t adcs_rsqrt(adcs_real_t x)
 {
+    adcs_real_t r = ADCS_FIX_NAN;
     if (x == ADCS_FIX_NAN) {
-        return ADCS_FIX_NAN; /* cppcheck-suppress misra-c2012-15.5 ; early return */
-    }
-    if (x <= 0) {
+        /* NaN stays NaN */
+    } else if (x <= 0) {
         adcs_fix_sat_note(); /* 1/sqrt(0) is infinite, 1/sqrt(x < 0) not real: saturated, counted */
-        return ADCS_FIX_MAX; /* cppcheck-suppress misra-c2012-15.5 ; early return */
+        r = ADCS_FIX_MAX;
+    } else {
+        const uint64_t ux = (uint64_t)x;
+        const unsigned k = fix_clz64(ux) & ~1u;
+        const uint64_t t = ux << k; /* [2^62, 2^64) */
+        const uint32_t th = (uint32_t)(t >> 32);
+        const uint32_t sv = (fix_isqrt32(th) << 16) | 0xFFFFu;
+        uint32_t q = FIX_M32; /* as in fix_sqrt_newton */
+        uint32_t r32;
+        if (th < sv) {
+            q = fix_div64_32(t, sv, &r32);
+        }
+        const uint32_t s1 = (uint32_t)(((uint64_t)sv + (uint64_t)q) >> 1); /* [2^31, 2^32) */
+        const uint32_t q0 = fix_div64_32((uint64_t)1 << 62, s1, &r32);   /* [2^30, 2^31] */
+        uint64_t hi;
+        uint64_t lo;
+        fix_umul128(t, (uint64_t)q0 * (uint64_t)q0, &hi, &lo); /* T q0^2 = 2^124 (1 + e)^2, hi < 2^61 */
+        (void)lo;
+        /* d = floor((2^60 - hi) / 2) = dl 2^59 in (-2^31, 2^31), carried with the offset 2^31 (du in [0, 2^32)) so
+         * that q0 d / 2^28 is one unsigned 32 x 32 product: floor(q0 du / 2^28) - q0 2^3 = floor(q0 d / 2^28) */
+        const uint32_t du = (uint32_t)((((uint64_t)1 << 60) + ((uint64_t)1 << 32) - hi) >> 1);
+        const uint64_t corr = ((uint64_t)q0 * (uint64_t)du) >> 28;
+        const uint64_t z = (((uint64_t)q0 << 32) + corr) - ((uint64_t)q0 << 3); /* (2^62, 2^63 + 2^7] */
+        const unsigned sh = 34u - (k / 2u);                                     /* [3, 34] */
+        const uint64_t half = (uint64_t)1 << (sh - 1u);
+        const uint64_t y = (z + half) >> sh;
+        r = (adcs_real_t)y;
     }
-    const uint64_t ux = (uint64_t)x;
-    const unsigned k = fix_clz64(ux) & ~1u;
-    const uint64_t t = ux << k; /* [2^62, 2^64) */
-    const uint32_t th = (uint32_t)(t >> 32);
-    const uint32_t sv = (fix_isqrt32(th) << 16) | 0xFFFFu;
-    uint32_t q = FIX_M32; /* as in fix_sqrt_newton */
-    uint32_t r32;
-    if (th < sv) {
-        q = fix_div64_32(t, sv, &r32);
-    }
-    const uint32_t s1 = (uint32_t)(((uint64_t)sv + (uint64_t)q) >> 1); /* [2^31, 2^32) */
-    const uint32_t q0 = fix_div64_32((uint64_t)1 << 62, s1, &r32);   /* [2^30, 2^31] */
-    uint64_t hi;
-    uint64_t lo;
-    fix_umul128(t, (uint64_t)q0 * (uint64_t)q0, &hi, &lo); /* T q0^2 = 2^124 (1 + e)^2, hi < 2^61 */
-    (void)lo;
-    /* d = floor((2^60 - hi) / 2) = dl 2^59 in (-2^31, 2^31), carried with the offset 2^31 (du in [0, 2^32)) so that
-     * q0 d / 2^28 is one unsigned 32 x 32 product: floor(q0 du / 2^28) - q0 2^3 = floor(q0 d / 2^28) */
-    const uint32_t du = (uint32_t)((((uint64_t)1 << 60) + ((uint64_t)1 << 32) - hi) >> 1);
-    const uint64_t corr = ((uint64_t)q0 * (uint64_t)du) >> 28;
-    const uint64_t z = (((uint64_t)q0 << 32) + corr) - ((uint64_t)q0 << 3); /* (2^62, 2^63 + 2^7] */
-    const unsigned sh = 34u - (k / 2u);                                     /* [3, 34] */
-    return (adcs_real_t)((z + ((uint64_t)1 << (sh - 1u))) >> sh);
+    return r;
 }
 
 /* ---- sin / cos / atan2: exact range reduction, then polynomial kernels in Q0.64 ----------------------------- */

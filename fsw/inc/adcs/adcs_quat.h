@@ -68,9 +68,8 @@ static inline int adcs_quat_isfinite(adcs_quat_t q)
  * ADCS_E_NUMERIC is returned so the caller can raise a fault instead of dividing by ~0.
  */
 adcs_status_t adcs_quat_normalize(adcs_quat_t *q, adcs_real_t min_norm);
-/** q / n with the scalar part made non-negative, n = |q| computed by the caller (finite, bounded away from 0). */
-adcs_quat_t adcs_quat_unit(adcs_quat_t q, adcs_real_t n);
-/** The same with inv = 1/|q| given (adcs_rsqrt of |q|^2: no division in the fixed-point variant). */
+/** q * inv with the scalar part made non-negative, inv = 1/|q| computed by the caller (finite; adcs_rsqrt of |q|^2,
+ *  no division in the fixed-point variant). */
 adcs_quat_t adcs_quat_unit_inv(adcs_quat_t q, adcs_real_t inv);
 /** Attitude matrix A(q) of [001 2.9] (q assumed unit). */
 void adcs_quat_to_dcm(adcs_quat_t q, adcs_mat3_t *a);
