@@ -367,8 +367,10 @@ adcs_real_t adcs_rsqrt(adcs_real_t x)
         const uint32_t du = (uint32_t)((((uint64_t)1 << 60) + ((uint64_t)1 << 32) - hi) >> 1);
         const uint64_t corr = ((uint64_t)q0 * (uint64_t)du) >> 28;
         const uint64_t z = (((uint64_t)q0 << 32) + corr) - ((uint64_t)q0 << 3); /* (2^62, 2^63 + 2^7] */
-        const unsigned sh = 34u - (k / 2u);                                     /* [3, 34] */
-        const uint64_t half = (uint64_t)1 << (sh - 1u);
+        const unsigned hk = k / 2u;
+        const unsigned sh = 34u - hk;  /* [3, 34] */
+        const unsigned sh1 = 33u - hk; /* sh - 1: the place of one half */
+        const uint64_t half = (uint64_t)1 << sh1;
         const uint64_t y = (z + half) >> sh;
         r = (adcs_real_t)y;
     }
