@@ -32,8 +32,8 @@ PART = ".part"  # suffix of an output being written: renamed to its name when co
 # them all before it starts, so nothing of an earlier run can pass for this one's. Other files are left alone.
 OUTPUTS = ("run.json", "run.lcmlog", "sim_summary.json", "fsw_summary.json", "compare.json", "metrics.json",
            "report.html", "telemetry.csv", "truth.csv", "attitude_error.png", "body_rate.png", "wheels.png",
-           "estimate_error.png", "sim_node.log", "fsw_node.log", "scenario.resolved.toml", "fsw_table.toml",
-           "pil_stats.json", "emulator.log")
+           "estimate_error.png", "consistency.png", "modes.png", "provenance.json", "sim_node.log", "fsw_node.log",
+           "scenario.resolved.toml", "fsw_table.toml", "pil_stats.json", "emulator.log")
 OUTPUT_GLOBS = ("replay_*.json", "*" + PART)
 
 

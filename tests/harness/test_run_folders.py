@@ -5,6 +5,7 @@ Real runs of the release build's nodes (short scenarios), real write errors (a f
 from __future__ import annotations
 
 import fcntl
+import fnmatch
 import json
 import os
 import resource
@@ -18,7 +19,7 @@ from typing import Callable
 
 import pytest
 
-from adcs_harness import errors, runner
+from adcs_harness import errors, rundir, runner
 from adcs_harness import scenario as scn
 from adcs_harness.paths import repo_root
 
@@ -69,6 +70,22 @@ def _one_line(err: str) -> str:
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1, err
     return lines[0]
+
+
+@pytest.mark.req("HAR-09")
+def test_every_file_a_complete_run_writes_is_one_a_rerun_clears(tmp_path: Path) -> None:
+    """A new output that the clearing does not know would survive into the next run and pass for its own."""
+    out = tmp_path / "run"
+    p = _adcs("run", str(SHORT), "--link", "inproc", "--out", str(out), "--no-progress",
+              "--set", "simulation.duration_s=1")
+    assert p.returncode == DONE, p.stderr
+    assert _adcs("compare", str(out)).returncode in (errors.EXIT_OK, errors.EXIT_CHECK_FAILED)
+    assert _adcs("replay", str(out)).returncode == errors.EXIT_OK
+    written = {f.name for f in out.iterdir()} - {rundir.LOCK}
+    assert {"report.html", "metrics.json", "compare.json", "replay_f64.json", "modes.png"} <= written
+    unknown = {n for n in written if n not in rundir.OUTPUTS and not any(fnmatch.fnmatch(n, g)
+                                                                           for g in rundir.OUTPUT_GLOBS)}
+    assert not unknown, f"outputs a re-run would not clear: {sorted(unknown)}"
 
 
 @pytest.mark.req("HAR-09")
