@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
-from .paths import lcmgen_python_dir
+from .paths import BuildNotFoundError, lcmgen_python_dir
 
 TYPE_NAMES = (
     "fsw_table_status_t",
@@ -48,7 +48,11 @@ def load(build: Path | None = None) -> ModuleType:
         sys.path.insert(0, path)
     pkg = importlib.import_module("adcs")
     for name in TYPE_NAMES + LINK_TYPE_NAMES:
-        importlib.import_module(f"adcs.{name}")
+        try:
+            importlib.import_module(f"adcs.{name}")
+        except ModuleNotFoundError:  # a build tree of an older contract than this harness
+            raise BuildNotFoundError(f"{path}: the generated LCM types have no {name} (a build of another version of "
+                                     "lcmtypes/): rebuild it, target adcs_lcmtypes_py") from None
     return pkg
 
 

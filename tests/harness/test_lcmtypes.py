@@ -36,3 +36,24 @@ def test_star_tracker_roundtrip_is_bit_exact() -> None:
     assert (out.utime, out.step, out.sample_utime) == (1_000_000, 100, 990_000)
     with pytest.raises(ValueError):
         adcs.wheel_cmd_t.decode(msg.encode())  # another type's fingerprint is refused
+
+
+@pytest.mark.req("HAR-12")
+def test_a_build_of_an_older_contract_is_named_not_a_traceback(tmp_path: Path) -> None:
+    """Generated types of another lcmtypes/ version (a type missing): one line naming the folder and the type."""
+    import subprocess
+    import sys
+
+    pkg = tmp_path / "lcmgen" / "python" / "adcs"
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    code = ("from adcs_harness import lcmtypes\n"
+            "from adcs_harness.paths import BuildNotFoundError\n"
+            "import pathlib, sys\n"
+            "try:\n    lcmtypes.load(pathlib.Path(sys.argv[1]))\n"
+            "except BuildNotFoundError as exc:\n    print(exc)\n")
+    p = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True,
+                       env={"PYTHONPATH": str(repo_root() / "harness")}, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == (f"{pkg.parent}: the generated LCM types have no {lcmtypes.TYPE_NAMES[0]} (a build of "
+                                "another version of lcmtypes/): rebuild it, target adcs_lcmtypes_py")
