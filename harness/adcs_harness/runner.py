@@ -103,8 +103,7 @@ def prepare_scenario(sim_exe: Path, scenario: Path, out_dir: Path,
     p = subprocess.run([str(sim_exe), str(path), "--print-fsw-table", *long_run], capture_output=True, text=True)
     if p.returncode != 0:
         msg = _first_line(p, path)
-        named = [o for o in overrides if f"'{scn.parse_override(o).key}'" in msg
-                 or (scn.parse_override(o).key.endswith("duration_s") and "duration_s" in msg)]
+        named = [o for o in overrides if f"'{scn.parse_override(o).key}'" in msg]
         raise ScenarioRefused(msg + (f" (set by --set {named[-1]})" if named else ""))
     try:
         doc = tomllib.loads(p.stdout)
@@ -306,7 +305,7 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
         except BaseException as exc:
             if isinstance(exc, KeyboardInterrupt):
                 reason = "interrupted (Ctrl-C)"
-            elif isinstance(exc, errors.AdcsError) or isinstance(exc, (OSError, ValueError)):
+            elif isinstance(exc, (errors.AdcsError, OSError, ValueError)):
                 reason = str(exc)
             else:
                 reason = f"{type(exc).__name__}: {exc}"

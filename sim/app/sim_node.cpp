@@ -654,7 +654,7 @@ int main(int argc, char** argv) {
     return kExitUsage;
   }
   if (sc.fsw_steps() > adcs::sim::kMaxRunSteps && !opt.allow_long_run) {
-    std::cerr << "adcs_sim_node: " << sc.file << ": simulation.duration_s = " << sc.duration_s << " s is "
+    std::cerr << "adcs_sim_node: " << sc.file << ": 'simulation.duration_s' = " << sc.duration_s << " s is "
               << sc.fsw_steps() << " steps of " << sc.fsw_period_s << " s, above the maximum of "
               << adcs::sim::kMaxRunSteps << " (10000 s at 100 Hz): shorten it or pass --allow-long-run\n";
     return kExitUsage;
