@@ -5,17 +5,15 @@ from __future__ import annotations
 import argparse
 import errno
 import os
-import signal
 import sys
 import tempfile
-import threading
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
 from . import __version__
 from .errors import (EXIT_CHECK_FAILED, EXIT_FOREIGN_TRAFFIC, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUN_FAILED,
-                     EXIT_USAGE, AdcsError, UsageError)
+                     EXIT_USAGE, AdcsError, UsageError, sigterm_raises)
 
 EXIT_CODES = f"""exit codes (every command):
   {EXIT_OK:<4} done: the requirement is met / the check passes (adcs run: requirement met and verdict pass)
@@ -554,38 +552,27 @@ def _classify(exc: BaseException) -> tuple[str, int]:
             "traceback)"), EXIT_RUN_FAILED
 
 
-def _terminate(_signum: int, _frame: Any) -> None:
-    raise KeyboardInterrupt  # the run's process group is killed on the way out, the exit code is 130
-
-
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     i = next((k for k, a in enumerate(argv) if not a.startswith("-")), len(argv))  # the subcommand
     if argv[i:i + 2] == ["mc", "rerun"]:  # `adcs mc rerun DIR ...` beside `adcs mc CAMPAIGN.toml ...`
         argv[i:i + 2] = ["mc-rerun"]
-    debug = "--debug" in argv  # known before parsing, so even the parser's own failures could be traced
-    ap = build_parser()
-    args = ap.parse_args(argv)
+    args = build_parser().parse_args(argv)
     cmd = f"adcs {args.cmd}"
-    prev_term = None
-    if threading.current_thread() is threading.main_thread():  # SIGTERM stops a command as Ctrl-C does
-        prev_term = signal.signal(signal.SIGTERM, _terminate)
     try:
-        return int(args.func(args))
+        with sigterm_raises(KeyboardInterrupt):  # SIGTERM stops a command as Ctrl-C does
+            return int(args.func(args))
     except KeyboardInterrupt:
-        if debug:
+        if args.debug:
             raise
         print(f"{cmd}: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
     except Exception as exc:  # noqa: BLE001 - every error ends as one line and a documented exit code
-        if debug or args.debug:
+        if args.debug:
             raise
         msg, code = _classify(exc)
         print(f"{cmd}: error: {msg}", file=sys.stderr)
         return code
-    finally:
-        if prev_term is not None:
-            signal.signal(signal.SIGTERM, prev_term)
 
 
 if __name__ == "__main__":

@@ -8,6 +8,11 @@ could not be trusted" from "the command was wrong".
 
 from __future__ import annotations
 
+import signal
+import threading
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator
+
 EXIT_OK = 0  #: completed, and the requirement is met / the check passes
 EXIT_CHECK_FAILED = 1  #: completed, and the requirement is missed or the check fails (compare, replay, mc rate)
 EXIT_USAGE = 2  #: bad input: an option, a scenario, a file, an output folder in use, a missing build
@@ -33,3 +38,22 @@ class RunFailed(AdcsError, RuntimeError):
     """A run (or a step of a command) started but could not complete; its output is marked incomplete."""
 
     exit_code = EXIT_RUN_FAILED
+
+
+@contextmanager
+def sigterm_raises(make: Callable[[], BaseException]) -> Iterator[None]:
+    """Within the block, SIGTERM raises make() in the main thread, as Ctrl-C raises KeyboardInterrupt, so the
+    command's cleanup (its processes stopped, its folder marked incomplete) runs; outside the main thread, where
+    no signal arrives, nothing changes. The previous handler comes back on the way out."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def on_term(_signum: int, _frame: Any) -> None:
+        raise make()
+
+    old = signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)

@@ -13,10 +13,9 @@ import subprocess
 import sys
 import time
 import tomllib
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable
 
 from . import analysis, errors, fswtable, pil, report, rundir, telemetry
 from . import scenario as scn
@@ -138,26 +137,6 @@ def _kill_group(proc: subprocess.Popen[str]) -> None:
         proc.wait()
 
 
-@contextmanager
-def _sigterm_interrupts() -> Iterator[None]:
-    """Within the block (main thread only), SIGTERM raises RunInterrupted like Ctrl-C raises KeyboardInterrupt,
-    so the run's processes are stopped and its folder marked incomplete."""
-    import threading
-
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def on_term(signum: int, frame: Any) -> None:
-        raise RunInterrupted("interrupted by SIGTERM: the run is incomplete")
-
-    old = signal.signal(signal.SIGTERM, on_term)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, old)
-
-
 def _run_processes(cmd: list[str], out_dir: Path, on_progress: Callable[[int, int], None] | None,
                    timeout_s: float | None = None) -> int:
     """Run cmd in its own session; Ctrl-C, an error or the time limit kills the whole group (no orphan
@@ -261,7 +240,8 @@ def execute(scenario: Path, out_dir: Path, variant: str = "f64", link: str = "lc
         raise ValueError(f"--target {target} applies to --link pil only (got --link {link})")
     sim_exe, fsw_exe = binaries(variant, build)
     out_dir = Path(out_dir)
-    with rundir.locked(out_dir), _sigterm_interrupts():
+    with rundir.locked(out_dir), errors.sigterm_raises(
+            lambda: RunInterrupted("interrupted by SIGTERM: the run is incomplete")):
         rundir.clean(out_dir)
         rec = rundir.start(out_dir, scenario=str(scenario), variant=variant, link=link, overrides=list(overrides))
         rc: int | None = None
