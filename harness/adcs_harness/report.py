@@ -13,14 +13,13 @@ import datetime as dt
 import hashlib
 import json
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
 
 import jinja2
 
-from . import __version__, analysis, fswtable
+from . import __version__, analysis, fswtable, rundir
 from .evidence import provenance as prov
 from .paths import BuildNotFoundError, build_dir, repo_root
 
@@ -79,10 +78,7 @@ def render_html(title: str, sections: Sequence[Section], base: Path,
 def write_html(path: Path, title: str, sections: Sequence[Section],
                provenance: Sequence[tuple[str, Any]] = ()) -> Path:
     """Write a self-contained HTML page (the figures, PNG files next to it, embedded as data URIs)."""
-    part = path.with_name(path.name + ".part")  # renamed when complete: never a half-written page
-    part.write_text(render_html(title, sections, path.parent, provenance), encoding="utf-8")
-    os.replace(part, path)
-    return path
+    return rundir.write_atomic(path, render_html(title, sections, path.parent, provenance))  # never half a page
 
 
 # --- the report of one run -----------------------------------------------------------------------------------
@@ -246,7 +242,7 @@ def _kept_provenance(out_dir: Path, m: dict[str, Any], build: Path | None) -> li
         except (json.JSONDecodeError, ValueError, TypeError):
             pass  # unreadable: taken anew below
     rows = run_provenance(out_dir, m, build)
-    path.write_text(json.dumps({"run_id": m.get("run_id"), "rows": rows}, indent=1) + "\n")
+    rundir.write_atomic(path, json.dumps({"run_id": m.get("run_id"), "rows": rows}, indent=1) + "\n")
     return rows
 
 

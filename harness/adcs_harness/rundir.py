@@ -121,7 +121,7 @@ def write_atomic(path: Path, text: str) -> Path:
     """Write text to path + PART, then rename it to path: a reader sees the old file or the whole new one."""
     path = Path(path)
     part = path.with_name(path.name + PART)
-    with open(part, "w") as f:
+    with open(part, "w", encoding="utf-8") as f:
         f.write(text)
         f.flush()
     os.replace(part, path)
