@@ -388,11 +388,7 @@ def plot(s: RunSeries, out_dir: Path) -> list[str]:
     names: list[str] = []
 
     def save(fig: Any, name: str, title: str) -> None:
-        fig.suptitle(title)
-        fig.tight_layout()
-        fig.savefig(out_dir / name, dpi=90)
-        plt.close(fig)
-        names.append(name)
+        names.append(_save(plt, fig, out_dir, name, title))
 
     t = s.t_s
     ang = quat.angle_deg(s.err_true)
@@ -455,6 +451,15 @@ def plot(s: RunSeries, out_dir: Path) -> list[str]:
     return names
 
 
+def _save(plt: Any, fig: Any, out_dir: Path, name: str, title: str) -> str:
+    """Title, lay out, write out_dir/name (PNG) and close a figure; returns name."""
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(out_dir / name, dpi=90)
+    plt.close(fig)
+    return name
+
+
 def _plot_consistency(plt: Any, s: RunSeries, out_dir: Path) -> str:
     """NEES and NIS per sample against their 95 % chi-square band, and their window means against theirs."""
     nees = attitude_nees(s)
@@ -478,11 +483,7 @@ def _plot_consistency(plt: Any, s: RunSeries, out_dir: Path) -> str:
         a.set_ylabel(f"{name.split()[0]} [-]")
         a.legend(loc="upper right", fontsize=8)
     ax[1].set_xlabel("t [s]")
-    fig.suptitle("Estimator consistency (chi-square, two-sided 95 %)")
-    fig.tight_layout()
-    fig.savefig(out_dir / "consistency.png", dpi=90)
-    plt.close(fig)
-    return "consistency.png"
+    return _save(plt, fig, out_dir, "consistency.png", "Estimator consistency (chi-square, two-sided 95 %)")
 
 
 def _plot_events(plt: Any, s: RunSeries, out_dir: Path) -> str:
@@ -506,13 +507,7 @@ def _plot_events(plt: Any, s: RunSeries, out_dir: Path) -> str:
     ax[1].set_ylim(-0.5, len(bits) - 0.5)
     ax[1].set_ylabel("fault flag set [-]")
     ax[1].set_xlabel("t [s]")
-    if ax[1].get_legend_handles_labels()[0]:
-        ax[1].legend(loc="upper right", fontsize=7)
-    else:
+    if not ax[1].get_legend_handles_labels()[0]:
         ax[1].plot([], [], " ", label="no fault flag set")
-        ax[1].legend(loc="upper right", fontsize=7)
-    fig.suptitle("Mode and fault / FDIR timeline (FSW telemetry)")
-    fig.tight_layout()
-    fig.savefig(out_dir / "modes.png", dpi=90)
-    plt.close(fig)
-    return "modes.png"
+    ax[1].legend(loc="upper right", fontsize=7)
+    return _save(plt, fig, out_dir, "modes.png", "Mode and fault / FDIR timeline (FSW telemetry)")
