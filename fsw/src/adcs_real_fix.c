@@ -259,18 +259,27 @@ static uint32_t fix_isqrt32(uint32_t m)
  * r + floor((n - r^2) / (2 r)) = s1 2^u + floor((T - s1^2) 2^u / (2 s1)): |T - s1^2| <= 4 sqrt(T) + 4 < 2^35, so
  * one 64/32 division (the quotient < 2^24) replaces the 128/64 one. For k > 40 (ux < 2^22) r = s1 / 2^(k/2 - 20)
  * and the step divides n by r. */
-static uint64_t fix_sqrt_newton(uint64_t ux, uint64_t nhi, uint64_t nlo)
+/* The start of both roots: T = ux 2^k (k even, the largest with T < 2^64) and s1 = (S + T / S) / 2 with S from
+ * the 16-bit root of T's top word, floor(sqrt(T)) <= s1 <= sqrt(T) + 2, in [2^31, 2^32). */
+static inline uint32_t fix_root_start(uint64_t ux, unsigned *k, uint64_t *t)
 {
-    const unsigned k = fix_clz64(ux) & ~1u;
-    const uint64_t t = ux << k;
-    const uint32_t th = (uint32_t)(t >> 32);
+    *k = fix_clz64(ux) & ~1u;
+    *t = ux << *k;
+    const uint32_t th = (uint32_t)(*t >> 32);
     const uint32_t sv = (fix_isqrt32(th) << 16) | 0xFFFFu;
     uint32_t q = FIX_M32; /* T / S >= 2^32 only when T is within 2^32 of 2^64: S = 2^32 - 1 is then exact */
     if (th < sv) {
         uint32_t r32;
-        q = fix_div64_32(t, sv, &r32);
+        q = fix_div64_32(*t, sv, &r32);
     }
-    const uint32_t s1 = (uint32_t)(((uint64_t)sv + (uint64_t)q) >> 1); /* in [2^31, 2^32) */
+    return (uint32_t)(((uint64_t)sv + (uint64_t)q) >> 1);
+}
+
+static uint64_t fix_sqrt_newton(uint64_t ux, uint64_t nhi, uint64_t nlo)
+{
+    unsigned k;
+    uint64_t t;
+    const uint32_t s1 = fix_root_start(ux, &k, &t); /* in [2^31, 2^32) */
     const unsigned hk = k / 2u;
     uint64_t root;
     if (hk <= 20u) {
@@ -346,17 +355,10 @@ adcs_real_t adcs_rsqrt(adcs_real_t x)
         adcs_fix_sat_note(); /* 1/sqrt(0) is infinite, 1/sqrt(x < 0) not real: saturated, counted */
         r = ADCS_FIX_MAX;
     } else {
-        const uint64_t ux = (uint64_t)x;
-        const unsigned k = fix_clz64(ux) & ~1u;
-        const uint64_t t = ux << k; /* [2^62, 2^64) */
-        const uint32_t th = (uint32_t)(t >> 32);
-        const uint32_t sv = (fix_isqrt32(th) << 16) | 0xFFFFu;
-        uint32_t q = FIX_M32; /* as in fix_sqrt_newton */
+        unsigned k;
+        uint64_t t; /* [2^62, 2^64) */
+        const uint32_t s1 = fix_root_start((uint64_t)x, &k, &t); /* [2^31, 2^32) */
         uint32_t r32;
-        if (th < sv) {
-            q = fix_div64_32(t, sv, &r32);
-        }
-        const uint32_t s1 = (uint32_t)(((uint64_t)sv + (uint64_t)q) >> 1); /* [2^31, 2^32) */
         const uint32_t q0 = fix_div64_32((uint64_t)1 << 62, s1, &r32);   /* [2^30, 2^31] */
         uint64_t hi;
         uint64_t lo;
