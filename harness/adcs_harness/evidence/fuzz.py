@@ -106,6 +106,30 @@ def parse_stats(log: str) -> tuple[int, int]:
     return 0, 0
 
 
+# Lines of a libFuzzer log that start the account of a crash: the target's invariant message, a sanitizer
+# report, libFuzzer's own (deadly signal, timeout, out of memory, leak).
+_CRASH_START = re.compile(r"FUZZ INVARIANT VIOLATED|^==\d+==\s*ERROR|runtime error:|^SUMMARY:|"
+                          r"ERROR: libFuzzer|ALARM: working on the last Unit", re.M)
+CRASH_EXCERPT_LINES = 60
+_SEED = re.compile(r"^INFO: Seed: \d+$", re.M)
+
+
+def crash_excerpt(log: str, max_lines: int = CRASH_EXCERPT_LINES) -> str:
+    """What a crash left in a libFuzzer log, from its first line to at most `max_lines` lines on, keeping the
+    artifact path and its Base64 (libFuzzer prints both) so that a crash on a CI machine can be reproduced from
+    the CI log alone. Without a crash marker: the last `max_lines` lines."""
+    seed = _SEED.search(log)
+    head = [seed.group(0)] if seed else []  # with the artifact, what reproduces the run that found it
+    m = _CRASH_START.search(log)
+    lines = (log[m.start():] if m else log).splitlines()
+    keep = lines[:max_lines]
+    tail = [ln for ln in lines[max_lines:] if ln.startswith(("Base64:", "artifact_prefix=", "Test unit written"))]
+    if m is None:
+        keep = lines[-max_lines:]
+        tail = []
+    return "\n".join(head + keep + tail)
+
+
 def replay(exe: Path, files: Sequence[Path]) -> bool:
     """Run the target once on each file (no fuzzing); True when none crashes."""
     if not files:
@@ -117,8 +141,10 @@ def replay(exe: Path, files: Sequence[Path]) -> bool:
 
 
 def fuzz_target(build: Path, target: str, seconds: int, *, merge: bool = False, keep_going: bool = False,
-                log_dir: Path | None = None, avoid_known: bool = False) -> tuple[TargetResult, int]:
-    """Fuzz one target for `seconds` on a copy of its corpus; returns its result and its execs/s."""
+                log_dir: Path | None = None, avoid_known: bool = False,
+                seed: int | None = None) -> tuple[TargetResult, int]:
+    """Fuzz one target for `seconds` on a copy of its corpus; returns its result and its execs/s. `seed`: libFuzzer's
+    random seed (None: libFuzzer draws one and prints it in the log)."""
     root = repo_root()
     exe = binary(build, target)
     if not exe.is_file():
@@ -134,6 +160,8 @@ def fuzz_target(build: Path, target: str, seconds: int, *, merge: bool = False, 
     before = {p.name for p in files_in(artifacts)}
     cmd = [str(exe), f"-max_total_time={seconds}", "-print_final_stats=1", "-timeout=10", "-rss_limit_mb=2048",
            f"-max_len={MAX_LEN.get(target, MAX_LEN_DEFAULT)}", f"-artifact_prefix={artifacts}/"]
+    if seed is not None:
+        cmd.append(f"-seed={seed}")
     if target == "scenario":
         cmd.append(f"-dict={root / SCENARIO_DICT}")
     if keep_going:
@@ -212,11 +240,16 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="fork mode: save crashing inputs and keep fuzzing (measuring past known findings)")
     ap.add_argument("--avoid-known", action="store_true",
                     help="steer the inputs away from the known findings (ADCS_FUZZ_AVOID_KNOWN=1, docs/fuzzing.md)")
+    ap.add_argument("--seed", type=int,
+                    help="libFuzzer's random seed (default: a new one each run, printed with a crash); "
+                         "a fixed seed makes the first inputs of every run the same on every machine")
     ap.add_argument("--regen-seeds", action="store_true", help="rewrite tests/fuzz/corpus/ from the seed writer")
     args = ap.parse_args(argv)
     try:
         if args.seconds < 1:
             raise FuzzError("fuzz: --seconds must be at least 1")
+        if args.seed is not None and not 1 <= args.seed < 2**31:
+            raise FuzzError("fuzz: --seed must be in 1..2147483647 (libFuzzer takes 0 as 'draw one')")
         targets = parse_targets(args.targets)
         if args.regen_seeds:
             regen_seeds(ensure_built([SEED_WRITER]))
@@ -227,11 +260,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{'target':<16} {'execs':>10} {'execs/s':>8} {'crashes':>7} {'corpus':>6} {'regressions':>11}")
         for t in targets:
             r, rate = fuzz_target(build, t, args.seconds, merge=args.merge, keep_going=args.keep_going,
-                                  log_dir=build / "logs", avoid_known=args.avoid_known)
+                                  log_dir=build / "logs", avoid_known=args.avoid_known, seed=args.seed)
             results.append(r)
             verdict = "pass" if r.regressions_pass else "FAIL"
             print(f"{r.target:<16} {r.execs:>10} {rate:>8} {r.crashes:>7} {r.corpus:>6} {r.regressions:>6} {verdict}",
                   flush=True)
+            if r.crashes > 0:
+                log = (build / "logs" / f"{t}.log").read_text(errors="replace")
+                print(f"fuzz: {t} crashed; from build/{PRESET}/logs/{t}.log:\n{crash_excerpt(log)}",
+                      file=sys.stderr, flush=True)
         path = write_evidence(results)
         print(f"fuzz: evidence {path}; crash artifacts in {build / 'artifacts'}")
     except FuzzError as e:
