@@ -62,7 +62,7 @@ static signal_t *sig(const char *name, const char *cls)
     memset(s, 0, sizeof *s);
     s->name = name;
     s->cls = cls;
-    s->min_nonzero = INFINITY;
+    s->min_nonzero = HUGE_VAL;
     return s;
 }
 
