@@ -27,8 +27,11 @@ Simulation::Simulation(const Scenario& sc)
   star_decimation_ = std::max<std::int64_t>(
       1, static_cast<std::int64_t>(std::llround(1.0 / (sc.star_tracker.rate_hz * sc.fsw_period_s))));
   latency_steps_ = static_cast<std::int64_t>(std::llround(sc.star_tracker.latency_s / sc.fsw_period_s));
+  history_.assign(static_cast<std::size_t>(std::max<std::int64_t>(latency_steps_, 0)) + 1U,
+                  std::make_pair(Quat(quat_identity()), Vec3(Vec3::Zero())));
   fault_done_.assign(sc.wheel_faults.size(), false);
   bias_done_.assign(sc.wheel_biases.size(), false);
+  events_pending_ = sc.wheel_faults.size() + sc.wheel_biases.size();
   plant_.set_attitude(sc.q0_BN);
   plant_.set_rate(sc.w0_BN_B);
   apply_faults(0.0);
@@ -37,6 +40,9 @@ Simulation::Simulation(const Scenario& sc)
 double Simulation::time() const { return static_cast<double>(k_) * sc_.fsw_period_s; }
 
 void Simulation::apply_faults(double t) {
+  if (events_pending_ == 0) {
+    return;  // called at every sub-step: nothing left to look at
+  }
   const double eps = 1e-9 * std::max(1.0, std::fabs(t));
   for (std::size_t i = 0; i < sc_.wheel_biases.size(); ++i) {
     const WheelBiasEvent& e = sc_.wheel_biases[i];
@@ -45,6 +51,7 @@ void Simulation::apply_faults(double t) {
       c.bias_Nm = e.bias_Nm;
       plant_.set_condition(e.wheel, c);
       bias_done_[i] = true;
+      --events_pending_;
     }
   }
   for (std::size_t i = 0; i < sc_.wheel_faults.size(); ++i) {
@@ -54,6 +61,7 @@ void Simulation::apply_faults(double t) {
       c.failure = e.failure;
       plant_.set_condition(e.wheel, c);
       fault_done_[i] = true;
+      --events_pending_;
     }
   }
 }
@@ -63,17 +71,18 @@ const SensorFrame& Simulation::sensors() {
     return frame_;
   }
   const Vec3& sun_N = sc_.plant.environment.sun_N;
-  history_.emplace_back(plant_.q_BN(), plant_.w_BN_B());
-  while (static_cast<std::int64_t>(history_.size()) > latency_steps_ + 1) {
-    history_.pop_front();
-  }
+  history_[history_next_] = std::make_pair(plant_.q_BN(), plant_.w_BN_B());
+  const std::size_t newest = history_next_;
+  history_next_ = (history_next_ + 1U) % history_.size();
+  history_count_ = std::min(history_count_ + 1U, history_.size());
   frame_.step = k_;
   frame_.t = time();
   frame_.star_tracker_enabled = sc_.star_tracker.enabled;
   frame_.new_star_sample = false;
   if (sc_.star_tracker.enabled && (k_ % star_decimation_) == 0) {
-    const std::int64_t lag = std::min<std::int64_t>(latency_steps_, static_cast<std::int64_t>(history_.size()) - 1);
-    const auto& h = history_[history_.size() - 1 - static_cast<std::size_t>(lag)];
+    const std::int64_t lag = std::min<std::int64_t>(latency_steps_, static_cast<std::int64_t>(history_count_) - 1);
+    const std::size_t n = history_.size();
+    const auto& h = history_[(newest + n - static_cast<std::size_t>(lag)) % n];
     const double t_exp = static_cast<double>(k_ - lag) * sc_.fsw_period_s;
     last_star_ = star_.measure(t_exp, k_, h.first, h.second, sun_N);
     frame_.new_star_sample = true;

@@ -117,6 +117,31 @@ TEST(Simulation, StarTrackerRateAndLatency) {
   EXPECT_EQ(samples, 4);
 }
 
+// A sample at every step (100 Hz) with 7 steps of latency: the latency ring wraps every 8 steps, and each sample is
+// the truth of exactly 7 steps before (fewer while the run is younger than that).
+TEST(Simulation, StarTrackerLatencyAtEveryStep) {
+  RecordProperty("req", "SIM-RUN-01");
+  Scenario sc = load_scenario(kData + "/minimal.toml");
+  sc.duration_s = 0.5;
+  sc.star_tracker.rate_hz = 100.0;
+  sc.star_tracker.noise_enabled = false;
+  sc.star_tracker.latency_s = 0.07;
+  sc.w0_BN_B = Vec3(0.0, 0.0, 0.1);
+  Simulation sim(sc);
+  std::vector<Quat> truth;
+  while (!sim.done()) {
+    truth.push_back(sim.truth().q_BN);
+    const SensorFrame& s = sim.sensors();
+    const std::int64_t k = sim.step();
+    ASSERT_TRUE(s.new_star_sample);
+    const std::int64_t lag = std::min<std::int64_t>(7, k);
+    EXPECT_NEAR(s.star.sample_time_s, (k - lag) * 0.01, 1e-12) << "step " << k;
+    EXPECT_LT((s.star.q_BN - truth[static_cast<std::size_t>(k - lag)]).norm(), 1e-14) << "step " << k;
+    sim.advance();
+  }
+  EXPECT_EQ(truth.size(), 50U);
+}
+
 TEST(Simulation, ScriptedOutageReportsSunBlind) {
   RecordProperty("req", "SIM-RUN-01");
   Scenario sc = load_scenario(kData + "/minimal.toml");
