@@ -53,6 +53,9 @@
 #endif
 
 #include <algorithm>
+#if defined(__SSE2__) && defined(__x86_64__)
+#include <emmintrin.h>
+#endif
 #include <atomic>
 #include <chrono>
 #include <cerrno>
@@ -360,8 +363,8 @@ class Log {
     static_assert(sizeof(Record) + padded(sizeof(T)) <= kChunkCapacity - kChunkBytes, "a record fits a chunk");
     uint8_t* at = cur_->data.get() + cur_->size;
     const Record r{&encode_thunk<T>, utime, channel, data_len_[channel], static_cast<int64_t>(sizeof(T))};
-    std::memcpy(at, &r, sizeof r);
-    std::memcpy(at + sizeof(Record), &msg, sizeof(T));
+    stream_copy(at, &r, sizeof r);
+    stream_copy(at + sizeof(Record), &msg, sizeof(T));
     cur_->size += sizeof(Record) + padded(sizeof(T));
     logged_ += static_cast<long long>(kHeaderBytes) + name_len_[channel] + data_len_[channel];
     if (cur_->size >= kChunkBytes) hand_over();
@@ -399,7 +402,27 @@ class Log {
     free_.pop_back();
     return c;
   }
+  // Copy n bytes to 8-aligned chunk memory. x86-64: non-temporal stores, which go to memory without first
+  // reading the lines into this core's cache (the chunk was last read by the writer on the other core); the
+  // sfence in hand_over() orders them before the hand-over.
+  static void stream_copy(uint8_t* dst, const void* src, std::size_t n) {
+#if defined(__SSE2__) && defined(__x86_64__)
+    const auto* s8 = static_cast<const unsigned char*>(src);
+    std::size_t i = 0;
+    for (; i + 8 <= n; i += 8) {
+      long long w;
+      std::memcpy(&w, s8 + i, 8);
+      _mm_stream_si64(reinterpret_cast<long long*>(dst + i), w);
+    }
+    if (i < n) std::memcpy(dst + i, s8 + i, n - i);
+#else
+    std::memcpy(dst, src, n);
+#endif
+  }
   void hand_over() {
+#if defined(__SSE2__) && defined(__x86_64__)
+    _mm_sfence();
+#endif
     {
       std::lock_guard<std::mutex> lk(mu_);
       full_.push_back(cur_);
@@ -500,7 +523,10 @@ struct Rx {
   adcs_fsw_table_status_t table_status{};
   int32_t want_table_crc = 0;
   int32_t drops[ADCS_APP_DROP_SLOTS] = {};
-  void count(adcs_app_drop_t r) { if (r >= 0 && r < ADCS_APP_DROP_SLOTS) drops[r]++; }
+  void count(adcs_app_drop_t r) {  // as an int: a value outside the enumeration is not counted
+    const int i = static_cast<int>(r);
+    if (i >= 0 && i < ADCS_APP_DROP_SLOTS) drops[i]++;
+  }
   long foreign() const { return static_cast<long>(drops[ADCS_APP_DROP_RUN_ID]) + drops[ADCS_APP_DROP_SEQUENCE]; }
   long fsw_foreign() const {
     return static_cast<long>(fsw_drops[ADCS_APP_DROP_RUN_ID]) + fsw_drops[ADCS_APP_DROP_SEQUENCE];
