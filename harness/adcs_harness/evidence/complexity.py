@@ -20,6 +20,7 @@ from pathlib import Path
 
 from adcs_harness.evidence.flight import Function, functions
 from adcs_harness.evidence.mdtable import table_after
+from adcs_harness.paths import repo_root
 
 THRESHOLD = 15
 MAX_LINES = 60
@@ -131,9 +132,10 @@ def evaluate(funcs: list[Function], ccn_listed: dict[str, Listed], len_listed: d
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="complexity", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--root", type=Path, default=Path(__file__).resolve().parents[3], help="repository root")
+    ap.add_argument("--root", type=Path, help="repository root (default: the checkout found as adcs finds it: "
+                    "$ADCS_ROOT, the one holding this package, or a parent of the working folder)")
     args = ap.parse_args(argv)
-    root = args.root.resolve()
+    root = (args.root or repo_root()).resolve()
     funcs = functions(root)
     doc = (root / "docs" / "deviations.md").read_text()
     ev, errors = evaluate(funcs, parse_listed(doc, CCN_MARKER), parse_listed(doc, LENGTH_MARKER),

@@ -27,6 +27,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from adcs_harness.paths import repo_root
+
 GATES: dict[str, float] = {"line": 98.0, "branch": 95.0, "mcdc": 90.0}
 VARIANTS: tuple[str, ...] = ("f64", "f32", "fix")
 SRC_DIR = "fsw/src"
@@ -424,14 +426,14 @@ def summary_lines(report: dict[str, Any], variants: tuple[str, ...]) -> list[str
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="tools/coverage", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--root", type=Path, default=Path(__file__).resolve().parents[3],
-                    help="repository root (default: the one holding this package)")
+    ap.add_argument("--root", type=Path, help="repository root (default: the checkout found as adcs finds it: "
+                    "$ADCS_ROOT, the one holding this package, or a parent of the working folder)")
     ap.add_argument("--variant", action="append", choices=VARIANTS,
                     help="variant to measure (repeatable; default: all three)")
     ap.add_argument("--jobs", type=int, default=2, help="parallel build jobs (default 2)")
     ap.add_argument("--out", type=Path, help="evidence directory (default: ROOT/build/evidence)")
     args = ap.parse_args(argv)
-    root = args.root.resolve()
+    root = (args.root or repo_root()).resolve()
     variants = tuple(args.variant) if args.variant else VARIANTS
     out_dir = args.out or (root / "build" / "evidence")
     try:

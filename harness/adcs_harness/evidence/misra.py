@@ -27,6 +27,7 @@ from pathlib import Path
 
 from adcs_harness.evidence.flight import FLIGHT_UNITS, INCLUDE_DIRS, VARIANTS, FunctionIndex, flight_files, functions
 from adcs_harness.evidence.mdtable import table_after
+from adcs_harness.paths import repo_root
 
 TABLE_MARKER = "<!-- misra-deviations -->"
 _MISRA_ID = re.compile(r"^misra-c2012-(\d+\.\d+)$")
@@ -258,11 +259,12 @@ def table_rows(rec: Record) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="misra", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--root", type=Path, default=Path(__file__).resolve().parents[3], help="repository root")
+    ap.add_argument("--root", type=Path, help="repository root (default: the checkout found as adcs finds it: "
+                    "$ADCS_ROOT, the one holding this package, or a parent of the working folder)")
     ap.add_argument("--cppcheck", default="cppcheck", help="cppcheck executable")
     ap.add_argument("--table", action="store_true", help="also print the measured table cells")
     args = ap.parse_args(argv)
-    root = args.root.resolve()
+    root = (args.root or repo_root()).resolve()
     if shutil.which(args.cppcheck) is None:
         print("static_check: cppcheck not installed (run tools/bootstrap)", file=sys.stderr)
         return 2
