@@ -100,14 +100,17 @@ def test_write_error_makes_an_incomplete_run_without_verdict_and_clears_the_old_
     (out / "replay_f64.json").write_text("{}")  # outputs of commands on the first run
     (out / "compare.json").write_text("{}")
     (out / "notes.txt").write_text("mine")      # not a run output: stays
-    # 200 kB: the 800-step log (about 1 kB a step) fails near step 190 with EFBIG, a real write error
+    # 200 kB: the 800-step log (about 1 kB a step) fails with EFBIG, a real write error, in the writer's first
+    # 256 KiB chunk (near step 240)
     bad = _adcs("run", str(SHORT), "--link", "inproc", "--out", str(out), "--no-progress", limit_bytes=200_000)
     assert bad.returncode == errors.EXIT_RUN_FAILED
     line = _one_line(bad.stderr)
     assert line.startswith("adcs run: error: sim node exited 8 (write error") and "File too large" in line
     rec = json.loads((out / "run.json").read_text())
     assert rec["complete"] is False and rec["sim_exit_code"] == 8 and "File too large" in rec["reason"]
-    assert rec["steps_planned"] == 800 and 0 < rec["steps"] < 800
+    # the log's writer thread reports the error asynchronously: the loop stops at the step after it sees it, or has
+    # already done all 800 steps when the writer was slower than the loop; the run is incomplete either way
+    assert rec["steps_planned"] == 800 and 0 < rec["steps"] <= 800
     assert rec["started_utc"] <= rec["ended_utc"]
     names = {p.name for p in out.iterdir()}
     for stale in ("metrics.json", "telemetry.csv", "truth.csv", "attitude_error.png", "replay_f64.json",
