@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cerrno>
 #include <condition_variable>
 #include <cstdint>
@@ -80,13 +81,16 @@ inline int encoded_size(const adcs_wheel_cmd_t* m) { return adcs_wheel_cmd_t_enc
 // (big-endian: magic, event number, timestamp, channel and data lengths, channel, data: what
 // lcm_eventlog_write_event writes) and writes them in one checked fwrite per chunk. Encoding and the kernel's
 // page-cache copy (the cost of a run with a log) leave the stepping thread; no per-event library call,
-// allocation or stdio lock remains on it. At most kChunks chunks are in flight: a writer that falls behind holds
-// the loop back instead of growing memory. The first write error stops the writer; the loop sees it at its next
+// allocation or stdio lock remains on it, and no wake-up of the writer unless every chunk is in flight (the
+// writer looks every kWriterPoll). At most kChunks chunks are in flight: a writer that falls behind holds the
+// loop back instead of growing memory. The first write error stops the writer; the loop sees it at its next
 // step (error()), a few chunks later at most; finish() writes the rest and checks the flush and the close.
 class Log {
  public:
   static constexpr std::size_t kChunkBytes = 256 * 1024;  // about 200 steps of every channel
   static constexpr int kChunks = 8;                        // 2 MiB in flight at most
+  // The writer's look at the handed-over chunks when nobody wakes it: 8 chunks are 4 ms of a 500k steps/s run.
+  static constexpr std::chrono::milliseconds kWriterPoll{1};
   Log(const std::string& path, const std::vector<std::string>& channels) {
     if (!path.empty()) f_ = std::fopen(path.c_str(), "wb");
     for (int i = 0; i < static_cast<int>(std::size(kLogChannels)); ++i) {
@@ -176,8 +180,12 @@ class Log {
     for (int i = bytes - 1; i >= 0; --i) *p++ = static_cast<uint8_t>(v >> (8 * i));
     return p;
   }
-  Chunk* take_free() {  // waits for the writer when every chunk is in flight
+  // A free chunk. Waking a sleeping thread on another CPU is costly (an inter-processor interrupt, in a VM a
+  // hypervisor exit on both sides: measured 3 % of an in-process run woken at every hand-over), so the stepping
+  // thread wakes the writer only when it would otherwise wait for it: when every chunk is in flight.
+  Chunk* take_free() {
     std::unique_lock<std::mutex> lk(mu_);
+    if (free_.empty()) cv_full_.notify_one();
     cv_free_.wait(lk, [this] { return !free_.empty(); });
     Chunk* c = free_.back();
     free_.pop_back();
@@ -206,9 +214,8 @@ class Log {
 #endif
     {
       std::lock_guard<std::mutex> lk(mu_);
-      full_.push_back(cur_);
+      full_.push_back(cur_);  // no notify: the writer looks every kWriterPoll (see take_free)
     }
-    cv_full_.notify_one();
     cur_ = take_free();
   }
   // Writer thread: encode a chunk's records into out_, in order, and write it; the messages are copies owned by
@@ -238,8 +245,11 @@ class Log {
   void drain() {  // chunks in order, one fwrite each; after an error they are only recycled
     std::unique_lock<std::mutex> lk(mu_);
     while (true) {
-      cv_full_.wait(lk, [this] { return !full_.empty() || stopping_; });
-      if (full_.empty()) return;  // stopping, and everything handed over is written
+      cv_full_.wait_for(lk, kWriterPoll, [this] { return !full_.empty() || stopping_; });
+      if (full_.empty()) {
+        if (stopping_) return;  // everything handed over is written
+        continue;               // nothing yet: look again after the next poll period
+      }
       Chunk* c = full_.front();
       full_.erase(full_.begin());
       lk.unlock();
