@@ -86,60 +86,42 @@ TEST(Simulation, CommandHeldOverFswPeriodAndFaultAtTime) {
   EXPECT_NO_THROW(sim.apply_command(cmd));
 }
 
+// The star tracker's rate and latency: a sample every `every` steps, each the truth of `lag` steps before (fewer
+// while the run is younger than that). At 2 Hz with 3 steps of latency, and at every step (100 Hz) with 7, where the
+// latency history (a ring of lag + 1 entries) wraps every 8 steps.
 TEST(Simulation, StarTrackerRateAndLatency) {
   RecordProperty("req", "SIM-RUN-01");
-  Scenario sc = load_scenario(kData + "/minimal.toml");
-  sc.duration_s = 2.0;
-  sc.star_tracker.rate_hz = 2.0;
-  sc.star_tracker.noise_enabled = false;
-  sc.star_tracker.latency_s = 0.03;
-  sc.w0_BN_B = Vec3(0.0, 0.0, 0.1);
-  Simulation sim(sc);
-  std::vector<Quat> truth;
-  int samples = 0;
-  while (!sim.done()) {
-    truth.push_back(sim.truth().q_BN);
-    const SensorFrame& s = sim.sensors();
-    const SensorFrame& again = sim.sensors();  // idempotent
-    EXPECT_EQ(&s, &again);
-    const std::int64_t k = sim.step();
-    EXPECT_EQ(s.new_star_sample, k % 50 == 0);
-    if (s.new_star_sample) {
-      ++samples;
-      const std::int64_t lag = std::min<std::int64_t>(3, k);
-      EXPECT_NEAR(s.star.sample_time_s, (k - lag) * 0.01, 1e-12);
-      EXPECT_LT((s.star.q_BN - truth[static_cast<std::size_t>(k - lag)]).norm(), 1e-14);
-    } else {
-      EXPECT_EQ(s.star.sample_step, (k / 50) * 50);
+  struct Case { double duration_s, rate_hz, latency_s; std::int64_t every, lag; int samples; };
+  for (const Case& c : {Case{2.0, 2.0, 0.03, 50, 3, 4}, Case{0.5, 100.0, 0.07, 1, 7, 50}}) {
+    Scenario sc = load_scenario(kData + "/minimal.toml");
+    sc.duration_s = c.duration_s;
+    sc.star_tracker.rate_hz = c.rate_hz;
+    sc.star_tracker.noise_enabled = false;
+    sc.star_tracker.latency_s = c.latency_s;
+    sc.w0_BN_B = Vec3(0.0, 0.0, 0.1);
+    Simulation sim(sc);
+    std::vector<Quat> truth;
+    int samples = 0;
+    while (!sim.done()) {
+      truth.push_back(sim.truth().q_BN);
+      const SensorFrame& s = sim.sensors();
+      const SensorFrame& again = sim.sensors();  // idempotent
+      EXPECT_EQ(&s, &again);
+      const std::int64_t k = sim.step();
+      EXPECT_EQ(s.new_star_sample, k % c.every == 0) << c.rate_hz << " Hz, step " << k;
+      if (s.new_star_sample) {
+        ++samples;
+        const std::int64_t lag = std::min<std::int64_t>(c.lag, k);
+        EXPECT_NEAR(s.star.sample_time_s, (k - lag) * 0.01, 1e-12) << c.rate_hz << " Hz, step " << k;
+        EXPECT_LT((s.star.q_BN - truth[static_cast<std::size_t>(k - lag)]).norm(), 1e-14)
+            << c.rate_hz << " Hz, step " << k;
+      } else {
+        EXPECT_EQ(s.star.sample_step, (k / c.every) * c.every);
+      }
+      sim.advance();
     }
-    sim.advance();
+    EXPECT_EQ(samples, c.samples) << c.rate_hz << " Hz";
   }
-  EXPECT_EQ(samples, 4);
-}
-
-// A sample at every step (100 Hz) with 7 steps of latency: the latency ring wraps every 8 steps, and each sample is
-// the truth of exactly 7 steps before (fewer while the run is younger than that).
-TEST(Simulation, StarTrackerLatencyAtEveryStep) {
-  RecordProperty("req", "SIM-RUN-01");
-  Scenario sc = load_scenario(kData + "/minimal.toml");
-  sc.duration_s = 0.5;
-  sc.star_tracker.rate_hz = 100.0;
-  sc.star_tracker.noise_enabled = false;
-  sc.star_tracker.latency_s = 0.07;
-  sc.w0_BN_B = Vec3(0.0, 0.0, 0.1);
-  Simulation sim(sc);
-  std::vector<Quat> truth;
-  while (!sim.done()) {
-    truth.push_back(sim.truth().q_BN);
-    const SensorFrame& s = sim.sensors();
-    const std::int64_t k = sim.step();
-    ASSERT_TRUE(s.new_star_sample);
-    const std::int64_t lag = std::min<std::int64_t>(7, k);
-    EXPECT_NEAR(s.star.sample_time_s, (k - lag) * 0.01, 1e-12) << "step " << k;
-    EXPECT_LT((s.star.q_BN - truth[static_cast<std::size_t>(k - lag)]).norm(), 1e-14) << "step " << k;
-    sim.advance();
-  }
-  EXPECT_EQ(truth.size(), 50U);
 }
 
 TEST(Simulation, ScriptedOutageReportsSunBlind) {
