@@ -91,6 +91,9 @@ class Log {
   static constexpr int kChunks = 8;                        // 2 MiB in flight at most
   // The writer's look at the handed-over chunks when nobody wakes it: 8 chunks are 4 ms of a 500k steps/s run.
   static constexpr std::chrono::milliseconds kWriterPoll{1};
+  // After looks that found nothing the period doubles up to this (a --realtime run fills a chunk in seconds): a
+  // loop that speeds up again wakes the writer itself once every chunk is in flight.
+  static constexpr std::chrono::milliseconds kWriterPollMax{128};
   Log(const std::string& path, const std::vector<std::string>& channels) {
     if (!path.empty()) f_ = std::fopen(path.c_str(), "wb");
     for (int i = 0; i < static_cast<int>(std::size(kLogChannels)); ++i) {
@@ -244,12 +247,15 @@ class Log {
   }
   void drain() {  // chunks in order, one fwrite each; after an error they are only recycled
     std::unique_lock<std::mutex> lk(mu_);
+    std::chrono::milliseconds poll = kWriterPoll;
     while (true) {
-      cv_full_.wait_for(lk, kWriterPoll, [this] { return !full_.empty() || stopping_; });
+      cv_full_.wait_for(lk, poll, [this] { return !full_.empty() || stopping_; });
       if (full_.empty()) {
         if (stopping_) return;  // everything handed over is written
-        continue;               // nothing yet: look again after the next poll period
+        poll = std::min(2 * poll, kWriterPollMax);  // nothing yet: look again later
+        continue;
       }
+      poll = kWriterPoll;
       Chunk* c = full_.front();
       full_.erase(full_.begin());
       lk.unlock();
