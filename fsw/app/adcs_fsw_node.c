@@ -24,7 +24,9 @@
  *              receives only its peer's traffic, not its own multicast echoes: about half the packets.
  * --summary:   at exit, write the node's counters as JSON (steps, repeats, run_id, drops per reason and the
  *              foreign messages per channel), which cover traffic after the last telemetry too.
- * exit:  0 stopped by run control or signal, 2 usage error, 3 LCM error, 4 idle timeout
+ * --idle-timeout-s: exit 4 after S seconds without any message (default 30; a number > 0 and at most 1e9, the
+ *              whole argument: "5x" or "nan" is a usage error).
+ * exit:  0 stopped by run control or signal (SIGINT, SIGTERM), 2 usage error, 3 LCM error, 4 idle timeout
  */
 #include <inttypes.h>
 #include <signal.h>
@@ -321,86 +323,141 @@ static void usage(const char *argv0)
     fprintf(stderr, "usage: %s --url LCM_URL [--reply-url LCM_URL] [--idle-timeout-s S] [--summary FILE]\n", argv0);
 }
 
+/* Command-line options. */
+typedef struct {
+    const char *url;
+    const char *reply_url;
+    const char *summary;
+    double idle_timeout_s; /* [s] exit after this long without traffic */
+} node_opts_t;
+
+/* A positive finite number of seconds, the whole text (strtod with an end check: "5x", "", "nan" and "inf" are
+ * refused, where atof would take 5, 0, NaN and Inf); 0 when text is not one. */
+static int parse_seconds(const char *text, double *out)
+{
+    char *end = NULL;
+    const double v = strtod(text, &end);
+    if ((end == text) || (*end != '\0') || !(v > 0.0) || !(v <= 1.0e9)) { return 0; }
+    *out = v;
+    return 1;
+}
+
+/* 1 when argv holds a valid option set (then in *o), else 0 (usage printed). */
+static int parse_options(int argc, char **argv, node_opts_t *o)
+{
+    o->url = NULL;
+    o->reply_url = NULL;
+    o->summary = NULL;
+    o->idle_timeout_s = 30.0;
+    for (int i = 1; i < argc; ++i) {
+        const int has_value = (i + 1) < argc;
+        if ((strcmp(argv[i], "--url") == 0) && has_value) {
+            o->url = argv[++i];
+        } else if ((strcmp(argv[i], "--reply-url") == 0) && has_value) {
+            o->reply_url = argv[++i];
+        } else if ((strcmp(argv[i], "--idle-timeout-s") == 0) && has_value) {
+            if (parse_seconds(argv[++i], &o->idle_timeout_s) == 0) {
+                fprintf(stderr, "adcs_fsw_node: --idle-timeout-s needs a number of seconds > 0, got '%s'\n", argv[i]);
+                usage(argv[0]);
+                return 0;
+            }
+        } else if ((strcmp(argv[i], "--summary") == 0) && has_value) {
+            o->summary = argv[++i];
+        } else {
+            usage(argv[0]);
+            return 0;
+        }
+    }
+    if (o->url == NULL) {
+        usage(argv[0]);
+        return 0;
+    }
+    return 1;
+}
+
+/* Open the receive URL (and the reply URL when given) and subscribe; 0 on success, else EXIT_LCM (told why). */
+static int open_link(node_t *n, const node_opts_t *o)
+{
+    n->lcm = lcm_create(o->url);
+    if (n->lcm == NULL) {
+        fprintf(stderr, "adcs_fsw_node: cannot open LCM URL %s\n", o->url);
+        return EXIT_LCM;
+    }
+    n->lcm_tx = (o->reply_url != NULL) ? lcm_create(o->reply_url) : n->lcm;
+    if (n->lcm_tx == NULL) {
+        fprintf(stderr, "adcs_fsw_node: cannot open LCM URL %s\n", o->reply_url);
+        lcm_destroy(n->lcm);
+        return EXIT_LCM;
+    }
+    (void)lcm_subscribe(n->lcm, "ADCS_FSW_SENSORS", on_sensors, n);
+    (void)lcm_subscribe(n->lcm, "ADCS_STAR_TRACKER", on_star_tracker, n);
+    (void)lcm_subscribe(n->lcm, "ADCS_WHEEL_TACH", on_wheel_tach, n);
+    (void)lcm_subscribe(n->lcm, "ADCS_GYRO", on_gyro, n);
+    (void)lcm_subscribe(n->lcm, "ADCS_RUN_CONTROL", on_run_control, n);
+    (void)lcm_subscribe(n->lcm, "ADCS_FSW_TABLE", on_table, n);
+    return 0;
+}
+
+/* Handle traffic until the run's CMD_STOP, a signal, an LCM error (EXIT_LCM) or idle_timeout_s without any
+ * message (EXIT_IDLE); 0 on a stop. */
+static int serve(node_t *n, double idle_timeout_s)
+{
+    double idle_s = 0.0;
+    while ((n->stop == 0) && (g_signalled == 0)) {
+        const int r = lcm_handle_timeout(n->lcm, 100);
+        if (r < 0) {
+            if (g_signalled != 0) { return 0; } /* the wait was interrupted by SIGINT / SIGTERM: a stop, not an error */
+            fprintf(stderr, "adcs_fsw_node: LCM error\n");
+            return EXIT_LCM;
+        }
+        if (r > 0) {
+            idle_s = 0.0;
+            continue;
+        }
+        idle_s = (n->activity != 0) ? 0.0 : (idle_s + 0.1);
+        n->activity = 0;
+        if (idle_s >= idle_timeout_s) {
+            fprintf(stderr, "adcs_fsw_node: no traffic for %.1f s, exiting\n", idle_timeout_s);
+            return EXIT_IDLE;
+        }
+    }
+    return 0;
+}
+
+/* The run's totals on stderr, and the foreign traffic refused, if any. */
+static void print_totals(const node_t *n)
+{
+    fprintf(stderr, "adcs_fsw_node[%s]: %ld steps run, %ld repeats answered, table v%d crc 0x%08x (%d loaded, %d refused, "
+            "%ld scrub reloads), drops:", ADCS_VARIANT_NAME, n->steps_run, n->repeats, (int)n->fsw.tbl.id.version,
+            (unsigned)n->fsw.tbl.id.crc, (int)n->fsw.tbl.load_count, (int)n->fsw.tbl.reject_count, n->table_reloads);
+    for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) { fprintf(stderr, " %d", (int)n->drops[i]); }
+    fprintf(stderr, "\n");
+    if ((n->drops[ADCS_APP_DROP_RUN_ID] != 0) || (n->drops[ADCS_APP_DROP_SEQUENCE] != 0)) {
+        fprintf(stderr, "adcs_fsw_node: FOREIGN TRAFFIC refused: %d messages of another run, %d out of sequence\n",
+                (int)n->drops[ADCS_APP_DROP_RUN_ID], (int)n->drops[ADCS_APP_DROP_SEQUENCE]);
+    }
+}
+
 int main(int argc, char **argv)
 {
     static node_t n; /* static: the node state is large; one per process */
 #if defined(__linux__)
     (void)prctl(PR_SET_PDEATHSIG, SIGKILL); /* die with the launcher: no node outlives a killed harness */
 #endif
-    const char *url = NULL;
-    const char *reply_url = NULL;
-    const char *summary = NULL;
-    double idle_timeout_s = 30.0;
-    for (int i = 1; i < argc; ++i) {
-        if (strcmp(argv[i], "--url") == 0 && i + 1 < argc) {
-            url = argv[++i];
-        } else if (strcmp(argv[i], "--reply-url") == 0 && i + 1 < argc) {
-            reply_url = argv[++i];
-        } else if (strcmp(argv[i], "--idle-timeout-s") == 0 && i + 1 < argc) {
-            idle_timeout_s = atof(argv[++i]);
-        } else if (strcmp(argv[i], "--summary") == 0 && i + 1 < argc) {
-            summary = argv[++i];
-        } else {
-            usage(argv[0]);
-            return EXIT_USAGE;
-        }
-    }
-    if (url == NULL || !(idle_timeout_s > 0.0)) {
-        usage(argv[0]);
-        return EXIT_USAGE;
-    }
+    node_opts_t o;
+    if (parse_options(argc, argv, &o) == 0) { return EXIT_USAGE; }
     adcs_app_run_reset(&n.run);
     if (reinit(&n) != 0) {
         fprintf(stderr, "adcs_fsw_node: the compiled-in table does not validate\n");
         return EXIT_USAGE;
     }
-    n.lcm = lcm_create(url);
-    if (n.lcm == NULL) {
-        fprintf(stderr, "adcs_fsw_node: cannot open LCM URL %s\n", url);
-        return EXIT_LCM;
-    }
-    n.lcm_tx = (reply_url != NULL) ? lcm_create(reply_url) : n.lcm;
-    if (n.lcm_tx == NULL) {
-        fprintf(stderr, "adcs_fsw_node: cannot open LCM URL %s\n", reply_url);
-        lcm_destroy(n.lcm);
-        return EXIT_LCM;
-    }
-    (void)lcm_subscribe(n.lcm, "ADCS_FSW_SENSORS", on_sensors, &n);
-    (void)lcm_subscribe(n.lcm, "ADCS_STAR_TRACKER", on_star_tracker, &n);
-    (void)lcm_subscribe(n.lcm, "ADCS_WHEEL_TACH", on_wheel_tach, &n);
-    (void)lcm_subscribe(n.lcm, "ADCS_GYRO", on_gyro, &n);
-    (void)lcm_subscribe(n.lcm, "ADCS_RUN_CONTROL", on_run_control, &n);
-    (void)lcm_subscribe(n.lcm, "ADCS_FSW_TABLE", on_table, &n);
+    const int lrc = open_link(&n, &o);
+    if (lrc != 0) { return lrc; }
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
-
-    int rc = 0;
-    double idle_s = 0.0;
-    while (!n.stop && !g_signalled) {
-        const int r = lcm_handle_timeout(n.lcm, 100);
-        if (r < 0) { rc = EXIT_LCM; fprintf(stderr, "adcs_fsw_node: LCM error\n"); break; }
-        if (r == 0) {
-            idle_s = n.activity ? 0.0 : idle_s + 0.1;
-            n.activity = 0;
-            if (idle_s >= idle_timeout_s) {
-                fprintf(stderr, "adcs_fsw_node: no traffic for %.1f s, exiting\n", idle_timeout_s);
-                rc = EXIT_IDLE;
-                break;
-            }
-        } else {
-            idle_s = 0.0;
-        }
-    }
-    fprintf(stderr, "adcs_fsw_node[%s]: %ld steps run, %ld repeats answered, table v%d crc 0x%08x (%d loaded, %d refused, "
-            "%ld scrub reloads), drops:", ADCS_VARIANT_NAME, n.steps_run, n.repeats, (int)n.fsw.tbl.id.version,
-            (unsigned)n.fsw.tbl.id.crc, (int)n.fsw.tbl.load_count, (int)n.fsw.tbl.reject_count, n.table_reloads);
-    for (int i = 0; i < ADCS_APP_DROP_SLOTS; ++i) { fprintf(stderr, " %d", (int)n.drops[i]); }
-    fprintf(stderr, "\n");
-    if (n.drops[ADCS_APP_DROP_RUN_ID] != 0 || n.drops[ADCS_APP_DROP_SEQUENCE] != 0) {
-        fprintf(stderr, "adcs_fsw_node: FOREIGN TRAFFIC refused: %d messages of another run, %d out of sequence\n",
-                (int)n.drops[ADCS_APP_DROP_RUN_ID], (int)n.drops[ADCS_APP_DROP_SEQUENCE]);
-    }
-    if (summary != NULL) { write_summary(&n, summary); }
+    const int rc = serve(&n, o.idle_timeout_s);
+    print_totals(&n);
+    if (o.summary != NULL) { write_summary(&n, o.summary); }
     if (n.lcm_tx != n.lcm) { lcm_destroy(n.lcm_tx); }
     lcm_destroy(n.lcm);
     return rc;
