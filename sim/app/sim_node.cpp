@@ -360,6 +360,24 @@ int load_table(lcm_t* lcm, lcm_t* lcm_rx, Rx& rx, const adcs_fsw_table_t& msg, c
   return kExitOk;
 }
 
+// An option's number, the whole text, finite and within [lo, hi] (std::stoi and std::stod take "5x" as 5 and
+// "inf", and their own errors name no option).
+double number_opt(const char* name, const std::string& text, double lo, double hi) {
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v) || v < lo || v > hi) {
+    throw std::runtime_error(std::string(name) + " needs a number in [" + fmt_double(lo) + ", " + fmt_double(hi) +
+                             "], got '" + text + "'");
+  }
+  return v;
+}
+
+int int_opt(const char* name, const std::string& text, int lo, int hi) {
+  const double v = number_opt(name, text, lo, hi);
+  if (v != std::floor(v)) throw std::runtime_error(std::string(name) + " needs a whole number, got '" + text + "'");
+  return static_cast<int>(v);
+}
+
 int parse_args(int argc, char** argv, Options& o) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -372,9 +390,9 @@ int parse_args(int argc, char** argv, Options& o) {
     else if (a == "--reply-url") o.reply_url = next("--reply-url");
     else if (a == "--log") o.log_path = next("--log");
     else if (a == "--summary") o.summary_path = next("--summary");
-    else if (a == "--timeout-ms") o.timeout_ms = std::stoi(next("--timeout-ms"));
-    else if (a == "--retries") o.retries = std::stoi(next("--retries"));
-    else if (a == "--realtime") o.realtime = std::stod(next("--realtime"));
+    else if (a == "--timeout-ms") o.timeout_ms = int_opt("--timeout-ms", next("--timeout-ms"), 1, 3600000);
+    else if (a == "--retries") o.retries = int_opt("--retries", next("--retries"), 0, 1000000);
+    else if (a == "--realtime") o.realtime = number_opt("--realtime", next("--realtime"), 0.0, 1e6);
     else if (a == "--print-fsw-table") o.print_fsw_table = true;
     else if (a == "--progress") o.progress = true;
     else if (a == "--echo") o.echo_path = next("--echo");
@@ -383,15 +401,13 @@ int parse_args(int argc, char** argv, Options& o) {
     else if (a == "--truth-bus") o.publish_truth = true;
     else if (a == "--per-channel") o.per_channel = true;
     else if (a == "--allow-long-run") o.allow_long_run = true;
-    else if (a == "--disk-margin-mb") o.disk_margin_mb = std::stod(next("--disk-margin-mb"));
+    else if (a == "--disk-margin-mb") o.disk_margin_mb = number_opt("--disk-margin-mb", next("--disk-margin-mb"), 0.0, 1e9);
     else if (!a.empty() && a[0] == '-') throw std::runtime_error("unknown option " + a);
     else if (o.scenario.empty()) o.scenario = a;
     else throw std::runtime_error("more than one scenario given: " + a);
   }
   if (o.scenario.empty()) throw std::runtime_error("no scenario given");
   if (o.link != "lcm" && o.link != "inproc") throw std::runtime_error("--link must be lcm or inproc");
-  if (o.timeout_ms <= 0 || o.retries < 0 || !(o.realtime >= 0.0) || !(o.disk_margin_mb >= 0.0))
-    throw std::runtime_error("--timeout-ms must be > 0, --retries >= 0, --realtime >= 0, --disk-margin-mb >= 0");
   return 0;
 }
 

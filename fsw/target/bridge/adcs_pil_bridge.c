@@ -640,14 +640,32 @@ static void write_summary(const bridge_t *b)
     fclose(fp);
 }
 
-/* A decimal integer option within [lo, hi]; 0 on success (atoi has no error report and is undefined on overflow). */
-static int parse_int(const char *s, long lo, long hi, int *out)
+/* A decimal integer option within [lo, hi]; 0 on success, else -1 and a line naming the option (atoi has no error
+ * report and is undefined on overflow). */
+static int parse_int(const char *name, const char *s, long lo, long hi, int *out)
 {
     char *end = NULL;
     errno = 0;
     const long v = strtol(s, &end, 10);
-    if (errno != 0 || end == s || *end != '\0' || v < lo || v > hi) { return -1; }
+    if (errno != 0 || end == s || *end != '\0' || v < lo || v > hi) {
+        fprintf(stderr, "pil_bridge: %s needs a whole number in [%ld, %ld], got '%s'\n", name, lo, hi, s);
+        return -1;
+    }
     *out = (int)v;
+    return 0;
+}
+
+/* A decimal real option within [lo, hi], the whole text and finite; 0 on success, else -1 and a line naming the
+ * option (atof takes "5x" as 5, and "inf"). */
+static int parse_real(const char *name, const char *s, double lo, double hi, double *out)
+{
+    char *end = NULL;
+    const double v = strtod(s, &end);
+    if (end == s || *end != '\0' || !(v >= lo) || !(v <= hi)) {
+        fprintf(stderr, "pil_bridge: %s needs a number in [%g, %g], got '%s'\n", name, lo, hi, s);
+        return -1;
+    }
+    *out = v;
     return 0;
 }
 
@@ -751,7 +769,7 @@ int main(int argc, char **argv)
     int link_timeout_ms = 1000;
     b.o.target = "cortex-m4f";
     adcs_app_run_reset(&b.run);
-    int bad_int = 0;
+    int bad_value = 0; /* an option value out of its range or not a number: usage error */
     for (int i = 1; i < argc; ++i) {
         const int more = i + 1 < argc;
         if (strcmp(argv[i], "--url") == 0 && more) { url = argv[++i]; }
@@ -761,13 +779,13 @@ int main(int argc, char **argv)
         else if (strcmp(argv[i], "--emulator-log") == 0 && more) { b.o.emu_log = argv[++i]; }
         else if (strcmp(argv[i], "--stats") == 0 && more) { b.o.stats = argv[++i]; }
         else if (strcmp(argv[i], "--summary") == 0 && more) { b.o.summary = argv[++i]; }
-        else if (strcmp(argv[i], "--icount-shift") == 0 && more) { bad_int |= parse_int(argv[++i], 0, 10, &b.o.icount_shift); }
+        else if (strcmp(argv[i], "--icount-shift") == 0 && more) { bad_value |= parse_int("--icount-shift", argv[++i], 0, 10, &b.o.icount_shift); }
         else if (strcmp(argv[i], "--port") == 0 && more) { b.o.port = argv[++i]; }
-        else if (strcmp(argv[i], "--baud") == 0 && more) { bad_int |= parse_int(argv[++i], 1, 4000000, &b.o.baud); }
-        else if (strcmp(argv[i], "--link-timeout-ms") == 0 && more) { bad_int |= parse_int(argv[++i], 1, 60000, &link_timeout_ms); }
-        else if (strcmp(argv[i], "--link-retries") == 0 && more) { bad_int |= parse_int(argv[++i], 0, 100, &b.o.link_retries); }
-        else if (strcmp(argv[i], "--reply-timeout-s") == 0 && more) { b.o.reply_timeout_s = atof(argv[++i]); }
-        else if (strcmp(argv[i], "--idle-timeout-s") == 0 && more) { idle_timeout_s = atof(argv[++i]); }
+        else if (strcmp(argv[i], "--baud") == 0 && more) { bad_value |= parse_int("--baud", argv[++i], 1, 4000000, &b.o.baud); }
+        else if (strcmp(argv[i], "--link-timeout-ms") == 0 && more) { bad_value |= parse_int("--link-timeout-ms", argv[++i], 1, 60000, &link_timeout_ms); }
+        else if (strcmp(argv[i], "--link-retries") == 0 && more) { bad_value |= parse_int("--link-retries", argv[++i], 0, 100, &b.o.link_retries); }
+        else if (strcmp(argv[i], "--reply-timeout-s") == 0 && more) { bad_value |= parse_real("--reply-timeout-s", argv[++i], 1e-3, REPLY_TIMEOUT_MAX_S, &b.o.reply_timeout_s); }
+        else if (strcmp(argv[i], "--idle-timeout-s") == 0 && more) { bad_value |= parse_real("--idle-timeout-s", argv[++i], 1e-3, 1e9, &idle_timeout_s); }
         else if (strcmp(argv[i], "--target") == 0 && more) { b.o.target = argv[++i]; }
         else {
             usage(argv[0]);
@@ -781,7 +799,7 @@ int main(int argc, char **argv)
         return EXIT_USAGE;
     }
     if (url == NULL || b.o.image == NULL || !(idle_timeout_s > 0.0) || !(b.o.reply_timeout_s > 0.0) ||
-        !(b.o.reply_timeout_s <= REPLY_TIMEOUT_MAX_S) || bad_int != 0 || b.o.icount_shift < 0 || b.o.icount_shift > 10) {
+        !(b.o.reply_timeout_s <= REPLY_TIMEOUT_MAX_S) || bad_value != 0 || b.o.icount_shift < 0 || b.o.icount_shift > 10) {
         usage(argv[0]);
         return EXIT_USAGE;
     }

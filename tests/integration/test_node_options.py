@@ -1,0 +1,78 @@
+"""The nodes' own command lines and exits: a bad option value is a usage error (exit 2) that names the option and
+the range; the FSW node stops on a signal (exit 0, with the run's totals) and exits 4 after --idle-timeout-s of
+silence."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import DATA, exe
+
+pytestmark = pytest.mark.req("HAR-10")
+
+EXIT_USAGE, EXIT_IDLE = 2, 4
+
+
+@pytest.mark.parametrize("value", ["5x", "", "nan", "inf", "0", "-1", "1e10"])
+def test_a_bad_idle_timeout_is_a_usage_error_naming_it(build: Path, url: str, value: str) -> None:
+    p = subprocess.run([str(exe(build, "fsw", "f64")), "--url", url, "--idle-timeout-s", value],
+                       capture_output=True, text=True, timeout=30)
+    assert p.returncode == EXIT_USAGE
+    assert f"--idle-timeout-s needs a number of seconds > 0, got '{value}'" in p.stderr
+
+
+def test_sigterm_is_a_stop_with_the_totals(build: Path, url: str) -> None:
+    p = subprocess.Popen([str(exe(build, "fsw", "f64")), "--url", url, "--idle-timeout-s", "20"],
+                         stderr=subprocess.PIPE, text=True)
+    time.sleep(0.5)  # in its wait for traffic
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=10)
+    assert p.returncode == 0, err
+    assert "0 steps run" in err and "LCM error" not in err
+
+
+def test_silence_past_the_idle_timeout_is_exit_4(build: Path, url: str) -> None:
+    t0 = time.monotonic()
+    p = subprocess.run([str(exe(build, "fsw", "f64")), "--url", url, "--idle-timeout-s", "0.5"],
+                       capture_output=True, text=True, timeout=30)
+    assert p.returncode == EXIT_IDLE, p.stderr
+    assert "no traffic for 0.5 s, exiting" in p.stderr
+    assert time.monotonic() - t0 >= 0.5
+
+
+@pytest.mark.parametrize("option,value,why", [
+    ("--timeout-ms", "5x", "a number in [1, 3600000]"),
+    ("--timeout-ms", "0", "a number in [1, 3600000]"),
+    ("--timeout-ms", "1.5", "a whole number"),
+    ("--retries", "-1", "a number in [0, 1000000]"),
+    ("--realtime", "inf", "a number in [0, 1000000]"),
+    ("--realtime", "nan", "a number in [0, 1000000]"),
+    ("--disk-margin-mb", "", "a number in [0, 1000000000]"),
+])
+def test_a_bad_sim_option_value_is_a_usage_error_naming_it(build: Path, option: str, value: str, why: str) -> None:
+    p = subprocess.run([str(exe(build, "sim", "f64")), str(DATA / "short_pd_ekf.toml"), "--link", "inproc",
+                        option, value], capture_output=True, text=True, timeout=30)
+    assert p.returncode == EXIT_USAGE
+    assert p.stderr.splitlines()[0] == f"adcs_sim_node: {option} needs {why}, got '{value}'"
+
+
+@pytest.mark.parametrize("option,value,why", [
+    ("--idle-timeout-s", "5x", "a number in [0.001, 1e+09]"),
+    ("--reply-timeout-s", "inf", "a number in [0.001, 3600]"),
+    ("--link-retries", "1000", "a whole number in [0, 100]"),
+    ("--baud", "9600.5", "a whole number in [1, 4000000]"),
+])
+def test_a_bad_bridge_option_value_is_a_usage_error_naming_it(build: Path, url: str, option: str, value: str,
+                                                              why: str) -> None:
+    bridge = build / "fsw" / "target" / "adcs_pil_bridge"
+    if not bridge.is_file():
+        pytest.fail(f"{bridge} missing: build target adcs_pil_bridge")
+    p = subprocess.run([str(bridge), "--url", url, "--image", "unused.elf", option, value], capture_output=True,
+                       text=True, timeout=30)
+    assert p.returncode == EXIT_USAGE
+    assert p.stderr.splitlines()[0] == f"pil_bridge: {option} needs {why}, got '{value}'"
