@@ -26,10 +26,21 @@ def test_a_bad_idle_timeout_is_a_usage_error_naming_it(build: Path, url: str, va
     assert f"--idle-timeout-s needs a number of seconds > 0, got '{value}'" in p.stderr
 
 
+def _wait_until_catching(pid: int, sig: int, timeout_s: float = 20.0) -> None:
+    """Until the process catches sig (its bit in SigCgt of /proc/PID/status): a signal sent before would kill it."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+            if line.startswith("SigCgt:") and (int(line.split()[1], 16) >> (sig - 1)) & 1:
+                return
+        time.sleep(0.01)
+    pytest.fail(f"process {pid} did not install its handler of signal {sig} within {timeout_s} s")
+
+
 def test_sigterm_is_a_stop_with_the_totals(build: Path, url: str) -> None:
     p = subprocess.Popen([str(exe(build, "fsw", "f64")), "--url", url, "--idle-timeout-s", "20"],
                          stderr=subprocess.PIPE, text=True)
-    time.sleep(0.5)  # in its wait for traffic
+    _wait_until_catching(p.pid, signal.SIGTERM)  # its handler is in place: it is in its wait for traffic
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=10)
     assert p.returncode == 0, err
