@@ -1,6 +1,6 @@
-"""The nodes' own command lines and exits: a bad option value is a usage error (exit 2) that names the option and
-the range; the FSW node stops on a signal (exit 0, with the run's totals) and exits 4 after --idle-timeout-s of
-silence."""
+"""The FSW and sim nodes' own command lines and exits (the PIL bridge's: tests/target/test_pil_serial.py): a bad
+option value is a usage error (exit 2) that names the option and the range; the FSW node stops on a signal (exit 0,
+with the run's totals) and exits 4 after --idle-timeout-s of silence."""
 
 from __future__ import annotations
 
@@ -71,19 +71,3 @@ def test_a_bad_sim_option_value_is_a_usage_error_naming_it(build: Path, option: 
     assert p.returncode == EXIT_USAGE
     assert p.stderr.splitlines()[0] == f"adcs_sim_node: {option} needs {why}, got '{value}'"
 
-
-@pytest.mark.parametrize("option,value,why", [
-    ("--idle-timeout-s", "5x", "a number in [0.001, 1e+09]"),
-    ("--reply-timeout-s", "inf", "a number in [0.001, 3600]"),
-    ("--link-retries", "1000", "a whole number in [0, 100]"),
-    ("--baud", "9600.5", "a whole number in [1, 4000000]"),
-])
-def test_a_bad_bridge_option_value_is_a_usage_error_naming_it(build: Path, url: str, option: str, value: str,
-                                                              why: str) -> None:
-    bridge = build / "fsw" / "target" / "adcs_pil_bridge"
-    if not bridge.is_file():
-        pytest.fail(f"{bridge} missing: build target adcs_pil_bridge")
-    p = subprocess.run([str(bridge), "--url", url, "--image", "unused.elf", option, value], capture_output=True,
-                       text=True, timeout=30)
-    assert p.returncode == EXIT_USAGE
-    assert p.stderr.splitlines()[0] == f"pil_bridge: {option} needs {why}, got '{value}'"

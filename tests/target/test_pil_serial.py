@@ -137,6 +137,21 @@ def test_closed_loop_over_qemu_uart(tmp_path: Path) -> None:
 
 
 @pytest.mark.req("PIL-05")
+@pytest.mark.parametrize("option,value,why", [
+    ("--idle-timeout-s", "5x", "a number in [0.001, 1e+09]"),
+    ("--reply-timeout-s", "inf", "a number in [0.001, 3600]"),
+    ("--link-retries", "1000", "a whole number in [0, 100]"),
+    ("--baud", "9600.5", "a whole number in [1, 4000000]"),
+])
+def test_a_bad_option_value_is_a_usage_error_naming_it(option: str, value: str, why: str) -> None:
+    bridge = build_dir() / "fsw" / "target" / "adcs_pil_bridge"
+    p = subprocess.run([str(bridge), "--url", "udpm://239.255.76.67:7799?ttl=0", "--image",
+                        os.environ["ADCS_PIL_IMAGE"], option, value], capture_output=True, text=True, timeout=30)
+    assert p.returncode == 2
+    assert p.stderr.splitlines()[0] == f"pil_bridge: {option} needs {why}, got '{value}'"
+
+
+@pytest.mark.req("PIL-05")
 def test_port_must_be_a_serial_device(tmp_path: Path) -> None:
     bridge = build_dir() / "fsw" / "target" / "adcs_pil_bridge"
     p = subprocess.run([str(bridge), "--url", "udpm://239.255.76.67:7799?ttl=0", "--image",
