@@ -338,9 +338,12 @@ def test_realtime_over_lcm_paces_the_run(tmp_path: Path) -> None:
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_an_interrupted_run_is_marked_incomplete_and_exits_130(tmp_path: Path, sig: signal.Signals) -> None:
     out = tmp_path / "run"
+    # SIGINT at its default in the child, as in a terminal: a test suite started in the background of a script
+    # inherits SIGINT ignored (POSIX, for asynchronous lists), and Python keeps an ignored SIGINT ignored.
     run = subprocess.Popen([sys.executable, "-m", "adcs_harness.cli", "run", str(SHORT), "--link", "inproc", "--out",
                             str(out), "--no-progress", "--realtime", "1", "--set", "simulation.duration_s=30"],
-                           env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                           env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         assert _wait_for(lambda: (out / "run.lcmlog.part").is_file() and bool(_sims(out)))
         time.sleep(0.5)
