@@ -29,6 +29,7 @@
  * exit:  0 stopped by run control or signal (SIGINT, SIGTERM), 2 usage error, 3 LCM error, 4 idle timeout
  */
 #include <inttypes.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -40,6 +41,7 @@
 #include <lcm/lcm.h>
 
 #include "adcs_app_codec.h"
+#include "adcs_app_opt.h"
 #include "adcs_app_table.h"
 
 #define EXIT_USAGE 2
@@ -331,17 +333,6 @@ typedef struct {
     double idle_timeout_s; /* [s] exit after this long without traffic */
 } node_opts_t;
 
-/* A positive finite number of seconds, the whole text (strtod with an end check: "5x", "", "nan" and "inf" are
- * refused, where atof would take 5, 0, NaN and Inf); 0 when text is not one. */
-static int parse_seconds(const char *text, double *out)
-{
-    char *end = NULL;
-    const double v = strtod(text, &end);
-    if ((end == text) || (*end != '\0') || !(v > 0.0) || !(v <= 1.0e9)) { return 0; }
-    *out = v;
-    return 1;
-}
-
 /* 1 when argv holds a valid option set (then in *o), else 0 (usage printed). */
 static int parse_options(int argc, char **argv, node_opts_t *o)
 {
@@ -356,7 +347,8 @@ static int parse_options(int argc, char **argv, node_opts_t *o)
         } else if ((strcmp(argv[i], "--reply-url") == 0) && has_value) {
             o->reply_url = argv[++i];
         } else if ((strcmp(argv[i], "--idle-timeout-s") == 0) && has_value) {
-            if (parse_seconds(argv[++i], &o->idle_timeout_s) == 0) {
+            /* > 0: from the smallest positive double ("5x", "", "nan", "inf" refused: adcs_app_parse_real) */
+            if (adcs_app_parse_real(argv[++i], nextafter(0.0, 1.0), 1.0e9, &o->idle_timeout_s) != 0) {
                 fprintf(stderr, "adcs_fsw_node: --idle-timeout-s needs a number of seconds > 0, got '%s'\n", argv[i]);
                 usage(argv[0]);
                 return 0;

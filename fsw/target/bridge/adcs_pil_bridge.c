@@ -53,6 +53,7 @@
 #include <lcm/lcm.h>
 
 #include "adcs_app_codec.h"
+#include "adcs_app_opt.h"
 #include "adcs_app_table.h"
 #include "adcs_frame.h"
 
@@ -655,17 +656,14 @@ static int parse_int(const char *name, const char *s, long lo, long hi, int *out
     return 0;
 }
 
-/* A decimal real option within [lo, hi], the whole text and finite; 0 on success, else -1 and a line naming the
- * option (atof takes "5x" as 5, and "inf"). */
+/* A decimal real option within [lo, hi] (adcs_app_parse_real); 0 on success, else -1 and a line naming the
+ * option. */
 static int parse_real(const char *name, const char *s, double lo, double hi, double *out)
 {
-    char *end = NULL;
-    const double v = strtod(s, &end);
-    if (end == s || *end != '\0' || !(v >= lo) || !(v <= hi)) {
+    if (adcs_app_parse_real(s, lo, hi, out) != 0) {
         fprintf(stderr, "pil_bridge: %s needs a number in [%g, %g], got '%s'\n", name, lo, hi, s);
         return -1;
     }
-    *out = v;
     return 0;
 }
 
@@ -798,8 +796,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "pil_bridge: unknown --target %s (cortex-m4f or cortex-m3)\n", b.o.target);
         return EXIT_USAGE;
     }
-    if (url == NULL || b.o.image == NULL || !(idle_timeout_s > 0.0) || !(b.o.reply_timeout_s > 0.0) ||
-        !(b.o.reply_timeout_s <= REPLY_TIMEOUT_MAX_S) || bad_value != 0 || b.o.icount_shift < 0 || b.o.icount_shift > 10) {
+    if (url == NULL || b.o.image == NULL || bad_value != 0) { /* every number was checked against its range above */
         usage(argv[0]);
         return EXIT_USAGE;
     }
