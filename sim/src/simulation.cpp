@@ -74,13 +74,13 @@ const SensorFrame& Simulation::sensors() {
   history_[history_next_] = std::make_pair(plant_.q_BN(), plant_.w_BN_B());
   const std::size_t newest = history_next_;
   history_next_ = (history_next_ + 1U) % history_.size();
-  history_count_ = std::min(history_count_ + 1U, history_.size());
   frame_.step = k_;
   frame_.t = time();
   frame_.star_tracker_enabled = sc_.star_tracker.enabled;
   frame_.new_star_sample = false;
   if (sc_.star_tracker.enabled && (k_ % star_decimation_) == 0) {
-    const std::int64_t lag = std::min<std::int64_t>(latency_steps_, static_cast<std::int64_t>(history_count_) - 1);
+    // every step k wrote one entry (advance() reads the sensors): k + 1 entries, the ring holds latency + 1
+    const std::int64_t lag = std::min<std::int64_t>(latency_steps_, k_);
     const std::size_t n = history_.size();
     const auto& h = history_[(newest + n - static_cast<std::size_t>(lag)) % n];
     const double t_exp = static_cast<double>(k_ - lag) * sc_.fsw_period_s;

@@ -87,10 +87,9 @@ class Simulation {
   SensorFrame frame_;
   StarTrackerSample last_star_;
   //! Truth (q_BN, w_BN_B) at the last latency_steps_ + 1 FSW steps, for the star tracker's latency: a ring
-  //! allocated once (history_next_: the slot the next step writes; history_count_: slots filled so far).
+  //! allocated once (history_next_: the slot the next step writes).
   std::vector<std::pair<Quat, Vec3>> history_;
   std::size_t history_next_ = 0;
-  std::size_t history_count_ = 0;
   std::vector<bool> fault_done_;
   std::vector<bool> bias_done_;
   std::size_t events_pending_ = 0;  //!< wheel bias and fault events not applied yet
