@@ -121,13 +121,11 @@ def crash_excerpt(log: str, max_lines: int = CRASH_EXCERPT_LINES) -> str:
     seed = _SEED.search(log)
     head = [seed.group(0)] if seed else []  # with the artifact, what reproduces the run that found it
     m = _CRASH_START.search(log)
-    lines = (log[m.start():] if m else log).splitlines()
-    keep = lines[:max_lines]
-    tail = [ln for ln in lines[max_lines:] if ln.startswith(("Base64:", "artifact_prefix=", "Test unit written"))]
     if m is None:
-        keep = lines[-max_lines:]
-        tail = []
-    return "\n".join(head + keep + tail)
+        return "\n".join(head + log.splitlines()[-max_lines:])
+    lines = log[m.start():].splitlines()
+    tail = [ln for ln in lines[max_lines:] if ln.startswith(("Base64:", "artifact_prefix=", "Test unit written"))]
+    return "\n".join(head + lines[:max_lines] + tail)
 
 
 def replay(exe: Path, files: Sequence[Path]) -> bool:
