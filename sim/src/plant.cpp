@@ -106,6 +106,12 @@ State Plant::derivative(const State& x, const EnvironmentAtTime& e) const {
 }
 
 void Plant::derivative_into(const State& x, const EnvironmentAtTime& e, State& dx) const {
+  derivative_n<-1>(x, e, dx);
+}
+
+template <int kWheels>
+void Plant::derivative_n(const State& x, const EnvironmentAtTime& e, State& dx) const {
+  const int n_wheels = (kWheels >= 0) ? kWheels : p_.n_wheels;
   // Written with scalars: the 3-vectors of this hot path cost more in SSE2 shuffles than in arithmetic.
   const double q1 = x(0);
   const double q2 = x(1);
@@ -131,7 +137,7 @@ void Plant::derivative_into(const State& x, const EnvironmentAtTime& e, State& d
   for (int i = 7; i < kStateSize; ++i) {
     dx(i) = 0.0;
   }
-  for (int i = 0; i < p_.n_wheels; ++i) {
+  for (int i = 0; i < n_wheels; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     const WheelParams& wp = p_.wheels[k];
     const WheelCondition& c = cond_[k];
@@ -177,7 +183,7 @@ void Plant::derivative_into(const State& x, const EnvironmentAtTime& e, State& d
   dx(1) = 0.5 * (q4 * wy + (q3 * wx - q1 * wz));
   dx(2) = 0.5 * (q4 * wz + (q1 * wy - q2 * wx));
   dx(3) = -0.5 * (wx * q1 + wy * q2 + wz * q3);
-  for (int i = 0; i < p_.n_wheels; ++i) {
+  for (int i = 0; i < n_wheels; ++i) {
     const std::size_t k = static_cast<std::size_t>(i);
     if (cond_[k].failure == WheelFailure::stuck) {
       const Vec3& a = p_.wheels[k].axis_B;
@@ -187,6 +193,16 @@ void Plant::derivative_into(const State& x, const EnvironmentAtTime& e, State& d
 }
 
 void Plant::step(double t, double dt) {
+  // The wheel count as a constant lets the compiler unroll the derivative's wheel loops (same operations).
+  switch (p_.n_wheels) {
+    case 3: step_n<3>(t, dt); break;
+    case 4: step_n<4>(t, dt); break;
+    default: step_n<-1>(t, dt); break;
+  }
+}
+
+template <int kWheels>
+void Plant::step_n(double t, double dt) {
   EnvironmentAtTime e0;
   EnvironmentAtTime eh;
   EnvironmentAtTime e1;
@@ -204,10 +220,10 @@ void Plant::step(double t, double dt) {
   State k2;
   State k3;
   State k4;
-  derivative_into(x_, e0, k1);
-  derivative_into(x_ + (0.5 * dt) * k1, eh, k2);
-  derivative_into(x_ + (0.5 * dt) * k2, eh, k3);
-  derivative_into(x_ + dt * k3, e1, k4);
+  derivative_n<kWheels>(x_, e0, k1);
+  derivative_n<kWheels>(x_ + (0.5 * dt) * k1, eh, k2);
+  derivative_n<kWheels>(x_ + (0.5 * dt) * k2, eh, k3);
+  derivative_n<kWheels>(x_ + dt * k3, e1, k4);
   x_ += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
   x_.head<4>().normalize();
   for (int i = 0; i < p_.n_wheels; ++i) {

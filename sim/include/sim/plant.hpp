@@ -104,6 +104,11 @@ class Plant {
   void update_mode_inertia();
   /// dx = f(x) for the time-only environment e (no allocation; the hot path of step()).
   void derivative_into(const State& x, const EnvironmentAtTime& e, State& dx) const;
+  /// derivative_into with the wheel count fixed at compile time (kWheels >= 0) or read from the params (-1).
+  template <int kWheels>
+  void derivative_n(const State& x, const EnvironmentAtTime& e, State& dx) const;
+  template <int kWheels>
+  void step_n(double t, double dt);
 
   PlantParams p_;
   Environment env_;
