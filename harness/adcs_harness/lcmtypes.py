@@ -53,6 +53,9 @@ def load(build: Path | None = None) -> ModuleType:
         except ModuleNotFoundError:  # a build tree of an older contract than this harness
             raise BuildNotFoundError(f"{path}: the generated LCM types have no {name} (a build of another version of "
                                      "lcmtypes/): rebuild it, target adcs_lcmtypes_py") from None
+        if not isinstance(getattr(pkg, name), type):  # the package's __init__.py lacks the type's import
+            raise BuildNotFoundError(f"{path}: the generated package adcs does not export the class {name} (an "
+                                     "incomplete __init__.py): rebuild it, target adcs_lcmtypes_py")
     return pkg
 
 

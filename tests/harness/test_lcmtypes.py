@@ -57,3 +57,29 @@ def test_a_build_of_an_older_contract_is_named_not_a_traceback(tmp_path: Path) -
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == (f"{pkg.parent}: the generated LCM types have no {lcmtypes.TYPE_NAMES[0]} (a build of "
                                 "another version of lcmtypes/): rebuild it, target adcs_lcmtypes_py")
+
+
+@pytest.mark.req("HAR-12")
+def test_a_package_that_does_not_export_a_type_is_named(tmp_path: Path) -> None:
+    """A generated package whose __init__.py lost a type's import (the class is then shadowed by its submodule) is
+    refused with one line, never handed on to fail later as 'module is not callable'."""
+    import shutil
+    import subprocess
+    import sys
+
+    src = lcmtypes.load().__path__[0]
+    pkg = tmp_path / "lcmgen" / "python" / "adcs"
+    shutil.copytree(src, pkg, ignore=shutil.ignore_patterns("__pycache__"))
+    init = pkg / "__init__.py"
+    init.write_text("".join(line for line in init.read_text().splitlines(keepends=True)
+                            if "import fsw_sensors_t" not in line))
+    code = ("from adcs_harness import lcmtypes\n"
+            "from adcs_harness.paths import BuildNotFoundError\n"
+            "import pathlib, sys\n"
+            "try:\n    lcmtypes.load(pathlib.Path(sys.argv[1]))\n"
+            "except BuildNotFoundError as exc:\n    print(exc)\n")
+    p = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True,
+                       env={"PYTHONPATH": str(repo_root() / "harness")}, timeout=60)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == (f"{pkg.parent}: the generated package adcs does not export the class fsw_sensors_t "
+                                "(an incomplete __init__.py): rebuild it, target adcs_lcmtypes_py")
