@@ -30,17 +30,21 @@ function(adcs_lcm_generate)
     COMMENT "lcm-gen the interface contract"
     VERBATIM)
 
+  # Only this target lists the outputs as its own: the others depend on it. A Makefile generator runs the
+  # rule once per target that lists its outputs, in parallel under -j, which is the same race again.
   add_custom_target(adcs_lcmtypes_gen DEPENDS ${all_outputs})
 
   add_library(adcs_lcmtypes_c STATIC ${c_srcs})
   target_include_directories(adcs_lcmtypes_c PUBLIC ${ADCS_LCMGEN_DIR}/c)
   target_link_libraries(adcs_lcmtypes_c PUBLIC PkgConfig::LCM)
   set_target_properties(adcs_lcmtypes_c PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  add_dependencies(adcs_lcmtypes_c adcs_lcmtypes_gen)
 
   add_library(adcs_lcmtypes_cpp INTERFACE)
   target_include_directories(adcs_lcmtypes_cpp INTERFACE ${ADCS_LCMGEN_DIR}/cpp)
   target_link_libraries(adcs_lcmtypes_cpp INTERFACE PkgConfig::LCM)
   add_dependencies(adcs_lcmtypes_cpp adcs_lcmtypes_gen)
 
-  add_custom_target(adcs_lcmtypes_py ALL DEPENDS ${all_outputs})
+  add_custom_target(adcs_lcmtypes_py ALL)
+  add_dependencies(adcs_lcmtypes_py adcs_lcmtypes_gen)
 endfunction()
