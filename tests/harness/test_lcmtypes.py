@@ -38,25 +38,31 @@ def test_star_tracker_roundtrip_is_bit_exact() -> None:
         adcs.wheel_cmd_t.decode(msg.encode())  # another type's fingerprint is refused
 
 
-@pytest.mark.req("HAR-12")
-def test_a_build_of_an_older_contract_is_named_not_a_traceback(tmp_path: Path) -> None:
-    """Generated types of another lcmtypes/ version (a type missing): one line naming the folder and the type."""
+def _load_error(build: Path) -> str:
+    """What lcmtypes.load(build) says when it refuses the build, loaded in a fresh interpreter (the package adcs
+    of this process is already imported)."""
     import subprocess
     import sys
 
-    pkg = tmp_path / "lcmgen" / "python" / "adcs"
-    pkg.mkdir(parents=True)
-    (pkg / "__init__.py").write_text("")
     code = ("from adcs_harness import lcmtypes\n"
             "from adcs_harness.paths import BuildNotFoundError\n"
             "import pathlib, sys\n"
             "try:\n    lcmtypes.load(pathlib.Path(sys.argv[1]))\n"
             "except BuildNotFoundError as exc:\n    print(exc)\n")
-    p = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True,
+    p = subprocess.run([sys.executable, "-c", code, str(build)], capture_output=True, text=True,
                        env={"PYTHONPATH": str(repo_root() / "harness")}, timeout=60)
     assert p.returncode == 0, p.stderr
-    assert p.stdout.strip() == (f"{pkg.parent}: the generated LCM types have no {lcmtypes.TYPE_NAMES[0]} (a build of "
-                                "another version of lcmtypes/): rebuild it, target adcs_lcmtypes_py")
+    return p.stdout.strip()
+
+
+@pytest.mark.req("HAR-12")
+def test_a_build_of_an_older_contract_is_named_not_a_traceback(tmp_path: Path) -> None:
+    """Generated types of another lcmtypes/ version (a type missing): one line naming the folder and the type."""
+    pkg = tmp_path / "lcmgen" / "python" / "adcs"
+    pkg.mkdir(parents=True)
+    (pkg / "__init__.py").write_text("")
+    assert _load_error(tmp_path) == (f"{pkg.parent}: the generated LCM types have no {lcmtypes.TYPE_NAMES[0]} "
+                                     "(a build of another version of lcmtypes/): rebuild it, target adcs_lcmtypes_py")
 
 
 @pytest.mark.req("HAR-12")
@@ -64,8 +70,6 @@ def test_a_package_that_does_not_export_a_type_is_named(tmp_path: Path) -> None:
     """A generated package whose __init__.py lost a type's import (the class is then shadowed by its submodule) is
     refused with one line, never handed on to fail later as 'module is not callable'."""
     import shutil
-    import subprocess
-    import sys
 
     src = lcmtypes.load().__path__[0]
     pkg = tmp_path / "lcmgen" / "python" / "adcs"
@@ -73,13 +77,5 @@ def test_a_package_that_does_not_export_a_type_is_named(tmp_path: Path) -> None:
     init = pkg / "__init__.py"
     init.write_text("".join(line for line in init.read_text().splitlines(keepends=True)
                             if "import fsw_sensors_t" not in line))
-    code = ("from adcs_harness import lcmtypes\n"
-            "from adcs_harness.paths import BuildNotFoundError\n"
-            "import pathlib, sys\n"
-            "try:\n    lcmtypes.load(pathlib.Path(sys.argv[1]))\n"
-            "except BuildNotFoundError as exc:\n    print(exc)\n")
-    p = subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True, text=True,
-                       env={"PYTHONPATH": str(repo_root() / "harness")}, timeout=60)
-    assert p.returncode == 0, p.stderr
-    assert p.stdout.strip() == (f"{pkg.parent}: the generated package adcs does not export the class fsw_sensors_t "
-                                "(an incomplete __init__.py): rebuild it, target adcs_lcmtypes_py")
+    assert _load_error(tmp_path) == (f"{pkg.parent}: the generated package adcs does not export the class "
+                                     "fsw_sensors_t (an incomplete __init__.py): rebuild it, target adcs_lcmtypes_py")
