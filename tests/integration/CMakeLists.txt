@@ -6,9 +6,13 @@ add_test(NAME integration_lockstep
 set_tests_properties(integration_lockstep PROPERTIES LABELS "integration;pytest" TIMEOUT 1500
   ENVIRONMENT "ADCS_BUILD_DIR=${CMAKE_BINARY_DIR};PYTEST_ADDOPTS=--rootdir=${CMAKE_SOURCE_DIR} --junitxml=${ADCS_JUNIT_DIR}/pytest/integration_lockstep.xml")
 
-# Closed-loop throughput figures (printed, not asserted): in-process and over LCM.
-add_test(NAME bench_closed_loop COMMAND ${CMAKE_SOURCE_DIR}/tools/bench_loop ${CMAKE_BINARY_DIR})
-set_tests_properties(bench_closed_loop PROPERTIES LABELS "bench" TIMEOUT 300)
+# Closed-loop throughput figures (printed, not asserted): in-process and over LCM, and the same-run ratios against
+# the tree before one-message-per-step lockstep and the batched event log (ICD 2, docs/architecture.md), built from
+# the clone's history by the bench itself.
+set(ADCS_BENCH_BASELINE_REV 8171644df2175903d8d2de61d5941aaeb3569458)
+add_test(NAME bench_closed_loop
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/bench_loop --baseline-rev ${ADCS_BENCH_BASELINE_REV} ${CMAKE_BINARY_DIR})
+set_tests_properties(bench_closed_loop PROPERTIES LABELS "bench" TIMEOUT 600)
 
 # Monte Carlo throughput (printed, not asserted but for the equality of the rows): a short campaign on Dask and on a
 # plain process pool in the same run, the Dask overhead between them. The 1000-case figure: tools/bench_mc (on demand).
