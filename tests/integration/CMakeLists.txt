@@ -12,9 +12,11 @@ set_tests_properties(integration_lockstep PROPERTIES LABELS "integration;pytest"
 set(ADCS_BENCH_BASELINE_REV 8171644df2175903d8d2de61d5941aaeb3569458)
 add_test(NAME bench_closed_loop
   COMMAND ${CMAKE_SOURCE_DIR}/tools/bench_loop --baseline-rev ${ADCS_BENCH_BASELINE_REV} ${CMAKE_BINARY_DIR})
-set_tests_properties(bench_closed_loop PROPERTIES LABELS "bench" TIMEOUT 600)
+# Alone on the machine (RUN_SERIAL): its figures are throughput of both CPUs (the log's writer thread takes the
+# second), which another test running beside it would take.
+set_tests_properties(bench_closed_loop PROPERTIES LABELS "bench" TIMEOUT 600 RUN_SERIAL TRUE)
 
 # Monte Carlo throughput (printed, not asserted but for the equality of the rows): a short campaign on Dask and on a
 # plain process pool in the same run, the Dask overhead between them. The 1000-case figure: tools/bench_mc (on demand).
 add_test(NAME bench_monte_carlo COMMAND ${CMAKE_SOURCE_DIR}/tools/bench_mc 40 ${CMAKE_BINARY_DIR})
-set_tests_properties(bench_monte_carlo PROPERTIES LABELS "bench;REQ:MC-02" TIMEOUT 600)
+set_tests_properties(bench_monte_carlo PROPERTIES LABELS "bench;REQ:MC-02" TIMEOUT 600 RUN_SERIAL TRUE)  # 2 workers: alone too
