@@ -10,10 +10,11 @@
 
 #include <stdint.h>
 
+#include "fix_bench.h"
+
 #define BENCH_N 256
 
 void fix_bench_reset(void);
-void fix_bench_mark(int32_t phase);
 int64_t fix_bench_nop(int64_t a, int64_t b);
 
 static int64_t opa[BENCH_N];
@@ -38,7 +39,6 @@ static int64_t operand(uint32_t lo, uint32_t hi, int sgn)
     return ((sgn != 0) && ((r & 0x100u) != 0u)) ? -v : v;
 }
 
-__attribute__((noinline)) void fix_bench_mark(int32_t phase) { __asm__ volatile("" ::"r"(phase) : "memory"); }
 __attribute__((noinline)) int64_t fix_bench_nop(int64_t a, int64_t b)
 {
     __asm__ volatile("" ::: "memory");
@@ -86,5 +86,6 @@ uint64_t fix_bench_main(void)
     x ^= run(7, s_sin);
     x ^= run(8, s_cos);
     x ^= run(9, adcs_atan2);
+    x ^= fix_bench_kernels(10);
     return x;
 }

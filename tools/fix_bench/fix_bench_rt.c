@@ -1,6 +1,7 @@
 /**
  * @file fix_bench_rt.c
- * @brief Minimal run time of the microbenchmark: vector table, .data/.bss set-up, semihosting output/exit.
+ * @brief Minimal run time of the microbenchmark: vector table, FPU access (M4F), .data/.bss set-up, semihosting
+ *        output/exit.
  */
 #include <stdint.h>
 
@@ -27,6 +28,11 @@ static void put_hex(uint64_t v)
 
 void fix_bench_reset(void)
 {
+#if defined(__ARM_FP)
+    /* Cortex-M4F: full access to CP10/CP11 (the FPU) before the first floating-point instruction */
+    *(volatile uint32_t *)0xE000ED88u |= 0xFu << 20;
+    __asm__ volatile("dsb\n\tisb" ::: "memory");
+#endif
     uint32_t *s = &__data_load;
     for (uint32_t *d = &__data_start; d < &__data_end; ++d) { *d = *s++; }
     for (uint32_t *d = &__bss_start; d < &__bss_end; ++d) { *d = 0u; }

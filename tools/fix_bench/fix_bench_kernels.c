@@ -1,0 +1,243 @@
+/**
+ * @file fix_bench_kernels.c
+ * @brief The EKF's covariance propagation F P F^T as a benchmark kernel, in two arithmetics:
+ *        - in the build's flight scalar (adcs_real.h: Q23.40 for fix, binary32 for f32), with the same calls and
+ *          the same order as the EKF's prediction (adcs_ekf.c: G = F P column by column, then the upper triangle
+ *          of G F^T, F = Omega(w) written out per row);
+ *        - in 32-bit q31 storage with 64-bit accumulators (CMSIS-DSP's arm_mat_mult_q31 convention), the candidate
+ *          for the fixed-point core: F in Q1.30, P and G in Q(-15).46 (the EKF variances reach 1.0e-5 < 2^-15),
+ *          four 32 x 32 -> 64 products summed exactly, then rounded to nearest and saturated (counted).
+ *        tools/fix_bench/run counts the instructions of each on the Cortex-M3 (fix) and on the Cortex-M4F (f32). The
+ *        q31 kernel is a measurement of what the format would cost, not flight code.
+ */
+#include "adcs/adcs_real.h"
+
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "fix_bench.h"
+
+/* F = Omega(w) by its seven numbers (c, psi, -psi), as ekf_omega_t. */
+typedef struct {
+    adcs_real_t c, p1, p2, p3, n1, n2, n3;
+} kf_real_t;
+typedef struct {
+    int32_t c, p1, p2, p3, n1, n2, n3; /* Q1.30 */
+} kf_q31_t;
+
+static kf_real_t f_real[FIX_BENCH_K];
+static adcs_cov_t p_real[FIX_BENCH_K][4][4];
+static kf_q31_t f_q31[FIX_BENCH_K];
+static int32_t p_q31[FIX_BENCH_K][4][4]; /* Q(-15).46 */
+static double f_dbl[FIX_BENCH_K][4][4];
+static double p_dbl[FIX_BENCH_K][4][4];
+static int32_t q31_sat; /* saturations of the q31 kernel (none expected: F is orthogonal, |C_ij| <= max C_ii) */
+
+#define Q30 1073741824.0     /* 2^30: Q1.30 */
+#define Q46 70368744177664.0 /* 2^46: Q(-15).46 */
+
+static uint64_t krng = 0x2545F4914F6CDD1Du;
+static double uniform(void) /* [0, 1) */
+{
+    krng ^= krng << 13;
+    krng ^= krng >> 7;
+    krng ^= krng << 17;
+    return (double)(krng >> 11) * (1.0 / 9007199254740992.0);
+}
+
+static int32_t to_q(double x, double scale)
+{
+    const double y = x * scale;
+    return (int32_t)(int64_t)((y < 0.0) ? (y - 0.5) : (y + 0.5));
+}
+
+/* |w| up to 0.25 rad/s, dt = 0.01 s: c = cos(x), psi = (dt/2) sinc(x) w, x = |w| dt / 2 (series, x < 2e-3);
+ * P symmetric with variances 1e-9, 1e-8, .. 1e-5 and correlations in (-0.5, 0.5). */
+static void kernels_fill(void)
+{
+    for (int k = 0; k < FIX_BENCH_K; ++k) {
+        double w[3];
+        double w2 = 0.0;
+        for (int i = 0; i < 3; ++i) {
+            w[i] = (uniform() - 0.5) * 0.5;
+            w2 += w[i] * w[i];
+        }
+        const double h = 0.005;
+        const double x2 = w2 * h * h;
+        const double c = 1.0 - x2 / 2.0 + x2 * x2 / 24.0;
+        const double s = h * (1.0 - x2 / 6.0 + x2 * x2 / 120.0);
+        const double o[7] = {c, w[0] * s, w[1] * s, w[2] * s, -w[0] * s, -w[1] * s, -w[2] * s};
+        /* rows of ekf_fdot: (c, p3, n2, p1), (n3, c, p1, p2), (p2, n1, c, p3), (n1, n2, n3, c) */
+        const int idx[4][4] = {{0, 3, 5, 1}, {6, 0, 1, 2}, {2, 4, 0, 3}, {4, 5, 6, 0}};
+        for (int i = 0; i < 4; ++i) {
+            for (int j = 0; j < 4; ++j) { f_dbl[k][i][j] = o[idx[i][j]]; }
+        }
+        f_real[k] = (kf_real_t){adcs_r(o[0]), adcs_r(o[1]), adcs_r(o[2]), adcs_r(o[3]), adcs_r(o[4]), adcs_r(o[5]),
+                                adcs_r(o[6])};
+        f_q31[k] = (kf_q31_t){to_q(o[0], Q30), to_q(o[1], Q30), to_q(o[2], Q30), to_q(o[3], Q30), to_q(o[4], Q30),
+                              to_q(o[5], Q30), to_q(o[6], Q30)};
+        double var[4];
+        for (int i = 0; i < 4; ++i) {
+            const int m = (int)(uniform() * 5.0); /* variance 1e-9 .. 1e-5 */
+            double v = 1.0e-9;
+            for (int n = 0; n < m; ++n) { v *= 10.0; }
+            var[i] = v;
+        }
+        for (int i = 0; i < 4; ++i) {
+            for (int j = i; j < 4; ++j) {
+                double x = var[i];
+                if (j != i) {
+                    x = (uniform() - 0.5) * ((var[i] < var[j]) ? var[i] : var[j]);
+                }
+                p_dbl[k][i][j] = x;
+                p_dbl[k][j][i] = x;
+                p_real[k][i][j] = adcs_cov_r(x);
+                p_real[k][j][i] = p_real[k][i][j];
+                p_q31[k][i][j] = to_q(x, Q46);
+                p_q31[k][j][i] = p_q31[k][i][j];
+            }
+        }
+    }
+}
+
+/* ekf_fdot of adcs_ekf.c: row i of F times x, the same calls in the same order. */
+static inline adcs_real_t fdot_real(const kf_real_t *f, int i, adcs_real_t x0, adcs_real_t x1, adcs_real_t x2,
+                                    adcs_real_t x3)
+{
+    adcs_real_t e;
+    if (i == 0) {
+        e = adcs_mac(f->p1, x3, adcs_mac(f->n2, x2, adcs_mac(f->p3, x1, adcs_mul(f->c, x0))));
+    } else if (i == 1) {
+        e = adcs_mac(f->p2, x3, adcs_mac(f->p1, x2, adcs_mac(f->c, x1, adcs_mul(f->n3, x0))));
+    } else if (i == 2) {
+        e = adcs_mac(f->p3, x3, adcs_mac(f->c, x2, adcs_mac(f->n1, x1, adcs_mul(f->p2, x0))));
+    } else {
+        e = adcs_mac(f->c, x3, adcs_mac(f->n3, x2, adcs_mac(f->n2, x1, adcs_mul(f->n1, x0))));
+    }
+    return e;
+}
+
+/* Round a 64-bit sum of Q1.30 x Q(-15).46 products to Q(-15).46: to nearest, ties up (floor((acc + 2^29) / 2^30);
+ * GCC's >> of a negative int64 is arithmetic), then saturated to the int32 range and counted. One test of the high
+ * word: r fits when r + 2^31 is below 2^32. */
+static inline int32_t q31_round30(int64_t acc)
+{
+    const int64_t r = (acc + ((int64_t)1 << 29)) >> 30;
+    int32_t out = (int32_t)r;
+    if ((((uint64_t)r + 0x80000000u) >> 32) != 0u) {
+        ++q31_sat;
+        out = (r > 0) ? INT32_MAX : INT32_MIN;
+    }
+    return out;
+}
+
+static inline int32_t fdot_q31(const kf_q31_t *f, int i, int32_t x0, int32_t x1, int32_t x2, int32_t x3)
+{
+    int64_t a;
+    if (i == 0) {
+        a = (int64_t)f->c * x0 + (int64_t)f->p3 * x1 + (int64_t)f->n2 * x2 + (int64_t)f->p1 * x3;
+    } else if (i == 1) {
+        a = (int64_t)f->n3 * x0 + (int64_t)f->c * x1 + (int64_t)f->p1 * x2 + (int64_t)f->p2 * x3;
+    } else if (i == 2) {
+        a = (int64_t)f->p2 * x0 + (int64_t)f->n1 * x1 + (int64_t)f->c * x2 + (int64_t)f->p3 * x3;
+    } else {
+        a = (int64_t)f->n1 * x0 + (int64_t)f->n2 * x1 + (int64_t)f->n3 * x2 + (int64_t)f->c * x3;
+    }
+    return q31_round30(a);
+}
+
+/* Upper triangle of F P F^T, row by row (c[0..9] = (0,0) (0,1) (0,2) (0,3) (1,1) ... (3,3)), as ekf_predict. */
+#define KERNEL_BODY(T, FDOT)                                                                                          \
+    T g[4][4];                                                                                                        \
+    for (int j = 0; j < 4; ++j) {                                                                                     \
+        for (int i = 0; i < 4; ++i) { g[i][j] = FDOT(f, i, p[0][j], p[1][j], p[2][j], p[3][j]); }                     \
+    }                                                                                                                 \
+    int n = 0;                                                                                                        \
+    for (int i = 0; i < 4; ++i) {                                                                                     \
+        for (int j = i; j < 4; ++j) { c[n++] = FDOT(f, j, g[i][0], g[i][1], g[i][2], g[i][3]); }                      \
+    }
+
+__attribute__((noinline)) static void fpft_real(const kf_real_t *f, const adcs_cov_t p[4][4], adcs_cov_t c[10])
+{
+    KERNEL_BODY(adcs_cov_t, fdot_real)
+}
+
+__attribute__((noinline)) static void fpft_q31(const kf_q31_t *f, const int32_t p[4][4], int32_t c[10])
+{
+    KERNEL_BODY(int32_t, fdot_q31)
+}
+
+__attribute__((noinline)) static void fpft_nop(const void *f, const void *p, void *c)
+{
+    __asm__ volatile("" ::"r"(f), "r"(p), "r"(c) : "memory");
+}
+
+__attribute__((noinline)) void fix_bench_mark(int32_t phase) { __asm__ volatile("" ::"r"(phase) : "memory"); }
+
+uint64_t fix_bench_kernels(int32_t phase0)
+{
+    uint64_t x = 0u;
+    kernels_fill();
+    adcs_cov_t cr[10];
+    int32_t cq[10];
+    fix_bench_mark(phase0);
+    for (int k = 0; k < FIX_BENCH_K; ++k) { fpft_nop(&f_real[k], p_real[k], cr); }
+    fix_bench_mark(phase0 + 100);
+    fix_bench_mark(phase0 + 1);
+    for (int k = 0; k < FIX_BENCH_K; ++k) {
+        fpft_real(&f_real[k], (const adcs_cov_t(*)[4])p_real[k], cr);
+        for (int n = 0; n < 10; ++n) {
+            uint64_t b = 0u;
+            memcpy(&b, &cr[n], sizeof cr[n]);
+            x ^= b + (uint64_t)n;
+        }
+    }
+    fix_bench_mark(phase0 + 101);
+    q31_sat = 0;
+    fix_bench_mark(phase0 + 2);
+    for (int k = 0; k < FIX_BENCH_K; ++k) {
+        fpft_q31(&f_q31[k], (const int32_t(*)[4])p_q31[k], cq);
+        for (int n = 0; n < 10; ++n) { x ^= (uint64_t)(uint32_t)cq[n] << (n % 4); }
+    }
+    fix_bench_mark(phase0 + 102);
+    return x ^ (uint64_t)q31_sat;
+}
+
+/* Both kernels against F P F^T in double from the same unquantised operands: the largest absolute error of each
+ * [variance units] in err[0] (the build's scalar) and err[1] (q31), and the largest error relative to the scale of
+ * the entry, sqrt(C_ii C_jj), in err[2] and err[3]; operand quantisation included (host only). */
+void fix_bench_kernel_errors(double err[4], int32_t *sat)
+{
+    adcs_cov_t cr[10];
+    int32_t cq[10];
+    for (int n = 0; n < 4; ++n) { err[n] = 0.0; }
+    kernels_fill();
+    q31_sat = 0;
+    for (int k = 0; k < FIX_BENCH_K; ++k) {
+        fpft_real(&f_real[k], (const adcs_cov_t(*)[4])p_real[k], cr);
+        fpft_q31(&f_q31[k], (const int32_t(*)[4])p_q31[k], cq);
+        double e[4][4];
+        for (int i = 0; i < 4; ++i) {
+            for (int j = 0; j < 4; ++j) {
+                e[i][j] = 0.0;
+                for (int a = 0; a < 4; ++a) {
+                    for (int b = 0; b < 4; ++b) { e[i][j] += f_dbl[k][i][a] * p_dbl[k][a][b] * f_dbl[k][j][b]; }
+                }
+            }
+        }
+        int n = 0;
+        for (int i = 0; i < 4; ++i) {
+            for (int j = i; j < 4; ++j) {
+                const double scale = sqrt(e[i][i] * e[j][j]);
+                const double d[2] = {fabs(adcs_cov_to_double(cr[n]) - e[i][j]), fabs((double)cq[n] / Q46 - e[i][j])};
+                for (int m = 0; m < 2; ++m) {
+                    err[m] = (d[m] > err[m]) ? d[m] : err[m];
+                    err[m + 2] = ((d[m] / scale) > err[m + 2]) ? (d[m] / scale) : err[m + 2];
+                }
+                ++n;
+            }
+        }
+    }
+    *sat = q31_sat;
+}
