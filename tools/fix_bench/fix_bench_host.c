@@ -12,9 +12,10 @@ uint64_t fix_bench_main(void);
 int main(void)
 {
     printf("checksum %016" PRIx64 "\n", fix_bench_main());
-    double err[4];
+    double err[4][2];
     int32_t sat = 0;
     fix_bench_kernel_errors(err, &sat);
-    printf("kernel error %.3e q31 %.3e relative %.3e q31 %.3e sat %d\n", err[0], err[1], err[2], err[3], (int)sat);
+    for (int m = 0; m < 4; ++m) { printf("kernel %d error %.3e relative %.3e\n", m, err[m][0], err[m][1]); }
+    printf("q31 saturations %d\n", (int)sat);
     return 0;
 }

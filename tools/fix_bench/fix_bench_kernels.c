@@ -1,12 +1,15 @@
 /**
  * @file fix_bench_kernels.c
- * @brief The EKF's covariance propagation F P F^T as a benchmark kernel, in two arithmetics:
+ * @brief The EKF's covariance propagation as benchmark kernels: F P F^T (the covariance form of adcs_ekf.c) and F S
+ *        (the same propagation of a square-root factor, P = S S^T, S lower-triangular, the process noise left out),
+ *        each in two arithmetics:
  *        - in the build's flight scalar (adcs_real.h: Q23.40 for fix, binary32 for f32), with the same calls and
  *          the same order as the EKF's prediction (adcs_ekf.c: G = F P column by column, then the upper triangle
  *          of G F^T, F = Omega(w) written out per row);
  *        - in 32-bit q31 storage with 64-bit accumulators (CMSIS-DSP's arm_mat_mult_q31 convention), the candidate
- *          for the fixed-point core: F in Q1.30, P and G in Q(-15).46 (the EKF variances reach 1.0e-5 < 2^-15),
- *          four 32 x 32 -> 64 products summed exactly, then rounded to nearest and saturated (counted).
+ *          for the fixed-point core: F in Q1.30, P and G in Q(-15).46 (the EKF variances reach 1.0e-5 < 2^-15), S in
+ *          Q(-7).38 (its entries reach 3.5e-3 < 2^-8); four 32 x 32 -> 64 products summed exactly, then rounded to
+ *          nearest and saturated (counted).
  *        tools/fix_bench/run counts the instructions of each on the Cortex-M3 (fix) and on the Cortex-M4F (f32). The
  *        q31 kernel is a measurement of what the format would cost, not flight code.
  */
@@ -30,12 +33,21 @@ static kf_real_t f_real[FIX_BENCH_K];
 static adcs_cov_t p_real[FIX_BENCH_K][4][4];
 static kf_q31_t f_q31[FIX_BENCH_K];
 static int32_t p_q31[FIX_BENCH_K][4][4]; /* Q(-15).46 */
+static adcs_real_t s_real[FIX_BENCH_K][4][4];
+static int32_t s_q31[FIX_BENCH_K][4][4]; /* Q(-7).38 */
 static double f_dbl[FIX_BENCH_K][4][4];
 static double p_dbl[FIX_BENCH_K][4][4];
+static double s_dbl[FIX_BENCH_K][4][4];
+/* results of the timed phases, checked after them */
+static adcs_cov_t c_real[FIX_BENCH_K][10];
+static int32_t c_q31[FIX_BENCH_K][10];
+static adcs_real_t fs_real_out[FIX_BENCH_K][4][4];
+static int32_t fs_q31_out[FIX_BENCH_K][4][4];
 static int32_t q31_sat; /* saturations of the q31 kernel (none expected: F is orthogonal, |C_ij| <= max C_ii) */
 
 #define Q30 1073741824.0     /* 2^30: Q1.30 */
 #define Q46 70368744177664.0 /* 2^46: Q(-15).46 */
+#define Q38 274877906944.0   /* 2^38: Q(-7).38 */
 
 static uint64_t krng = 0x2545F4914F6CDD1Du;
 static double uniform(void) /* [0, 1) */
@@ -53,7 +65,8 @@ static int32_t to_q(double x, double scale)
 }
 
 /* |w| up to 0.25 rad/s, dt = 0.01 s: c = cos(x), psi = (dt/2) sinc(x) w, x = |w| dt / 2 (series, x < 2e-3);
- * P symmetric with variances 1e-9, 1e-8, .. 1e-5 and correlations in (-0.5, 0.5). */
+ * S lower-triangular with diagonal 3.2e-5, 1e-4, .. 3.2e-3 and entries below it within +-s_ii / 4, P = S S^T:
+ * variances 1e-9 .. 1.2e-5, correlations below 0.5. */
 static void kernels_fill(void)
 {
     for (int k = 0; k < FIX_BENCH_K; ++k) {
@@ -77,25 +90,23 @@ static void kernels_fill(void)
                                 adcs_r(o[6])};
         f_q31[k] = (kf_q31_t){to_q(o[0], Q30), to_q(o[1], Q30), to_q(o[2], Q30), to_q(o[3], Q30), to_q(o[4], Q30),
                               to_q(o[5], Q30), to_q(o[6], Q30)};
-        double var[4];
         for (int i = 0; i < 4; ++i) {
-            const int m = (int)(uniform() * 5.0); /* variance 1e-9 .. 1e-5 */
-            double v = 1.0e-9;
-            for (int n = 0; n < m; ++n) { v *= 10.0; }
-            var[i] = v;
+            const int m = (int)(uniform() * 5.0);
+            double d = 3.1622776601683795e-5; /* sqrt(1e-9) */
+            for (int n = 0; n < m; ++n) { d *= 3.1622776601683795; }
+            for (int j = 0; j < 4; ++j) {
+                s_dbl[k][i][j] = (j < i) ? ((uniform() - 0.5) * 0.5 * d) : ((j == i) ? d : 0.0);
+            }
         }
         for (int i = 0; i < 4; ++i) {
-            for (int j = i; j < 4; ++j) {
-                double x = var[i];
-                if (j != i) {
-                    x = (uniform() - 0.5) * ((var[i] < var[j]) ? var[i] : var[j]);
-                }
+            for (int j = 0; j < 4; ++j) {
+                double x = 0.0;
+                for (int n = 0; n < 4; ++n) { x += s_dbl[k][i][n] * s_dbl[k][j][n]; }
                 p_dbl[k][i][j] = x;
-                p_dbl[k][j][i] = x;
                 p_real[k][i][j] = adcs_cov_r(x);
-                p_real[k][j][i] = p_real[k][i][j];
                 p_q31[k][i][j] = to_q(x, Q46);
-                p_q31[k][j][i] = p_q31[k][i][j];
+                s_real[k][i][j] = adcs_r(s_dbl[k][i][j]);
+                s_q31[k][i][j] = to_q(s_dbl[k][i][j], Q38);
             }
         }
     }
@@ -168,6 +179,22 @@ __attribute__((noinline)) static void fpft_q31(const kf_q31_t *f, const int32_t 
     KERNEL_BODY(int32_t, fdot_q31)
 }
 
+/* C = F S, column by column (as G = F P in ekf_predict). */
+#define KERNEL_FS(FDOT)                                                                                               \
+    for (int j = 0; j < 4; ++j) {                                                                                     \
+        for (int i = 0; i < 4; ++i) { c[i][j] = FDOT(f, i, p[0][j], p[1][j], p[2][j], p[3][j]); }                     \
+    }
+
+__attribute__((noinline)) static void fs_real(const kf_real_t *f, const adcs_real_t p[4][4], adcs_real_t c[4][4])
+{
+    KERNEL_FS(fdot_real)
+}
+
+__attribute__((noinline)) static void fs_q31(const kf_q31_t *f, const int32_t p[4][4], int32_t c[4][4])
+{
+    KERNEL_FS(fdot_q31)
+}
+
 __attribute__((noinline)) static void fpft_nop(const void *f, const void *p, void *c)
 {
     __asm__ volatile("" ::"r"(f), "r"(p), "r"(c) : "memory");
@@ -175,69 +202,90 @@ __attribute__((noinline)) static void fpft_nop(const void *f, const void *p, voi
 
 __attribute__((noinline)) void fix_bench_mark(int32_t phase) { __asm__ volatile("" ::"r"(phase) : "memory"); }
 
-uint64_t fix_bench_kernels(int32_t phase0)
+static uint64_t bits_of(const void *v, size_t n)
 {
-    uint64_t x = 0u;
-    kernels_fill();
-    adcs_cov_t cr[10];
-    int32_t cq[10];
-    fix_bench_mark(phase0);
-    for (int k = 0; k < FIX_BENCH_K; ++k) { fpft_nop(&f_real[k], p_real[k], cr); }
-    fix_bench_mark(phase0 + 100);
-    fix_bench_mark(phase0 + 1);
-    for (int k = 0; k < FIX_BENCH_K; ++k) {
-        fpft_real(&f_real[k], (const adcs_cov_t(*)[4])p_real[k], cr);
-        for (int n = 0; n < 10; ++n) {
-            uint64_t b = 0u;
-            memcpy(&b, &cr[n], sizeof cr[n]);
-            x ^= b + (uint64_t)n;
-        }
-    }
-    fix_bench_mark(phase0 + 101);
-    q31_sat = 0;
-    fix_bench_mark(phase0 + 2);
-    for (int k = 0; k < FIX_BENCH_K; ++k) {
-        fpft_q31(&f_q31[k], (const int32_t(*)[4])p_q31[k], cq);
-        for (int n = 0; n < 10; ++n) { x ^= (uint64_t)(uint32_t)cq[n] << (n % 4); }
-    }
-    fix_bench_mark(phase0 + 102);
-    return x ^ (uint64_t)q31_sat;
+    uint64_t b = 0u;
+    memcpy(&b, v, n);
+    return b;
 }
 
-/* Both kernels against F P F^T in double from the same unquantised operands: the largest absolute error of each
- * [variance units] in err[0] (the build's scalar) and err[1] (q31), and the largest error relative to the scale of
- * the entry, sqrt(C_ii C_jj), in err[2] and err[3]; operand quantisation included (host only). */
-void fix_bench_kernel_errors(double err[4], int32_t *sat)
+/* Phases phase0 .. phase0 + 4: the empty call, F P F^T in the build's scalar and in q31, F S in both; each loop only
+ * calls the kernel (the results are checked after the phase). */
+uint64_t fix_bench_kernels(int32_t phase0)
 {
-    adcs_cov_t cr[10];
-    int32_t cq[10];
-    for (int n = 0; n < 4; ++n) { err[n] = 0.0; }
     kernels_fill();
     q31_sat = 0;
+    fix_bench_mark(phase0);
+    for (int k = 0; k < FIX_BENCH_K; ++k) { fpft_nop(&f_real[k], p_real[k], c_real[k]); }
+    fix_bench_mark(phase0 + 100);
+    fix_bench_mark(phase0 + 1);
+    for (int k = 0; k < FIX_BENCH_K; ++k) { fpft_real(&f_real[k], (const adcs_cov_t(*)[4])p_real[k], c_real[k]); }
+    fix_bench_mark(phase0 + 101);
+    fix_bench_mark(phase0 + 2);
+    for (int k = 0; k < FIX_BENCH_K; ++k) { fpft_q31(&f_q31[k], (const int32_t(*)[4])p_q31[k], c_q31[k]); }
+    fix_bench_mark(phase0 + 102);
+    fix_bench_mark(phase0 + 3);
+    for (int k = 0; k < FIX_BENCH_K; ++k) { fs_real(&f_real[k], (const adcs_real_t(*)[4])s_real[k], fs_real_out[k]); }
+    fix_bench_mark(phase0 + 103);
+    fix_bench_mark(phase0 + 4);
+    for (int k = 0; k < FIX_BENCH_K; ++k) { fs_q31(&f_q31[k], (const int32_t(*)[4])s_q31[k], fs_q31_out[k]); }
+    fix_bench_mark(phase0 + 104);
+    uint64_t x = (uint64_t)q31_sat;
     for (int k = 0; k < FIX_BENCH_K; ++k) {
-        fpft_real(&f_real[k], (const adcs_cov_t(*)[4])p_real[k], cr);
-        fpft_q31(&f_q31[k], (const int32_t(*)[4])p_q31[k], cq);
+        for (int n = 0; n < 16; ++n) {
+            if (n < 10) {
+                x ^= (bits_of(&c_real[k][n], sizeof c_real[k][n]) + (uint64_t)n) ^ ((uint64_t)(uint32_t)c_q31[k][n] << 7);
+            }
+            x ^= (bits_of(&fs_real_out[k][n / 4][n % 4], sizeof(adcs_real_t)) << 1) ^
+                 ((uint64_t)(uint32_t)fs_q31_out[k][n / 4][n % 4] << 13);
+            x = (x << 1) | (x >> 63);
+        }
+    }
+    return x;
+}
+
+/* Largest error of P' = F P F^T computed by each kernel (for F S: P' = C C^T formed in double from its result)
+ * against F P F^T in double from the unquantised operands, in err[4][2]: (absolute [variance units], relative to
+ * the entry's scale sqrt(P'_ii P'_jj)) for F P F^T in the build's scalar, in q31, F S in the build's scalar, in q31;
+ * operand quantisation included (host only). */
+void fix_bench_kernel_errors(double err[4][2], int32_t *sat)
+{
+    for (int m = 0; m < 4; ++m) { err[m][0] = 0.0; err[m][1] = 0.0; }
+    *sat = 0;
+    (void)fix_bench_kernels(0);
+    *sat = q31_sat;
+    for (int k = 0; k < FIX_BENCH_K; ++k) {
         double e[4][4];
+        double got[4][4][4]; /* [kernel][i][j] */
         for (int i = 0; i < 4; ++i) {
             for (int j = 0; j < 4; ++j) {
                 e[i][j] = 0.0;
                 for (int a = 0; a < 4; ++a) {
                     for (int b = 0; b < 4; ++b) { e[i][j] += f_dbl[k][i][a] * p_dbl[k][a][b] * f_dbl[k][j][b]; }
                 }
+                double sr = 0.0;
+                double sq = 0.0;
+                for (int n = 0; n < 4; ++n) {
+                    sr += adcs_to_double(fs_real_out[k][i][n]) * adcs_to_double(fs_real_out[k][j][n]);
+                    sq += ((double)fs_q31_out[k][i][n] / Q38) * ((double)fs_q31_out[k][j][n] / Q38);
+                }
+                got[2][i][j] = sr;
+                got[3][i][j] = sq;
             }
         }
         int n = 0;
         for (int i = 0; i < 4; ++i) {
             for (int j = i; j < 4; ++j) {
-                const double scale = sqrt(e[i][i] * e[j][j]);
-                const double d[2] = {fabs(adcs_cov_to_double(cr[n]) - e[i][j]), fabs((double)cq[n] / Q46 - e[i][j])};
-                for (int m = 0; m < 2; ++m) {
-                    err[m] = (d[m] > err[m]) ? d[m] : err[m];
-                    err[m + 2] = ((d[m] / scale) > err[m + 2]) ? (d[m] / scale) : err[m + 2];
-                }
+                got[0][i][j] = adcs_cov_to_double(c_real[k][n]);
+                got[1][i][j] = (double)c_q31[k][n] / Q46;
                 ++n;
+                const double scale = sqrt(e[i][i] * e[j][j]);
+                for (int m = 0; m < 4; ++m) {
+                    const double d = fabs(got[m][i][j] - e[i][j]);
+                    err[m][0] = (d > err[m][0]) ? d : err[m][0];
+                    err[m][1] = ((d / scale) > err[m][1]) ? (d / scale) : err[m][1];
+                }
             }
         }
     }
-    *sat = q31_sat;
 }
