@@ -209,27 +209,25 @@ static uint64_t bits_of(const void *v, size_t n)
     return b;
 }
 
-/* Phases phase0 .. phase0 + 4: the empty call, F P F^T in the build's scalar and in q31, F S in both; each loop only
- * calls the kernel (the results are checked after the phase). */
+/* One timed phase: the kernel call over the K cases between two marks, nothing else in the loop. */
+#define TIMED_PHASE(phase, call)                                                                                      \
+    do {                                                                                                              \
+        fix_bench_mark(phase);                                                                                        \
+        for (int k = 0; k < FIX_BENCH_K; ++k) { call; }                                                               \
+        fix_bench_mark((phase) + 100);                                                                                \
+    } while (0)
+
+/* Phases phase0 .. phase0 + 4: the empty call, F P F^T in the build's scalar and in q31, F S in both (the results
+ * are checked after the phases). */
 uint64_t fix_bench_kernels(int32_t phase0)
 {
     kernels_fill();
     q31_sat = 0;
-    fix_bench_mark(phase0);
-    for (int k = 0; k < FIX_BENCH_K; ++k) { fpft_nop(&f_real[k], p_real[k], c_real[k]); }
-    fix_bench_mark(phase0 + 100);
-    fix_bench_mark(phase0 + 1);
-    for (int k = 0; k < FIX_BENCH_K; ++k) { fpft_real(&f_real[k], (const adcs_cov_t(*)[4])p_real[k], c_real[k]); }
-    fix_bench_mark(phase0 + 101);
-    fix_bench_mark(phase0 + 2);
-    for (int k = 0; k < FIX_BENCH_K; ++k) { fpft_q31(&f_q31[k], (const int32_t(*)[4])p_q31[k], c_q31[k]); }
-    fix_bench_mark(phase0 + 102);
-    fix_bench_mark(phase0 + 3);
-    for (int k = 0; k < FIX_BENCH_K; ++k) { fs_real(&f_real[k], (const adcs_real_t(*)[4])s_real[k], fs_real_out[k]); }
-    fix_bench_mark(phase0 + 103);
-    fix_bench_mark(phase0 + 4);
-    for (int k = 0; k < FIX_BENCH_K; ++k) { fs_q31(&f_q31[k], (const int32_t(*)[4])s_q31[k], fs_q31_out[k]); }
-    fix_bench_mark(phase0 + 104);
+    TIMED_PHASE(phase0, fpft_nop(&f_real[k], p_real[k], c_real[k]));
+    TIMED_PHASE(phase0 + 1, fpft_real(&f_real[k], (const adcs_cov_t(*)[4])p_real[k], c_real[k]));
+    TIMED_PHASE(phase0 + 2, fpft_q31(&f_q31[k], (const int32_t(*)[4])p_q31[k], c_q31[k]));
+    TIMED_PHASE(phase0 + 3, fs_real(&f_real[k], (const adcs_real_t(*)[4])s_real[k], fs_real_out[k]));
+    TIMED_PHASE(phase0 + 4, fs_q31(&f_q31[k], (const int32_t(*)[4])s_q31[k], fs_q31_out[k]));
     uint64_t x = (uint64_t)q31_sat;
     for (int k = 0; k < FIX_BENCH_K; ++k) {
         for (int n = 0; n < 16; ++n) {
