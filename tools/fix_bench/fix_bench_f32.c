@@ -1,7 +1,7 @@
 /**
  * @file fix_bench_f32.c
- * @brief Entry of the binary32 build of the kernel benchmark (Cortex-M4F and host): the F P F^T kernels only
- *        (the primitives of fix_bench.c are the fixed-point ones).
+ * @brief Entry of the binary32 build of the kernel benchmark (Cortex-M4F, Cortex-M3 soft-float and host): the
+ *        kernels only (the primitives of fix_bench.c are the fixed-point ones).
  */
 #include "fix_bench.h"
 

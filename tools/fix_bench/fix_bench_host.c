@@ -11,7 +11,7 @@ uint64_t fix_bench_main(void);
 
 int main(void)
 {
-    printf("checksum %016" PRIx64 "\n", fix_bench_main());
+    printf("checksum %016" PRIx64 "\n", fix_bench_main()); /* runs the kernels: their errors below */
     double err[4][2];
     int32_t sat = 0;
     fix_bench_kernel_errors(err, &sat);

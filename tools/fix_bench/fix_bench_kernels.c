@@ -10,8 +10,8 @@
  *          for the fixed-point core: F in Q1.30, P and G in Q(-15).46 (the EKF variances reach 1.0e-5 < 2^-15), S in
  *          Q(-7).38 (its entries reach 3.5e-3 < 2^-8); four 32 x 32 -> 64 products summed exactly, then rounded to
  *          nearest and saturated (counted).
- *        tools/fix_bench/run counts the instructions of each on the Cortex-M3 (fix) and on the Cortex-M4F (f32). The
- *        q31 kernel is a measurement of what the format would cost, not flight code.
+ *        tools/fix_bench/run counts the instructions of each on the Cortex-M3 (fix, and f32 in soft-float) and on the
+ *        Cortex-M4F (f32). The q31 kernels are a measurement of what the format would cost, not flight code.
  */
 #include "adcs/adcs_real.h"
 
@@ -242,15 +242,13 @@ uint64_t fix_bench_kernels(int32_t phase0)
     return x;
 }
 
-/* Largest error of P' = F P F^T computed by each kernel (for F S: P' = C C^T formed in double from its result)
- * against F P F^T in double from the unquantised operands, in err[4][2]: (absolute [variance units], relative to
- * the entry's scale sqrt(P'_ii P'_jj)) for F P F^T in the build's scalar, in q31, F S in the build's scalar, in q31;
- * operand quantisation included (host only). */
+/* Largest error of P' = F P F^T computed by each kernel in the run of fix_bench_kernels (for F S: P' = C C^T formed
+ * in double from its result) against F P F^T in double from the unquantised operands, in err[4][2]: (absolute
+ * [variance units], relative to the entry's scale sqrt(P'_ii P'_jj)) for F P F^T in the build's scalar, in q31, F S in
+ * the build's scalar, in q31; operand quantisation included (host only). */
 void fix_bench_kernel_errors(double err[4][2], int32_t *sat)
 {
     for (int m = 0; m < 4; ++m) { err[m][0] = 0.0; err[m][1] = 0.0; }
-    *sat = 0;
-    (void)fix_bench_kernels(0);
     *sat = q31_sat;
     for (int k = 0; k < FIX_BENCH_K; ++k) {
         double e[4][4];
