@@ -1,7 +1,11 @@
 /**
  * @file fix_bench_kernels.c
- * @brief The EKF's covariance propagation as benchmark kernels: F P F^T (the covariance form of adcs_ekf.c) and F S
+ * @brief The EKF's covariance arithmetic as benchmark kernels: F P F^T (the covariance form of adcs_ekf.c), F S
  *        (the same propagation of a square-root factor, P = S S^T, S lower-triangular, the process noise left out),
+ *        and the two steps a square-root filter has in their place: the time update with the process noise,
+ *        S- = tria([F S, Q^1/2]) (Householder reflections from the right, a lower-triangular factor back), and the
+ *        measurement update with H = I and R diagonal, four scalar updates of Potter's form
+ *        (S <- S - gamma (S t) t^T, t = S^T e_i / sqrt(a), a = P_ii + r_i, gamma = 1 / (1 + sqrt(r_i / a))),
  *        each in two arithmetics:
  *        - in the build's flight scalar (adcs_real.h: Q23.40 for fix, binary32 for f32), with the same calls and
  *          the same order as the EKF's prediction (adcs_ekf.c: G = F P column by column, then the upper triangle
@@ -9,7 +13,11 @@
  *        - in 32-bit q31 storage with 64-bit accumulators (CMSIS-DSP's arm_mat_mult_q31 convention), the candidate
  *          for the fixed-point core: F in Q1.30, P and G in Q(-15).46 (the EKF variances reach 1.0e-5 < 2^-15), S in
  *          Q(-7).38 (its entries reach 3.5e-3 < 2^-8); four 32 x 32 -> 64 products summed exactly, then rounded to
- *          nearest and saturated (counted).
+ *          nearest and saturated (counted). The two square-root steps keep S, sqrt(r_i) and sqrt(Q_i) in Q(-6).37
+ *          (a row norm of [F S, Q^1/2] reaches 5e-3; one bit of headroom), their sums of squares exact in 64 bits
+ *          (Q(-12).74), the unit vectors t and the Householder vectors in Q1.30 and Q2.29; the square roots and
+ *          reciprocals are block-floating: CLZ normalisation, a 96-entry table and two Newton steps in 32 x 32 -> 64
+ *          products (1/sqrt), a hardware UDIV estimate and one Newton step (1/x).
  *        tools/fix_bench/run counts the instructions of each on the Cortex-M3 (fix, and f32 in soft-float) and on the
  *        Cortex-M4F (f32). The q31 kernels are a measurement of what the format would cost, not flight code.
  */
@@ -43,11 +51,25 @@ static adcs_cov_t c_real[FIX_BENCH_K][10];
 static int32_t c_q31[FIX_BENCH_K][10];
 static adcs_real_t fs_real_out[FIX_BENCH_K][4][4];
 static int32_t fs_q31_out[FIX_BENCH_K][4][4];
-static int32_t q31_sat; /* saturations of the q31 kernel (none expected: F is orthogonal, |C_ij| <= max C_ii) */
+static int32_t q31_sat; /* saturations of the q31 kernels (none expected: F is orthogonal, |C_ij| <= max C_ii) */
+/* the square-root steps: S in Q(-6).37, sqrt(r_i) and sqrt(Q_i) of adcs_ekf_params_default */
+static const double r_dbl[4] = {3.3847e-7, 3.3847e-7, 1.0154e-5, 1.1458e-11}; /* R_diag [001 4.2] */
+static const double qn_dbl[4] = {1.3538e-12, 1.3538e-12, 2.1662e-11, 0.0}; /* Q_diag [001 4.1] */
+static adcs_real_t sr_real[4];
+static adcs_real_t sqn_real[4];
+static int32_t sr_q31[4];
+static int32_t sqn_q31[4];
+static int32_t s37_q31[FIX_BENCH_K][4][4];
+static adcs_real_t pu_real_out[FIX_BENCH_K][4][4]; /* S+ of the measurement update */
+static int32_t pu_q31_out[FIX_BENCH_K][4][4];
+static adcs_real_t tr_real_out[FIX_BENCH_K][4][4]; /* S- of the time update */
+static int32_t tr_q31_out[FIX_BENCH_K][4][4];
+static uint32_t rsqrt_tab[96]; /* 1/sqrt(X) at the middle of X in [(32 + n) / 128, (33 + n) / 128), Q2.30 */
 
 #define Q30 1073741824.0     /* 2^30: Q1.30 */
 #define Q46 70368744177664.0 /* 2^46: Q(-15).46 */
 #define Q38 274877906944.0   /* 2^38: Q(-7).38 */
+#define Q37 137438953472.0   /* 2^37: Q(-6).37 */
 
 static uint64_t krng = 0x2545F4914F6CDD1Du;
 static double uniform(void) /* [0, 1) */
@@ -62,6 +84,25 @@ static int32_t to_q(double x, double scale)
 {
     const double y = x * scale;
     return (int32_t)(int64_t)((y < 0.0) ? (y - 0.5) : (y + 0.5));
+}
+
+/* sqrt(x), 0 <= x < 1, for the set-up in double without libm (the bare-metal images link none): x scaled by 4^k
+ * into [1/4, 1) (exact), Newton from 1 (above the root) until it stops decreasing, the root scaled back. */
+static double sqrt_newton(double x)
+{
+    double m = x;
+    double scale = 1.0;
+    for (int k = 0; (k < 600) && (m > 0.0) && (m < 0.25); ++k) {
+        m *= 4.0;
+        scale *= 0.5;
+    }
+    double y = 1.0;
+    for (int n = 0; (n < 64) && (m > 0.0); ++n) {
+        const double z = 0.5 * (y + m / y);
+        if (!(z < y)) { break; }
+        y = z;
+    }
+    return (m > 0.0) ? (y * scale) : 0.0;
 }
 
 /* |w| up to 0.25 rad/s, dt = 0.01 s: c = cos(x), psi = (dt/2) sinc(x) w, x = |w| dt / 2 (series, x < 2e-3);
@@ -107,8 +148,20 @@ static void kernels_fill(void)
                 p_q31[k][i][j] = to_q(x, Q46);
                 s_real[k][i][j] = adcs_r(s_dbl[k][i][j]);
                 s_q31[k][i][j] = to_q(s_dbl[k][i][j], Q38);
+                s37_q31[k][i][j] = to_q(s_dbl[k][i][j], Q37);
             }
         }
+    }
+    for (int i = 0; i < 4; ++i) {
+        const double sr = sqrt_newton(r_dbl[i]);
+        const double sq = sqrt_newton(qn_dbl[i]);
+        sr_real[i] = adcs_r(sr);
+        sqn_real[i] = adcs_r(sq);
+        sr_q31[i] = to_q(sr, Q37);
+        sqn_q31[i] = to_q(sq, Q37);
+    }
+    for (int n = 0; n < 96; ++n) {
+        rsqrt_tab[n] = (uint32_t)to_q(1.0 / sqrt_newton(((double)n + 32.5) / 128.0), 1073741824.0);
     }
 }
 
@@ -195,6 +248,207 @@ __attribute__((noinline)) static void fs_q31(const kf_q31_t *f, const int32_t p[
     KERNEL_FS(fdot_q31)
 }
 
+/* Potter's measurement update with H = I and R = diag(sr^2), the four components one after the other (R diagonal:
+ * the sequence gives the batch update), S square (not kept triangular): for component i, f = S^T e_i (row i of S),
+ * a = |f|^2 + r_i (the innovation variance), t = f / sqrt(a), gamma = 1 / (1 + sqrt(r_i / a)), S <- S - gamma (S t)
+ * t^T, so that S+ S+^T = P - P e_i e_i^T P / a. Each row j of S needs only row j: u_j = S_j . t, then S_j. */
+__attribute__((noinline)) static void potter_real(const adcs_real_t s_in[4][4], const adcs_real_t sr[4],
+                                                  adcs_real_t s[4][4])
+{
+    for (int j = 0; j < 4; ++j) {
+        for (int k = 0; k < 4; ++k) { s[j][k] = s_in[j][k]; }
+    }
+    for (int i = 0; i < 4; ++i) {
+        adcs_real_t a = adcs_mul(sr[i], sr[i]);
+        for (int k = 0; k < 4; ++k) { a = adcs_mac(s[i][k], s[i][k], a); }
+        const adcs_real_t rs = adcs_rsqrt(a);
+        adcs_real_t t[4];
+        for (int k = 0; k < 4; ++k) { t[k] = adcs_mul(s[i][k], rs); }
+        const adcs_real_t g = adcs_div(adcs_r(1.0), adcs_add(adcs_r(1.0), adcs_mul(sr[i], rs)));
+        for (int j = 0; j < 4; ++j) {
+            adcs_real_t u = adcs_mul(s[j][0], t[0]);
+            for (int k = 1; k < 4; ++k) { u = adcs_mac(s[j][k], t[k], u); }
+            const adcs_real_t v = adcs_mul(g, u);
+            for (int k = 0; k < 4; ++k) { s[j][k] = adcs_sub(s[j][k], adcs_mul(v, t[k])); }
+        }
+    }
+}
+
+/* Time update of the factor: L lower-triangular with L L^T = A A^T, A = [F S, diag(sq)] (4 x 8), by Householder
+ * reflections from the right. Reflection i zeroes row i right of column i: sigma = |A_i,i..7|, u = A_i,i..7 with
+ * u_i = A_ii + sign(A_ii) sigma, scaled to w = u / sqrt(sigma (sigma + |A_ii|)) (|w|^2 = 2, |w_k| <= sqrt 2), and
+ * rows r > i <- A_r - (A_r . w) w; row i becomes (-sign(A_ii) sigma, 0, ..). Column i of the rows below is final
+ * after it. A zero row (a factor of rank < 4: the tangent form's P q = 0) is left as it is. */
+__attribute__((noinline)) static void tria_real(const kf_real_t *f, const adcs_real_t p[4][4], const adcs_real_t sq[4],
+                                                adcs_real_t l[4][4])
+{
+    adcs_real_t a[4][8];
+    for (int j = 0; j < 4; ++j) {
+        for (int i = 0; i < 4; ++i) { a[i][j] = fdot_real(f, i, p[0][j], p[1][j], p[2][j], p[3][j]); }
+    }
+    for (int i = 0; i < 4; ++i) {
+        for (int j = 0; j < 4; ++j) { a[i][4 + j] = (i == j) ? sq[i] : adcs_r(0.0); }
+    }
+    for (int i = 0; i < 4; ++i) {
+        adcs_real_t s2 = adcs_mul(a[i][i], a[i][i]);
+        for (int k = i + 1; k < 8; ++k) { s2 = adcs_mac(a[i][k], a[i][k], s2); }
+        adcs_real_t lii = adcs_r(0.0);
+        if (s2 > adcs_r(0.0)) {
+            const adcs_real_t sigma = adcs_sqrt(s2);
+            const adcs_real_t aii = a[i][i];
+            const adcs_real_t sg = (aii < adcs_r(0.0)) ? adcs_neg(sigma) : sigma;
+            const adcs_real_t rs = adcs_rsqrt(adcs_mul(sigma, adcs_add(sigma, adcs_abs(aii))));
+            adcs_real_t w[8];
+            w[i] = adcs_mul(adcs_add(aii, sg), rs);
+            for (int k = i + 1; k < 8; ++k) { w[k] = adcs_mul(a[i][k], rs); }
+            for (int r = i + 1; r < 4; ++r) {
+                adcs_real_t tau = adcs_mul(a[r][i], w[i]);
+                for (int k = i + 1; k < 8; ++k) { tau = adcs_mac(a[r][k], w[k], tau); }
+                for (int k = i; k < 8; ++k) { a[r][k] = adcs_sub(a[r][k], adcs_mul(tau, w[k])); }
+            }
+            lii = adcs_neg(sg);
+        }
+        l[i][i] = lii;
+        for (int r = i + 1; r < 4; ++r) {
+            l[r][i] = a[r][i];
+            l[i][r] = adcs_r(0.0);
+        }
+    }
+}
+
+/* q31 helpers of the square-root steps: an int64 saturated to int32, the saturation counted. The empty asm makes
+ * the result a 32-bit register for the compiler: without it GCC keeps the int64 it came from and multiplies it
+ * 64 x 64 (MUL, MLA, UMULL) where SMULL does. */
+static inline int32_t q31_sat64(int64_t r)
+{
+    int32_t out = (int32_t)r;
+    if ((((uint64_t)r + 0x80000000u) >> 32) != 0u) {
+        ++q31_sat;
+        out = (r > 0) ? INT32_MAX : INT32_MIN;
+    }
+    __asm__("" : "+r"(out));
+    return out;
+}
+
+/* acc / 2^sh rounded to nearest, ties up (sh a constant: it folds), saturated. */
+static inline int32_t q31_round(int64_t acc, int sh) { return q31_sat64((acc + ((int64_t)1 << (sh - 1))) >> sh); }
+
+/* s - p / 2^sh, the product rounded as in q31_round (the same as rounding (s 2^sh - p) / 2^sh), saturated. */
+static inline int32_t q31_sub_round(int32_t s, int64_t p, int sh)
+{
+    return q31_sat64((int64_t)s - ((p + ((int64_t)1 << (sh - 1))) >> sh));
+}
+
+/* x^(-1/2) of an int64 x > 0 in block-floating form: x << n = m in [2^62, 2^64) (n even), X = (m >> 32) / 2^32 in
+ * [1/4, 1); y = X^(-1/2) in Q2.30 (clamped below 2^31: y = 2 only at X = 1/4 exactly), from the table and two Newton
+ * steps y <- y (3 - X y^2) / 2 (relative error 7.8e-3 -> 9e-5 -> 1.2e-8); xm = m >> 32 too, for sqrt(X) = X y.
+ * A value v with |v| < 2^(32 - n/2) (|v| <= sqrt(x): the sum of squares' own terms) keeps its bits shifted left by
+ * n/2 - 1, so v x^(-1/2) is the constant-shift product ((v << (n/2 - 1)) y) >> c. */
+typedef struct {
+    int32_t y;   /* X^(-1/2), Q2.30 */
+    uint32_t xm; /* X, Q0.32 */
+    int32_t h;   /* n / 2 - 1, the left shift of the values scaled by x^(-1/2) */
+} q_rsqrt_t;
+
+/* v << h without the undefined left shift of a negative value (GCC converts to int32 modulo 2^32). */
+static inline int32_t q_shl(int32_t v, int32_t h) { return (int32_t)((uint32_t)v << h); }
+
+/* x >= 2^62 (n = 0) is outside the formats of the kernels (a variance above 2.4e-4): counted as a saturation, with
+ * h = 0 (the scaled values then off by 2). */
+static inline q_rsqrt_t q_rsqrt64(uint64_t x)
+{
+    const int32_t n = (int32_t)__builtin_clzll(x) & ~1;
+    if (n == 0) { ++q31_sat; }
+    const uint32_t xm = (uint32_t)((x << n) >> 32);
+    uint32_t y = rsqrt_tab[(xm >> 25) - 32u];
+    for (int it = 0; it < 2; ++it) {
+        const uint32_t xy = (uint32_t)(((uint64_t)xm * y) >> 32);           /* X y, Q2.30 */
+        const uint32_t h = (uint32_t)(((uint64_t)xy * y) >> 30);            /* X y^2 ~ 1, Q2.30 */
+        y = (uint32_t)(((uint64_t)y * (0xC0000000u - h)) >> 31);            /* y (3 - X y^2) / 2 */
+    }
+    return (q_rsqrt_t){(y > 0x7FFFFFFFu) ? INT32_MAX : (int32_t)y, xm, (n > 0) ? ((n >> 1) - 1) : 0};
+}
+
+/* 1/d for d in [1, 2] (Q1.30) in Q1.30: the UDIV estimate 2^46 / (d >> 14) (17 bits), one Newton step g (2 - d g). */
+static inline int32_t q_recip12(uint32_t d)
+{
+    const uint32_t g0 = (0xFFFFFFFFu / (d >> 14)) << 14;
+    const uint32_t dg = (uint32_t)(((uint64_t)d * g0) >> 30);             /* d g ~ 1, Q1.30 */
+    return (int32_t)(((uint64_t)g0 * (0x80000000u - dg)) >> 30);
+}
+
+/* potter_real in q31: S, f and sqrt(r_i) in Q(-6).37, a in Q(-12).74 (exact), t and gamma in Q1.30 (|t_k| <= 1,
+ * gamma in [1/2, 1]). With a = X 2^(-10-n) (q_rsqrt64's X and n), a^(-1/2) = y 2^(n/2 - 25), so a Q37 value v
+ * times a^(-1/2) in Q30 is v y 2^(n/2 - 32) = ((v << (n/2 - 1)) y) >> 31 (|f_k|, sqrt(r_i) <= sqrt(a)). */
+__attribute__((noinline)) static void potter_q31(const int32_t s_in[4][4], const int32_t sr[4], int32_t s[4][4])
+{
+    for (int j = 0; j < 4; ++j) {
+        for (int k = 0; k < 4; ++k) { s[j][k] = s_in[j][k]; }
+    }
+    for (int i = 0; i < 4; ++i) {
+        int64_t a = (int64_t)sr[i] * sr[i];
+        for (int k = 0; k < 4; ++k) { a += (int64_t)s[i][k] * s[i][k]; }
+        const q_rsqrt_t rs = q_rsqrt64((uint64_t)a); /* a >= r_i > 0 */
+        int32_t t[4];
+        for (int k = 0; k < 4; ++k) { t[k] = q31_round((int64_t)q_shl(s[i][k], rs.h) * rs.y, 31); }
+        const int32_t rho = q31_round((int64_t)q_shl(sr[i], rs.h) * rs.y, 31); /* sqrt(r_i / a) in (0, 1] */
+        const int32_t g = q_recip12((uint32_t)rho + 0x40000000u);
+        for (int j = 0; j < 4; ++j) {
+            const int32_t u = q31_round((int64_t)s[j][0] * t[0] + (int64_t)s[j][1] * t[1] + (int64_t)s[j][2] * t[2] +
+                                            (int64_t)s[j][3] * t[3], 30);
+            const int32_t v = q31_round((int64_t)g * u, 30); /* |v| <= |u|: gamma <= 1 */
+            for (int k = 0; k < 4; ++k) { s[j][k] = q31_sub_round(s[j][k], (int64_t)v * t[k], 30); }
+        }
+    }
+}
+
+/* tria_real in q31: A in Q(-6).37, sigma^2 and sigma (sigma + |A_ii|) in Q(-12).74 (exact), w in Q2.29. sigma =
+ * sqrt(X) 2^(32 - n/2) in Q37 with sqrt(X) = X y (Q2.30); w_k = u_k (sigma (sigma + |A_ii|))^(-1/2) =
+ * u_k y 2^(n/2 - 33) in Q29 = ((u_k << (n/2 - 1)) y) >> 32: in 32 bits for |u_k| <= sigma (k > i), in 64 for
+ * u_i = A_ii + sign(A_ii) sigma (|u_i| <= 2 sigma may pass 2^31; |w_i| <= sqrt 2 bounds the product). */
+__attribute__((noinline)) static void tria_q31(const kf_q31_t *f, const int32_t p[4][4], const int32_t sq[4],
+                                               int32_t l[4][4])
+{
+    int32_t a[4][8];
+    for (int j = 0; j < 4; ++j) {
+        for (int i = 0; i < 4; ++i) { a[i][j] = fdot_q31(f, i, p[0][j], p[1][j], p[2][j], p[3][j]); }
+    }
+    for (int i = 0; i < 4; ++i) {
+        for (int j = 0; j < 4; ++j) { a[i][4 + j] = (i == j) ? sq[i] : 0; }
+    }
+    for (int i = 0; i < 4; ++i) {
+        int64_t s2 = (int64_t)a[i][i] * a[i][i];
+        for (int k = i + 1; k < 8; ++k) { s2 += (int64_t)a[i][k] * a[i][k]; }
+        int32_t lii = 0;
+        if (s2 > 0) {
+            const q_rsqrt_t r2 = q_rsqrt64((uint64_t)s2);
+            const uint32_t z = (uint32_t)(((uint64_t)r2.xm * (uint32_t)r2.y) >> 32); /* sqrt(X), Q2.30 */
+            /* sigma = z 2^(1 - h) in Q37 (h = n/2 - 1) */
+            const int32_t sigma = (r2.h > 1) ? q31_round((int64_t)z, r2.h - 1) : q31_round((int64_t)z << (2 - r2.h), 1);
+            const int32_t aii = a[i][i];
+            const int32_t sg = (aii < 0) ? -sigma : sigma;
+            const uint32_t mag = (uint32_t)sigma + ((aii < 0) ? (uint32_t)(-(int64_t)aii) : (uint32_t)aii);
+            const q_rsqrt_t re = q_rsqrt64((uint64_t)(uint32_t)sigma * mag); /* >= sigma^2 > 0 */
+            int32_t w[8];
+            const int64_t ui = (int64_t)((uint64_t)((int64_t)aii + sg) << re.h);
+            w[i] = q31_round(ui * re.y, 32);
+            for (int k = i + 1; k < 8; ++k) { w[k] = q31_round((int64_t)q_shl(a[i][k], re.h) * re.y, 32); }
+            for (int r = i + 1; r < 4; ++r) {
+                int64_t acc = (int64_t)a[r][i] * w[i];
+                for (int k = i + 1; k < 8; ++k) { acc += (int64_t)a[r][k] * w[k]; }
+                const int32_t tau = q31_round(acc, 29);
+                for (int k = i; k < 8; ++k) { a[r][k] = q31_sub_round(a[r][k], (int64_t)tau * w[k], 29); }
+            }
+            lii = -sg;
+        }
+        l[i][i] = lii;
+        for (int r = i + 1; r < 4; ++r) {
+            l[r][i] = a[r][i];
+            l[i][r] = 0;
+        }
+    }
+}
+
 __attribute__((noinline)) static void fpft_nop(const void *f, const void *p, void *c)
 {
     __asm__ volatile("" ::"r"(f), "r"(p), "r"(c) : "memory");
@@ -217,8 +471,8 @@ static uint64_t bits_of(const void *v, size_t n)
         fix_bench_mark((phase) + 100);                                                                                \
     } while (0)
 
-/* Phases phase0 .. phase0 + 4: the empty call, F P F^T in the build's scalar and in q31, F S in both (the results
- * are checked after the phases). */
+/* Phases phase0 .. phase0 + 8: the empty call, F P F^T in the build's scalar and in q31, F S, the square-root
+ * measurement update and the square-root time update in both (the results are checked after the phases). */
 uint64_t fix_bench_kernels(int32_t phase0)
 {
     kernels_fill();
@@ -228,6 +482,10 @@ uint64_t fix_bench_kernels(int32_t phase0)
     TIMED_PHASE(phase0 + 2, fpft_q31(&f_q31[k], (const int32_t(*)[4])p_q31[k], c_q31[k]));
     TIMED_PHASE(phase0 + 3, fs_real(&f_real[k], (const adcs_real_t(*)[4])s_real[k], fs_real_out[k]));
     TIMED_PHASE(phase0 + 4, fs_q31(&f_q31[k], (const int32_t(*)[4])s_q31[k], fs_q31_out[k]));
+    TIMED_PHASE(phase0 + 5, potter_real((const adcs_real_t(*)[4])s_real[k], sr_real, pu_real_out[k]));
+    TIMED_PHASE(phase0 + 6, potter_q31((const int32_t(*)[4])s37_q31[k], sr_q31, pu_q31_out[k]));
+    TIMED_PHASE(phase0 + 7, tria_real(&f_real[k], (const adcs_real_t(*)[4])s_real[k], sqn_real, tr_real_out[k]));
+    TIMED_PHASE(phase0 + 8, tria_q31(&f_q31[k], (const int32_t(*)[4])s37_q31[k], sqn_q31, tr_q31_out[k]));
     uint64_t x = (uint64_t)q31_sat;
     for (int k = 0; k < FIX_BENCH_K; ++k) {
         for (int n = 0; n < 16; ++n) {
@@ -236,37 +494,75 @@ uint64_t fix_bench_kernels(int32_t phase0)
             }
             x ^= (bits_of(&fs_real_out[k][n / 4][n % 4], sizeof(adcs_real_t)) << 1) ^
                  ((uint64_t)(uint32_t)fs_q31_out[k][n / 4][n % 4] << 13);
+            x ^= (bits_of(&pu_real_out[k][n / 4][n % 4], sizeof(adcs_real_t)) << 3) ^
+                 ((uint64_t)(uint32_t)pu_q31_out[k][n / 4][n % 4] << 17);
+            x ^= (bits_of(&tr_real_out[k][n / 4][n % 4], sizeof(adcs_real_t)) << 5) ^
+                 ((uint64_t)(uint32_t)tr_q31_out[k][n / 4][n % 4] << 23);
             x = (x << 1) | (x >> 63);
         }
     }
     return x;
 }
 
-/* Largest error of P' = F P F^T computed by each kernel in the run of fix_bench_kernels (for F S: P' = C C^T formed
- * in double from its result) against F P F^T in double from the unquantised operands, in err[4][2]: (absolute
- * [variance units], relative to the entry's scale sqrt(P'_ii P'_jj)) for F P F^T in the build's scalar, in q31, F S in
- * the build's scalar, in q31; operand quantisation included (host only). */
-void fix_bench_kernel_errors(double err[4][2], int32_t *sat)
+/* P - P (P + R)^-1 P in double (the batch form of the measurement update with H = I), by Gauss-Jordan on P + R
+ * (positive definite: no pivoting needed). */
+static void update_ref(const double pm[4][4], double out[4][4])
 {
-    for (int m = 0; m < 4; ++m) { err[m][0] = 0.0; err[m][1] = 0.0; }
+    double m[4][8];
+    for (int i = 0; i < 4; ++i) {
+        for (int j = 0; j < 4; ++j) {
+            m[i][j] = pm[i][j] + ((i == j) ? r_dbl[i] : 0.0);
+            m[i][4 + j] = pm[i][j];
+        }
+    }
+    for (int c = 0; c < 4; ++c) {
+        const double d = m[c][c];
+        for (int j = 0; j < 8; ++j) { m[c][j] /= d; }
+        for (int r = 0; r < 4; ++r) {
+            if (r != c) {
+                const double e = m[r][c];
+                for (int j = 0; j < 8; ++j) { m[r][j] -= e * m[c][j]; }
+            }
+        }
+    }
+    for (int i = 0; i < 4; ++i) {
+        for (int j = 0; j < 4; ++j) {
+            double x = pm[i][j];
+            for (int k = 0; k < 4; ++k) { x -= pm[i][k] * m[k][4 + j]; }
+            out[i][j] = x;
+        }
+    }
+}
+
+/* Largest error of the covariance each kernel gives in the run of fix_bench_kernels, against the same step in
+ * double from the unquantised operands, in err[8][2]: (absolute [variance units], relative to the entry's scale
+ * sqrt(P'_ii P'_jj)), two rows per kernel (the build's scalar, then q31): F P F^T, F S (P' = C C^T of its result C,
+ * formed in double; reference F P F^T), the measurement update (S+ S+^T; reference P - P (P + R)^-1 P) and the time
+ * update (L L^T; reference F P F^T + Q); operand quantisation included (host only). */
+void fix_bench_kernel_errors(double err[8][2], int32_t *sat)
+{
+    for (int m = 0; m < 8; ++m) { err[m][0] = 0.0; err[m][1] = 0.0; }
     *sat = q31_sat;
     for (int k = 0; k < FIX_BENCH_K; ++k) {
-        double e[4][4];
-        double got[4][4][4]; /* [kernel][i][j] */
+        double e[3][4][4]; /* references: F P F^T, the update, F P F^T + Q */
+        double got[8][4][4]; /* [kernel][i][j] */
+        update_ref((const double(*)[4])p_dbl[k], e[1]);
         for (int i = 0; i < 4; ++i) {
             for (int j = 0; j < 4; ++j) {
-                e[i][j] = 0.0;
+                e[0][i][j] = 0.0;
                 for (int a = 0; a < 4; ++a) {
-                    for (int b = 0; b < 4; ++b) { e[i][j] += f_dbl[k][i][a] * p_dbl[k][a][b] * f_dbl[k][j][b]; }
+                    for (int b = 0; b < 4; ++b) { e[0][i][j] += f_dbl[k][i][a] * p_dbl[k][a][b] * f_dbl[k][j][b]; }
                 }
-                double sr = 0.0;
-                double sq = 0.0;
+                e[2][i][j] = e[0][i][j] + ((i == j) ? qn_dbl[i] : 0.0);
+                for (int m = 2; m < 8; ++m) { got[m][i][j] = 0.0; }
                 for (int n = 0; n < 4; ++n) {
-                    sr += adcs_to_double(fs_real_out[k][i][n]) * adcs_to_double(fs_real_out[k][j][n]);
-                    sq += ((double)fs_q31_out[k][i][n] / Q38) * ((double)fs_q31_out[k][j][n] / Q38);
+                    got[2][i][j] += adcs_to_double(fs_real_out[k][i][n]) * adcs_to_double(fs_real_out[k][j][n]);
+                    got[3][i][j] += ((double)fs_q31_out[k][i][n] / Q38) * ((double)fs_q31_out[k][j][n] / Q38);
+                    got[4][i][j] += adcs_to_double(pu_real_out[k][i][n]) * adcs_to_double(pu_real_out[k][j][n]);
+                    got[5][i][j] += ((double)pu_q31_out[k][i][n] / Q37) * ((double)pu_q31_out[k][j][n] / Q37);
+                    got[6][i][j] += adcs_to_double(tr_real_out[k][i][n]) * adcs_to_double(tr_real_out[k][j][n]);
+                    got[7][i][j] += ((double)tr_q31_out[k][i][n] / Q37) * ((double)tr_q31_out[k][j][n] / Q37);
                 }
-                got[2][i][j] = sr;
-                got[3][i][j] = sq;
             }
         }
         int n = 0;
@@ -275,9 +571,10 @@ void fix_bench_kernel_errors(double err[4][2], int32_t *sat)
                 got[0][i][j] = adcs_cov_to_double(c_real[k][n]);
                 got[1][i][j] = (double)c_q31[k][n] / Q46;
                 ++n;
-                const double scale = sqrt(e[i][i] * e[j][j]);
-                for (int m = 0; m < 4; ++m) {
-                    const double d = fabs(got[m][i][j] - e[i][j]);
+                for (int m = 0; m < 8; ++m) {
+                    const double (*ref)[4] = e[(m < 4) ? 0 : ((m < 6) ? 1 : 2)];
+                    const double scale = sqrt(ref[i][i] * ref[j][j]);
+                    const double d = fabs(got[m][i][j] - ref[i][j]);
                     err[m][0] = (d > err[m][0]) ? d : err[m][0];
                     err[m][1] = ((d / scale) > err[m][1]) ? (d / scale) : err[m][1];
                 }
