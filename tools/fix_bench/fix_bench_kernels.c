@@ -274,6 +274,15 @@ __attribute__((noinline)) static void potter_real(const adcs_real_t s_in[4][4], 
     }
 }
 
+/* The pre-array A = [F S, diag(sq)] of the time update (F S column by column, as KERNEL_FS). */
+#define KERNEL_PREARRAY(FDOT, ZERO)                                                                                   \
+    for (int j = 0; j < 4; ++j) {                                                                                     \
+        for (int i = 0; i < 4; ++i) { a[i][j] = FDOT(f, i, p[0][j], p[1][j], p[2][j], p[3][j]); }                     \
+    }                                                                                                                 \
+    for (int i = 0; i < 4; ++i) {                                                                                     \
+        for (int j = 0; j < 4; ++j) { a[i][4 + j] = (i == j) ? sq[i] : (ZERO); }                                      \
+    }
+
 /* Time update of the factor: L lower-triangular with L L^T = A A^T, A = [F S, diag(sq)] (4 x 8), by Householder
  * reflections from the right. Reflection i zeroes row i right of column i: sigma = |A_i,i..7|, u = A_i,i..7 with
  * u_i = A_ii + sign(A_ii) sigma, scaled to w = u / sqrt(sigma (sigma + |A_ii|)) (|w|^2 = 2, |w_k| <= sqrt 2), and
@@ -283,12 +292,7 @@ __attribute__((noinline)) static void tria_real(const kf_real_t *f, const adcs_r
                                                 adcs_real_t l[4][4])
 {
     adcs_real_t a[4][8];
-    for (int j = 0; j < 4; ++j) {
-        for (int i = 0; i < 4; ++i) { a[i][j] = fdot_real(f, i, p[0][j], p[1][j], p[2][j], p[3][j]); }
-    }
-    for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) { a[i][4 + j] = (i == j) ? sq[i] : adcs_r(0.0); }
-    }
+    KERNEL_PREARRAY(fdot_real, adcs_r(0.0))
     for (int i = 0; i < 4; ++i) {
         adcs_real_t s2 = adcs_mul(a[i][i], a[i][i]);
         for (int k = i + 1; k < 8; ++k) { s2 = adcs_mac(a[i][k], a[i][k], s2); }
@@ -410,12 +414,7 @@ __attribute__((noinline)) static void tria_q31(const kf_q31_t *f, const int32_t 
                                                int32_t l[4][4])
 {
     int32_t a[4][8];
-    for (int j = 0; j < 4; ++j) {
-        for (int i = 0; i < 4; ++i) { a[i][j] = fdot_q31(f, i, p[0][j], p[1][j], p[2][j], p[3][j]); }
-    }
-    for (int i = 0; i < 4; ++i) {
-        for (int j = 0; j < 4; ++j) { a[i][4 + j] = (i == j) ? sq[i] : 0; }
-    }
+    KERNEL_PREARRAY(fdot_q31, 0)
     for (int i = 0; i < 4; ++i) {
         int64_t s2 = (int64_t)a[i][i] * a[i][i];
         for (int k = i + 1; k < 8; ++k) { s2 += (int64_t)a[i][k] * a[i][k]; }
