@@ -10,8 +10,9 @@ set_tests_properties(integration_lockstep PROPERTIES LABELS "integration;pytest"
 # the tree before one-message-per-step lockstep and the batched event log (ICD 2, docs/architecture.md), built from
 # the clone's history by the bench itself.
 set(ADCS_BENCH_BASELINE_REV 8171644df2175903d8d2de61d5941aaeb3569458)
+# Five rounds: their median moves less with the machine's load than that of three (about 15 s a round).
 add_test(NAME bench_closed_loop
-  COMMAND ${CMAKE_SOURCE_DIR}/tools/bench_loop --baseline-rev ${ADCS_BENCH_BASELINE_REV} ${CMAKE_BINARY_DIR})
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/bench_loop --repeat 5 --baseline-rev ${ADCS_BENCH_BASELINE_REV} ${CMAKE_BINARY_DIR})
 # Alone on the machine (RUN_SERIAL): its figures are throughput of both CPUs (the log's writer thread takes the
 # second), which another test running beside it would take.
 set_tests_properties(bench_closed_loop PROPERTIES LABELS "bench" TIMEOUT 600 RUN_SERIAL TRUE)
