@@ -182,18 +182,38 @@ static inline adcs_real_t fdot_real(const kf_real_t *f, int i, adcs_real_t x0, a
     return e;
 }
 
-/* Round a 64-bit sum of Q1.30 x Q(-15).46 products to Q(-15).46: to nearest, ties up (floor((acc + 2^29) / 2^30);
- * GCC's >> of a negative int64 is arithmetic), then saturated to the int32 range and counted. One test of the high
- * word: r fits when r + 2^31 is below 2^32. */
-static inline int32_t q31_round30(int64_t acc)
+/* q31 helpers. acc / 2^sh rounded to nearest, ties up: floor((acc + 2^(sh-1)) / 2^sh) (GCC's >> of a negative int64
+ * is arithmetic; a constant sh folds). */
+static inline int64_t q_rnd(int64_t acc, int sh) { return (acc + ((int64_t)1 << (sh - 1))) >> sh; }
+
+/* An int64 saturated to int32, the saturation counted. One test of the high word: r fits when r + 2^31 is below
+ * 2^32. */
+static inline int32_t q31_sat64(int64_t r)
 {
-    const int64_t r = (acc + ((int64_t)1 << 29)) >> 30;
     int32_t out = (int32_t)r;
     if ((((uint64_t)r + 0x80000000u) >> 32) != 0u) {
         ++q31_sat;
         out = (r > 0) ? INT32_MAX : INT32_MIN;
     }
     return out;
+}
+
+/* The empty asm makes a value a 32-bit register for the compiler. The square-root steps multiply their saturated
+ * results again: without it GCC keeps the int64 a value was saturated from and multiplies it 64 x 64 (MUL, MLA,
+ * UMULL) where SMULL does. The propagation kernels' dot products do not, and cost more with it (666 instructions
+ * against 631 for F P F^T). */
+static inline int32_t q31_reg(int32_t v)
+{
+    __asm__("" : "+r"(v));
+    return v;
+}
+
+/* The square-root steps' rounding: acc / 2^sh rounded, saturated; and s - p / 2^sh with the product rounded the same
+ * way (the same as rounding (s 2^sh - p) / 2^sh), saturated. */
+static inline int32_t q31_round(int64_t acc, int sh) { return q31_reg(q31_sat64(q_rnd(acc, sh))); }
+static inline int32_t q31_sub_round(int32_t s, int64_t p, int sh)
+{
+    return q31_reg(q31_sat64((int64_t)s - q_rnd(p, sh)));
 }
 
 static inline int32_t fdot_q31(const kf_q31_t *f, int i, int32_t x0, int32_t x1, int32_t x2, int32_t x3)
@@ -208,7 +228,7 @@ static inline int32_t fdot_q31(const kf_q31_t *f, int i, int32_t x0, int32_t x1,
     } else {
         a = (int64_t)f->n1 * x0 + (int64_t)f->n2 * x1 + (int64_t)f->n3 * x2 + (int64_t)f->c * x3;
     }
-    return q31_round30(a);
+    return q31_sat64(q_rnd(a, 30)); /* Q1.30 x Q(-15).46 (or Q(-7).38) products back to the format of x */
 }
 
 /* Upper triangle of F P F^T, row by row (c[0..9] = (0,0) (0,1) (0,2) (0,3) (1,1) ... (3,3)), as ekf_predict. */
@@ -318,29 +338,6 @@ __attribute__((noinline)) static void tria_real(const kf_real_t *f, const adcs_r
             l[i][r] = adcs_r(0.0);
         }
     }
-}
-
-/* q31 helpers of the square-root steps: an int64 saturated to int32, the saturation counted. The empty asm makes
- * the result a 32-bit register for the compiler: without it GCC keeps the int64 it came from and multiplies it
- * 64 x 64 (MUL, MLA, UMULL) where SMULL does. */
-static inline int32_t q31_sat64(int64_t r)
-{
-    int32_t out = (int32_t)r;
-    if ((((uint64_t)r + 0x80000000u) >> 32) != 0u) {
-        ++q31_sat;
-        out = (r > 0) ? INT32_MAX : INT32_MIN;
-    }
-    __asm__("" : "+r"(out));
-    return out;
-}
-
-/* acc / 2^sh rounded to nearest, ties up (sh a constant: it folds), saturated. */
-static inline int32_t q31_round(int64_t acc, int sh) { return q31_sat64((acc + ((int64_t)1 << (sh - 1))) >> sh); }
-
-/* s - p / 2^sh, the product rounded as in q31_round (the same as rounding (s 2^sh - p) / 2^sh), saturated. */
-static inline int32_t q31_sub_round(int32_t s, int64_t p, int sh)
-{
-    return q31_sat64((int64_t)s - ((p + ((int64_t)1 << (sh - 1))) >> sh));
 }
 
 /* x^(-1/2) of an int64 x > 0 in block-floating form: x << n = m in [2^62, 2^64) (n even), X = (m >> 32) / 2^32 in
