@@ -62,7 +62,7 @@ if(ADCS_ARM_GCC)
   # The control must fail for the right reason (helpers found), not because the check itself broke.
   set_tests_properties(nofloat_control_f32 PROPERTIES LABELS "nofloat;f32;REQ:FSW-NUM-03"
     PASS_REGULAR_EXPRESSION "[1-9][0-9]* floating-point helper\\(s\\) linked into adcs_fsw_step: __")
-  # Instructions per call of the fixed-point primitives and of four filter kernels (Q23.40, q31 and f32 soft-float on
+  # Instructions per call of the fixed-point primitives and of six filter kernels (Q23.40, q31 and f32 soft-float on
   # the M3, f32 on the M4F), docs/fixed-point.md: prints the figures; fails when a target's results differ from the
   # host's or a q31 kernel saturates.
   if(ADCS_QEMU_ARM)

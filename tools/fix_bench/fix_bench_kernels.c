@@ -6,6 +6,8 @@
  *        S- = tria([F S, Q^1/2]) (Householder reflections from the right, a lower-triangular factor back), and the
  *        measurement update with H = I and R diagonal, four scalar updates of Potter's form
  *        (S <- S - gamma (S t) t^T, t = S^T e_i / sqrt(a), a = P_ii + r_i, gamma = 1 / (1 + sqrt(r_i / a))),
+ *        and the same two steps of a UD filter (P = U D U^T, U unit upper-triangular): Bierman's measurement update
+ *        and Thornton's time update (modified weighted Gram-Schmidt), divisions and no square roots,
  *        each in two arithmetics:
  *        - in the build's flight scalar (adcs_real.h: Q23.40 for fix, binary32 for f32), with the same calls and
  *          the same order as the EKF's prediction (adcs_ekf.c: G = F P column by column, then the upper triangle
@@ -17,7 +19,8 @@
  *          (a row norm of [F S, Q^1/2] reaches 5e-3; one bit of headroom), their sums of squares exact in 64 bits
  *          (Q(-12).74), the unit vectors t and the Householder vectors in Q1.30 and Q2.29; the square roots and
  *          reciprocals are block-floating: CLZ normalisation, a 96-entry table and two Newton steps in 32 x 32 -> 64
- *          products (1/sqrt), a hardware UDIV estimate and one Newton step (1/x).
+ *          products (1/sqrt), a hardware UDIV estimate and one Newton step (1/x). The UD steps keep U and W in Q6.25,
+ *          D in Q(-15).46 and the innovation variances exact in 64 bits, with block-floating quotients.
  *        tools/fix_bench/run counts the instructions of each on the Cortex-M3 (fix, and f32 in soft-float) and on the
  *        Cortex-M4F (f32). The q31 kernels are a measurement of what the format would cost, not flight code.
  */
@@ -65,11 +68,33 @@ static int32_t pu_q31_out[FIX_BENCH_K][4][4];
 static adcs_real_t tr_real_out[FIX_BENCH_K][4][4]; /* S- of the time update */
 static int32_t tr_q31_out[FIX_BENCH_K][4][4];
 static uint32_t rsqrt_tab[96]; /* 1/sqrt(X) at the middle of X in [(32 + n) / 128, (33 + n) / 128), Q2.30 */
+/* the UD steps: P = U D U^T, U unit upper-triangular in Q6.25 (its entries reach 30), D, Q and the updates' v, b in
+ * Q(-15).46, r and the innovation variances alpha in 64 bits (Q(-8).71, exact sums of Q46 x Q25 products) */
+static double u_dbl[FIX_BENCH_K][4][4];
+static double d_dbl[FIX_BENCH_K][4];
+static adcs_real_t u_real[FIX_BENCH_K][4][4];
+static adcs_cov_t d_real[FIX_BENCH_K][4];
+static int32_t u_q31[FIX_BENCH_K][4][4];
+static int32_t d_q31[FIX_BENCH_K][4];
+static adcs_cov_t r_cov[4];
+static adcs_cov_t qn_cov[4];
+static int64_t r_q71[4];
+static int32_t qn_q46[4];
+static adcs_real_t um_real_out[FIX_BENCH_K][4][4]; /* U+, D+ of the measurement update */
+static adcs_cov_t dm_real_out[FIX_BENCH_K][4];
+static int32_t um_q31_out[FIX_BENCH_K][4][4];
+static int32_t dm_q31_out[FIX_BENCH_K][4];
+static adcs_real_t ut_real_out[FIX_BENCH_K][4][4]; /* U-, D- of the time update */
+static adcs_cov_t dt_real_out[FIX_BENCH_K][4];
+static int32_t ut_q31_out[FIX_BENCH_K][4][4];
+static int32_t dt_q31_out[FIX_BENCH_K][4];
 
 #define Q30 1073741824.0     /* 2^30: Q1.30 */
 #define Q46 70368744177664.0 /* 2^46: Q(-15).46 */
 #define Q38 274877906944.0   /* 2^38: Q(-7).38 */
 #define Q37 137438953472.0   /* 2^37: Q(-6).37 */
+#define Q25 33554432.0        /* 2^25: Q6.25 */
+#define Q71 2361183241434822606848.0 /* 2^71 */
 
 static uint64_t krng = 0x2545F4914F6CDD1Du;
 static double uniform(void) /* [0, 1) */
@@ -159,6 +184,39 @@ static void kernels_fill(void)
         sqn_real[i] = adcs_r(sq);
         sr_q31[i] = to_q(sr, Q37);
         sqn_q31[i] = to_q(sq, Q37);
+    }
+    for (int k = 0; k < FIX_BENCH_K; ++k) {
+        /* P = U D U^T from the last column back: d_j = P_jj - sum_{m>j} d_m U_jm^2, U_ij = (P_ij - sum_{m>j} d_m U_im
+         * U_jm) / d_j */
+        for (int j = 3; j >= 0; --j) {
+            double d = p_dbl[k][j][j];
+            for (int m = j + 1; m < 4; ++m) { d -= d_dbl[k][m] * u_dbl[k][j][m] * u_dbl[k][j][m]; }
+            d_dbl[k][j] = d;
+            u_dbl[k][j][j] = 1.0;
+            for (int i = 0; i < 4; ++i) {
+                if (i < j) {
+                    double x = p_dbl[k][i][j];
+                    for (int m = j + 1; m < 4; ++m) { x -= d_dbl[k][m] * u_dbl[k][i][m] * u_dbl[k][j][m]; }
+                    u_dbl[k][i][j] = x / d;
+                } else if (i > j) {
+                    u_dbl[k][i][j] = 0.0;
+                }
+            }
+        }
+        for (int i = 0; i < 4; ++i) {
+            d_real[k][i] = adcs_cov_r(d_dbl[k][i]);
+            d_q31[k][i] = to_q(d_dbl[k][i], Q46);
+            for (int j = 0; j < 4; ++j) {
+                u_real[k][i][j] = adcs_r(u_dbl[k][i][j]);
+                u_q31[k][i][j] = to_q(u_dbl[k][i][j], Q25);
+            }
+        }
+    }
+    for (int i = 0; i < 4; ++i) {
+        r_cov[i] = adcs_cov_r(r_dbl[i]);
+        qn_cov[i] = adcs_cov_r(qn_dbl[i]);
+        r_q71[i] = (int64_t)(r_dbl[i] * Q71 + 0.5);
+        qn_q46[i] = to_q(qn_dbl[i], Q46);
     }
     for (int n = 0; n < 96; ++n) {
         rsqrt_tab[n] = (uint32_t)to_q(1.0 / sqrt_newton(((double)n + 32.5) / 128.0), 1073741824.0);
@@ -294,7 +352,8 @@ __attribute__((noinline)) static void potter_real(const adcs_real_t s_in[4][4], 
     }
 }
 
-/* The pre-array A = [F S, diag(sq)] of the time update (F S column by column, as KERNEL_FS). */
+/* The pre-array A = [F S, diag(sq)] of the time update (F S column by column, as KERNEL_FS); the UD time update's
+ * W = [F U, I] with sq = 1. */
 #define KERNEL_PREARRAY(FDOT, ZERO)                                                                                   \
     for (int j = 0; j < 4; ++j) {                                                                                     \
         for (int i = 0; i < 4; ++i) { a[i][j] = FDOT(f, i, p[0][j], p[1][j], p[2][j], p[3][j]); }                     \
@@ -445,6 +504,191 @@ __attribute__((noinline)) static void tria_q31(const kf_q31_t *f, const int32_t 
     }
 }
 
+/* Bierman's measurement update of P = U D U^T with H = I and R diagonal, the four components one after the other.
+ * Component i: f = U^T e_i (row i of U: f_j = U_ij for j >= i, 0 below), v = D f, alpha_(i-1) = r_i; for j = i .. 3:
+ * alpha_j = alpha_(j-1) + v_j f_j, d_j <- d_j alpha_(j-1) / alpha_j, lambda = -f_j / alpha_(j-1), and for every
+ * column k < j: U_kj <- U_kj + b_k lambda, b_k <- b_k + U_kj (before) v_j; then b_j = v_j. (b is 0 until j = i, so
+ * U changes only for j > i.) One division by each alpha_j: 4 + 3 + 2 + 1 per update. */
+__attribute__((noinline)) static void ud_meas_real(const adcs_real_t u_in[4][4], const adcs_cov_t d_in[4],
+                                                   const adcs_cov_t r[4], adcs_real_t u[4][4], adcs_cov_t d[4])
+{
+    for (int j = 0; j < 4; ++j) {
+        d[j] = d_in[j];
+        for (int k = 0; k < 4; ++k) { u[j][k] = u_in[j][k]; }
+    }
+    for (int i = 0; i < 4; ++i) {
+        adcs_cov_t b[4] = {adcs_cov_r(0.0), adcs_cov_r(0.0), adcs_cov_r(0.0), adcs_cov_r(0.0)};
+        adcs_cov_t alpha = r[i];
+        for (int j = i; j < 4; ++j) {
+            const adcs_real_t f = u[i][j];
+            const adcs_cov_t v = adcs_mul(d[j], f);
+            const adcs_cov_t ap = alpha;
+            alpha = adcs_mac(v, f, ap);
+            d[j] = adcs_mul(d[j], adcs_div(ap, alpha));
+            if (j > i) {
+                const adcs_real_t lambda = adcs_neg(adcs_div(f, ap));
+                for (int k = 0; k < j; ++k) {
+                    const adcs_real_t ukj = u[k][j];
+                    u[k][j] = adcs_mac(b[k], lambda, ukj);
+                    b[k] = adcs_mac(ukj, v, b[k]);
+                }
+            } else {
+                for (int k = 0; k < j; ++k) { b[k] = adcs_mul(u[k][j], v); }
+            }
+            b[j] = v;
+        }
+    }
+}
+
+/* Thornton's time update of P = U D U^T: W = [F U, I] (4 x 8) with the weights D~ = (D, Q), so that P- = W D~ W^T,
+ * made D~-orthogonal row by row from the last (modified weighted Gram-Schmidt): for j = 3 .. 0, c = D~ W_j,
+ * d-_j = W_j . c, and for every row i < j, U-_ij = (W_i . c) / d-_j, W_i <- W_i - U-_ij W_j. One division by each
+ * d-_j, j = 1 .. 3. A zero d-_j (a factor of rank < 4) leaves the column at 0. */
+__attribute__((noinline)) static void ud_time_real(const kf_real_t *f, const adcs_real_t p[4][4],
+                                                   const adcs_cov_t dd[4], const adcs_cov_t qn[4], adcs_real_t u[4][4],
+                                                   adcs_cov_t d[4])
+{
+    adcs_real_t a[4][8];
+    const adcs_real_t sq[4] = {adcs_r(1.0), adcs_r(1.0), adcs_r(1.0), adcs_r(1.0)}; /* W = [F U, I] */
+    KERNEL_PREARRAY(fdot_real, adcs_r(0.0))
+    for (int j = 3; j >= 0; --j) {
+        adcs_cov_t c[8];
+        for (int k = 0; k < 4; ++k) {
+            c[k] = adcs_mul(dd[k], a[j][k]);
+            c[4 + k] = adcs_mul(qn[k], a[j][4 + k]);
+        }
+        adcs_cov_t dn = adcs_mul(a[j][0], c[0]);
+        for (int k = 1; k < 8; ++k) { dn = adcs_mac(a[j][k], c[k], dn); }
+        d[j] = dn;
+        u[j][j] = adcs_r(1.0);
+        for (int i = 0; i < j; ++i) {
+            adcs_real_t uij = adcs_r(0.0);
+            if (dn > adcs_cov_r(0.0)) {
+                adcs_cov_t s = adcs_mul(a[i][0], c[0]);
+                for (int k = 1; k < 8; ++k) { s = adcs_mac(a[i][k], c[k], s); }
+                uij = adcs_div(s, dn);
+                for (int k = 0; k < 8; ++k) { a[i][k] = adcs_sub(a[i][k], adcs_mul(uij, a[j][k])); }
+            }
+            u[i][j] = uij;
+            u[j][i] = adcs_r(0.0);
+        }
+    }
+}
+
+/* x = top 2^(32 - n) for 0 < x < 2^63: top = the leading 31 bits of x, in [2^30, 2^31) (truncated). */
+typedef struct {
+    uint32_t top;
+    int32_t n;
+} q_norm_t;
+static inline q_norm_t q_norm64(uint64_t x)
+{
+    const int32_t n = (int32_t)__builtin_clzll(x) - 1;
+    return (q_norm_t){(uint32_t)((x << n) >> 32), n};
+}
+
+/* 1/x of an int64 x > 0 in block-floating form: g = 2^60 / top in Q1.30 (q_recip12), 1/x = g 2^(n - 92). */
+typedef struct {
+    int32_t g;
+    int32_t n;
+} q_recip_t;
+static inline q_recip_t q_recip64(int64_t x)
+{
+    const q_norm_t m = q_norm64((uint64_t)x);
+    return (q_recip_t){q_recip12(m.top), m.n};
+}
+
+/* num / x, x given by its q_recip_t, as an int32 2^(-e) times the exact quotient of the two integers: with
+ * num = top_num 2^(32 - n_num), num / x = top_num g 2^(n_x - n_num - 60), so the result is (top_num g) >> (60 + n_num -
+ * n_x - e), rounded, saturated (a shift <= 0 is a quotient outside the format, counted). */
+static inline int32_t q_quot(int64_t num, q_recip_t rx, int32_t e)
+{
+    if (num == 0) { return 0; }
+    const uint64_t a = (num < 0) ? (uint64_t)(-num) : (uint64_t)num;
+    const q_norm_t m = q_norm64(a);
+    const int32_t sh = 60 + m.n - rx.n - e;
+    int64_t q;
+    if (sh <= 0) {
+        ++q31_sat;
+        q = INT32_MAX;
+    } else if (sh >= 63) {
+        q = 0;
+    } else {
+        q = q_rnd((int64_t)((uint64_t)m.top * (uint32_t)rx.g), sh);
+    }
+    return q31_reg(q31_sat64((num < 0) ? -q : q));
+}
+
+/* ud_meas_real in q31: U and f in Q6.25, D, v and b in Q(-15).46, alpha exact in Q(-8).71 (r in it, plus the
+ * Q46 x Q25 products v_j f_j); the ratio alpha_(j-1) / alpha_j in Q1.30; the term b_k lambda = -(b_k f_j) / alpha_(j-1)
+ * straight to Q25 with one reciprocal of alpha_(j-1) per j. */
+__attribute__((noinline)) static void ud_meas_q31(const int32_t u_in[4][4], const int32_t d_in[4], const int64_t r[4],
+                                                  int32_t u[4][4], int32_t d[4])
+{
+    for (int j = 0; j < 4; ++j) {
+        d[j] = d_in[j];
+        for (int k = 0; k < 4; ++k) { u[j][k] = u_in[j][k]; }
+    }
+    for (int i = 0; i < 4; ++i) {
+        int32_t b[4] = {0, 0, 0, 0};
+        int64_t alpha = r[i];
+        q_recip_t rp = q_recip64(alpha);
+        for (int j = i; j < 4; ++j) {
+            const int32_t f = u[i][j];
+            const int32_t v = q31_round((int64_t)d[j] * f, 25);
+            const int64_t ap = alpha;
+            alpha = ap + (int64_t)v * f;
+            const q_recip_t ra = q_recip64(alpha);
+            d[j] = q31_round((int64_t)d[j] * q_quot(ap, ra, 30), 30);
+            if (j > i) {
+                for (int k = 0; k < j; ++k) {
+                    const int32_t ukj = u[k][j];
+                    /* b_k f_j (Q71) / alpha_(j-1) (Q71) in Q25 */
+                    u[k][j] = q31_sat64((int64_t)ukj - q_quot((int64_t)b[k] * f, rp, 25));
+                    b[k] = q31_sat64((int64_t)b[k] + q_rnd((int64_t)ukj * v, 25));
+                }
+            } else {
+                for (int k = 0; k < j; ++k) { b[k] = q31_round((int64_t)u[k][j] * v, 25); }
+            }
+            b[j] = v;
+            rp = ra;
+        }
+    }
+}
+
+/* ud_time_real in q31: W in Q6.25 (F U from fdot_q31, Q1.30 x Q25), D~ in Q(-15).46, c = D~ W_j in Q(-11).42, the
+ * sums W_i . c exact in Q(-4).67; U-_ij = (W_i . c) / (W_j . c) from the two exact sums (q_quot), d-_j rounded to
+ * Q46. */
+__attribute__((noinline)) static void ud_time_q31(const kf_q31_t *f, const int32_t p[4][4], const int32_t dd[4],
+                                                  const int32_t qn[4], int32_t u[4][4], int32_t d[4])
+{
+    int32_t a[4][8];
+    const int32_t sq[4] = {(int32_t)Q25, (int32_t)Q25, (int32_t)Q25, (int32_t)Q25}; /* W = [F U, I], Q25 */
+    KERNEL_PREARRAY(fdot_q31, 0)
+    for (int j = 3; j >= 0; --j) {
+        int32_t c[8];
+        for (int k = 0; k < 4; ++k) {
+            c[k] = q31_round((int64_t)dd[k] * a[j][k], 29);
+            c[4 + k] = q31_round((int64_t)qn[k] * a[j][4 + k], 29);
+        }
+        int64_t dn = 0;
+        for (int k = 0; k < 8; ++k) { dn += (int64_t)a[j][k] * c[k]; }
+        d[j] = q31_round(dn, 21);
+        u[j][j] = (int32_t)Q25;
+        const q_recip_t rd = (dn > 0) ? q_recip64(dn) : (q_recip_t){0, 0};
+        for (int i = 0; i < j; ++i) {
+            int32_t uij = 0;
+            if (dn > 0) {
+                int64_t s = 0;
+                for (int k = 0; k < 8; ++k) { s += (int64_t)a[i][k] * c[k]; }
+                uij = q_quot(s, rd, 25);
+                for (int k = 0; k < 8; ++k) { a[i][k] = q31_sub_round(a[i][k], (int64_t)uij * a[j][k], 25); }
+            }
+            u[i][j] = uij;
+            u[j][i] = 0;
+        }
+    }
+}
+
 __attribute__((noinline)) static void fpft_nop(const void *f, const void *p, void *c)
 {
     __asm__ volatile("" ::"r"(f), "r"(p), "r"(c) : "memory");
@@ -467,8 +711,9 @@ static uint64_t bits_of(const void *v, size_t n)
         fix_bench_mark((phase) + 100);                                                                                \
     } while (0)
 
-/* Phases phase0 .. phase0 + 8: the empty call, F P F^T in the build's scalar and in q31, F S, the square-root
- * measurement update and the square-root time update in both (the results are checked after the phases). */
+/* Phases phase0 .. phase0 + 12: the empty call, F P F^T in the build's scalar and in q31, F S, the square-root
+ * measurement update, the square-root time update, the UD measurement update and the UD time update in both (the
+ * results are checked after the phases). */
 uint64_t fix_bench_kernels(int32_t phase0)
 {
     kernels_fill();
@@ -482,6 +727,13 @@ uint64_t fix_bench_kernels(int32_t phase0)
     TIMED_PHASE(phase0 + 6, potter_q31((const int32_t(*)[4])s37_q31[k], sr_q31, pu_q31_out[k]));
     TIMED_PHASE(phase0 + 7, tria_real(&f_real[k], (const adcs_real_t(*)[4])s_real[k], sqn_real, tr_real_out[k]));
     TIMED_PHASE(phase0 + 8, tria_q31(&f_q31[k], (const int32_t(*)[4])s37_q31[k], sqn_q31, tr_q31_out[k]));
+    TIMED_PHASE(phase0 + 9, ud_meas_real((const adcs_real_t(*)[4])u_real[k], d_real[k], r_cov, um_real_out[k],
+                                         dm_real_out[k]));
+    TIMED_PHASE(phase0 + 10, ud_meas_q31((const int32_t(*)[4])u_q31[k], d_q31[k], r_q71, um_q31_out[k], dm_q31_out[k]));
+    TIMED_PHASE(phase0 + 11, ud_time_real(&f_real[k], (const adcs_real_t(*)[4])u_real[k], d_real[k], qn_cov,
+                                          ut_real_out[k], dt_real_out[k]));
+    TIMED_PHASE(phase0 + 12, ud_time_q31(&f_q31[k], (const int32_t(*)[4])u_q31[k], d_q31[k], qn_q46, ut_q31_out[k],
+                                         dt_q31_out[k]));
     uint64_t x = (uint64_t)q31_sat;
     for (int k = 0; k < FIX_BENCH_K; ++k) {
         for (int n = 0; n < 16; ++n) {
@@ -494,6 +746,16 @@ uint64_t fix_bench_kernels(int32_t phase0)
                  ((uint64_t)(uint32_t)pu_q31_out[k][n / 4][n % 4] << 17);
             x ^= (bits_of(&tr_real_out[k][n / 4][n % 4], sizeof(adcs_real_t)) << 5) ^
                  ((uint64_t)(uint32_t)tr_q31_out[k][n / 4][n % 4] << 23);
+            x ^= (bits_of(&um_real_out[k][n / 4][n % 4], sizeof(adcs_real_t)) << 7) ^
+                 ((uint64_t)(uint32_t)um_q31_out[k][n / 4][n % 4] << 29);
+            x ^= (bits_of(&ut_real_out[k][n / 4][n % 4], sizeof(adcs_real_t)) << 9) ^
+                 ((uint64_t)(uint32_t)ut_q31_out[k][n / 4][n % 4] << 31);
+            if (n < 4) {
+                x ^= (bits_of(&dm_real_out[k][n], sizeof(adcs_cov_t)) << 11) ^
+                     ((uint64_t)(uint32_t)dm_q31_out[k][n] << 19);
+                x ^= (bits_of(&dt_real_out[k][n], sizeof(adcs_cov_t)) << 13) ^
+                     ((uint64_t)(uint32_t)dt_q31_out[k][n] << 21);
+            }
             x = (x << 1) | (x >> 63);
         }
     }
@@ -535,13 +797,13 @@ static void update_ref(const double pm[4][4], double out[4][4])
  * sqrt(P'_ii P'_jj)), two rows per kernel (the build's scalar, then q31): F P F^T, F S (P' = C C^T of its result C,
  * formed in double; reference F P F^T), the measurement update (S+ S+^T; reference P - P (P + R)^-1 P) and the time
  * update (L L^T; reference F P F^T + Q); operand quantisation included (host only). */
-void fix_bench_kernel_errors(double err[8][2], int32_t *sat)
+void fix_bench_kernel_errors(double err[FIX_BENCH_ERR_ROWS][2], int32_t *sat)
 {
-    for (int m = 0; m < 8; ++m) { err[m][0] = 0.0; err[m][1] = 0.0; }
+    for (int m = 0; m < FIX_BENCH_ERR_ROWS; ++m) { err[m][0] = 0.0; err[m][1] = 0.0; }
     *sat = q31_sat;
     for (int k = 0; k < FIX_BENCH_K; ++k) {
         double e[3][4][4]; /* references: F P F^T, the update, F P F^T + Q */
-        double got[8][4][4]; /* [kernel][i][j] */
+        double got[FIX_BENCH_ERR_ROWS][4][4]; /* [kernel][i][j] */
         update_ref((const double(*)[4])p_dbl[k], e[1]);
         for (int i = 0; i < 4; ++i) {
             for (int j = 0; j < 4; ++j) {
@@ -550,7 +812,7 @@ void fix_bench_kernel_errors(double err[8][2], int32_t *sat)
                     for (int b = 0; b < 4; ++b) { e[0][i][j] += f_dbl[k][i][a] * p_dbl[k][a][b] * f_dbl[k][j][b]; }
                 }
                 e[2][i][j] = e[0][i][j] + ((i == j) ? qn_dbl[i] : 0.0);
-                for (int m = 2; m < 8; ++m) { got[m][i][j] = 0.0; }
+                for (int m = 2; m < FIX_BENCH_ERR_ROWS; ++m) { got[m][i][j] = 0.0; }
                 for (int n = 0; n < 4; ++n) {
                     got[2][i][j] += adcs_to_double(fs_real_out[k][i][n]) * adcs_to_double(fs_real_out[k][j][n]);
                     got[3][i][j] += ((double)fs_q31_out[k][i][n] / Q38) * ((double)fs_q31_out[k][j][n] / Q38);
@@ -558,6 +820,15 @@ void fix_bench_kernel_errors(double err[8][2], int32_t *sat)
                     got[5][i][j] += ((double)pu_q31_out[k][i][n] / Q37) * ((double)pu_q31_out[k][j][n] / Q37);
                     got[6][i][j] += adcs_to_double(tr_real_out[k][i][n]) * adcs_to_double(tr_real_out[k][j][n]);
                     got[7][i][j] += ((double)tr_q31_out[k][i][n] / Q37) * ((double)tr_q31_out[k][j][n] / Q37);
+                    /* U D U^T */
+                    got[8][i][j] += adcs_to_double(um_real_out[k][i][n]) * adcs_cov_to_double(dm_real_out[k][n]) *
+                                    adcs_to_double(um_real_out[k][j][n]);
+                    got[9][i][j] += ((double)um_q31_out[k][i][n] / Q25) * ((double)dm_q31_out[k][n] / Q46) *
+                                    ((double)um_q31_out[k][j][n] / Q25);
+                    got[10][i][j] += adcs_to_double(ut_real_out[k][i][n]) * adcs_cov_to_double(dt_real_out[k][n]) *
+                                     adcs_to_double(ut_real_out[k][j][n]);
+                    got[11][i][j] += ((double)ut_q31_out[k][i][n] / Q25) * ((double)dt_q31_out[k][n] / Q46) *
+                                     ((double)ut_q31_out[k][j][n] / Q25);
                 }
             }
         }
@@ -567,8 +838,9 @@ void fix_bench_kernel_errors(double err[8][2], int32_t *sat)
                 got[0][i][j] = adcs_cov_to_double(c_real[k][n]);
                 got[1][i][j] = (double)c_q31[k][n] / Q46;
                 ++n;
-                for (int m = 0; m < 8; ++m) {
-                    const double (*ref)[4] = e[(m < 4) ? 0 : ((m < 6) ? 1 : 2)];
+                for (int m = 0; m < FIX_BENCH_ERR_ROWS; ++m) {
+                    /* F P F^T, F S: e[0]; the measurement updates: e[1]; the time updates: e[2] */
+                    const double (*ref)[4] = e[(m < 4) ? 0 : ((m < 6) || (m == 8) || (m == 9)) ? 1 : 2];
                     const double scale = sqrt(ref[i][i] * ref[j][j]);
                     const double d = fabs(got[m][i][j] - ref[i][j]);
                     err[m][0] = (d > err[m][0]) ? d : err[m][0];
