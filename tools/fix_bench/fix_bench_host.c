@@ -15,7 +15,9 @@ int main(void)
     double err[FIX_BENCH_ERR_ROWS][2];
     int32_t sat = 0;
     fix_bench_kernel_errors(err, &sat);
-    for (int m = 0; m < FIX_BENCH_ERR_ROWS; ++m) { printf("kernel %d error %.3e relative %.3e\n", m, err[m][0], err[m][1]); }
+    for (int m = 0; m < FIX_BENCH_ERR_ROWS; ++m) {
+        printf("kernel %d error %.3e relative %.3e\n", m, err[m][0], err[m][1]);
+    }
     printf("q31 saturations %d\n", (int)sat);
     return 0;
 }

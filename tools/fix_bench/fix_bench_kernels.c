@@ -793,10 +793,11 @@ static void update_ref(const double pm[4][4], double out[4][4])
 }
 
 /* Largest error of the covariance each kernel gives in the run of fix_bench_kernels, against the same step in
- * double from the unquantised operands, in err[8][2]: (absolute [variance units], relative to the entry's scale
- * sqrt(P'_ii P'_jj)), two rows per kernel (the build's scalar, then q31): F P F^T, F S (P' = C C^T of its result C,
- * formed in double; reference F P F^T), the measurement update (S+ S+^T; reference P - P (P + R)^-1 P) and the time
- * update (L L^T; reference F P F^T + Q); operand quantisation included (host only). */
+ * double from the unquantised operands, in err[FIX_BENCH_ERR_ROWS][2]: (absolute [variance units], relative to the
+ * entry's scale sqrt(P'_ii P'_jj)), two rows per kernel (the build's scalar, then q31): F P F^T, F S (P' = C C^T of
+ * its result C, formed in double; reference F P F^T), the square-root measurement update (S+ S+^T; reference
+ * P - P (P + R)^-1 P) and time update (L L^T; reference F P F^T + Q), the UD measurement and time updates (U D U^T;
+ * the same references); operand quantisation included (host only). */
 void fix_bench_kernel_errors(double err[FIX_BENCH_ERR_ROWS][2], int32_t *sat)
 {
     for (int m = 0; m < FIX_BENCH_ERR_ROWS; ++m) { err[m][0] = 0.0; err[m][1] = 0.0; }
@@ -804,6 +805,8 @@ void fix_bench_kernel_errors(double err[FIX_BENCH_ERR_ROWS][2], int32_t *sat)
     for (int k = 0; k < FIX_BENCH_K; ++k) {
         double e[3][4][4]; /* references: F P F^T, the update, F P F^T + Q */
         double got[FIX_BENCH_ERR_ROWS][4][4]; /* [kernel][i][j] */
+        /* the reference of each row: F P F^T (0), the measurement update (1), F P F^T + Q (2) */
+        static const int ref_of[FIX_BENCH_ERR_ROWS] = {0, 0, 0, 0, 1, 1, 2, 2, 1, 1, 2, 2};
         update_ref((const double(*)[4])p_dbl[k], e[1]);
         for (int i = 0; i < 4; ++i) {
             for (int j = 0; j < 4; ++j) {
@@ -839,8 +842,7 @@ void fix_bench_kernel_errors(double err[FIX_BENCH_ERR_ROWS][2], int32_t *sat)
                 got[1][i][j] = (double)c_q31[k][n] / Q46;
                 ++n;
                 for (int m = 0; m < FIX_BENCH_ERR_ROWS; ++m) {
-                    /* F P F^T, F S: e[0]; the measurement updates: e[1]; the time updates: e[2] */
-                    const double (*ref)[4] = e[(m < 4) ? 0 : ((m < 6) || (m == 8) || (m == 9)) ? 1 : 2];
+                    const double (*ref)[4] = e[ref_of[m]];
                     const double scale = sqrt(ref[i][i] * ref[j][j]);
                     const double d = fabs(got[m][i][j] - ref[i][j]);
                     err[m][0] = (d > err[m][0]) ? d : err[m][0];
